@@ -1,0 +1,156 @@
+"""Topic names, frames, message types and QoS profiles of the usv_planner graph (SPEC §4).
+
+Frames follow REP 103/105: ``map`` is a local ENU frame in metres, yaw [rad]
+counter-clockwise from +x; ``base_link`` is the USV's body frame (x forward, y port).
+
+QoS choices
+-----------
+* ``/obstacles/static`` and ``/plan``: reliable, transient-local, keep-last 1
+  (:data:`LATCHED_QOS`). The static map changes rarely and a plan is only
+  meaningful as "the latest one": a node that starts late (the simulator, a
+  recorder, RViz) receives the last value immediately. A *subscriber* must
+  also ask for transient-local to get the stored sample; a volatile subscriber
+  still matches, it just gets no history.
+* ``/clock``: best-effort, keep-last 1 (:data:`CLOCK_QOS`), what rclcpp's
+  ``ClockQoS`` gives and what ``ros2 bag play --clock`` and the Gazebo bridge
+  publish; rclpy's ``TimeSource`` subscribes best-effort, depth 1. A reliable
+  ``/clock`` publisher would match it too, but a best-effort one would not match
+  a reliable subscriber, so subscribers here use best-effort.
+* everything else: reliable, volatile, keep-last 10 (:data:`DEFAULT_QOS`).
+
+Power topic
+-----------
+``/usv/power`` is ``std_msgs/msg/Float64MultiArray`` with ``data = [power, energy]``:
+electrical power drawn by the propulsion motors [W] and energy used since the
+start of the run [J]. The layout carries one dimension labelled
+:data:`POWER_LAYOUT_LABEL`. Use :func:`usv_interfaces_py.convert.power_to_msg` /
+:func:`~usv_interfaces_py.convert.msg_to_power`. The message has no header: the
+time is the publisher's clock at publication (and the bag's receive time).
+
+This module imports rclpy lazily: the names, frames and types are plain strings;
+only :func:`qos_for` (and the ``*_QOS`` attributes, built on first access) need
+rclpy.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from rclpy.qos import QoSProfile
+
+__all__ = [
+    'BASE_FRAME',
+    'CLOCK',
+    'DIAGNOSTICS',
+    'GOAL',
+    'LATCHED_TOPICS',
+    'MAP_FRAME',
+    'MARKERS',
+    'ODOM',
+    'PLAN',
+    'POWER',
+    'POWER_LAYOUT_LABEL',
+    'STATIC',
+    'TOPIC_TYPES',
+    'TRACKS',
+    'qos_for',
+]
+
+# --- topics ---------------------------------------------------------------------------
+CLOCK = '/clock'
+ODOM = '/usv/odom'
+TRACKS = '/obstacles/tracks'
+STATIC = '/obstacles/static'
+GOAL = '/goal_pose'
+PLAN = '/plan'
+MARKERS = '/plan/markers'
+DIAGNOSTICS = '/diagnostics'
+POWER = '/usv/power'
+
+# --- frames ---------------------------------------------------------------------------
+MAP_FRAME = 'map'
+BASE_FRAME = 'base_link'
+
+POWER_LAYOUT_LABEL = 'power_W,energy_J'
+
+#: Topic -> ROS 2 interface type string (``package/msg/Name``).
+TOPIC_TYPES: dict[str, str] = {
+    CLOCK: 'rosgraph_msgs/msg/Clock',
+    ODOM: 'nav_msgs/msg/Odometry',
+    TRACKS: 'sensor_msgs/msg/PointCloud2',
+    STATIC: 'sensor_msgs/msg/PointCloud2',
+    GOAL: 'geometry_msgs/msg/PoseStamped',
+    PLAN: 'nav_msgs/msg/Path',
+    MARKERS: 'visualization_msgs/msg/MarkerArray',
+    DIAGNOSTICS: 'diagnostic_msgs/msg/DiagnosticArray',
+    POWER: 'std_msgs/msg/Float64MultiArray',
+}
+
+#: Topics published reliable + transient-local, depth 1 (late joiners get the last one).
+LATCHED_TOPICS: frozenset[str] = frozenset({STATIC, PLAN})
+
+DEFAULT_DEPTH = 10
+
+
+def _latched_qos() -> QoSProfile:
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=1,
+        reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL,
+    )
+
+
+def _default_qos() -> QoSProfile:
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=DEFAULT_DEPTH,
+        reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.VOLATILE,
+    )
+
+
+def _clock_qos() -> QoSProfile:
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=1,
+        reliability=ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.VOLATILE,
+    )
+
+
+_QOS_FACTORIES = {
+    'LATCHED_QOS': _latched_qos,
+    'DEFAULT_QOS': _default_qos,
+    'CLOCK_QOS': _clock_qos,
+}
+
+
+def qos_for(topic: str) -> QoSProfile:
+    """Return a fresh QoS profile for ``topic`` (one of the constants above).
+
+    Unknown topics get the default (reliable, volatile, depth 10).
+    """
+    if topic in LATCHED_TOPICS:
+        return _latched_qos()
+    if topic == CLOCK:
+        return _clock_qos()
+    return _default_qos()
+
+
+def __getattr__(name: str) -> Any:
+    """Build ``LATCHED_QOS``, ``DEFAULT_QOS`` and ``CLOCK_QOS`` on first access (PEP 562)."""
+    factory = _QOS_FACTORIES.get(name)
+    if factory is None:
+        msg = f'module {__name__!r} has no attribute {name!r}'
+        raise AttributeError(msg)
+    value = factory()
+    globals()[name] = value
+    return value
