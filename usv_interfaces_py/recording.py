@@ -1,0 +1,397 @@
+"""Record to a rosbag2 bag with MCAP storage (what ``ros2 bag record -s mcap`` writes).
+
+The bag is a directory ``<path>/`` holding ``<name>.mcap`` and ``metadata.yaml``,
+written by ``rosbags.rosbag2.Writer(path, version=9, storage_plugin=MCAP)`` with
+message definitions and RIHS01 hashes from the ROS 2 Jazzy typestore. Messages
+are raw CDR bytes, exactly what DDS delivers to a ``raw=True`` subscription and
+what ``rclpy.serialization.serialize_message`` returns.
+
+Shutdown
+--------
+rosbags keeps the open chunk (up to 1 MiB) in memory and writes the MCAP
+summary and ``metadata.yaml`` only in ``close()``: a bag is complete only once
+:meth:`BagRecorder.close` has run. Therefore:
+
+* **In an rclpy node**, keep rclpy's own signal handlers (the default of
+  ``rclpy.init()``): on SIGINT *and* SIGTERM they shut the context down and
+  ``rclpy.spin`` raises ``ExternalShutdownException``. Close in a ``finally``::
+
+      with rclpy.init():
+          node = PlannerNode()
+          recorder = BagRecorder(bag_dir)
+          try:
+              rclpy.spin(node)
+          except (KeyboardInterrupt, ExternalShutdownException):
+              pass
+          finally:
+              recorder.close()   # idempotent
+
+* **In a plain Python process** (offline tools, tests), call
+  :func:`install_shutdown_handlers`: SIGINT/SIGTERM close the recorder and then
+  raise ``KeyboardInterrupt`` / ``SystemExit``. It refuses to replace handlers
+  installed outside Python (rclpy's), which would stop rclpy's executor from
+  waking up; call it before ``rclpy.init()`` if you want both.
+
+SIGKILL (or a crash) leaves the last chunk unwritten and no ``metadata.yaml``.
+
+Writes after ``close()`` (e.g. an executor thread racing the shutdown) are
+dropped and counted in :attr:`BagRecorder.dropped`; they do not raise.
+"""
+
+from __future__ import annotations
+
+import atexit
+import signal
+import threading
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from rosbags.interfaces import (
+    Qos,
+    QosDurability,
+    QosHistory,
+    QosLiveliness,
+    QosReliability,
+    QosTime,
+)
+from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
+from rosbags.typesys import Stores, get_typestore
+
+from .errors import RecorderError
+from .topics import CLOCK, LATCHED_TOPICS
+
+if TYPE_CHECKING:
+    from types import FrameType
+    from typing import Self
+
+    from rclpy.node import Node
+    from rclpy.qos import QoSProfile
+    from rclpy.subscription import Subscription
+    from rosbags.interfaces import Connection
+    from rosbags.typesys.store import Typestore
+
+__all__ = [
+    'BagRecorder',
+    'install_shutdown_handlers',
+    'msg_type_name',
+    'qos_to_rosbags',
+    'record_subscription',
+]
+
+_ZERO = QosTime(0, 0)
+
+
+def msg_type_name(msg_or_type: Any) -> str:
+    """``'pkg/msg/Name'`` of a message instance, class, or type string (``pkg/Name`` accepted)."""
+    if isinstance(msg_or_type, str):
+        parts = msg_or_type.split('/')
+        if len(parts) == 2:
+            return f'{parts[0]}/msg/{parts[1]}'
+        if len(parts) == 3:
+            return msg_or_type
+        msg = f'not a ROS message type name: {msg_or_type!r} (expected "pkg/msg/Name")'
+        raise RecorderError(msg)
+    cls = msg_or_type if isinstance(msg_or_type, type) else type(msg_or_type)
+    module = cls.__module__.split('.')
+    if len(module) < 2 or module[1] not in {'msg', 'srv', 'action'}:
+        msg = f'{cls!r} is not a generated ROS message class (module {cls.__module__})'
+        raise RecorderError(msg)
+    return f'{module[0]}/{module[1]}/{cls.__name__}'
+
+
+def _duration(d: Any) -> QosTime:
+    ns = int(getattr(d, 'nanoseconds', 0))
+    return QosTime(ns // 1_000_000_000, ns % 1_000_000_000)
+
+
+def qos_to_rosbags(qos: QoSProfile | Qos | None, *, topic: str = '') -> Qos:
+    """An rclpy ``QoSProfile`` as the rosbags ``Qos`` stored in ``offered_qos_profiles``.
+
+    ``None`` gives the project's profile for ``topic`` (latched, clock or default,
+    see :mod:`.topics`) without importing rclpy. rclpy's and rosbag2's policy
+    enums share their integer values.
+    """
+    if isinstance(qos, Qos):
+        return qos
+    if qos is None:
+        if topic in LATCHED_TOPICS:
+            return Qos(QosHistory.KEEP_LAST, 1, QosReliability.RELIABLE,
+                       QosDurability.TRANSIENT_LOCAL, _ZERO, _ZERO, QosLiveliness.AUTOMATIC,
+                       _ZERO, False)
+        if topic == CLOCK:
+            return Qos(QosHistory.KEEP_LAST, 1, QosReliability.BEST_EFFORT,
+                       QosDurability.VOLATILE, _ZERO, _ZERO, QosLiveliness.AUTOMATIC,
+                       _ZERO, False)
+        return Qos(QosHistory.KEEP_LAST, 10, QosReliability.RELIABLE, QosDurability.VOLATILE,
+                   _ZERO, _ZERO, QosLiveliness.AUTOMATIC, _ZERO, False)
+    return Qos(
+        QosHistory(int(qos.history)),
+        int(qos.depth),
+        QosReliability(int(qos.reliability)),
+        QosDurability(int(qos.durability)),
+        _duration(qos.deadline),
+        _duration(qos.lifespan),
+        QosLiveliness(int(qos.liveliness)),
+        _duration(qos.liveliness_lease_duration),
+        bool(qos.avoid_ros_namespace_conventions),
+    )
+
+
+class BagRecorder:
+    """Thread-safe rosbag2/MCAP writer of raw CDR messages; opens on construction.
+
+    Args:
+        path: Bag directory to create; must not exist.
+        typestore: Source of message definitions (default: ROS 2 Jazzy).
+        custom_data: Strings stored in ``metadata.yaml`` ``custom_data``.
+
+    Use as a context manager or call :meth:`close` (idempotent). The context
+    manager always closes -- also on exceptions -- so the bag stays readable.
+    """
+
+    def __init__(
+        self,
+        path: str | Path,
+        *,
+        typestore: Typestore | None = None,
+        custom_data: Mapping[str, str] | None = None,
+    ) -> None:
+        self._path = Path(path)
+        self._typestore = typestore if typestore is not None else get_typestore(Stores.ROS2_JAZZY)
+        # Re-entrant: a signal handler on the main thread may close() while the
+        # main thread is between acquiring and releasing (see install_shutdown_handlers).
+        self._lock = threading.RLock()
+        self._connections: dict[str, Connection] = {}
+        self._counts: dict[str, int] = {}
+        self._dropped = 0
+        self._owner: int | None = None
+        self._deferred_signal: int | None = None
+        self._on_deferred: Callable[[int], None] | None = None
+        try:
+            self._writer: Writer | None = Writer(
+                self._path, version=9, storage_plugin=StoragePlugin.MCAP
+            )
+            for key, value in (custom_data or {}).items():
+                self._writer.set_custom_data(key, value)
+            self._writer.open()
+        except WriterError as exc:
+            msg = f'cannot create bag {self._path}: {exc} (choose a new directory)'
+            raise RecorderError(msg) from exc
+
+    # --- properties -----------------------------------------------------------------
+    @property
+    def path(self) -> Path:
+        """The bag directory."""
+        return self._path
+
+    @property
+    def closed(self) -> bool:
+        """True once :meth:`close` has run."""
+        return self._writer is None
+
+    @property
+    def counts(self) -> dict[str, int]:
+        """Messages written per topic (a copy)."""
+        with self._lock:
+            return dict(self._counts)
+
+    @property
+    def dropped(self) -> int:
+        """Messages offered after :meth:`close` and not written."""
+        return self._dropped
+
+    # --- writing --------------------------------------------------------------------
+    def _connection(self, topic: str, msg_type: str, qos: QoSProfile | Qos | None) -> Connection:
+        conn = self._connections.get(topic)
+        if conn is not None:
+            if conn.msgtype != msg_type:
+                msg = (f'topic {topic!r} already recorded as {conn.msgtype}, '
+                       f'cannot also record {msg_type}')
+                raise RecorderError(msg)
+            return conn
+        if msg_type not in self._typestore.fielddefs:
+            msg = (f'message type {msg_type!r} is not in the recorder typestore; register it '
+                   f'(rosbags.typesys.get_types_from_msg) and pass typestore=')
+            raise RecorderError(msg)
+        assert self._writer is not None
+        conn = self._writer.add_connection(
+            topic, msg_type, typestore=self._typestore,
+            offered_qos_profiles=[qos_to_rosbags(qos, topic=topic)],
+        )
+        self._connections[topic] = conn
+        self._counts[topic] = 0
+        return conn
+
+    def write(
+        self,
+        topic: str,
+        msg_type: str,
+        data: bytes | memoryview,
+        timestamp_ns: int,
+        *,
+        qos: QoSProfile | Qos | None = None,
+    ) -> bool:
+        """Write one CDR-serialised message received at ``timestamp_ns`` [ns].
+
+        The topic's connection is added on its first write, with ``qos`` (or the
+        project's profile for the topic) as its offered QoS. Returns False, and
+        writes nothing, if the recorder is already closed.
+        """
+        msg_type = msg_type_name(msg_type)
+        with self._lock:
+            self._owner = threading.get_ident()  # first: a signal before this closes cleanly
+            try:
+                if self._writer is None:
+                    self._dropped += 1
+                    return False
+                conn = self._connection(topic, msg_type, qos)
+                self._writer.write(conn, int(timestamp_ns), data)
+                self._counts[topic] += 1
+            finally:
+                self._owner = None
+        self._handle_deferred_signal()
+        return True
+
+    def write_msg(
+        self,
+        topic: str,
+        msg: Any,
+        t_ns: int,
+        *,
+        qos: QoSProfile | Qos | None = None,
+    ) -> bool:
+        """Serialise an rclpy message with ``rclpy.serialization`` and :meth:`write` it."""
+        from rclpy.serialization import serialize_message
+
+        return self.write(topic, msg_type_name(msg), serialize_message(msg), t_ns, qos=qos)
+
+    def close(self) -> None:
+        """Finish the MCAP file and write ``metadata.yaml``; later calls do nothing."""
+        with self._lock:
+            self._owner = threading.get_ident()
+            try:
+                writer, self._writer = self._writer, None
+                if writer is not None:
+                    writer.close()
+            finally:
+                self._owner = None
+        self._handle_deferred_signal()
+
+    # --- signals (see install_shutdown_handlers) ------------------------------------
+    def _busy_on_this_thread(self) -> bool:
+        return self._owner == threading.get_ident()
+
+    def _defer_signal(self, signum: int, action: Callable[[int], None]) -> None:
+        self._deferred_signal = signum
+        self._on_deferred = action
+
+    def _handle_deferred_signal(self) -> None:
+        signum, action = self._deferred_signal, self._on_deferred
+        if signum is not None and action is not None and threading.current_thread() is \
+                threading.main_thread():
+            self._deferred_signal = self._on_deferred = None
+            action(signum)
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def __repr__(self) -> str:
+        state = 'closed' if self.closed else 'open'
+        return f'BagRecorder({str(self._path)!r}, {state}, {sum(self._counts.values())} msgs)'
+
+
+def install_shutdown_handlers(
+    recorder: BagRecorder,
+    *,
+    signals: tuple[signal.Signals, ...] = (signal.SIGINT, signal.SIGTERM),
+) -> Callable[[], None]:
+    """Close ``recorder`` on SIGINT/SIGTERM, then raise KeyboardInterrupt / SystemExit.
+
+    For processes without rclpy's signal handling (see the module docstring). If
+    the previous handler was a Python callable other than the defaults, it is
+    called after closing instead of raising. Also registers ``recorder.close``
+    with :mod:`atexit`. A signal that arrives while the main thread is inside
+    :meth:`BagRecorder.write` or ``close`` is handled when that call returns. Must be called
+    from the main thread. Returns a function that restores the previous handlers.
+
+    Raises:
+        RecorderError: a handler installed outside Python (e.g. by ``rclpy.init``)
+            is in place; close the recorder in a ``finally`` instead.
+    """
+    previous: dict[int, Any] = {}
+    for sig in signals:
+        old = signal.getsignal(sig)
+        if old is None:
+            msg = (f'{sig.name} has a handler installed outside Python (rclpy.init installs '
+                   f'one); call install_shutdown_handlers before rclpy.init, or close the '
+                   f'recorder in a finally around rclpy.spin')
+            raise RecorderError(msg)
+        previous[int(sig)] = old
+
+    def act(signum: int) -> None:
+        recorder.close()
+        old = previous.get(signum)
+        if callable(old) and old is not signal.default_int_handler:
+            old(signum, None)
+            return
+        if old == signal.SIG_IGN:
+            return
+        if signum == signal.SIGINT:
+            raise KeyboardInterrupt
+        raise SystemExit(128 + signum)
+
+    def handler(signum: int, frame: FrameType | None) -> None:
+        if recorder._busy_on_this_thread():  # noqa: SLF001 -- cooperating class
+            recorder._defer_signal(signum, act)  # noqa: SLF001
+            return
+        act(signum)
+
+    for sig in signals:
+        signal.signal(sig, handler)
+    atexit.register(recorder.close)
+
+    def restore() -> None:
+        for signum, old in previous.items():
+            signal.signal(signum, old)
+        atexit.unregister(recorder.close)
+
+    return restore
+
+
+def record_subscription(
+    node: Node,
+    recorder: BagRecorder,
+    topic: str,
+    msg_type: Any,
+    qos: QoSProfile | int,
+    *,
+    stamp_ns: Callable[[], int] | None = None,
+    callback_group: Any = None,
+) -> Subscription:
+    """Subscribe ``raw=True`` and write every message's CDR bytes unchanged to ``recorder``.
+
+    ``msg_type`` is a message class or ``'pkg/msg/Name'``. The bag timestamp is
+    ``stamp_ns()`` if given, else the node clock's receive time (sim time under
+    ``use_sim_time``; 0 before the first ``/clock``). Returns the subscription;
+    keep a reference or destroy it with ``node.destroy_subscription``.
+    """
+    from rclpy.qos import QoSProfile as _QoSProfile
+
+    from .bag import message_class
+
+    cls = message_class(msg_type) if isinstance(msg_type, str) else msg_type
+    type_name = msg_type_name(cls)
+    profile = qos if isinstance(qos, _QoSProfile) else _QoSProfile(depth=int(qos))
+    clock = node.get_clock()
+    now = stamp_ns if stamp_ns is not None else (lambda: clock.now().nanoseconds)
+
+    def on_message(data: bytes) -> None:
+        recorder.write(topic, type_name, data, now(), qos=profile)
+
+    return node.create_subscription(
+        cls, topic, on_message, profile, raw=True, callback_group=callback_group
+    )
