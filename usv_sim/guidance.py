@@ -1,0 +1,165 @@
+"""Line-of-sight path following with a PID heading autopilot and a propeller speed controller.
+
+Reference: Fossen (2011), Handbook of Marine Craft Hydrodynamics and Motion Control, §10.3
+(lookahead-based LOS steering, chi_d = alpha_k - atan(e / Delta)) and §12 (PID autopilot).
+
+The path is the planner's rows ``(t [s], x [m], y [m], heading [rad], speed [m/s])`` in the
+ENU ``map`` frame. The speed reference of a segment is its planned speed, segment length /
+stamp difference, so the vessel stops (zero-length segment: it waits at the point until the
+next stamp) and sprints when the plan says so. Speed control: feedforward of the steady
+propeller speed for the reference (:func:`usv_sim.energy.steady_propeller_speed`) plus PI.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .cybership2 import ActuatorCommand
+from .energy import steady_propeller_speed, top_speed
+from .params import VesselParams
+
+__all__ = ['GuidanceGains', 'LOSGuidance', 'wrap_angle']
+
+
+def wrap_angle(a: float) -> float:
+    """Angle wrapped to (-pi, pi] [rad]."""
+    return math.atan2(math.sin(a), math.cos(a))
+
+
+@dataclass(frozen=True)
+class GuidanceGains:
+    """Gains at full scale (``params.scale_lambda``); times scale with sqrt(lambda).
+
+    lookahead_m [m] LOS lookahead Delta; accept_m [m] waypoint acceptance radius; kp [-]
+    rudder [rad] per heading error [rad]; td [s] derivative time; ti [s] integral time;
+    ku [rev/s per m/s] and tu [s] speed PI.
+    """
+
+    lookahead_m: float = 120.0
+    accept_m: float = 15.0
+    kp: float = 1.5
+    td: float = 12.0
+    ti: float = 120.0
+    ku: float = 1.0
+    tu: float = 20.0
+
+
+class LOSGuidance:
+    """LOS guidance + autopilot producing :class:`ActuatorCommand` s for CyberShip II."""
+
+    def __init__(self, params: VesselParams, *, scale: float | None = None,
+                 gains: GuidanceGains = GuidanceGains()):
+        self.params = params
+        self.scale = params.scale_lambda if scale is None else float(scale)
+        s = self.scale / params.scale_lambda
+        self._len = s  # lengths scale with s, times with sqrt(s)
+        self._tim = math.sqrt(s)
+        self.gains = gains
+        self._n_max = params.n_max / math.sqrt(self.scale)
+        self._n_min = params.n_min / math.sqrt(self.scale)
+        self._u_top = top_speed(params, self.scale)
+        self._delta_max = params.delta_max
+        self.rows = np.zeros((0, 5))
+        self.segment = 0
+        self.cross_track_error = 0.0  # [m], positive = vessel left of the path
+        self.u_ref = 0.0
+        self.psi_ref: float | None = None
+        self._i_psi = 0.0
+        self._i_u = 0.0
+        self._ff_cache: dict[float, float] = {}
+
+    # ------------------------------------------------------------------------------------
+    def set_path(self, rows: np.ndarray, position: tuple[float, float] | None = None) -> None:
+        """Follow ``rows`` (k, 5), already validated; start at the segment nearest
+        ``position`` (x, y) [m] if given, else the first."""
+        self.rows = np.array(rows, dtype=float).reshape(-1, 5)
+        self.segment = 0
+        if position is not None and self.rows.shape[0] > 1:
+            p = np.asarray(position, dtype=float)
+            best = math.inf
+            for i in range(self.rows.shape[0] - 1):
+                d = _dist_to_segment(p, self.rows[i, 1:3], self.rows[i + 1, 1:3])
+                if d < best - 1e-9:
+                    best, self.segment = d, i
+
+    @property
+    def finished(self) -> bool:
+        return self.segment >= self.rows.shape[0] - 1
+
+    def clear(self) -> None:
+        self.rows = np.zeros((0, 5))
+        self.segment = 0
+
+    def _feedforward(self, u_ref: float) -> float:
+        key = round(u_ref, 6)
+        if key not in self._ff_cache:
+            self._ff_cache[key] = steady_propeller_speed(self.params, min(u_ref, self._u_top),
+                                                         self.scale)
+        return self._ff_cache[key]
+
+    def command(self, t: float, eta: np.ndarray, nu: np.ndarray, dt: float) -> ActuatorCommand:
+        """Actuator command at time t [s] for ENU pose ``eta`` and body velocity ``nu``;
+        dt [s] is the control period (for the integrators)."""
+        x, y, yaw = float(eta[0]), float(eta[1]), float(eta[2])
+        u, r = float(nu[0]), float(nu[2])
+        psi_d, u_ref = self._reference(t, x, y, yaw)
+        self.psi_ref, self.u_ref = psi_d, u_ref
+        return self._autopilot(psi_d, u_ref, yaw, u, r, dt)
+
+    def _reference(self, t: float, x: float, y: float, yaw: float) -> tuple[float, float]:
+        rows = self.rows
+        g = self.gains
+        accept = g.accept_m * self._len
+        while not self.finished:
+            i = self.segment
+            p0, p1 = rows[i, 1:3], rows[i + 1, 1:3]
+            seg = p1 - p0
+            length = math.hypot(seg[0], seg[1])
+            if length < 1e-6:  # a stop: wait here until the next stamp
+                if t >= rows[i + 1, 0]:
+                    self.segment += 1
+                    continue
+                self.cross_track_error = 0.0
+                psi = rows[i, 3] if self.psi_ref is None else self.psi_ref
+                return psi, 0.0
+            along = ((x - p0[0]) * seg[0] + (y - p0[1]) * seg[1]) / length
+            if along >= length or math.hypot(p1[0] - x, p1[1] - y) < accept:
+                self.segment += 1
+                continue
+            alpha = math.atan2(seg[1], seg[0])
+            e = (-(x - p0[0]) * seg[1] + (y - p0[1]) * seg[0]) / length
+            self.cross_track_error = e
+            dt_plan = rows[i + 1, 0] - rows[i, 0]
+            u_ref = length / dt_plan if dt_plan > 0 else rows[i + 1, 4]
+            return wrap_angle(alpha - math.atan(e / (g.lookahead_m * self._len))), u_ref
+        self.cross_track_error = 0.0
+        psi = self.psi_ref if self.psi_ref is not None else yaw
+        return psi, 0.0
+
+    def _autopilot(self, psi_d: float, u_ref: float, yaw: float, u: float, r: float,
+                   dt: float) -> ActuatorCommand:
+        g = self.gains
+        err = wrap_angle(psi_d - yaw)
+        ti, td, tu = g.ti * self._tim, g.td * self._tim, g.tu * self._tim
+        delta_unsat = g.kp * (err + self._i_psi / ti - td * r)
+        if abs(delta_unsat) < self._delta_max or err * delta_unsat < 0:  # anti-windup
+            self._i_psi += err * dt
+        delta = min(max(delta_unsat, -self._delta_max), self._delta_max)
+        ku = g.ku / self._len  # [rev/s per m/s] scales like 1/lambda
+        eu = u_ref - u
+        ff = self._feedforward(u_ref) if u_ref > 0 else 0.0
+        n_unsat = ff + ku * (eu + self._i_u / tu)
+        if self._n_min < n_unsat < self._n_max or eu * n_unsat < 0:
+            self._i_u += eu * dt
+        n = min(max(n_unsat, self._n_min), self._n_max)
+        return ActuatorCommand(n, n, delta, delta, 0.0)
+
+
+def _dist_to_segment(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    ab = b - a
+    L2 = float(ab @ ab)
+    f = 0.0 if L2 == 0 else min(1.0, max(0.0, float((p - a) @ ab) / L2))
+    return float(np.hypot(*(a + f * ab - p)))

@@ -1,0 +1,168 @@
+"""A ROS-free simulation of one scenario: CyberShip II following a plan among vessel traffic.
+
+Composes :class:`usv_sim.cybership2.CyberShip2` (dynamics, actuators, drive energy),
+:class:`usv_sim.guidance.LOSGuidance` (path following), :class:`usv_sim.traffic.Traffic`
+(the other vessels) and :class:`usv_sim.encounter.EncounterLog` (scoring). The simulator
+node wraps this class; it holds no ROS types. Frames: ENU ``map`` [m], yaw [rad] CCW from +x.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .cybership2 import ActuatorCommand, CyberShip2
+from .encounter import EncounterLog
+from .energy import steady_propeller_speed
+from .guidance import GuidanceGains, LOSGuidance
+from .params import VesselParams
+from .traffic import Traffic
+
+__all__ = ['Simulation', 'PlanError', 'validate_plan']
+
+
+class PlanError(ValueError):
+    """A plan was refused; the message says what is wrong (the last good plan is kept)."""
+
+
+def validate_plan(rows) -> np.ndarray:
+    """Check plan rows (t [s], x [m], y [m], heading [rad], speed [m/s]) -> (k, 5) float array.
+
+    Raises:
+        PlanError: not a (k, 5) array, empty, NaN/inf, or stamps going back in time.
+    """
+    try:
+        a = np.array(rows, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise PlanError(f'plan is not numeric rows (t, x, y, heading, speed): {exc}') from None
+    if a.size == 0:
+        raise PlanError('plan is empty: need at least one row (t, x, y, heading, speed)')
+    if a.ndim != 2 or a.shape[1] != 5:
+        raise PlanError(f'plan has shape {a.shape}: need (k, 5) rows of t, x, y, heading, '
+                        'speed')
+    bad = ~np.isfinite(a)
+    if bad.any():
+        i, j = np.argwhere(bad)[0]
+        col = ('t', 'x', 'y', 'heading', 'speed')[j]
+        raise PlanError(f'plan row {i} {col} = {a[i, j]!r}: must be finite')
+    back = np.nonzero(np.diff(a[:, 0]) < 0)[0]
+    if len(back):
+        i = int(back[0]) + 1
+        raise PlanError(f'plan row {i} t = {a[i, 0]!r} s is before row {i - 1} t = '
+                        f'{a[i - 1, 0]!r} s: stamps must not go back in time')
+    return a
+
+
+class Simulation:
+    """One scenario at full scale: ``step()`` advances ``dt`` [s] (default 0.05 s).
+
+    Args:
+        scenario: a ``usv_planner.scenario.Scenario`` (start, goal, obstacles, vessels,
+            ship domain).
+        params: the vessel parameters (one source of truth with the planner's energy).
+        dt: step [s]. rng: seeded Generator for tracker noise (sigma_pos [m],
+            sigma_vel [m/s]). goal_tolerance_m: default max(2 grid cells, 10 m).
+    """
+
+    def __init__(self, scenario, params: VesselParams, *, dt: float = 0.05,
+                 rng: np.random.Generator | None = None, sigma_pos: float = 0.0,
+                 sigma_vel: float = 0.0, goal_tolerance_m: float | None = None,
+                 gains: GuidanceGains = GuidanceGains(), log_capacity: int = 0):
+        if not (math.isfinite(dt) and dt > 0):
+            raise ValueError(f'dt = {dt!r}: must be a finite number > 0 [s]')
+        self.scenario = scenario
+        self.params = params
+        self.dt = float(dt)
+        x, y, yaw, u0 = scenario.start
+        self.ship = CyberShip2(params, eta=(x, y, yaw), nu=(u0, 0.0, 0.0),
+                               log_capacity=log_capacity)
+        n0 = steady_propeller_speed(params, u0)
+        self.ship.set_state((x, y, yaw), (u0, 0.0, 0.0), (n0, n0, 0.0, 0.0, 0.0))
+        self.guidance = LOSGuidance(params, gains=gains)
+        self.traffic = Traffic(scenario.vessels, sigma_pos=sigma_pos, sigma_vel=sigma_vel,
+                               rng=rng)
+        tol = (max(2.0 * scenario.grid_resolution, 10.0) if goal_tolerance_m is None
+               else float(goal_tolerance_m))
+        self.encounters = EncounterLog(domain=scenario.ship_domain,
+                                       static_obstacles=scenario.static_obstacles,
+                                       goal=scenario.goal, vessel_ids=self.traffic.ids,
+                                       goal_tolerance_m=tol, start_xy=(x, y), start_yaw=yaw)
+        self.plan: np.ndarray | None = None
+        self.command = ActuatorCommand()
+
+    # -- plan -------------------------------------------------------------------------------
+    def set_plan(self, rows) -> None:
+        """Follow a new plan (rows t, x, y, heading, speed; t in simulation time [s]).
+
+        Raises:
+            PlanError: the plan is refused; the previous plan stays in force.
+        """
+        plan = validate_plan(rows)
+        self.plan = plan
+        self.guidance.set_path(plan, position=tuple(self.pose[:2]))
+
+    def clear_plan(self) -> None:
+        self.plan = None
+        self.guidance.clear()
+
+    # -- state ------------------------------------------------------------------------------
+    @property
+    def time(self) -> float:
+        """Simulation time [s]."""
+        return self.ship.time
+
+    @property
+    def pose(self) -> np.ndarray:
+        """(x [m], y [m], yaw [rad]) in ``map`` (ENU)."""
+        return self.ship.eta
+
+    @property
+    def body_velocity(self) -> np.ndarray:
+        """(u forward [m/s], v left [m/s], r CCW [rad/s])."""
+        return self.ship.nu
+
+    @property
+    def power_W(self) -> float:
+        """Electrical power now [W] (both motors + payload)."""
+        return self.ship.power_W
+
+    @property
+    def energy_J(self) -> float:
+        """Electrical energy used since start [J]."""
+        return float(self.ship.state[11])
+
+    def vessels(self) -> np.ndarray:
+        """True vessel states now, rows (id, x, y, vx, vy, heading, speed, length, beam)."""
+        return self.traffic.states(self.time)
+
+    def tracks(self) -> np.ndarray:
+        """Tracked vessels now (with the configured noise), same columns as vessels()."""
+        return self.traffic.tracks(self.time)
+
+    # -- stepping ---------------------------------------------------------------------------
+    def step(self) -> None:
+        """Advance one dt: guidance (or hold still with no plan), dynamics, accounting."""
+        ship = self.ship
+        eta, nu = ship.eta, ship.nu
+        if self.plan is None:
+            self.command = self.guidance.command(self.time, eta, nu, self.dt)  # no path: stop
+        else:
+            self.command = self.guidance.command(self.time, eta, nu, self.dt)
+        ship.step(self.dt, self.command)
+        eta, nu = ship.eta, ship.nu
+        sog = math.hypot(nu[0], nu[1])
+        self.encounters.update(self.dt, self.time, eta[0], eta[1], eta[2], sog,
+                               self.traffic.states(self.time), self.energy_J)
+
+    def run(self, duration_s: float, *, stop_at_goal: bool = True) -> None:
+        """Step for ``duration_s`` [s], or until the goal is reached."""
+        for _ in range(int(round(duration_s / self.dt))):
+            self.step()
+            if stop_at_goal and self.encounters.reached_goal:
+                break
+
+    def summary(self) -> dict:
+        """Run figures: reached_goal, travel_time_s, distance_m, energy_J, sum_PiCi,
+        delta_teta, stop_time_s, red_zone_entries, static_contacts, min_distance_m."""
+        return self.encounters.summary()
