@@ -39,7 +39,7 @@ class GuidanceGains:
     """
 
     lookahead_m: float = 120.0
-    accept_m: float = 15.0
+    accept_m: float = 60.0
     kp: float = 1.5
     td: float = 12.0
     ti: float = 120.0
