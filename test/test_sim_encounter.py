@@ -1,0 +1,189 @@
+"""Encounter accounting on hand-built cases, traffic motion, plan validation, no rclpy."""
+
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from usv_planner.scenario import ShipDomain, Vessel, load_scenario
+from usv_sim.encounter import BLUE, GREEN, RED, WHITE, EncounterLog, domain_axes, zone_of
+from usv_sim.params import load_vessel_params
+from usv_sim.simulation import PlanError, Simulation
+from usv_sim.traffic import Traffic
+
+ROOT = Path(__file__).resolve().parent.parent
+D = ShipDomain()
+
+
+def _row(x, y, heading=0.0, speed=4.0, length=60.0, beam=12.0, vid=1):
+    return np.array([[vid, x, y, speed * math.cos(heading), speed * math.sin(heading),
+                      heading, speed, length, beam]])
+
+
+def test_domain_axes_eq_12_14():
+    fore, stern, side = domain_axes(4.0, 60.0, 12.0, D)  # V t = 40 < Dislimit 80
+    assert fore == pytest.approx(40 + 30 + 10)
+    assert stern == pytest.approx(40 + 30 + 10)
+    assert side == pytest.approx(40 + 6 + 10)
+    fore, stern, side = domain_axes(10.0, 60.0, 12.0, D)  # V t = 100 >= 80
+    assert fore == pytest.approx(2 * 80 - 100 + 40)
+    assert stern == pytest.approx(D.r_min + 40)
+    assert side == pytest.approx(80 + 16)
+
+
+def test_zones_along_the_axes():
+    fore, _, side = domain_axes(4.0, 60.0, 12.0, D)
+    z = lambda dx, dy: zone_of(dx, dy, 0.0, 4.0, 60.0, 12.0, D)
+    assert z(0.9 * fore, 0) == RED
+    assert z(1.2 * fore, 0) == BLUE
+    assert z(1.8 * fore, 0) == GREEN
+    assert z(2.2 * fore, 0) == WHITE
+    assert z(0, 0.9 * side) == RED and z(0, 2.1 * side) == WHITE
+    # heading rotates the domain
+    assert zone_of(0, 0.9 * fore, math.pi / 2, 4.0, 60.0, 12.0, D) == RED
+
+
+def _log(static=np.zeros((0, 3))):
+    return EncounterLog(domain=D, static_obstacles=static, goal=(1000.0, 1000.0),
+                        vessel_ids=[1], goal_tolerance_m=10.0, start_xy=(0, 0), start_yaw=0.0)
+
+
+def test_parked_in_blue_for_10_s():
+    fore, _, _ = domain_axes(4.0, 60.0, 12.0, D)
+    log = _log()
+    for k in range(200):
+        log.update(0.05, 0.05 * (k + 1), 0.0, 0.0, 0.0, 0.0, _row(-1.2 * fore, 0.0), 0.0)
+    s = log.summary()
+    assert s['sum_PiCi'] == pytest.approx(10 * D.p_blue)
+    assert s['stop_time_s'] == pytest.approx(10.0)
+    assert s['red_zone_entries'] == 0
+    assert s['min_distance_m'] == {'1': pytest.approx(1.2 * fore)}
+
+
+def test_parked_in_red_counts_one_entry():
+    log = _log()
+    for k in range(100):
+        log.update(0.1, 0.1 * (k + 1), 0.0, 0.0, 0.0, 0.0, _row(-10.0, 0.0), 0.0)
+    s = log.summary()
+    assert s['red_zone_entries'] == 1
+    assert s['sum_PiCi'] == pytest.approx(10 * D.p_red)
+
+
+def test_static_contacts_delta_teta_distance_goal():
+    log = _log(static=np.array([[50.0, 0.0, 20.0]]))
+    xs = np.arange(1, 101, dtype=float)
+    for k, x in enumerate(xs):  # drive along x through the obstacle, then turn 90 deg
+        log.update(1.0, k + 1.0, x, 0.0, 0.0, 1.0, np.zeros((0, 9)), 0.0)
+    log.update(1.0, 101.0, 100.0, 0.0, math.pi / 2, 1.0, np.zeros((0, 9)), 0.0)
+    s = log.summary()
+    assert s['static_contacts'] == 1
+    assert s['distance_m'] == pytest.approx(100.0)
+    assert s['delta_teta'] == pytest.approx(90 / 45)
+    assert not s['reached_goal']
+    log.goal = (100.0, 5.0)
+    log.update(1.0, 102.0, 100.0, 0.0, math.pi / 2, 0.0, np.zeros((0, 9)), 7.0)
+    s = log.summary()
+    assert s['reached_goal'] and s['travel_time_s'] == 102.0 and s['energy_J'] == 7.0
+
+
+def test_traffic_constant_velocity_route_and_noise():
+    v1 = Vessel(1, 0.0, 0.0, 0.0, 2.0, 30.0, 8.0)
+    v2 = Vessel(2, 0.0, 0.0, 0.0, 1.0, 30.0, 8.0, route=((10.0, 0.0), (10.0, 10.0)))
+    tr = Traffic([v1, v2])
+    s = tr.states(15.0)
+    assert s[0, 1:3] == pytest.approx([30.0, 0.0])
+    assert s[1, 1:3] == pytest.approx([10.0, 5.0]) and s[1, 5] == pytest.approx(math.pi / 2)
+    assert tr.states(30.0)[1, 1:3] == pytest.approx([10.0, 20.0])  # continues last leg
+    a = Traffic([v1], sigma_pos=5.0, rng=np.random.default_rng(3)).tracks(1.0)
+    b = Traffic([v1], sigma_pos=5.0, rng=np.random.default_rng(3)).tracks(1.0)
+    assert np.array_equal(a, b) and not np.allclose(a[0, 1:3], [2.0, 0.0])
+    with pytest.raises(ValueError, match='rng'):
+        Traffic([v1], sigma_pos=1.0)
+
+
+@pytest.fixture(scope='module')
+def scenario():
+    return load_scenario(ROOT / 'config' / 'workspace1.yaml').without_vessels()
+
+
+def _plan(points, speed):
+    rows, t = [], 0.0
+    for i, (x, y) in enumerate(points):
+        if i:
+            t += math.hypot(x - points[i - 1][0], y - points[i - 1][1]) / speed
+        rows.append((t, x, y, 0.0, speed))
+    return np.array(rows), t
+
+
+def test_follows_straight_path_within_5_m(scenario):
+    sim = Simulation(scenario, load_vessel_params())
+    rows, t_end = _plan([(50, 500), (250, 520), (700, 520)], 5.0)
+    sim.set_plan(rows)
+    worst = 0.0
+    for _ in range(int((t_end - 60) / sim.dt)):
+        sim.step()
+        if sim.time > 80:  # after settling on the second leg
+            worst = max(worst, abs(sim.guidance.cross_track_error))
+    assert worst < 5.0  # [m] on a straight leg
+    assert sim.body_velocity[0] == pytest.approx(5.0, abs=0.1)
+
+
+def test_follows_turning_path_within_60_m(scenario):
+    """A 90 deg arc of radius 500 m in 40 chords at 5 m/s: |cross-track| < 60 m."""
+    sim = Simulation(scenario, load_vessel_params())
+    pts = [(50, 500), (250, 500)] + [(250 + 500 * math.sin(a), 500 + 500 * (1 - math.cos(a)))
+                                     for a in np.linspace(0, math.pi / 2, 41)[1:]]
+    rows, t_end = _plan(pts, 5.0)
+    sim.set_plan(rows)
+    worst = 0.0
+    for _ in range(int((t_end + 20) / sim.dt)):
+        sim.step()
+        worst = max(worst, abs(sim.guidance.cross_track_error))
+    assert sim.guidance.finished
+    assert worst < 60.0
+
+
+def test_stop_segment_waits_then_goes(scenario):
+    sim = Simulation(scenario, load_vessel_params())
+    rows = np.array([(0, 50, 500, 0, 5), (40, 250, 500, 0, 5), (140, 250, 500, 0, 0),
+                     (180, 450, 500, 0, 5)], dtype=float)
+    sim.set_plan(rows)
+    while sim.time < 130:
+        sim.step()
+    assert abs(sim.body_velocity[0]) < 0.5 and sim.guidance.segment == 1
+    while sim.time < 200:
+        sim.step()
+    assert sim.guidance.segment >= 2 and sim.summary()['stop_time_s'] > 1.0
+
+
+def test_plan_validation(scenario):
+    sim = Simulation(scenario, load_vessel_params())
+    good = np.array([(0, 50, 500, 0, 5), (10, 100, 500, 0, 5)], dtype=float)
+    sim.set_plan(good)
+    for bad, words in (([], 'empty'), ([(0, 1, 2, 0, float('nan'))], 'speed'),
+                       ([(5, 1, 2, 0, 1), (4, 1, 2, 0, 1)], 'back in time'),
+                       ([(0, 1, 2)], 'shape')):
+        with pytest.raises(PlanError, match=words):
+            sim.set_plan(bad)
+    assert sim.plan is not None and np.array_equal(sim.plan, good)  # last good plan kept
+
+
+def test_no_plan_holds_still(scenario):
+    sim = Simulation(scenario, load_vessel_params())
+    sim.run(300.0)
+    assert abs(sim.body_velocity[0]) < 0.05
+
+
+def test_no_rclpy_imported():
+    code = ('import sys, usv_sim, usv_sim.simulation, usv_sim.energy\n'
+            'from usv_planner.scenario import load_scenario\n'
+            'from usv_sim.params import load_vessel_params\n'
+            f'sc = load_scenario({str(ROOT / "config" / "workspace1.yaml")!r})\n'
+            'sim = usv_sim.simulation.Simulation(sc, load_vessel_params())\n'
+            'sim.run(5.0)\n'
+            'usv_sim.energy.speed_mode_energy(load_vessel_params())\n'
+            'assert "rclpy" not in sys.modules, "rclpy was imported"\n')
+    subprocess.run([sys.executable, '-c', code], check=True, cwd=ROOT)
