@@ -93,8 +93,11 @@ n_bow_rate_max: 28.0      # [rev/s^2]
 #   gear_ratio 5      -> motor at most 1194 rpm (125 rad/s), a usual speed for 6.6 kV machines.
 #   Ke = Kt = 50      -> back EMF 6.25 kV at top speed on a 6.6 kV bus; with Ke = Kt in SI the
 #                        motor converts Ke*omega*I = Q*omega exactly (no iron/friction loss).
-#   Ra = 0.05 ohm     -> at top speed I ~ 3.3 kA and Ra I^2 ~ 0.5 MW, ~2.5 % copper loss,
-#                        typical of multi-MW machines (97-98 % efficiency).
+#   Ra = 0.05 ohm     -> at top speed I ~ 3.7 kA, V ~ 6.4 kV and Ra I^2 ~ 0.7 MW per motor,
+#                        ~3 % copper loss, typical of multi-MW machines (97-98 % efficiency).
+# Resulting electrical load (usv_sim.energy): 0.25 MW stopped, 0.95 MW at 2.5 m/s, 6.8 MW at
+# 5 m/s, 30 MW at 7.5 m/s, 48 MW at the 8.44 m/s top speed (shaft 46.7 MW; the model's hull
+# is draggy for its size, so the drive is large for an 88 m ship).
 #   P_b = 250 kW      -> constant payload/hotel load of the autonomous ship (computers, sensors,
 #                        radar, communications, pumps, HVAC); counted once for the vessel.
 # Gear losses are neglected (gear efficiency 1): Q_motor = Q_shaft / gear, omega_m = gear omega.
