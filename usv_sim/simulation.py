@@ -145,10 +145,8 @@ class Simulation:
         """Advance one dt: guidance (or hold still with no plan), dynamics, accounting."""
         ship = self.ship
         eta, nu = ship.eta, ship.nu
-        if self.plan is None:
-            self.command = self.guidance.command(self.time, eta, nu, self.dt)  # no path: stop
-        else:
-            self.command = self.guidance.command(self.time, eta, nu, self.dt)
+        # with no plan (or past its end) the guidance asks for zero speed: the USV holds still
+        self.command = self.guidance.command(self.time, eta, nu, self.dt)
         ship.step(self.dt, self.command)
         eta, nu = ship.eta, ship.nu
         sog = math.hypot(nu[0], nu[1])
