@@ -16,15 +16,17 @@ summary and ``metadata.yaml`` only in ``close()``: a bag is complete only once
   ``rclpy.init()``): on SIGINT *and* SIGTERM they shut the context down and
   ``rclpy.spin`` raises ``ExternalShutdownException``. Close in a ``finally``::
 
-      with rclpy.init():
-          node = PlannerNode()
-          recorder = BagRecorder(bag_dir)
-          try:
-              rclpy.spin(node)
-          except (KeyboardInterrupt, ExternalShutdownException):
-              pass
-          finally:
-              recorder.close()   # idempotent
+      rclpy.init()   # rclpy 7.1 (Jazzy): returns None, no ``with rclpy.init():``
+      node = PlannerNode()
+      recorder = BagRecorder(bag_dir)
+      try:
+          rclpy.spin(node)
+      except (KeyboardInterrupt, ExternalShutdownException):
+          pass
+      finally:
+          recorder.close()   # idempotent
+          node.destroy_node()
+          rclpy.try_shutdown()
 
 * **In a plain Python process** (offline tools, tests), call
   :func:`install_shutdown_handlers`: SIGINT/SIGTERM close the recorder and then
