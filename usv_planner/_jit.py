@@ -1,0 +1,17 @@
+"""JIT flags, set in one place (STYLE: stumpy/pynndescent).
+
+``cache=True`` writes compiled kernels next to the sources (``__pycache__``) so that a second
+process starts planning without recompiling; ``fastmath`` stays off so that kernels and the
+pure-Python reference compute the same floating-point results.
+"""
+
+from __future__ import annotations
+
+import numba
+
+JIT_OPTIONS = {'cache': True, 'nogil': True, 'fastmath': False, 'error_model': 'numpy'}
+
+
+def njit(func):
+    """``numba.njit`` with the project's flags."""
+    return numba.njit(**JIT_OPTIONS)(func)

@@ -1,0 +1,784 @@
+"""Numba kernels of the optimizers: ant construction, path evaluation, ACO/ACOLS and PSO loops.
+
+Private: kernels take only arrays, scalars and a tuple of the problem's arrays (``P``, built
+by :func:`usv_planner.problem.Problem.kernel_args`); the typed wrappers in
+:mod:`usv_planner.optimizers` validate input and allocate output. The random stream is a
+xorshift64* generator whose state (a ``uint64[1]`` array) is passed in, never global, so that
+:mod:`usv_planner.reference` reproduces it exactly.
+
+Path storage: ``node[k]``, ``dirs[k]``, ``modes[k]``, ``times[k]`` for rows ``k = 0..n``; row
+0 is the start. A stop step (mode 0) keeps node and direction.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ._jit import njit
+from .cost import (C_DIST, C_DTETA, C_ENERGY, C_FEASIBLE, C_OF, C_PICI, C_STOP, C_TIME,
+                   C_VIOL, N_COST, step_zone)
+from .grid import DIR_ANGLE, DIR_LEN, DIRS
+
+# Integer parameters (P[IP]) and float parameters (P[FP]) layout.
+I_NX, I_NY, I_START, I_START_DIR, I_START_MODE, I_MAX_STEPS, I_SUBSTEPS, I_MAX_STOPS, \
+    I_POP, I_NDEP, I_NQ, I_NBEST, I_PSO_K, I_ELITIST, I_HEUR = range(15)
+N_IP = 15
+F_XMIN, F_YMIN, F_RES, F_STOP_DT, F_ALPHA, F_BETA0, F_BETA1, F_EVAP, F_Q, F_TAU0, F_TAU_MIN, \
+    F_ALPHA_LS, F_BETA_LS, F_BLUE2, F_GREEN2, F_GOAL_X, F_GOAL_Y, F_PSO_W, F_PSO_C1, \
+    F_PSO_C2, F_XMAX, F_YMAX = range(22)
+N_FP = 22
+
+# Optimizer variants of run_colony.
+ACO, OUT_TETA, CURVE_PATH, OC = 0, 1, 2, 3
+# Transition rules of construct.
+RULE_ACO, RULE_OUT_TETA, RULE_CURVE = 0, 1, 2
+
+_DIRS = DIRS.copy()
+_DIR_ANGLE = DIR_ANGLE.copy()
+_DIR_LEN = DIR_LEN.copy()
+_U64_MASK_SHIFT_A = np.uint64(12)
+_U64_MASK_SHIFT_B = np.uint64(25)
+_U64_MASK_SHIFT_C = np.uint64(27)
+_U64_MULT = np.uint64(0x2545F4914F6CDD1D)
+_U64_11 = np.uint64(11)
+_INV_2_53 = 1.0 / 9007199254740992.0
+_RAD2DEG = 180.0 / math.pi
+
+
+@njit
+def rng_uniform(state):
+    """Next uniform double in [0, 1) of the xorshift64* stream held in ``state[0]``."""
+    x = state[0]
+    x ^= x >> _U64_MASK_SHIFT_A
+    x ^= x << _U64_MASK_SHIFT_B
+    x ^= x >> _U64_MASK_SHIFT_C
+    state[0] = x
+    return float((x * _U64_MULT) >> _U64_11) * _INV_2_53
+
+
+@njit
+def rng_int(state, n):
+    """Uniform integer in [0, n)."""
+    k = int(rng_uniform(state) * n)
+    return k if k < n else n - 1
+
+
+@njit
+def wrap_deg(d):
+    """|angle difference| in degrees, wrapped to [0, 180]."""
+    a = abs(d) * _RAD2DEG
+    a = a % 360.0
+    return 360.0 - a if a > 180.0 else a
+
+
+@njit
+def roulette(w, m, state):
+    """Index drawn with probability w[i] / sum(w[:m]); -1 when every weight is zero."""
+    total = 0.0
+    for i in range(m):
+        total += w[i]
+    if not total > 0.0:
+        return -1
+    r = rng_uniform(state) * total
+    acc = 0.0
+    last = -1
+    for i in range(m):
+        if w[i] > 0.0:
+            acc += w[i]
+            last = i
+            if r < acc:
+                return i
+    return last
+
+
+@njit
+def node_xy(node, ny, x_min, y_min, res):
+    return x_min + (node // ny) * res, y_min + (node % ny) * res
+
+
+@njit
+def eta_pow_at(node, eta_pow, eta_stamp, log_eta, beta, it):
+    """eta(node)**beta for this iteration, computed once per node and iteration (eq. 3)."""
+    if eta_stamp[node] != it:
+        eta_stamp[node] = it
+        eta_pow[node] = math.exp(beta * log_eta[node])
+    return eta_pow[node]
+
+
+@njit
+def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, limit, node, dirs,
+              modes, times, visited, vstamp, state):
+    """Build an ant's path from row ``k0`` (rows 0..k0 are given) to the goal or ``target``.
+
+    ``rule`` selects the transition probability: ACO's tau^alpha eta^beta (eq. 3), Out
+    Teta's D^alpha_LS eta^beta_LS (eq. 21), or Curve Path's ACO rule toward ``target`` with at
+    most one turn in any three steps (our reading of max theta_i <= 22.5, eq. 22-23). Moves obey
+    the turn limit and the static obstacles, never revisit a node, and are rejected when a
+    vessel's red zone covers them at the time the USV would be there. Returns the last row
+    index, or -1 when the ant dead-ends or reaches row ``limit`` first.
+    """
+    free_edge, clear, log_eta, goal_mask, vessels, zone_p, speeds, power_W, accel_J, obj_w, \
+        prior, ip, fp, eta_ls, _h = P
+    ny = ip[I_NY]
+    nx = ip[I_NX]
+    substeps = ip[I_SUBSTEPS]
+    max_stops = ip[I_MAX_STOPS]
+    x_min = fp[F_XMIN]
+    y_min = fp[F_YMIN]
+    res = fp[F_RES]
+    stop_dt = fp[F_STOP_DT]
+    alpha = fp[F_ALPHA]
+    alpha_ls = fp[F_ALPHA_LS]
+    blue2 = fp[F_BLUE2]
+    green2 = fp[F_GREEN2]
+    tx, ty = node_xy(max(target, 0), ny, x_min, y_min, res)
+    progress = ip[I_HEUR] == 1
+    hdist = P[14]
+
+    cand_node = np.empty(10, dtype=np.int64)
+    cand_dir = np.empty(10, dtype=np.int64)
+    cand_mode = np.empty(10, dtype=np.int64)
+    w = np.empty(10)
+
+    for j in range(k0 + 1):
+        visited[node[j]] = vstamp
+    stops = 0
+    j = k0
+    while j > 0 and modes[j] == 0:
+        stops += 1
+        j -= 1
+    last_turn = -100
+    for j in range(1, k0 + 1):
+        if dirs[j] != dirs[j - 1]:
+            last_turn = j
+
+    k = k0
+    while True:
+        cur = node[k]
+        if target >= 0:
+            if cur == target:
+                return k
+        elif goal_mask[cur]:
+            return k
+        if k >= limit:
+            return -1
+        d0 = dirs[k]
+        cx, cy = node_xy(cur, ny, x_min, y_min, res)
+        cix = cur // ny
+        ciy = cur % ny
+        m = 0
+        for dd in range(-1, 2):
+            d = (d0 + dd) % 16
+            if not free_edge[cur, d]:
+                continue
+            if rule == RULE_CURVE and dd != 0 and k - last_turn < 3:
+                continue
+            nxt = (cix + _DIRS[d, 0]) * ny + ciy + _DIRS[d, 1]
+            if visited[nxt] == vstamp:
+                continue
+            if rule == RULE_ACO:
+                tn = tau[nxt]
+                if progress:
+                    # eta = 1 / (detour of the move + res / 2): the move's excess over the
+                    # geodesic distance it gains toward the goal.
+                    base = (tn if alpha == 1.0 else tn ** alpha) * (1.0 / (
+                        hdist[nxt] - hdist[cur] + _DIR_LEN[d] * res + 0.5 * res)) ** beta
+                else:
+                    base = (tn if alpha == 1.0 else tn ** alpha) * eta_pow_at(
+                        nxt, eta_pow, eta_stamp, log_eta, beta, it)
+            elif rule == RULE_OUT_TETA:
+                dn = max(clear[nxt], 1e-6)
+                base = (dn if alpha_ls == 1.0 else dn ** alpha_ls) * eta_ls[nxt]
+            else:
+                nx_, ny_ = node_xy(nxt, ny, x_min, y_min, res)
+                tn = tau[nxt]
+                base = (tn if alpha == 1.0 else tn ** alpha) * (
+                    1.0 / (math.hypot(nx_ - tx, ny_ - ty) + res)) ** beta
+            for mo in range(1, 4):
+                tv = tau_v[cur, mo]
+                cand_node[m] = nxt
+                cand_dir[m] = d
+                cand_mode[m] = mo
+                w[m] = base * (tv if alpha == 1.0 else tv ** alpha) * prior[mo]
+                m += 1
+        if stops < max_stops:
+            if rule == RULE_ACO:
+                tn = tau[cur]
+                if progress:
+                    base = (tn if alpha == 1.0 else tn ** alpha) * (1.0 / (
+                        stop_dt * speeds[2] + 0.5 * res)) ** beta
+                else:
+                    base = (tn if alpha == 1.0 else tn ** alpha) * eta_pow_at(
+                        cur, eta_pow, eta_stamp, log_eta, beta, it)
+            elif rule == RULE_OUT_TETA:
+                dn = max(clear[cur], 1e-6)
+                base = (dn if alpha_ls == 1.0 else dn ** alpha_ls) * eta_ls[cur]
+            else:
+                tn = tau[cur]
+                base = (tn if alpha == 1.0 else tn ** alpha) * (
+                    1.0 / (math.hypot(cx - tx, cy - ty) + res)) ** beta
+            tv = tau_v[cur, 0]
+            cand_node[m] = cur
+            cand_dir[m] = d0
+            cand_mode[m] = 0
+            w[m] = base * (tv if alpha == 1.0 else tv ** alpha) * prior[0]
+            m += 1
+        while True:
+            c = roulette(w, m, state)
+            if c < 0:
+                return -1
+            mo = cand_mode[c]
+            if mo == 0:
+                dt = stop_dt
+                x1 = cx
+                y1 = cy
+            else:
+                dt = _DIR_LEN[cand_dir[c]] * res / speeds[mo]
+                x1, y1 = node_xy(cand_node[c], ny, x_min, y_min, res)
+            red, pc = step_zone(cx, cy, x1, y1, times[k], dt, substeps, vessels, zone_p,
+                                blue2, green2)
+            if red:
+                w[c] = 0.0
+                continue
+            break
+        k += 1
+        node[k] = cand_node[c]
+        dirs[k] = cand_dir[c]
+        modes[k] = mo
+        times[k] = times[k - 1] + dt
+        visited[node[k]] = vstamp
+        if mo == 0:
+            stops += 1
+        else:
+            stops = 0
+        if dirs[k] != dirs[k - 1]:
+            last_turn = k
+    return -1
+
+
+@njit
+def evaluate(P, node, dirs, modes, n, times, cost):
+    """Objective and its terms of the path in rows 0..n (eq. 4-20); fills ``times``.
+
+    ``cost`` receives OF, energy [J], time [s], Sigma P_i C_i, DeltaTeta, stop time [s],
+    distance [m], feasible (1/0) and the number of violations (static obstacle or bounds,
+    red zone, turn limit, goal not reached). OF is computed for infeasible paths too (PSO
+    needs it); the colony ranks them last.
+    """
+    free_edge, clear, log_eta, goal_mask, vessels, zone_p, speeds, power_W, accel_J, obj_w, \
+        prior, ip, fp, eta_ls, _h = P
+    ny = ip[I_NY]
+    nx = ip[I_NX]
+    substeps = ip[I_SUBSTEPS]
+    x_min = fp[F_XMIN]
+    y_min = fp[F_YMIN]
+    res = fp[F_RES]
+    stop_dt = fp[F_STOP_DT]
+    e = 0.0
+    pici = 0.0
+    dteta = 0.0
+    stop = 0.0
+    dist = 0.0
+    viol = 0
+    times[0] = 0.0
+    x0, y0 = node_xy(node[0], ny, x_min, y_min, res)
+    for k in range(1, n + 1):
+        mo = modes[k]
+        d = dirs[k]
+        dp = (d - dirs[k - 1]) % 16
+        if dp != 0 and dp != 1 and dp != 15:
+            viol += 1
+        if mo == 0:
+            dt = stop_dt
+            if node[k] != node[k - 1] or d != dirs[k - 1]:
+                viol += 1
+            x1 = x0
+            y1 = y0
+            stop += dt
+        else:
+            step = _DIR_LEN[d] * res
+            dt = step / speeds[mo]
+            if not free_edge[node[k - 1], d]:
+                viol += 1
+            ix = node[k - 1] // ny + _DIRS[d, 0]
+            iy = node[k - 1] % ny + _DIRS[d, 1]
+            if ix * ny + iy != node[k]:
+                viol += 1
+            x1, y1 = node_xy(node[k], ny, x_min, y_min, res)
+            dist += step
+        e += power_W[mo] * dt + accel_J[modes[k - 1], mo]
+        red, pc = step_zone(x0, y0, x1, y1, times[k - 1], dt, substeps, vessels, zone_p,
+                            fp[F_BLUE2], fp[F_GREEN2])
+        if red:
+            viol += 1
+        pici += pc
+        dteta += wrap_deg(_DIR_ANGLE[d] - _DIR_ANGLE[dirs[k - 1]])
+        times[k] = times[k - 1] + dt
+        x0 = x1
+        y0 = y1
+    if not goal_mask[node[n]]:
+        viol += 1
+    dteta /= 45.0
+    t = times[n]
+    cost[C_OF] = (obj_w[0] * e + obj_w[1] * t + obj_w[2] * pici + obj_w[3] * dteta
+                  + obj_w[4] * pici + obj_w[5] * stop)
+    cost[C_ENERGY] = e
+    cost[C_TIME] = t
+    cost[C_PICI] = pici
+    cost[C_DTETA] = dteta
+    cost[C_STOP] = stop
+    cost[C_DIST] = dist
+    cost[C_FEASIBLE] = 1.0 if viol == 0 else 0.0
+    cost[C_VIOL] = viol
+
+
+@njit
+def copy_rows(src_node, src_dirs, src_modes, src_times, dst_node, dst_dirs, dst_modes,
+              dst_times, n):
+    for j in range(n + 1):
+        dst_node[j] = src_node[j]
+        dst_dirs[j] = src_dirs[j]
+        dst_modes[j] = src_modes[j]
+        dst_times[j] = src_times[j]
+
+
+@njit
+def out_teta_p1(dirs, n, state):
+    """p1 of Out Teta (§5.1): start of the random-length window with the largest total
+    heading change along the path."""
+    if n < 3:
+        return 0
+    hi = max(1, n // 2 - 1)
+    width = 2 + rng_int(state, hi)
+    if width > n:
+        width = n
+    best = -1.0
+    p1 = 0
+    for s in range(0, n - width + 1):
+        tot = 0.0
+        for i in range(s + 1, s + width + 1):
+            tot += wrap_deg(_DIR_ANGLE[dirs[i]] - _DIR_ANGLE[dirs[i - 1]])
+        if tot > best:
+            best = tot
+            p1 = s
+    return p1
+
+
+@njit
+def curve_runs(dirs, n, run_start, run_end):
+    """Runs of convex/concave points (eq. 22-23): |mean(theta over the next 3 steps) -
+    mean(theta over the previous 3)| >= 22.5 degrees. Returns the number of runs."""
+    theta = np.empty(n + 1)
+    theta[0] = _DIR_ANGLE[dirs[0]] * _RAD2DEG
+    for i in range(1, n + 1):
+        d = (_DIR_ANGLE[dirs[i]] - _DIR_ANGLE[dirs[i - 1]]) * _RAD2DEG
+        d = (d + 180.0) % 360.0 - 180.0
+        theta[i] = theta[i - 1] + d
+    nr = 0
+    inside = False
+    for i in range(3, n - 2):
+        after = (theta[i + 1] + theta[i + 2] + theta[i + 3]) / 3.0
+        before = (theta[i] + theta[i - 1] + theta[i - 2]) / 3.0
+        convex = abs(after - before) >= 22.5 - 1e-9
+        if convex and not inside:
+            if nr < run_start.shape[0]:
+                run_start[nr] = i
+                run_end[nr] = i
+                nr += 1
+            inside = True
+        elif convex:
+            run_end[nr - 1] = i
+        else:
+            inside = False
+    return nr
+
+
+@njit
+def local_out_teta(P, tau, tau_v, eta_pow, eta_stamp, it, beta, s_node, s_dirs, s_modes,
+                   s_times, n, node, dirs, modes, times, visited, vstamp, state):
+    """ACOLS Out Teta neighbour (§5.1): keep start..p1, rebuild p1..goal with eq. 21."""
+    p1 = out_teta_p1(s_dirs, n, state)
+    copy_rows(s_node, s_dirs, s_modes, s_times, node, dirs, modes, times, p1)
+    return construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, RULE_OUT_TETA, -1, p1,
+                     P[11][I_MAX_STEPS], node, dirs, modes, times, visited, vstamp, state)
+
+
+@njit
+def local_curve(P, tau, tau_v, eta_pow, eta_stamp, it, beta, s_node, s_dirs, s_modes, s_times,
+                n, node, dirs, modes, times, visited, vstamp, state, run_start, run_end):
+    """ACOLS Curve Path neighbour (§5.2): rebuild the stretch p1..p2 around a run of convex or
+    concave points (eq. 22-23) with the ACO rule and the curvature limit, keep the rest.
+
+    Returns the last row index, -1 when the rebuild failed, -2 when the path has no curve.
+    """
+    nr = curve_runs(s_dirs, n, run_start, run_end)
+    if nr == 0:
+        return -2
+    r = rng_int(state, nr)
+    p1 = max(0, run_start[r] - 2)
+    p2 = min(n, run_end[r] + 3)
+    copy_rows(s_node, s_dirs, s_modes, s_times, node, dirs, modes, times, p1)
+    max_steps = P[11][I_MAX_STEPS]
+    limit = min(max_steps - (n - p2), p1 + 3 * (p2 - p1) + 6)
+    k = construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, RULE_CURVE, s_node[p2], p1, limit,
+                  node, dirs, modes, times, visited, vstamp, state)
+    if k < 0:
+        return -1
+    if p2 < n:
+        dp = (s_dirs[p2 + 1] - dirs[k]) % 16
+        if dp != 0 and dp != 1 and dp != 15:
+            return -1
+    for j in range(p2 + 1, n + 1):
+        k += 1
+        node[k] = s_node[j]
+        dirs[k] = s_dirs[j]
+        modes[k] = s_modes[j]
+    return k
+
+
+@njit
+def start_row(P, node, dirs, modes, times):
+    ip = P[11]
+    node[0] = ip[I_START]
+    dirs[0] = ip[I_START_DIR]
+    modes[0] = ip[I_START_MODE]
+    times[0] = 0.0
+
+
+@njit
+def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, init_modes,
+               init_n, best_node, best_dirs, best_modes, best_times, best_cost, conv, stats):
+    """ACO (§4.1) and ACOLS (§5) over ``iterations``; returns the best path's last row index.
+
+    Each iteration: ``population - n_q * n_best`` ants search globally (eq. 3); for ACOLS, each
+    of the ``n_q`` best of them gets ``n_best`` neighbours by local search (Out Teta, Curve
+    Path, or Out Teta then Curve Path for O/C); pheromone evaporates everywhere (eq. 1,
+    floored at tau_min) and the ``n_deposit`` best ants deposit Q/j on their grid points
+    (eq. 2), and on the speed mode chosen at each point. ``tau``/``tau_v`` are updated in place
+    (a warm start passes the previous ones back in), ``init_*`` is an optional seed path.
+    ``conv[it]`` is the best objective so far; ``stats`` counts ants built, infeasible ants,
+    local-search attempts and local-search neighbours that became the iteration's best.
+    """
+    ip = P[11]
+    fp = P[12]
+    pop = ip[I_POP]
+    S = ip[I_MAX_STEPS]
+    n_nodes = ip[I_NX] * ip[I_NY]
+    n_dep = ip[I_NDEP]
+    n_q = ip[I_NQ]
+    n_best = ip[I_NBEST]
+    q_dep = fp[F_Q]
+    keep = 1.0 - fp[F_EVAP]
+    tau_min = fp[F_TAU_MIN]
+    beta0 = fp[F_BETA0]
+    beta1 = fp[F_BETA1]
+    pn = np.zeros((pop, S + 1), dtype=np.int64)
+    pd = np.zeros((pop, S + 1), dtype=np.int64)
+    pm = np.zeros((pop, S + 1), dtype=np.int64)
+    pt = np.zeros((pop, S + 1))
+    pcost = np.zeros((pop, N_COST))
+    plen = np.zeros(pop, dtype=np.int64)
+    eta_pow = np.zeros(n_nodes)
+    eta_stamp = np.full(n_nodes, -1, dtype=np.int64)
+    visited = np.zeros(n_nodes, dtype=np.int64)
+    sn = np.zeros(S + 1, dtype=np.int64)
+    sd = np.zeros(S + 1, dtype=np.int64)
+    sm = np.zeros(S + 1, dtype=np.int64)
+    st = np.zeros(S + 1)
+    run_start = np.zeros(S + 1, dtype=np.int64)
+    run_end = np.zeros(S + 1, dtype=np.int64)
+    cost = np.zeros(N_COST)
+    vstamp = 0
+    best_n = -1
+    best_cost[C_OF] = np.inf
+    if init_n > 0:
+        evaluate(P, init_node, init_dirs, init_modes, init_n, st, cost)
+        if cost[C_FEASIBLE] > 0.0:
+            copy_rows(init_node, init_dirs, init_modes, st, best_node, best_dirs, best_modes,
+                      best_times, init_n)
+            best_cost[:] = cost
+            best_n = init_n
+    nls = n_q * n_best if variant != ACO else 0
+    ng = pop - nls
+    for it in range(iterations):
+        beta = beta0 + (beta1 - beta0) * it / max(1, iterations - 1)
+        for a in range(pop):
+            start_row(P, pn[a], pd[a], pm[a], pt[a])
+        for a in range(pop):
+            if a >= ng:
+                break
+            vstamp += 1
+            n = construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, RULE_ACO, -1, 0, S,
+                          pn[a], pd[a], pm[a], pt[a], visited, vstamp, state)
+            plen[a] = n
+            stats[0] += 1
+            if n >= 0:
+                evaluate(P, pn[a], pd[a], pm[a], n, pt[a], pcost[a])
+            if n < 0 or pcost[a, C_FEASIBLE] == 0.0:
+                pcost[a, C_OF] = np.inf
+                pcost[a, C_FEASIBLE] = 0.0
+                stats[1] += 1
+        if nls > 0:
+            order = np.argsort(pcost[:ng, C_OF], kind='mergesort')
+            for qi in range(n_q):
+                src = -1
+                if qi < ng and pcost[order[qi], C_FEASIBLE] > 0.0:
+                    src = order[qi]
+                for b in range(n_best):
+                    a = ng + qi * n_best + b
+                    vstamp += 1
+                    stats[0] += 1
+                    n = -1
+                    if src >= 0 or best_n >= 0:
+                        if src >= 0:
+                            s_node, s_dirs, s_modes, s_times, s_n = (pn[src], pd[src], pm[src],
+                                                                     pt[src], plen[src])
+                        else:
+                            s_node, s_dirs, s_modes, s_times, s_n = (best_node, best_dirs,
+                                                                     best_modes, best_times,
+                                                                     best_n)
+                        stats[2] += 1
+                        if variant == OUT_TETA or variant == OC:
+                            n = local_out_teta(P, tau, tau_v, eta_pow, eta_stamp, it, beta,
+                                               s_node, s_dirs, s_modes, s_times, s_n, pn[a],
+                                               pd[a], pm[a], pt[a], visited, vstamp, state)
+                            if variant == OC and n >= 0:
+                                evaluate(P, pn[a], pd[a], pm[a], n, pt[a], cost)
+                                copy_rows(pn[a], pd[a], pm[a], pt[a], sn, sd, sm, st, n)
+                                vstamp += 1
+                                n2 = local_curve(P, tau, tau_v, eta_pow, eta_stamp, it, beta,
+                                                 sn, sd, sm, st, n, pn[a], pd[a], pm[a], pt[a],
+                                                 visited, vstamp, state, run_start, run_end)
+                                if n2 >= 0:
+                                    n = n2
+                                else:
+                                    copy_rows(sn, sd, sm, st, pn[a], pd[a], pm[a], pt[a], n)
+                        else:
+                            n = local_curve(P, tau, tau_v, eta_pow, eta_stamp, it, beta, s_node,
+                                            s_dirs, s_modes, s_times, s_n, pn[a], pd[a], pm[a],
+                                            pt[a], visited, vstamp, state, run_start, run_end)
+                    if n == -2 or (src < 0 and best_n < 0):
+                        start_row(P, pn[a], pd[a], pm[a], pt[a])
+                        n = construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, RULE_ACO, -1,
+                                      0, S, pn[a], pd[a], pm[a], pt[a], visited, vstamp, state)
+                    plen[a] = n
+                    if n >= 0:
+                        evaluate(P, pn[a], pd[a], pm[a], n, pt[a], pcost[a])
+                    if n < 0 or pcost[a, C_FEASIBLE] == 0.0:
+                        pcost[a, C_OF] = np.inf
+                        pcost[a, C_FEASIBLE] = 0.0
+                        stats[1] += 1
+        order = np.argsort(pcost[:, C_OF], kind='mergesort')
+        if nls > 0 and order[0] >= ng and pcost[order[0], C_FEASIBLE] > 0.0:
+            stats[3] += 1
+        for i in range(n_nodes):
+            v = tau[i] * keep
+            tau[i] = v if v > tau_min else tau_min
+            for mo in range(4):
+                v = tau_v[i, mo] * keep
+                tau_v[i, mo] = v if v > tau_min else tau_min
+        for j in range(min(n_dep, pop)):
+            a = order[j]
+            if pcost[a, C_FEASIBLE] == 0.0:
+                break
+            dep = q_dep / (j + 1)
+            n = plen[a]
+            for k in range(n + 1):
+                tau[pn[a, k]] += dep
+            for k in range(1, n + 1):
+                tau_v[pn[a, k - 1], pm[a, k]] += dep
+        if ip[I_ELITIST] > 0 and best_n >= 0:
+            for k in range(best_n + 1):
+                tau[best_node[k]] += q_dep
+            for k in range(1, best_n + 1):
+                tau_v[best_node[k - 1], best_modes[k]] += q_dep
+        a = order[0]
+        if pcost[a, C_FEASIBLE] > 0.0 and pcost[a, C_OF] < best_cost[C_OF]:
+            best_n = plen[a]
+            copy_rows(pn[a], pd[a], pm[a], pt[a], best_node, best_dirs, best_modes, best_times,
+                      best_n)
+            best_cost[:] = pcost[a]
+        conv[it] = best_cost[C_OF]
+    return best_n
+
+
+@njit
+def trace_waypoints(P, wp, seg_modes, node, dirs, modes, limit):
+    """Follow a polyline (PSO's waypoints, then the goal) on the grid with the turn limit.
+
+    At each step the tracker takes, of the three allowed directions, the one whose end is
+    nearest the current waypoint, preferring free edges; a waypoint is passed when within
+    1.5 cells or when the distance to it has grown by two cells since its closest point.
+    Returns the last row index (the path may stop short of the goal or cross obstacles:
+    :func:`evaluate` counts that).
+    """
+    free_edge = P[0]
+    goal_mask = P[3]
+    ip = P[11]
+    fp = P[12]
+    nx = ip[I_NX]
+    ny = ip[I_NY]
+    x_min = fp[F_XMIN]
+    y_min = fp[F_YMIN]
+    res = fp[F_RES]
+    k = 0
+    n_wp = wp.shape[0]
+    for seg in range(n_wp + 1):
+        if seg < n_wp:
+            tx = wp[seg, 0]
+            ty = wp[seg, 1]
+        else:
+            tx = fp[F_GOAL_X]
+            ty = fp[F_GOAL_Y]
+        mo = seg_modes[seg]
+        mind = np.inf
+        while k < limit:
+            cur = node[k]
+            if seg == n_wp and goal_mask[cur]:
+                return k
+            cx, cy = node_xy(cur, ny, x_min, y_min, res)
+            dist = math.hypot(cx - tx, cy - ty)
+            if seg < n_wp and (dist <= 1.5 * res or dist > mind + 2.0 * res):
+                break
+            if dist < mind:
+                mind = dist
+            best = -1
+            best_score = np.inf
+            for dd in range(-1, 2):
+                d = (dirs[k] + dd) % 16
+                ix = cur // ny + _DIRS[d, 0]
+                iy = cur % ny + _DIRS[d, 1]
+                if ix < 0 or ix >= nx or iy < 0 or iy >= ny:
+                    continue
+                score = math.hypot(x_min + ix * res - tx, y_min + iy * res - ty)
+                if not free_edge[cur, d]:
+                    score += 1e4
+                if score < best_score:
+                    best_score = score
+                    best = d
+            if best < 0:
+                return k
+            k += 1
+            node[k] = (cur // ny + _DIRS[best, 0]) * ny + cur % ny + _DIRS[best, 1]
+            dirs[k] = best
+            modes[k] = mo
+    return k
+
+
+@njit
+def _pso_decode(P, x, wp, seg_modes):
+    k = wp.shape[0]
+    for i in range(k):
+        wp[i, 0] = x[2 * i]
+        wp[i, 1] = x[2 * i + 1]
+    for i in range(k + 1):
+        m = int(x[2 * k + i] + 0.5)
+        seg_modes[i] = 1 if m < 1 else (3 if m > 3 else m)
+
+
+@njit
+def run_pso(P, iterations, state, best_node, best_dirs, best_modes, best_times, best_cost, conv,
+            stats):
+    """PSO baseline (SPEC §5): particles encode K waypoints and a speed mode per leg.
+
+    Global-best PSO with constriction-type inertia and cognitive/social weights (Clerc &
+    Kennedy 2002: 0.7298, 1.49618, 1.49618), velocities clamped to 20 % of each range. The
+    polyline is traced on the grid (:func:`trace_waypoints`) and scored with the same
+    objective; an infeasible trace scores OF + 1000 per violation, so any feasible path beats
+    every infeasible one. Returns the best path's last row index (-1: none feasible).
+    """
+    ip = P[11]
+    fp = P[12]
+    npart = ip[I_POP]
+    K = ip[I_PSO_K]
+    S = ip[I_MAX_STEPS]
+    dim = 3 * K + 1
+    lo = np.empty(dim)
+    hi = np.empty(dim)
+    for i in range(K):
+        lo[2 * i] = fp[F_XMIN]
+        hi[2 * i] = fp[F_XMAX]
+        lo[2 * i + 1] = fp[F_YMIN]
+        hi[2 * i + 1] = fp[F_YMAX]
+    for i in range(K + 1):
+        lo[2 * K + i] = 0.5
+        hi[2 * K + i] = 3.49
+    vmax = 0.2 * (hi - lo)
+    sx, sy = node_xy(ip[I_START], ip[I_NY], fp[F_XMIN], fp[F_YMIN], fp[F_RES])
+    gx = fp[F_GOAL_X]
+    gy = fp[F_GOAL_Y]
+    spread = 0.25 * math.hypot(gx - sx, gy - sy)
+    pos = np.zeros((npart, dim))
+    vel = np.zeros((npart, dim))
+    pbest = np.zeros((npart, dim))
+    pbest_f = np.full(npart, np.inf)
+    gbest = np.zeros(dim)
+    gbest_f = np.inf
+    for p in range(npart):
+        for i in range(K):
+            f = (i + 1.0) / (K + 1.0)
+            u1 = max(rng_uniform(state), 1e-300)
+            u2 = rng_uniform(state)
+            rad = math.sqrt(-2.0 * math.log(u1))
+            pos[p, 2 * i] = sx + f * (gx - sx) + spread * rad * math.cos(2.0 * math.pi * u2)
+            pos[p, 2 * i + 1] = sy + f * (gy - sy) + spread * rad * math.sin(2.0 * math.pi * u2)
+        for i in range(K + 1):
+            pos[p, 2 * K + i] = lo[2 * K + i] + rng_uniform(state) * (hi[2 * K + i] - lo[2 * K + i])
+        for j in range(dim):
+            pos[p, j] = min(max(pos[p, j], lo[j]), hi[j])
+            vel[p, j] = (rng_uniform(state) - 0.5) * vmax[j]
+    wp = np.zeros((K, 2))
+    seg_modes = np.zeros(K + 1, dtype=np.int64)
+    node = np.zeros(S + 1, dtype=np.int64)
+    dirs = np.zeros(S + 1, dtype=np.int64)
+    modes = np.zeros(S + 1, dtype=np.int64)
+    times = np.zeros(S + 1)
+    cost = np.zeros(N_COST)
+    best_n = -1
+    best_cost[C_OF] = np.inf
+    w_in = fp[F_PSO_W]
+    c1 = fp[F_PSO_C1]
+    c2 = fp[F_PSO_C2]
+    for it in range(iterations):
+        for p in range(npart):
+            if it > 0:
+                for j in range(dim):
+                    r1 = rng_uniform(state)
+                    r2 = rng_uniform(state)
+                    v = (w_in * vel[p, j] + c1 * r1 * (pbest[p, j] - pos[p, j])
+                         + c2 * r2 * (gbest[j] - pos[p, j]))
+                    v = min(max(v, -vmax[j]), vmax[j])
+                    vel[p, j] = v
+                    x = pos[p, j] + v
+                    if x < lo[j]:
+                        x = lo[j]
+                        vel[p, j] = 0.0
+                    elif x > hi[j]:
+                        x = hi[j]
+                        vel[p, j] = 0.0
+                    pos[p, j] = x
+            _pso_decode(P, pos[p], wp, seg_modes)
+            start_row(P, node, dirs, modes, times)
+            n = trace_waypoints(P, wp, seg_modes, node, dirs, modes, S)
+            evaluate(P, node, dirs, modes, n, times, cost)
+            stats[0] += 1
+            if cost[C_FEASIBLE] > 0.0:
+                fit = cost[C_OF]
+                if fit < best_cost[C_OF]:
+                    best_n = n
+                    copy_rows(node, dirs, modes, times, best_node, best_dirs, best_modes,
+                              best_times, n)
+                    best_cost[:] = cost
+            else:
+                stats[1] += 1
+                fit = cost[C_OF] + 1000.0 * cost[C_VIOL]
+            if fit < pbest_f[p]:
+                pbest_f[p] = fit
+                pbest[p, :] = pos[p]
+            if fit < gbest_f:
+                gbest_f = fit
+                gbest[:] = pos[p]
+        conv[it] = best_cost[C_OF]
+    return best_n

@@ -1,0 +1,195 @@
+"""The paper's cost model (§4.2-4.8), each term its own function with its equation number.
+
+A path is an array of rows ``(t [s], x [m], y [m], heading [rad], speed [m/s])``; row 0 is the
+start. Step ``k`` goes from row ``k-1`` to row ``k`` at speed ``rows[k, 4]`` (one of the four
+speed modes) and arrives at time ``rows[k, 0]``; a stop step keeps the position.
+
+The per-step primitives (``step_zone``, ``ship_domain_axes``) are numba kernels shared by
+the optimizers' kernels, so that every optimizer and these functions compute one objective.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ._jit import njit
+
+# Column layout of the packed vessel array used by the kernels (see pack_vessels).
+V_X, V_Y, V_VX, V_VY, V_COS, V_SIN, V_A, V_C, V_B, V_REACH2 = range(10)
+N_VESSEL_COLS = 10
+
+# Cost vector layout returned by the kernels' evaluation.
+C_OF, C_ENERGY, C_TIME, C_PICI, C_DTETA, C_STOP, C_DIST, C_FEASIBLE, C_VIOL = range(9)
+N_COST = 9
+
+
+def ship_domain_axes(speed: float, length: float, beam: float, t_sample: float, r_min: float,
+                     dislimit: float, usv_sd: float) -> tuple[float, float, float]:
+    """Fore, stern and side extents [m] of a vessel's domain (eq. 12-14; SPEC §5).
+
+    ``SD_fore`` (eq. 12-13): r_fore = V t below Dislimit, else 2 Dislimit - V t; at least r_min.
+    ``SD_stern`` (eq. 14): V t below Dislimit, else r_min. Side (our reading of the unstated
+    extent): clamp(V t, r_min, Dislimit). Each extent is measured from the vessel's hull, so
+    half its length (fore/stern) or half its beam (side) is added, and the USV's own safety
+    distance SD of eq. 10 on every axis. ``TotalSD`` of eq. 15 is ``fore + stern``.
+    """
+    vt = speed * t_sample
+    r_fore = vt if vt < dislimit else 2.0 * dislimit - vt
+    sd_fore = r_fore if r_fore >= r_min else r_min
+    sd_stern = vt if vt < dislimit else r_min
+    side = min(max(vt, r_min), dislimit)
+    return (sd_fore + 0.5 * length + usv_sd, sd_stern + 0.5 * length + usv_sd,
+            side + 0.5 * beam + usv_sd)
+
+
+def pack_vessels(vessels, domain) -> np.ndarray:
+    """Pack vessels (``Vessel`` or rows x, y, heading, speed, length, beam) for the kernels.
+
+    Each domain is an ellipse aligned with the vessel's heading: semi-axis ``a`` along track,
+    centred ``c`` ahead of the vessel (``a = (fore + stern)/2``, ``c = (fore - stern)/2``),
+    semi-axis ``b`` across. Vessels move at constant velocity (the planner's prediction).
+    """
+    out = np.zeros((len(vessels), N_VESSEL_COLS))
+    for i, v in enumerate(vessels):
+        if hasattr(v, 'heading'):
+            x, y, hdg, spd, length, beam = v.x, v.y, v.heading, v.speed, v.length, v.beam
+        else:
+            x, y, hdg, spd, length, beam = (float(q) for q in v[:6])
+        fore, stern, side = ship_domain_axes(spd, length, beam, domain.t_sample, domain.r_min,
+                                             domain.dislimit, domain.usv_safety_distance)
+        a = 0.5 * (fore + stern)
+        c = 0.5 * (fore - stern)
+        reach = domain.green_scale * max(a, side) + abs(c)
+        out[i] = (x, y, spd * math.cos(hdg), spd * math.sin(hdg), math.cos(hdg), math.sin(hdg),
+                  a, c, side, reach * reach)
+    return out
+
+
+@njit
+def zone_at(x, y, t, vessels, zone_p, blue2, green2):
+    """Zone of a point at time t (eq. 10 generalised to ellipses; §4.4).
+
+    Returns ``(red, p)``: ``red`` is True inside any vessel's domain (P = 1, infeasible);
+    ``p`` is the sum over vessels of the zone probability (blue ``zone_p[1]`` inside
+    ``blue_scale`` x the domain, green ``zone_p[2]`` inside ``green_scale`` x the domain).
+    """
+    p = 0.0
+    red = False
+    for i in range(vessels.shape[0]):
+        dx = x - (vessels[i, V_X] + vessels[i, V_VX] * t)
+        dy = y - (vessels[i, V_Y] + vessels[i, V_VY] * t)
+        if dx * dx + dy * dy > vessels[i, V_REACH2]:
+            continue
+        along = (dx * vessels[i, V_COS] + dy * vessels[i, V_SIN] - vessels[i, V_C]) / vessels[i, V_A]
+        across = (-dx * vessels[i, V_SIN] + dy * vessels[i, V_COS]) / vessels[i, V_B]
+        q = along * along + across * across
+        if q <= 1.0:
+            red = True
+            p += zone_p[0]
+        elif q <= blue2:
+            p += zone_p[1]
+        elif q <= green2:
+            p += zone_p[2]
+    return red, p
+
+
+@njit
+def step_zone(x0, y0, x1, y1, t0, dt, substeps, vessels, zone_p, blue2, green2):
+    """Zones along one step, sampled at ``substeps`` equal fractions (eq. 18's P_i C_i).
+
+    Returns ``(red, sum of P_i * C_i)`` where each sample stands for ``dt / substeps`` seconds.
+    """
+    red = False
+    pc = 0.0
+    for k in range(1, substeps + 1):
+        f = k / substeps
+        r, p = zone_at(x0 + f * (x1 - x0), y0 + f * (y1 - y0), t0 + f * dt, vessels, zone_p,
+                       blue2, green2)
+        red = red or r
+        pc += p * (dt / substeps)
+    return red, pc
+
+
+def speed_modes_of(rows: np.ndarray, speeds) -> np.ndarray:
+    """Index of each row's speed among the speed modes."""
+    sp = np.asarray(speeds, dtype=np.float64)
+    return np.argmin(np.abs(rows[:, 4:5] - sp[None, :]), axis=1)
+
+
+def energy_J(rows: np.ndarray, power_W, accel_J, speeds) -> float:
+    """Energy of a path [J] (eq. 4-9 through the vessel model; SPEC §5 "Energy").
+
+    Each step draws the steady electrical power of its speed mode (``power_W``, eq. 9 with the
+    thrust that holds that speed and the payload P_b) for its duration, plus the extra
+    energy ``accel_J[from, to]`` that accelerating to it takes (from a stop included).
+    """
+    modes = speed_modes_of(rows, speeds)
+    dt = np.diff(rows[:, 0])
+    e = 0.0
+    for k in range(1, len(rows)):
+        e += power_W[modes[k]] * dt[k - 1] + accel_J[modes[k - 1], modes[k]]
+    return float(e)
+
+
+def travel_time_s(rows: np.ndarray) -> float:
+    """Travel time [s]: arrival time at the goal (F2 of eq. 17)."""
+    return float(rows[-1, 0] - rows[0, 0])
+
+
+def travel_distance_m(rows: np.ndarray) -> float:
+    """Length of the path [m]."""
+    return float(np.hypot(np.diff(rows[:, 1]), np.diff(rows[:, 2])).sum())
+
+
+def sum_pici(rows: np.ndarray, vessels_packed: np.ndarray, domain, substeps: int = 3):
+    """Sigma P_i C_i (eq. 18) and whether the path enters a red zone (eq. 10 violated).
+
+    P_i is the zone's probability, C_i the time spent there, sampled ``substeps`` times a step.
+    """
+    zone_p = np.array([domain.p_red, domain.p_blue, domain.p_green])
+    red = False
+    pc = 0.0
+    for k in range(1, len(rows)):
+        r, p = step_zone(rows[k - 1, 1], rows[k - 1, 2], rows[k, 1], rows[k, 2], rows[k - 1, 0],
+                         rows[k, 0] - rows[k - 1, 0], substeps, vessels_packed, zone_p,
+                         domain.blue_scale ** 2, domain.green_scale ** 2)
+        red = red or r
+        pc += p
+    return float(pc), bool(red)
+
+
+def delta_teta(rows: np.ndarray) -> float:
+    """Smoothness coefficient, eq. 16: (1/45) * sum |theta_i - theta_{i-1}| in degrees."""
+    d = np.diff(rows[:, 3])
+    d = (d + math.pi) % (2 * math.pi) - math.pi
+    return float(np.degrees(np.abs(d)).sum() / 45.0)
+
+
+def stop_time_s(rows: np.ndarray) -> float:
+    """Total time in stop, eq. 19's Sigma TiS [s]."""
+    dt = np.diff(rows[:, 0])
+    return float(dt[rows[1:, 4] == 0.0].sum())
+
+
+def normalisation(e_ref: float, t_ref: float) -> tuple[float, float]:
+    """S1 = 1 / (2 E_ref), S2 = 1 / (2 T_ref) (our reading of §4.6, SPEC §5)."""
+    return 1.0 / (2.0 * e_ref), 1.0 / (2.0 * t_ref)
+
+
+def cost_function(energy, time, pici, dteta, weights, s1, s2) -> float:
+    """CF = W1 S1 F1 + W2 S2 F2 + W3 S3 F3 + W4 S4 F4 (eq. 17), S3 = S4 = 1."""
+    return (weights.energy * s1 * energy + weights.time * s2 * time
+            + weights.collision * pici + weights.delta_teta * dteta)
+
+
+def total_penalty(pici, stop_time, weights) -> float:
+    """Eq. 20 read as W_collision * Sigma P_i C_i + W_stop * Sigma TiS (SPEC §5)."""
+    return weights.penalty_collision * pici + weights.penalty_stop * stop_time
+
+
+def objective(energy, time, pici, dteta, stop_time, weights, s1, s2) -> float:
+    """OF = CF + total penalty (§4.8)."""
+    return (cost_function(energy, time, pici, dteta, weights, s1, s2)
+            + total_penalty(pici, stop_time, weights))

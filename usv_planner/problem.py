@@ -1,0 +1,191 @@
+"""A planning problem: a scenario turned into the arrays the optimizers' kernels work on.
+
+Built once per scenario (or per replan): the grid's static feasibility (eq. 11), the
+heuristic eta (eq. 3), the packed vessel domains (eq. 12-15), the energy table of the speed
+modes (eq. 4-9, from the vessel model in ``usv_sim``), and the objective's weights with the
+normalisation S1, S2 (eq. 17).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import grid
+from ._kernels import (F_ALPHA, F_ALPHA_LS, F_BETA0, F_BETA1, F_BETA_LS, F_BLUE2, F_EVAP,
+                       F_GOAL_X, F_GOAL_Y, F_GREEN2, F_PSO_C1, F_PSO_C2, F_PSO_W, F_Q, F_RES,
+                       F_STOP_DT, F_TAU0, F_TAU_MIN, F_XMAX, F_XMIN, F_YMAX, F_YMIN, I_MAX_STEPS,
+                       I_MAX_STOPS, I_ELITIST, I_HEUR, I_NBEST, I_NDEP, I_NQ, I_NX, I_NY, I_POP, I_PSO_K,
+                       I_START, I_START_DIR, I_START_MODE, I_SUBSTEPS, N_FP, N_IP)
+from .cost import normalisation, pack_vessels
+from .scenario import SPEED_MODES, Scenario, ScenarioError, vessel_params_path
+
+
+class PlanningError(RuntimeError):
+    """The problem cannot be planned (e.g. the goal is unreachable among static obstacles)."""
+
+
+def energy_table(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
+    """Steady power [W] of each speed mode and extra energy [J] of each speed change.
+
+    Computed by ``usv_sim.energy`` from the same vessel-parameter file the simulator reads
+    (SPEC §6: one source of truth).
+    """
+    from usv_sim.energy import speed_mode_energy
+    from usv_sim.params import load_vessel_params
+
+    params = load_vessel_params(vessel_params_path(scenario))
+    power, accel = speed_mode_energy(params, SPEED_MODES)
+    return np.asarray(power, dtype=np.float64), np.asarray(accel, dtype=np.float64)
+
+
+@dataclass(frozen=True, eq=False)
+class Problem:
+    """Arrays of one planning problem; see :func:`build_problem`."""
+
+    scenario: Scenario
+    nx: int
+    ny: int
+    free_edge: np.ndarray
+    clear: np.ndarray
+    log_eta: np.ndarray
+    eta_ls: np.ndarray
+    hdist: np.ndarray
+    goal_mask: np.ndarray
+    vessels: np.ndarray
+    zone_p: np.ndarray
+    speeds: np.ndarray
+    power_W: np.ndarray
+    accel_J: np.ndarray
+    obj_w: np.ndarray
+    prior: np.ndarray
+    ip: np.ndarray
+    fp: np.ndarray
+    e_ref: float
+    t_ref: float
+    s1: float
+    s2: float
+    lower_bound_m: float
+
+    @property
+    def max_steps(self) -> int:
+        return int(self.ip[I_MAX_STEPS])
+
+    def kernel_args(self) -> tuple:
+        return (self.free_edge, self.clear, self.log_eta, self.goal_mask, self.vessels,
+                self.zone_p, self.speeds, self.power_W, self.accel_J, self.obj_w, self.prior,
+                self.ip, self.fp, self.eta_ls, self.hdist)
+
+    def node_xy(self, node) -> tuple[np.ndarray, np.ndarray]:
+        node = np.asarray(node)
+        res = self.scenario.grid_resolution
+        return (self.scenario.bounds[0] + (node // self.ny) * res,
+                self.scenario.bounds[2] + (node % self.ny) * res)
+
+    def node_of(self, x: float, y: float) -> int:
+        """Nearest grid node to (x, y) [m], clipped into the grid."""
+        res = self.scenario.grid_resolution
+        ix = int(np.clip(round((x - self.scenario.bounds[0]) / res), 0, self.nx - 1))
+        iy = int(np.clip(round((y - self.scenario.bounds[2]) / res), 0, self.ny - 1))
+        return ix * self.ny + iy
+
+
+def build_problem(scenario: Scenario, *, energy: tuple[np.ndarray, np.ndarray] | None = None,
+                  start_time: float = 0.0) -> Problem:
+    """Turn ``scenario`` into a :class:`Problem`.
+
+    ``energy`` = (power_W[4], accel_J[4, 4]) overrides the vessel model's table (tests);
+    ``start_time`` [s] shifts the vessels' predictions (their positions are at that time).
+    """
+    opt = scenario.optimizer
+    dom = scenario.ship_domain
+    res = scenario.grid_resolution
+    sd = dom.usv_safety_distance
+    nx, ny, free_node, free_edge, clear = grid.static_masks(
+        scenario.bounds, res, scenario.static_obstacles, sd)
+    x_min, _, y_min, _ = scenario.bounds
+    nodes = np.arange(nx * ny)
+    px = x_min + (nodes // ny) * res
+    py = y_min + (nodes % ny) * res
+    gx, gy = scenario.goal
+    goal_tol = opt.goal_tolerance if opt.goal_tolerance > 0 else math.sqrt(5.0) * res
+    goal_mask = (np.hypot(px - gx, py - gy) <= goal_tol + 1e-9) & free_node
+    if not goal_mask.any():
+        raise ScenarioError('goal', [gx, gy], 'no free grid point within the goal tolerance '
+                            f'({goal_tol:g} m)', scenario.source)
+    sx, sy, sh, sv = scenario.start
+    start = int(np.clip(round((sx - x_min) / res), 0, nx - 1)) * ny + int(
+        np.clip(round((sy - y_min) / res), 0, ny - 1))
+    if not free_node[start]:
+        raise ScenarioError('start', [sx, sy], 'its grid point is inside a static obstacle '
+                            '(radius + safety distance)', scenario.source)
+
+    geo = grid.geodesic_to(nx, ny, free_edge, res, np.flatnonzero(goal_mask))
+    lower = float(geo[start])
+    if not math.isfinite(lower):
+        raise PlanningError(f'the goal {[gx, gy]} cannot be reached from the start {[sx, sy]} '
+                            'among the static obstacles at this grid resolution')
+    if opt.heuristic == 'geodesic':
+        hdist = geo
+    else:
+        hdist = np.hypot(px - gx, py - gy)
+    with np.errstate(divide='ignore'):
+        log_eta = np.where(np.isfinite(hdist), -np.log(hdist + res), -np.inf)
+    eta_ls = np.exp(opt.beta_ls * log_eta)
+    clear_d = np.maximum(clear - sd, 1e-6)
+
+    vessels = list(scenario.vessels)
+    vpack = pack_vessels(vessels, dom)
+    if start_time:
+        vpack[:, 0] += vpack[:, 2] * start_time
+        vpack[:, 1] += vpack[:, 3] * start_time
+
+    if energy is None:
+        energy = energy_table(scenario)
+    power_W, accel_J = (np.ascontiguousarray(a, dtype=np.float64) for a in energy)
+    if power_W.shape != (4,) or accel_J.shape != (4, 4):
+        raise ValueError('energy must be (power_W[4], accel_J[4, 4])')
+    straight = math.hypot(gx - sx, gy - sy)
+    t_ref = straight / SPEED_MODES[2]
+    e_ref = power_W[2] * t_ref
+    s1, s2 = normalisation(e_ref, t_ref)
+    w = scenario.weights
+    obj_w = np.array([w.energy * s1, w.time * s2, w.collision, w.delta_teta,
+                      w.penalty_collision, w.penalty_stop])
+    max_steps = opt.max_steps or max(60, int(4 * straight / res))
+
+    ip = np.zeros(N_IP, dtype=np.int64)
+    ip[I_NX], ip[I_NY] = nx, ny
+    ip[I_START] = start
+    ip[I_START_DIR] = grid.nearest_direction(sh)
+    ip[I_START_MODE] = int(np.argmin(np.abs(np.array(SPEED_MODES) - sv)))
+    ip[I_MAX_STEPS] = max_steps
+    ip[I_SUBSTEPS] = opt.substeps
+    ip[I_MAX_STOPS] = opt.max_stop_steps
+    ip[I_POP] = opt.population
+    ip[I_NDEP] = opt.n_deposit
+    ip[I_NQ] = opt.n_q
+    ip[I_NBEST] = opt.n_best
+    ip[I_PSO_K] = opt.pso_waypoints
+    ip[I_ELITIST] = int(opt.elitist)
+    ip[I_HEUR] = 1 if opt.heuristic == 'progress' else 0
+    fp = np.zeros(N_FP)
+    fp[F_XMIN], fp[F_YMIN], fp[F_RES] = x_min, y_min, res
+    fp[F_XMAX], fp[F_YMAX] = scenario.bounds[1], scenario.bounds[3]
+    fp[F_STOP_DT] = opt.stop_duration
+    fp[F_ALPHA], fp[F_BETA0], fp[F_BETA1] = opt.alpha, opt.beta_start, opt.beta_end
+    fp[F_EVAP], fp[F_Q], fp[F_TAU0], fp[F_TAU_MIN] = opt.evaporation, opt.q, opt.tau0, opt.tau_min
+    fp[F_ALPHA_LS], fp[F_BETA_LS] = opt.alpha_ls, opt.beta_ls
+    fp[F_BLUE2], fp[F_GREEN2] = dom.blue_scale ** 2, dom.green_scale ** 2
+    fp[F_GOAL_X], fp[F_GOAL_Y] = gx, gy
+    fp[F_PSO_W], fp[F_PSO_C1], fp[F_PSO_C2] = opt.pso_inertia, opt.pso_cognitive, opt.pso_social
+    return Problem(
+        scenario=scenario, nx=nx, ny=ny, free_edge=np.ascontiguousarray(free_edge),
+        clear=clear_d, log_eta=log_eta, eta_ls=eta_ls,
+        hdist=np.where(np.isfinite(geo), geo, 1e9), goal_mask=goal_mask, vessels=vpack,
+        zone_p=np.array([dom.p_red, dom.p_blue, dom.p_green]),
+        speeds=np.array(SPEED_MODES, dtype=np.float64), power_W=power_W, accel_J=accel_J,
+        obj_w=obj_w, prior=np.array(opt.speed_prior, dtype=np.float64), ip=ip, fp=fp,
+        e_ref=float(e_ref), t_ref=float(t_ref), s1=s1, s2=s2, lower_bound_m=lower)
