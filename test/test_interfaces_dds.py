@@ -3,7 +3,8 @@
 * raw-subscription recording: the CDR bytes in the bag are exactly what was published;
 * the transient-local QoS of /plan reaches a late joiner;
 * the node shutdown pattern in recording.py's docstring: rclpy's own SIGINT/SIGTERM
-  handling plus ``finally: recorder.close()`` leaves a complete bag.
+  handling, ``spin_until_shutdown`` and ``finally: recorder.close()`` leave a complete
+  bag and exit code 0.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from usv_interfaces_py import convert as cv
 from usv_interfaces_py.recording import BagRecorder, record_subscription
 
 TIMEOUT_S = 20.0
+ODOM_CDR_PADDING = {34, 35}
 
 
 def spin_until(executor, predicate, timeout=TIMEOUT_S) -> bool:
@@ -48,7 +50,7 @@ def test_raw_subscription_records_published_bytes(rclpy_context, tmp_path):
     import rclpy
     from nav_msgs.msg import Odometry
     from rclpy.executors import SingleThreadedExecutor
-    from rclpy.serialization import serialize_message
+    from rclpy.serialization import deserialize_message, serialize_message
     from sensor_msgs.msg import PointCloud2
 
     pub_node = rclpy.create_node('iface_test_pub', context=rclpy_context)
@@ -88,7 +90,14 @@ def test_raw_subscription_records_published_bytes(rclpy_context, tmp_path):
         recorder.close()
 
     raw = [bytes(d) for t, _, _, d in bag.read_raw(bag_dir) if t == topics.ODOM]
-    assert raw == sent_odom  # the exact bytes DDS delivered, in order
+    # The bag holds the bytes DDS delivered. They equal our own serialisation except
+    # in CDR alignment padding, which rclpy's serialize_message leaves uninitialised:
+    # for Odometry, bytes 34-35 (after child_frame_id 'base_link', before the pose).
+    assert len(raw) == len(sent_odom)
+    for got, sent in zip(raw, sent_odom, strict=True):
+        assert len(got) == len(sent)
+        assert {j for j in range(len(got)) if got[j] != sent[j]} <= ODOM_CDR_PADDING
+        assert deserialize_message(got, Odometry) == deserialize_message(sent, Odometry)
     msgs = decoded(bag_dir)
     odom_x = [m.pose.pose.position.x for t, m in msgs if t == topics.ODOM]
     assert odom_x == [float(i) for i in range(20)]
@@ -132,10 +141,10 @@ def test_latched_plan_reaches_late_joiner(rclpy_context):
 NODE_CHILD = textwrap.dedent('''
     import sys
     import rclpy
-    from rclpy.executors import ExternalShutdownException
     from rosgraph_msgs.msg import Clock
     from usv_interfaces_py import convert as cv, topics
     from usv_interfaces_py.recording import BagRecorder, record_subscription
+    from usv_interfaces_py.spin import spin_until_shutdown
 
     rclpy.init()  # rclpy 7.1 (Jazzy): init() returns None, not a context manager
     node = rclpy.create_node('iface_test_signal_node')
@@ -150,9 +159,7 @@ NODE_CHILD = textwrap.dedent('''
             if recorder.counts.get(topics.CLOCK, 0) == 10:
                 print('READY', flush=True)
         node.create_timer(0.01, tick)
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        spin_until_shutdown(node)
     finally:
         recorder.close()
         print('WRITTEN', sum(recorder.counts.values()), flush=True)

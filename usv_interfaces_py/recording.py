@@ -20,9 +20,7 @@ summary and ``metadata.yaml`` only in ``close()``: a bag is complete only once
       node = PlannerNode()
       recorder = BagRecorder(bag_dir)
       try:
-          rclpy.spin(node)
-      except (KeyboardInterrupt, ExternalShutdownException):
-          pass
+          spin_until_shutdown(node)   # usv_interfaces_py.spin: also absorbs rclpy#1166
       finally:
           recorder.close()   # idempotent
           node.destroy_node()
