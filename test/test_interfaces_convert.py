@@ -261,3 +261,14 @@ def test_topic_table_and_qos():
     from usv_interfaces_py.bag import message_class
     for msg_type in topics.TOPIC_TYPES.values():
         message_class(msg_type)  # every type is importable
+
+
+def test_importing_interfaces_does_not_import_rclpy():
+    """Message packages are fine at import; rclpy is loaded only where a function needs it."""
+    import subprocess
+    import sys
+
+    code = ('import sys; import usv_interfaces_py.convert, usv_interfaces_py.topics, '
+            'usv_interfaces_py.recording, usv_interfaces_py.bag, usv_interfaces_py.spin; '
+            "assert 'rclpy' not in sys.modules, 'rclpy imported'")
+    subprocess.run([sys.executable, '-c', code], check=True)
