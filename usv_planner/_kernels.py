@@ -38,6 +38,12 @@ RULE_ACO, RULE_OUT_TETA, RULE_CURVE = 0, 1, 2
 _DIRS = DIRS.copy()
 _DIR_ANGLE = DIR_ANGLE.copy()
 _DIR_LEN = DIR_LEN.copy()
+#: Step-length class of each direction: 0 cardinal, 1 diagonal, 2 knight.
+_DIR_CLASS = np.array([0 if d % 4 == 0 else (1 if d % 2 == 0 else 2) for d in range(16)],
+                      dtype=np.int64)
+#: |heading change| [deg] from direction d0 to d1, wrapped to [0, 180]: ``_TURN_DEG[d0, d1]``.
+_TURN_DEG = np.array([[abs((math.degrees(DIR_ANGLE[j] - DIR_ANGLE[i]) + 180.0) % 360.0 - 180.0)
+                       for j in range(16)] for i in range(16)])
 _U64_MASK_SHIFT_A = np.uint64(12)
 _U64_MASK_SHIFT_B = np.uint64(25)
 _U64_MASK_SHIFT_C = np.uint64(27)
@@ -94,11 +100,6 @@ def roulette(w, m, state):
 
 
 @njit
-def node_xy(node, ny, x_min, y_min, res):
-    return x_min + (node // ny) * res, y_min + (node % ny) * res
-
-
-@njit
 def eta_pow_at(node, eta_pow, eta_stamp, log_eta, beta, it):
     """eta(node)**beta for this iteration, computed once per node and iteration (eq. 3)."""
     if eta_stamp[node] != it:
@@ -108,34 +109,93 @@ def eta_pow_at(node, eta_pow, eta_stamp, log_eta, beta, it):
 
 
 @njit
+def move_eta_pow(cur, d, nxt, hdist, res, beta, it, eta_pow, eta_stamp):
+    """eta**beta of the move cur -> nxt for the ``progress`` heuristic, computed once per
+    (node, direction) and iteration: eta = 1 / (the move's detour + res / 2), the detour being
+    its length minus the geodesic distance to the goal it gains."""
+    key = cur * 16 + d
+    if eta_stamp[key] != it:
+        eta_stamp[key] = it
+        eta_pow[key] = (1.0 / (hdist[nxt] - hdist[cur] + _DIR_LEN[d] * res + 0.5 * res)) ** beta
+    return eta_pow[key]
+
+
+@njit
+def speed_eta_pow(P, beta, sp_pow):
+    """Speed heuristic ``prior[mo] * (1 / c)**beta`` for every (current mode, next mode, step
+    length class), where ``c`` is what the step adds to the objective: energy (the mode's
+    steady power over the step plus the energy of speeding up, eq. 4-9 and 17), time and, for
+    a stop, the stop penalty (eq. 19-20). Classes: cardinal, diagonal, knight step."""
+    speeds = P[6]
+    power_W = P[7]
+    accel_J = P[8]
+    obj_w = P[9]
+    prior = P[10]
+    fp = P[12]
+    res = fp[F_RES]
+    lens = (res, res * math.sqrt(2.0), res * math.sqrt(5.0))
+    for cm in range(4):
+        for mo in range(4):
+            for lc in range(3):
+                if mo == 0:
+                    dt = fp[F_STOP_DT]
+                    c = obj_w[5] * dt
+                else:
+                    dt = lens[lc] / speeds[mo]
+                    c = 0.0
+                c += obj_w[0] * (power_W[mo] * dt + accel_J[cm, mo]) + obj_w[1] * dt
+                sp_pow[cm, mo, lc] = prior[mo] * (1.0 / c) ** beta if c > 0.0 else prior[mo]
+
+
+@njit
+def finish_cost(obj_w, e, t, pici, dteta_deg, stop, dist, viol, cost):
+    """Fill the cost vector: OF = CF (eq. 17) + penalty (eq. 20) and its terms."""
+    dteta = dteta_deg / 45.0
+    cost[C_OF] = (obj_w[0] * e + obj_w[1] * t + obj_w[2] * pici + obj_w[3] * dteta
+                  + obj_w[4] * pici + obj_w[5] * stop)
+    cost[C_ENERGY] = e
+    cost[C_TIME] = t
+    cost[C_PICI] = pici
+    cost[C_DTETA] = dteta
+    cost[C_STOP] = stop
+    cost[C_DIST] = dist
+    cost[C_FEASIBLE] = 1.0 if viol == 0 else 0.0
+    cost[C_VIOL] = viol
+
+
+@njit
 def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, limit, node, dirs,
-              modes, times, visited, vstamp, state):
+              modes, times, visited, vstamp, state, sp_pow, cost):
     """Build an ant's path from row ``k0`` (rows 0..k0 are given) to the goal or ``target``.
 
     ``rule`` selects the transition probability: ACO's tau^alpha eta^beta (eq. 3), Out
     Teta's D^alpha_LS eta^beta_LS (eq. 21), or Curve Path's ACO rule toward ``target`` with at
     most one turn in any three steps (our reading of max theta_i <= 22.5, eq. 22-23). Moves obey
     the turn limit and the static obstacles, never revisit a node, and are rejected when a
-    vessel's red zone covers them at the time the USV would be there. Returns the last row
-    index, or -1 when the ant dead-ends or reaches row ``limit`` first.
+    vessel's red zone covers them at the time the USV would be there. The speed mode of each
+    step is drawn with it, weighted by the speed pheromone at the node and by ``sp_pow``, the
+    speed heuristic (:func:`speed_eta_pow`).
+
+    Returns the last row index, or -1 when the ant dead-ends or reaches row ``limit`` first.
+    When ``k0 == 0`` and the goal is reached, ``cost`` receives the path's objective,
+    accumulated exactly as :func:`evaluate` does; otherwise ``cost[C_FEASIBLE]`` is -1.
     """
     free_edge, clear, log_eta, goal_mask, vessels, zone_p, speeds, power_W, accel_J, obj_w, \
-        prior, ip, fp, eta_ls, _h = P
-    ny = ip[I_NY]
-    nx = ip[I_NX]
+        prior, ip, fp, eta_ls, hdist, px, py, offs = P
     substeps = ip[I_SUBSTEPS]
     max_stops = ip[I_MAX_STOPS]
-    x_min = fp[F_XMIN]
-    y_min = fp[F_YMIN]
     res = fp[F_RES]
     stop_dt = fp[F_STOP_DT]
     alpha = fp[F_ALPHA]
     alpha_ls = fp[F_ALPHA_LS]
+    beta_ls = fp[F_BETA_LS]
     blue2 = fp[F_BLUE2]
     green2 = fp[F_GREEN2]
-    tx, ty = node_xy(max(target, 0), ny, x_min, y_min, res)
+    tgt = max(target, 0)
+    tx = px[tgt]
+    ty = py[tgt]
     progress = ip[I_HEUR] == 1
-    hdist = P[14]
+    stop_eta = 1.0 / (stop_dt * speeds[2] + 0.5 * res)
 
     cand_node = np.empty(10, dtype=np.int64)
     cand_dir = np.empty(10, dtype=np.int64)
@@ -153,6 +213,12 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
     for j in range(1, k0 + 1):
         if dirs[j] != dirs[j - 1]:
             last_turn = j
+    e = 0.0
+    pici = 0.0
+    dteta = 0.0
+    stop = 0.0
+    dist = 0.0
+    cost[C_FEASIBLE] = -1.0
 
     k = k0
     while True:
@@ -161,60 +227,63 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
             if cur == target:
                 return k
         elif goal_mask[cur]:
+            if k0 == 0:
+                finish_cost(obj_w, e, times[k], pici, dteta, stop, dist, 0, cost)
             return k
         if k >= limit:
             return -1
         d0 = dirs[k]
-        cx, cy = node_xy(cur, ny, x_min, y_min, res)
-        cix = cur // ny
-        ciy = cur % ny
+        cm = modes[k]
+        cx = px[cur]
+        cy = py[cur]
         m = 0
         for dd in range(-1, 2):
-            d = (d0 + dd) % 16
+            d = (d0 + dd) & 15
             if not free_edge[cur, d]:
                 continue
             if rule == RULE_CURVE and dd != 0 and k - last_turn < 3:
                 continue
-            nxt = (cix + _DIRS[d, 0]) * ny + ciy + _DIRS[d, 1]
+            nxt = cur + offs[d]
             if visited[nxt] == vstamp:
                 continue
             if rule == RULE_ACO:
                 tn = tau[nxt]
                 if progress:
-                    # eta = 1 / (detour of the move + res / 2): the move's excess over the
-                    # geodesic distance it gains toward the goal.
-                    base = (tn if alpha == 1.0 else tn ** alpha) * (1.0 / (
-                        hdist[nxt] - hdist[cur] + _DIR_LEN[d] * res + 0.5 * res)) ** beta
+                    eb = (hdist[nxt] - hdist[cur] + _DIR_LEN[d] * res + 0.5 * res) ** -beta
                 else:
-                    base = (tn if alpha == 1.0 else tn ** alpha) * eta_pow_at(
-                        nxt, eta_pow, eta_stamp, log_eta, beta, it)
+                    eb = eta_pow_at(nxt, eta_pow, eta_stamp, log_eta, beta, it)
+                base = (tn if alpha == 1.0 else tn ** alpha) * eb
             elif rule == RULE_OUT_TETA:
-                dn = max(clear[nxt], 1e-6)
-                base = (dn if alpha_ls == 1.0 else dn ** alpha_ls) * eta_ls[nxt]
+                dn = clear[nxt]
+                if progress:
+                    eb = (1.0 / (hdist[nxt] - hdist[cur] + _DIR_LEN[d] * res + 0.5 * res)) ** beta_ls
+                else:
+                    eb = eta_ls[nxt]
+                base = (dn if alpha_ls == 1.0 else dn ** alpha_ls) * eb
             else:
-                nx_, ny_ = node_xy(nxt, ny, x_min, y_min, res)
                 tn = tau[nxt]
                 base = (tn if alpha == 1.0 else tn ** alpha) * (
-                    1.0 / (math.hypot(nx_ - tx, ny_ - ty) + res)) ** beta
+                    1.0 / (math.hypot(px[nxt] - tx, py[nxt] - ty) + res)) ** beta
+            lc = _DIR_CLASS[d]
             for mo in range(1, 4):
                 tv = tau_v[cur, mo]
                 cand_node[m] = nxt
                 cand_dir[m] = d
                 cand_mode[m] = mo
-                w[m] = base * (tv if alpha == 1.0 else tv ** alpha) * prior[mo]
+                w[m] = base * (tv if alpha == 1.0 else tv ** alpha) * sp_pow[cm, mo, lc]
                 m += 1
         if stops < max_stops:
             if rule == RULE_ACO:
                 tn = tau[cur]
                 if progress:
-                    base = (tn if alpha == 1.0 else tn ** alpha) * (1.0 / (
-                        stop_dt * speeds[2] + 0.5 * res)) ** beta
+                    eb = stop_eta ** beta
                 else:
-                    base = (tn if alpha == 1.0 else tn ** alpha) * eta_pow_at(
-                        cur, eta_pow, eta_stamp, log_eta, beta, it)
+                    eb = eta_pow_at(cur, eta_pow, eta_stamp, log_eta, beta, it)
+                base = (tn if alpha == 1.0 else tn ** alpha) * eb
             elif rule == RULE_OUT_TETA:
-                dn = max(clear[cur], 1e-6)
-                base = (dn if alpha_ls == 1.0 else dn ** alpha_ls) * eta_ls[cur]
+                dn = clear[cur]
+                eb = stop_eta ** beta_ls if progress else eta_ls[cur]
+                base = (dn if alpha_ls == 1.0 else dn ** alpha_ls) * eb
             else:
                 tn = tau[cur]
                 base = (tn if alpha == 1.0 else tn ** alpha) * (
@@ -223,7 +292,7 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
             cand_node[m] = cur
             cand_dir[m] = d0
             cand_mode[m] = 0
-            w[m] = base * (tv if alpha == 1.0 else tv ** alpha) * prior[0]
+            w[m] = base * (tv if alpha == 1.0 else tv ** alpha) * sp_pow[cm, 0, 0]
             m += 1
         while True:
             c = roulette(w, m, state)
@@ -232,28 +301,33 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
             mo = cand_mode[c]
             if mo == 0:
                 dt = stop_dt
-                x1 = cx
-                y1 = cy
             else:
                 dt = _DIR_LEN[cand_dir[c]] * res / speeds[mo]
-                x1, y1 = node_xy(cand_node[c], ny, x_min, y_min, res)
+            x1 = px[cand_node[c]]
+            y1 = py[cand_node[c]]
             red, pc = step_zone(cx, cy, x1, y1, times[k], dt, substeps, vessels, zone_p,
                                 blue2, green2)
             if red:
                 w[c] = 0.0
                 continue
             break
+        d = cand_dir[c]
+        e += power_W[mo] * dt + accel_J[cm, mo]
+        pici += pc
+        dteta += _TURN_DEG[d0, d]
+        if mo == 0:
+            stop += dt
+            stops += 1
+        else:
+            dist += _DIR_LEN[d] * res
+            stops = 0
         k += 1
         node[k] = cand_node[c]
-        dirs[k] = cand_dir[c]
+        dirs[k] = d
         modes[k] = mo
         times[k] = times[k - 1] + dt
         visited[node[k]] = vstamp
-        if mo == 0:
-            stops += 1
-        else:
-            stops = 0
-        if dirs[k] != dirs[k - 1]:
+        if d != d0:
             last_turn = k
     return -1
 
@@ -268,12 +342,8 @@ def evaluate(P, node, dirs, modes, n, times, cost):
     needs it); the colony ranks them last.
     """
     free_edge, clear, log_eta, goal_mask, vessels, zone_p, speeds, power_W, accel_J, obj_w, \
-        prior, ip, fp, eta_ls, _h = P
-    ny = ip[I_NY]
-    nx = ip[I_NX]
+        prior, ip, fp, eta_ls, hdist, px, py, offs = P
     substeps = ip[I_SUBSTEPS]
-    x_min = fp[F_XMIN]
-    y_min = fp[F_YMIN]
     res = fp[F_RES]
     stop_dt = fp[F_STOP_DT]
     e = 0.0
@@ -283,55 +353,39 @@ def evaluate(P, node, dirs, modes, n, times, cost):
     dist = 0.0
     viol = 0
     times[0] = 0.0
-    x0, y0 = node_xy(node[0], ny, x_min, y_min, res)
+    x0 = px[node[0]]
+    y0 = py[node[0]]
     for k in range(1, n + 1):
         mo = modes[k]
         d = dirs[k]
-        dp = (d - dirs[k - 1]) % 16
+        dp = (d - dirs[k - 1]) & 15
         if dp != 0 and dp != 1 and dp != 15:
             viol += 1
         if mo == 0:
             dt = stop_dt
             if node[k] != node[k - 1] or d != dirs[k - 1]:
                 viol += 1
-            x1 = x0
-            y1 = y0
             stop += dt
         else:
-            step = _DIR_LEN[d] * res
-            dt = step / speeds[mo]
-            if not free_edge[node[k - 1], d]:
+            dt = _DIR_LEN[d] * res / speeds[mo]
+            if not free_edge[node[k - 1], d] or node[k - 1] + offs[d] != node[k]:
                 viol += 1
-            ix = node[k - 1] // ny + _DIRS[d, 0]
-            iy = node[k - 1] % ny + _DIRS[d, 1]
-            if ix * ny + iy != node[k]:
-                viol += 1
-            x1, y1 = node_xy(node[k], ny, x_min, y_min, res)
-            dist += step
+            dist += _DIR_LEN[d] * res
+        x1 = px[node[k]]
+        y1 = py[node[k]]
         e += power_W[mo] * dt + accel_J[modes[k - 1], mo]
         red, pc = step_zone(x0, y0, x1, y1, times[k - 1], dt, substeps, vessels, zone_p,
                             fp[F_BLUE2], fp[F_GREEN2])
         if red:
             viol += 1
         pici += pc
-        dteta += wrap_deg(_DIR_ANGLE[d] - _DIR_ANGLE[dirs[k - 1]])
+        dteta += _TURN_DEG[dirs[k - 1], d]
         times[k] = times[k - 1] + dt
         x0 = x1
         y0 = y1
     if not goal_mask[node[n]]:
         viol += 1
-    dteta /= 45.0
-    t = times[n]
-    cost[C_OF] = (obj_w[0] * e + obj_w[1] * t + obj_w[2] * pici + obj_w[3] * dteta
-                  + obj_w[4] * pici + obj_w[5] * stop)
-    cost[C_ENERGY] = e
-    cost[C_TIME] = t
-    cost[C_PICI] = pici
-    cost[C_DTETA] = dteta
-    cost[C_STOP] = stop
-    cost[C_DIST] = dist
-    cost[C_FEASIBLE] = 1.0 if viol == 0 else 0.0
-    cost[C_VIOL] = viol
+    finish_cost(obj_w, e, times[n], pici, dteta, stop, dist, viol, cost)
 
 
 @njit
@@ -397,17 +451,22 @@ def curve_runs(dirs, n, run_start, run_end):
 
 @njit
 def local_out_teta(P, tau, tau_v, eta_pow, eta_stamp, it, beta, s_node, s_dirs, s_modes,
-                   s_times, n, node, dirs, modes, times, visited, vstamp, state):
-    """ACOLS Out Teta neighbour (§5.1): keep start..p1, rebuild p1..goal with eq. 21."""
+                   s_times, n, node, dirs, modes, times, visited, vstamp, state, sp_pow,
+                   scratch_cost):
+    """ACOLS Out Teta neighbour (§5.1): keep start..p1, rebuild p1..goal with eq. 21, within
+    the source path's neighbourhood (at most twice its remaining steps, plus 10)."""
     p1 = out_teta_p1(s_dirs, n, state)
     copy_rows(s_node, s_dirs, s_modes, s_times, node, dirs, modes, times, p1)
+    limit = min(P[11][I_MAX_STEPS], p1 + 2 * (n - p1) + 10)
     return construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, RULE_OUT_TETA, -1, p1,
-                     P[11][I_MAX_STEPS], node, dirs, modes, times, visited, vstamp, state)
+                     limit, node, dirs, modes, times, visited, vstamp, state,
+                     sp_pow, scratch_cost)
 
 
 @njit
 def local_curve(P, tau, tau_v, eta_pow, eta_stamp, it, beta, s_node, s_dirs, s_modes, s_times,
-                n, node, dirs, modes, times, visited, vstamp, state, run_start, run_end):
+                n, node, dirs, modes, times, visited, vstamp, state, run_start, run_end, sp_pow,
+                scratch_cost):
     """ACOLS Curve Path neighbour (§5.2): rebuild the stretch p1..p2 around a run of convex or
     concave points (eq. 22-23) with the ACO rule and the curvature limit, keep the rest.
 
@@ -423,7 +482,7 @@ def local_curve(P, tau, tau_v, eta_pow, eta_stamp, it, beta, s_node, s_dirs, s_m
     max_steps = P[11][I_MAX_STEPS]
     limit = min(max_steps - (n - p2), p1 + 3 * (p2 - p1) + 6)
     k = construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, RULE_CURVE, s_node[p2], p1, limit,
-                  node, dirs, modes, times, visited, vstamp, state)
+                  node, dirs, modes, times, visited, vstamp, state, sp_pow, scratch_cost)
     if k < 0:
         return -1
     if p2 < n:
@@ -480,8 +539,8 @@ def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, 
     pt = np.zeros((pop, S + 1))
     pcost = np.zeros((pop, N_COST))
     plen = np.zeros(pop, dtype=np.int64)
-    eta_pow = np.zeros(n_nodes)
-    eta_stamp = np.full(n_nodes, -1, dtype=np.int64)
+    eta_pow = np.zeros(n_nodes * 16)
+    eta_stamp = np.full(n_nodes * 16, -1, dtype=np.int64)
     visited = np.zeros(n_nodes, dtype=np.int64)
     sn = np.zeros(S + 1, dtype=np.int64)
     sd = np.zeros(S + 1, dtype=np.int64)
@@ -490,6 +549,7 @@ def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, 
     run_start = np.zeros(S + 1, dtype=np.int64)
     run_end = np.zeros(S + 1, dtype=np.int64)
     cost = np.zeros(N_COST)
+    sp_pow = np.zeros((4, 4, 3))
     vstamp = 0
     best_n = -1
     best_cost[C_OF] = np.inf
@@ -504,6 +564,7 @@ def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, 
     ng = pop - nls
     for it in range(iterations):
         beta = beta0 + (beta1 - beta0) * it / max(1, iterations - 1)
+        speed_eta_pow(P, beta, sp_pow)
         for a in range(pop):
             start_row(P, pn[a], pd[a], pm[a], pt[a])
         for a in range(pop):
@@ -511,11 +572,9 @@ def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, 
                 break
             vstamp += 1
             n = construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, RULE_ACO, -1, 0, S,
-                          pn[a], pd[a], pm[a], pt[a], visited, vstamp, state)
+                          pn[a], pd[a], pm[a], pt[a], visited, vstamp, state, sp_pow, pcost[a])
             plen[a] = n
             stats[0] += 1
-            if n >= 0:
-                evaluate(P, pn[a], pd[a], pm[a], n, pt[a], pcost[a])
             if n < 0 or pcost[a, C_FEASIBLE] == 0.0:
                 pcost[a, C_OF] = np.inf
                 pcost[a, C_FEASIBLE] = 0.0
@@ -543,14 +602,16 @@ def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, 
                         if variant == OUT_TETA or variant == OC:
                             n = local_out_teta(P, tau, tau_v, eta_pow, eta_stamp, it, beta,
                                                s_node, s_dirs, s_modes, s_times, s_n, pn[a],
-                                               pd[a], pm[a], pt[a], visited, vstamp, state)
+                                               pd[a], pm[a], pt[a], visited, vstamp, state,
+                                               sp_pow, cost)
                             if variant == OC and n >= 0:
                                 evaluate(P, pn[a], pd[a], pm[a], n, pt[a], cost)
                                 copy_rows(pn[a], pd[a], pm[a], pt[a], sn, sd, sm, st, n)
                                 vstamp += 1
                                 n2 = local_curve(P, tau, tau_v, eta_pow, eta_stamp, it, beta,
                                                  sn, sd, sm, st, n, pn[a], pd[a], pm[a], pt[a],
-                                                 visited, vstamp, state, run_start, run_end)
+                                                 visited, vstamp, state, run_start, run_end,
+                                                 sp_pow, cost)
                                 if n2 >= 0:
                                     n = n2
                                 else:
@@ -558,11 +619,13 @@ def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, 
                         else:
                             n = local_curve(P, tau, tau_v, eta_pow, eta_stamp, it, beta, s_node,
                                             s_dirs, s_modes, s_times, s_n, pn[a], pd[a], pm[a],
-                                            pt[a], visited, vstamp, state, run_start, run_end)
+                                            pt[a], visited, vstamp, state, run_start, run_end,
+                                            sp_pow, cost)
                     if n == -2 or (src < 0 and best_n < 0):
                         start_row(P, pn[a], pd[a], pm[a], pt[a])
                         n = construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, RULE_ACO, -1,
-                                      0, S, pn[a], pd[a], pm[a], pt[a], visited, vstamp, state)
+                                      0, S, pn[a], pd[a], pm[a], pt[a], visited, vstamp, state,
+                                      sp_pow, cost)
                     plen[a] = n
                     if n >= 0:
                         evaluate(P, pn[a], pd[a], pm[a], n, pt[a], pcost[a])
@@ -638,8 +701,7 @@ def trace_waypoints(P, wp, seg_modes, node, dirs, modes, limit):
             cur = node[k]
             if seg == n_wp and goal_mask[cur]:
                 return k
-            cx, cy = node_xy(cur, ny, x_min, y_min, res)
-            dist = math.hypot(cx - tx, cy - ty)
+            dist = math.hypot(P[15][cur] - tx, P[16][cur] - ty)
             if seg < n_wp and (dist <= 1.5 * res or dist > mind + 2.0 * res):
                 break
             if dist < mind:
@@ -706,7 +768,8 @@ def run_pso(P, iterations, state, best_node, best_dirs, best_modes, best_times, 
         lo[2 * K + i] = 0.5
         hi[2 * K + i] = 3.49
     vmax = 0.2 * (hi - lo)
-    sx, sy = node_xy(ip[I_START], ip[I_NY], fp[F_XMIN], fp[F_YMIN], fp[F_RES])
+    sx = P[15][ip[I_START]]
+    sy = P[16][ip[I_START]]
     gx = fp[F_GOAL_X]
     gy = fp[F_GOAL_Y]
     spread = 0.25 * math.hypot(gx - sx, gy - sy)

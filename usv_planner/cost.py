@@ -100,15 +100,39 @@ def step_zone(x0, y0, x1, y1, t0, dt, substeps, vessels, zone_p, blue2, green2):
     """Zones along one step, sampled at ``substeps`` equal fractions (eq. 18's P_i C_i).
 
     Returns ``(red, sum of P_i * C_i)`` where each sample stands for ``dt / substeps`` seconds.
+    A vessel whose green zone cannot reach the step at all is skipped with one test.
     """
     red = False
     pc = 0.0
-    for k in range(1, substeps + 1):
-        f = k / substeps
-        r, p = zone_at(x0 + f * (x1 - x0), y0 + f * (y1 - y0), t0 + f * dt, vessels, zone_p,
-                       blue2, green2)
-        red = red or r
-        pc += p * (dt / substeps)
+    xm = 0.5 * (x0 + x1)
+    ym = 0.5 * (y0 + y1)
+    tm = t0 + 0.5 * dt
+    half = 0.5 * math.sqrt((x1 - x0) ** 2 + (y1 - y0) ** 2)
+    for i in range(vessels.shape[0]):
+        vx = vessels[i, V_VX]
+        vy = vessels[i, V_VY]
+        dx = xm - (vessels[i, V_X] + vx * tm)
+        dy = ym - (vessels[i, V_Y] + vy * tm)
+        slack = math.sqrt(vessels[i, V_REACH2]) + half + 0.5 * dt * math.sqrt(vx * vx + vy * vy)
+        if dx * dx + dy * dy > slack * slack:
+            continue
+        ci = vessels[i, V_COS]
+        si = vessels[i, V_SIN]
+        for k in range(1, substeps + 1):
+            f = k / substeps
+            t = t0 + f * dt
+            ex = x0 + f * (x1 - x0) - (vessels[i, V_X] + vx * t)
+            ey = y0 + f * (y1 - y0) - (vessels[i, V_Y] + vy * t)
+            along = (ex * ci + ey * si - vessels[i, V_C]) / vessels[i, V_A]
+            across = (-ex * si + ey * ci) / vessels[i, V_B]
+            q = along * along + across * across
+            if q <= 1.0:
+                red = True
+                pc += zone_p[0] * (dt / substeps)
+            elif q <= blue2:
+                pc += zone_p[1] * (dt / substeps)
+            elif q <= green2:
+                pc += zone_p[2] * (dt / substeps)
     return red, pc
 
 

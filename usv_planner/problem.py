@@ -53,6 +53,9 @@ class Problem:
     log_eta: np.ndarray
     eta_ls: np.ndarray
     hdist: np.ndarray
+    px: np.ndarray
+    py: np.ndarray
+    offsets: np.ndarray
     goal_mask: np.ndarray
     vessels: np.ndarray
     zone_p: np.ndarray
@@ -76,7 +79,7 @@ class Problem:
     def kernel_args(self) -> tuple:
         return (self.free_edge, self.clear, self.log_eta, self.goal_mask, self.vessels,
                 self.zone_p, self.speeds, self.power_W, self.accel_J, self.obj_w, self.prior,
-                self.ip, self.fp, self.eta_ls, self.hdist)
+                self.ip, self.fp, self.eta_ls, self.hdist, self.px, self.py, self.offsets)
 
     def node_xy(self, node) -> tuple[np.ndarray, np.ndarray]:
         node = np.asarray(node)
@@ -134,7 +137,7 @@ def build_problem(scenario: Scenario, *, energy: tuple[np.ndarray, np.ndarray] |
     with np.errstate(divide='ignore'):
         log_eta = np.where(np.isfinite(hdist), -np.log(hdist + res), -np.inf)
     eta_ls = np.exp(opt.beta_ls * log_eta)
-    clear_d = np.maximum(clear - sd, 1e-6)
+    clear_d = np.maximum(clear - sd, 1e-6)  # D of eq. 21 [m], > 0
 
     vessels = list(scenario.vessels)
     vpack = pack_vessels(vessels, dom)
@@ -184,7 +187,8 @@ def build_problem(scenario: Scenario, *, energy: tuple[np.ndarray, np.ndarray] |
     return Problem(
         scenario=scenario, nx=nx, ny=ny, free_edge=np.ascontiguousarray(free_edge),
         clear=clear_d, log_eta=log_eta, eta_ls=eta_ls,
-        hdist=np.where(np.isfinite(geo), geo, 1e9), goal_mask=goal_mask, vessels=vpack,
+        hdist=np.where(np.isfinite(geo), geo, 1e9), px=px.astype(np.float64),
+        py=py.astype(np.float64), offsets=(grid.DIRS[:, 0] * ny + grid.DIRS[:, 1]).astype(np.int64), goal_mask=goal_mask, vessels=vpack,
         zone_p=np.array([dom.p_red, dom.p_blue, dom.p_green]),
         speeds=np.array(SPEED_MODES, dtype=np.float64), power_W=power_W, accel_J=accel_J,
         obj_w=obj_w, prior=np.array(opt.speed_prior, dtype=np.float64), ip=ip, fp=fp,
