@@ -42,6 +42,68 @@ def energy_table(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
 
 
 @dataclass(frozen=True, eq=False)
+class StaticGrid:
+    """What depends only on the workspace, the static obstacles and the goal (cached)."""
+
+    nx: int
+    ny: int
+    px: np.ndarray  # node x [m]
+    py: np.ndarray  # node y [m]
+    free_node: np.ndarray
+    free_edge: np.ndarray
+    clear_d: np.ndarray  # clearance beyond the safety distance [m], D of eq. 21
+    goal_mask: np.ndarray
+    geo: np.ndarray  # geodesic distance to the goal region [m]
+    offsets: np.ndarray  # flat index offset of each direction
+
+
+_STATIC_CACHE: dict[bytes, StaticGrid] = {}
+
+
+def _static_key(scenario: Scenario) -> bytes:
+    opt = scenario.optimizer
+    parts = np.concatenate([np.asarray(scenario.bounds, dtype=np.float64),
+                            [scenario.grid_resolution, scenario.ship_domain.usv_safety_distance,
+                             scenario.goal[0], scenario.goal[1], opt.goal_tolerance],
+                            np.asarray(scenario.static_obstacles, dtype=np.float64).ravel()])
+    return parts.tobytes()
+
+
+def static_grid(scenario: Scenario) -> StaticGrid:
+    """The static part of a problem: grid masks (eq. 11), goal region, geodesic distances.
+
+    Cached on its inputs, so replans that only move the start or the vessels skip it.
+    """
+    key = _static_key(scenario)
+    hit = _STATIC_CACHE.get(key)
+    if hit is not None:
+        return hit
+    res = scenario.grid_resolution
+    sd = scenario.ship_domain.usv_safety_distance
+    nx, ny, free_node, free_edge, clear = grid.static_masks(
+        scenario.bounds, res, scenario.static_obstacles, sd)
+    nodes = np.arange(nx * ny)
+    px = (scenario.bounds[0] + (nodes // ny) * res).astype(np.float64)
+    py = (scenario.bounds[2] + (nodes % ny) * res).astype(np.float64)
+    gx, gy = scenario.goal
+    tol = scenario.optimizer.goal_tolerance
+    goal_tol = tol if tol > 0 else math.sqrt(5.0) * res
+    goal_mask = (np.hypot(px - gx, py - gy) <= goal_tol + 1e-9) & free_node
+    if not goal_mask.any():
+        raise ScenarioError('goal', [gx, gy], 'no free grid point within the goal tolerance '
+                            f'({goal_tol:g} m) outside the static obstacles', scenario.source)
+    geo = grid.geodesic_to(nx, ny, free_edge, res, np.flatnonzero(goal_mask))
+    st = StaticGrid(nx=nx, ny=ny, px=px, py=py, free_node=free_node,
+                    free_edge=np.ascontiguousarray(free_edge),
+                    clear_d=np.maximum(clear - sd, 1e-6), goal_mask=goal_mask, geo=geo,
+                    offsets=(grid.DIRS[:, 0] * ny + grid.DIRS[:, 1]).astype(np.int64))
+    if len(_STATIC_CACHE) >= 4:
+        _STATIC_CACHE.pop(next(iter(_STATIC_CACHE)))
+    _STATIC_CACHE[key] = st
+    return st
+
+
+@dataclass(frozen=True, eq=False)
 class Problem:
     """Arrays of one planning problem; see :func:`build_problem`."""
 
@@ -71,6 +133,7 @@ class Problem:
     s1: float
     s2: float
     lower_bound_m: float
+    free_node: np.ndarray
 
     @property
     def max_steps(self) -> int:
@@ -105,39 +168,29 @@ def build_problem(scenario: Scenario, *, energy: tuple[np.ndarray, np.ndarray] |
     opt = scenario.optimizer
     dom = scenario.ship_domain
     res = scenario.grid_resolution
-    sd = dom.usv_safety_distance
-    nx, ny, free_node, free_edge, clear = grid.static_masks(
-        scenario.bounds, res, scenario.static_obstacles, sd)
+    st = static_grid(scenario)
+    nx, ny, px, py, geo, goal_mask = st.nx, st.ny, st.px, st.py, st.geo, st.goal_mask
     x_min, _, y_min, _ = scenario.bounds
-    nodes = np.arange(nx * ny)
-    px = x_min + (nodes // ny) * res
-    py = y_min + (nodes % ny) * res
     gx, gy = scenario.goal
-    goal_tol = opt.goal_tolerance if opt.goal_tolerance > 0 else math.sqrt(5.0) * res
-    goal_mask = (np.hypot(px - gx, py - gy) <= goal_tol + 1e-9) & free_node
-    if not goal_mask.any():
-        raise ScenarioError('goal', [gx, gy], 'no free grid point within the goal tolerance '
-                            f'({goal_tol:g} m)', scenario.source)
     sx, sy, sh, sv = scenario.start
     start = int(np.clip(round((sx - x_min) / res), 0, nx - 1)) * ny + int(
         np.clip(round((sy - y_min) / res), 0, ny - 1))
-    if not free_node[start]:
+    if not st.free_node[start]:
         raise ScenarioError('start', [sx, sy], 'its grid point is inside a static obstacle '
                             '(radius + safety distance)', scenario.source)
-
-    geo = grid.geodesic_to(nx, ny, free_edge, res, np.flatnonzero(goal_mask))
     lower = float(geo[start])
     if not math.isfinite(lower):
         raise PlanningError(f'the goal {[gx, gy]} cannot be reached from the start {[sx, sy]} '
                             'among the static obstacles at this grid resolution')
-    if opt.heuristic == 'geodesic':
+    if opt.heuristic in ('geodesic', 'progress'):
         hdist = geo
     else:
         hdist = np.hypot(px - gx, py - gy)
     with np.errstate(divide='ignore'):
         log_eta = np.where(np.isfinite(hdist), -np.log(hdist + res), -np.inf)
     eta_ls = np.exp(opt.beta_ls * log_eta)
-    clear_d = np.maximum(clear - sd, 1e-6)  # D of eq. 21 [m], > 0
+    free_edge = st.free_edge
+    clear_d = st.clear_d
 
     vessels = list(scenario.vessels)
     vpack = pack_vessels(vessels, dom)
@@ -185,11 +238,11 @@ def build_problem(scenario: Scenario, *, energy: tuple[np.ndarray, np.ndarray] |
     fp[F_GOAL_X], fp[F_GOAL_Y] = gx, gy
     fp[F_PSO_W], fp[F_PSO_C1], fp[F_PSO_C2] = opt.pso_inertia, opt.pso_cognitive, opt.pso_social
     return Problem(
-        scenario=scenario, nx=nx, ny=ny, free_edge=np.ascontiguousarray(free_edge),
+        scenario=scenario, nx=nx, ny=ny, free_edge=free_edge,
         clear=clear_d, log_eta=log_eta, eta_ls=eta_ls,
-        hdist=np.where(np.isfinite(geo), geo, 1e9), px=px.astype(np.float64),
-        py=py.astype(np.float64), offsets=(grid.DIRS[:, 0] * ny + grid.DIRS[:, 1]).astype(np.int64), goal_mask=goal_mask, vessels=vpack,
+        hdist=np.where(np.isfinite(geo), geo, 1e9), px=px, py=py, offsets=st.offsets, goal_mask=goal_mask, vessels=vpack,
         zone_p=np.array([dom.p_red, dom.p_blue, dom.p_green]),
         speeds=np.array(SPEED_MODES, dtype=np.float64), power_W=power_W, accel_J=accel_J,
         obj_w=obj_w, prior=np.array(opt.speed_prior, dtype=np.float64), ip=ip, fp=fp,
-        e_ref=float(e_ref), t_ref=float(t_ref), s1=s1, s2=s2, lower_bound_m=lower)
+        e_ref=float(e_ref), t_ref=float(t_ref), s1=s1, s2=s2, lower_bound_m=lower,
+        free_node=st.free_node)
