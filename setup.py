@@ -8,6 +8,8 @@ setup(
     name=package_name,
     version='0.1.0',
     packages=find_packages(include=['usv_planner*', 'usv_sim*', 'usv_interfaces_py*']),
+    package_data={'usv_planner': ['py.typed'], 'usv_sim': ['py.typed'],
+                  'usv_interfaces_py': ['py.typed']},
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
@@ -22,6 +24,10 @@ setup(
     entry_points={
         'console_scripts': [
             'usv_bench = usv_planner.bench:main',
+            'planner_node = usv_planner.node:main',
+            'simulator_node = usv_sim.node:main',
+            'usv_replay = usv_planner.replay_cli:main',
+            'usv_demo = usv_planner.demo:main',
         ],
     },
 )
