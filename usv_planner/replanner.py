@@ -1,0 +1,402 @@
+"""Receding-horizon replanning: one optimizer run per replan, warm-started from the last one.
+
+ROS-free (no rclpy): the planner node turns messages into arrays and calls
+:meth:`Replanner.replan`; tests and the replay tool call it directly.
+
+Each replan builds a per-replan scenario from the base scenario (bounds, grid resolution,
+ship domain, weights, optimizer parameters) with ``dataclasses.replace``:
+
+* start  <- the USV state ``[x, y, yaw, u, v, ...]`` (heading = yaw; speed mode nearest
+  ``hypot(u, v)``),
+* vessels <- the tracks ``(n, 7)`` ``[x, y, vx, vy, length, beam, id]`` (heading =
+  ``atan2(vy, vx)``, speed = ``hypot(vx, vy)``), moved at constant velocity from their
+  stamp to the replan time,
+* static obstacles <- ``/obstacles/static`` rows ``[x, y, radius]`` (or the scenario's),
+* goal <- ``(x, y)``.
+
+Warm start: the pheromone (``tau``, ``tau_v``) of the previous replan is carried over while
+the goal, the static obstacles and the grid stay the same, and the previous best path's
+suffix from the grid node of the current position is offered as a seed path (row 0 gets the
+current heading and speed mode; if that breaks the turn limit the kernel rejects it as
+infeasible). Seeds: replan ``k`` runs with ``seed + k``, so a run is reproducible; with a wall
+``time_budget_s`` the iteration count depends on the machine and it is not.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from .grid import are_neighbours, nearest_direction
+from .optimizers import ALGORITHMS, PlanResult, Steps, WarmStart, evaluate_steps, plan
+from .problem import PlanningError, Problem, build_problem, energy_table
+from .scenario import SPEED_MODES, Scenario, ScenarioError, Vessel
+
+__all__ = ['ReplanResult', 'Replanner', 'ReplannerError', 'path_heading_ok', 'rows_to_steps']
+
+_NAN = float('nan')
+
+
+class ReplannerError(ValueError):
+    """A Replanner argument is invalid (names the argument and the value)."""
+
+
+@dataclass(frozen=True)
+class ReplanResult:
+    """Outcome of one replan.
+
+    ``path`` rows are ``[t, x, y, heading, speed]`` with ``t`` ABSOLUTE [s] (``now_s`` +
+    the plan's own time); empty when there is no plan. ``error`` says why there is no plan
+    (bad input, unreachable goal, no feasible path); ``warnings`` list what was repaired
+    (dropped NaN tracks ...).
+    """
+
+    index: int
+    now_s: float
+    seed: int
+    algorithm: str
+    iterations: int
+    path: np.ndarray
+    feasible: bool
+    objective: float = _NAN
+    terms: dict = field(default_factory=dict)
+    runtime_s: float = 0.0
+    error: str | None = None
+    warnings: tuple[str, ...] = ()
+    n_tracks: int = 0
+    n_dropped_tracks: int = 0
+    warm_path: bool = False  # a suffix of the previous path was offered as a seed path
+    warm_path_feasible: bool = False  # ... and it was feasible in the new problem
+    scenario: Scenario | None = field(default=None, repr=False)
+
+    @property
+    def ok(self) -> bool:
+        """True when there is a feasible plan to publish."""
+        return self.error is None and self.feasible
+
+
+def rows_to_steps(problem: Problem, rows: np.ndarray) -> Steps:
+    """Path rows ``[t, x, y, heading, speed]`` back to grid steps (node, direction, mode).
+
+    Exact for rows the optimizers produced (nodes, grid headings and speed modes).
+    """
+    rows = np.asarray(rows, dtype=np.float64)
+    node = np.array([problem.node_of(x, y) for x, y in rows[:, 1:3]], dtype=np.int64)
+    dirs = np.array([nearest_direction(h) for h in rows[:, 3]], dtype=np.int64)
+    modes = np.array([int(np.argmin(np.abs(problem.speeds - v))) for v in rows[:, 4]],
+                     dtype=np.int64)
+    return Steps(node, dirs, modes)
+
+
+class Replanner:
+    """Plans from the current state every time :meth:`replan` is called.
+
+    Args:
+        base_scenario: bounds, grid resolution, ship domain, weights and optimizer
+            parameters (its start, goal and vessels are replaced at every replan).
+        algorithm: one of :data:`usv_planner.optimizers.ALGORITHMS`.
+        iterations_per_replan: optimizer iterations per replan (default: the scenario's).
+        time_budget_s: wall-clock budget per replan [s]; when > 0 it replaces
+            ``iterations_per_replan`` (runs in chunks until the budget is spent; not
+            reproducible across machines).
+        seed: replan ``k`` uses ``seed + k``.
+        use_scenario_obstacles: plan around the scenario's static obstacles when
+            :meth:`replan` gets ``static=None``.
+        backend: ``'numba'`` or ``'python'``.
+    """
+
+    def __init__(self, base_scenario: Scenario, *, algorithm: str = 'acols_oc',
+                 iterations_per_replan: int | None = None, time_budget_s: float = 0.0,
+                 seed: int = 0, use_scenario_obstacles: bool = True,
+                 backend: str = 'numba') -> None:
+        if algorithm not in ALGORITHMS:
+            raise ReplannerError(f'algorithm = {algorithm!r}: must be one of '
+                                 f'{", ".join(ALGORITHMS)}')
+        iters = base_scenario.optimizer.iterations if iterations_per_replan is None \
+            else int(iterations_per_replan)
+        if iters < 1:
+            raise ReplannerError(f'iterations_per_replan = {iterations_per_replan!r}: must be >= 1')
+        if not (math.isfinite(time_budget_s) and time_budget_s >= 0):
+            raise ReplannerError(f'time_budget_s = {time_budget_s!r}: must be >= 0')
+        self.base = base_scenario
+        self.algorithm = algorithm
+        self.iterations = iters
+        self.time_budget_s = float(time_budget_s)
+        self.seed = int(seed)
+        self.use_scenario_obstacles = use_scenario_obstacles
+        self.backend = backend
+        self._energy = energy_table(base_scenario)
+        self._count = 0
+        self._warm: WarmStart | None = None
+        self._warm_key: bytes | None = None
+        self._prev: ReplanResult | None = None
+        self._last_plan: ReplanResult | None = None  # last feasible replan
+        self._prev_steps: Steps | None = None
+
+    # --- public -----------------------------------------------------------------------
+    @property
+    def previous(self) -> ReplanResult | None:
+        """The last replan's result."""
+        return self._prev
+
+    def reset(self) -> None:
+        """Forget the warm start (pheromone and previous path) and the replan counter."""
+        self._count = 0
+        self._warm = self._warm_key = self._prev = self._last_plan = self._prev_steps = None
+
+    def warmup(self) -> float:
+        """Plan a tiny problem once so numba compiles (or loads its cache); returns [s]."""
+        t0 = time.perf_counter()
+        b = self.base
+        res = b.grid_resolution
+        x0, y0 = b.bounds[0], b.bounds[2]
+        size = 8 * res
+        tiny = replace(
+            b, bounds=(x0, x0 + size, y0, y0 + size), start=(x0 + res, y0 + 4 * res, 0.0, 5.0),
+            goal=(x0 + 7 * res, y0 + 4 * res), static_obstacles=np.zeros((0, 3)),
+            vessels=(Vessel(0, x0 + 4 * res, y0 + size + 4 * res, -math.pi / 2, 2.5, 1.0, 1.0),),
+            optimizer=replace(b.optimizer, population=max(2, b.optimizer.n_q * b.optimizer.n_best
+                                                           + 1), max_steps=0))
+        problem = build_problem(tiny, energy=self._energy)
+        r = plan(problem, self.algorithm, iterations=2, seed=0, backend=self.backend)
+        if r.steps is not None:
+            evaluate_steps(problem, r.steps)
+            r2 = plan(problem, self.algorithm, iterations=1, seed=1, backend=self.backend,
+                      warm=r.warm)
+            del r2
+        return time.perf_counter() - t0
+
+    def scenario_for(self, state, tracks, static, goal, *, now_s: float = 0.0,
+                     tracks_stamp_s: float | None = None
+                     ) -> tuple[Scenario | None, str | None, list[str], int]:
+        """The per-replan scenario, or ``(None, error, warnings, n_dropped)``.
+
+        Returns ``(scenario, error, warnings, n_dropped_tracks)``.
+        """
+        warnings: list[str] = []
+        b = self.base
+        x_min, x_max, y_min, y_max = b.bounds
+        st = np.asarray(state, dtype=np.float64).reshape(-1)
+        if st.size < 3:
+            return None, f'odometry has {st.size} values; need at least [x, y, yaw]', warnings, 0
+        if not np.all(np.isfinite(st[:5] if st.size >= 5 else st)):
+            return None, f'odometry is not finite: {np.round(st, 3).tolist()}', warnings, 0
+        x, y, yaw = float(st[0]), float(st[1]), float(st[2])
+        speed = float(math.hypot(st[3], st[4])) if st.size >= 5 else SPEED_MODES[2]
+        if not (x_min <= x <= x_max and y_min <= y <= y_max):
+            return None, (f'USV position ({x:.1f}, {y:.1f}) is outside the planning bounds '
+                          f'{list(b.bounds)}'), warnings, 0
+        if goal is None:
+            return None, 'no goal: set goal_x/goal_y or publish /goal_pose', warnings, 0
+        gx, gy = float(goal[0]), float(goal[1])
+        if not (math.isfinite(gx) and math.isfinite(gy)):
+            return None, f'goal ({gx}, {gy}) is not finite', warnings, 0
+        if not (x_min <= gx <= x_max and y_min <= gy <= y_max):
+            return None, (f'goal ({gx:.1f}, {gy:.1f}) is outside the planning bounds '
+                          f'{list(b.bounds)}'), warnings, 0
+
+        if static is None:
+            obstacles = b.static_obstacles if self.use_scenario_obstacles else np.zeros((0, 3))
+        else:
+            obstacles = np.asarray(static, dtype=np.float64).reshape(-1, 3)
+            good = np.all(np.isfinite(obstacles), axis=1) & (obstacles[:, 2] > 0) \
+                if len(obstacles) else np.zeros(0, dtype=bool)
+            if not np.all(good):
+                warnings.append(f'dropped {int((~good).sum())} static obstacle(s) with NaN or '
+                                'non-positive radius')
+                obstacles = obstacles[good]
+        sd = b.ship_domain.usv_safety_distance
+        for i, (ox, oy, r) in enumerate(obstacles):
+            if math.hypot(gx - ox, gy - oy) <= r + sd:
+                return None, (f'goal ({gx:.1f}, {gy:.1f}) is inside static obstacle {i} at '
+                              f'({ox:.1f}, {oy:.1f}) radius {r:.1f} m (+ safety distance '
+                              f'{sd:g} m)'), warnings, 0
+            if math.hypot(x - ox, y - oy) <= r + sd:
+                return None, (f'USV position ({x:.1f}, {y:.1f}) is inside static obstacle {i} '
+                              f'at ({ox:.1f}, {oy:.1f}) radius {r:.1f} m (+ safety distance '
+                              f'{sd:g} m)'), warnings, 0
+
+        vessels, dropped = self._vessels(tracks, now_s, tracks_stamp_s)
+        if dropped:
+            warnings.append(f'dropped {dropped} track(s) with NaN/inf values')
+        scenario = replace(b, start=(x, y, yaw, speed), goal=(gx, gy),
+                           static_obstacles=np.ascontiguousarray(obstacles), vessels=vessels)
+        return scenario, None, warnings, dropped
+
+    def problem_for(self, state, tracks, static, goal, *, now_s: float = 0.0,
+                    tracks_stamp_s: float | None = None) -> Problem:
+        """The :class:`Problem` a replan with these inputs plans on (for re-scoring paths).
+
+        Raises ReplannerError with the reason when the inputs cannot be planned on.
+        """
+        scenario, error, _, _ = self.scenario_for(state, tracks, static, goal, now_s=now_s,
+                                                  tracks_stamp_s=tracks_stamp_s)
+        if scenario is None:
+            raise ReplannerError(error)
+        try:
+            return build_problem(scenario, energy=self._energy)
+        except (ScenarioError, PlanningError) as exc:
+            raise ReplannerError(str(exc)) from None
+
+    def score(self, problem: Problem, rows: np.ndarray) -> float:
+        """Objective (eq. 17 + 20) of an ABSOLUTE- or relative-time path on ``problem``."""
+        rows = np.asarray(rows, dtype=np.float64)
+        if len(rows) < 2:
+            return _NAN
+        cost, _ = evaluate_steps(problem, rows_to_steps(problem, rows))
+        return float(cost[0])
+
+    def replan(self, now_s: float, state, tracks=None, static=None, goal=None, *,
+               tracks_stamp_s: float | None = None, index: int | None = None) -> ReplanResult:
+        """Plan from ``state`` at sim time ``now_s`` [s].
+
+        Args:
+            now_s: time of ``state`` [s]; the path's ``t`` column is ``now_s`` + planned time.
+            state: ``[x, y, yaw, u, v, r]`` (``odom_to_array``); NaN -> error.
+            tracks: ``(n, 7)`` ``[x, y, vx, vy, length, beam, id]`` or None; NaN rows are
+                dropped (reported in ``warnings``).
+            static: ``(n, 3)`` ``[x, y, radius]``, or None for the scenario's obstacles.
+            goal: ``(x, y)`` [m] or None (-> error).
+            tracks_stamp_s: time of the tracks [s] (default ``now_s``); vessels are moved
+                at constant velocity to ``now_s``.
+            index: replan number used for the seed (``seed + index``); default: a counter.
+        """
+        k = self._count if index is None else int(index)
+        self._count = k + 1
+        seed = self.seed + k
+        base = dict(index=k, now_s=float(now_s), seed=seed, algorithm=self.algorithm,
+                    iterations=0)
+        if not math.isfinite(now_s):
+            return self._finish(ReplanResult(**base, path=np.zeros((0, 5)), feasible=False,
+                                             error=f'replan time {now_s!r} is not finite'))
+        scenario, error, warnings, dropped = self.scenario_for(
+            state, tracks, static, goal, now_s=now_s, tracks_stamp_s=tracks_stamp_s)
+        n_tracks = 0 if tracks is None else len(np.asarray(tracks).reshape(-1, 7))
+        common = dict(warnings=tuple(warnings), n_tracks=n_tracks, n_dropped_tracks=dropped)
+        if scenario is None:
+            return self._finish(ReplanResult(**base, path=np.zeros((0, 5)), feasible=False,
+                                             error=error, **common))
+        try:
+            problem = build_problem(scenario, energy=self._energy)
+        except (ScenarioError, PlanningError) as exc:
+            return self._finish(ReplanResult(**base, path=np.zeros((0, 5)), feasible=False,
+                                             error=str(exc), scenario=scenario, **common))
+
+        warm, warm_path, warm_ok = self._warm_start(problem, scenario, now_s)
+        t0 = time.perf_counter()
+        result, iters = self._run(problem, seed, warm)
+        runtime = time.perf_counter() - t0
+        if result.warm is not None:
+            self._warm = WarmStart(result.warm.tau, result.warm.tau_v)
+        self._warm_key = self._key(scenario)
+        if not result.feasible:
+            return self._finish(ReplanResult(
+                **{**base, 'iterations': iters}, path=np.zeros((0, 5)), feasible=False,
+                runtime_s=runtime, error=f'no feasible path found in {iters} iterations',
+                warm_path=warm_path, warm_path_feasible=warm_ok, scenario=scenario, **common))
+        self._prev_steps = result.steps
+        path = result.path.copy()
+        path[:, 0] += now_s
+        return self._finish(ReplanResult(
+            **{**base, 'iterations': iters}, path=path, feasible=True,
+            objective=result.objective, terms=result.terms(), runtime_s=runtime,
+            warm_path=warm_path, warm_path_feasible=warm_ok, scenario=scenario, **common))
+
+    # --- internals --------------------------------------------------------------------
+    def _finish(self, result: ReplanResult) -> ReplanResult:
+        self._prev = result
+        if result.ok:
+            self._last_plan = result
+        return result
+
+    @staticmethod
+    def _key(scenario: Scenario) -> bytes:
+        return np.concatenate([np.asarray(scenario.bounds, dtype=np.float64),
+                               [scenario.grid_resolution, *scenario.goal],
+                               np.asarray(scenario.static_obstacles).ravel()]).tobytes()
+
+    def _vessels(self, tracks, now_s: float, stamp_s: float | None) -> tuple[tuple, int]:
+        if tracks is None:
+            return (), 0
+        arr = np.asarray(tracks, dtype=np.float64)
+        if arr.size == 0:
+            return (), 0
+        arr = arr.reshape(-1, 7)
+        good = np.all(np.isfinite(arr), axis=1) & (arr[:, 4] > 0) & (arr[:, 5] > 0)
+        dt = 0.0 if stamp_s is None else float(now_s) - float(stamp_s)
+        vessels = []
+        for x, y, vx, vy, length, beam, vid in arr[good]:
+            vessels.append(Vessel(id=int(vid), x=float(x + vx * dt), y=float(y + vy * dt),
+                                  heading=float(math.atan2(vy, vx)),
+                                  speed=float(math.hypot(vx, vy)), length=float(length),
+                                  beam=float(beam)))
+        return tuple(vessels), int((~good).sum())
+
+    def _warm_start(self, problem: Problem, scenario: Scenario,
+                    now_s: float) -> tuple[WarmStart | None, bool, bool]:
+        if self._warm is None or self._warm_key != self._key(scenario) \
+                or self._warm.tau.shape != (problem.nx * problem.ny,):
+            self._prev_steps = None
+            return None, False, False
+        warm = WarmStart(self._warm.tau, self._warm.tau_v)
+        prev, steps = self._last_plan, self._prev_steps
+        if steps is None or prev is None or not prev.feasible or prev.scenario is None:
+            return warm, False, False
+        start = int(problem.ip[2])  # I_START
+        hits = np.flatnonzero(steps.node == start)
+        if hits.size == 0:
+            return warm, False, False
+        i = int(hits[np.argmin(np.abs(prev.path[hits, 0] - now_s))])
+        if i >= steps.n:
+            return warm, False, False
+        sx, sy, sh, sv = scenario.start
+        node = steps.node[i:].copy()
+        dirs = steps.dirs[i:].copy()
+        modes = steps.modes[i:].copy()
+        dirs[0] = nearest_direction(sh)
+        modes[0] = int(np.argmin(np.abs(np.asarray(SPEED_MODES) - sv)))
+        suffix = Steps(node, dirs, modes)
+        if suffix.n > problem.max_steps:
+            return warm, False, False
+        warm.steps = suffix
+        cost, _ = evaluate_steps(problem, suffix)
+        return warm, True, bool(cost[7] > 0)  # C_FEASIBLE
+
+    def _run(self, problem: Problem, seed: int, warm: WarmStart | None) -> tuple[PlanResult, int]:
+        if self.time_budget_s <= 0:
+            r = plan(problem, self.algorithm, iterations=self.iterations, seed=seed,
+                     backend=self.backend, warm=warm)
+            return r, self.iterations
+        # Wall-clock budget: chunks chained by warm start until the budget is spent.
+        deadline = time.perf_counter() + self.time_budget_s
+        chunk, total, j = 5, 0, 0
+        best: PlanResult | None = None
+        while True:
+            t0 = time.perf_counter()
+            r = plan(problem, self.algorithm, iterations=chunk, seed=seed * 1_000_003 + j,
+                     backend=self.backend, warm=warm)
+            total += chunk
+            j += 1
+            if best is None or (r.feasible and not (best.feasible and
+                                                    best.objective <= r.objective)):
+                best = r
+            if r.warm is not None:
+                warm = WarmStart(r.warm.tau, r.warm.tau_v, r.warm.steps or
+                                 (warm.steps if warm is not None else None))
+            per_iter = (time.perf_counter() - t0) / chunk
+            left = deadline - time.perf_counter()
+            if left <= per_iter or r.algorithm == 'pso' and left <= 0:
+                break
+            chunk = max(1, min(10 * chunk, int(0.5 * left / max(per_iter, 1e-6))))
+        assert best is not None
+        return best, total
+
+
+def path_heading_ok(path: np.ndarray) -> bool:
+    """True when consecutive headings of ``path`` rows obey the 16-grid turn limit."""
+    dirs = [nearest_direction(h) for h in np.asarray(path)[:, 3]]
+    return all(are_neighbours(a, b) for a, b in zip(dirs, dirs[1:]))
+
