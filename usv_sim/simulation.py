@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from .cybership2 import ActuatorCommand, CyberShip2
+from .cybership2 import _T as _TIME, ActuatorCommand, CyberShip2
 from .encounter import EncounterLog
 from .energy import steady_propeller_speed
 from .guidance import GuidanceGains, LOSGuidance
@@ -152,6 +152,18 @@ class Simulation:
         sog = math.hypot(nu[0], nu[1])
         self.encounters.update(self.dt, self.time, eta[0], eta[1], eta[2], sog,
                                self.traffic.states(self.time), self.energy_J)
+
+    def hold(self) -> None:
+        """Advance one dt with the USV frozen in its state (pose, velocity, actuators): time
+        passes and the traffic moves, no energy is used; accounting runs. For waiting for the
+        first plan at the start pose."""
+        ship = self.ship
+        ship.state[_TIME] += self.dt
+        self.command = ActuatorCommand()
+        eta, nu = ship.eta, ship.nu
+        self.encounters.update(self.dt, self.time, eta[0], eta[1], eta[2],
+                               math.hypot(nu[0], nu[1]), self.traffic.states(self.time),
+                               self.energy_J)
 
     def run(self, duration_s: float, *, stop_at_goal: bool = True) -> None:
         """Step for ``duration_s`` [s], or until the goal is reached."""

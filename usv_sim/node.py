@@ -1,0 +1,507 @@
+"""``simulator_node``: CyberShip II following ``/plan`` among vessel traffic, over ROS 2.
+
+A thin adapter (STYLE.md) around :class:`usv_sim.simulation.Simulation`: parameters become a
+frozen :class:`usv_sim.node_config.SimulatorConfig`, messages become arrays in
+:mod:`usv_interfaces_py.convert`, and a dedicated thread steps the simulation while the
+executor serves the ``/plan`` subscription.
+
+Time. The node is the clock source: it does not use ``use_sim_time`` and publishes
+``/clock`` (best effort, depth 1) after every step, paced at ``real_time_factor`` sim seconds
+per wall second (<= 0: as fast as possible; when the host falls behind, the loop catches up
+without sleeping). Every stamp it publishes, and every bag timestamp it writes, is sim time.
+
+Topics (SPEC §4; QoS from :func:`usv_interfaces_py.topics.qos_for`):
+
+* publishes ``/clock`` (every step), ``/usv/odom`` (map -> base_link, body velocities),
+  ``/obstacles/tracks`` (one point per vessel, with the tracker noise) and ``/usv/power``
+  (``[power_W, energy_J]``) at ``publish_rate`` [Hz sim], ``/obstacles/static`` once at start
+  (transient local), ``/diagnostics`` at 1 Hz sim;
+* subscribes ``/plan`` (transient local: a plan published before the node started still
+  arrives). Pose stamps are absolute sim times, the simulation's plan time base: the
+  guidance takes each segment's speed from its length over its stamp difference and waits
+  at a stop until the next stamp. A plan that is empty, not in ``map``, has NaN/inf, stamps
+  going back in time, or a segment that moves in zero time is refused with a throttled
+  warning naming the fault; the last good plan stays in force. A plan received mid-run is
+  applied before the next step.
+
+Until the first plan (for at most ``wait_for_plan`` sim seconds) the USV is held frozen at
+its start state (:meth:`Simulation.hold`); with no plan after that it slows to a stop.
+
+Recording: with ``record`` set, every message published and every ``/plan`` received (its
+raw CDR bytes) goes to an MCAP rosbag2 bag, closed on SIGINT/SIGTERM and at the finish.
+At the finish (goal reached or ``time_limit``) the summary JSON is written (the Simulation's
+summary plus ``end_reason`` and ``sim_time_s``); with ``exit_on_finish`` the node exits 0.
+
+Run: ``python -m usv_sim.node --ros-args --params-file config/simulator.yaml``. Exit codes:
+0 finished or stopped by a signal, 1 internal error, 2 bad parameter/scenario/bag path.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import rclpy
+from rclpy.node import Node
+
+from .node_config import PARAMETERS, ConfigError, _type_name, SimulatorConfig, resolve_config_file
+from .simulation import PlanError, Simulation, validate_plan
+
+__all__ = ['SimulatorNode', 'main', 'plan_rows_from_path', 'ZONE_NAMES']
+
+NODE_NAME = 'simulator_node'
+ZONE_NAMES = ('white', 'green', 'blue', 'red')
+WARN_THROTTLE_S = 5.0  # [s wall] between repeated plan warnings
+DIAGNOSTIC_RATE = 1.0  # [Hz sim]
+_MAX_SLEEP_S = 0.05  # [s wall] longest sleep of the paced loop (keeps shutdown prompt)
+
+
+class StartupError(Exception):
+    """A one-line, user-fixable reason the node cannot start (exit code 2)."""
+
+
+# --- plan checking (pure: nav_msgs/Path -> rows) ---------------------------------------
+def plan_rows_from_path(msg: Any) -> np.ndarray:
+    """``nav_msgs/Path`` -> validated rows (t [s sim], x, y [m], heading [rad], speed [m/s]).
+
+    Raises:
+        PlanError: naming what is wrong (frame, emptiness, NaN/inf, time order, zero-time
+            segments).
+    """
+    from usv_interfaces_py.convert import path_to_array
+    from usv_interfaces_py.topics import MAP_FRAME
+
+    frame = msg.header.frame_id
+    if frame not in ('', MAP_FRAME):
+        raise PlanError(f"plan frame_id is {frame!r}: must be '{MAP_FRAME}' (no TF here)")
+    for i, ps in enumerate(msg.poses):
+        if ps.header.frame_id not in ('', MAP_FRAME):
+            raise PlanError(f"plan pose {i} frame_id is {ps.header.frame_id!r}: must be "
+                            f"'{MAP_FRAME}'")
+    rows = path_to_array(msg)
+    if rows.shape[0] == 0:
+        raise PlanError('plan is empty: need at least one pose')
+    bad = ~np.isfinite(rows[:, :4])
+    if bad.any():
+        i, j = np.argwhere(bad)[0]
+        raise PlanError(f'plan pose {i} {("t", "x", "y", "heading")[j]} = {rows[i, j]!r}: '
+                        'must be finite')
+    dt = np.diff(rows[:, 0])
+    back = np.nonzero(dt < 0)[0]
+    if len(back):
+        i = int(back[0]) + 1
+        raise PlanError(f'plan pose {i} stamp {rows[i, 0]:.3f} s is before pose {i - 1} '
+                        f'stamp {rows[i - 1, 0]:.3f} s: stamps must not go back in time')
+    jump = np.nonzero(~np.isfinite(rows[1:, 4]))[0]
+    if len(jump):
+        i = int(jump[0]) + 1
+        d = math.hypot(rows[i, 1] - rows[i - 1, 1], rows[i, 2] - rows[i - 1, 2])
+        raise PlanError(f'plan pose {i} is {d:.2f} m from pose {i - 1} with the same stamp '
+                        f'{rows[i, 0]:.3f} s: each pose needs its planned arrival time')
+    return validate_plan(rows)
+
+
+# --- the node ----------------------------------------------------------------------------
+class SimulatorNode(Node):
+    """The simulator node. ``SimulatorNode()`` declares the parameters (:func:`declare_config`
+    may raise :class:`ConfigError`); :meth:`setup` then wires a built :class:`Simulation`."""
+
+    def __init__(self, *, context=None, node_name: str = NODE_NAME):
+        super().__init__(node_name, context=context)
+        self.config = declare_config(self)
+
+    def setup(self, sim: Simulation, recorder=None) -> None:
+        """Create publishers, the /plan subscription and the simulation thread."""
+        from nav_msgs.msg import Odometry, Path as PathMsg
+        from rosgraph_msgs.msg import Clock
+        from sensor_msgs.msg import PointCloud2
+        from diagnostic_msgs.msg import DiagnosticArray
+        from std_msgs.msg import Float64MultiArray
+
+        from usv_interfaces_py import topics as tp
+
+        self.sim = sim
+        self.recorder = recorder
+        self._lock = threading.Lock()
+        self._pending_plan: np.ndarray | None = None
+        self._have_plan = False
+        self._plans_received = 0
+        self._plans_rejected = 0
+        self._last_rejection = ''
+        self._stop = threading.Event()
+        self.done = threading.Event()
+        self.finish_reason: str | None = None
+        self.error: BaseException | None = None
+        self.summary_written = False
+        self._sim_ns = 0
+        self._wall_start: float | None = None
+        self._wall_end: float | None = None
+        self._pubs: dict[str, Any] = {}
+        self._qos: dict[str, Any] = {}
+        for topic, cls in ((tp.CLOCK, Clock), (tp.ODOM, Odometry), (tp.TRACKS, PointCloud2),
+                           (tp.STATIC, PointCloud2), (tp.POWER, Float64MultiArray),
+                           (tp.DIAGNOSTICS, DiagnosticArray)):
+            self._qos[topic] = tp.qos_for(topic)
+            self._pubs[topic] = self.create_publisher(cls, topic, self._qos[topic])
+        self._qos[tp.PLAN] = tp.qos_for(tp.PLAN)
+        self._path_cls = PathMsg
+        # one raw subscription: the bag holds exactly the bytes the simulation acted on
+        self._plan_sub = self.create_subscription(PathMsg, tp.PLAN, self._on_plan,
+                                                  self._qos[tp.PLAN], raw=True)
+        self._thread = threading.Thread(target=self._run_guarded, name='simulation',
+                                        daemon=True)
+
+    # -- plan (executor thread) -------------------------------------------------------
+    def _on_plan(self, data: bytes) -> None:
+        from rclpy.serialization import deserialize_message
+
+        from usv_interfaces_py.topics import PLAN
+
+        if self.recorder is not None:
+            self.recorder.write(PLAN, 'nav_msgs/msg/Path', data, self._sim_ns,
+                                qos=self._qos[PLAN])
+        self._plans_received += 1
+        try:
+            rows = plan_rows_from_path(deserialize_message(data, self._path_cls))
+        except PlanError as exc:
+            self._plans_rejected += 1
+            self._last_rejection = str(exc)
+            self.get_logger().warning(f'plan refused, keeping the last good plan: {exc}',
+                                      throttle_duration_sec=WARN_THROTTLE_S)
+            return
+        with self._lock:
+            self._pending_plan = rows
+
+    def _take_plan(self) -> None:
+        with self._lock:
+            rows, self._pending_plan = self._pending_plan, None
+        if rows is None:
+            return
+        try:
+            self.sim.set_plan(rows)
+        except PlanError as exc:  # already validated; kept for safety
+            self._plans_rejected += 1
+            self._last_rejection = str(exc)
+            self.get_logger().warning(f'plan refused: {exc}',
+                                      throttle_duration_sec=WARN_THROTTLE_S)
+            return
+        if not self._have_plan:
+            self.get_logger().info(f'first plan at t = {self.sim.time:.2f} s: '
+                                   f'{rows.shape[0]} poses, ends at t = {rows[-1, 0]:.1f} s')
+        self._have_plan = True
+
+    # -- publishing (simulation thread) --------------------------------------------------
+    def _publish(self, topic: str, msg: Any) -> None:
+        from rclpy.serialization import serialize_message
+
+        from usv_interfaces_py.recording import msg_type_name
+
+        if self.recorder is None:
+            self._pubs[topic].publish(msg)
+            return
+        data = serialize_message(msg)  # serialise once: the same bytes go out and to the bag
+        self._pubs[topic].publish(data)
+        self.recorder.write(topic, msg_type_name(msg), data, self._sim_ns,
+                            qos=self._qos[topic])
+
+    def _publish_clock(self) -> None:
+        from rosgraph_msgs.msg import Clock
+
+        from usv_interfaces_py.convert import ns_to_stamp
+        from usv_interfaces_py.topics import CLOCK
+
+        self._publish(CLOCK, Clock(clock=ns_to_stamp(self._sim_ns)))
+
+    def _publish_static(self) -> None:
+        from usv_interfaces_py import convert as cv
+        from usv_interfaces_py.topics import STATIC
+
+        self._publish(STATIC, cv.static_to_cloud(self.sim.scenario.static_obstacles,
+                                                 cv.ns_to_stamp(self._sim_ns)))
+
+    def _publish_state(self, holding: bool) -> None:
+        from usv_interfaces_py import convert as cv
+        from usv_interfaces_py.topics import ODOM, POWER, TRACKS
+
+        sim = self.sim
+        stamp = cv.ns_to_stamp(self._sim_ns)
+        state = np.concatenate([sim.pose, sim.body_velocity])
+        self._publish(ODOM, cv.array_to_odom(state, stamp))
+        tr = sim.tracks()  # id, x, y, vx, vy, heading, speed, length, beam
+        self._publish(TRACKS, cv.tracks_to_cloud(tr[:, [1, 2, 3, 4, 7, 8, 0]], stamp))
+        self._publish(POWER, cv.power_to_msg(0.0 if holding else sim.power_W, sim.energy_J))
+
+    def _publish_diagnostics(self, holding: bool) -> None:
+        from usv_interfaces_py import convert as cv
+        from usv_interfaces_py.diagnostics import DiagnosticLevel
+        from usv_interfaces_py.topics import DIAGNOSTICS
+
+        sim = self.sim
+        enc = sim.encounters
+        x, y = sim.pose[:2]
+        goal_d = math.hypot(sim.scenario.goal[0] - x, sim.scenario.goal[1] - y)
+        zones = {vid: ZONE_NAMES[z] for vid, z in enc.zone.items()}
+        values: dict[str, object] = {
+            'sim_time_s': sim.time,
+            'energy_J': sim.energy_J,
+            'power_W': 0.0 if holding else sim.power_W,
+            'sum_PiCi': enc.sum_PiCi,
+            'goal_distance_m': goal_d,
+            'reached_goal': enc.reached_goal,
+            'red_zone_entries': enc.red_zone_entries,
+            'static_contacts': enc.static_contacts,
+            'plan': 'holding for the first plan' if holding else
+                    ('following' if self._have_plan else 'none: stopping'),
+            'plans_received': self._plans_received,
+            'plans_rejected': self._plans_rejected,
+            'real_time_factor': self.achieved_real_time_factor(),
+        }
+        values.update({f'zone_vessel_{vid}': name for vid, name in zones.items()})
+        if self._last_rejection:
+            values['last_plan_rejection'] = self._last_rejection
+        if 'red' in zones.values():
+            level, message = DiagnosticLevel.WARN, 'USV inside a vessel\'s red zone'
+        elif self._plans_rejected and not self._have_plan:
+            level, message = DiagnosticLevel.WARN, 'every plan so far was refused'
+        else:
+            level, message = DiagnosticLevel.OK, f'{goal_d:.0f} m to the goal'
+        self._publish(DIAGNOSTICS, cv.make_diagnostic_array(
+            name=f'{NODE_NAME}: simulation', level=level, message=message, values=values,
+            stamp=cv.ns_to_stamp(self._sim_ns), hardware_id=sim.scenario.name))
+
+    def achieved_real_time_factor(self) -> float:
+        """Sim seconds per wall second since the loop started (0 before)."""
+        if self._wall_start is None:
+            return 0.0
+        end = self._wall_end if self._wall_end is not None else time.monotonic()
+        wall = end - self._wall_start
+        return self.sim.time / wall if wall > 0 else 0.0
+
+    # -- the simulation loop -------------------------------------------------------------
+    def start(self) -> None:
+        self._thread.start()
+
+    def stop(self, timeout: float = 10.0) -> None:
+        self._stop.set()
+        if self._thread.is_alive():
+            self._thread.join(timeout)
+
+    def _run_guarded(self) -> None:
+        try:
+            self._run()
+        except BaseException as exc:  # noqa: BLE001 - reported by main, exit code 1
+            self.error = exc
+            self.get_logger().error(f'simulation stopped: {type(exc).__name__}: {exc}')
+            self.done.set()
+            self.context.try_shutdown()
+
+    def _run(self) -> None:
+        cfg, sim = self.config, self.sim
+        rtf = cfg.real_time_factor
+        step = 0
+        self._sim_ns = round(sim.time * 1e9)
+        self._publish_clock()
+        self._publish_static()
+        self._publish_state(holding=cfg.wait_for_plan > 0)
+        self._publish_diagnostics(holding=cfg.wait_for_plan > 0)
+        last_pub = math.floor(sim.time * cfg.publish_rate + 1e-9)
+        last_diag = math.floor(sim.time * DIAGNOSTIC_RATE + 1e-9)
+        self._wall_start = wall0 = time.monotonic()
+        sim0 = sim.time
+        ok = self.context.ok
+        while not self._stop.is_set() and ok():
+            if rtf > 0:
+                ahead = (sim.time + cfg.dt - sim0) / rtf - (time.monotonic() - wall0)
+                if ahead > 0:
+                    time.sleep(min(ahead, _MAX_SLEEP_S))
+                    continue
+            self._take_plan()
+            holding = not self._have_plan and sim.time < cfg.wait_for_plan - 1e-9
+            if holding:
+                sim.hold()
+            else:
+                sim.step()
+            step += 1
+            t = sim.time
+            self._sim_ns = round(t * 1e9)
+            self._publish_clock()
+            k = math.floor(t * cfg.publish_rate + 1e-9)
+            if k > last_pub:
+                last_pub = k
+                self._publish_state(holding)
+            k = math.floor(t * DIAGNOSTIC_RATE + 1e-9)
+            if k > last_diag:
+                last_diag = k
+                self._publish_diagnostics(holding)
+            if self.finish_reason is None:
+                if sim.encounters.reached_goal:
+                    self._finish('goal')
+                elif t >= cfg.time_limit - 1e-9:
+                    self._finish('time_limit')
+                if self.finish_reason is not None and cfg.exit_on_finish:
+                    break
+        self._wall_end = time.monotonic()
+
+    def _finish(self, reason: str) -> None:
+        self.finish_reason = reason
+        self._wall_end = time.monotonic()
+        sim = self.sim
+        self.get_logger().info(
+            f'finished ({reason}) at t = {sim.time:.2f} s sim, '
+            f'{self.achieved_real_time_factor():.1f}x real time: '
+            + json.dumps(sim.summary()))
+        if self.config.exit_on_finish:
+            self.done.set()
+            self.context.try_shutdown()  # ends the executor's spin in main
+        else:
+            self.write_summary()
+            self._wall_end = None
+
+    def write_summary(self, reason: str | None = None) -> Path | None:
+        """Write the summary JSON (if configured); returns its path."""
+        path = self.config.summary_file
+        if path is None:
+            return None
+        data = dict(self.sim.summary())
+        data['end_reason'] = reason or self.finish_reason or 'interrupted'
+        data['sim_time_s'] = float(self.sim.time)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(path.name + '.tmp')
+        tmp.write_text(json.dumps(data, indent=2) + '\n')
+        tmp.replace(path)
+        self.summary_written = True
+        return path
+
+
+# --- startup -----------------------------------------------------------------------------
+def declare_config(node) -> SimulatorConfig:
+    """Declare :data:`PARAMETERS` on ``node`` (read only, with ranges) and validate them.
+
+    Raises:
+        ConfigError: a parameter override has the wrong type or value.
+    """
+    from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+    from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+    from rclpy.parameter import Parameter
+
+    overrides = getattr(node, '_parameter_overrides', {})
+    values: dict[str, Any] = {}
+    for p in PARAMETERS:
+        ov = overrides.get(p.name)
+        # `-p dt:=1` arrives as an integer: accept it for a double parameter
+        if (ov is not None and isinstance(p.default, float)
+                and ov.type_ == Parameter.Type.INTEGER):
+            overrides[p.name] = Parameter(p.name, Parameter.Type.DOUBLE, float(ov.value))
+        d = ParameterDescriptor(description=p.description, read_only=True)
+        if p.min is not None and isinstance(p.default, float):
+            d.floating_point_range = [FloatingPointRange(from_value=float(p.min),
+                                                         to_value=float(p.max))]
+        elif p.min is not None and isinstance(p.default, int) and not isinstance(
+                p.default, bool):
+            d.integer_range = [IntegerRange(from_value=int(p.min), to_value=int(p.max))]
+        try:
+            values[p.name] = node.declare_parameter(p.name, p.default, d).value
+        except InvalidParameterTypeException:
+            ov = overrides.get(p.name)
+            raise ConfigError(p.name, None if ov is None else ov.value,
+                              f'must be {_type_name(p.default)}') from None
+        except InvalidParameterValueException:
+            ov = overrides.get(p.name)
+            raise ConfigError(p.name, None if ov is None else ov.value,
+                              f'must be in [{p.min:g}, {p.max:g}]') from None
+    return SimulatorConfig.from_values(values)
+
+
+def build_simulation(config: SimulatorConfig) -> Simulation:
+    """Load the scenario and vessel parameters and build the :class:`Simulation`.
+
+    Raises:
+        StartupError: a one-line reason (the file and the field).
+    """
+    from usv_planner.scenario import ScenarioError, load_scenario, vessel_params_path
+
+    from .params import load_vessel_params
+
+    try:
+        scenario = load_scenario(resolve_config_file(config.scenario))
+        vp = (resolve_config_file(config.vessel_params) if config.vessel_params
+              else vessel_params_path(scenario))
+        params = load_vessel_params(vp)
+    except FileNotFoundError as exc:
+        raise StartupError(f'scenario {config.scenario!r}: {exc}') from None
+    except ScenarioError as exc:
+        raise StartupError(str(exc)) from None
+    except ValueError as exc:  # vessel parameters
+        raise StartupError(str(exc)) from None
+    rng = np.random.default_rng(config.seed)
+    try:
+        return Simulation(scenario, params, dt=config.dt, rng=rng,
+                          sigma_pos=config.tracker_sigma_pos,
+                          sigma_vel=config.tracker_sigma_vel,
+                          goal_tolerance_m=config.goal_tolerance_m)
+    except ValueError as exc:
+        raise StartupError(str(exc)) from None
+
+
+def _error(message: str) -> int:
+    print(f'{NODE_NAME}: error: {message}'.replace('\n', ' '), file=sys.stderr, flush=True)
+    return 2
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the simulator node; ``argv`` as for ``rclpy.init(args=...)`` (ROS args)."""
+    from usv_interfaces_py.errors import RecorderError
+    from usv_interfaces_py.recording import BagRecorder
+    from usv_interfaces_py.spin import spin_until_shutdown
+
+    rclpy.init(args=sys.argv if argv is None else argv)
+    node = recorder = None
+    try:
+        node = SimulatorNode()
+        config = node.config
+        sim = build_simulation(config)
+        if config.record:
+            recorder = BagRecorder(config.record, custom_data={
+                'scenario': str(config.scenario), 'node': NODE_NAME,
+                'config': json.dumps(config.to_values())})
+        node.setup(sim, recorder)
+    except (ConfigError, StartupError, RecorderError) as exc:
+        if recorder is not None:
+            recorder.close()
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+        return _error(str(exc))
+    code = 0
+    try:
+        node.get_logger().info(
+            f'scenario {sim.scenario.name} ({config.scenario}), dt {config.dt} s, '
+            + (f'{config.real_time_factor:g}x real time' if config.real_time_factor > 0
+               else 'as fast as possible')
+            + (f', recording to {config.record}' if config.record else ''))
+        node.start()
+        spin_until_shutdown(node)
+    finally:
+        node.stop()
+        if recorder is not None:
+            recorder.close()
+        if node.error is not None:
+            code = 1
+        elif not node.summary_written or node.finish_reason is not None:
+            path = node.write_summary(node.finish_reason or 'interrupted')
+            if path is not None and node.finish_reason is not None:
+                print(f'{NODE_NAME}: {node.finish_reason}: summary in {path}',
+                      file=sys.stderr, flush=True)
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,183 @@
+"""The simulator node's parameters: declared once here, turned into one frozen config object.
+
+:data:`PARAMETERS` is the single table of the node's ROS parameters (name, default, unit,
+description, range); :mod:`usv_sim.node` declares exactly these, and ``config/simulator.yaml``
+lists them. :meth:`SimulatorConfig.from_values` validates a ``{name: value}`` mapping and
+raises :class:`ConfigError` (one line naming the parameter and the value) on a bad one.
+This module imports no rclpy.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from pathlib import Path
+from typing import Any
+
+__all__ = ['PARAMETERS', 'ConfigError', 'Param', 'SimulatorConfig', 'resolve_config_file']
+
+#: Default scenario: looked up in the config directories when not a path (see
+#: :func:`resolve_config_file`).
+DEFAULT_SCENARIO = 'workspace1.yaml'
+
+
+class ConfigError(ValueError):
+    """A parameter has a bad value; the message names the parameter, the value and the fix."""
+
+    def __init__(self, name: str, value: Any, reason: str):
+        self.name = name
+        self.value = value
+        self.reason = reason
+        super().__init__(f'parameter {name} = {value!r}: {reason}')
+
+
+@dataclass(frozen=True)
+class Param:
+    """One ROS parameter: ``default`` fixes its type (bool, int, float or str)."""
+
+    name: str
+    default: Any
+    description: str
+    min: float | None = None  # inclusive range advertised in the ParameterDescriptor
+    max: float | None = None
+
+
+PARAMETERS: tuple[Param, ...] = (
+    Param('scenario', DEFAULT_SCENARIO,
+          'scenario YAML: a path, or a file name looked up in ./config, the repository\'s '
+          'config/ and the installed share/usv_planner/config'),
+    Param('vessel_params', '',
+          'vessel-parameter YAML (CyberShip II); empty = the file the scenario names'),
+    Param('dt', 0.05, 'integration step [s of sim time]', 0.001, 1.0),
+    Param('real_time_factor', 10.0,
+          'sim seconds per wall second; 0 or negative = as fast as possible'),
+    Param('publish_rate', 10.0,
+          '/usv/odom, /obstacles/tracks and /usv/power rate [Hz of sim time]; at most 1/dt',
+          0.01, 1000.0),
+    Param('time_limit', 600.0, 'end of the run [s of sim time]', 0.0, 1.0e7),
+    Param('exit_on_finish', True,
+          'write the summary and exit 0 when the goal is reached or time_limit passes '
+          '(false: write it then and keep simulating until SIGINT/SIGTERM)'),
+    Param('summary_path', '',
+          'summary JSON file; empty = <record>/summary.json if record is set, else none'),
+    Param('record', '', 'directory for an MCAP rosbag2 bag (must not exist); empty = off'),
+    Param('tracker_sigma_pos', 0.0,
+          'tracker noise on the vessels\' x, y in /obstacles/tracks [m] (1 sigma)', 0.0, 1.0e4),
+    Param('tracker_sigma_vel', 0.0,
+          'tracker noise on the vessels\' vx, vy in /obstacles/tracks [m/s] (1 sigma)',
+          0.0, 1.0e3),
+    Param('seed', 0, 'seed of the tracker-noise generator', 0, 2**31 - 1),
+    Param('wait_for_plan', 30.0,
+          'hold the USV frozen at its start state until the first plan arrives, for at most '
+          'this long [s of sim time]; the clock and the traffic run; 0 = do not wait',
+          0.0, 1.0e7),
+    Param('goal_tolerance', 0.0,
+          'distance to the goal that counts as reached [m]; 0 = max(2 grid cells, 10 m)',
+          0.0, 1.0e5),
+)
+
+_BY_NAME = {p.name: p for p in PARAMETERS}
+
+
+def _type_name(value: Any) -> str:
+    return {bool: 'a bool (true/false)', int: 'an integer', float: 'a double (e.g. 1.0)',
+            str: 'a string'}[type(value)]
+
+
+def resolve_config_file(name: str) -> Path:
+    """A config file from a path, or from a bare file name looked up in ``./config``, the
+    repository's ``config/`` and the installed ``share/usv_planner/config``.
+
+    Raises:
+        FileNotFoundError: naming where it looked.
+    """
+    p = Path(name).expanduser()
+    if p.is_file() or p.parent != Path('.'):
+        return p  # a path: load_scenario reports a missing file with its name
+    from .params import default_vessel_params_path  # the same lookup as the vessel params
+
+    return default_vessel_params_path(name)
+
+
+@dataclass(frozen=True)
+class SimulatorConfig:
+    """Validated simulator settings (see :data:`PARAMETERS` for meaning and units)."""
+
+    scenario: str
+    vessel_params: str
+    dt: float
+    real_time_factor: float
+    publish_rate: float
+    time_limit: float
+    exit_on_finish: bool
+    summary_path: str
+    record: str
+    tracker_sigma_pos: float
+    tracker_sigma_vel: float
+    seed: int
+    wait_for_plan: float
+    goal_tolerance: float
+
+    @property
+    def as_fast_as_possible(self) -> bool:
+        return self.real_time_factor <= 0
+
+    @property
+    def summary_file(self) -> Path | None:
+        """Where the summary goes: ``summary_path``, else ``<record>/summary.json``, else None."""
+        if self.summary_path:
+            return Path(self.summary_path)
+        if self.record:
+            return Path(self.record) / 'summary.json'
+        return None
+
+    @property
+    def goal_tolerance_m(self) -> float | None:
+        """For :class:`usv_sim.simulation.Simulation`: None = its default."""
+        return self.goal_tolerance if self.goal_tolerance > 0 else None
+
+    @classmethod
+    def defaults(cls) -> SimulatorConfig:
+        return cls.from_values({})
+
+    @classmethod
+    def from_values(cls, values: dict[str, Any]) -> SimulatorConfig:
+        """Validate ``{name: value}`` (missing names take their defaults).
+
+        Raises:
+            ConfigError: an unknown name, a wrong type or a value out of range.
+        """
+        out: dict[str, Any] = {}
+        for name in values:
+            if name not in _BY_NAME:
+                raise ConfigError(name, values[name], 'unknown parameter (known: '
+                                  + ', '.join(p.name for p in PARAMETERS) + ')')
+        for p in PARAMETERS:
+            v = values.get(p.name, p.default)
+            kind = type(p.default)
+            if kind is float and isinstance(v, int) and not isinstance(v, bool):
+                v = float(v)
+            if type(v) is not kind:
+                raise ConfigError(p.name, v, f'must be {_type_name(p.default)}')
+            if kind is float and not math.isfinite(v):
+                raise ConfigError(p.name, v, 'must be finite')
+            if p.min is not None and v < p.min or p.max is not None and v > p.max:
+                raise ConfigError(p.name, v, f'must be in [{p.min:g}, {p.max:g}]')
+            out[p.name] = v
+        if out['dt'] <= 0:
+            raise ConfigError('dt', out['dt'], 'must be > 0 [s]')
+        if out['time_limit'] <= 0:
+            raise ConfigError('time_limit', out['time_limit'], 'must be > 0 [s]')
+        if out['publish_rate'] * out['dt'] > 1.0 + 1e-9:
+            raise ConfigError('publish_rate', out['publish_rate'],
+                              f'must be at most 1/dt = {1.0 / out["dt"]:g} Hz (dt = '
+                              f'{out["dt"]:g} s): messages are published between steps')
+        if not out['scenario']:
+            raise ConfigError('scenario', out['scenario'], 'must name a scenario YAML file')
+        if out['record'] and Path(out['record']).exists():
+            raise ConfigError('record', out['record'],
+                              'already exists: the bag directory must be new')
+        return cls(**out)
+
+    def to_values(self) -> dict[str, Any]:
+        return {f.name: getattr(self, f.name) for f in fields(self)}
