@@ -15,3 +15,4 @@ JIT_OPTIONS = {'cache': True, 'nogil': True, 'fastmath': False, 'error_model': '
 def njit(func):
     """``numba.njit`` with the project's flags."""
     return numba.njit(**JIT_OPTIONS)(func)
+

@@ -148,6 +148,45 @@ def speed_eta_pow(P, beta, sp_pow):
 
 
 @njit
+def viable_states(free_edge, offs, goal_mask):
+    """Which (node, heading) states can still reach the goal under the turn limit.
+
+    State ``node * 16 + d`` is a USV at ``node`` having arrived with direction ``d``; it is
+    viable when the goal region is reachable from it through free edges with at most one
+    direction step per move, ignoring vessels (a backward breadth-first search from the goal
+    states). Ants never move into a non-viable state, so static dead ends (a bay the turn
+    limit cannot leave) cost no ants.
+    """
+    n_nodes = free_edge.shape[0]
+    viable = np.zeros(n_nodes * 16, dtype=np.bool_)
+    queue = np.empty(n_nodes * 16, dtype=np.int64)
+    head = 0
+    tail = 0
+    for node in range(n_nodes):
+        if goal_mask[node]:
+            for d in range(16):
+                viable[node * 16 + d] = True
+                queue[tail] = node * 16 + d
+                tail += 1
+    while head < tail:
+        s = queue[head]
+        head += 1
+        node = s // 16
+        d1 = s % 16
+        prev = node - offs[d1]
+        if prev < 0 or prev >= n_nodes or not free_edge[prev, d1]:
+            continue
+        for dd in range(-1, 2):
+            d0 = (d1 - dd) & 15
+            p = prev * 16 + d0
+            if not viable[p]:
+                viable[p] = True
+                queue[tail] = p
+                tail += 1
+    return viable
+
+
+@njit
 def finish_cost(obj_w, e, t, pici, dteta_deg, stop, dist, viol, cost):
     """Fill the cost vector: OF = CF (eq. 17) + penalty (eq. 20) and its terms."""
     dteta = dteta_deg / 45.0
@@ -171,7 +210,8 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
     ``rule`` selects the transition probability: ACO's tau^alpha eta^beta (eq. 3), Out
     Teta's D^alpha_LS eta^beta_LS (eq. 21), or Curve Path's ACO rule toward ``target`` with at
     most one turn in any three steps (our reading of max theta_i <= 22.5, eq. 22-23). Moves obey
-    the turn limit and the static obstacles, never revisit a node, and are rejected when a
+    the turn limit and the static obstacles, never enter a state that cannot reach the goal
+    (:func:`viable_states`), never revisit a node, and are rejected when a
     vessel's red zone covers them at the time the USV would be there. The speed mode of each
     step is drawn with it, weighted by the speed pheromone at the node and by ``sp_pow``, the
     speed heuristic (:func:`speed_eta_pow`).
@@ -181,7 +221,7 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
     accumulated exactly as :func:`evaluate` does; otherwise ``cost[C_FEASIBLE]`` is -1.
     """
     free_edge, clear, log_eta, goal_mask, vessels, zone_p, speeds, power_W, accel_J, obj_w, \
-        prior, ip, fp, eta_ls, hdist, px, py, offs = P
+        prior, ip, fp, eta_ls, hdist, px, py, offs, log_move, viable = P
     substeps = ip[I_SUBSTEPS]
     max_stops = ip[I_MAX_STOPS]
     res = fp[F_RES]
@@ -196,6 +236,8 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
     ty = py[tgt]
     progress = ip[I_HEUR] == 1
     stop_eta = 1.0 / (stop_dt * speeds[2] + 0.5 * res)
+    stop_eta_b = stop_eta ** beta
+    stop_eta_bls = stop_eta ** beta_ls
 
     cand_node = np.empty(10, dtype=np.int64)
     cand_dir = np.empty(10, dtype=np.int64)
@@ -244,21 +286,18 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
             if rule == RULE_CURVE and dd != 0 and k - last_turn < 3:
                 continue
             nxt = cur + offs[d]
-            if visited[nxt] == vstamp:
+            if visited[nxt] == vstamp or not viable[nxt * 16 + d]:
                 continue
             if rule == RULE_ACO:
                 tn = tau[nxt]
                 if progress:
-                    eb = (hdist[nxt] - hdist[cur] + _DIR_LEN[d] * res + 0.5 * res) ** -beta
+                    eb = math.exp(beta * log_move[cur * 16 + d])
                 else:
                     eb = eta_pow_at(nxt, eta_pow, eta_stamp, log_eta, beta, it)
                 base = (tn if alpha == 1.0 else tn ** alpha) * eb
             elif rule == RULE_OUT_TETA:
                 dn = clear[nxt]
-                if progress:
-                    eb = (1.0 / (hdist[nxt] - hdist[cur] + _DIR_LEN[d] * res + 0.5 * res)) ** beta_ls
-                else:
-                    eb = eta_ls[nxt]
+                eb = math.exp(beta_ls * log_move[cur * 16 + d]) if progress else eta_ls[nxt]
                 base = (dn if alpha_ls == 1.0 else dn ** alpha_ls) * eb
             else:
                 tn = tau[nxt]
@@ -276,13 +315,13 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
             if rule == RULE_ACO:
                 tn = tau[cur]
                 if progress:
-                    eb = stop_eta ** beta
+                    eb = stop_eta_b
                 else:
                     eb = eta_pow_at(cur, eta_pow, eta_stamp, log_eta, beta, it)
                 base = (tn if alpha == 1.0 else tn ** alpha) * eb
             elif rule == RULE_OUT_TETA:
                 dn = clear[cur]
-                eb = stop_eta ** beta_ls if progress else eta_ls[cur]
+                eb = stop_eta_bls if progress else eta_ls[cur]
                 base = (dn if alpha_ls == 1.0 else dn ** alpha_ls) * eb
             else:
                 tn = tau[cur]
@@ -342,7 +381,7 @@ def evaluate(P, node, dirs, modes, n, times, cost):
     needs it); the colony ranks them last.
     """
     free_edge, clear, log_eta, goal_mask, vessels, zone_p, speeds, power_W, accel_J, obj_w, \
-        prior, ip, fp, eta_ls, hdist, px, py, offs = P
+        prior, ip, fp, eta_ls, hdist, px, py, offs, _lm, _vi = P
     substeps = ip[I_SUBSTEPS]
     res = fp[F_RES]
     stop_dt = fp[F_STOP_DT]

@@ -17,8 +17,8 @@ import numpy as np
 from ._jit import njit
 
 # Column layout of the packed vessel array used by the kernels (see pack_vessels).
-V_X, V_Y, V_VX, V_VY, V_COS, V_SIN, V_A, V_C, V_B, V_REACH2 = range(10)
-N_VESSEL_COLS = 10
+V_X, V_Y, V_VX, V_VY, V_COS, V_SIN, V_A, V_C, V_B, V_REACH2, V_REACH, V_SPEED = range(12)
+N_VESSEL_COLS = 12
 
 # Cost vector layout returned by the kernels' evaluation.
 C_OF, C_ENERGY, C_TIME, C_PICI, C_DTETA, C_STOP, C_DIST, C_FEASIBLE, C_VIOL = range(9)
@@ -63,7 +63,7 @@ def pack_vessels(vessels, domain) -> np.ndarray:
         c = 0.5 * (fore - stern)
         reach = domain.green_scale * max(a, side) + abs(c)
         out[i] = (x, y, spd * math.cos(hdg), spd * math.sin(hdg), math.cos(hdg), math.sin(hdg),
-                  a, c, side, reach * reach)
+                  a, c, side, reach * reach, reach, abs(spd))
     return out
 
 
@@ -107,13 +107,13 @@ def step_zone(x0, y0, x1, y1, t0, dt, substeps, vessels, zone_p, blue2, green2):
     xm = 0.5 * (x0 + x1)
     ym = 0.5 * (y0 + y1)
     tm = t0 + 0.5 * dt
-    half = 0.5 * math.sqrt((x1 - x0) ** 2 + (y1 - y0) ** 2)
+    half = 0.5 * (abs(x1 - x0) + abs(y1 - y0))  # >= half the step length
     for i in range(vessels.shape[0]):
         vx = vessels[i, V_VX]
         vy = vessels[i, V_VY]
         dx = xm - (vessels[i, V_X] + vx * tm)
         dy = ym - (vessels[i, V_Y] + vy * tm)
-        slack = math.sqrt(vessels[i, V_REACH2]) + half + 0.5 * dt * math.sqrt(vx * vx + vy * vy)
+        slack = vessels[i, V_REACH] + half + 0.5 * dt * vessels[i, V_SPEED]
         if dx * dx + dy * dy > slack * slack:
             continue
         ci = vessels[i, V_COS]

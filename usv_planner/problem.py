@@ -19,6 +19,7 @@ from ._kernels import (F_ALPHA, F_ALPHA_LS, F_BETA0, F_BETA1, F_BETA_LS, F_BLUE2
                        F_STOP_DT, F_TAU0, F_TAU_MIN, F_XMAX, F_XMIN, F_YMAX, F_YMIN, I_MAX_STEPS,
                        I_MAX_STOPS, I_ELITIST, I_HEUR, I_NBEST, I_NDEP, I_NQ, I_NX, I_NY, I_POP, I_PSO_K,
                        I_START, I_START_DIR, I_START_MODE, I_SUBSTEPS, N_FP, N_IP)
+from ._kernels import viable_states
 from .cost import normalisation, pack_vessels
 from .scenario import SPEED_MODES, Scenario, ScenarioError, vessel_params_path
 
@@ -55,6 +56,8 @@ class StaticGrid:
     goal_mask: np.ndarray
     geo: np.ndarray  # geodesic distance to the goal region [m]
     offsets: np.ndarray  # flat index offset of each direction
+    log_move: np.ndarray  # log eta of each move (node * 16 + dir), ``progress`` heuristic
+    viable: np.ndarray  # (node * 16 + dir) states that can reach the goal (turn limit)
 
 
 _STATIC_CACHE: dict[bytes, StaticGrid] = {}
@@ -93,10 +96,16 @@ def static_grid(scenario: Scenario) -> StaticGrid:
         raise ScenarioError('goal', [gx, gy], 'no free grid point within the goal tolerance '
                             f'({goal_tol:g} m) outside the static obstacles', scenario.source)
     geo = grid.geodesic_to(nx, ny, free_edge, res, np.flatnonzero(goal_mask))
+    offsets = (grid.DIRS[:, 0] * ny + grid.DIRS[:, 1]).astype(np.int64)
+    hd = np.where(np.isfinite(geo), geo, 1e9)
+    nxt = np.clip(nodes[:, None] + offsets[None, :], 0, nx * ny - 1)
+    detour = hd[nxt] - hd[:, None] + grid.DIR_LEN[None, :] * res
+    log_move = np.where(free_edge, -np.log(np.maximum(detour, 0.0) + 0.5 * res), -np.inf)
     st = StaticGrid(nx=nx, ny=ny, px=px, py=py, free_node=free_node,
                     free_edge=np.ascontiguousarray(free_edge),
                     clear_d=np.maximum(clear - sd, 1e-6), goal_mask=goal_mask, geo=geo,
-                    offsets=(grid.DIRS[:, 0] * ny + grid.DIRS[:, 1]).astype(np.int64))
+                    offsets=offsets, log_move=np.ascontiguousarray(log_move.ravel()),
+                    viable=viable_states(np.ascontiguousarray(free_edge), offsets, goal_mask))
     if len(_STATIC_CACHE) >= 4:
         _STATIC_CACHE.pop(next(iter(_STATIC_CACHE)))
     _STATIC_CACHE[key] = st
@@ -118,6 +127,8 @@ class Problem:
     px: np.ndarray
     py: np.ndarray
     offsets: np.ndarray
+    log_move: np.ndarray
+    viable: np.ndarray
     goal_mask: np.ndarray
     vessels: np.ndarray
     zone_p: np.ndarray
@@ -142,7 +153,8 @@ class Problem:
     def kernel_args(self) -> tuple:
         return (self.free_edge, self.clear, self.log_eta, self.goal_mask, self.vessels,
                 self.zone_p, self.speeds, self.power_W, self.accel_J, self.obj_w, self.prior,
-                self.ip, self.fp, self.eta_ls, self.hdist, self.px, self.py, self.offsets)
+                self.ip, self.fp, self.eta_ls, self.hdist, self.px, self.py, self.offsets,
+                self.log_move, self.viable)
 
     def node_xy(self, node) -> tuple[np.ndarray, np.ndarray]:
         node = np.asarray(node)
@@ -178,6 +190,11 @@ def build_problem(scenario: Scenario, *, energy: tuple[np.ndarray, np.ndarray] |
     if not st.free_node[start]:
         raise ScenarioError('start', [sx, sy], 'its grid point is inside a static obstacle '
                             '(radius + safety distance)', scenario.source)
+    start_dir = grid.nearest_direction(sh)
+    if not st.viable[start * 16 + start_dir]:
+        raise PlanningError(f'the goal {[gx, gy]} cannot be reached from the start {[sx, sy]} '
+                            f'heading {math.degrees(sh):.0f} deg under the turn limit among the '
+                            'static obstacles')
     lower = float(geo[start])
     if not math.isfinite(lower):
         raise PlanningError(f'the goal {[gx, gy]} cannot be reached from the start {[sx, sy]} '
@@ -215,7 +232,7 @@ def build_problem(scenario: Scenario, *, energy: tuple[np.ndarray, np.ndarray] |
     ip = np.zeros(N_IP, dtype=np.int64)
     ip[I_NX], ip[I_NY] = nx, ny
     ip[I_START] = start
-    ip[I_START_DIR] = grid.nearest_direction(sh)
+    ip[I_START_DIR] = start_dir
     ip[I_START_MODE] = int(np.argmin(np.abs(np.array(SPEED_MODES) - sv)))
     ip[I_MAX_STEPS] = max_steps
     ip[I_SUBSTEPS] = opt.substeps
@@ -240,7 +257,8 @@ def build_problem(scenario: Scenario, *, energy: tuple[np.ndarray, np.ndarray] |
     return Problem(
         scenario=scenario, nx=nx, ny=ny, free_edge=free_edge,
         clear=clear_d, log_eta=log_eta, eta_ls=eta_ls,
-        hdist=np.where(np.isfinite(geo), geo, 1e9), px=px, py=py, offsets=st.offsets, goal_mask=goal_mask, vessels=vpack,
+        hdist=np.where(np.isfinite(geo), geo, 1e9), px=px, py=py, offsets=st.offsets,
+        log_move=st.log_move, viable=st.viable, goal_mask=goal_mask, vessels=vpack,
         zone_p=np.array([dom.p_red, dom.p_blue, dom.p_green]),
         speeds=np.array(SPEED_MODES, dtype=np.float64), power_W=power_W, accel_J=accel_J,
         obj_w=obj_w, prior=np.array(opt.speed_prior, dtype=np.float64), ip=ip, fp=fp,

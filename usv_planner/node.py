@@ -1,0 +1,621 @@
+"""``planner_node``: the ROS 2 adapter around :class:`usv_planner.replanner.Replanner`.
+
+Run::
+
+    python -m usv_planner.node --ros-args --params-file config/planner.yaml \\
+        -p goal_x:=950.0 -p goal_y:=500.0
+
+Subscribes ``/usv/odom``, ``/obstacles/tracks``, ``/obstacles/static`` (transient local) and
+``/goal_pose``; publishes ``/plan`` (transient local; pose stamps are planned arrival times,
+orientation the heading), ``/plan/markers`` and ``/diagnostics`` (SPEC §4).
+
+When it replans (determinism)
+-----------------------------
+Replans are scheduled on the *stamps of the inputs*, not on message arrival: replan ``k``
+is for sim time ``t_k = k * replan_period`` and runs once an odometry message stamped after
+``t_k`` has arrived and either a tracks message stamped after ``t_k`` has arrived or the
+odometry has passed ``t_k + input_timeout`` (no tracker). It then plans from the latest
+odometry stamped ``<= t_k`` (the plan starts at that odometry's stamp), the latest tracks
+stamped ``<= t_k`` (moved at constant velocity to the odometry's stamp), and the latest goal
+and static obstacles whose time is ``<= t_k`` (their header stamp; an unstamped one counts
+from the odometry stamp current when it arrived). Replan ``k`` uses ``seed + k``. Since every
+topic arrives in order over a reliable connection, the inputs of replan ``k`` do not depend
+on thread timing or delivery order across topics, so replaying a recorded bag into a fresh
+planner with the same parameters reproduces its plans (see usv_interfaces_py.replay).
+Limits: ``time_budget > 0`` (iterations depend on the machine) and
+``drop_late_replans`` (skips depend on timing) are not reproducible; a goal or static map
+that arrives within one message of a replan time may race with it.
+
+Planning runs in a worker thread (the numba kernels release the GIL), so subscriptions and
+recording keep running while it plans; the JIT is warmed up in that thread before the
+first plan.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import threading
+from collections import deque
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .optimizers import ALGORITHMS
+from .replanner import ReplanResult, Replanner, ReplannerError
+from .scenario import ScenarioError, load_scenario
+
+__all__ = ['PlannerConfig', 'PlannerNode', 'ConfigError', 'main', 'PARAMETERS']
+
+_PKG_CONFIG = Path(__file__).resolve().parent.parent / 'config'
+NODE_NAME = 'planner_node'
+DIAG_NAME = 'usv_planner: planner'
+_NAN = float('nan')
+_BIG = 1.0e9
+
+
+class ConfigError(ValueError):
+    """A planner parameter is invalid; the message names the parameter and the value."""
+
+
+#: name -> (default, description, (min, max) or None). Types follow the defaults.
+PARAMETERS: dict[str, tuple[Any, str, tuple[float, float] | None]] = {
+    'scenario': (str(_PKG_CONFIG / 'workspace1.yaml'),
+                 'base scenario file: bounds, grid resolution, ship domain, weights and '
+                 'optimizer parameters (its start/vessels are replaced by odometry/tracks)', None),
+    'algorithm': ('acols_oc', 'optimizer: ' + ', '.join(ALGORITHMS), None),
+    'iterations': (50, 'optimizer iterations per replan', (1, 1_000_000)),
+    'time_budget': (0.0, 'wall-clock budget per replan [s]; 0 = use iterations '
+                         '(> 0 is not reproducible)', (0.0, 3600.0)),
+    'replan_period': (2.0, 'sim time between replans [s]; replan k is at k * period',
+                      (0.01, 3600.0)),
+    'input_timeout': (1.0, 'plan without a fresh tracks message once odometry is this far '
+                           'past the replan time [s]', (0.0, 3600.0)),
+    'seed': (0, 'random seed; replan k uses seed + k', (0, 2**31 - 1)),
+    'goal_x': (_NAN, 'goal x [m] in map; NaN = wait for /goal_pose (which always overrides)',
+               None),
+    'goal_y': (_NAN, 'goal y [m] in map; NaN = wait for /goal_pose', None),
+    'grid_resolution': (0.0, 'grid resolution override [m per cell]; 0 = the scenario\'s',
+                        (0.0, 1000.0)),
+    'w_energy': (-1.0, 'objective weight W1 (energy); -1 = the scenario\'s', (-1.0, 1.0e6)),
+    'w_time': (-1.0, 'objective weight W2 (time); -1 = the scenario\'s', (-1.0, 1.0e6)),
+    'w_collision': (-1.0, 'objective weight W3 (Sigma P_i C_i); -1 = the scenario\'s',
+                    (-1.0, 1.0e6)),
+    'w_delta_teta': (-1.0, 'objective weight W4 (DeltaTeta); -1 = the scenario\'s',
+                     (-1.0, 1.0e6)),
+    'use_scenario_obstacles': (True, 'plan around the scenario file\'s static obstacles until '
+                                     'a /obstacles/static message arrives', None),
+    'drop_late_replans': (False, 'when planning falls behind, skip to the newest replan time '
+                                 '(not reproducible)', None),
+    'record': ('', 'bag directory to record every input and output topic to (MCAP); '
+                   '\'\' = off', None),
+}
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """The planner node's parameters, validated (see :data:`PARAMETERS`)."""
+
+    scenario: str
+    algorithm: str = 'acols_oc'
+    iterations: int = 50
+    time_budget: float = 0.0
+    replan_period: float = 2.0
+    input_timeout: float = 1.0
+    seed: int = 0
+    goal_x: float = _NAN
+    goal_y: float = _NAN
+    grid_resolution: float = 0.0
+    w_energy: float = -1.0
+    w_time: float = -1.0
+    w_collision: float = -1.0
+    w_delta_teta: float = -1.0
+    use_scenario_obstacles: bool = True
+    drop_late_replans: bool = False
+    record: str = ''
+
+    @property
+    def goal(self) -> tuple[float, float] | None:
+        if math.isfinite(self.goal_x) and math.isfinite(self.goal_y):
+            return (self.goal_x, self.goal_y)
+        return None
+
+    def validate(self) -> None:
+        """Raise ConfigError naming the first bad parameter."""
+        def bad(name: str, reason: str) -> ConfigError:
+            return ConfigError(f'parameter {name} = {getattr(self, name)!r}: {reason}')
+
+        if self.algorithm not in ALGORITHMS:
+            raise bad('algorithm', f'must be one of {", ".join(ALGORITHMS)}')
+        for name, (_, _, rng) in PARAMETERS.items():
+            value = getattr(self, name)
+            if rng is not None and not (rng[0] <= value <= rng[1]):
+                raise bad(name, f'must be in [{rng[0]}, {rng[1]}]')
+        for name in ('w_energy', 'w_time', 'w_collision', 'w_delta_teta'):
+            v = getattr(self, name)
+            if v != -1.0 and not v >= 0.0:
+                raise bad(name, 'must be >= 0 (or -1 for the scenario\'s weight)')
+        if math.isfinite(self.goal_x) != math.isfinite(self.goal_y):
+            raise bad('goal_y' if math.isfinite(self.goal_x) else 'goal_x',
+                      'set both goal_x and goal_y, or neither (NaN)')
+        if self.record and Path(self.record).exists():
+            raise bad('record', 'exists; choose a new bag directory')
+
+    def load_scenario(self):
+        """The base scenario with the overrides applied (raises ConfigError)."""
+        from dataclasses import replace
+
+        from .scenario import scenario_from_dict
+        try:
+            base = load_scenario(self.scenario)
+        except ScenarioError as exc:
+            detail = exc.reason if exc.field == 'scenario' else str(exc)
+            raise ConfigError(f'parameter scenario = {self.scenario!r}: {detail}') from None
+        weights = base.weights
+        for name, field_name in (('w_energy', 'energy'), ('w_time', 'time'),
+                                 ('w_collision', 'collision'),
+                                 ('w_delta_teta', 'delta_teta')):
+            v = getattr(self, name)
+            if v >= 0.0:
+                weights = replace(weights, **{field_name: v})
+        base = replace(base, weights=weights)
+        if self.grid_resolution > 0:
+            import yaml
+            data = yaml.safe_load(Path(self.scenario).read_text())
+            data['grid_resolution'] = self.grid_resolution
+            try:
+                base = replace(scenario_from_dict(data, source=self.scenario), weights=weights)
+            except ScenarioError as exc:
+                raise ConfigError(f'parameter grid_resolution = {self.grid_resolution!r}: '
+                                  f'{exc}') from None
+        if self.goal is not None:
+            x0, x1, y0, y1 = base.bounds
+            if not (x0 <= self.goal_x <= x1 and y0 <= self.goal_y <= y1):
+                raise ConfigError(f'parameter goal_x/goal_y = ({self.goal_x}, {self.goal_y}): '
+                                  f'outside the scenario bounds {list(base.bounds)}')
+        return base
+
+
+def _stamp_s(stamp) -> float:
+    return int(stamp.sec) + int(stamp.nanosec) * 1e-9
+
+
+class _Inputs:
+    """Time-stamped input buffers; every access holds ``cond``."""
+
+    def __init__(self, goal: tuple[float, float] | None) -> None:
+        self.cond = threading.Condition()
+        self.odom: deque[tuple[float, np.ndarray]] = deque(maxlen=5000)
+        self.tracks: deque[tuple[float, np.ndarray]] = deque(maxlen=5000)
+        self.static: list[tuple[float, np.ndarray]] = []
+        self.goals: list[tuple[float, tuple[float, float]]] = \
+            [(-math.inf, goal)] if goal is not None else []
+        self.odom_mark = -math.inf
+        self.tracks_mark = -math.inf
+
+    def effective(self, stamp_s: float) -> float:
+        """Time from which a goal/static message counts: its stamp, else 'now' in stamps."""
+        if stamp_s > 0:
+            return stamp_s
+        return self.odom_mark if math.isfinite(self.odom_mark) else -math.inf
+
+    @staticmethod
+    def latest(buf, t: float):
+        """Latest (stamp, value) with stamp <= t, or None."""
+        out = None
+        for item in buf:
+            if item[0] <= t + 1e-9:
+                out = item
+            else:
+                break
+        return out
+
+    @staticmethod
+    def prune(buf: deque, t: float) -> None:
+        """Drop entries older than the latest one with stamp <= t."""
+        while len(buf) >= 2 and buf[1][0] <= t + 1e-9:
+            buf.popleft()
+
+
+class PlannerNode:
+    """Holds the rclpy node, its subscriptions/publishers, the recorder and the worker.
+
+    Build with :meth:`create` (declares and validates parameters); :meth:`start` starts the
+    worker; :meth:`stop` joins it.
+    """
+
+    def __init__(self, node, config: PlannerConfig, replanner: Replanner, recorder=None) -> None:
+        from rclpy.serialization import deserialize_message
+
+        from usv_interfaces_py import topics as T
+        from usv_interfaces_py.bag import message_class
+
+        self.node = node
+        self.config = config
+        self.replanner = replanner
+        self.recorder = recorder
+        self.inputs = _Inputs(config.goal)
+        self._stop = threading.Event()
+        self._worker: threading.Thread | None = None
+        self._next_k: int | None = None
+        self.results: list[ReplanResult] = []
+        self._deserialize = deserialize_message
+        self._types = {t: message_class(T.TOPIC_TYPES[t]) for t in T.TOPIC_TYPES}
+        self.pub_plan = node.create_publisher(self._types[T.PLAN], T.PLAN, T.qos_for(T.PLAN))
+        self.pub_markers = node.create_publisher(self._types[T.MARKERS], T.MARKERS,
+                                                 T.qos_for(T.MARKERS))
+        self.pub_diag = node.create_publisher(self._types[T.DIAGNOSTICS], T.DIAGNOSTICS,
+                                              T.qos_for(T.DIAGNOSTICS))
+        handlers = {T.ODOM: self._on_odom, T.TRACKS: self._on_tracks, T.STATIC: self._on_static,
+                    T.GOAL: self._on_goal}
+        if recorder is not None:
+            handlers[T.CLOCK] = None
+        self._subs = [self._raw_subscription(topic, handler) for topic, handler in
+                      handlers.items()]
+
+    # --- construction -----------------------------------------------------------------
+    @classmethod
+    def create(cls, node) -> PlannerNode:
+        """Declare the parameters on ``node``, validate them, build the Replanner."""
+        config = declare_config(node)
+        base = config.load_scenario()
+        try:
+            replanner = Replanner(base, algorithm=config.algorithm,
+                                  iterations_per_replan=config.iterations,
+                                  time_budget_s=config.time_budget, seed=config.seed,
+                                  use_scenario_obstacles=config.use_scenario_obstacles)
+        except ReplannerError as exc:
+            raise ConfigError(str(exc)) from None
+        recorder = None
+        if config.record:
+            from usv_interfaces_py.errors import RecorderError
+            from usv_interfaces_py.recording import BagRecorder
+            custom = {'usv_planner.config': json.dumps(asdict(config), allow_nan=True),
+                      'usv_planner.scenario_yaml': Path(config.scenario).read_text()}
+            try:
+                recorder = BagRecorder(config.record, custom_data=custom)
+            except RecorderError as exc:
+                raise ConfigError(f'parameter record = {config.record!r}: {exc}') from None
+        return cls(node, config, replanner, recorder)
+
+    def _raw_subscription(self, topic: str, handler):
+        from usv_interfaces_py.topics import TOPIC_TYPES, qos_for
+
+        cls = self._types[topic]
+        qos = qos_for(topic)
+        type_name = TOPIC_TYPES[topic]
+        clock = self.node.get_clock()
+
+        def on_message(data: bytes) -> None:
+            if self.recorder is not None:
+                self.recorder.write(topic, type_name, data, clock.now().nanoseconds, qos=qos)
+            if handler is not None:
+                handler(self._deserialize(data, cls))
+
+        return self.node.create_subscription(cls, topic, on_message, qos, raw=True)
+
+    # --- input callbacks --------------------------------------------------------------
+    def _on_odom(self, msg) -> None:
+        from usv_interfaces_py.convert import odom_to_array
+        stamp = _stamp_s(msg.header.stamp)
+        state = odom_to_array(msg)
+        inp = self.inputs
+        with inp.cond:
+            if stamp < inp.odom_mark:
+                self.node.get_logger().warning(
+                    f'/usv/odom stamp {stamp:.3f} s is older than the last one '
+                    f'({inp.odom_mark:.3f} s); ignored')
+                return
+            inp.odom.append((stamp, state))
+            inp.odom_mark = stamp
+            inp.cond.notify_all()
+
+    def _on_tracks(self, msg) -> None:
+        from usv_interfaces_py.convert import cloud_to_tracks
+        from usv_interfaces_py.errors import ConversionError
+        stamp = _stamp_s(msg.header.stamp)
+        try:
+            tracks = cloud_to_tracks(msg)
+        except ConversionError as exc:
+            self.node.get_logger().error(f'/obstacles/tracks ignored: {exc}')
+            return
+        inp = self.inputs
+        with inp.cond:
+            if stamp <= 0:
+                stamp = inp.odom_mark if math.isfinite(inp.odom_mark) else 0.0
+            if stamp < inp.tracks_mark:
+                return
+            inp.tracks.append((stamp, tracks))
+            inp.tracks_mark = stamp
+            inp.cond.notify_all()
+
+    def _on_static(self, msg) -> None:
+        from usv_interfaces_py.convert import cloud_to_static
+        from usv_interfaces_py.errors import ConversionError
+        try:
+            static = cloud_to_static(msg)
+        except ConversionError as exc:
+            self.node.get_logger().error(f'/obstacles/static ignored: {exc}')
+            return
+        inp = self.inputs
+        with inp.cond:
+            inp.static.append((inp.effective(_stamp_s(msg.header.stamp)), static))
+            inp.static.sort(key=lambda item: item[0])
+            inp.cond.notify_all()
+
+    def _on_goal(self, msg) -> None:
+        from usv_interfaces_py.convert import pose_stamped_to_goal
+        goal = pose_stamped_to_goal(msg)
+        inp = self.inputs
+        with inp.cond:
+            inp.goals.append((inp.effective(_stamp_s(msg.header.stamp)), goal))
+            inp.goals.sort(key=lambda item: item[0])
+            inp.cond.notify_all()
+        self.node.get_logger().info(f'goal ({goal[0]:.1f}, {goal[1]:.1f}) received')
+
+    # --- worker -----------------------------------------------------------------------
+    def start(self) -> None:
+        self._worker = threading.Thread(target=self._run, name='planner', daemon=True)
+        self._worker.start()
+
+    def stop(self) -> None:
+        self._stop.set()
+        with self.inputs.cond:
+            self.inputs.cond.notify_all()
+        if self._worker is not None:
+            self._worker.join(timeout=5.0)  # a running kernel cannot be interrupted
+
+    def _ready(self) -> tuple[int, dict] | None:
+        """Under the lock: the next replan index and its inputs if they are complete."""
+        inp, cfg = self.inputs, self.config
+        period = cfg.replan_period
+        if not inp.odom:
+            return None
+        if self._next_k is None:
+            self._next_k = math.ceil(inp.odom[0][0] / period - 1e-9)
+        k = self._next_k
+        if cfg.drop_late_replans:
+            while (k + 1) * period < inp.odom_mark and (inp.tracks_mark > (k + 1) * period):
+                k += 1
+        t_k = k * period
+        if not inp.odom_mark > t_k + 1e-9:
+            return None
+        if not (inp.tracks_mark > t_k + 1e-9 or inp.odom_mark > t_k + cfg.input_timeout):
+            return None
+        odom = inp.latest(inp.odom, t_k)
+        if odom is None:  # cannot happen: the first odom is <= t_k
+            self._next_k = k + 1
+            return None
+        tracks = inp.latest(inp.tracks, t_k)
+        static = inp.latest(inp.static, t_k)
+        goal = inp.latest(inp.goals, t_k)
+        inp.prune(inp.odom, t_k)
+        inp.prune(inp.tracks, t_k)
+        self._next_k = k + 1
+        return k, {'t_k': t_k, 'now_s': odom[0], 'state': odom[1],
+                   'tracks': None if tracks is None else tracks[1],
+                   'tracks_stamp_s': None if tracks is None else tracks[0],
+                   'static': None if static is None else static[1],
+                   'goal': None if goal is None else goal[1]}
+
+    def _run(self) -> None:
+        log = self.node.get_logger()
+        try:
+            dt = self.replanner.warmup()
+            log.info(f'JIT warm-up done in {dt:.2f} s ({self.config.algorithm})')
+        except Exception as exc:  # noqa: BLE001 -- report, keep the node alive
+            log.error(f'JIT warm-up failed: {exc}')
+        while not self._stop.is_set():
+            with self.inputs.cond:
+                job = self._ready()
+                if job is None:
+                    self.inputs.cond.wait(timeout=0.2)
+                    continue
+            k, inp = job
+            try:
+                self._replan(k, inp)
+            except Exception as exc:  # noqa: BLE001
+                if self._stop.is_set() or not self.node.context.ok():
+                    return
+                log.error(f'replan {k} failed: {type(exc).__name__}: {exc}')
+
+    def _replan(self, k: int, inp: dict) -> None:
+        if inp['goal'] is None:
+            self._publish_diag(None, k, inp, level='WARN',
+                               message='waiting for a goal (/goal_pose or goal_x/goal_y)')
+            return
+        result = self.replanner.replan(inp['now_s'], inp['state'], inp['tracks'],
+                                       inp['static'], inp['goal'],
+                                       tracks_stamp_s=inp['tracks_stamp_s'], index=k)
+        self.results.append(result)
+        if len(self.results) > 100:
+            del self.results[:50]
+        if result.ok:
+            self._publish_plan(result)
+            self._publish_markers(result)
+            level = 'WARN' if result.warnings else 'OK'
+            message = 'plan published' + (': ' + '; '.join(result.warnings)
+                                          if result.warnings else '')
+        else:
+            level, message = 'ERROR', f'cannot plan: {result.error}'
+            if result.warnings:
+                message += ' (' + '; '.join(result.warnings) + ')'
+            self.node.get_logger().error(f'replan {k} at {inp["now_s"]:.2f} s: {message}',
+                                         throttle_duration_sec=5.0)
+        self._publish_diag(result, k, inp, level=level, message=message)
+
+    # --- output -----------------------------------------------------------------------
+    def _write(self, topic: str, msg) -> None:
+        if self.recorder is not None:
+            self.recorder.write_msg(topic, msg, self.node.get_clock().now().nanoseconds)
+
+    def _publish_plan(self, result: ReplanResult) -> None:
+        from usv_interfaces_py.convert import array_to_path, sec_to_stamp
+        from usv_interfaces_py.topics import PLAN
+        msg = array_to_path(result.path, stamp=sec_to_stamp(result.now_s))
+        self.pub_plan.publish(msg)
+        self._write(PLAN, msg)
+
+    def _publish_markers(self, result: ReplanResult) -> None:
+        from visualization_msgs.msg import MarkerArray
+
+        from usv_interfaces_py.convert import (delete_all_marker, sec_to_stamp,
+                                               ship_domain_markers, static_obstacle_markers,
+                                               track_markers)
+        from usv_interfaces_py.topics import MARKERS
+
+        from .cost import ship_domain_axes
+        sc = result.scenario
+        if sc is None:
+            return
+        stamp = sec_to_stamp(result.now_s)
+        out = MarkerArray()
+        markers = [delete_all_marker(stamp=stamp)]
+        markers += static_obstacle_markers(sc.static_obstacles, stamp=stamp).markers
+        if sc.vessels:
+            horizon = float(result.path[-1, 0] - result.path[0, 0]) if len(result.path) else 0.0
+            ts = np.linspace(0.0, max(horizon, 1.0), 12)
+            lines = [np.column_stack([v.x + v.speed * math.cos(v.heading) * ts,
+                                      v.y + v.speed * math.sin(v.heading) * ts])
+                     for v in sc.vessels]
+            markers += track_markers(lines, stamp=stamp).markers
+            d = sc.ship_domain
+            axes = [ship_domain_axes(v.speed, v.length, v.beam, d.t_sample, d.r_min,
+                                     d.dislimit, d.usv_safety_distance) for v in sc.vessels]
+            markers += ship_domain_markers(
+                [(v.x, v.y) for v in sc.vessels], [v.heading for v in sc.vessels], axes,
+                stamp=stamp, zone_scales=(1.0, d.blue_scale, d.green_scale)).markers
+        out.markers = markers
+        self.pub_markers.publish(out)
+        self._write(MARKERS, out)
+
+    def _publish_diag(self, result: ReplanResult | None, k: int, inp: dict, *, level: str,
+                      message: str) -> None:
+        from usv_interfaces_py.convert import make_diagnostic_array, sec_to_stamp
+        from usv_interfaces_py.topics import DIAGNOSTICS
+        values: dict[str, object] = {
+            'algorithm': self.config.algorithm, 'replan_index': k, 'replan_time_s': inp['t_k'],
+            'plan_start_s': inp['now_s'], 'seed': self.config.seed + k,
+        }
+        if result is not None:
+            values.update({
+                'iterations': result.iterations, 'runtime_s': result.runtime_s,
+                'feasible': result.feasible, 'objective': result.objective,
+                **{key: result.terms.get(key, _NAN) for key in
+                   ('energy_J', 'travel_time_s', 'sum_PiCi', 'delta_teta', 'distance_m',
+                    'stop_time_s')},
+                'poses': len(result.path), 'tracks': result.n_tracks,
+                'dropped_tracks': result.n_dropped_tracks, 'warm_path': result.warm_path,
+                'warm_path_feasible': result.warm_path_feasible,
+            })
+            if result.error:
+                values['error'] = result.error
+        msg = make_diagnostic_array(name=DIAG_NAME, level=level, message=message, values=values,
+                                    stamp=sec_to_stamp(inp['now_s']),
+                                    hardware_id=self.node.get_fully_qualified_name())
+        self.pub_diag.publish(msg)
+        self._write(DIAGNOSTICS, msg)
+
+
+def resolve_scenario_path(path: str) -> str:
+    """``path`` as given if it exists, else relative to this package's ``config/`` parent
+    (so ``config/workspace1.yaml`` works from any directory), else unchanged."""
+    p = Path(path)
+    if p.is_absolute() or p.exists():
+        return str(p)
+    for base in (_PKG_CONFIG.parent, _PKG_CONFIG):
+        if (base / p).exists():
+            return str(base / p)
+    return path
+
+
+def declare_config(node) -> PlannerConfig:
+    """Declare every parameter of :data:`PARAMETERS` once (type, default, description,
+    range) and return the validated :class:`PlannerConfig` (raises ConfigError)."""
+    from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+    from rclpy.exceptions import (InvalidParameterTypeException,
+                                  InvalidParameterValueException)
+    from rclpy.parameter import Parameter
+
+    overrides = getattr(node, '_parameter_overrides', {})
+    values: dict[str, Any] = {}
+    for name, (default, description, rng) in PARAMETERS.items():
+        kwargs: dict[str, Any] = {'description': description}
+        if isinstance(default, float):
+            ptype = Parameter.Type.DOUBLE
+            if rng is not None:
+                kwargs['floating_point_range'] = [FloatingPointRange(
+                    from_value=float(rng[0]), to_value=float(rng[1]), step=0.0)]
+            # `-p x:=1` arrives as an integer: accept it for a double parameter.
+            ov = overrides.get(name)
+            if ov is not None and ov.type_ == Parameter.Type.INTEGER:
+                overrides[name] = Parameter(name, Parameter.Type.DOUBLE, float(ov.value))
+        elif isinstance(default, bool):
+            ptype = Parameter.Type.BOOL
+        elif isinstance(default, int):
+            ptype = Parameter.Type.INTEGER
+            if rng is not None:
+                kwargs['integer_range'] = [IntegerRange(from_value=int(rng[0]),
+                                                        to_value=int(rng[1]), step=1)]
+        else:
+            ptype = Parameter.Type.STRING
+        if rng is not None:
+            kwargs['additional_constraints'] = f'in [{rng[0]}, {rng[1]}]'
+        descriptor = ParameterDescriptor(type=ptype.value, **kwargs)
+        try:
+            param = node.declare_parameter(name, default, descriptor)
+        except InvalidParameterTypeException:
+            ov = overrides.get(name)
+            kind = {'DOUBLE': 'a number', 'INTEGER': 'an integer', 'BOOL': 'true or false',
+                    'STRING': 'a string'}[ptype.name]
+            raise ConfigError(f'parameter {name} = {getattr(ov, "value", "?")!r}: must be '
+                              f'{kind}') from None
+        except InvalidParameterValueException:
+            ov = overrides.get(name)
+            raise ConfigError(f'parameter {name} = {getattr(ov, "value", "?")!r}: must be in '
+                              f'[{rng[0]}, {rng[1]}]' if rng else
+                              f'parameter {name}: invalid value') from None
+        values[name] = param.value
+    values['scenario'] = resolve_scenario_path(values['scenario'])
+    config = PlannerConfig(**values)
+    config.validate()
+    return config
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Console script ``planner_node``; returns the exit code (2 on a bad parameter)."""
+    import rclpy
+
+    from usv_interfaces_py.spin import spin_until_shutdown
+
+    rclpy.init(args=argv)
+    node = rclpy.create_node(NODE_NAME)
+    planner: PlannerNode | None = None
+    try:
+        try:
+            planner = PlannerNode.create(node)
+        except ConfigError as exc:
+            print(f'{NODE_NAME}: {exc}', file=sys.stderr)
+            return 2
+        cfg = planner.config
+        node.get_logger().info(
+            f'{cfg.algorithm}, {cfg.iterations} iterations per replan every '
+            f'{cfg.replan_period} s, seed {cfg.seed}, scenario {cfg.scenario}'
+            + (f', recording to {cfg.record}' if cfg.record else ''))
+        planner.start()
+        spin_until_shutdown(node)
+        return 0
+    finally:
+        if planner is not None:
+            planner.stop()
+            if planner.recorder is not None:
+                planner.recorder.close()
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    sys.exit(main())
