@@ -296,6 +296,8 @@ class SimulatorNode(Node):
         try:
             self._run()
         except BaseException as exc:  # noqa: BLE001 - reported by main, exit code 1
+            if not self.context.ok() or self._stop.is_set():
+                return  # a signal shut the context down mid-publish: a normal stop
             self.error = exc
             self.get_logger().error(f'simulation stopped: {type(exc).__name__}: {exc}')
             self.done.set()

@@ -1,0 +1,38 @@
+# simulator_node parameters (usv_sim/node.py; declared once in usv_sim/node_config.py).
+# Run: python -m usv_sim.node --ros-args --params-file config/simulator.yaml
+# All times are simulation time unless marked wall. Doubles must be written with a decimal
+# point here (1.0, not 1); on the command line `-p dt:=1` is accepted.
+simulator_node:
+  ros__parameters:
+    # Scenario YAML: a path, or a file name looked up in ./config, the repository's config/
+    # and the installed share/usv_planner/config.
+    scenario: workspace1.yaml
+    # Vessel-parameter YAML (CyberShip II); empty = the file the scenario names.
+    vessel_params: ''
+    # Integration step [s], 0.001 .. 1.0.
+    dt: 0.05
+    # Sim seconds per wall second; 0 or negative = as fast as possible.
+    real_time_factor: 10.0
+    # /usv/odom, /obstacles/tracks and /usv/power rate [Hz of sim time], at most 1/dt.
+    publish_rate: 10.0
+    # End of the run [s]; the summary is written then (or when the goal is reached).
+    time_limit: 600.0
+    # true: write the summary and exit 0 at the goal or the time limit; false: write it then
+    # and keep simulating until SIGINT/SIGTERM.
+    exit_on_finish: true
+    # Summary JSON file; empty = <record>/summary.json if record is set, else none.
+    summary_path: ''
+    # Directory for an MCAP rosbag2 bag of every topic published and /plan (must not
+    # exist); empty = no recording.
+    record: ''
+    # Tracker noise on /obstacles/tracks: 1-sigma position [m] and velocity [m/s] noise.
+    tracker_sigma_pos: 0.0
+    tracker_sigma_vel: 0.0
+    # Seed of the tracker-noise generator (same seed, same noise).
+    seed: 0
+    # Hold the USV frozen at its start state until the first plan arrives, for at most this
+    # long [s]; the clock and the traffic run meanwhile. 0 = do not wait (no plan: slow to
+    # a stop).
+    wait_for_plan: 30.0
+    # Distance to the goal that counts as reached [m]; 0 = max(2 grid cells, 10 m).
+    goal_tolerance: 0.0

@@ -1,0 +1,360 @@
+"""simulator_node as a real process over DDS (per-run ROS_DOMAIN_ID from conftest), no mocks.
+
+The node runs as ``python -m usv_sim.node --ros-args -p ...``; this process subscribes and
+publishes with its own rclpy node in a private context. Waits are generous and nothing
+asserts on timing.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+
+from usv_interfaces_py import convert as cv
+from usv_interfaces_py import topics
+from usv_planner.scenario import load_scenario
+
+ROOT = Path(__file__).resolve().parent.parent
+WS1 = ROOT / 'config' / 'workspace1.yaml'
+TIMEOUT_S = 30.0
+SUMMARY_KEYS = {'reached_goal', 'travel_time_s', 'distance_m', 'energy_J', 'sum_PiCi',
+                'delta_teta', 'stop_time_s', 'red_zone_entries', 'static_contacts',
+                'min_distance_m'}
+PUBLISHED = {topics.CLOCK, topics.ODOM, topics.TRACKS, topics.STATIC, topics.POWER,
+             topics.DIAGNOSTICS}
+
+
+# --- helpers -----------------------------------------------------------------------------
+class SimProcess:
+    """``python -m usv_sim.node`` with ``-p name:=value`` for each keyword; logs in tmp."""
+
+    def __init__(self, tmp_path: Path, env: dict[str, str], **params):
+        self.log = tmp_path / f'sim_{time.monotonic_ns()}.log'
+        args = []
+        for k, v in params.items():
+            args += ['-p', f'{k}:={_ros_value(v)}']
+        self._log_file = self.log.open('w')
+        self.proc = subprocess.Popen(
+            [sys.executable, '-m', 'usv_sim.node', '--ros-args', *args], cwd=ROOT, env=env,
+            stdout=self._log_file, stderr=subprocess.STDOUT)
+
+    def alive(self) -> bool:
+        return self.proc.poll() is None
+
+    def wait(self, timeout: float = TIMEOUT_S) -> int:
+        return self.proc.wait(timeout=timeout)
+
+    def output(self) -> str:
+        self._log_file.flush()
+        return self.log.read_text()
+
+    def close(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.kill()
+            self.proc.wait(timeout=10)
+        self._log_file.close()
+
+
+def _ros_value(v) -> str:
+    if isinstance(v, bool):
+        return 'true' if v else 'false'
+    return str(v)
+
+
+@pytest.fixture
+def start_sim(tmp_path, ros_env):
+    procs: list[SimProcess] = []
+
+    def start(**params) -> SimProcess:
+        p = SimProcess(tmp_path, ros_env, **params)
+        procs.append(p)
+        return p
+
+    yield start
+    for p in procs:
+        p.close()
+
+
+class Listener:
+    """A test node keeping the latest (and all) messages of the simulator's topics."""
+
+    def __init__(self, context, name='sim_test_listener'):
+        import rclpy
+        from diagnostic_msgs.msg import DiagnosticArray
+        from nav_msgs.msg import Odometry
+        from nav_msgs.msg import Path as PathMsg
+        from rclpy.executors import SingleThreadedExecutor
+        from rosgraph_msgs.msg import Clock
+        from sensor_msgs.msg import PointCloud2
+        from std_msgs.msg import Float64MultiArray
+
+        self.node = rclpy.create_node(name, context=context)
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(self.node)
+        self.msgs: dict[str, list] = {t: [] for t in PUBLISHED}
+        for topic, cls in ((topics.CLOCK, Clock), (topics.ODOM, Odometry),
+                           (topics.TRACKS, PointCloud2), (topics.STATIC, PointCloud2),
+                           (topics.POWER, Float64MultiArray),
+                           (topics.DIAGNOSTICS, DiagnosticArray)):
+            self.node.create_subscription(cls, topic, self.msgs[topic].append,
+                                          topics.qos_for(topic))
+        self.plan_pub = self.node.create_publisher(PathMsg, topics.PLAN,
+                                                   topics.qos_for(topics.PLAN))
+
+    def spin_until(self, predicate, timeout=TIMEOUT_S) -> bool:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if predicate():
+                return True
+            self.executor.spin_once(timeout_sec=0.05)
+        return predicate()
+
+    def latest(self, topic):
+        return self.msgs[topic][-1] if self.msgs[topic] else None
+
+    def sim_time(self) -> float:
+        clock = self.latest(topics.CLOCK)
+        return -1.0 if clock is None else cv.stamp_to_sec(clock.clock)
+
+    def odom(self) -> np.ndarray:
+        return cv.odom_to_array(self.latest(topics.ODOM))
+
+    def diagnostics(self) -> dict[str, str]:
+        arr = self.latest(topics.DIAGNOSTICS)
+        return {kv.key: kv.value for kv in arr.status[0].values}
+
+    def publish_plan(self, rows) -> None:
+        self.plan_pub.publish(cv.array_to_path(np.asarray(rows, dtype=float)))
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
+
+
+@pytest.fixture
+def listener(rclpy_context):
+    lst = Listener(rclpy_context)
+    yield lst
+    lst.close()
+
+
+def straight_plan(t0: float, start, goal, speed: float = 5.0, n: int = 10) -> np.ndarray:
+    """Rows (t, x, y, heading, speed) on the straight line start -> goal at ``speed``."""
+    (x0, y0), (x1, y1) = start, goal
+    d = math.hypot(x1 - x0, y1 - y0)
+    f = np.linspace(0.0, 1.0, n)
+    heading = math.atan2(y1 - y0, x1 - x0)
+    return np.column_stack([t0 + f * d / speed, x0 + f * (x1 - x0), y0 + f * (y1 - y0),
+                            np.full(n, heading), np.full(n, speed)])
+
+
+def decoded_topics(bag_dir: Path) -> dict[str, list]:
+    """Every message of the bag, decoded by mcap-ros2-support (independent of rosbags)."""
+    (path,) = bag_dir.glob('*.mcap')
+    out: dict[str, list] = {}
+    with path.open('rb') as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        for _, channel, message, msg in reader.iter_decoded_messages():
+            out.setdefault(channel.topic, []).append((message.log_time, msg))
+    return out
+
+
+# --- tests -------------------------------------------------------------------------------
+def test_publishes_clock_start_pose_static_and_tracks(start_sim, listener):
+    scenario = load_scenario(WS1)
+    sim = start_sim(scenario=str(WS1), real_time_factor=50.0, wait_for_plan=1000.0)
+    assert listener.spin_until(lambda: all(listener.msgs[t] for t in PUBLISHED)), \
+        sim.output()
+    t_first = listener.sim_time()
+    assert listener.spin_until(lambda: listener.sim_time() > t_first + 5.0), sim.output()
+
+    x, y, yaw, u, v, r = listener.odom()
+    sx, sy, syaw, su = scenario.start
+    assert (x, y) == pytest.approx((sx, sy), abs=1e-6)  # held at the start until a plan
+    assert yaw == pytest.approx(syaw, abs=1e-6)
+    assert u == pytest.approx(su, abs=1e-6)
+    odom = listener.latest(topics.ODOM)
+    assert (odom.header.frame_id, odom.child_frame_id) == (topics.MAP_FRAME, topics.BASE_FRAME)
+    # stamps are sim time: the odom stamp is not ahead of the clock
+    assert cv.stamp_to_sec(odom.header.stamp) <= listener.sim_time() + 1e-9
+
+    static = cv.cloud_to_static(listener.msgs[topics.STATIC][0])
+    np.testing.assert_allclose(static, scenario.static_obstacles, rtol=1e-6)
+
+    tracks = cv.cloud_to_tracks(listener.latest(topics.TRACKS))
+    assert tracks.shape == (len(scenario.vessels), 7)
+    assert sorted(tracks[:, 6].astype(int)) == sorted(v.id for v in scenario.vessels)
+    sizes = {v.id: (v.length, v.beam) for v in scenario.vessels}
+    for row in tracks:
+        assert tuple(row[4:6]) == pytest.approx(sizes[int(row[6])])
+
+    power, energy = cv.msg_to_power(listener.latest(topics.POWER))
+    assert math.isfinite(power) and energy == 0.0  # holding: no energy used yet
+    diag = listener.diagnostics()
+    assert {'sim_time_s', 'energy_J', 'sum_PiCi', 'goal_distance_m'} <= diag.keys()
+    assert {f'zone_vessel_{v.id}' for v in scenario.vessels} <= diag.keys()
+    assert float(diag['goal_distance_m']) == pytest.approx(
+        math.dist(scenario.start[:2], scenario.goal), rel=1e-6)
+    assert sim.alive()
+
+
+def test_late_static_subscriber_gets_transient_local_obstacles(start_sim, rclpy_context):
+    scenario = load_scenario(WS1)
+    first = Listener(rclpy_context, 'sim_test_first')
+    try:
+        start_sim(scenario=str(WS1), real_time_factor=50.0)
+        assert first.spin_until(lambda: len(first.msgs[topics.CLOCK]) > 20)
+    finally:
+        first.close()
+    late = Listener(rclpy_context, 'sim_test_late')  # joins after the single publication
+    try:
+        assert late.spin_until(lambda: late.msgs[topics.STATIC])
+        np.testing.assert_allclose(cv.cloud_to_static(late.msgs[topics.STATIC][0]),
+                                   scenario.static_obstacles, rtol=1e-6)
+    finally:
+        late.close()
+
+
+def test_follows_a_straight_plan_and_survives_a_nan_plan(start_sim, listener):
+    scenario = load_scenario(WS1)
+    start, goal = scenario.start[:2], scenario.goal
+    sim = start_sim(scenario=str(WS1), real_time_factor=50.0, wait_for_plan=1000.0)
+    assert listener.spin_until(lambda: listener.msgs[topics.ODOM] and listener.sim_time() > 1)
+    # pose stamps are absolute sim time: plan from now
+    listener.publish_plan(straight_plan(listener.sim_time(), start, goal))
+    d0 = math.dist(start, goal)
+
+    def goal_distance() -> float:
+        return math.dist(listener.odom()[:2], goal)
+
+    assert listener.spin_until(lambda: goal_distance() < d0 - 150.0), sim.output()
+    x, y = listener.odom()[:2]
+    assert x > start[0] + 100.0
+    assert abs(y - start[1]) < 30.0  # along the line y = 500 (LOS cross-track bounded)
+
+    bad = straight_plan(listener.sim_time(), (x, y), goal)
+    bad[3, 1] = math.nan
+    listener.publish_plan(bad)
+    assert listener.spin_until(
+        lambda: int(listener.diagnostics().get('plans_rejected', 0)) >= 1), sim.output()
+    diag = listener.diagnostics()
+    assert 'pose 3 x' in diag['last_plan_rejection'] and 'finite' in diag['last_plan_rejection']
+    # the node lives on and keeps following the last good plan
+    d1 = goal_distance()
+    assert listener.spin_until(lambda: goal_distance() < d1 - 50.0), sim.output()
+    assert sim.alive()
+    assert 'plan refused' in sim.output()
+
+
+def test_latched_plan_published_before_start_reaches_the_goal(start_sim, listener, tmp_path):
+    """Open water: a /plan published before the node starts (transient local) takes the USV
+    to the goal; the node exits 0 with end_reason 'goal'."""
+    scenario_file = tmp_path / 'open_water.yaml'
+    scenario_file.write_text(yaml.safe_dump({
+        'name': 'open_water', 'bounds': {'x_min': 0, 'x_max': 1000, 'y_min': 0, 'y_max': 1000},
+        'grid_resolution': 10.0, 'start': {'x': 50.0, 'y': 500.0, 'heading_deg': 0.0,
+                                           'speed': 5.0},
+        'goal': {'x': 650.0, 'y': 500.0}, 'vessel_params': str(ROOT / 'config' /
+                                                               'cybership2.yaml'),
+        'vessels': [{'id': 7, 'x': 500.0, 'y': 950.0, 'heading_deg': 180.0, 'speed': 2.0,
+                     'length': 40.0, 'beam': 8.0}]}))
+    listener.publish_plan(straight_plan(0.0, (50.0, 500.0), (650.0, 500.0)))
+    summary = tmp_path / 'out' / 'summary.json'
+    sim = start_sim(scenario=str(scenario_file), real_time_factor=0.0, time_limit=1000.0,
+                    summary_path=str(summary))
+    assert sim.wait(timeout=50) == 0, sim.output()
+    data = json.loads(summary.read_text())
+    assert data['end_reason'] == 'goal' and data['reached_goal'] is True
+    assert 60.0 < data['travel_time_s'] < 300.0  # 600 m at ~5 m/s
+    assert data['min_distance_m'].keys() == {'7'}
+
+
+def test_bad_parameter_exits_2_with_one_line(start_sim):
+    sim = start_sim(dt=-1.0)
+    assert sim.wait() == 2
+    lines = sim.output().strip().splitlines()
+    assert len(lines) == 1, lines
+    assert 'dt' in lines[0] and '-1' in lines[0] and 'Traceback' not in lines[0]
+
+
+@pytest.mark.parametrize('params, words', [
+    ({'publish_rate': 100.0}, ['publish_rate', '100']),  # > 1/dt
+    ({'real_time_factor': 'fast'}, ['real_time_factor', 'fast', 'double']),
+    ({'seed': -3}, ['seed', '-3']),
+])
+def test_other_bad_parameters_exit_2(start_sim, params, words):
+    sim = start_sim(**params)
+    assert sim.wait() == 2
+    lines = sim.output().strip().splitlines()
+    assert len(lines) == 1 and all(w in lines[0] for w in words), lines
+
+
+def test_bad_scenario_exits_2_naming_file_and_field(start_sim, tmp_path):
+    data = yaml.safe_load(WS1.read_text())
+    data['grid_resolution'] = -5.0
+    bad = tmp_path / 'bad_scenario.yaml'
+    bad.write_text(yaml.safe_dump(data))
+    sim = start_sim(scenario=str(bad))
+    assert sim.wait() == 2
+    lines = sim.output().strip().splitlines()
+    assert len(lines) == 1, lines
+    assert str(bad) in lines[0] and 'grid_resolution' in lines[0]
+
+
+@pytest.mark.parametrize('sig', [signal.SIGTERM, signal.SIGINT])
+def test_record_is_complete_after_signal(start_sim, listener, tmp_path, sig):
+    scenario = load_scenario(WS1)
+    bag_dir = tmp_path / 'bag'
+    sim = start_sim(scenario=str(WS1), real_time_factor=50.0, record=str(bag_dir))
+    assert listener.spin_until(lambda: listener.msgs[topics.ODOM] and listener.sim_time() > 2)
+    listener.publish_plan(straight_plan(listener.sim_time(), scenario.start[:2], scenario.goal))
+    assert listener.spin_until(lambda: listener.diagnostics().get('plans_received') == '1'
+                               if listener.msgs[topics.DIAGNOSTICS] else False), sim.output()
+    assert sim.alive()
+    sim.proc.send_signal(sig)
+    assert sim.wait() == 0, sim.output()
+
+    msgs = decoded_topics(bag_dir)
+    assert set(msgs) == PUBLISHED | {topics.PLAN}
+    assert len(msgs[topics.STATIC]) == 1 and len(msgs[topics.PLAN]) == 1
+    clock = [cv.stamp_to_sec(m.clock) for _, m in msgs[topics.CLOCK]]
+    assert len(clock) > 40 and clock == sorted(clock)
+    # bag log times are sim time: each odom's log time is its stamp
+    for log_time, m in msgs[topics.ODOM]:
+        assert log_time == cv.stamp_to_ns(m.header.stamp)
+    plan_rows = cv.path_to_array(msgs[topics.PLAN][0][1])
+    assert plan_rows[-1, 1:3] == pytest.approx(scenario.goal)
+    meta = yaml.safe_load((bag_dir / 'metadata.yaml').read_text())
+    info = meta['rosbag2_bagfile_information']
+    assert info['storage_identifier'] == 'mcap'
+    assert info['message_count'] == sum(len(v) for v in msgs.values())
+    summary = json.loads((bag_dir / 'summary.json').read_text())
+    assert SUMMARY_KEYS <= summary.keys() and summary['end_reason'] == 'interrupted'
+
+
+def test_time_limit_exits_0_with_summary(start_sim, tmp_path):
+    bag_dir = tmp_path / 'run'
+    sim = start_sim(scenario=str(WS1), real_time_factor=0.0, time_limit=20.0,
+                    record=str(bag_dir), tracker_sigma_pos=2.0, seed=3)
+    assert sim.wait() == 0, sim.output()
+    summary = json.loads((bag_dir / 'summary.json').read_text())
+    assert SUMMARY_KEYS <= summary.keys()
+    assert summary['end_reason'] == 'time_limit' and summary['reached_goal'] is False
+    assert summary['sim_time_s'] == pytest.approx(20.0)
+    assert set(summary['min_distance_m']) == {'1', '2', '3', '4'}
+    msgs = decoded_topics(bag_dir)
+    assert PUBLISHED <= set(msgs)
+    last_clock = cv.stamp_to_sec(msgs[topics.CLOCK][-1][1].clock)
+    assert last_clock == pytest.approx(20.0)
+    assert len(msgs[topics.ODOM]) == pytest.approx(201, abs=1)  # 10 Hz over 20 s, plus t=0
