@@ -358,3 +358,21 @@ def test_time_limit_exits_0_with_summary(start_sim, tmp_path):
     last_clock = cv.stamp_to_sec(msgs[topics.CLOCK][-1][1].clock)
     assert last_clock == pytest.approx(20.0)
     assert len(msgs[topics.ODOM]) == pytest.approx(201, abs=1)  # 10 Hz over 20 s, plus t=0
+
+
+def test_without_exit_on_finish_writes_summary_and_keeps_running(start_sim, listener,
+                                                                  tmp_path):
+    summary = tmp_path / 'summary.json'
+    # `dt:=1`-style integers are accepted for double parameters
+    sim = start_sim(scenario=str(WS1), real_time_factor=50.0, time_limit=5,
+                    exit_on_finish=False, summary_path=str(summary))
+    deadline = time.monotonic() + TIMEOUT_S
+    while not summary.exists() and time.monotonic() < deadline and sim.alive():
+        time.sleep(0.1)
+    assert summary.exists(), sim.output()
+    assert listener.spin_until(lambda: listener.sim_time() > 10.0), sim.output()
+    assert sim.alive()
+    sim.proc.send_signal(signal.SIGTERM)
+    assert sim.wait() == 0, sim.output()
+    data = json.loads(summary.read_text())
+    assert data['end_reason'] == 'time_limit' and data['sim_time_s'] == pytest.approx(5.0)

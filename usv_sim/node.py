@@ -417,6 +417,9 @@ def declare_config(node) -> SimulatorConfig:
             ov = overrides.get(p.name)
             raise ConfigError(p.name, None if ov is None else ov.value,
                               f'must be in [{p.min:g}, {p.max:g}]') from None
+    if node.get_parameter('use_sim_time').value:
+        raise ConfigError('use_sim_time', True, 'the simulator is the /clock source and runs '
+                          'on its own time: leave use_sim_time false')
     return SimulatorConfig.from_values(values)
 
 
@@ -495,10 +498,10 @@ def main(argv: list[str] | None = None) -> int:
             recorder.close()
         if node.error is not None:
             code = 1
-        elif not node.summary_written or node.finish_reason is not None:
+        elif not node.summary_written:  # (exit_on_finish false wrote it at the finish)
             path = node.write_summary(node.finish_reason or 'interrupted')
-            if path is not None and node.finish_reason is not None:
-                print(f'{NODE_NAME}: {node.finish_reason}: summary in {path}',
+            if path is not None:
+                print(f'{NODE_NAME}: {node.finish_reason or "interrupted"}: summary in {path}',
                       file=sys.stderr, flush=True)
         node.destroy_node()
         rclpy.try_shutdown()
