@@ -44,6 +44,8 @@ _DIR_CLASS = np.array([0 if d % 4 == 0 else (1 if d % 2 == 0 else 2) for d in ra
 #: |heading change| [deg] from direction d0 to d1, wrapped to [0, 180]: ``_TURN_DEG[d0, d1]``.
 _TURN_DEG = np.array([[abs((math.degrees(DIR_ANGLE[j] - DIR_ANGLE[i]) + 180.0) % 360.0 - 180.0)
                        for j in range(16)] for i in range(16)])
+_TURN_SMALL = float(_TURN_DEG[1, 2])  # 18.43 degrees
+_TURN_LARGE = float(_TURN_DEG[0, 1])  # 26.57 degrees
 _U64_MASK_SHIFT_A = np.uint64(12)
 _U64_MASK_SHIFT_B = np.uint64(25)
 _U64_MASK_SHIFT_C = np.uint64(27)
@@ -207,6 +209,10 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
               modes, times, visited, vstamp, state, sp_pow, cost):
     """Build an ant's path from row ``k0`` (rows 0..k0 are given) to the goal or ``target``.
 
+    ``tau`` and ``tau_v`` hold tau**alpha (pheromone raised to alpha, refreshed by the colony
+    after every update) and ``P``'s clearance holds D**alpha_LS, so that no power is taken
+    per candidate.
+
     ``rule`` selects the transition probability: ACO's tau^alpha eta^beta (eq. 3), Out
     Teta's D^alpha_LS eta^beta_LS (eq. 21), or Curve Path's ACO rule toward ``target`` with at
     most one turn in any three steps (our reading of max theta_i <= 22.5, eq. 22-23). Moves obey
@@ -226,8 +232,6 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
     max_stops = ip[I_MAX_STOPS]
     res = fp[F_RES]
     stop_dt = fp[F_STOP_DT]
-    alpha = fp[F_ALPHA]
-    alpha_ls = fp[F_ALPHA_LS]
     beta_ls = fp[F_BETA_LS]
     blue2 = fp[F_BLUE2]
     green2 = fp[F_GREEN2]
@@ -294,22 +298,20 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
                     eb = math.exp(beta * log_move[cur * 16 + d])
                 else:
                     eb = eta_pow_at(nxt, eta_pow, eta_stamp, log_eta, beta, it)
-                base = (tn if alpha == 1.0 else tn ** alpha) * eb
+                base = tn * eb
             elif rule == RULE_OUT_TETA:
                 dn = clear[nxt]
                 eb = math.exp(beta_ls * log_move[cur * 16 + d]) if progress else eta_ls[nxt]
-                base = (dn if alpha_ls == 1.0 else dn ** alpha_ls) * eb
+                base = dn * eb
             else:
-                tn = tau[nxt]
-                base = (tn if alpha == 1.0 else tn ** alpha) * (
-                    1.0 / (math.hypot(px[nxt] - tx, py[nxt] - ty) + res)) ** beta
+                base = tau[nxt] * (math.hypot(px[nxt] - tx, py[nxt] - ty) + res) ** -beta
             lc = _DIR_CLASS[d]
             for mo in range(1, 4):
                 tv = tau_v[cur, mo]
                 cand_node[m] = nxt
                 cand_dir[m] = d
                 cand_mode[m] = mo
-                w[m] = base * (tv if alpha == 1.0 else tv ** alpha) * sp_pow[cm, mo, lc]
+                w[m] = base * tv * sp_pow[cm, mo, lc]
                 m += 1
         if stops < max_stops:
             if rule == RULE_ACO:
@@ -318,20 +320,18 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
                     eb = stop_eta_b
                 else:
                     eb = eta_pow_at(cur, eta_pow, eta_stamp, log_eta, beta, it)
-                base = (tn if alpha == 1.0 else tn ** alpha) * eb
+                base = tn * eb
             elif rule == RULE_OUT_TETA:
                 dn = clear[cur]
                 eb = stop_eta_bls if progress else eta_ls[cur]
-                base = (dn if alpha_ls == 1.0 else dn ** alpha_ls) * eb
+                base = dn * eb
             else:
-                tn = tau[cur]
-                base = (tn if alpha == 1.0 else tn ** alpha) * (
-                    1.0 / (math.hypot(cx - tx, cy - ty) + res)) ** beta
+                base = tau[cur] * (math.hypot(cx - tx, cy - ty) + res) ** -beta
             tv = tau_v[cur, 0]
             cand_node[m] = cur
             cand_dir[m] = d0
             cand_mode[m] = 0
-            w[m] = base * (tv if alpha == 1.0 else tv ** alpha) * sp_pow[cm, 0, 0]
+            w[m] = base * tv * sp_pow[cm, 0, 0]
             m += 1
         while True:
             c = roulette(w, m, state)
@@ -439,23 +439,32 @@ def copy_rows(src_node, src_dirs, src_modes, src_times, dst_node, dst_dirs, dst_
 
 @njit
 def out_teta_p1(dirs, n, state):
-    """p1 of Out Teta (§5.1): start of the random-length window with the largest total
-    heading change along the path."""
+    """p1 of Out Teta (§5.1): start of the random-length window (``width`` steps, 2 to n/2)
+    with the largest total heading change along the path; the first such window on ties.
+
+    On a path that obeys the turn limit every turn is 18.4 or 26.6 degrees, so window totals
+    are computed exactly from prefix counts of the two kinds of turn.
+    """
     if n < 3:
         return 0
     hi = max(1, n // 2 - 1)
     width = 2 + rng_int(state, hi)
     if width > n:
         width = n
+    small = np.zeros(n + 1, dtype=np.int64)  # prefix count of 18.4-degree turns
+    large = np.zeros(n + 1, dtype=np.int64)  # prefix count of 26.6-degree (and larger) turns
+    for i in range(1, n + 1):
+        t = _TURN_DEG[dirs[i - 1], dirs[i]]
+        small[i] = small[i - 1] + (1 if 0.0 < t < 20.0 else 0)
+        large[i] = large[i - 1] + (1 if t >= 20.0 else 0)
     best = -1.0
     p1 = 0
-    for s in range(0, n - width + 1):
-        tot = 0.0
-        for i in range(s + 1, s + width + 1):
-            tot += wrap_deg(_DIR_ANGLE[dirs[i]] - _DIR_ANGLE[dirs[i - 1]])
+    for st in range(0, n - width + 1):
+        tot = ((small[st + width] - small[st]) * _TURN_SMALL
+               + (large[st + width] - large[st]) * _TURN_LARGE)
         if tot > best:
             best = tot
-            p1 = s
+            p1 = st
     return p1
 
 
@@ -493,10 +502,10 @@ def local_out_teta(P, tau, tau_v, eta_pow, eta_stamp, it, beta, s_node, s_dirs, 
                    s_times, n, node, dirs, modes, times, visited, vstamp, state, sp_pow,
                    scratch_cost):
     """ACOLS Out Teta neighbour (§5.1): keep start..p1, rebuild p1..goal with eq. 21, within
-    the source path's neighbourhood (at most twice its remaining steps, plus 10)."""
+    the source path's neighbourhood (at most 10 steps more than the source)."""
     p1 = out_teta_p1(s_dirs, n, state)
     copy_rows(s_node, s_dirs, s_modes, s_times, node, dirs, modes, times, p1)
-    limit = min(P[11][I_MAX_STEPS], p1 + 2 * (n - p1) + 10)
+    limit = min(P[11][I_MAX_STEPS], n + 10)
     return construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, RULE_OUT_TETA, -1, p1,
                      limit, node, dirs, modes, times, visited, vstamp, state,
                      sp_pow, scratch_cost)
@@ -601,6 +610,13 @@ def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, 
             best_n = init_n
     nls = n_q * n_best if variant != ACO else 0
     ng = pop - nls
+    alpha = fp[F_ALPHA]
+    if alpha == 1.0:
+        tau_a = tau
+        tau_va = tau_v
+    else:
+        tau_a = tau ** alpha
+        tau_va = tau_v ** alpha
     for it in range(iterations):
         beta = beta0 + (beta1 - beta0) * it / max(1, iterations - 1)
         speed_eta_pow(P, beta, sp_pow)
@@ -610,7 +626,7 @@ def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, 
             if a >= ng:
                 break
             vstamp += 1
-            n = construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, RULE_ACO, -1, 0, S,
+            n = construct(P, tau_a, tau_va, eta_pow, eta_stamp, it, beta, RULE_ACO, -1, 0, S,
                           pn[a], pd[a], pm[a], pt[a], visited, vstamp, state, sp_pow, pcost[a])
             plen[a] = n
             stats[0] += 1
@@ -639,7 +655,7 @@ def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, 
                                                                      best_n)
                         stats[2] += 1
                         if variant == OUT_TETA or variant == OC:
-                            n = local_out_teta(P, tau, tau_v, eta_pow, eta_stamp, it, beta,
+                            n = local_out_teta(P, tau_a, tau_va, eta_pow, eta_stamp, it, beta,
                                                s_node, s_dirs, s_modes, s_times, s_n, pn[a],
                                                pd[a], pm[a], pt[a], visited, vstamp, state,
                                                sp_pow, cost)
@@ -647,7 +663,7 @@ def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, 
                                 evaluate(P, pn[a], pd[a], pm[a], n, pt[a], cost)
                                 copy_rows(pn[a], pd[a], pm[a], pt[a], sn, sd, sm, st, n)
                                 vstamp += 1
-                                n2 = local_curve(P, tau, tau_v, eta_pow, eta_stamp, it, beta,
+                                n2 = local_curve(P, tau_a, tau_va, eta_pow, eta_stamp, it, beta,
                                                  sn, sd, sm, st, n, pn[a], pd[a], pm[a], pt[a],
                                                  visited, vstamp, state, run_start, run_end,
                                                  sp_pow, cost)
@@ -656,13 +672,13 @@ def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, 
                                 else:
                                     copy_rows(sn, sd, sm, st, pn[a], pd[a], pm[a], pt[a], n)
                         else:
-                            n = local_curve(P, tau, tau_v, eta_pow, eta_stamp, it, beta, s_node,
+                            n = local_curve(P, tau_a, tau_va, eta_pow, eta_stamp, it, beta, s_node,
                                             s_dirs, s_modes, s_times, s_n, pn[a], pd[a], pm[a],
                                             pt[a], visited, vstamp, state, run_start, run_end,
                                             sp_pow, cost)
                     if n == -2 or (src < 0 and best_n < 0):
                         start_row(P, pn[a], pd[a], pm[a], pt[a])
-                        n = construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, RULE_ACO, -1,
+                        n = construct(P, tau_a, tau_va, eta_pow, eta_stamp, it, beta, RULE_ACO, -1,
                                       0, S, pn[a], pd[a], pm[a], pt[a], visited, vstamp, state,
                                       sp_pow, cost)
                     plen[a] = n
@@ -696,6 +712,11 @@ def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, 
                 tau[best_node[k]] += q_dep
             for k in range(1, best_n + 1):
                 tau_v[best_node[k - 1], best_modes[k]] += q_dep
+        if alpha != 1.0:
+            for i in range(n_nodes):
+                tau_a[i] = tau[i] ** alpha
+                for mo in range(4):
+                    tau_va[i, mo] = tau_v[i, mo] ** alpha
         a = order[0]
         if pcost[a, C_FEASIBLE] > 0.0 and pcost[a, C_OF] < best_cost[C_OF]:
             best_n = plen[a]

@@ -37,7 +37,6 @@ import json
 import math
 import sys
 import threading
-from collections import deque
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -45,7 +44,7 @@ from typing import Any
 import numpy as np
 
 from .optimizers import ALGORITHMS
-from .replanner import ReplanResult, Replanner, ReplannerError
+from .replanner import ReplanResult, ReplanSchedule, Replanner, ReplannerError
 from .scenario import ScenarioError, load_scenario
 
 __all__ = ['PlannerConfig', 'PlannerNode', 'ConfigError', 'main', 'PARAMETERS']
@@ -183,43 +182,6 @@ def _stamp_s(stamp) -> float:
     return int(stamp.sec) + int(stamp.nanosec) * 1e-9
 
 
-class _Inputs:
-    """Time-stamped input buffers; every access holds ``cond``."""
-
-    def __init__(self, goal: tuple[float, float] | None) -> None:
-        self.cond = threading.Condition()
-        self.odom: deque[tuple[float, np.ndarray]] = deque(maxlen=5000)
-        self.tracks: deque[tuple[float, np.ndarray]] = deque(maxlen=5000)
-        self.static: list[tuple[float, np.ndarray]] = []
-        self.goals: list[tuple[float, tuple[float, float]]] = \
-            [(-math.inf, goal)] if goal is not None else []
-        self.odom_mark = -math.inf
-        self.tracks_mark = -math.inf
-
-    def effective(self, stamp_s: float) -> float:
-        """Time from which a goal/static message counts: its stamp, else 'now' in stamps."""
-        if stamp_s > 0:
-            return stamp_s
-        return self.odom_mark if math.isfinite(self.odom_mark) else -math.inf
-
-    @staticmethod
-    def latest(buf, t: float):
-        """Latest (stamp, value) with stamp <= t, or None."""
-        out = None
-        for item in buf:
-            if item[0] <= t + 1e-9:
-                out = item
-            else:
-                break
-        return out
-
-    @staticmethod
-    def prune(buf: deque, t: float) -> None:
-        """Drop entries older than the latest one with stamp <= t."""
-        while len(buf) >= 2 and buf[1][0] <= t + 1e-9:
-            buf.popleft()
-
-
 class PlannerNode:
     """Holds the rclpy node, its subscriptions/publishers, the recorder and the worker.
 
@@ -237,10 +199,11 @@ class PlannerNode:
         self.config = config
         self.replanner = replanner
         self.recorder = recorder
-        self.inputs = _Inputs(config.goal)
+        self.schedule = ReplanSchedule(config.replan_period, input_timeout_s=config.input_timeout,
+                                       goal=config.goal, drop_late=config.drop_late_replans)
+        self.cond = threading.Condition()
         self._stop = threading.Event()
         self._worker: threading.Thread | None = None
-        self._next_k: int | None = None
         self.results: list[ReplanResult] = []
         self._deserialize = deserialize_message
         self._types = {t: message_class(T.TOPIC_TYPES[t]) for t in T.TOPIC_TYPES}
@@ -301,36 +264,26 @@ class PlannerNode:
     def _on_odom(self, msg) -> None:
         from usv_interfaces_py.convert import odom_to_array
         stamp = _stamp_s(msg.header.stamp)
-        state = odom_to_array(msg)
-        inp = self.inputs
-        with inp.cond:
-            if stamp < inp.odom_mark:
-                self.node.get_logger().warning(
-                    f'/usv/odom stamp {stamp:.3f} s is older than the last one '
-                    f'({inp.odom_mark:.3f} s); ignored')
-                return
-            inp.odom.append((stamp, state))
-            inp.odom_mark = stamp
-            inp.cond.notify_all()
+        with self.cond:
+            ok = self.schedule.add_odom(stamp, odom_to_array(msg))
+            self.cond.notify_all()
+        if not ok:
+            self.node.get_logger().warning(
+                f'/usv/odom stamp {stamp:.3f} s is older than the last one; ignored',
+                throttle_duration_sec=5.0)
 
     def _on_tracks(self, msg) -> None:
         from usv_interfaces_py.convert import cloud_to_tracks
         from usv_interfaces_py.errors import ConversionError
-        stamp = _stamp_s(msg.header.stamp)
         try:
             tracks = cloud_to_tracks(msg)
         except ConversionError as exc:
-            self.node.get_logger().error(f'/obstacles/tracks ignored: {exc}')
+            self.node.get_logger().error(f'/obstacles/tracks ignored: {exc}',
+                                         throttle_duration_sec=5.0)
             return
-        inp = self.inputs
-        with inp.cond:
-            if stamp <= 0:
-                stamp = inp.odom_mark if math.isfinite(inp.odom_mark) else 0.0
-            if stamp < inp.tracks_mark:
-                return
-            inp.tracks.append((stamp, tracks))
-            inp.tracks_mark = stamp
-            inp.cond.notify_all()
+        with self.cond:
+            self.schedule.add_tracks(_stamp_s(msg.header.stamp), tracks)
+            self.cond.notify_all()
 
     def _on_static(self, msg) -> None:
         from usv_interfaces_py.convert import cloud_to_static
@@ -340,20 +293,16 @@ class PlannerNode:
         except ConversionError as exc:
             self.node.get_logger().error(f'/obstacles/static ignored: {exc}')
             return
-        inp = self.inputs
-        with inp.cond:
-            inp.static.append((inp.effective(_stamp_s(msg.header.stamp)), static))
-            inp.static.sort(key=lambda item: item[0])
-            inp.cond.notify_all()
+        with self.cond:
+            self.schedule.add_static(_stamp_s(msg.header.stamp), static)
+            self.cond.notify_all()
 
     def _on_goal(self, msg) -> None:
         from usv_interfaces_py.convert import pose_stamped_to_goal
         goal = pose_stamped_to_goal(msg)
-        inp = self.inputs
-        with inp.cond:
-            inp.goals.append((inp.effective(_stamp_s(msg.header.stamp)), goal))
-            inp.goals.sort(key=lambda item: item[0])
-            inp.cond.notify_all()
+        with self.cond:
+            self.schedule.add_goal(_stamp_s(msg.header.stamp), goal)
+            self.cond.notify_all()
         self.node.get_logger().info(f'goal ({goal[0]:.1f}, {goal[1]:.1f}) received')
 
     # --- worker -----------------------------------------------------------------------
@@ -363,43 +312,10 @@ class PlannerNode:
 
     def stop(self) -> None:
         self._stop.set()
-        with self.inputs.cond:
-            self.inputs.cond.notify_all()
+        with self.cond:
+            self.cond.notify_all()
         if self._worker is not None:
             self._worker.join(timeout=5.0)  # a running kernel cannot be interrupted
-
-    def _ready(self) -> tuple[int, dict] | None:
-        """Under the lock: the next replan index and its inputs if they are complete."""
-        inp, cfg = self.inputs, self.config
-        period = cfg.replan_period
-        if not inp.odom:
-            return None
-        if self._next_k is None:
-            self._next_k = math.ceil(inp.odom[0][0] / period - 1e-9)
-        k = self._next_k
-        if cfg.drop_late_replans:
-            while (k + 1) * period < inp.odom_mark and (inp.tracks_mark > (k + 1) * period):
-                k += 1
-        t_k = k * period
-        if not inp.odom_mark > t_k + 1e-9:
-            return None
-        if not (inp.tracks_mark > t_k + 1e-9 or inp.odom_mark > t_k + cfg.input_timeout):
-            return None
-        odom = inp.latest(inp.odom, t_k)
-        if odom is None:  # cannot happen: the first odom is <= t_k
-            self._next_k = k + 1
-            return None
-        tracks = inp.latest(inp.tracks, t_k)
-        static = inp.latest(inp.static, t_k)
-        goal = inp.latest(inp.goals, t_k)
-        inp.prune(inp.odom, t_k)
-        inp.prune(inp.tracks, t_k)
-        self._next_k = k + 1
-        return k, {'t_k': t_k, 'now_s': odom[0], 'state': odom[1],
-                   'tracks': None if tracks is None else tracks[1],
-                   'tracks_stamp_s': None if tracks is None else tracks[0],
-                   'static': None if static is None else static[1],
-                   'goal': None if goal is None else goal[1]}
 
     def _run(self) -> None:
         log = self.node.get_logger()
@@ -409,10 +325,10 @@ class PlannerNode:
         except Exception as exc:  # noqa: BLE001 -- report, keep the node alive
             log.error(f'JIT warm-up failed: {exc}')
         while not self._stop.is_set():
-            with self.inputs.cond:
-                job = self._ready()
+            with self.cond:
+                job = self.schedule.next_job()
                 if job is None:
-                    self.inputs.cond.wait(timeout=0.2)
+                    self.cond.wait(timeout=0.2)
                     continue
             k, inp = job
             try:

@@ -120,7 +120,7 @@ class Problem:
     nx: int
     ny: int
     free_edge: np.ndarray
-    clear: np.ndarray
+    clear: np.ndarray  # D**alpha_LS of eq. 21 (clearance beyond the safety distance)
     log_eta: np.ndarray
     eta_ls: np.ndarray
     hdist: np.ndarray
@@ -256,7 +256,7 @@ def build_problem(scenario: Scenario, *, energy: tuple[np.ndarray, np.ndarray] |
     fp[F_PSO_W], fp[F_PSO_C1], fp[F_PSO_C2] = opt.pso_inertia, opt.pso_cognitive, opt.pso_social
     return Problem(
         scenario=scenario, nx=nx, ny=ny, free_edge=free_edge,
-        clear=clear_d, log_eta=log_eta, eta_ls=eta_ls,
+        clear=clear_d ** opt.alpha_ls, log_eta=log_eta, eta_ls=eta_ls,
         hdist=np.where(np.isfinite(geo), geo, 1e9), px=px, py=py, offsets=st.offsets,
         log_move=st.log_move, viable=st.viable, goal_mask=goal_mask, vessels=vpack,
         zone_p=np.array([dom.p_red, dom.p_blue, dom.p_green]),

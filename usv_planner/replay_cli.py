@@ -1,0 +1,376 @@
+"""``usv_replay``: replay a recorded encounter into a planner and compare its plans.
+
+    usv_replay test/data/headon                    # same parameters/seed: plans must match
+    usv_replay BAG --rate 5 --algorithm aco --tolerance 0.10
+    usv_replay BAG --planner-args -p iterations:=100
+
+The bag must have been recorded by ``planner_node`` (``record:=DIR``): it holds the inputs
+the planner received (``/clock``, ``/usv/odom``, ``/obstacles/*``, ``/goal_pose``), the
+``/plan`` messages it published, and, in its ``custom_data``, the planner's parameters and
+the scenario text. :func:`replay_bag` starts a fresh planner with those parameters (plus
+``--algorithm``/``--planner-args`` overrides), plays the inputs into it at the recorded
+timing (or ``rate`` times faster), collects its ``/plan`` messages and pairs them with the
+recorded ones by plan start time (the header stamp).
+
+A pair *matches* when the poses are identical (same inputs and seed: the expected case),
+or else when the objectives, both recomputed the same way -- the path scored on the
+replanner's problem for that replan's inputs, rebuilt from the bag with the planner's own
+:class:`~usv_planner.replanner.ReplanSchedule` -- differ by at most ``tolerance``
+(relative). Exit code 0: every recorded plan has a matching replayed plan; 1: not; 2: bad
+input (no bag, no recorded plans, bad arguments, the planner failed to start).
+
+Determinism limits: exact reproduction needs the same parameters and seed, a
+``time_budget`` of 0, ``drop_late_replans`` false, and the same numba/numpy build; a goal or
+static map arriving within one message of a replan time may race with it (see
+``usv_planner.node``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ['PlanComparison', 'ReplayReport', 'main', 'recorded_replans', 'replay_bag']
+
+
+@dataclass(frozen=True)
+class PlanComparison:
+    """One recorded plan and its replayed counterpart (``replayed_*`` NaN when missing)."""
+
+    start_s: float
+    poses: int
+    replayed_poses: int
+    identical: bool
+    recorded_objective: float
+    replayed_objective: float
+    match: bool
+    note: str = ''
+
+    @property
+    def rel_diff(self) -> float:
+        if not (math.isfinite(self.recorded_objective) and
+                math.isfinite(self.replayed_objective)):
+            return math.nan
+        return abs(self.replayed_objective - self.recorded_objective) / max(
+            abs(self.recorded_objective), 1e-12)
+
+
+@dataclass
+class ReplayReport:
+    """Result of :func:`replay_bag`; ``ok`` is True when every recorded plan matched."""
+
+    bag: str
+    rate: float
+    tolerance: float
+    comparisons: list[PlanComparison] = field(default_factory=list)
+    extra_plans: int = 0  # replayed plans with no recorded counterpart
+    published: dict[str, int] = field(default_factory=dict)
+    planner_returncode: int | None = None
+
+    @property
+    def ok(self) -> bool:
+        return bool(self.comparisons) and all(c.match for c in self.comparisons)
+
+    @property
+    def identical(self) -> int:
+        return sum(c.identical for c in self.comparisons)
+
+    def summary(self) -> str:
+        lines = [f'{self.bag}: {len(self.comparisons)} recorded plans, {self.identical} identical, '
+                 f'{sum(c.match for c in self.comparisons)} matching (tolerance '
+                 f'{self.tolerance:g}), {self.extra_plans} extra replayed -> '
+                 f'{"MATCH" if self.ok else "MISMATCH"}']
+        for c in self.comparisons:
+            if not c.identical:
+                lines.append(f'  t={c.start_s:8.2f} s  recorded {c.recorded_objective:.6g}  '
+                             f'replayed {c.replayed_objective:.6g}  '
+                             f'{"ok" if c.match else "MISMATCH"} {c.note}')
+        return '\n'.join(lines)
+
+
+class ReplayError(ValueError):
+    """Bad input to the replay (exit code 2)."""
+
+
+def _stamp_s(stamp) -> float:
+    return int(stamp.sec) + int(stamp.nanosec) * 1e-9
+
+
+def _planner_config(bag_dir: Path) -> tuple[dict, str | None]:
+    from usv_interfaces_py.replay import bag_custom_data
+
+    custom = bag_custom_data(bag_dir)
+    config = json.loads(custom['usv_planner.config']) if 'usv_planner.config' in custom else {}
+    return config, custom.get('usv_planner.scenario_yaml')
+
+
+def _scenario_file(config: dict, scenario_yaml: str | None, tmpdir: Path) -> str:
+    """The recorded scenario: its path if it still exists, else the text stored in the bag."""
+    from .node import resolve_scenario_path
+
+    path = config.get('scenario')
+    if path:
+        resolved = resolve_scenario_path(path)
+        if Path(resolved).exists():
+            if scenario_yaml is None or Path(resolved).read_text() == scenario_yaml:
+                return resolved
+    if scenario_yaml is None:
+        raise ReplayError('the bag stores no scenario; pass --planner-args -p scenario:=FILE')
+    out = tmpdir / 'scenario.yaml'
+    out.write_text(scenario_yaml)
+    return str(out)
+
+
+def _param_args(params: dict) -> list[str]:
+    out = []
+    for key, value in params.items():
+        if key == 'record' or value is None:
+            continue
+        if isinstance(value, bool):
+            text = 'true' if value else 'false'
+        elif isinstance(value, float) and math.isnan(value):
+            text = '.nan'
+        else:
+            text = str(value)
+            if text == '':
+                continue
+        out += ['-p', f'{key}:={text}']
+    return out
+
+
+def recorded_replans(bag_dir: str | Path, config: dict) -> dict[float, dict]:
+    """Each replan's inputs, rebuilt from the bag's input messages (plan start -> inputs)."""
+    from usv_interfaces_py.bag import read_messages
+    from usv_interfaces_py.convert import (cloud_to_static, cloud_to_tracks, odom_to_array,
+                                           pose_stamped_to_goal)
+    from usv_interfaces_py.topics import GOAL, ODOM, STATIC, TRACKS
+
+    from .replanner import ReplanSchedule
+
+    goal = None
+    if config.get('goal_x') is not None and math.isfinite(config['goal_x']) and \
+            math.isfinite(config.get('goal_y', math.nan)):
+        goal = (config['goal_x'], config['goal_y'])
+    sched = ReplanSchedule(config.get('replan_period', 2.0),
+                           input_timeout_s=config.get('input_timeout', 1.0), goal=goal)
+    jobs: dict[float, dict] = {}
+    for topic, _, _, msg in read_messages(bag_dir, (ODOM, TRACKS, STATIC, GOAL)):
+        stamp = _stamp_s(msg.header.stamp)
+        if topic == ODOM:
+            sched.add_odom(stamp, odom_to_array(msg))
+        elif topic == TRACKS:
+            sched.add_tracks(stamp, cloud_to_tracks(msg))
+        elif topic == STATIC:
+            sched.add_static(stamp, cloud_to_static(msg))
+        else:
+            sched.add_goal(stamp, pose_stamped_to_goal(msg))
+        while (job := sched.next_job()) is not None:
+            jobs[round(job[1]['now_s'], 6)] = job[1]
+    return jobs
+
+
+def _score(replanner, inputs: dict | None, rows: np.ndarray) -> float:
+    from .replanner import ReplannerError
+
+    if inputs is None or inputs['goal'] is None or len(rows) < 2:
+        return math.nan
+    try:
+        problem = replanner.problem_for(inputs['state'], inputs['tracks'], inputs['static'],
+                                        inputs['goal'], now_s=inputs['now_s'],
+                                        tracks_stamp_s=inputs['tracks_stamp_s'])
+    except ReplannerError:
+        return math.nan
+    return replanner.score(problem, rows)
+
+
+def compare_plans(recorded: list, replayed: list, *, replanner, jobs: dict[float, dict],
+                  tolerance: float) -> tuple[list[PlanComparison], int]:
+    """Pair plans (``nav_msgs/Path``) by header stamp and compare them."""
+    from usv_interfaces_py.convert import path_to_array
+
+    def by_stamp(msgs):
+        out = {}
+        for m in msgs:
+            out[round(_stamp_s(m.header.stamp), 6)] = path_to_array(m)
+        return out
+
+    rec, rep = by_stamp(recorded), by_stamp(replayed)
+    comparisons = []
+    for t in sorted(rec):
+        a = rec[t]
+        b = rep.get(t)
+        inputs = jobs.get(t)
+        if b is None:
+            comparisons.append(PlanComparison(t, len(a), 0, False, _score(replanner, inputs, a),
+                                              math.nan, False, 'no replayed plan'))
+            continue
+        identical = a.shape == b.shape and bool(np.allclose(a[:, :4], b[:, :4], rtol=0,
+                                                            atol=1e-6))
+        if identical:
+            comparisons.append(PlanComparison(t, len(a), len(b), True, math.nan, math.nan, True))
+            continue
+        oa, ob = _score(replanner, inputs, a), _score(replanner, inputs, b)
+        ok = math.isfinite(oa) and math.isfinite(ob) and \
+            abs(ob - oa) <= tolerance * max(abs(oa), 1e-12)
+        note = '' if inputs is not None else '(inputs not found in the bag)'
+        comparisons.append(PlanComparison(t, len(a), len(b), False, oa, ob, bool(ok), note))
+    return comparisons, len(set(rep) - set(rec))
+
+
+def replay_bag(bag_dir: str | Path, *, rate: float = 1.0, algorithm: str | None = None,
+               tolerance: float = 0.05, planner_args: list[str] | tuple[str, ...] = (),
+               spawn_planner: bool = True, context=None, env: dict[str, str] | None = None,
+               settle_timeout_s: float = 30.0, log=None) -> ReplayReport:
+    """Replay ``bag_dir`` into a planner and compare its plans with the recorded ones.
+
+    Args:
+        rate: playback speed (1 = recorded timing).
+        algorithm: run the replay with this optimizer instead of the recorded one.
+        tolerance: relative objective difference accepted for non-identical plans.
+        planner_args: extra ``--ros-args`` items for the spawned planner
+            (e.g. ``['-p', 'iterations:=100']``).
+        spawn_planner: start ``python -m usv_planner.node`` with the recorded parameters
+            (False: a planner is already running on the graph, started fresh by the caller).
+        context: an initialised rclpy Context (default: a private one).
+        env: environment of the spawned planner (default: ``os.environ``).
+    Raises:
+        ReplayError: bad input (exit code 2 in the CLI).
+    """
+    import rclpy
+    from rclpy.context import Context
+
+    from usv_interfaces_py.bag import read_messages
+    from usv_interfaces_py.errors import BagError
+    from usv_interfaces_py.replay import play_bag
+    from usv_interfaces_py.topics import PLAN
+
+    from .replanner import Replanner
+    from .scenario import ScenarioError, load_scenario
+
+    bag = Path(bag_dir)
+    if not (bag / 'metadata.yaml').exists():
+        raise ReplayError(f'{bag} is not a complete rosbag2 bag (no metadata.yaml)')
+    if not rate >= 0:
+        raise ReplayError(f'rate = {rate!r}: must be >= 0')
+    config, scenario_yaml = _planner_config(bag)
+    try:
+        recorded = [m for _, _, _, m in read_messages(bag, (PLAN,))]
+    except BagError as exc:
+        raise ReplayError(str(exc)) from None
+    if not recorded:
+        raise ReplayError(f'{bag} has no recorded /plan messages to compare with')
+    log = log or (lambda text: None)
+
+    with tempfile.TemporaryDirectory(prefix='usv_replay_') as tmp:
+        params = dict(config)
+        params['scenario'] = _scenario_file(config, scenario_yaml, Path(tmp))
+        if algorithm is not None:
+            params['algorithm'] = algorithm
+        try:
+            base = load_scenario(params['scenario'])
+        except ScenarioError as exc:
+            raise ReplayError(str(exc)) from None
+        scorer = Replanner(base, algorithm=params.get('algorithm', 'acols_oc'),
+                           iterations_per_replan=1,
+                           use_scenario_obstacles=params.get('use_scenario_obstacles', True))
+        jobs = recorded_replans(bag, config)
+
+        proc = None
+        if spawn_planner:
+            cmd = [sys.executable, '-m', 'usv_planner.node', '--ros-args',
+                   '-p', 'use_sim_time:=true', *_param_args(params), *planner_args]
+            log('planner: ' + ' '.join(cmd))
+            proc = subprocess.Popen(cmd, env=env or dict(os.environ), stderr=subprocess.PIPE,
+                                    text=True)
+        own_context = context is None
+        if own_context:
+            context = Context()
+            rclpy.init(context=context, args=[])
+        n_expected = len({round(_stamp_s(m.header.stamp), 6) for m in recorded})
+        report = ReplayReport(bag=str(bag), rate=rate, tolerance=tolerance)
+        try:
+            if proc is not None:
+                time.sleep(0.5)
+                if proc.poll() is not None:
+                    raise ReplayError(f'the planner exited with {proc.returncode}: '
+                                      f'{proc.stderr.read().strip()}')
+            try:
+                playback = play_bag(
+                    bag, context=context, rate=rate, collect=(PLAN,),
+                    settle=lambda c: len({_stamp_s(m.header.stamp) for _, m in c[PLAN]})
+                    >= n_expected, settle_timeout_s=settle_timeout_s)
+            except BagError as exc:
+                raise ReplayError(str(exc)) from None
+            report.published = playback.published
+            replayed = [m for _, m in playback.collected[PLAN]]
+        finally:
+            if own_context:
+                rclpy.try_shutdown(context=context)
+            if proc is not None:
+                if proc.poll() is None:
+                    proc.send_signal(signal.SIGINT)
+                try:
+                    proc.wait(timeout=20)
+                except subprocess.TimeoutExpired:
+                    proc.kill()
+                    proc.wait()
+                report.planner_returncode = proc.returncode
+        report.comparisons, report.extra_plans = compare_plans(
+            recorded, replayed, replanner=scorer, jobs=jobs, tolerance=tolerance)
+    return report
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Console script ``usv_replay``."""
+    from .optimizers import ALGORITHMS
+
+    parser = argparse.ArgumentParser(
+        prog='usv_replay', description='Replay a recorded encounter into a fresh planner_node '
+        'and compare its /plan with the recorded one (exit 0 match, 1 mismatch, 2 bad input).')
+    parser.add_argument('bag', help='bag directory recorded by planner_node (record:=DIR)')
+    parser.add_argument('--rate', type=float, default=1.0,
+                        help='playback speed, 1 = recorded timing (default 1)')
+    parser.add_argument('--algorithm', choices=ALGORITHMS,
+                        help='replay with this optimizer instead of the recorded one')
+    parser.add_argument('--tolerance', type=float, default=0.05,
+                        help='relative objective difference accepted for plans that are not '
+                        'identical (default 0.05)')
+    parser.add_argument('--planner-args', nargs=argparse.REMAINDER, default=[],
+                        help='everything after this goes to the planner\'s --ros-args '
+                        '(e.g. -p iterations:=100)')
+    parser.add_argument('--json', metavar='FILE', help='also write the comparison as JSON')
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:
+        return int(exc.code or 0) and 2
+    if not args.tolerance >= 0:
+        print(f'usv_replay: --tolerance {args.tolerance}: must be >= 0', file=sys.stderr)
+        return 2
+    try:
+        report = replay_bag(args.bag, rate=args.rate, algorithm=args.algorithm,
+                            tolerance=args.tolerance, planner_args=args.planner_args)
+    except ReplayError as exc:
+        print(f'usv_replay: {exc}', file=sys.stderr)
+        return 2
+    print(report.summary())
+    if args.json:
+        Path(args.json).write_text(json.dumps({
+            'bag': report.bag, 'ok': report.ok, 'extra_plans': report.extra_plans,
+            'plans': [{**c.__dict__, 'rel_diff': c.rel_diff} for c in report.comparisons]},
+            indent=2, default=float))
+    return 0 if report.ok else 1
+
+
+if __name__ == '__main__':
+    sys.exit(main())
