@@ -13,8 +13,10 @@ When it replans (determinism)
 -----------------------------
 Replans are scheduled on the *stamps of the inputs*, not on message arrival: replan ``k``
 is for sim time ``t_k = k * replan_period`` and runs once an odometry message stamped after
-``t_k`` has arrived and either a tracks message stamped after ``t_k`` has arrived or the
-odometry has passed ``t_k + input_timeout`` (no tracker). It then plans from the latest
+``t_k`` has arrived and a tracks message stamped after ``t_k`` has arrived (if no tracks
+message has ever arrived -- no tracker -- once the odometry has passed
+``t_k + input_timeout``; after that the planner waits for tracks, and says so in
+``/diagnostics``, rather than plan on stale ones). It then plans from the latest
 odometry stamped ``<= t_k`` (the plan starts at that odometry's stamp), the latest tracks
 stamped ``<= t_k`` (moved at constant velocity to the odometry's stamp), and the latest goal
 and static obstacles whose time is ``<= t_k`` (their header stamp; an unstamped one counts
@@ -53,7 +55,8 @@ _PKG_CONFIG = Path(__file__).resolve().parent.parent / 'config'
 NODE_NAME = 'planner_node'
 DIAG_NAME = 'usv_planner: planner'
 _NAN = float('nan')
-_BIG = 1.0e9
+INPUT_DEPTH = 200  # subscription depth of /usv/odom and /obstacles/tracks
+T_ODOM, T_TRACKS = '/usv/odom', '/obstacles/tracks'
 
 
 class ConfigError(ValueError):
@@ -71,8 +74,8 @@ PARAMETERS: dict[str, tuple[Any, str, tuple[float, float] | None]] = {
                          '(> 0 is not reproducible)', (0.0, 3600.0)),
     'replan_period': (2.0, 'sim time between replans [s]; replan k is at k * period',
                       (0.01, 3600.0)),
-    'input_timeout': (1.0, 'plan without a fresh tracks message once odometry is this far '
-                           'past the replan time [s]', (0.0, 3600.0)),
+    'input_timeout': (1.0, 'until a first /obstacles/tracks arrives, plan without vessels once '
+                           'odometry is this far past the replan time [s sim]', (0.0, 3600.0)),
     'seed': (0, 'random seed; replan k uses seed + k', (0, 2**31 - 1)),
     'goal_x': (_NAN, 'goal x [m] in map; NaN = wait for /goal_pose (which always overrides)',
                None),
@@ -249,6 +252,8 @@ class PlannerNode:
 
         cls = self._types[topic]
         qos = qos_for(topic)
+        if topic in (T_ODOM, T_TRACKS):
+            qos.depth = INPUT_DEPTH  # a plan holding the GIL (JIT) must not drop inputs
         type_name = TOPIC_TYPES[topic]
         clock = self.node.get_clock()
 
@@ -327,6 +332,10 @@ class PlannerNode:
         while not self._stop.is_set():
             with self.cond:
                 job = self.schedule.next_job()
+                if job is None and self.schedule.waiting_for_tracks():
+                    log.warning('waiting for /obstacles/tracks newer than the replan time '
+                                f'{self.schedule.next_k * self.config.replan_period:.2f} s',
+                                throttle_duration_sec=5.0)
                 if job is None:
                     self.cond.wait(timeout=0.2)
                     continue

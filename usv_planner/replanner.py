@@ -408,8 +408,9 @@ class ReplanSchedule:
     Not thread-safe (the node holds a lock). Feed messages in arrival order with
     :meth:`add_odom`, :meth:`add_tracks`, :meth:`add_static`, :meth:`add_goal` (times [s]
     are header stamps); :meth:`next_job` returns replan ``k`` for ``t_k = k * period`` once
-    odometry stamped after ``t_k`` has arrived and either tracks stamped after ``t_k`` have
-    arrived or odometry has passed ``t_k + input_timeout``. The job holds the latest odometry
+    odometry stamped after ``t_k`` has arrived and tracks stamped after ``t_k`` have arrived
+    (while no tracks message has ever arrived: once odometry has passed
+    ``t_k + input_timeout``, and the replan has no vessels). The job holds the latest odometry
     stamped ``<= t_k`` (the plan starts at its stamp), the latest tracks stamped ``<= t_k``
     and the latest goal/static obstacles whose time is ``<= t_k`` (their stamp; an unstamped
     one (0) counts from the latest odometry stamp when it arrived).
@@ -483,8 +484,20 @@ class ReplanSchedule:
         del buf[:i]
 
     def _is_ready(self, t_k: float) -> bool:
-        return self.odom_mark > t_k + 1e-9 and (self.tracks_mark > t_k + 1e-9 or
-                                                self.odom_mark > t_k + self.input_timeout)
+        # Once tracks have been seen, always wait for them: a timeout here would make the
+        # inputs depend on delivery order across topics (and so break replay).
+        if not self.odom_mark > t_k + 1e-9:
+            return False
+        if math.isfinite(self.tracks_mark):
+            return self.tracks_mark > t_k + 1e-9
+        return self.odom_mark > t_k + self.input_timeout
+
+    def waiting_for_tracks(self) -> bool:
+        """True when the next replan is held up by tracks lagging odometry > input_timeout."""
+        if self.next_k is None or not math.isfinite(self.tracks_mark):
+            return False
+        t_k = self.next_k * self.period
+        return self.tracks_mark <= t_k + 1e-9 and self.odom_mark > t_k + self.input_timeout
 
     def next_job(self) -> tuple[int, dict] | None:
         """``(k, inputs)`` of the next replan whose inputs are complete, else None.

@@ -1,0 +1,22 @@
+# planner_node parameters (usv_planner/node.py: PARAMETERS has every one with its range).
+# python -m usv_planner.node --ros-args --params-file config/planner.yaml -p goal_x:=950.0 -p goal_y:=500.0
+planner_node:
+  ros__parameters:
+    use_sim_time: true            # /clock from the simulator (or a bag replay)
+    scenario: config/workspace1.yaml   # bounds, grid, ship domain, weights, optimizer params
+    algorithm: acols_oc           # aco | acols_out_teta | acols_curve_path | acols_oc | pso
+    iterations: 50                # per replan
+    time_budget: 0.0              # [s wall] per replan; 0 = use iterations (reproducible)
+    replan_period: 2.0            # [s sim]; replan k is at k * replan_period
+    input_timeout: 1.0            # [s sim] until a first tracks message: plan without vessels this far past
+    seed: 0                       # replan k uses seed + k
+    goal_x: .nan                  # [m]; NaN = wait for /goal_pose (a /goal_pose always overrides)
+    goal_y: .nan
+    grid_resolution: 0.0          # [m per cell]; 0 = the scenario's
+    w_energy: -1.0                # objective weights W1..W4; -1 = the scenario's
+    w_time: -1.0
+    w_collision: -1.0
+    w_delta_teta: -1.0
+    use_scenario_obstacles: true  # the scenario's static obstacles until /obstacles/static arrives
+    drop_late_replans: false      # true: skip to the newest replan time when behind (not reproducible)
+    record: ''                    # bag directory (MCAP) to record all topics to; '' = off
