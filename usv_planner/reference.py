@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._kernels import (ACO, F_ALPHA, F_ALPHA_LS, F_BETA0, F_BETA1, F_BETA_LS, F_BLUE2, F_EVAP,
+from ._kernels import (ACO, F_ALPHA, F_BETA0, F_BETA1, F_BETA_LS, F_BLUE2, F_EVAP,
                        F_GOAL_X, F_GOAL_Y, F_GREEN2, F_PSO_C1, F_PSO_C2, F_PSO_W, F_Q, F_RES,
                        F_STOP_DT, F_TAU_MIN, F_XMAX, F_XMIN, F_YMAX, F_YMIN, I_ELITIST, I_HEUR,
                        I_MAX_STEPS, I_MAX_STOPS, I_NBEST, I_NDEP, I_NQ, I_NX, I_NY, I_POP,
@@ -356,7 +356,7 @@ def speed_eta_pow(pb: Arrays, beta: float) -> list:
 
 
 def _pow(x: float, a: float) -> float:
-    """x ** a, skipping the power when a == 1 (as the kernel does)."""
+    """x ** a, skipping the power when a == 1."""
     return x if a == 1.0 else x ** a
 
 
@@ -365,7 +365,8 @@ def _attraction(pb: Arrays, tau, beta, rule, cur, nxt, d, target_xy) -> float:
     cur: nxt == cur, d == -1).
 
     ACO (eq. 3): tau(nxt)^alpha eta^beta. Out Teta (eq. 21): D(nxt)^alpha_LS eta^beta_LS,
-    D the clearance to the nearest static obstacle. Curve Path (eq. 22-23): the ACO rule with
+    D the clearance to the nearest static obstacle (the problem's ``clear`` holds
+    D^alpha_LS already). Curve Path (eq. 22-23): the ACO rule with
     eta = 1 / (distance to the target + res). For the default ``progress`` heuristic,
     eta = 1 / (the move's detour + res / 2), the detour being its length minus the geodesic
     distance to the goal it gains (``log_move`` = log of that eta, precomputed by the
@@ -394,10 +395,9 @@ def _attraction(pb: Arrays, tau, beta, rule, cur, nxt, d, target_xy) -> float:
             eb = stop_eta ** beta_ls
         else:
             eb = math.exp(beta_ls * pb.log_move[cur * 16 + d])
-        return _pow(pb.clear[nxt], fp[F_ALPHA_LS]) * eb
+        return pb.clear[nxt] * eb
     tx, ty = target_xy
-    return _pow(tau[nxt], fp[F_ALPHA]) * (
-        1.0 / (hypot(pb.px[nxt] - tx, pb.py[nxt] - ty) + res)) ** beta
+    return _pow(tau[nxt], fp[F_ALPHA]) * (hypot(pb.px[nxt] - tx, pb.py[nxt] - ty) + res) ** -beta
 
 
 def construct(pb: Arrays, tau, tau_v, beta, rule, target, path: Path, limit: int, rng: Rng,
@@ -496,24 +496,25 @@ def construct(pb: Arrays, tau, tau_v, beta, rule, target, path: Path, limit: int
 
 # ---------------------------------------------------------------------------- local search
 
-def _wrap_deg(rad: float) -> float:
-    """|angle| [deg] wrapped to [0, 180]."""
-    a = (abs(rad) * _RAD2DEG) % 360.0
-    return 360.0 - a if a > 180.0 else a
-
-
 def out_teta_p1(dirs: list[int], n: int, rng: Rng) -> int:
     """p1 of Out Teta (§5.1): a window of random length Delta X = 2 + U{0..max(1, n//2 - 1) - 1}
     steps slides over the path; p1 is the start of the (first) window whose total heading
-    change is largest. Paths shorter than 3 steps restart from row 0 (no draw)."""
+    change is largest. Paths shorter than 3 steps restart from row 0 (no draw).
+
+    A window's total counts its turns as 18.43 deg (turns below 20 deg) or 26.57 deg (the
+    others): on a path within the yaw limit those are the only turns, and counting them makes
+    the totals exact (as the kernel does), so that ties are ties.
+    """
     if n < 3:
         return 0
     width = min(2 + rng.integer(max(1, n // 2 - 1)), n)
+    small, large = _TURN[1][2], _TURN[0][1]
     best, p1 = -1.0, 0
     for s in range(n - width + 1):
-        tot = 0.0
-        for i in range(s + 1, s + width + 1):
-            tot += _wrap_deg(_ANGLE[dirs[i]] - _ANGLE[dirs[i - 1]])
+        turns = [_TURN[dirs[i - 1]][dirs[i]] for i in range(s + 1, s + width + 1)]
+        n_small = sum(1 for t in turns if 0.0 < t < 20.0)
+        n_large = sum(1 for t in turns if t >= 20.0)
+        tot = n_small * small + n_large * large
         if tot > best:
             best, p1 = tot, s
     return p1
@@ -543,12 +544,12 @@ def curve_runs(dirs: list[int], n: int) -> list[tuple[int, int]]:
 
 def local_out_teta(pb: Arrays, tau, tau_v, beta, src: Path, rng: Rng, sp_pow):
     """ACOLS Out Teta neighbour (§5.1): keep rows 0..p1 of ``src``, rebuild p1 -> goal with the
-    Out Teta rule (eq. 21), within at most twice the remaining steps plus 10.
+    Out Teta rule (eq. 21), within the source's neighbourhood: at most 10 rows more than it.
     Returns ``(path, last row or -1)``."""
     n = src.n
     p1 = out_teta_p1(src.dirs, n, rng)
     path = src.rows(p1)
-    limit = min(pb.ip[I_MAX_STEPS], p1 + 2 * (n - p1) + 10)
+    limit = min(pb.ip[I_MAX_STEPS], n + 10)
     k, _ = construct(pb, tau, tau_v, beta, RULE_OUT_TETA, -1, path, limit, rng, sp_pow)
     return path, k
 
