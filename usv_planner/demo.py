@@ -1,0 +1,245 @@
+"""``usv_demo``: the closed loop, end to end — simulator and planner as real node processes.
+
+    usv_demo --scenario config/workspace1.yaml --out DIR [--algorithm acols_oc]
+             [--real-time-factor 10] [--time-limit 600] [--iterations 50] [--seed 0]
+
+Starts ``simulator_node`` and ``planner_node`` (as ``python -m usv_sim.node`` and
+``python -m usv_planner.node`` with ``--ros-args``), both recording MCAP bags under
+``DIR/simulator`` and ``DIR/planner``; runs the encounter until the simulator reports the goal
+reached or its time limit; then stops the planner with SIGINT, prints a summary table and
+writes ``DIR/summary.json`` (the simulator's summary plus ``replans``,
+``replan_time_median_s`` and ``replan_time_p95_s``) and ``DIR/trajectory.png``.
+Exit code 0 when the goal was reached, 1 when not, 2 for bad arguments.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .optimizers import ALGORITHMS
+from .scenario import ScenarioError, load_scenario
+
+
+def _ros_args(params: dict) -> list[str]:
+    out = ['--ros-args']
+    for k, v in params.items():
+        if isinstance(v, bool):
+            v = 'true' if v else 'false'
+        out += ['-p', f'{k}:={v}']
+    return out
+
+
+def _stop(proc: subprocess.Popen, sig=signal.SIGINT, timeout: float = 20.0) -> int:
+    if proc.poll() is None:
+        proc.send_signal(sig)
+        try:
+            proc.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+    return proc.returncode
+
+
+def replan_stats(planner_bag: Path) -> dict:
+    """Replans and their runtimes, from the planner's recorded /diagnostics."""
+    from usv_interfaces_py.bag import read_messages
+    runtimes = []
+    seen = set()
+    for _, _, _, msg in read_messages(planner_bag, topics=['/diagnostics']):
+        for status in msg.status:
+            kv = {v.key: v.value for v in status.values}
+            if 'runtime_s' in kv and 'replan_index' in kv and kv['replan_index'] not in seen:
+                seen.add(kv['replan_index'])
+                runtimes.append(float(kv['runtime_s']))
+    arr = np.array(runtimes)
+    return {'replans': len(runtimes),
+            'replan_time_median_s': float(np.median(arr)) if len(arr) else None,
+            'replan_time_p95_s': float(np.percentile(arr, 95)) if len(arr) else None}
+
+
+def read_run(sim_bag: Path, planner_bag: Path):
+    """Flown trajectory (t, x, y, yaw), vessel tracks {id: (t, x, y, vx, vy)} and plans."""
+    from usv_interfaces_py.bag import read_messages
+    from usv_interfaces_py.convert import cloud_to_tracks, odom_to_array, path_to_array, \
+        stamp_to_sec
+    flown, tracks = [], {}
+    for topic, _, _, msg in read_messages(sim_bag, topics=['/usv/odom', '/obstacles/tracks']):
+        t = stamp_to_sec(msg.header.stamp)
+        if topic == '/usv/odom':
+            s = odom_to_array(msg)
+            flown.append((t, s[0], s[1], s[2]))
+        else:
+            for row in cloud_to_tracks(msg):
+                tracks.setdefault(int(row[6]), []).append((t, row[0], row[1], row[2], row[3],
+                                                           row[4], row[5]))
+    plans = [path_to_array(msg) for _, _, _, msg in read_messages(planner_bag, topics=['/plan'])]
+    return (np.array(flown).reshape(-1, 4), {k: np.array(v) for k, v in tracks.items()},
+            [p for p in plans if len(p)])
+
+
+def plot_trajectory(scenario, flown, tracks, plans, out: Path) -> Path:
+    from .cost import ship_domain_axes
+    from .figures import ZONE_STYLE, _plt, domain_polygon, draw_workspace
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(9, 8.5))
+    horizon = float(flown[-1, 0]) if len(flown) else 200.0
+    draw_workspace(ax, scenario.without_vessels(), horizon)
+    for i, p in enumerate(plans):
+        ax.plot(p[:, 1], p[:, 2], color='#1f77b4', lw=0.7, alpha=0.25,
+                label='plans' if i == 0 else None, zorder=4)
+    if len(flown):
+        ax.plot(flown[:, 1], flown[:, 2], color='k', lw=2.2, label='flown (CyberShip II)',
+                zorder=6)
+    dom = scenario.ship_domain
+    for vid, tr in sorted(tracks.items()):
+        ax.plot(tr[:, 1], tr[:, 2], color='#444444', ls=':', lw=1.0, zorder=3)
+        ax.text(tr[0, 1], tr[0, 2], f' V{vid}', fontsize=8, color='#444444')
+        if not len(flown):
+            continue
+        ux = np.interp(tr[:, 0], flown[:, 0], flown[:, 1])
+        uy = np.interp(tr[:, 0], flown[:, 0], flown[:, 2])
+        k = int(np.argmin(np.hypot(ux - tr[:, 1], uy - tr[:, 2])))
+        t, x, y, vx, vy, length, beam = tr[k]
+        speed, heading = math.hypot(vx, vy), math.atan2(vy, vx)
+        fore, stern, side = ship_domain_axes(speed, length, beam, dom.t_sample, dom.r_min,
+                                             dom.dislimit, dom.usv_safety_distance)
+        for (name, color), scale in zip(ZONE_STYLE, (dom.green_scale, dom.blue_scale, 1.0)):
+            px, py = domain_polygon(x, y, heading, fore, stern, side, scale)
+            ax.fill(px, py, color=color, alpha=0.10 if name != 'red' else 0.25, lw=0)
+            ax.plot(px, py, color=color, lw=0.7)
+        ax.plot([ux[k], x], [uy[k], y], 'k-', lw=0.5)
+        ax.text(x, y, f'V{vid} t={t:.0f}s', fontsize=7)
+    ax.legend(loc='upper left', fontsize=8)
+    ax.set_title(f'{scenario.name}: closed loop (domains at closest approach)')
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
+def format_summary(s: dict) -> str:
+    rows = [('reached goal', 'yes' if s.get('reached_goal') else 'NO'),
+            ('travel time', f'{s.get("travel_time_s", float("nan")):.1f} s'),
+            ('distance', f'{s.get("distance_m", float("nan")):.1f} m'),
+            ('energy', f'{s.get("energy_J", float("nan")) / 1e6:.1f} MJ'),
+            ('Σ P_i C_i', f'{s.get("sum_PiCi", float("nan")):.3e}'),
+            ('DeltaTeta', f'{s.get("delta_teta", float("nan")):.2f}'),
+            ('time stopped', f'{s.get("stop_time_s", float("nan")):.1f} s'),
+            ('red-zone entries', str(s.get('red_zone_entries'))),
+            ('static contacts', str(s.get('static_contacts')))]
+    for vid, d in sorted((s.get('min_distance_m') or {}).items(), key=lambda kv: str(kv[0])):
+        rows.append((f'closest approach V{vid}', f'{d:.1f} m'))
+    rows.append(('replans', str(s.get('replans'))))
+    med, p95 = s.get('replan_time_median_s'), s.get('replan_time_p95_s')
+    rows.append(('replan time median / p95',
+                 f'{med:.3f} s / {p95:.3f} s' if med is not None else '—'))
+    w = max(len(r[0]) for r in rows)
+    return '\n'.join(f'  {k:<{w}}  {v}' for k, v in rows)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog='usv_demo', description=__doc__.split('\n\n')[0])
+    ap.add_argument('--scenario', default='config/workspace1.yaml')
+    ap.add_argument('--out', default='out/demo')
+    ap.add_argument('--algorithm', default='acols_oc', choices=ALGORITHMS)
+    ap.add_argument('--real-time-factor', type=float, default=10.0)
+    ap.add_argument('--time-limit', type=float, default=600.0, help='[s of sim time]')
+    ap.add_argument('--iterations', type=int, default=50, help='per replan')
+    ap.add_argument('--replan-period', type=float, default=2.0, help='[s of sim time]')
+    ap.add_argument('--seed', type=int, default=0)
+    ap.add_argument('--wall-timeout', type=float, default=900.0, help='[s of wall time]')
+    args = ap.parse_args(argv)
+    try:
+        scenario = load_scenario(args.scenario)
+    except ScenarioError as exc:
+        print(f'usv_demo: error: {exc}', file=sys.stderr)
+        return 2
+    if args.real_time_factor <= 0 or args.iterations < 1 or args.time_limit <= 0:
+        print('usv_demo: error: --real-time-factor, --iterations and --time-limit must be > 0',
+              file=sys.stderr)
+        return 2
+    out = Path(args.out)
+    sim_bag, planner_bag = out / 'simulator', out / 'planner'
+    for bag in (sim_bag, planner_bag):
+        if bag.exists():
+            print(f'usv_demo: error: --out {out}: {bag} already exists (bags are never '
+                  'overwritten); choose a new --out or remove it', file=sys.stderr)
+            return 2
+    out.mkdir(parents=True, exist_ok=True)
+    scenario_path = str(Path(args.scenario).resolve())
+    env = dict(os.environ)
+    env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    env.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
+    gx, gy = scenario.goal
+    planner_cmd = [sys.executable, '-m', 'usv_planner.node'] + _ros_args({
+        'scenario': scenario_path, 'use_sim_time': True, 'algorithm': args.algorithm,
+        'iterations': args.iterations, 'replan_period': args.replan_period,
+        'seed': args.seed, 'goal_x': gx, 'goal_y': gy, 'record': str(planner_bag)})
+    sim_cmd = [sys.executable, '-m', 'usv_sim.node'] + _ros_args({
+        'scenario': scenario_path, 'real_time_factor': args.real_time_factor,
+        'time_limit': args.time_limit, 'exit_on_finish': True, 'record': str(sim_bag),
+        'summary_path': str(out / 'simulator_summary.json'), 'seed': args.seed,
+        'wait_for_plan': 60.0})
+    logs = {name: open(out / f'{name}.log', 'w') for name in ('planner', 'simulator')}
+    print(f'usv_demo: {scenario.name}, {args.algorithm}, real-time factor '
+          f'{args.real_time_factor:g}; logs in {out}/*.log', file=sys.stderr)
+    t0 = time.monotonic()
+    planner = subprocess.Popen(planner_cmd, env=env, stdout=logs['planner'],
+                               stderr=subprocess.STDOUT)
+    sim = subprocess.Popen(sim_cmd, env=env, stdout=logs['simulator'], stderr=subprocess.STDOUT)
+    rc_sim = None
+    try:
+        last = 0.0
+        while True:
+            rc_sim = sim.poll()
+            if rc_sim is not None:
+                break
+            if planner.poll() is not None:
+                print(f'usv_demo: planner_node exited early ({planner.returncode}); see '
+                      f'{out}/planner.log', file=sys.stderr)
+                break
+            elapsed = time.monotonic() - t0
+            if elapsed > args.wall_timeout:
+                print('usv_demo: wall timeout; stopping', file=sys.stderr)
+                break
+            if elapsed - last >= 10.0:
+                last = elapsed
+                print(f'usv_demo: running, {elapsed:.0f} s wall', file=sys.stderr, flush=True)
+            time.sleep(0.2)
+    except KeyboardInterrupt:
+        print('usv_demo: interrupted; closing the bags', file=sys.stderr)
+    finally:
+        _stop(sim)
+        _stop(planner)
+        for f in logs.values():
+            f.close()
+    wall = time.monotonic() - t0
+    summary_file = out / 'simulator_summary.json'
+    if not summary_file.exists():
+        print(f'usv_demo: the simulator wrote no summary (exit {sim.returncode}); see '
+              f'{out}/simulator.log', file=sys.stderr)
+        return 1
+    summary = json.loads(summary_file.read_text())
+    summary.update(replan_stats(planner_bag))
+    summary['wall_time_s'] = wall
+    (out / 'summary.json').write_text(json.dumps(summary, indent=1))
+    flown, tracks, plans = read_run(sim_bag, planner_bag)
+    plot_trajectory(scenario, flown, tracks, plans, out / 'trajectory.png')
+    print(f'\n{scenario.name}: closed loop with {args.algorithm} ({wall:.0f} s wall)\n')
+    print(format_summary(summary))
+    print(f'\nwrote {out}/summary.json, {out}/trajectory.png, bags {sim_bag} and {planner_bag}')
+    return 0 if summary.get('reached_goal') else 1
+
+
+if __name__ == '__main__':
+    sys.exit(main())
