@@ -54,16 +54,17 @@ def ros_args(params: dict[str, object]) -> list[str]:
     return out
 
 
-def publish_goal(goal: tuple[float, float], *, timeout_s: float = 30.0) -> None:
-    """Publish ``goal`` on /goal_pose, stamped with the sim time, once the planner listens."""
+def publish_goal(goal: tuple[float, float], start_sim, *, timeout_s: float = 30.0) -> None:
+    """Once the planner listens on /goal_pose, call ``start_sim()``; publish ``goal`` stamped
+    with the first sim time after 0.2 s."""
     import rclpy
+    from geometry_msgs.msg import PoseStamped
     from rclpy.context import Context
     from rclpy.executors import SingleThreadedExecutor
     from rosgraph_msgs.msg import Clock
 
     from usv_interfaces_py.convert import goal_to_pose_stamped
     from usv_interfaces_py.topics import CLOCK, GOAL, qos_for
-    from geometry_msgs.msg import PoseStamped
 
     context = Context()
     rclpy.init(context=context, args=[])
@@ -75,16 +76,19 @@ def publish_goal(goal: tuple[float, float], *, timeout_s: float = 30.0) -> None:
         node.create_subscription(Clock, CLOCK, lambda m: latest.append(m.clock), qos_for(CLOCK))
         pub = node.create_publisher(PoseStamped, GOAL, qos_for(GOAL))
         deadline = time.monotonic() + timeout_s
-        while time.monotonic() < deadline:
+        while pub.get_subscription_count() == 0:
             executor.spin_once(timeout_sec=0.05)
-            if pub.get_subscription_count() > 0 and latest and \
-                    latest[-1].sec + latest[-1].nanosec * 1e-9 > 0.2:
+            if time.monotonic() > deadline:
+                raise RuntimeError(f'no planner subscribed to /goal_pose within {timeout_s} s')
+        start_sim()
+        while time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.01)
+            if latest and latest[-1].sec + latest[-1].nanosec * 1e-9 > 0.2:
                 pub.publish(goal_to_pose_stamped(goal[0], goal[1], latest[-1]))
                 for _ in range(10):
                     executor.spin_once(timeout_sec=0.02)
                 return
-        raise RuntimeError('no planner subscribed to /goal_pose, or no /clock, within '
-                           f'{timeout_s} s')
+        raise RuntimeError(f'no /clock within {timeout_s} s')
     finally:
         rclpy.try_shutdown(context=context)
 
@@ -103,20 +107,26 @@ def make_bag(encounter: str, *, domain_id: int, time_limit: float) -> Path:
         [sys.executable, '-m', 'usv_planner.node',
          *ros_args({'use_sim_time': True, 'scenario': rel, 'record': str(out.relative_to(ROOT)),
                     **PLANNER_PARAMS})], cwd=ROOT, env=env)
-    sim = None
-    try:
-        time.sleep(1.0)
-        sim = subprocess.Popen(
+    sims: list[subprocess.Popen] = []
+
+    def start_sim() -> None:
+        time.sleep(1.0)  # the planner's other subscriptions
+        sims.append(subprocess.Popen(
             [sys.executable, '-m', 'usv_sim.node',
              *ros_args({'scenario': rel, 'time_limit': time_limit, 'exit_on_finish': True,
-                        **SIM_PARAMS})], cwd=ROOT, env=env, stdout=subprocess.DEVNULL)
-        publish_goal(scenario.goal)
+                        **SIM_PARAMS})], cwd=ROOT, env=env, stdout=subprocess.DEVNULL))
+
+    sim = None
+    try:
+        publish_goal(scenario.goal, start_sim)
+        sim = sims[0]
         sim.wait(timeout=time_limit / SIM_PARAMS['real_time_factor'] + 120)
         time.sleep(0.5)
     finally:
-        if sim is not None and sim.poll() is None:
-            sim.send_signal(signal.SIGINT)
-            sim.wait(timeout=20)
+        for sim in sims:
+            if sim.poll() is None:
+                sim.send_signal(signal.SIGINT)
+                sim.wait(timeout=20)
         planner.send_signal(signal.SIGINT)
         planner.wait(timeout=20)
     size = sum(f.stat().st_size for f in out.iterdir())
@@ -127,9 +137,14 @@ def make_bag(encounter: str, *, domain_id: int, time_limit: float) -> Path:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
-    parser.add_argument('encounters', nargs='*', default=list(ENCOUNTERS), choices=ENCOUNTERS)
+    parser.add_argument('encounters', nargs='*', metavar='ENCOUNTER',
+                        help=f'any of {", ".join(ENCOUNTERS)} (default: all)')
     parser.add_argument('--time-limit', type=float, default=40.0, help='sim time per run [s]')
     args = parser.parse_args(argv)
+    for enc in args.encounters:
+        if enc not in ENCOUNTERS:
+            parser.error(f'unknown encounter {enc!r}; choose from {", ".join(ENCOUNTERS)}')
+    args.encounters = args.encounters or list(ENCOUNTERS)
     sys.path.insert(0, str(ROOT))
     from domain_coordinator import domain_id
 

@@ -38,6 +38,7 @@ from .scenario import SPEED_MODES, Scenario, ScenarioError, Vessel
 __all__ = ['ReplanResult', 'ReplanSchedule', 'Replanner', 'ReplannerError', 'path_heading_ok', 'rows_to_steps']
 
 _NAN = float('nan')
+from ._kernels import F_BLUE2 as _F_BLUE2, F_GREEN2 as _F_GREEN2  # noqa: E402
 
 
 class ReplannerError(ValueError):
@@ -295,7 +296,7 @@ class Replanner:
         if not result.feasible:
             return self._finish(ReplanResult(
                 **{**base, 'iterations': iters}, path=np.zeros((0, 5)), feasible=False,
-                runtime_s=runtime, error=f'no feasible path found in {iters} iterations',
+                runtime_s=runtime, error=self._why_infeasible(problem, iters),
                 warm_path=warm_path, warm_path_feasible=warm_ok, scenario=scenario, **common))
         self._prev_steps = result.steps
         path = result.path.copy()
@@ -311,6 +312,22 @@ class Replanner:
         if result.ok:
             self._last_plan = result
         return result
+
+    @staticmethod
+    def _why_infeasible(problem: Problem, iters: int) -> str:
+        from .cost import zone_at
+
+        x, y = problem.node_xy(int(problem.ip[2]))
+        inside = []
+        for i, v in enumerate(problem.scenario.vessels):
+            red, _ = zone_at(float(x), float(y), 0.0, problem.vessels[i:i + 1], problem.zone_p,
+                             problem.fp[_F_BLUE2], problem.fp[_F_GREEN2])
+            if red:
+                inside.append(str(v.id))
+        if inside:
+            return (f'no feasible path: the USV\'s grid point ({float(x):.0f}, {float(y):.0f}) '
+                    f'is inside the ship domain (red zone) of vessel {", ".join(inside)}')
+        return f'no feasible path found in {iters} iterations'
 
     @staticmethod
     def _key(scenario: Scenario) -> bytes:
