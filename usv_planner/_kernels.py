@@ -23,8 +23,8 @@ from .grid import DIR_ANGLE, DIR_LEN, DIRS
 
 # Integer parameters (P[IP]) and float parameters (P[FP]) layout.
 I_NX, I_NY, I_START, I_START_DIR, I_START_MODE, I_MAX_STEPS, I_SUBSTEPS, I_MAX_STOPS, \
-    I_POP, I_NDEP, I_NQ, I_NBEST, I_PSO_K, I_ELITIST, I_HEUR = range(15)
-N_IP = 15
+    I_POP, I_NDEP, I_NQ, I_NBEST, I_PSO_K, I_ELITIST, I_HEUR, I_TURN_SPACING = range(16)
+N_IP = 16
 F_XMIN, F_YMIN, F_RES, F_STOP_DT, F_ALPHA, F_BETA0, F_BETA1, F_EVAP, F_Q, F_TAU0, F_TAU_MIN, \
     F_ALPHA_LS, F_BETA_LS, F_BLUE2, F_GREEN2, F_GOAL_X, F_GOAL_Y, F_PSO_W, F_PSO_C1, \
     F_PSO_C2, F_XMAX, F_YMAX = range(22)
@@ -215,7 +215,8 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
 
     ``rule`` selects the transition probability: ACO's tau^alpha eta^beta (eq. 3), Out
     Teta's D^alpha_LS eta^beta_LS (eq. 21), or Curve Path's ACO rule toward ``target`` with at
-    most one turn in any three steps (our reading of max theta_i <= 22.5, eq. 22-23). Moves obey
+    most one turn in any three steps (our reading of max theta_i <= 22.5, eq. 22-23). Turns are
+    at least ``turn_spacing`` steps apart (1 = the paper: a turn may follow every step). Moves obey
     the turn limit and the static obstacles, never enter a state that cannot reach the goal
     (:func:`viable_states`), never revisit a node, and are rejected when a
     vessel's red zone covers them at the time the USV would be there. The speed mode of each
@@ -239,6 +240,7 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
     tx = px[tgt]
     ty = py[tgt]
     progress = ip[I_HEUR] == 1
+    spacing = max(ip[I_TURN_SPACING], 3) if rule == RULE_CURVE else ip[I_TURN_SPACING]
     stop_eta = 1.0 / (stop_dt * speeds[2] + 0.5 * res)
     stop_eta_b = stop_eta ** beta
     stop_eta_bls = stop_eta ** beta_ls
@@ -287,7 +289,7 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
             d = (d0 + dd) & 15
             if not free_edge[cur, d]:
                 continue
-            if rule == RULE_CURVE and dd != 0 and k - last_turn < 3:
+            if dd != 0 and k + 1 - last_turn < spacing:
                 continue
             nxt = cur + offs[d]
             if visited[nxt] == vstamp or not viable[nxt * 16 + d]:
@@ -391,6 +393,8 @@ def evaluate(P, node, dirs, modes, n, times, cost):
     stop = 0.0
     dist = 0.0
     viol = 0
+    spacing = ip[I_TURN_SPACING]
+    last_turn = -100
     times[0] = 0.0
     x0 = px[node[0]]
     y0 = py[node[0]]
@@ -400,6 +404,10 @@ def evaluate(P, node, dirs, modes, n, times, cost):
         dp = (d - dirs[k - 1]) & 15
         if dp != 0 and dp != 1 and dp != 15:
             viol += 1
+        if dp != 0:
+            if k - last_turn < spacing:
+                viol += 1
+            last_turn = k
         if mo == 0:
             dt = stop_dt
             if node[k] != node[k - 1] or d != dirs[k - 1]:
@@ -747,6 +755,8 @@ def trace_waypoints(P, wp, seg_modes, node, dirs, modes, limit):
     y_min = fp[F_YMIN]
     res = fp[F_RES]
     k = 0
+    spacing = ip[I_TURN_SPACING]
+    last_turn = -100
     n_wp = wp.shape[0]
     for seg in range(n_wp + 1):
         if seg < n_wp:
@@ -769,6 +779,8 @@ def trace_waypoints(P, wp, seg_modes, node, dirs, modes, limit):
             best = -1
             best_score = np.inf
             for dd in range(-1, 2):
+                if dd != 0 and k + 1 - last_turn < spacing:
+                    continue
                 d = (dirs[k] + dd) % 16
                 ix = cur // ny + _DIRS[d, 0]
                 iy = cur % ny + _DIRS[d, 1]
@@ -784,6 +796,8 @@ def trace_waypoints(P, wp, seg_modes, node, dirs, modes, limit):
                 return k
             k += 1
             node[k] = (cur // ny + _DIRS[best, 0]) * ny + cur % ny + _DIRS[best, 1]
+            if best != dirs[k - 1]:
+                last_turn = k
             dirs[k] = best
             modes[k] = mo
     return k

@@ -17,7 +17,8 @@ from . import grid
 from ._kernels import (F_ALPHA, F_ALPHA_LS, F_BETA0, F_BETA1, F_BETA_LS, F_BLUE2, F_EVAP,
                        F_GOAL_X, F_GOAL_Y, F_GREEN2, F_PSO_C1, F_PSO_C2, F_PSO_W, F_Q, F_RES,
                        F_STOP_DT, F_TAU0, F_TAU_MIN, F_XMAX, F_XMIN, F_YMAX, F_YMIN, I_MAX_STEPS,
-                       I_MAX_STOPS, I_ELITIST, I_HEUR, I_NBEST, I_NDEP, I_NQ, I_NX, I_NY, I_POP, I_PSO_K,
+                       I_MAX_STOPS, I_ELITIST, I_HEUR, I_NBEST, I_TURN_SPACING, I_NDEP, I_NQ,
+                       I_NX, I_NY, I_POP, I_PSO_K,
                        I_START, I_START_DIR, I_START_MODE, I_SUBSTEPS, N_FP, N_IP)
 from ._kernels import viable_states
 from .cost import normalisation, pack_vessels
@@ -244,6 +245,7 @@ def build_problem(scenario: Scenario, *, energy: tuple[np.ndarray, np.ndarray] |
     ip[I_PSO_K] = opt.pso_waypoints
     ip[I_ELITIST] = int(opt.elitist)
     ip[I_HEUR] = 1 if opt.heuristic == 'progress' else 0
+    ip[I_TURN_SPACING] = opt.turn_spacing
     fp = np.zeros(N_FP)
     fp[F_XMIN], fp[F_YMIN], fp[F_RES] = x_min, y_min, res
     fp[F_XMAX], fp[F_YMAX] = scenario.bounds[1], scenario.bounds[3]

@@ -35,7 +35,8 @@ from ._kernels import (ACO, F_ALPHA, F_BETA0, F_BETA1, F_BETA_LS, F_BLUE2, F_EVA
                        F_GOAL_X, F_GOAL_Y, F_GREEN2, F_PSO_C1, F_PSO_C2, F_PSO_W, F_Q, F_RES,
                        F_STOP_DT, F_TAU_MIN, F_XMAX, F_XMIN, F_YMAX, F_YMIN, I_ELITIST, I_HEUR,
                        I_MAX_STEPS, I_MAX_STOPS, I_NBEST, I_NDEP, I_NQ, I_NX, I_NY, I_POP,
-                       I_PSO_K, I_START, I_START_DIR, I_START_MODE, I_SUBSTEPS, OC, OUT_TETA,
+                       I_PSO_K, I_START, I_START_DIR, I_START_MODE, I_SUBSTEPS, I_TURN_SPACING,
+                       OC, OUT_TETA,
                        RULE_ACO, RULE_CURVE, RULE_OUT_TETA)
 from .cost import (C_DIST, C_DTETA, C_ENERGY, C_FEASIBLE, C_OF, C_PICI, C_STOP, C_TIME, C_VIOL,
                    N_COST, V_A, V_B, V_C, V_COS, V_SIN, V_VX, V_VY, V_X, V_Y)
@@ -274,6 +275,7 @@ def evaluate(pb: Arrays, path: Path) -> list[float]:
     res = pb.res
     e = pici = dteta = stop = dist = 0.0
     viol = 0
+    last_turn = -100
     path.times[0] = 0.0
     for k in range(1, path.n + 1):
         mo = path.modes[k]
@@ -281,6 +283,10 @@ def evaluate(pb: Arrays, path: Path) -> list[float]:
         prev_node, prev_dir = path.node[k - 1], path.dirs[k - 1]
         if (d - prev_dir) % 16 not in (0, 1, 15):
             viol += 1
+        if d != prev_dir:  # turns closer than turn_spacing steps
+            if k - last_turn < pb.ip[I_TURN_SPACING]:
+                viol += 1
+            last_turn = k
         dt = step_dt(pb, d, mo)
         if mo == 0:
             if path.node[k] != prev_node or d != prev_dir:
@@ -433,6 +439,10 @@ def construct(pb: Arrays, tau, tau_v, beta, rule, target, path: Path, limit: int
     for j in range(1, k0 + 1):
         if path.dirs[j] != path.dirs[j - 1]:
             last_turn = j
+    # Turns at least turn_spacing steps apart; three for Curve Path's rebuild (eq. 22-23).
+    spacing = pb.ip[I_TURN_SPACING]
+    if rule == RULE_CURVE:
+        spacing = max(spacing, 3)
     e = pici = dteta = stop = dist = 0.0
     k = k0
     while True:
@@ -454,7 +464,7 @@ def construct(pb: Arrays, tau, tau_v, beta, rule, target, path: Path, limit: int
             d = (d0 + dd) % 16
             if not pb.free_edge[cur][d]:
                 continue
-            if rule == RULE_CURVE and dd != 0 and k - last_turn < 3:
+            if dd != 0 and k + 1 - last_turn < spacing:
                 continue
             nxt = cur + pb.offs[d]
             if nxt in visited or not pb.viable[nxt * 16 + d]:
@@ -737,6 +747,7 @@ def trace_waypoints(pb: Arrays, wp, seg_modes, limit: int) -> Path:
     res = fp[F_RES]
     path = Path.start(pb)
     k = 0
+    last_turn = -100
     for seg in range(len(wp) + 1):
         last_leg = seg == len(wp)
         tx, ty = (fp[F_GOAL_X], fp[F_GOAL_Y]) if last_leg else wp[seg]
@@ -752,6 +763,8 @@ def trace_waypoints(pb: Arrays, wp, seg_modes, limit: int) -> Path:
             ix, iy = cur // ny, cur % ny
             best, best_score = -1, math.inf
             for dd in (-1, 0, 1):
+                if dd != 0 and k + 1 - last_turn < ip[I_TURN_SPACING]:
+                    continue
                 d = (path.dirs[k] + dd) % 16
                 jx, jy = ix + _DXY[d][0], iy + _DXY[d][1]
                 if not (0 <= jx < nx and 0 <= jy < ny):
@@ -763,6 +776,8 @@ def trace_waypoints(pb: Arrays, wp, seg_modes, limit: int) -> Path:
                     best, best_score = d, score
             if best < 0:
                 return path
+            if best != path.dirs[k]:
+                last_turn = k + 1
             path.append((ix + _DXY[best][0]) * ny + iy + _DXY[best][1], best, seg_modes[seg],
                         0.0)
             k += 1

@@ -115,6 +115,7 @@ class OptimizerParams:
     stop_duration: float = 2.0  # [s]
     max_stop_steps: int = 15
     max_steps: int = 0
+    turn_spacing: int = 1  # steps between turns; 1 = the paper (a turn may follow any step)
     speed_prior: tuple[float, float, float, float] = (0.2, 1.0, 1.0, 1.0)
     substeps: int = 3
     goal_tolerance: float = 0.0  # [m]; 0 = one knight step (sqrt(5) cells)
@@ -240,6 +241,8 @@ def _check_optimizer(opt: OptimizerParams, src: str | None) -> None:
     if opt.n_q * opt.n_best >= opt.population:
         raise ScenarioError('optimizer.n_best', opt.n_best,
                             f'n_q * n_best must be < population ({opt.population})', src)
+    if opt.turn_spacing < 1:
+        raise ScenarioError('optimizer.turn_spacing', opt.turn_spacing, 'must be >= 1', src)
     if opt.substeps < 1:
         raise ScenarioError('optimizer.substeps', opt.substeps, 'must be >= 1', src)
     if opt.pso_waypoints < 1:
