@@ -251,12 +251,26 @@ def test_plan_numba_equals_python(problem, algorithm, seed):
     {'heuristic': 'geodesic'},
     {'alpha': 1.5, 'alpha_ls': 0.5, 'elitist': True},
     {'max_stop_steps': 0, 'substeps': 5},
-], ids=['euclidean', 'geodesic', 'alpha-elitist', 'nostop-substeps5'])
+    {'max_steps': 30, 'n_deposit': 1, 'goal_tolerance': 12.0, 'stop_duration': 3.5},
+], ids=['euclidean', 'geodesic', 'alpha-elitist', 'nostop-substeps5', 'short-limit'])
 def test_plan_numba_equals_python_other_parameters(algorithm, changes):
     problem = build_problem(small_scenario(**changes), energy=ENERGY)
     for seed in (3, 4):
         assert_same_result(plan(problem, algorithm, iterations=3, seed=seed),
                            plan(problem, algorithm, iterations=3, seed=seed, backend='python'))
+
+
+@pytest.mark.parametrize('algorithm', ALGORITHMS)
+def test_workspace1_numba_equals_python(algorithm):
+    """The shipped workspace with the vessel model's energy table, 2 iterations."""
+    from pathlib import Path
+
+    from usv_planner.scenario import load_scenario
+
+    sc = load_scenario(Path(__file__).resolve().parent.parent / 'config' / 'workspace1.yaml')
+    problem = build_problem(sc)
+    assert_same_result(plan(problem, algorithm, iterations=2, seed=3),
+                       plan(problem, algorithm, iterations=2, seed=3, backend='python'))
 
 
 @pytest.mark.parametrize('algorithm', ['aco', 'acols_oc'])
