@@ -1,0 +1,210 @@
+"""Replanner (ROS-free): feasible plans, warm start, input validation, seeds, path rules."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from usv_planner.grid import are_neighbours, nearest_direction
+from usv_planner.replanner import ReplanSchedule, Replanner, ReplannerError, rows_to_steps
+from usv_planner.scenario import SPEED_MODES, load_scenario
+
+ROOT = Path(__file__).resolve().parent.parent
+HEADON = ROOT / 'test' / 'data' / 'headon.yaml'
+
+
+def tracks_of(scenario, t: float = 0.0) -> np.ndarray:
+    rows = []
+    for v in scenario.vessels:
+        vx, vy = v.speed * math.cos(v.heading), v.speed * math.sin(v.heading)
+        rows.append([v.x + vx * t, v.y + vy * t, vx, vy, v.length, v.beam, v.id])
+    return np.array(rows, dtype=np.float64).reshape(-1, 7)
+
+
+@pytest.fixture(scope='module')
+def scenario():
+    return load_scenario(HEADON)
+
+
+@pytest.fixture
+def replanner(scenario):
+    rp = Replanner(scenario, algorithm='acols_oc', iterations_per_replan=20, seed=3)
+    rp.warmup()
+    return rp
+
+
+START = [20.0, 150.0, 0.0, 5.0, 0.0, 0.0]
+
+
+def test_feasible_plan_in_absolute_time(replanner, scenario):
+    r = replanner.replan(10.0, START, tracks_of(scenario, 10.0), None, scenario.goal)
+    assert r.ok, r.error
+    assert r.path[0, 0] == pytest.approx(10.0)
+    assert np.all(np.diff(r.path[:, 0]) > 0)
+    assert r.path[0, 1:3].tolist() == [20.0, 150.0]
+    assert math.hypot(r.path[-1, 1] - 280.0, r.path[-1, 2] - 150.0) <= math.sqrt(5) * 10 + 1e-9
+    assert math.isfinite(r.objective) and r.terms['energy_J'] > 0
+    assert r.seed == 3 and r.index == 0
+
+
+def test_turn_limit_and_speed_modes(replanner, scenario):
+    r = replanner.replan(0.0, START, tracks_of(scenario), None, scenario.goal)
+    assert r.ok
+    dirs = [nearest_direction(h) for h in r.path[:, 3]]
+    assert all(are_neighbours(a, b) for a, b in zip(dirs, dirs[1:]))
+    assert set(np.round(r.path[:, 4], 9)) <= set(SPEED_MODES)
+    # speed from consecutive poses is the step's speed mode (stops: zero length)
+    seg = np.hypot(np.diff(r.path[:, 1]), np.diff(r.path[:, 2])) / np.diff(r.path[:, 0])
+    assert np.allclose(seg, r.path[1:, 4])
+
+
+def test_warm_start_keeps_or_improves_objective(scenario):
+    cold = Replanner(scenario, iterations_per_replan=15, seed=11)
+    warm = Replanner(scenario, iterations_per_replan=15, seed=11)
+    tracks = tracks_of(scenario)
+    first = warm.replan(0.0, START, tracks, None, scenario.goal)
+    assert first.ok
+    # same problem again: the previous best path is offered as a seed path and kept
+    second = warm.replan(0.0, START, tracks, None, scenario.goal, index=1)
+    assert second.warm_path and second.warm_path_feasible
+    assert second.objective <= first.objective + 1e-12
+    cold_second = cold.replan(0.0, START, tracks, None, scenario.goal, index=1)
+    assert second.objective <= cold_second.objective + 1e-12 or cold_second.objective >= \
+        first.objective - 1e-12
+
+
+def test_warm_path_suffix_from_current_node(replanner, scenario):
+    first = replanner.replan(0.0, START, tracks_of(scenario), None, scenario.goal)
+    row = first.path[3]
+    state = [row[1], row[2], row[3], row[4], 0.0, 0.0]
+    second = replanner.replan(row[0], state, tracks_of(scenario, row[0]), None, scenario.goal)
+    assert second.ok and second.warm_path
+    assert second.path[0, 1:3].tolist() == row[1:3].tolist()
+
+
+def test_deterministic_with_seed(scenario):
+    def run():
+        rp = Replanner(scenario, iterations_per_replan=15, seed=5)
+        out = [rp.replan(0.0, START, tracks_of(scenario), None, scenario.goal)]
+        row = out[0].path[2]
+        out.append(rp.replan(row[0], [row[1], row[2], row[3], row[4], 0, 0],
+                             tracks_of(scenario, row[0]), None, scenario.goal))
+        return out
+
+    a, b = run(), run()
+    for ra, rb in zip(a, b):
+        assert np.array_equal(ra.path, rb.path) and ra.objective == rb.objective
+    rp = Replanner(scenario, iterations_per_replan=15, seed=6)
+    other = rp.replan(0.0, START, tracks_of(scenario), None, scenario.goal)
+    assert other.seed == 6 and a[0].seed == 5
+
+
+@pytest.mark.parametrize('state, needle', [
+    ([math.nan, 150.0, 0.0, 5.0, 0.0, 0.0], 'odometry is not finite'),
+    ([20.0, 150.0, math.inf, 5.0, 0.0, 0.0], 'odometry is not finite'),
+    ([-50.0, 150.0, 0.0, 5.0, 0.0, 0.0], 'outside the planning bounds'),
+    ([110.0, 200.0, 0.0, 5.0, 0.0, 0.0], 'inside static obstacle'),
+])
+def test_bad_odometry_rejected(replanner, scenario, state, needle):
+    r = replanner.replan(0.0, state, tracks_of(scenario), None, scenario.goal)
+    assert not r.ok and len(r.path) == 0
+    assert needle in r.error
+
+
+@pytest.mark.parametrize('goal, needle', [
+    ((110.0, 200.0), 'inside static obstacle 0'),
+    ((400.0, 150.0), 'outside the planning bounds'),
+    ((math.nan, 1.0), 'not finite'),
+    (None, 'no goal'),
+])
+def test_bad_goal_rejected(replanner, scenario, goal, needle):
+    r = replanner.replan(0.0, START, tracks_of(scenario), None, goal)
+    assert not r.ok and len(r.path) == 0 and needle in r.error
+
+
+def test_nan_tracks_dropped_and_reported(replanner, scenario):
+    tracks = np.vstack([tracks_of(scenario), [np.nan, 1, 0, 0, 10, 3, 9]])
+    r = replanner.replan(0.0, START, tracks, None, scenario.goal)
+    assert r.ok and r.n_dropped_tracks == 1 and 'dropped 1 track' in r.warnings[0]
+    assert len(r.scenario.vessels) == 1
+
+
+def test_empty_tracks_and_static_override(replanner, scenario):
+    r = replanner.replan(0.0, START, np.zeros((0, 7)), np.array([[150.0, 150.0, 20.0]]),
+                         scenario.goal)
+    assert r.ok and r.scenario.vessels == ()
+    assert np.all(np.hypot(r.path[:, 1] - 150.0, r.path[:, 2] - 150.0) > 20.0 + 10.0)
+
+
+def test_tracks_moved_to_the_replan_time(replanner, scenario):
+    r = replanner.replan(5.0, START, tracks_of(scenario, 3.0), None, scenario.goal,
+                         tracks_stamp_s=3.0)
+    v = r.scenario.vessels[0]
+    assert v.x == pytest.approx(290.0 - 3.0 * 5.0) and v.heading == pytest.approx(math.pi)
+
+
+def test_score_reproduces_the_objective(replanner, scenario):
+    r = replanner.replan(0.0, START, tracks_of(scenario), None, scenario.goal)
+    problem = replanner.problem_for(START, tracks_of(scenario), None, scenario.goal)
+    assert replanner.score(problem, r.path) == pytest.approx(r.objective, rel=1e-12)
+    steps = rows_to_steps(problem, r.path)
+    assert steps.node[0] == problem.node_of(20.0, 150.0)
+
+
+def test_time_budget_runs_chunks(scenario):
+    rp = Replanner(scenario, time_budget_s=0.05, seed=1)
+    r = rp.replan(0.0, START, tracks_of(scenario), None, scenario.goal)
+    assert r.ok and r.iterations >= 5
+
+
+def test_bad_arguments(scenario):
+    with pytest.raises(ReplannerError, match='algorithm'):
+        Replanner(scenario, algorithm='ants')
+    with pytest.raises(ReplannerError, match='iterations_per_replan'):
+        Replanner(scenario, iterations_per_replan=0)
+
+
+def test_schedule_waits_for_both_streams():
+    s = ReplanSchedule(2.0, goal=(1.0, 2.0))
+    s.add_odom(1.0, np.zeros(6))
+    s.add_tracks(1.0, np.zeros((0, 7)))
+    assert s.next_job() is None  # k = 1 (t = 2.0): nothing after 2.0 yet
+    s.add_odom(2.0, np.ones(6))
+    s.add_odom(2.5, np.full(6, 2.0))
+    assert s.next_job() is None  # tracks still at 1.0
+    s.add_tracks(2.5, np.zeros((0, 7)))
+    k, job = s.next_job()
+    assert k == 1 and job['now_s'] == 2.0 and job['state'][0] == 1.0
+    assert job['tracks_stamp_s'] == 1.0 and job['goal'] == (1.0, 2.0)
+
+
+def test_schedule_without_tracker_uses_timeout():
+    s = ReplanSchedule(1.0, input_timeout_s=0.5)
+    s.add_odom(0.0, np.zeros(6))
+    s.add_odom(0.2, np.zeros(6))
+    assert s.next_job() is None
+    s.add_odom(0.6, np.zeros(6))
+    k, job = s.next_job()
+    assert k == 0 and job['tracks'] is None and job['goal'] is None
+
+
+def test_schedule_goal_by_stamp():
+    s = ReplanSchedule(1.0, input_timeout_s=0.0)
+    s.add_goal(2.5, (5.0, 5.0))
+    for t in (0.0, 1.5, 2.2, 3.1):
+        s.add_odom(t, np.zeros(6))
+    goals = []
+    while (job := s.next_job()) is not None:
+        goals.append((job[0], job[1]['goal']))
+    assert goals == [(0, None), (1, None), (2, None), (3, (5.0, 5.0))]
+
+
+def test_replanner_imports_no_rclpy():
+    code = ('import sys, usv_planner.replanner, usv_planner.replay_cli; '
+            'assert "rclpy" not in sys.modules, [m for m in sys.modules if "rclpy" in m]')
+    subprocess.run([sys.executable, '-c', code], check=True, cwd=ROOT)
