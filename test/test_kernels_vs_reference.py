@@ -245,14 +245,16 @@ def test_plan_numba_equals_python(problem, algorithm, seed):
     assert_same_result(a, b)
 
 
-@pytest.mark.parametrize('algorithm', ['aco', 'acols_oc', 'acols_curve_path', 'acols_out_teta'])
+@pytest.mark.parametrize('algorithm', ALGORITHMS)
 @pytest.mark.parametrize('changes', [
     {'heuristic': 'euclidean'},
     {'heuristic': 'geodesic'},
     {'alpha': 1.5, 'alpha_ls': 0.5, 'elitist': True},
     {'max_stop_steps': 0, 'substeps': 5},
     {'max_steps': 30, 'n_deposit': 1, 'goal_tolerance': 12.0, 'stop_duration': 3.5},
-], ids=['euclidean', 'geodesic', 'alpha-elitist', 'nostop-substeps5', 'short-limit'])
+    {'turn_spacing': 2},
+], ids=['euclidean', 'geodesic', 'alpha-elitist', 'nostop-substeps5', 'short-limit',
+        'turn-spacing-2'])
 def test_plan_numba_equals_python_other_parameters(algorithm, changes):
     problem = build_problem(small_scenario(**changes), energy=ENERGY)
     for seed in (3, 4):

@@ -55,7 +55,8 @@ def scenarios(draw):
         'vessels': vessels,
         'ship_domain': {'r_min': 8.0, 'dislimit': 30.0, 'usv_safety_distance': SAFETY},
         'optimizer': {'population': 6, 'n_q': 1, 'n_best': 2, 'pso_waypoints': 3,
-                      'max_stop_steps': draw(st.integers(0, 5))},
+                      'max_stop_steps': draw(st.integers(0, 5)),
+                      'turn_spacing': draw(st.sampled_from([1, 1, 2, 3]))},
     }
     return data
 
@@ -83,6 +84,9 @@ def check_path(problem, result):
     assert np.all(np.diff(t) > 0.0), 'times increase'
     assert set(np.unique(v)) <= set(SPEED_MODES), 'speeds are the four modes'
     dirs = [nearest_direction(h) for h in hdg]
+    turns = [k for k in range(1, len(rows)) if dirs[k] != dirs[k - 1]]
+    assert all(b - a >= sc.optimizer.turn_spacing for a, b in zip(turns, turns[1:])), \
+        'turns closer than turn_spacing rows'
     for k in range(1, len(rows)):
         assert are_neighbours(dirs[k - 1], dirs[k]), f'turn limit at row {k}'
         dx = round((x[k] - x[k - 1]) / RES)
