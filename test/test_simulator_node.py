@@ -271,12 +271,13 @@ def test_latched_plan_published_before_start_reaches_the_goal(start_sim, listene
                      'length': 40.0, 'beam': 8.0}]}))
     listener.publish_plan(straight_plan(0.0, (50.0, 500.0), (650.0, 500.0)))
     summary = tmp_path / 'out' / 'summary.json'
-    sim = start_sim(scenario=str(scenario_file), real_time_factor=0.0, time_limit=1000.0,
-                    summary_path=str(summary))
+    # as fast as possible, DDS discovery takes many sim seconds: hold until the plan is in
+    sim = start_sim(scenario=str(scenario_file), real_time_factor=0.0, time_limit=3000.0,
+                    wait_for_plan=2000.0, summary_path=str(summary))
     assert sim.wait(timeout=50) == 0, sim.output()
     data = json.loads(summary.read_text())
     assert data['end_reason'] == 'goal' and data['reached_goal'] is True
-    assert 60.0 < data['travel_time_s'] < 300.0  # 600 m at ~5 m/s
+    assert 60.0 < data['travel_time_s'] - data['first_plan_s'] < 300.0  # 600 m at ~5 m/s
     assert data['min_distance_m'].keys() == {'7'}
 
 

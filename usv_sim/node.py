@@ -30,7 +30,9 @@ its start state (:meth:`Simulation.hold`); with no plan after that it slows to a
 Recording: with ``record`` set, every message published and every ``/plan`` received (its
 raw CDR bytes) goes to an MCAP rosbag2 bag, closed on SIGINT/SIGTERM and at the finish.
 At the finish (goal reached or ``time_limit``) the summary JSON is written (the Simulation's
-summary plus ``end_reason`` and ``sim_time_s``); with ``exit_on_finish`` the node exits 0.
+summary plus ``end_reason``, ``sim_time_s`` and ``first_plan_s``; times are absolute sim
+time, so ``travel_time_s`` includes any wait for the first plan); with ``exit_on_finish``
+the node exits 0.
 
 Run: ``python -m usv_sim.node --ros-args --params-file config/simulator.yaml``. Exit codes:
 0 finished or stopped by a signal, 1 internal error, 2 bad parameter/scenario/bag path.
@@ -139,6 +141,7 @@ class SimulatorNode(Node):
         self.finish_reason: str | None = None
         self.error: BaseException | None = None
         self.summary_written = False
+        self.first_plan_s: float | None = None  # sim time the first plan took effect [s]
         self._sim_ns = 0
         self._wall_start: float | None = None
         self._wall_end: float | None = None
@@ -192,6 +195,7 @@ class SimulatorNode(Node):
                                       throttle_duration_sec=WARN_THROTTLE_S)
             return
         if not self._have_plan:
+            self.first_plan_s = self.sim.time
             self.get_logger().info(f'first plan at t = {self.sim.time:.2f} s: '
                                    f'{rows.shape[0]} poses, ends at t = {rows[-1, 0]:.1f} s')
         self._have_plan = True
@@ -301,7 +305,6 @@ class SimulatorNode(Node):
             self.error = exc
             self.get_logger().error(f'simulation stopped: {type(exc).__name__}: {exc}')
             self.done.set()
-            self.context.try_shutdown()
 
     def _run(self) -> None:
         cfg, sim = self.config, self.sim
@@ -359,8 +362,7 @@ class SimulatorNode(Node):
             f'{self.achieved_real_time_factor():.1f}x real time: '
             + json.dumps(sim.summary()))
         if self.config.exit_on_finish:
-            self.done.set()
-            self.context.try_shutdown()  # ends the executor's spin in main
+            self.done.set()  # ends spin() in main
         else:
             self.write_summary()
             self._wall_end = None
@@ -373,6 +375,7 @@ class SimulatorNode(Node):
         data = dict(self.sim.summary())
         data['end_reason'] = reason or self.finish_reason or 'interrupted'
         data['sim_time_s'] = float(self.sim.time)
+        data['first_plan_s'] = self.first_plan_s
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_name(path.name + '.tmp')
         tmp.write_text(json.dumps(data, indent=2) + '\n')
@@ -454,6 +457,32 @@ def build_simulation(config: SimulatorConfig) -> Simulation:
         raise StartupError(str(exc)) from None
 
 
+def spin(node: SimulatorNode, *, period_s: float = 0.1) -> None:
+    """Serve the node's callbacks until the run is done or the context shuts down (a signal).
+
+    Like :func:`usv_interfaces_py.spin.spin_until_shutdown` (the same shutdown exceptions
+    count as a normal stop), but it waits at most ``period_s`` [s wall] at a time: rclpy 7.1
+    can miss the wake-up of a blocking ``spin()`` when SIGTERM lands while another thread is
+    publishing, leaving the process hanging after the context is shut down.
+    """
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+
+    executor = SingleThreadedExecutor(context=node.context)
+    executor.add_node(node)
+    try:
+        while node.context.ok() and not node.done.is_set():
+            executor.spin_once(timeout_sec=period_s)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except _rclpy.RCLError:
+        if node.context.ok():
+            raise
+    finally:
+        executor.remove_node(node)
+        executor.shutdown(timeout_sec=0)
+
+
 def _error(message: str) -> int:
     print(f'{NODE_NAME}: error: {message}'.replace('\n', ' '), file=sys.stderr, flush=True)
     return 2
@@ -463,7 +492,6 @@ def main(argv: list[str] | None = None) -> int:
     """Run the simulator node; ``argv`` as for ``rclpy.init(args=...)`` (ROS args)."""
     from usv_interfaces_py.errors import RecorderError
     from usv_interfaces_py.recording import BagRecorder
-    from usv_interfaces_py.spin import spin_until_shutdown
 
     rclpy.init(args=sys.argv if argv is None else argv)
     node = recorder = None
@@ -491,7 +519,7 @@ def main(argv: list[str] | None = None) -> int:
                else 'as fast as possible')
             + (f', recording to {config.record}' if config.record else ''))
         node.start()
-        spin_until_shutdown(node)
+        spin(node)
     finally:
         node.stop()
         if recorder is not None:
