@@ -46,7 +46,8 @@ from typing import Any
 import numpy as np
 
 from .optimizers import ALGORITHMS
-from .replanner import ReplanResult, ReplanSchedule, Replanner, ReplannerError
+from .replanner import (ReplanResult, ReplanSchedule, Replanner, ReplannerError,
+                        code_fingerprint)
 from .scenario import ScenarioError, load_scenario
 
 __all__ = ['PlannerConfig', 'PlannerNode', 'ConfigError', 'main', 'PARAMETERS']
@@ -240,7 +241,8 @@ class PlannerNode:
             from usv_interfaces_py.errors import RecorderError
             from usv_interfaces_py.recording import BagRecorder
             custom = {'usv_planner.config': json.dumps(asdict(config), allow_nan=True),
-                      'usv_planner.scenario_yaml': Path(config.scenario).read_text()}
+                      'usv_planner.scenario_yaml': Path(config.scenario).read_text(),
+                      'usv_planner.code_fingerprint': code_fingerprint()}
             try:
                 recorder = BagRecorder(config.record, custom_data=custom)
             except RecorderError as exc:

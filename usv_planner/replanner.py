@@ -35,10 +35,27 @@ from .optimizers import ALGORITHMS, PlanResult, Steps, WarmStart, evaluate_steps
 from .problem import PlanningError, Problem, build_problem, energy_table
 from .scenario import SPEED_MODES, Scenario, ScenarioError, Vessel
 
-__all__ = ['ReplanResult', 'ReplanSchedule', 'Replanner', 'ReplannerError', 'path_heading_ok', 'rows_to_steps']
+__all__ = ['code_fingerprint', 'ReplanResult', 'ReplanSchedule', 'Replanner', 'ReplannerError', 'path_heading_ok', 'rows_to_steps']
 
 _NAN = float('nan')
 from ._kernels import F_BLUE2 as _F_BLUE2, F_GREEN2 as _F_GREEN2  # noqa: E402
+
+
+_NUMERIC_MODULES = ('_kernels.py', '_jit.py', 'cost.py', 'grid.py', 'optimizers.py', 'problem.py',
+                    'scenario.py', 'replanner.py')
+
+
+def code_fingerprint() -> str:
+    """sha256 (16 hex digits) of the sources that decide a plan; stored in recorded bags so
+    a replay can tell "the planner changed" from "the planner is not deterministic"."""
+    import hashlib
+    from pathlib import Path
+
+    h = hashlib.sha256()
+    here = Path(__file__).resolve().parent
+    for name in _NUMERIC_MODULES:
+        h.update((here / name).read_bytes())
+    return h.hexdigest()[:16]
 
 
 class ReplannerError(ValueError):

@@ -77,6 +77,9 @@ class ReplayReport:
     extra_plans: int = 0  # replayed plans with no recorded counterpart
     published: dict[str, int] = field(default_factory=dict)
     planner_returncode: int | None = None
+    #: the planner's numeric code is the one that recorded the bag (code_fingerprint);
+    #: False: exact reproduction is not expected, re-record with scripts/make_test_bags.py
+    same_code: bool = True
 
     @property
     def ok(self) -> bool:
@@ -91,6 +94,9 @@ class ReplayReport:
                  f'{sum(c.match for c in self.comparisons)} matching (tolerance '
                  f'{self.tolerance:g}), {self.extra_plans} extra replayed -> '
                  f'{"MATCH" if self.ok else "MISMATCH"}']
+        if not self.same_code:
+            lines.append('  note: the planner code changed since this bag was recorded '
+                         '(code_fingerprint); identical plans are not expected')
         for c in self.comparisons:
             if not c.identical:
                 lines.append(f'  t={c.start_s:8.2f} s  recorded {c.recorded_objective:.6g}  '
@@ -264,6 +270,10 @@ def replay_bag(bag_dir: str | Path, *, rate: float = 1.0, algorithm: str | None 
     if not rate >= 0:
         raise ReplayError(f'rate = {rate!r}: must be >= 0')
     config, scenario_yaml = _planner_config(bag)
+    from usv_interfaces_py.replay import bag_custom_data
+
+    from .replanner import code_fingerprint
+    recorded_fp = bag_custom_data(bag).get('usv_planner.code_fingerprint')
     try:
         recorded = [m for _, _, _, m in read_messages(bag, (PLAN,))]
     except BagError as exc:
@@ -298,7 +308,8 @@ def replay_bag(bag_dir: str | Path, *, rate: float = 1.0, algorithm: str | None 
             context = Context()
             rclpy.init(context=context, args=[])
         n_expected = len({round(_stamp_s(m.header.stamp), 6) for m in recorded})
-        report = ReplayReport(bag=str(bag), rate=rate, tolerance=tolerance)
+        report = ReplayReport(bag=str(bag), rate=rate, tolerance=tolerance,
+                              same_code=recorded_fp == code_fingerprint())
         try:
             if proc is not None:
                 time.sleep(0.5)

@@ -2,6 +2,7 @@ rosbag2_bagfile_information:
   compression_format: ''
   compression_mode: ''
   custom_data:
+    usv_planner.code_fingerprint: abf26b6468e6387c
     usv_planner.config: '{"scenario": "test/data/headon.yaml", "algorithm": "acols_oc",
       "iterations": 30, "time_budget": 0.0, "replan_period": 2.0, "input_timeout":
       1.0, "seed": 7, "goal_x": NaN, "goal_y": NaN, "grid_resolution": 0.0, "w_energy":
@@ -22,11 +23,11 @@ rosbag2_bagfile_information:
   files:
   - duration:
       nanoseconds: 50000000000
-    message_count: 1017
+    message_count: 1015
     path: headon.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 1017
+  message_count: 1015
   relative_file_paths:
   - headon.mcap
   ros_distro: rosbags
@@ -34,7 +35,7 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 458
+  - message_count: 456
     topic_metadata:
       name: /clock
       offered_qos_profiles:
