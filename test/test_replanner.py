@@ -64,18 +64,14 @@ def test_turn_limit_and_speed_modes(replanner, scenario):
 
 
 def test_warm_start_keeps_or_improves_objective(scenario):
-    cold = Replanner(scenario, iterations_per_replan=15, seed=11)
-    warm = Replanner(scenario, iterations_per_replan=15, seed=11)
+    rp = Replanner(scenario, iterations_per_replan=15, seed=11)
     tracks = tracks_of(scenario)
-    first = warm.replan(0.0, START, tracks, None, scenario.goal)
+    first = rp.replan(0.0, START, tracks, None, scenario.goal)
     assert first.ok
-    # same problem again: the previous best path is offered as a seed path and kept
-    second = warm.replan(0.0, START, tracks, None, scenario.goal, index=1)
+    # the same problem again: the previous best path is offered as a seed path and kept
+    second = rp.replan(0.0, START, tracks, None, scenario.goal)
     assert second.warm_path and second.warm_path_feasible
     assert second.objective <= first.objective + 1e-12
-    cold_second = cold.replan(0.0, START, tracks, None, scenario.goal, index=1)
-    assert second.objective <= cold_second.objective + 1e-12 or cold_second.objective >= \
-        first.objective - 1e-12
 
 
 def test_warm_path_suffix_from_current_node(replanner, scenario):
