@@ -7,9 +7,10 @@ Run: /tmp/venv/bin/python bench/bench_simulator_node.py [--sim-seconds 300] [--r
    /usv/odom and /obstacles/tracks. Target: >= 20x.
 2. ``real_time_factor:=20`` for 60 sim seconds: the node must keep up (>= 19.5x achieved).
 
-The factor is measured here, from /clock: (last sim time - first) / (wall between them), and
-also reported by the node itself at the finish. Uses its own ROS_DOMAIN_ID (default 77, or
-$ROS_DOMAIN_ID) with localhost discovery.
+The node holds the USV at the start until the plan arrives (after DDS discovery); the
+factor is measured here from /clock over N sim seconds after a 10 % warm-up of plan
+following: (sim time advanced) / (wall time between the two samples). Uses
+$ROS_DOMAIN_ID (default 77) with localhost discovery.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
-import re
+import signal
 import subprocess
 import sys
 import tempfile
@@ -29,9 +30,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def run(rtf: float, sim_seconds: float, *, record: bool, env: dict[str, str]) -> tuple[float,
-                                                                                          float]:
-    """(factor measured from /clock here, factor the node reports)."""
+def run(rtf: float, sim_seconds: float, *, record: bool, env: dict[str, str]) -> float:
+    """The factor measured here from /clock over ``sim_seconds`` of plan following."""
     import rclpy
     from nav_msgs.msg import Odometry
     from nav_msgs.msg import Path as PathMsg
@@ -48,10 +48,6 @@ def run(rtf: float, sim_seconds: float, *, record: bool, env: dict[str, str]) ->
     (x0, y0), (x1, y1) = sc.start[:2], sc.goal
     d = math.hypot(x1 - x0, y1 - y0)
     f = np.linspace(0.0, 1.0, 20)
-    # 2.5 m/s (the paper's decelerate mode): 900 m take 360 s, so the goal is not reached
-    # within the default 300 s and the run lasts its full length
-    plan = np.column_stack([f * d / 2.5, x0 + f * (x1 - x0), y0 + f * (y1 - y0),
-                            np.zeros(20), np.full(20, 2.5)])
 
     ctx = Context()
     rclpy.init(context=ctx)
@@ -66,23 +62,42 @@ def run(rtf: float, sim_seconds: float, *, record: bool, env: dict[str, str]) ->
         'odom', counts['odom'] + 1), topics.qos_for(topics.ODOM))
     node.create_subscription(PointCloud2, topics.TRACKS, lambda m: counts.__setitem__(
         'tracks', counts['tracks'] + 1), topics.qos_for(topics.TRACKS))
-    pub = node.create_publisher(PathMsg, topics.PLAN,
-                                topics.qos_for(topics.PLAN))
-    pub.publish(cv.array_to_path(plan))
+    pub = node.create_publisher(PathMsg, topics.PLAN, topics.qos_for(topics.PLAN))
     tmp = tempfile.mkdtemp(prefix='bench_sim_')
-    args = ['-p', f'real_time_factor:={rtf}', '-p', f'time_limit:={sim_seconds}',
-            '-p', 'publish_rate:=10.0', '-p', 'wait_for_plan:=5.0']
+    # the node holds the USV at the start until the plan arrives (after DDS discovery),
+    # and runs until this process stops it
+    args = ['-p', f'real_time_factor:={rtf}', '-p', 'time_limit:=1.0e6',
+            '-p', 'publish_rate:=10.0', '-p', 'wait_for_plan:=1.0e6']
     if record:
         args += ['-p', f'record:={tmp}/bag']
     log = Path(tmp) / 'node.log'
+
+    def spin_until(pred, timeout=60.0) -> None:
+        deadline = time.monotonic() + timeout
+        while not pred():
+            if proc.poll() is not None or time.monotonic() > deadline:
+                raise SystemExit(f'node exited {proc.returncode} or timed out:\n'
+                                 + log.read_text())
+            ex.spin_once(timeout_sec=0.01)
+
     with log.open('w') as out:
         proc = subprocess.Popen([sys.executable, '-m', 'usv_sim.node', '--ros-args', *args],
                                 cwd=ROOT, env=env, stdout=out, stderr=subprocess.STDOUT)
         try:
-            while proc.poll() is None:
-                ex.spin_once(timeout_sec=0.01)
-            for _ in range(20):
-                ex.spin_once(timeout_sec=0.01)
+            spin_until(lambda: len(clock) > 0)
+            t_p = clock[-1][1]
+            # 2.5 m/s (the paper's decelerate mode): 900 m take 360 s, the goal is not reached
+            plan = np.column_stack([t_p + f * d / 2.5, x0 + f * (x1 - x0), y0 + f * (y1 - y0),
+                                    np.zeros(20), np.full(20, 2.5)])
+            pub.publish(cv.array_to_path(plan))
+            warm = 0.1 * sim_seconds
+            spin_until(lambda: clock[-1][1] > t_p + warm)
+            w_a, s_a = clock[-1]
+            n0 = dict(counts)
+            spin_until(lambda: clock[-1][1] >= s_a + sim_seconds)
+            w_b, s_b = clock[-1]
+            proc.send_signal(signal.SIGINT)
+            proc.wait(timeout=30)
         finally:
             if proc.poll() is None:
                 proc.kill()
@@ -94,15 +109,11 @@ def run(rtf: float, sim_seconds: float, *, record: bool, env: dict[str, str]) ->
         raise SystemExit(f'node exited {proc.returncode}:\n{text}')
     if os.environ.get('BENCH_VERBOSE'):
         print(text)
-    reported = float(m.group(1)) if (m := re.search(r'([\d.]+)x real time:', text)) else math.nan
-    # skip the first fifth of the run (discovery, JIT cache load, catching up) when measuring
-    steady = [(w, s) for w, s in clock if s >= 0.2 * sim_seconds]
-    (w_a, s_a), (w_b, s_b) = steady[0], steady[-1]
     measured = (s_b - s_a) / (w_b - w_a)
     print(f'  requested {"max" if rtf <= 0 else f"{rtf:g}x"}: {s_b - s_a:.0f} sim s in '
-          f'{w_b - w_a:.2f} s wall -> {measured:.1f}x measured from /clock, node reports '
-          f'{reported:.1f}x; received {counts["odom"]} odom, {counts["tracks"]} tracks')
-    return measured, reported
+          f'{w_b - w_a:.2f} s wall -> {measured:.1f}x real time (from /clock); received '
+          f'{counts["odom"] - n0["odom"]} odom, {counts["tracks"] - n0["tracks"]} tracks')
+    return measured
 
 
 def main() -> None:
@@ -118,8 +129,8 @@ def main() -> None:
                                            'RMW_IMPLEMENTATION')})
     print(f'simulator_node, workspace1, dt 0.05 s, 10 Hz odom/tracks/power'
           f'{", recording" if a.record else ""}:')
-    fast, _ = run(0.0, a.sim_seconds, record=a.record, env=env)
-    paced, _ = run(20.0, 60.0, record=a.record, env=env)
+    fast = run(0.0, a.sim_seconds, record=a.record, env=env)
+    paced = run(20.0, 60.0, record=a.record, env=env)
     ok = fast >= 20.0 and paced >= 19.5
     print(f'as fast as possible: {fast:.1f}x (target >= 20x); asked 20x: {paced:.2f}x '
           f'(target >= 19.5x) -> {"PASS" if ok else "FAIL"}')

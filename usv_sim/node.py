@@ -7,8 +7,9 @@ executor serves the ``/plan`` subscription.
 
 Time. The node is the clock source: it does not use ``use_sim_time`` and publishes
 ``/clock`` (best effort, depth 1) after every step, paced at ``real_time_factor`` sim seconds
-per wall second (<= 0: as fast as possible; when the host falls behind, the loop catches up
-without sleeping). Every stamp it publishes, and every bag timestamp it writes, is sim time.
+per wall second (<= 0: as fast as possible). Up to 0.25 s of wall-time lag is caught up
+by stepping without sleeping; after a longer stall the pace resumes from there (no burst).
+Every stamp it publishes, and every bag timestamp it writes, is sim time.
 
 Topics (SPEC §4; QoS from :func:`usv_interfaces_py.topics.qos_for`):
 
@@ -62,6 +63,7 @@ ZONE_NAMES = ('white', 'green', 'blue', 'red')
 WARN_THROTTLE_S = 5.0  # [s wall] between repeated plan warnings
 DIAGNOSTIC_RATE = 1.0  # [Hz sim]
 _MAX_SLEEP_S = 0.05  # [s wall] longest sleep of the paced loop (keeps shutdown prompt)
+_MAX_LAG_S = 0.25  # [s wall] a paced loop further behind than this does not catch up
 
 
 class StartupError(Exception):
@@ -322,10 +324,13 @@ class SimulatorNode(Node):
         ok = self.context.ok
         while not self._stop.is_set() and ok():
             if rtf > 0:
-                ahead = (sim.time + cfg.dt - sim0) / rtf - (time.monotonic() - wall0)
+                now = time.monotonic()
+                ahead = (sim.time + cfg.dt - sim0) / rtf - (now - wall0)
                 if ahead > 0:
                     time.sleep(min(ahead, _MAX_SLEEP_S))
                     continue
+                if ahead < -_MAX_LAG_S:  # fell behind (a stall): resume the pace from here
+                    wall0, sim0 = now, sim.time
             self._take_plan()
             holding = not self._have_plan and sim.time < cfg.wait_for_plan - 1e-9
             if holding:
