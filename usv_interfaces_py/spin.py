@@ -21,25 +21,38 @@ if TYPE_CHECKING:
 __all__ = ['spin_until_shutdown']
 
 
-def spin_until_shutdown(node: Node, *, executor: Executor | None = None) -> bool:
-    """Spin ``node`` until its context shuts down; True if it ended by a shutdown/signal.
+def spin_until_shutdown(node: Node, *, executor: Executor | None = None,
+                        period_s: float = 0.1, done=None) -> bool:
+    """Spin ``node`` until its context shuts down (or ``done`` is set); True if it ended by a
+    shutdown/signal.
 
-    Re-raises ``RCLError`` if the context is still valid (a real error).
+    Waits at most ``period_s`` [s wall] at a time instead of one blocking ``spin()``: rclpy
+    7.1 can miss the wake-up of a blocking spin when SIGTERM lands while another thread is
+    publishing, leaving the process hanging after the context is shut down. ``done`` is an
+    optional ``threading.Event`` that ends the loop. Re-raises ``RCLError`` if the context is
+    still valid (a real error).
     """
-    import rclpy
-    from rclpy.executors import ExternalShutdownException
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
     from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 
+    own = executor is None
+    if own:
+        executor = SingleThreadedExecutor(context=node.context)
+    executor.add_node(node)
     try:
-        if executor is None:
-            rclpy.spin(node)
-        else:
-            executor.add_node(node)
-            executor.spin()
+        while node.context.ok() and not (done is not None and done.is_set()):
+            executor.spin_once(timeout_sec=period_s)
     except (KeyboardInterrupt, ExternalShutdownException):
         return True
     except _rclpy.RCLError:
         if node.context.ok():
             raise
         return True
+    finally:
+        try:
+            executor.remove_node(node)
+            if own:
+                executor.shutdown(timeout_sec=0)
+        except Exception:  # noqa: BLE001 - the context may already be gone
+            pass
     return not node.context.ok()
