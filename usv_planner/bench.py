@@ -37,6 +37,10 @@ METRICS = (
 )
 
 
+#: Iterations at which results.json keeps each run's best objective so far.
+CHECKPOINTS = (10, 100, 1000, 10000, 100000)
+
+
 class UsageError(ValueError):
     pass
 
@@ -145,6 +149,8 @@ def run_benchmark(scenario_path: str, algorithms: list[str], iterations: int, se
                 'stop_time_s': res.stop_time_s, 'runtime_s': res.runtime_s,
                 'feasible': res.feasible, 'ants': res.ants,
                 'infeasible_ants': res.infeasible_ants,
+                'best_objective_at': {str(c): float(res.convergence[c - 1])
+                                      for c in CHECKPOINTS if c <= iterations},
                 'path': res.path.tolist(),
             })
             curves[alg].append(res.convergence)
@@ -169,7 +175,24 @@ def run_benchmark(scenario_path: str, algorithms: list[str], iterations: int, se
                      title=f'{scenario.name}: best objective so far (median over '
                      f'{len(seeds)} seeds, band = min..max)')
     result['table'] = table
+    result['convergence_table'] = make_convergence_table(runs, algorithms, iterations)
+    (out / 'table.md').write_text(table + '\n\n' + result['convergence_table'] + '\n')
     return result
+
+
+def make_convergence_table(runs: list[dict], algorithms: list[str], iterations: int) -> str:
+    """Median best objective so far at checkpoint iterations (feasible runs only)."""
+    cps = [c for c in CHECKPOINTS if c <= iterations]
+    lines = ['| best OF so far, median | ' + ' | '.join(LABELS[a] for a in algorithms) + ' |',
+             '|---|' + '---|' * len(algorithms)]
+    for c in cps:
+        cells = []
+        for a in algorithms:
+            vals = [r['best_objective_at'][str(c)] for r in runs if r['algorithm'] == a]
+            vals = [v for v in vals if v is not None and math.isfinite(v)]
+            cells.append(f'{np.median(vals):.4f} ({len(vals)})' if vals else '—')
+        lines.append(f'| after {c} iterations | ' + ' | '.join(cells) + ' |')
+    return '\n'.join(lines)
 
 
 def _json_safe(obj):
@@ -212,6 +235,8 @@ def main(argv: list[str] | None = None) -> int:
           f'backend {args.backend}; lower bound {result["lower_bound_m"]:.1f} m '
           '(median [min–max] over seeds)\n')
     print(result['table'])
+    print()
+    print(result['convergence_table'])
     print(f'\nwrote {args.out}/results.json, table.md, paths.png, convergence.png')
     return 0
 
