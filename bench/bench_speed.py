@@ -1,6 +1,6 @@
 """Speed benchmarks of the optimizers (issue #2's targets); prints numbers, asserts nothing.
 
-    .venv/bin/python bench/bench_speed.py [--iterations 10000] [--repeats 3] [--python-iterations 30]
+    .venv/bin/python bench/bench_speed.py [--iterations 10000] [--repeats 3] [--python-iterations 100]
 
 1. Each algorithm on workspace 1 at the paper's setting (30 ants, ``--iterations``), run
    side by side in one process, interleaved, ``--repeats`` times: median wall time and the
@@ -44,7 +44,7 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument('--iterations', type=int, default=10000)
     ap.add_argument('--repeats', type=int, default=3)
-    ap.add_argument("--python-iterations", type=int, default=30)
+    ap.add_argument("--python-iterations", type=int, default=100)
     args = ap.parse_args()
     problem = build_problem(load_scenario(ROOT / 'config/workspace1.yaml'))
     for alg in ALGORITHMS:

@@ -126,7 +126,10 @@ class LOSGuidance:
                 psi = rows[i, 3] if self.psi_ref is None else self.psi_ref
                 return psi, 0.0
             along = ((x - p0[0]) * seg[0] + (y - p0[1]) * seg[1]) / length
-            if along >= length or math.hypot(p1[0] - x, p1[1] - y) < accept:
+            # the acceptance radius serves the waypoints in between; the plan's last point
+            # (the goal region) is only passed by going past it
+            last = i + 2 == rows.shape[0]
+            if along >= length or (not last and math.hypot(p1[0] - x, p1[1] - y) < accept):
                 self.segment += 1
                 continue
             alpha = math.atan2(seg[1], seg[0])

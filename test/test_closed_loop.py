@@ -1,0 +1,144 @@
+"""Closed loop over DDS: real simulator_node and planner_node processes (issue #4, item 4).
+
+The planner is stopped mid-run and a new one started; the simulator keeps flying the last
+plan meanwhile, and the new planner picks up from the ship's state. Both nodes record, and
+their bags are read back by an independent reader (mcap + mcap-ros2-support).
+"""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import time
+from collections import Counter
+from pathlib import Path
+
+import pytest
+
+from usv_planner.demo import _ros_args, _stop
+
+ROOT = Path(__file__).resolve().parent.parent
+SCENARIO = ROOT / 'test' / 'data' / 'closed_loop.yaml'
+PUBLISH_RATE = 10.0
+
+
+def read_mcap(bag: Path) -> tuple[Counter, dict[str, list]]:
+    """Topic counts and decoded messages of a rosbag2 MCAP bag, with mcap-ros2-support."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    files = sorted(bag.glob('*.mcap'))
+    assert files, f'no .mcap in {bag}'
+    counts: Counter = Counter()
+    msgs: dict[str, list] = {}
+    for f in files:
+        with open(f, 'rb') as fh:
+            reader = make_reader(fh, decoder_factories=[DecoderFactory()])
+            for _, channel, _, msg in reader.iter_decoded_messages():
+                counts[channel.topic] += 1
+                msgs.setdefault(channel.topic, []).append(msg)
+    return counts, msgs
+
+
+def planner(tmp_path: Path, name: str, env: dict) -> subprocess.Popen:
+    cmd = [sys.executable, '-m', 'usv_planner.node'] + _ros_args({
+        'scenario': str(SCENARIO), 'use_sim_time': True, 'algorithm': 'acols_oc',
+        'iterations': 30, 'replan_period': 2.0, 'seed': 3, 'goal_x': 650.0, 'goal_y': 150.0,
+        'record': str(tmp_path / name)})
+    return subprocess.Popen(cmd, env=env, stdout=open(tmp_path / f'{name}.log', 'w'),
+                            stderr=subprocess.STDOUT)
+
+
+def sim_clock(context) -> tuple:
+    """A node in the test process that remembers the latest /clock [s]."""
+    from rclpy.qos import qos_profile_sensor_data
+    from rosgraph_msgs.msg import Clock
+
+    import rclpy
+    node = rclpy.create_node('closed_loop_probe', context=context)
+    latest = {'t': 0.0}
+    node.create_subscription(
+        Clock, '/clock', lambda m: latest.__setitem__('t', m.clock.sec + 1e-9 * m.clock.nanosec),
+        qos_profile_sensor_data)
+    return node, latest
+
+
+def spin_until(node, context, predicate, wall_timeout: float) -> bool:
+    from rclpy.executors import SingleThreadedExecutor
+    ex = SingleThreadedExecutor(context=context)
+    ex.add_node(node)
+    end = time.monotonic() + wall_timeout
+    try:
+        while time.monotonic() < end:
+            ex.spin_once(timeout_sec=0.1)
+            if predicate():
+                return True
+        return False
+    finally:
+        ex.remove_node(node)
+
+
+@pytest.fixture
+def run(tmp_path, ros_env, rclpy_context):
+    """Planner 1 until ~40 s sim, SIGTERM, planner 2 from ~50 s sim to the end."""
+    summary = tmp_path / 'summary.json'
+    p1 = planner(tmp_path, 'planner1', ros_env)
+    sim_cmd = [sys.executable, '-m', 'usv_sim.node'] + _ros_args({
+        'scenario': str(SCENARIO), 'real_time_factor': 10.0, 'time_limit': 400.0,
+        'exit_on_finish': True, 'record': str(tmp_path / 'simulator'),
+        'summary_path': str(summary), 'wait_for_plan': 60.0, 'publish_rate': PUBLISH_RATE})
+    sim = subprocess.Popen(sim_cmd, env=ros_env, stdout=open(tmp_path / 'sim.log', 'w'),
+                           stderr=subprocess.STDOUT)
+    probe, clock = sim_clock(rclpy_context)
+    procs = [p1, sim]
+    try:
+        assert spin_until(probe, rclpy_context, lambda: clock['t'] > 40.0, 180.0), \
+            (tmp_path / 'sim.log').read_text()[-2000:]
+        killed_at = clock['t']
+        assert _stop(p1, signal.SIGTERM) == 0, (tmp_path / 'planner1.log').read_text()[-2000:]
+        assert spin_until(probe, rclpy_context, lambda: clock['t'] > killed_at + 10.0, 60.0)
+        restarted_at = clock['t']
+        p2 = planner(tmp_path, 'planner2', ros_env)
+        procs.append(p2)
+        sim.wait(timeout=300)
+        _stop(p2, signal.SIGINT)
+    finally:
+        for p in procs:
+            _stop(p, signal.SIGKILL, timeout=5)
+        probe.destroy_node()
+    return {'dir': tmp_path, 'summary': json.loads(summary.read_text()), 'sim_rc': sim.returncode,
+            'killed_at': killed_at, 'restarted_at': restarted_at}
+
+
+def test_closed_loop_with_a_planner_restart(run):
+    s = run['summary']
+    assert run['sim_rc'] == 0
+    assert s['reached_goal'] is True, s
+    assert s['red_zone_entries'] == 0 and s['static_contacts'] == 0, s
+
+    sim_counts, sim_msgs = read_mcap(run['dir'] / 'simulator')
+    assert {'/clock', '/usv/odom', '/obstacles/tracks', '/obstacles/static', '/usv/power',
+            '/diagnostics', '/plan'} <= set(sim_counts)
+    expected_odom = s['sim_time_s'] * PUBLISH_RATE
+    assert 0.9 * expected_odom <= sim_counts['/usv/odom'] <= 1.1 * expected_odom + 2
+    assert sim_counts['/obstacles/static'] == 1
+
+    p1_counts, p1_msgs = read_mcap(run['dir'] / 'planner1')
+    p2_counts, p2_msgs = read_mcap(run['dir'] / 'planner2')
+    for counts in (p1_counts, p2_counts):
+        assert {'/clock', '/usv/odom', '/obstacles/tracks', '/plan', '/plan/markers',
+                '/diagnostics'} <= set(counts)
+        assert counts['/plan'] >= 1
+    # the simulator received every plan both planners published
+    assert sim_counts['/plan'] == p1_counts['/plan'] + p2_counts['/plan']
+
+    def first_stamp(msg) -> float:
+        return msg.poses[0].header.stamp.sec + 1e-9 * msg.poses[0].header.stamp.nanosec
+
+    # planner 2 planned from where the ship was after the restart, not from the start
+    assert all(first_stamp(m) < run['killed_at'] + 2.0 for m in p1_msgs['/plan'])
+    assert min(first_stamp(m) for m in p2_msgs['/plan']) >= run['restarted_at'] - 2.0
+    x0 = p2_msgs['/plan'][0].poses[0].pose.position.x
+    assert x0 > 60.0, 'the restarted planner should start from the ship, well past the start'
