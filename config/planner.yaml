@@ -7,7 +7,7 @@ planner_node:
     algorithm: acols_oc           # aco | acols_out_teta | acols_curve_path | acols_oc | pso
     iterations: 50                # per replan
     time_budget: 0.0              # [s wall] per replan; 0 = use iterations (reproducible)
-    replan_period: 2.0            # [s sim]; replan k is at k * replan_period
+    replan_period: 1.0            # [s sim]; replan k is at k * replan_period (1 Hz sim)
     input_timeout: 1.0            # [s sim] until a first tracks message: plan without vessels this far past
     seed: 0                       # replan k uses seed + k
     goal_x: .nan                  # [m]; NaN = wait for /goal_pose (a /goal_pose always overrides)

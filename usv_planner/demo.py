@@ -8,7 +8,8 @@ Starts ``simulator_node`` and ``planner_node`` (as ``python -m usv_sim.node`` an
 ``DIR/simulator`` and ``DIR/planner``; runs the encounter until the simulator reports the goal
 reached or its time limit; then stops the planner with SIGINT, prints a summary table and
 writes ``DIR/summary.json`` (the simulator's summary plus ``replans``,
-``replan_time_median_s`` and ``replan_time_p95_s``) and ``DIR/trajectory.png``.
+``replan_time_median_s``, ``replan_time_p95_s``, ``wall_time_s`` and
+``planner_rss_max_MB``) and ``DIR/trajectory.png``.
 Exit code 0 when the goal was reached, 1 when not, 2 for bad arguments.
 """
 
@@ -48,6 +49,17 @@ def _stop(proc: subprocess.Popen, sig=signal.SIGINT, timeout: float = 20.0) -> i
             proc.kill()
             proc.wait()
     return proc.returncode
+
+
+def rss_mb(pid: int) -> float:
+    """Resident memory [MB] of a process (Linux /proc), 0 when unknown."""
+    try:
+        for line in Path(f'/proc/{pid}/status').read_text().splitlines():
+            if line.startswith('VmRSS:'):
+                return int(line.split()[1]) / 1024.0
+    except (OSError, ValueError):
+        pass
+    return 0.0
 
 
 def replan_stats(planner_bag: Path) -> dict:
@@ -143,6 +155,8 @@ def format_summary(s: dict) -> str:
     med, p95 = s.get('replan_time_median_s'), s.get('replan_time_p95_s')
     rows.append(('replan time median / p95',
                  f'{med:.3f} s / {p95:.3f} s' if med is not None else '—'))
+    if s.get('planner_rss_max_MB'):
+        rows.append(('planner resident memory (max)', f'{s["planner_rss_max_MB"]:.0f} MB'))
     w = max(len(r[0]) for r in rows)
     return '\n'.join(f'  {k:<{w}}  {v}' for k, v in rows)
 
@@ -155,7 +169,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--real-time-factor', type=float, default=10.0)
     ap.add_argument('--time-limit', type=float, default=600.0, help='[s of sim time]')
     ap.add_argument('--iterations', type=int, default=50, help='per replan')
-    ap.add_argument('--replan-period', type=float, default=2.0, help='[s of sim time]')
+    ap.add_argument('--replan-period', type=float, default=1.0, help='[s of sim time]')
     ap.add_argument('--seed', type=int, default=0)
     ap.add_argument('--wall-timeout', type=float, default=900.0, help='[s of wall time]')
     args = ap.parse_args(argv)
@@ -198,9 +212,11 @@ def main(argv: list[str] | None = None) -> int:
                                stderr=subprocess.STDOUT)
     sim = subprocess.Popen(sim_cmd, env=env, stdout=logs['simulator'], stderr=subprocess.STDOUT)
     rc_sim = None
+    planner_rss = 0.0
     try:
         last = 0.0
         while True:
+            planner_rss = max(planner_rss, rss_mb(planner.pid))
             rc_sim = sim.poll()
             if rc_sim is not None:
                 break
@@ -232,6 +248,7 @@ def main(argv: list[str] | None = None) -> int:
     summary = json.loads(summary_file.read_text())
     summary.update(replan_stats(planner_bag))
     summary['wall_time_s'] = wall
+    summary['planner_rss_max_MB'] = planner_rss
     (out / 'summary.json').write_text(json.dumps(summary, indent=1))
     flown, tracks, plans = read_run(sim_bag, planner_bag)
     plot_trajectory(scenario, flown, tracks, plans, out / 'trajectory.png')

@@ -73,7 +73,7 @@ PARAMETERS: dict[str, tuple[Any, str, tuple[float, float] | None]] = {
     'iterations': (50, 'optimizer iterations per replan', (1, 1_000_000)),
     'time_budget': (0.0, 'wall-clock budget per replan [s]; 0 = use iterations '
                          '(> 0 is not reproducible)', (0.0, 3600.0)),
-    'replan_period': (2.0, 'sim time between replans [s]; replan k is at k * period',
+    'replan_period': (1.0, 'sim time between replans [s]; replan k is at k * period',
                       (0.01, 3600.0)),
     'input_timeout': (1.0, 'until a first /obstacles/tracks arrives, plan without vessels once '
                            'odometry is this far past the replan time [s sim]', (0.0, 3600.0)),
@@ -106,7 +106,7 @@ class PlannerConfig:
     algorithm: str = 'acols_oc'
     iterations: int = 50
     time_budget: float = 0.0
-    replan_period: float = 2.0
+    replan_period: float = 1.0
     input_timeout: float = 1.0
     seed: int = 0
     goal_x: float = _NAN
