@@ -32,12 +32,15 @@ def spin_until_shutdown(node: Node, *, executor: Executor | None = None,
     optional ``threading.Event`` that ends the loop. Re-raises ``RCLError`` if the context is
     still valid (a real error).
     """
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
     from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 
-    own = executor is None
-    if own:
-        executor = SingleThreadedExecutor(context=node.context)
+    # rclpy's global executor (what rclpy.spin uses) unless one is given: an executor of our
+    # own would be garbage-collected after a signal has shut the context down, and its
+    # destructor then crashes rclpy 7.1 (SIGSEGV seen in the bag-on-signal test)
+    if executor is None:
+        executor = rclpy.get_global_executor()
     executor.add_node(node)
     try:
         while node.context.ok() and not (done is not None and done.is_set()):
@@ -49,10 +52,6 @@ def spin_until_shutdown(node: Node, *, executor: Executor | None = None,
             raise
         return True
     finally:
-        try:
+        if node.context.ok():
             executor.remove_node(node)
-            if own:
-                executor.shutdown(timeout_sec=0)
-        except Exception:  # noqa: BLE001 - the context may already be gone
-            pass
     return not node.context.ok()

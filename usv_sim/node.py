@@ -367,7 +367,7 @@ class SimulatorNode(Node):
             f'{self.achieved_real_time_factor():.1f}x real time: '
             + json.dumps(sim.summary()))
         if self.config.exit_on_finish:
-            self.done.set()  # ends spin() in main
+            self.done.set()  # ends spin_until_shutdown() in main
         else:
             self.write_summary()
             self._wall_end = None
@@ -462,32 +462,6 @@ def build_simulation(config: SimulatorConfig) -> Simulation:
         raise StartupError(str(exc)) from None
 
 
-def spin(node: SimulatorNode, *, period_s: float = 0.1) -> None:
-    """Serve the node's callbacks until the run is done or the context shuts down (a signal).
-
-    Like :func:`usv_interfaces_py.spin.spin_until_shutdown` (the same shutdown exceptions
-    count as a normal stop), but it waits at most ``period_s`` [s wall] at a time: rclpy 7.1
-    can miss the wake-up of a blocking ``spin()`` when SIGTERM lands while another thread is
-    publishing, leaving the process hanging after the context is shut down.
-    """
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-    from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
-
-    executor = SingleThreadedExecutor(context=node.context)
-    executor.add_node(node)
-    try:
-        while node.context.ok() and not node.done.is_set():
-            executor.spin_once(timeout_sec=period_s)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except _rclpy.RCLError:
-        if node.context.ok():
-            raise
-    finally:
-        executor.remove_node(node)
-        executor.shutdown(timeout_sec=0)
-
-
 def _error(message: str) -> int:
     print(f'{NODE_NAME}: error: {message}'.replace('\n', ' '), file=sys.stderr, flush=True)
     return 2
@@ -497,6 +471,7 @@ def main(argv: list[str] | None = None) -> int:
     """Run the simulator node; ``argv`` as for ``rclpy.init(args=...)`` (ROS args)."""
     from usv_interfaces_py.errors import RecorderError
     from usv_interfaces_py.recording import BagRecorder
+    from usv_interfaces_py.spin import spin_until_shutdown
 
     rclpy.init(args=sys.argv if argv is None else argv)
     node = recorder = None
@@ -524,7 +499,7 @@ def main(argv: list[str] | None = None) -> int:
                else 'as fast as possible')
             + (f', recording to {config.record}' if config.record else ''))
         node.start()
-        spin(node)
+        spin_until_shutdown(node, done=node.done)
     finally:
         node.stop()
         if recorder is not None:
