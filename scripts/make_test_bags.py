@@ -30,6 +30,9 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+from usv_interfaces_py.process import ros_args  # noqa: E402
+
 DATA = ROOT / 'test' / 'data'
 ENCOUNTERS = ('headon', 'crossing', 'overtaking')
 
@@ -43,15 +46,6 @@ def ros_env(domain_id: int) -> dict[str, str]:
     env.update(ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
                RMW_IMPLEMENTATION='rmw_fastrtps_cpp', PYTHONUNBUFFERED='1')
     return env
-
-
-def ros_args(params: dict[str, object]) -> list[str]:
-    out = ['--ros-args']
-    for key, value in params.items():
-        if isinstance(value, bool):
-            value = 'true' if value else 'false'
-        out += ['-p', f'{key}:={value}']
-    return out
 
 
 def publish_goal(goal: tuple[float, float], start_sim, *, timeout_s: float = 30.0) -> None:

@@ -17,7 +17,8 @@ from pathlib import Path
 
 import pytest
 
-from usv_planner.demo import _ros_args, _stop
+from usv_interfaces_py.process import ros_args
+from usv_planner.demo import _stop
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = ROOT / 'test' / 'data' / 'closed_loop.yaml'
@@ -43,7 +44,7 @@ def read_mcap(bag: Path) -> tuple[Counter, dict[str, list]]:
 
 
 def planner(tmp_path: Path, name: str, env: dict) -> subprocess.Popen:
-    cmd = [sys.executable, '-m', 'usv_planner.node'] + _ros_args({
+    cmd = [sys.executable, '-m', 'usv_planner.node'] + ros_args({
         'scenario': str(SCENARIO), 'use_sim_time': True, 'algorithm': 'acols_oc',
         'iterations': 30, 'replan_period': 2.0, 'seed': 3, 'goal_x': 650.0, 'goal_y': 150.0,
         'record': str(tmp_path / name)})
@@ -85,7 +86,7 @@ def run(tmp_path, ros_env, rclpy_context):
     """Planner 1 until ~40 s sim, SIGTERM, planner 2 from ~50 s sim to the end."""
     summary = tmp_path / 'summary.json'
     p1 = planner(tmp_path, 'planner1', ros_env)
-    sim_cmd = [sys.executable, '-m', 'usv_sim.node'] + _ros_args({
+    sim_cmd = [sys.executable, '-m', 'usv_sim.node'] + ros_args({
         'scenario': str(SCENARIO), 'real_time_factor': 10.0, 'time_limit': 400.0,
         'exit_on_finish': True, 'record': str(tmp_path / 'simulator'),
         'summary_path': str(summary), 'wait_for_plan': 60.0, 'publish_rate': PUBLISH_RATE})

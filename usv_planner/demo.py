@@ -27,17 +27,10 @@ from pathlib import Path
 
 import numpy as np
 
+from usv_interfaces_py.process import ros_args
+
 from .optimizers import ALGORITHMS
 from .scenario import ScenarioError, load_scenario
-
-
-def _ros_args(params: dict) -> list[str]:
-    out = ['--ros-args']
-    for k, v in params.items():
-        if isinstance(v, bool):
-            v = 'true' if v else 'false'
-        out += ['-p', f'{k}:={v}']
-    return out
 
 
 def _stop(proc: subprocess.Popen, sig=signal.SIGINT, timeout: float = 20.0) -> int:
@@ -195,11 +188,11 @@ def main(argv: list[str] | None = None) -> int:
     env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     env.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
     gx, gy = scenario.goal
-    planner_cmd = [sys.executable, '-m', 'usv_planner.node'] + _ros_args({
+    planner_cmd = [sys.executable, '-m', 'usv_planner.node'] + ros_args({
         'scenario': scenario_path, 'use_sim_time': True, 'algorithm': args.algorithm,
         'iterations': args.iterations, 'replan_period': args.replan_period,
         'seed': args.seed, 'goal_x': gx, 'goal_y': gy, 'record': str(planner_bag)})
-    sim_cmd = [sys.executable, '-m', 'usv_sim.node'] + _ros_args({
+    sim_cmd = [sys.executable, '-m', 'usv_sim.node'] + ros_args({
         'scenario': scenario_path, 'real_time_factor': args.real_time_factor,
         'time_limit': args.time_limit, 'exit_on_finish': True, 'record': str(sim_bag),
         'summary_path': str(out / 'simulator_summary.json'), 'seed': args.seed,
