@@ -563,6 +563,15 @@ def start_row(P, node, dirs, modes, times):
 
 
 @njit
+def evaporate(tau, keep, tau_min):
+    """Eq. 1's evaporation tau <- (1 - lambda) tau, floored at tau_min, in one flat loop
+    (which LLVM vectorises)."""
+    for i in range(tau.shape[0]):
+        v = tau[i] * keep
+        tau[i] = v if v > tau_min else tau_min
+
+
+@njit
 def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, init_modes,
                init_n, best_node, best_dirs, best_modes, best_times, best_cost, conv, stats):
     """ACO (§4.1) and ACOLS (§5) over ``iterations``; returns the best path's last row index.
@@ -618,6 +627,7 @@ def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, 
             best_n = init_n
     nls = n_q * n_best if variant != ACO else 0
     ng = pop - nls
+    tau_v_flat = tau_v.reshape(tau_v.size)  # a view: one flat loop evaporates it
     alpha = fp[F_ALPHA]
     if alpha == 1.0:
         tau_a = tau
@@ -699,12 +709,8 @@ def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, 
         order = np.argsort(pcost[:, C_OF], kind='mergesort')
         if nls > 0 and order[0] >= ng and pcost[order[0], C_FEASIBLE] > 0.0:
             stats[3] += 1
-        for i in range(n_nodes):
-            v = tau[i] * keep
-            tau[i] = v if v > tau_min else tau_min
-            for mo in range(4):
-                v = tau_v[i, mo] * keep
-                tau_v[i, mo] = v if v > tau_min else tau_min
+        evaporate(tau, keep, tau_min)
+        evaporate(tau_v_flat, keep, tau_min)
         for j in range(min(n_dep, pop)):
             a = order[j]
             if pcost[a, C_FEASIBLE] == 0.0:

@@ -2,7 +2,7 @@ rosbag2_bagfile_information:
   compression_format: ''
   compression_mode: ''
   custom_data:
-    usv_planner.code_fingerprint: abf26b6468e6387c
+    usv_planner.code_fingerprint: af27108af49f6bd9
     usv_planner.config: '{"scenario": "test/data/overtaking.yaml", "algorithm": "acols_oc",
       "iterations": 30, "time_budget": 0.0, "replan_period": 2.0, "input_timeout":
       1.0, "seed": 7, "goal_x": NaN, "goal_y": NaN, "grid_resolution": 0.0, "w_energy":
@@ -19,15 +19,15 @@ rosbag2_bagfile_information:
       heading_deg: 0.0, speed: 1.5, length: 25.0, beam: 6.0}\noptimizer: {population:
       12, iterations: 30, n_q: 2, n_best: 2}\n"
   duration:
-    nanoseconds: 50000000000
+    nanoseconds: 40000000000
   files:
   - duration:
-      nanoseconds: 50000000000
-    message_count: 844
+      nanoseconds: 40000000000
+    message_count: 495
     path: overtaking.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 844
+  message_count: 495
   relative_file_paths:
   - overtaking.mcap
   ros_distro: rosbags
@@ -58,7 +58,7 @@ rosbag2_bagfile_information:
       type: geometry_msgs/msg/PoseStamped
       type_description_hash: 
         RIHS01_10f3786d7d40fd2b54367835614bff85d4ad3b5dab62bf8bca0cc232d73b4cd8
-  - message_count: 404
+  - message_count: 240
     topic_metadata:
       name: /clock
       offered_qos_profiles:
@@ -104,7 +104,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/PointCloud2
       type_description_hash: 
         RIHS01_9198cabf7da3796ae6fe19c4cb3bdd3525492988c70522628af5daa124bae2b5
-  - message_count: 204
+  - message_count: 120
     topic_metadata:
       name: /usv/odom
       offered_qos_profiles:
@@ -127,7 +127,7 @@ rosbag2_bagfile_information:
       type: nav_msgs/msg/Odometry
       type_description_hash: 
         RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
-  - message_count: 204
+  - message_count: 120
     topic_metadata:
       name: /obstacles/tracks
       offered_qos_profiles:
@@ -150,7 +150,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/PointCloud2
       type_description_hash: 
         RIHS01_9198cabf7da3796ae6fe19c4cb3bdd3525492988c70522628af5daa124bae2b5
-  - message_count: 5
+  - message_count: 1
     topic_metadata:
       name: /plan
       offered_qos_profiles:
@@ -173,7 +173,7 @@ rosbag2_bagfile_information:
       type: nav_msgs/msg/Path
       type_description_hash: 
         RIHS01_1957a5bb3cee5da65c4e52e52b65a93df227efce4c20f8458b36e73066ca334b
-  - message_count: 5
+  - message_count: 1
     topic_metadata:
       name: /plan/markers
       offered_qos_profiles:
@@ -196,7 +196,7 @@ rosbag2_bagfile_information:
       type: visualization_msgs/msg/MarkerArray
       type_description_hash: 
         RIHS01_86cb8800b6fb05b5eff1abd7a56f62a5641d3ae9a1c29e78e67e704f1d067dcf
-  - message_count: 20
+  - message_count: 11
     topic_metadata:
       name: /diagnostics
       offered_qos_profiles:
