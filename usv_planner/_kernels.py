@@ -74,14 +74,6 @@ def rng_int(state, n):
 
 
 @njit
-def wrap_deg(d):
-    """|angle difference| in degrees, wrapped to [0, 180]."""
-    a = abs(d) * _RAD2DEG
-    a = a % 360.0
-    return 360.0 - a if a > 180.0 else a
-
-
-@njit
 def roulette(w, m, state):
     """Index drawn with probability w[i] / sum(w[:m]); -1 when every weight is zero."""
     total = 0.0
@@ -108,18 +100,6 @@ def eta_pow_at(node, eta_pow, eta_stamp, log_eta, beta, it):
         eta_stamp[node] = it
         eta_pow[node] = math.exp(beta * log_eta[node])
     return eta_pow[node]
-
-
-@njit
-def move_eta_pow(cur, d, nxt, hdist, res, beta, it, eta_pow, eta_stamp):
-    """eta**beta of the move cur -> nxt for the ``progress`` heuristic, computed once per
-    (node, direction) and iteration: eta = 1 / (the move's detour + res / 2), the detour being
-    its length minus the geodesic distance to the goal it gains."""
-    key = cur * 16 + d
-    if eta_stamp[key] != it:
-        eta_stamp[key] = it
-        eta_pow[key] = (1.0 / (hdist[nxt] - hdist[cur] + _DIR_LEN[d] * res + 0.5 * res)) ** beta
-    return eta_pow[key]
 
 
 @njit

@@ -2,7 +2,7 @@ rosbag2_bagfile_information:
   compression_format: ''
   compression_mode: ''
   custom_data:
-    usv_planner.code_fingerprint: af27108af49f6bd9
+    usv_planner.code_fingerprint: c5d49de0089fadb3
     usv_planner.config: '{"scenario": "test/data/headon.yaml", "algorithm": "acols_oc",
       "iterations": 30, "time_budget": 0.0, "replan_period": 2.0, "input_timeout":
       1.0, "seed": 7, "goal_x": NaN, "goal_y": NaN, "grid_resolution": 0.0, "w_energy":
@@ -19,23 +19,46 @@ rosbag2_bagfile_information:
       heading_deg: 180.0, speed: 3.0, length: 30.0, beam: 8.0}\noptimizer: {population:
       12, iterations: 30, n_q: 2, n_best: 2}\n"
   duration:
-    nanoseconds: 39600000000
+    nanoseconds: 40000000000
   files:
   - duration:
-      nanoseconds: 39600000000
-    message_count: 837
+      nanoseconds: 40000000000
+    message_count: 849
     path: headon.mcap
     starting_time:
-      nanoseconds_since_epoch: 400000000
-  message_count: 837
+      nanoseconds_since_epoch: 0
+  message_count: 849
   relative_file_paths:
   - headon.mcap
   ros_distro: rosbags
   starting_time:
-    nanoseconds_since_epoch: 400000000
+    nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 390
+  - message_count: 1
+    topic_metadata:
+      name: /obstacles/static
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 0
+          sec: 0
+        depth: 1
+        durability: transient_local
+        history: keep_last
+        lifespan:
+          nsec: 0
+          sec: 0
+        liveliness: system_default
+        liveliness_lease_duration:
+          nsec: 0
+          sec: 0
+        reliability: reliable
+      serialization_format: cdr
+      type: sensor_msgs/msg/PointCloud2
+      type_description_hash: 
+        RIHS01_9198cabf7da3796ae6fe19c4cb3bdd3525492988c70522628af5daa124bae2b5
+  - message_count: 400
     topic_metadata:
       name: /clock
       offered_qos_profiles:
@@ -58,7 +81,7 @@ rosbag2_bagfile_information:
       type: rosgraph_msgs/msg/Clock
       type_description_hash: 
         RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
-  - message_count: 199
+  - message_count: 200
     topic_metadata:
       name: /usv/odom
       offered_qos_profiles:
@@ -81,7 +104,7 @@ rosbag2_bagfile_information:
       type: nav_msgs/msg/Odometry
       type_description_hash: 
         RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
-  - message_count: 199
+  - message_count: 200
     topic_metadata:
       name: /obstacles/tracks
       offered_qos_profiles:
@@ -91,29 +114,6 @@ rosbag2_bagfile_information:
           sec: 0
         depth: 200
         durability: volatile
-        history: keep_last
-        lifespan:
-          nsec: 0
-          sec: 0
-        liveliness: system_default
-        liveliness_lease_duration:
-          nsec: 0
-          sec: 0
-        reliability: reliable
-      serialization_format: cdr
-      type: sensor_msgs/msg/PointCloud2
-      type_description_hash: 
-        RIHS01_9198cabf7da3796ae6fe19c4cb3bdd3525492988c70522628af5daa124bae2b5
-  - message_count: 1
-    topic_metadata:
-      name: /obstacles/static
-      offered_qos_profiles:
-      - avoid_ros_namespace_conventions: false
-        deadline:
-          nsec: 0
-          sec: 0
-        depth: 1
-        durability: transient_local
         history: keep_last
         lifespan:
           nsec: 0
