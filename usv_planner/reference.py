@@ -713,6 +713,14 @@ def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, 
 
     tau[:] = T
     tau_v[:] = Tv
+    return _write_result(best, best_vec, st, rng, state, stats, best_node, best_dirs, best_modes,
+                         best_times, best_cost)
+
+
+def _write_result(best, best_vec, st, rng, state, stats, best_node, best_dirs, best_modes,
+                  best_times, best_cost) -> int:
+    """Write the kernels' outputs in place: counters, random state, best path and its cost;
+    returns the best path's last row index, -1 when none was feasible."""
     stats[:] = st
     state[0] = np.uint64(rng.x)
     best_cost[C_OF] = math.inf
@@ -872,11 +880,5 @@ def run_pso(P, iterations, state, best_node, best_dirs, best_modes, best_times, 
                 gbest_f = fit
                 gbest = list(x)
         conv[it] = best_vec[C_OF]
-    stats[:] = st
-    state[0] = np.uint64(rng.x)
-    best_cost[C_OF] = math.inf
-    if best is None:
-        return -1
-    best.write(best_node, best_dirs, best_modes, best_times)
-    best_cost[:] = best_vec
-    return best.n
+    return _write_result(best, best_vec, st, rng, state, stats, best_node, best_dirs, best_modes,
+                         best_times, best_cost)
