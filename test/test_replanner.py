@@ -103,7 +103,7 @@ def test_deterministic_with_seed(scenario):
 @pytest.mark.parametrize('state, needle', [
     ([math.nan, 150.0, 0.0, 5.0, 0.0, 0.0], 'odometry is not finite'),
     ([20.0, 150.0, math.inf, 5.0, 0.0, 0.0], 'odometry is not finite'),
-    ([-50.0, 150.0, 0.0, 5.0, 0.0, 0.0], 'outside the planning bounds'),
+    ([-500.0, 150.0, 0.0, 5.0, 0.0, 0.0], 'outside the planning bounds'),
     ([110.0, 200.0, 0.0, 5.0, 0.0, 0.0], 'inside static obstacle'),
 ])
 def test_bad_odometry_rejected(replanner, scenario, state, needle):
@@ -121,6 +121,63 @@ def test_bad_odometry_rejected(replanner, scenario, state, needle):
 def test_bad_goal_rejected(replanner, scenario, goal, needle):
     r = replanner.replan(0.0, START, tracks_of(scenario), None, goal)
     assert not r.ok and len(r.path) == 0 and needle in r.error
+
+
+def test_escape_from_a_safety_margin(scenario):
+    """A USV that drifted into an island's safety margin (30 m from the centre of a 25 m
+    island, margin 35 m) gets an escape plan, marked and warned about; with escape off it
+    gets none."""
+    state = [140.0, 200.0, 0.0, 5.0, 0.0, 0.0]
+    off = Replanner(scenario, iterations_per_replan=20, seed=3, escape_scale=0.0)
+    r = off.replan(0.0, state, tracks_of(scenario), None, scenario.goal)
+    assert not r.ok and 'inside static obstacle 0' in r.error and not r.escape
+    on = Replanner(scenario, iterations_per_replan=20, seed=3)
+    r = on.replan(0.0, state, tracks_of(scenario), None, scenario.goal)
+    assert r.ok and r.escape
+    assert 'escape plan (USV position' in r.warnings[-1]
+    assert r.scenario.ship_domain.usv_safety_distance == 0.0
+    assert np.all(np.hypot(r.path[:, 1] - 110.0, r.path[:, 2] - 200.0) > 25.0)
+    assert math.hypot(r.path[-1, 1] - 280.0, r.path[-1, 2] - 150.0) <= math.sqrt(5) * 10 + 1e-9
+    normal = on.replan(1.0, START, tracks_of(scenario, 1.0), None, scenario.goal)
+    assert normal.ok and not normal.escape and normal.scenario.ship_domain == \
+        scenario.ship_domain
+
+
+def test_escape_from_a_vessel_domain(scenario):
+    """A vessel 30 m abeam (its domain reaches 44 m to the side): no feasible plan from
+    inside its red zone, but an escape plan with the domain at a quarter of its size."""
+    tracks = np.array([[20.0, 120.0, 3.0, 0.0, 30.0, 8.0, 7]])
+    off = Replanner(scenario, iterations_per_replan=20, seed=3, escape_scale=0.0)
+    r = off.replan(0.0, START, tracks, None, scenario.goal)
+    assert not r.ok and 'red zone) of vessel 7' in r.error
+    r = Replanner(scenario, iterations_per_replan=20, seed=3).replan(
+        0.0, START, tracks, None, scenario.goal)
+    assert r.ok and r.escape and 'red zone) of vessel 7' in r.warnings[-1]
+    assert r.scenario.ship_domain.t_sample == pytest.approx(0.25 * scenario.ship_domain.t_sample)
+
+
+def test_plan_from_just_outside_the_bounds(scenario):
+    """A USV that overshot the edge of the planning area by 40 m is led back in: row 0 is its
+    own position, row 1 a grid point inside; 300 m out is still an error."""
+    rp = Replanner(scenario, iterations_per_replan=20, seed=3)
+    r = rp.replan(50.0, [340.0, 150.0, math.pi, 5.0, 0.0, 0.0], None, None, scenario.goal)
+    assert r.ok and r.escape and 'outside the planning bounds' in r.warnings[-1]
+    assert r.path[0, :3].tolist() == [50.0, 340.0, 150.0]
+    assert r.path[1, 0] > 50.0 and r.path[1, 1] <= 300.0
+    assert np.all(np.diff(r.path[:, 0]) > 0)
+    far = rp.replan(51.0, [600.0, 150.0, math.pi, 5.0, 0.0, 0.0], None, None, scenario.goal)
+    assert not far.ok and 'outside the planning bounds' in far.error
+    off = Replanner(scenario, iterations_per_replan=20, seed=3, escape_scale=0.0)
+    assert not off.replan(50.0, [340.0, 150.0, math.pi, 5.0, 0, 0], None, None,
+                          scenario.goal).ok
+
+
+def test_no_escape_from_bad_input(scenario):
+    rp = Replanner(scenario, iterations_per_replan=20, seed=3)
+    r = rp.replan(0.0, [math.nan, 150.0, 0.0, 5.0, 0.0, 0.0], None, None, scenario.goal)
+    assert not r.ok and not r.escape and 'odometry is not finite' in r.error
+    with pytest.raises(ReplannerError, match='escape_scale'):
+        Replanner(scenario, escape_scale=1.5)
 
 
 def test_nan_tracks_dropped_and_reported(replanner, scenario):

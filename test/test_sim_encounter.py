@@ -11,7 +11,7 @@ import pytest
 from usv_planner.scenario import ShipDomain, Vessel, load_scenario
 from usv_sim.encounter import BLUE, GREEN, RED, WHITE, EncounterLog, domain_axes, zone_of
 from usv_sim.params import load_vessel_params
-from usv_sim.simulation import PlanError, Simulation
+from usv_sim.simulation import PlanError, Simulation, default_goal_tolerance
 from usv_sim.traffic import Traffic
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -157,6 +157,25 @@ def test_stop_segment_waits_then_goes(scenario):
     while sim.time < 200:
         sim.step()
     assert sim.guidance.segment >= 2 and sim.summary()['stop_time_s'] > 1.0
+
+
+def test_stopping_does_not_back_away(scenario):
+    """With no plan the USV stops from 5 m/s and stays stopped: it does not reverse (the
+    speed integrator used to wind up and back it 40 m away)."""
+    sim = Simulation(scenario, load_vessel_params())
+    x_max = -math.inf
+    while sim.time < 150:
+        sim.step()
+        x_max = max(x_max, sim.pose[0])
+    assert abs(sim.body_velocity[0]) < 0.05
+    assert sim.pose[0] > x_max - 1.0
+
+
+def test_default_goal_tolerance_is_half_the_hull():
+    params = load_vessel_params()
+    half = 0.5 * params.length * params.scale_lambda
+    assert default_goal_tolerance(10.0, params) == pytest.approx(half)  # 43.9 m at 1:70
+    assert default_goal_tolerance(40.0, params) == pytest.approx(80.0)  # 2 cells win
 
 
 def test_plan_validation(scenario):

@@ -91,6 +91,9 @@ PARAMETERS: dict[str, tuple[Any, str, tuple[float, float] | None]] = {
                      (-1.0, 1.0e6)),
     'use_scenario_obstacles': (True, 'plan around the scenario file\'s static obstacles until '
                                      'a /obstacles/static message arrives', None),
+    'escape_scale': (0.25, 'when the USV is already inside a safety margin or a vessel domain, '
+                           'plan once more with safety distance 0 and domains at this '
+                           'fraction (diagnostics WARN); 0 = off (no plan then)', (0.0, 1.0)),
     'drop_late_replans': (False, 'when planning falls behind, skip to the newest replan time '
                                  '(not reproducible)', None),
     'record': ('', 'bag directory to record every input and output topic to (MCAP); '
@@ -117,6 +120,7 @@ class PlannerConfig:
     w_collision: float = -1.0
     w_delta_teta: float = -1.0
     use_scenario_obstacles: bool = True
+    escape_scale: float = 0.25
     drop_late_replans: bool = False
     record: str = ''
 
@@ -233,7 +237,8 @@ class PlannerNode:
             replanner = Replanner(base, algorithm=config.algorithm,
                                   iterations_per_replan=config.iterations,
                                   time_budget_s=config.time_budget, seed=config.seed,
-                                  use_scenario_obstacles=config.use_scenario_obstacles)
+                                  use_scenario_obstacles=config.use_scenario_obstacles,
+                                  escape_scale=config.escape_scale)
         except ReplannerError as exc:
             raise ConfigError(str(exc)) from None
         recorder = None
@@ -436,7 +441,7 @@ class PlannerNode:
                     'stop_time_s')},
                 'poses': len(result.path), 'tracks': result.n_tracks,
                 'dropped_tracks': result.n_dropped_tracks, 'warm_path': result.warm_path,
-                'warm_path_feasible': result.warm_path_feasible,
+                'warm_path_feasible': result.warm_path_feasible, 'escape': result.escape,
             })
             if result.error:
                 values['error'] = result.error

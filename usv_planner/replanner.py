@@ -88,6 +88,7 @@ class ReplanResult:
     n_dropped_tracks: int = 0
     warm_path: bool = False  # a suffix of the previous path was offered as a seed path
     warm_path_feasible: bool = False  # ... and it was feasible in the new problem
+    escape: bool = False  # planned with the escape margins (see Replanner's escape_scale)
     scenario: Scenario | None = field(default=None, repr=False)
 
     @property
@@ -124,12 +125,17 @@ class Replanner:
         use_scenario_obstacles: plan around the scenario's static obstacles when
             :meth:`replan` gets ``static=None``.
         backend: ``'numba'`` or ``'python'``.
+        escape_scale: when no plan exists because the USV is already inside a static
+            obstacle's safety margin or a vessel's domain (or too close to turn away), plan
+            once more with the USV's safety distance at 0 m and the domains' ``t_sample``,
+            ``r_min`` and ``dislimit`` scaled by this factor (0 = off): the least-bad way out,
+            marked ``escape=True`` with a warning, instead of no plan at all.
     """
 
     def __init__(self, base_scenario: Scenario, *, algorithm: str = 'acols_oc',
                  iterations_per_replan: int | None = None, time_budget_s: float = 0.0,
                  seed: int = 0, use_scenario_obstacles: bool = True,
-                 backend: str = 'numba') -> None:
+                 backend: str = 'numba', escape_scale: float = 0.25) -> None:
         if algorithm not in ALGORITHMS:
             raise ReplannerError(f'algorithm = {algorithm!r}: must be one of '
                                  f'{", ".join(ALGORITHMS)}')
@@ -139,6 +145,9 @@ class Replanner:
             raise ReplannerError(f'iterations_per_replan = {iterations_per_replan!r}: must be >= 1')
         if not (math.isfinite(time_budget_s) and time_budget_s >= 0):
             raise ReplannerError(f'time_budget_s = {time_budget_s!r}: must be >= 0')
+        if not (math.isfinite(escape_scale) and 0.0 <= escape_scale <= 1.0):
+            raise ReplannerError(f'escape_scale = {escape_scale!r}: must be in [0, 1]')
+        self.escape_scale = float(escape_scale)
         self.base = base_scenario
         self.algorithm = algorithm
         self.iterations = iters
@@ -188,11 +197,12 @@ class Replanner:
         return time.perf_counter() - t0
 
     def scenario_for(self, state, tracks, static, goal, *, now_s: float = 0.0,
-                     tracks_stamp_s: float | None = None
+                     tracks_stamp_s: float | None = None, check_start: bool = True
                      ) -> tuple[Scenario | None, str | None, list[str], int]:
         """The per-replan scenario, or ``(None, error, warnings, n_dropped)``.
 
-        Returns ``(scenario, error, warnings, n_dropped_tracks)``.
+        Returns ``(scenario, error, warnings, n_dropped_tracks)``. With ``check_start`` a USV
+        inside a static obstacle's safety margin is an error too (:meth:`start_conflict`).
         """
         warnings: list[str] = []
         b = self.base
@@ -232,17 +242,37 @@ class Replanner:
                 return None, (f'goal ({gx:.1f}, {gy:.1f}) is inside static obstacle {i} at '
                               f'({ox:.1f}, {oy:.1f}) radius {r:.1f} m (+ safety distance '
                               f'{sd:g} m)'), warnings, 0
-            if math.hypot(x - ox, y - oy) <= r + sd:
-                return None, (f'USV position ({x:.1f}, {y:.1f}) is inside static obstacle {i} '
-                              f'at ({ox:.1f}, {oy:.1f}) radius {r:.1f} m (+ safety distance '
-                              f'{sd:g} m)'), warnings, 0
 
         vessels, dropped = self._vessels(tracks, now_s, tracks_stamp_s)
         if dropped:
             warnings.append(f'dropped {dropped} track(s) with NaN/inf values')
         scenario = replace(b, start=(x, y, yaw, speed), goal=(gx, gy),
                            static_obstacles=np.ascontiguousarray(obstacles), vessels=vessels)
+        if check_start:
+            conflict = self.start_conflict(scenario)
+            if conflict:
+                return None, conflict, warnings, dropped
         return scenario, None, warnings, dropped
+
+    @staticmethod
+    def start_conflict(scenario: Scenario) -> str | None:
+        """Why the start cannot be planned from: inside a static obstacle's radius + the
+        USV's safety distance (eq. 11), or None."""
+        x, y = scenario.start[0], scenario.start[1]
+        sd = scenario.ship_domain.usv_safety_distance
+        for i, (ox, oy, r) in enumerate(scenario.static_obstacles):
+            if math.hypot(x - ox, y - oy) <= r + sd:
+                return (f'USV position ({x:.1f}, {y:.1f}) is inside static obstacle {i} at '
+                        f'({ox:.1f}, {oy:.1f}) radius {r:.1f} m (+ safety distance {sd:g} m)')
+        return None
+
+    def escape_scenario(self, scenario: Scenario) -> Scenario:
+        """``scenario`` with the escape margins: USV safety distance 0 m and the vessels'
+        domain parameters (t_sample, r_min, dislimit) times ``escape_scale``."""
+        d, f = scenario.ship_domain, self.escape_scale
+        return replace(scenario, ship_domain=replace(
+            d, usv_safety_distance=0.0, t_sample=d.t_sample * f, r_min=d.r_min * f,
+            dislimit=d.dislimit * f))
 
     def problem_for(self, state, tracks, static, goal, *, now_s: float = 0.0,
                     tracks_stamp_s: float | None = None) -> Problem:
@@ -290,38 +320,109 @@ class Replanner:
         if not math.isfinite(now_s):
             return self._finish(ReplanResult(**base, path=np.zeros((0, 5)), feasible=False,
                                              error=f'replan time {now_s!r} is not finite'))
+        state, outside = self._into_bounds(state)
         scenario, error, warnings, dropped = self.scenario_for(
-            state, tracks, static, goal, now_s=now_s, tracks_stamp_s=tracks_stamp_s)
+            state, tracks, static, goal, now_s=now_s, tracks_stamp_s=tracks_stamp_s,
+            check_start=False)
+        if outside is not None and scenario is not None:
+            return self._finish(self._from_outside(outside, scenario, base, warnings, tracks,
+                                                   dropped, now_s))
         n_tracks = 0 if tracks is None else len(np.asarray(tracks).reshape(-1, 7))
         common = dict(warnings=tuple(warnings), n_tracks=n_tracks, n_dropped_tracks=dropped)
-        if scenario is None:
+        if scenario is None:  # bad input: nothing to escape from
             return self._finish(ReplanResult(**base, path=np.zeros((0, 5)), feasible=False,
                                              error=error, **common))
+        result = self._plan_on(scenario, base, common, now_s)
+        if not result.ok and self.escape_scale > 0:
+            second = self._plan_on(self.escape_scenario(scenario), base, common, now_s)
+            if second.ok:
+                note = (f'escape plan ({result.error}): planned with safety distance 0 m and '
+                        f'vessel domains at {self.escape_scale:g} of t_sample/r_min/dislimit')
+                result = replace(second, escape=True, warnings=second.warnings + (note,),
+                                 runtime_s=result.runtime_s + second.runtime_s,
+                                 iterations=result.iterations + second.iterations)
+        return self._finish(result)
+
+    #: how far outside the planning bounds [grid cells] the USV may be and still be planned
+    #: for (from the nearest point inside): a ship that overshoots a goal near the edge
+    OUTSIDE_CELLS = 20
+
+    def _into_bounds(self, state):
+        """(state, None), or (state moved half a cell inside the bounds, original state) when
+        escape is on and the USV is outside the bounds by at most OUTSIDE_CELLS cells."""
+        st = np.asarray(state, dtype=np.float64).reshape(-1)
+        if self.escape_scale <= 0 or st.size < 3 or not np.all(np.isfinite(st[:2])):
+            return state, None
+        x_min, x_max, y_min, y_max = self.base.bounds
+        res = self.base.grid_resolution
+        x, y = float(st[0]), float(st[1])
+        if x_min <= x <= x_max and y_min <= y <= y_max:
+            return state, None
+        reach = self.OUTSIDE_CELLS * res
+        if not (x_min - reach <= x <= x_max + reach and y_min - reach <= y <= y_max + reach):
+            return state, None
+        inside = st.copy()
+        inside[0] = min(max(x, x_min + 0.5 * res), x_max - 0.5 * res)
+        inside[1] = min(max(y, y_min + 0.5 * res), y_max - 0.5 * res)
+        return inside, st
+
+    def _from_outside(self, outside, scenario: Scenario, base: dict, warnings, tracks,
+                      dropped: int, now_s: float) -> ReplanResult:
+        """Plan from the point inside the bounds and lead in from the USV's position."""
+        x, y, yaw = float(outside[0]), float(outside[1]), float(outside[2])
+        ix, iy, _, speed = scenario.start
+        lead = math.hypot(ix - x, iy - y)
+        dt = lead / max(speed, SPEED_MODES[1])
+        n_tracks = 0 if tracks is None else len(np.asarray(tracks).reshape(-1, 7))
+        note = (f'USV position ({x:.1f}, {y:.1f}) is outside the planning bounds '
+                f'{list(self.base.bounds)}: planned from ({ix:.1f}, {iy:.1f}) inside, '
+                f'{lead:.0f} m away')
+        common = dict(warnings=tuple(warnings) + (note,), n_tracks=n_tracks,
+                      n_dropped_tracks=dropped)
+        inner = replace(scenario, vessels=tuple(
+            replace(v, x=v.x + v.speed * math.cos(v.heading) * dt,
+                    y=v.y + v.speed * math.sin(v.heading) * dt) for v in scenario.vessels))
+        base = {**base, 'now_s': float(now_s) + dt}
+        result = self._plan_on(inner, base, common, float(now_s) + dt)
+        if not result.ok:
+            result = self._plan_on(self.escape_scenario(inner), base, common, float(now_s) + dt)
+            if not result.ok:
+                return result
+        path = np.vstack([[now_s, x, y, math.atan2(iy - y, ix - x), speed], result.path])
+        return replace(result, path=path, now_s=float(now_s), escape=True)
+
+    def _plan_on(self, scenario: Scenario, base: dict, common: dict,
+                 now_s: float) -> ReplanResult:
+        """One optimizer run on the per-replan ``scenario`` (no bookkeeping of the result)."""
+        conflict = self.start_conflict(scenario)
+        if conflict:
+            return ReplanResult(**base, path=np.zeros((0, 5)), feasible=False, error=conflict,
+                                scenario=scenario, **common)
         try:
             problem = build_problem(scenario, energy=self._energy)
         except (ScenarioError, PlanningError) as exc:
-            return self._finish(ReplanResult(**base, path=np.zeros((0, 5)), feasible=False,
-                                             error=str(exc), scenario=scenario, **common))
+            return ReplanResult(**base, path=np.zeros((0, 5)), feasible=False,
+                                error=str(exc), scenario=scenario, **common)
 
         warm, warm_path, warm_ok = self._warm_start(problem, scenario, now_s)
         t0 = time.perf_counter()
-        result, iters = self._run(problem, seed, warm)
+        result, iters = self._run(problem, base['seed'], warm)
         runtime = time.perf_counter() - t0
         if result.warm is not None:
             self._warm = WarmStart(result.warm.tau, result.warm.tau_v)
         self._warm_key = self._key(scenario)
         if not result.feasible:
-            return self._finish(ReplanResult(
+            return ReplanResult(
                 **{**base, 'iterations': iters}, path=np.zeros((0, 5)), feasible=False,
                 runtime_s=runtime, error=self._why_infeasible(problem, iters),
-                warm_path=warm_path, warm_path_feasible=warm_ok, scenario=scenario, **common))
+                warm_path=warm_path, warm_path_feasible=warm_ok, scenario=scenario, **common)
         self._prev_steps = result.steps
         path = result.path.copy()
         path[:, 0] += now_s
-        return self._finish(ReplanResult(
+        return ReplanResult(
             **{**base, 'iterations': iters}, path=path, feasible=True,
             objective=result.objective, terms=result.terms(), runtime_s=runtime,
-            warm_path=warm_path, warm_path_feasible=warm_ok, scenario=scenario, **common))
+            warm_path=warm_path, warm_path_feasible=warm_ok, scenario=scenario, **common)
 
     # --- internals --------------------------------------------------------------------
     def _finish(self, result: ReplanResult) -> ReplanResult:

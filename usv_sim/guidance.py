@@ -24,6 +24,12 @@ from .params import VesselParams
 __all__ = ['GuidanceGains', 'LOSGuidance', 'wrap_angle']
 
 
+#: [m/s] full scale: a stopping vessel runs its propellers full astern down to this surge
+#: speed, then with thrust in proportion to the speed left, ahead if it is backing (thrust
+#: goes with n^2, so n goes with sqrt(u)): it stops instead of backing away.
+BRAKE_SPEED = 2.0
+
+
 def wrap_angle(a: float) -> float:
     """Angle wrapped to (-pi, pi] [rad]."""
     return math.atan2(math.sin(a), math.cos(a))
@@ -38,10 +44,13 @@ class GuidanceGains:
     ku [rev/s per m/s] and tu [s] speed PI.
     """
 
-    lookahead_m: float = 120.0
+    # Tuned with bench/bench_tracking.py: lookahead 120 m, kp 1.5, td 12 s held a +-40 m limit
+    # cycle on a straight line at 2.5 m/s; these hold it within 3.4 m and track the turns of
+    # that bench 15 % closer (the turns themselves stay at 29-59 m: the hull's limits).
+    lookahead_m: float = 150.0
     accept_m: float = 60.0
-    kp: float = 1.5
-    td: float = 12.0
+    kp: float = 6.0
+    td: float = 8.0
     ti: float = 120.0
     ku: float = 1.0
     tu: float = 20.0
@@ -153,7 +162,14 @@ class LOSGuidance:
         delta = min(max(delta_unsat, -self._delta_max), self._delta_max)
         ku = g.ku / self._len  # [rev/s per m/s] scales like 1/lambda
         eu = u_ref - u
-        ff = self._feedforward(u_ref) if u_ref > 0 else 0.0
+        if u_ref <= 0.0:
+            # stopping: brake with the proportional term only and stop the propellers once
+            # (nearly) still, so the integrator cannot wind up and back the ship away
+            self._i_u = 0.0
+            f = math.sqrt(min(1.0, abs(u) / (BRAKE_SPEED * self._tim)))
+            n = self._n_min * f if u > 0 else self._n_max * f
+            return ActuatorCommand(n, n, delta, delta, 0.0)
+        ff = self._feedforward(u_ref)
         n_unsat = ff + ku * (eu + self._i_u / tu)
         if self._n_min < n_unsat < self._n_max or eu * n_unsat < 0:
             self._i_u += eu * dt

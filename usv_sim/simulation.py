@@ -19,11 +19,22 @@ from .guidance import GuidanceGains, LOSGuidance
 from .params import VesselParams
 from .traffic import Traffic
 
-__all__ = ['Simulation', 'PlanError', 'validate_plan']
+__all__ = ['Simulation', 'PlanError', 'validate_plan', 'default_goal_tolerance']
 
 
 class PlanError(ValueError):
     """A plan was refused; the message says what is wrong (the last good plan is kept)."""
+
+
+def default_goal_tolerance(grid_resolution: float, params: VesselParams) -> float:
+    """Distance [m] from the goal at which a run counts as arrived: max(2 grid cells, 10 m,
+    half the USV's length at its scale), i.e. the goal point is under the hull.
+
+    Half a length because the 88 m CyberShip II prototype (lambda 70) cannot turn onto a
+    20 m circle: with a 2-cell tolerance the closed loop orbited the goal (bench/
+    bench_tracking.py measures why: 30-50 m of cross-track error in a 22.5 deg turn).
+    """
+    return max(2.0 * float(grid_resolution), 10.0, 0.5 * params.length * params.scale_lambda)
 
 
 def validate_plan(rows) -> np.ndarray:
@@ -62,7 +73,7 @@ class Simulation:
             ship domain).
         params: the vessel parameters (one source of truth with the planner's energy).
         dt: step [s]. rng: seeded Generator for tracker noise (sigma_pos [m],
-            sigma_vel [m/s]). goal_tolerance_m: default max(2 grid cells, 10 m).
+            sigma_vel [m/s]). goal_tolerance_m: default :func:`default_goal_tolerance`.
     """
 
     def __init__(self, scenario, params: VesselParams, *, dt: float = 0.05,
@@ -82,7 +93,7 @@ class Simulation:
         self.guidance = LOSGuidance(params, gains=gains)
         self.traffic = Traffic(scenario.vessels, sigma_pos=sigma_pos, sigma_vel=sigma_vel,
                                rng=rng)
-        tol = (max(2.0 * scenario.grid_resolution, 10.0) if goal_tolerance_m is None
+        tol = (default_goal_tolerance(scenario.grid_resolution, params) if goal_tolerance_m is None
                else float(goal_tolerance_m))
         self.encounters = EncounterLog(domain=scenario.ship_domain,
                                        static_obstacles=scenario.static_obstacles,
