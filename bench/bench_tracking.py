@@ -17,7 +17,10 @@ figures at full scale). Everything printed is measured from the model here:
    (the guidance brakes: time and distance until |u| < 0.1 m/s, then the most negative u).
 4. Path tracking with the shipped LOS guidance: 200 m straight, an arc turning right by
    `turn` deg with radius R, 400 m straight, at constant speed: the maximum distance from the
-   ship to the plan polyline (sampled every 0.5 s) until 20 s of plan time before its end.
+   ship to the plan polyline (sampled every 0.5 s) until 20 s of plan time before its end;
+   beside it the same with the previous gains (lookahead 120 m, kp 1.5, td 12 s).
+5. Straight line: a straight plan at speed s entered 5 m off to the side; the largest offset
+   over the last 250 s of 700 s (a limit cycle if it does not decay), shipped vs previous.
 
 Each section prints a markdown table (paste into the README).
 """
@@ -34,6 +37,7 @@ from usv_planner.scenario import load_scenario
 from usv_sim.cybership2 import ActuatorCommand, CyberShip2
 from usv_sim.energy import steady_propeller_speed
 from usv_sim.params import load_vessel_params
+from usv_sim.guidance import GuidanceGains
 from usv_sim.simulation import Simulation
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -47,6 +51,8 @@ TRACK_SPEEDS = (2.5, 5.0)  # [m/s]
 TRACK_TURNS_DEG = (22.5, 45.0)
 TRACK_RADII = (100.0, 200.0, 400.0)  # [m]
 END_MARGIN = 20.0  # [s] of plan time excluded at the end (the final stop)
+PREVIOUS_GAINS = GuidanceGains(lookahead_m=120.0, kp=1.5, td=12.0)  # the defaults until 2026-12
+STRAIGHT_SPEEDS = (2.5, 5.0, 7.5)  # [m/s]
 
 
 def _table(header: list[str], rows: list[list[str]]) -> None:
@@ -207,7 +213,7 @@ def polyline_distance(points: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray,
     return d[i, j], t
 
 
-def tracking(params, sc) -> dict:
+def tracking(params, sc, gains: GuidanceGains = GuidanceGains()) -> dict:
     every = int(round(0.5 / DT))
     out = {}
     for s in TRACK_SPEEDS:
@@ -216,7 +222,7 @@ def tracking(params, sc) -> dict:
                 rows = turn_plan(s, turn, radius)
                 t_end = rows[-1, 0]
                 sim = Simulation(_open_water(sc, (0.0, 0.0, 0.0, s), tuple(rows[-1, 1:3])),
-                                 params)
+                                 params, gains=gains)
                 sim.set_plan(rows)
                 xy = [sim.pose[:2].copy()]
                 k = 0
@@ -229,6 +235,21 @@ def tracking(params, sc) -> dict:
                 keep = t_near < t_end - END_MARGIN
                 out[s, turn, radius] = float(d[keep].max())
     return out
+
+
+# -- 5. straight line -----------------------------------------------------------------------
+def straight_offset(params, sc, s: float, gains: GuidanceGains, duration: float = 700.0,
+                    window: float = 250.0) -> float:
+    """Largest |offset| [m] from a straight plan over the last ``window`` s, entered 5 m off."""
+    length = s * (duration + 100.0)
+    sim = Simulation(_open_water(sc, (0.0, 5.0, 0.0, s), (1e5, 0.0)), params, gains=gains)
+    sim.set_plan(np.array([[0.0, 0.0, 0.0, 0.0, s], [length / s, length, 0.0, 0.0, s]]))
+    worst = 0.0
+    while sim.time < duration:
+        sim.step()
+        if sim.time > duration - window:
+            worst = max(worst, abs(float(sim.pose[1])))
+    return worst
 
 
 def main() -> None:
@@ -271,9 +292,24 @@ def main() -> None:
     print('## 4. Max distance to the plan [m] with the shipped LOS guidance '
           f'(200 m, right arc, 400 m; until {END_MARGIN:.0f} s before the plan end)\n')
     track = tracking(params, sc)
+    old = tracking(params, sc, PREVIOUS_GAINS)
+    g = GuidanceGains()
+    print(f'shipped gains (lookahead {g.lookahead_m:g} m, kp {g.kp:g}, td {g.td:g} s) / '
+          f'previous (lookahead {PREVIOUS_GAINS.lookahead_m:g} m, kp {PREVIOUS_GAINS.kp:g}, '
+          f'td {PREVIOUS_GAINS.td:g} s)\n')
     _table(['speed [m/s]', 'turn [deg]'] + [f'R = {r:g} m' for r in TRACK_RADII],
-           [[f'{s:g}', f'{turn:g}'] + [f'{track[s, turn, r]:.1f}' for r in TRACK_RADII]
+           [[f'{s:g}', f'{turn:g}'] + [f'{track[s, turn, r]:.1f} / {old[s, turn, r]:.1f}'
+                                       for r in TRACK_RADII]
             for s in TRACK_SPEEDS for turn in TRACK_TURNS_DEG])
+    ratio = float(np.median([track[k] / old[k] for k in track]))
+    print(f'median ratio shipped / previous: {ratio:.2f}\n')
+
+    print('## 5. Straight line entered 5 m off: largest offset over the last 250 s of 700 s '
+          '[m], shipped / previous\n')
+    _table(['speed [m/s]', 'offset [m]'],
+           [[f'{s:g}', f'{straight_offset(params, sc, s, g):.1f} / '
+                       f'{straight_offset(params, sc, s, PREVIOUS_GAINS):.1f}']
+            for s in STRAIGHT_SPEEDS])
 
     worst = max(track, key=track.get)
     best = min(track, key=track.get)

@@ -34,5 +34,5 @@ simulator_node:
     # long [s]; the clock and the traffic run meanwhile. 0 = do not wait (no plan: slow to
     # a stop).
     wait_for_plan: 30.0
-    # Distance to the goal that counts as reached [m]; 0 = max(2 grid cells, 10 m, half the USV length).
+    # Distance to the goal that counts as reached [m]; 0 = max(2 grid cells, 10 m, the USV length).
     goal_tolerance: 0.0

@@ -1,6 +1,7 @@
 """Encounter accounting on hand-built cases, traffic motion, plan validation, no rclpy."""
 
 import math
+from dataclasses import replace
 import subprocess
 import sys
 from pathlib import Path
@@ -159,6 +160,21 @@ def test_stop_segment_waits_then_goes(scenario):
     assert sim.guidance.segment >= 2 and sim.summary()['stop_time_s'] > 1.0
 
 
+def test_straight_line_settles_at_low_speed(scenario):
+    """A straight 2.5 m/s plan entered 5 m off settles onto the line (the old gains held a
+    +-40 m limit cycle there: bench/bench_tracking.py section 5)."""
+    open_water = replace(scenario, static_obstacles=np.zeros((0, 3)), vessels=(),
+                         start=(0.0, 5.0, 0.0, 2.5), goal=(1e5, 0.0))
+    sim = Simulation(open_water, load_vessel_params())
+    sim.set_plan(np.array([[0.0, 0.0, 0.0, 0.0, 2.5], [800.0, 2000.0, 0.0, 0.0, 2.5]]))
+    worst = 0.0
+    while sim.time < 600:
+        sim.step()
+        if sim.time > 400:
+            worst = max(worst, abs(sim.pose[1]))
+    assert worst < 10.0
+
+
 def test_stopping_does_not_back_away(scenario):
     """With no plan the USV stops from 5 m/s and stays stopped: it does not reverse (the
     speed integrator used to wind up and back it 40 m away)."""
@@ -171,11 +187,11 @@ def test_stopping_does_not_back_away(scenario):
     assert sim.pose[0] > x_max - 1.0
 
 
-def test_default_goal_tolerance_is_half_the_hull():
+def test_default_goal_tolerance_is_one_hull_length():
     params = load_vessel_params()
-    half = 0.5 * params.length * params.scale_lambda
-    assert default_goal_tolerance(10.0, params) == pytest.approx(half)  # 43.9 m at 1:70
-    assert default_goal_tolerance(40.0, params) == pytest.approx(80.0)  # 2 cells win
+    length = params.length * params.scale_lambda
+    assert default_goal_tolerance(10.0, params) == pytest.approx(length)  # 87.9 m at 1:70
+    assert default_goal_tolerance(50.0, params) == pytest.approx(100.0)  # 2 cells win
 
 
 def test_plan_validation(scenario):

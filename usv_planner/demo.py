@@ -9,8 +9,9 @@ Starts ``simulator_node`` and ``planner_node`` (as ``python -m usv_sim.node`` an
 reached or its time limit; then stops the planner with SIGINT, prints a summary table and
 writes ``DIR/summary.json`` (the simulator's summary plus ``replans``,
 ``replan_time_median_s``, ``replan_time_p95_s``, ``wall_time_s`` and
-``planner_rss_max_MB``) and ``DIR/trajectory.png``.
-Exit code 0 when the goal was reached, 1 when not, 2 for bad arguments.
+``planner_rss_max_MB``, ``safe``) and ``DIR/trajectory.png``.
+Exit code 0 for a safe arrival (goal reached with no red-zone entry and no static contact),
+1 otherwise, 2 for bad arguments.
 """
 
 from __future__ import annotations
@@ -242,13 +243,19 @@ def main(argv: list[str] | None = None) -> int:
     summary.update(replan_stats(planner_bag))
     summary['wall_time_s'] = wall
     summary['planner_rss_max_MB'] = planner_rss
+    summary['safe'] = bool(summary.get('reached_goal') and summary.get('red_zone_entries') == 0
+                           and summary.get('static_contacts') == 0)
     (out / 'summary.json').write_text(json.dumps(summary, indent=1))
     flown, tracks, plans = read_run(sim_bag, planner_bag)
     plot_trajectory(scenario, flown, tracks, plans, out / 'trajectory.png')
     print(f'\n{scenario.name}: closed loop with {args.algorithm} ({wall:.0f} s wall)\n')
     print(format_summary(summary))
     print(f'\nwrote {out}/summary.json, {out}/trajectory.png, bags {sim_bag} and {planner_bag}')
-    return 0 if summary.get('reached_goal') else 1
+    if not summary['safe']:
+        print(f'usv_demo: not a safe arrival (reached goal: {summary.get("reached_goal")}, '
+              f'red-zone entries: {summary.get("red_zone_entries")}, static contacts: '
+              f'{summary.get("static_contacts")})', file=sys.stderr)
+    return 0 if summary['safe'] else 1
 
 
 if __name__ == '__main__':

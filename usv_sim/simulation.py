@@ -28,13 +28,13 @@ class PlanError(ValueError):
 
 def default_goal_tolerance(grid_resolution: float, params: VesselParams) -> float:
     """Distance [m] from the goal at which a run counts as arrived: max(2 grid cells, 10 m,
-    half the USV's length at its scale), i.e. the goal point is under the hull.
+    one USV length at its scale), 87.9 m for CyberShip II at 1:70.
 
-    Half a length because the 88 m CyberShip II prototype (lambda 70) cannot turn onto a
-    20 m circle: with a 2-cell tolerance the closed loop orbited the goal (bench/
-    bench_tracking.py measures why: 30-50 m of cross-track error in a 22.5 deg turn).
+    One length because the prototype turns no tighter than a ~106 m radius (bench/
+    bench_tracking.py) and holds a 22.5 deg turn only to 30-60 m: with 2 cells (20 m) or half
+    a length the closed loop passed the goal 50-60 m off and then orbited it.
     """
-    return max(2.0 * float(grid_resolution), 10.0, 0.5 * params.length * params.scale_lambda)
+    return max(2.0 * float(grid_resolution), 10.0, params.length * params.scale_lambda)
 
 
 def validate_plan(rows) -> np.ndarray:
