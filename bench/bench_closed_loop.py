@@ -19,6 +19,7 @@ import math
 import statistics
 import sys
 import time
+from dataclasses import replace
 from multiprocessing import Pool
 from pathlib import Path
 
@@ -41,12 +42,16 @@ def tracks_array(sim: Simulation) -> np.ndarray:
 
 
 def closed_loop(scenario_path: str, seed: int, iterations: int, period: float,
-                time_limit: float, escape_scale: float) -> dict:
-    """One run; returns the simulator's summary plus replan counts."""
+                time_limit: float, escape_scale: float, planner_domain: dict) -> dict:
+    """One run; returns the simulator's summary plus replan counts. ``planner_domain``
+    overrides ShipDomain fields for the planner only (the simulator scores with the
+    scenario's)."""
     sc = load_scenario(scenario_path)
     params = load_vessel_params(ROOT / 'config' / sc.vessel_params)
     sim = Simulation(sc, params)
-    rp = Replanner(sc, iterations_per_replan=iterations, seed=seed, escape_scale=escape_scale)
+    planner_sc = replace(sc, ship_domain=replace(sc.ship_domain, **planner_domain))
+    rp = Replanner(planner_sc, iterations_per_replan=iterations, seed=seed,
+                   escape_scale=escape_scale)
     rp.warmup()
     steps = int(round(period / sim.dt))
     no_plan = escapes = replans = 0
@@ -89,13 +94,24 @@ def main(argv=None) -> None:
     ap.add_argument('--time-limit', type=float, default=600.0, help='[s of sim time]')
     ap.add_argument('--escape-scale', type=float, default=0.25,
                     help='Replanner escape_scale (0 = no escape plans)')
+    ap.add_argument('--planner-safety-distance', type=float, default=None,
+                    help='[m] the planner plans with this USV safety distance (eq. 10-11) '
+                         'instead of the scenario\'s; the simulator still scores with the '
+                         'scenario\'s')
+    ap.add_argument('--planner-t-sample', type=float, default=None,
+                    help='[s] the planner sizes vessel domains with this t of eq. 13-14')
     ap.add_argument('--workers', type=int, default=2)
     a = ap.parse_args(argv)
+    dom = {}
+    if a.planner_safety_distance is not None:
+        dom['usv_safety_distance'] = a.planner_safety_distance
+    if a.planner_t_sample is not None:
+        dom['t_sample'] = a.planner_t_sample
     jobs = [(str(ROOT / p) if not Path(p).is_absolute() else p, seed, a.iterations,
-             a.replan_period, a.time_limit, a.escape_scale)
+             a.replan_period, a.time_limit, a.escape_scale, dom)
             for p in a.scenario for seed in a.seeds]
     print(f'{len(jobs)} runs, {a.workers} workers, {a.iterations} iterations per replan, '
-          f'escape_scale {a.escape_scale:g}', file=sys.stderr)
+          f'escape_scale {a.escape_scale:g}, planner domain overrides {dom}', file=sys.stderr)
     results = []
     with Pool(a.workers) as pool:
         for i, s in enumerate(pool.imap(_job, jobs), 1):
