@@ -167,9 +167,11 @@ def session(ros_env, tmp_path_factory):
         out['phases']['nan_odom'] = s.run_until_replan(4, state=nan_state)
         # phase 3: empty tracks -> a plan without vessels
         out['phases']['empty_tracks'] = s.run_until_replan(5, tracks=np.zeros((0, 7)))
-        # phase 4: goal inside a static obstacle -> ERROR
+        # phase 4: odometry inside island 0's safety margin -> an escape plan, WARN
+        out['phases']['escape'] = s.run_until_replan(6, state=[140.0, 200.0, 0.0, 5.0, 0.0, 0.0])
+        # phase 5: goal inside a static obstacle -> ERROR
         s.publish_goal(110.0, 200.0)
-        out['phases']['goal_in_obstacle'] = s.run_until_replan(6)
+        out['phases']['goal_in_obstacle'] = s.run_until_replan(7)
         s.spin(0.5)
     finally:
         proc.send_signal(signal.SIGINT)
@@ -241,6 +243,17 @@ def test_empty_tracks_still_plan(session):
     assert status.level == bytes([0]), status.message
     assert values['tracks'] == '0'
     assert round(float(values['plan_start_s']), 6) in _plans_by_stamp(session)
+
+
+def test_inside_a_margin_gets_an_escape_plan(session):
+    status, values = session['phases']['escape']
+    assert status.level == bytes([1]), status.message
+    assert 'escape plan (USV position (140.0, 200.0) is inside static obstacle 0' in \
+        status.message
+    assert values['escape'] == 'True' and values['feasible'] == 'True'
+    path = _plans_by_stamp(session)[round(float(values['plan_start_s']), 6)]
+    assert path[0, 1:3].tolist() == [140.0, 200.0]
+    assert math.hypot(path[-1, 1] - 280.0, path[-1, 2] - 150.0) <= math.sqrt(5) * 10 + 1e-6
 
 
 def test_goal_inside_obstacle_is_an_error_without_plan(session):
