@@ -42,7 +42,8 @@ def tracks_array(sim: Simulation) -> np.ndarray:
 
 
 def closed_loop(scenario_path: str, seed: int, iterations: int, period: float,
-                time_limit: float, escape_scale: float, planner_domain: dict) -> dict:
+                time_limit: float, escape_scale: float, planner_domain: dict,
+                planner_grid: float = 0.0, planner_turn_spacing: int = 0) -> dict:
     """One run; returns the simulator's summary plus replan counts. ``planner_domain``
     overrides ShipDomain fields for the planner only (the simulator scores with the
     scenario's)."""
@@ -50,6 +51,10 @@ def closed_loop(scenario_path: str, seed: int, iterations: int, period: float,
     params = load_vessel_params(ROOT / 'config' / sc.vessel_params)
     sim = Simulation(sc, params)
     planner_sc = replace(sc, ship_domain=replace(sc.ship_domain, **planner_domain))
+    if planner_grid > 0:
+        planner_sc = replace(planner_sc, grid_resolution=planner_grid)
+    if planner_turn_spacing > 0:
+        planner_sc = planner_sc.with_optimizer(turn_spacing=planner_turn_spacing)
     rp = Replanner(planner_sc, iterations_per_replan=iterations, seed=seed,
                    escape_scale=escape_scale)
     rp.warmup()
@@ -100,6 +105,10 @@ def main(argv=None) -> None:
                          'scenario\'s')
     ap.add_argument('--planner-t-sample', type=float, default=None,
                     help='[s] the planner sizes vessel domains with this t of eq. 13-14')
+    ap.add_argument('--planner-grid', type=float, default=0.0,
+                    help='[m] planner grid resolution (0 = the scenario\'s)')
+    ap.add_argument('--planner-turn-spacing', type=int, default=0,
+                    help='planner optimizer.turn_spacing (0 = the scenario\'s)')
     ap.add_argument('--workers', type=int, default=2)
     a = ap.parse_args(argv)
     dom = {}
@@ -108,7 +117,8 @@ def main(argv=None) -> None:
     if a.planner_t_sample is not None:
         dom['t_sample'] = a.planner_t_sample
     jobs = [(str(ROOT / p) if not Path(p).is_absolute() else p, seed, a.iterations,
-             a.replan_period, a.time_limit, a.escape_scale, dom)
+             a.replan_period, a.time_limit, a.escape_scale, dom, a.planner_grid,
+             a.planner_turn_spacing)
             for p in a.scenario for seed in a.seeds]
     print(f'{len(jobs)} runs, {a.workers} workers, {a.iterations} iterations per replan, '
           f'escape_scale {a.escape_scale:g}, planner domain overrides {dom}', file=sys.stderr)
