@@ -1,6 +1,6 @@
 """Benchmark: the closed loop in one process (Simulation + Replanner, no ROS), over seeds.
 
-Run: /tmp/venv/bin/python bench/bench_closed_loop.py [--scenario config/workspace1.yaml ...]
+Run: .venv/bin/python bench/bench_closed_loop.py [--scenario config/workspace1.yaml ...]
      [--seeds 0 1 2 3] [--iterations 50] [--time-limit 600] [--escape-scale 0.25]
 
 What the demo does with two node processes, minus DDS: every ``--replan-period`` s of sim

@@ -1,7 +1,7 @@
 """Benchmark: manoeuvring limits of the simulated USV that bound how tightly the closed loop
 can follow the planner's grid plans.
 
-Run: /tmp/venv/bin/python bench/bench_tracking.py   (deterministic, a few seconds)
+Run: .venv/bin/python bench/bench_tracking.py   (deterministic, a few seconds)
 
 The USV is CyberShip II Froude-scaled to lambda = params.scale_lambda (70: an 88 m ship, all
 figures at full scale). Everything printed is measured from the model here:

@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 from usv_planner.grid import are_neighbours, nearest_direction
-from usv_planner.replanner import ReplanSchedule, Replanner, ReplannerError, rows_to_steps
+from usv_planner.replanner import (ReplanSchedule, Replanner, ReplannerError, path_heading_ok,
+                                   rows_to_steps)
 from usv_planner.scenario import SPEED_MODES, load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -125,8 +126,8 @@ def test_bad_goal_rejected(replanner, scenario, goal, needle):
 
 def test_escape_from_a_safety_margin(scenario):
     """A USV that drifted into an island's safety margin (30 m from the centre of a 25 m
-    island, margin 35 m) gets an escape plan, marked and warned about; with escape off it
-    gets none."""
+    island, margin 35 m) gets an escape plan, marked and warned about, with only that island
+    shrunk; with escape off it gets none."""
     state = [140.0, 200.0, 0.0, 5.0, 0.0, 0.0]
     off = Replanner(scenario, iterations_per_replan=20, seed=3, escape_scale=0.0)
     r = off.replan(0.0, state, tracks_of(scenario), None, scenario.goal)
@@ -134,42 +135,72 @@ def test_escape_from_a_safety_margin(scenario):
     on = Replanner(scenario, iterations_per_replan=20, seed=3)
     r = on.replan(0.0, state, tracks_of(scenario), None, scenario.goal)
     assert r.ok and r.escape
-    assert 'escape plan (USV position' in r.warnings[-1]
-    assert r.scenario.ship_domain.usv_safety_distance == 0.0
+    assert 'escape plan (USV position (140.0, 200.0) is inside static obstacle 0' in \
+        r.warnings[-1]
+    radii = r.scenario.static_obstacles[:, 2]
+    assert radii[0] < 25.0 and radii[1] == 25.0
+    assert r.scenario.ship_domain == scenario.ship_domain
     assert np.all(np.hypot(r.path[:, 1] - 110.0, r.path[:, 2] - 200.0) > 25.0)
     assert math.hypot(r.path[-1, 1] - 280.0, r.path[-1, 2] - 150.0) <= math.sqrt(5) * 10 + 1e-9
+    again = Replanner(scenario, iterations_per_replan=20, seed=3).replan(
+        0.0, state, tracks_of(scenario), None, scenario.goal)
+    assert np.array_equal(again.path, r.path)  # same seed, same escape plan
+    problem = on.problem_for(state, tracks_of(scenario), None, scenario.goal)
+    assert on.score(problem, r.path) == pytest.approx(r.objective, rel=1e-12)
     normal = on.replan(1.0, START, tracks_of(scenario, 1.0), None, scenario.goal)
-    assert normal.ok and not normal.escape and normal.scenario.ship_domain == \
-        scenario.ship_domain
+    assert normal.ok and not normal.escape
+    assert np.array_equal(normal.scenario.static_obstacles, scenario.static_obstacles)
 
 
 def test_escape_from_a_vessel_domain(scenario):
     """A vessel 30 m abeam (its domain reaches 44 m to the side): no feasible plan from
-    inside its red zone, but an escape plan with the domain at a quarter of its size."""
+    inside its red zone, but an escape plan with the domains at a quarter of their size."""
     tracks = np.array([[20.0, 120.0, 3.0, 0.0, 30.0, 8.0, 7]])
     off = Replanner(scenario, iterations_per_replan=20, seed=3, escape_scale=0.0)
     r = off.replan(0.0, START, tracks, None, scenario.goal)
     assert not r.ok and 'red zone) of vessel 7' in r.error
-    r = Replanner(scenario, iterations_per_replan=20, seed=3).replan(
-        0.0, START, tracks, None, scenario.goal)
-    assert r.ok and r.escape and 'red zone) of vessel 7' in r.warnings[-1]
+    rp = Replanner(scenario, iterations_per_replan=20, seed=3)
+    r = rp.replan(0.0, START, tracks, None, scenario.goal)
+    assert r.ok and r.escape and 'red zone) of vessel 7: domains sized at 0.25' in r.warnings[-1]
     assert r.scenario.ship_domain.t_sample == pytest.approx(0.25 * scenario.ship_domain.t_sample)
+    assert r.scenario.ship_domain.usv_safety_distance == scenario.ship_domain.usv_safety_distance
+    problem = rp.problem_for(START, tracks, None, scenario.goal)
+    assert rp.score(problem, r.path) == pytest.approx(r.objective, rel=1e-12)
+
+
+def test_no_escape_when_the_way_is_blocked(scenario):
+    """A wall of islands with 10 m gaps (less than twice the 10 m safety distance) blocks the
+    goal: an error, not an escape plan through a gap."""
+    wall = np.array([[150.0, y, 25.0] for y in range(0, 301, 60)])
+    rp = Replanner(scenario, iterations_per_replan=20, seed=3)
+    r = rp.replan(0.0, START, None, wall, scenario.goal)
+    assert not r.ok and not r.escape and 'cannot be reached' in r.error
 
 
 def test_plan_from_just_outside_the_bounds(scenario):
-    """A USV that overshot the edge of the planning area by 40 m is led back in: row 0 is its
-    own position, row 1 a grid point inside; 300 m out is still an error."""
+    """A USV that overshot the edge of the planning area by 40 m, still pointing out and
+    stopped, is led back in: row 0 is its own position, row 1 the grid point inside, headings
+    continuous from there, vessels predicted for when it gets there; 300 m out is an error."""
     rp = Replanner(scenario, iterations_per_replan=20, seed=3)
-    r = rp.replan(50.0, [340.0, 150.0, math.pi, 5.0, 0.0, 0.0], None, None, scenario.goal)
+    tracks = tracks_of(scenario, 50.0)
+    state = [150.0, -40.0, -math.pi / 2, 0.0, 0.0, 0.0]
+    r = rp.replan(50.0, state, tracks, None, scenario.goal)
     assert r.ok and r.escape and 'outside the planning bounds' in r.warnings[-1]
-    assert r.path[0, :3].tolist() == [50.0, 340.0, 150.0]
-    assert r.path[1, 0] > 50.0 and r.path[1, 1] <= 300.0
-    assert np.all(np.diff(r.path[:, 0]) > 0)
-    far = rp.replan(51.0, [600.0, 150.0, math.pi, 5.0, 0.0, 0.0], None, None, scenario.goal)
+    assert r.path[0, :3].tolist() == [50.0, 150.0, -40.0]
+    assert r.path[1, 1:3].tolist() == [150.0, 0.0]
+    assert r.path[0, 3] == pytest.approx(math.pi / 2) and r.path[0, 4] == SPEED_MODES[1]
+    dt = 40.0 / SPEED_MODES[1]
+    assert r.path[1, 0] == pytest.approx(50.0 + dt)
+    assert path_heading_ok(r.path)
+    assert r.scenario.vessels[0].x == pytest.approx(tracks[0, 0] + tracks[0, 2] * dt)
+    assert np.all(np.diff(r.path[:, 0]) > 0) and len(r.path) > 5
+    problem = rp.problem_for(state, tracks, None, scenario.goal, now_s=50.0)
+    assert rp.score(problem, r.path) == pytest.approx(r.objective, rel=1e-12)
+    far = rp.replan(51.0, [150.0, -300.0, math.pi / 2, 5.0, 0.0, 0.0], None, None,
+                    scenario.goal)
     assert not far.ok and 'outside the planning bounds' in far.error
     off = Replanner(scenario, iterations_per_replan=20, seed=3, escape_scale=0.0)
-    assert not off.replan(50.0, [340.0, 150.0, math.pi, 5.0, 0, 0], None, None,
-                          scenario.goal).ok
+    assert not off.replan(50.0, state, None, None, scenario.goal).ok
 
 
 def test_no_escape_from_bad_input(scenario):

@@ -91,9 +91,10 @@ PARAMETERS: dict[str, tuple[Any, str, tuple[float, float] | None]] = {
                      (-1.0, 1.0e6)),
     'use_scenario_obstacles': (True, 'plan around the scenario file\'s static obstacles until '
                                      'a /obstacles/static message arrives', None),
-    'escape_scale': (0.25, 'when the USV is already inside a safety margin or a vessel domain, '
-                           'plan once more with safety distance 0 and domains at this '
-                           'fraction (diagnostics WARN); 0 = off (no plan then)', (0.0, 1.0)),
+    'escape_scale': (0.25, 'when the USV is already inside an island\'s margin (that island '
+                           'shrinks), a vessel\'s red zone (domains sized at this fraction) '
+                           'or just outside the bounds, plan the way out (diagnostics WARN); '
+                           '0 = off (no plan then)', (0.0, 1.0)),
     'drop_late_replans': (False, 'when planning falls behind, skip to the newest replan time '
                                  '(not reproducible)', None),
     'record': ('', 'bag directory to record every input and output topic to (MCAP); '

@@ -20,6 +20,13 @@ suffix from the grid node of the current position is offered as a seed path (row
 current heading and speed mode; if that breaks the turn limit the kernel rejects it as
 infeasible). Seeds: replan ``k`` runs with ``seed + k``, so a run is reproducible; with a wall
 ``time_budget_s`` the iteration count depends on the machine and it is not.
+
+Escape (``escape_scale`` > 0): a USV already inside an island's safety margin gets a plan
+with that island shrunk to just outside it, one inside a vessel's red zone a plan with the
+domains sized at ``escape_scale`` of their t_sample/r_min/dislimit, and one up to
+``OUTSIDE_CELLS`` cells outside the bounds a plan from the grid point inside with a lead-in
+row from its position; such results are ``escape=True`` with a warning. Anything else that
+cannot be planned (bad input, a goal that cannot be reached) stays an error.
 """
 
 from __future__ import annotations
@@ -125,11 +132,10 @@ class Replanner:
         use_scenario_obstacles: plan around the scenario's static obstacles when
             :meth:`replan` gets ``static=None``.
         backend: ``'numba'`` or ``'python'``.
-        escape_scale: when no plan exists because the USV is already inside a static
-            obstacle's safety margin or a vessel's domain (or too close to turn away), plan
-            once more with the USV's safety distance at 0 m and the domains' ``t_sample``,
-            ``r_min`` and ``dislimit`` scaled by this factor (0 = off): the least-bad way out,
-            marked ``escape=True`` with a warning, instead of no plan at all.
+        escape_scale: when the USV is already inside a static obstacle's safety margin, a
+            vessel's red zone or just outside the bounds, plan the way out (see the module
+            docstring; vessel domains sized with this fraction of t_sample, r_min and
+            dislimit), marked ``escape=True`` with a warning, instead of no plan. 0 = off.
     """
 
     def __init__(self, base_scenario: Scenario, *, algorithm: str = 'acols_oc',
@@ -162,6 +168,7 @@ class Replanner:
         self._prev: ReplanResult | None = None
         self._last_plan: ReplanResult | None = None  # last feasible replan
         self._prev_steps: Steps | None = None
+        self._prev_times: np.ndarray | None = None  # t of _prev_steps' rows [s]
 
     # --- public -----------------------------------------------------------------------
     @property
@@ -173,6 +180,7 @@ class Replanner:
         """Forget the warm start (pheromone and previous path) and the replan counter."""
         self._count = 0
         self._warm = self._warm_key = self._prev = self._last_plan = self._prev_steps = None
+        self._prev_times = None
 
     def warmup(self) -> float:
         """Plan a tiny problem once so numba compiles (or loads its cache); returns [s]."""
@@ -266,32 +274,132 @@ class Replanner:
                         f'({ox:.1f}, {oy:.1f}) radius {r:.1f} m (+ safety distance {sd:g} m)')
         return None
 
-    def escape_scenario(self, scenario: Scenario) -> Scenario:
-        """``scenario`` with the escape margins: USV safety distance 0 m and the vessels'
-        domain parameters (t_sample, r_min, dislimit) times ``escape_scale``."""
-        d, f = scenario.ship_domain, self.escape_scale
-        return replace(scenario, ship_domain=replace(
-            d, usv_safety_distance=0.0, t_sample=d.t_sample * f, r_min=d.r_min * f,
-            dislimit=d.dislimit * f))
+    def start_blocked(self, scenario: Scenario) -> tuple[bool, list[int]]:
+        """(inside a static obstacle's margin, ids of the vessels whose red zone holds it) for
+        the start of ``scenario``: its position or its grid node within radius + safety
+        distance of an obstacle (eq. 11); its grid node inside a domain at the replan time
+        (eq. 12-15)."""
+        from .cost import pack_vessels, zone_at
+
+        x, y = scenario.start[0], scenario.start[1]
+        nx, ny = self._grid_node(scenario, x, y)
+        sd = scenario.ship_domain.usv_safety_distance
+        static = any(min(math.hypot(x - ox, y - oy), math.hypot(nx - ox, ny - oy)) <= r + sd
+                     for ox, oy, r in scenario.static_obstacles)
+        red = []
+        if scenario.vessels:
+            d = scenario.ship_domain
+            packed = pack_vessels(scenario.vessels, d)
+            tags = np.array([1.0, 0.0, 0.0])
+            for i, v in enumerate(scenario.vessels):
+                if zone_at(float(nx), float(ny), 0.0, packed[i:i + 1], tags, d.blue_scale ** 2,
+                           d.green_scale ** 2)[0]:
+                    red.append(int(v.id))
+        return static, red
+
+    @staticmethod
+    def _grid_node(scenario: Scenario, x: float, y: float) -> tuple[float, float]:
+        """The grid node nearest (x, y) (as :meth:`Problem.node_of` picks it) [m]."""
+        x_min, x_max, y_min, y_max = scenario.bounds
+        res = scenario.grid_resolution
+        gx = x_min + min(max(round((x - x_min) / res), 0), int((x_max - x_min) / res)) * res
+        gy = y_min + min(max(round((y - y_min) / res), 0), int((y_max - y_min) / res)) * res
+        return gx, gy
+
+    def escape_scenario(self, scenario: Scenario, *, static: bool = True,
+                        vessels: bool = True) -> Scenario:
+        """``scenario`` with escape margins for what blocks its start: with ``static`` the
+        obstacles whose margin holds the USV (or its grid node) shrink until it is just
+        outside (the other obstacles keep theirs); with ``vessels`` every vessel's domain is
+        sized with t_sample, r_min and dislimit times ``escape_scale``."""
+        if static:
+            x, y = scenario.start[0], scenario.start[1]
+            nx, ny = self._grid_node(scenario, x, y)
+            sd = scenario.ship_domain.usv_safety_distance
+            obs = np.array(scenario.static_obstacles, dtype=np.float64).reshape(-1, 3)
+            for row in obs:
+                ox, oy, r = row
+                near = min(math.hypot(x - ox, y - oy), math.hypot(nx - ox, ny - oy))
+                if near <= r + sd:
+                    row[2] = max(near - sd - 1e-3, 1e-3)
+            scenario = replace(scenario, static_obstacles=np.ascontiguousarray(obs))
+        if vessels:
+            d, f = scenario.ship_domain, self.escape_scale
+            scenario = replace(scenario, ship_domain=replace(
+                d, t_sample=d.t_sample * f, r_min=d.r_min * f, dislimit=d.dislimit * f))
+        return scenario
+
+    def _planned_scenario(self, state, tracks, static, goal, now_s: float,
+                          tracks_stamp_s: float | None):
+        """The scenario a replan plans on: ``(scenario, error, warnings, dropped, lead_in,
+        escape_note)``. ``lead_in`` is the USV's row ``(now_s, x, y, heading, speed)`` when it
+        is outside the bounds and the plan starts at the grid point inside (the scenario's
+        vessels are then predicted for when it gets there); ``escape_note`` says which escape
+        margins replace which constraint, or None."""
+        state, outside = self._into_bounds(state)
+        scenario, error, warnings, dropped = self.scenario_for(
+            state, tracks, static, goal, now_s=now_s, tracks_stamp_s=tracks_stamp_s,
+            check_start=False)
+        if scenario is None:
+            return None, error, warnings, dropped, None, None
+        lead_in = None
+        if outside is not None:
+            x, y = float(outside[0]), float(outside[1])
+            ix, iy = self._grid_node(scenario, scenario.start[0], scenario.start[1])
+            speed = max(scenario.start[3], SPEED_MODES[1])
+            heading = math.atan2(iy - y, ix - x)
+            dt = math.hypot(ix - x, iy - y) / speed
+            lead_in = (float(now_s), x, y, heading, speed)
+            scenario = replace(scenario, start=(ix, iy, heading, speed), vessels=tuple(
+                replace(v, x=v.x + v.speed * math.cos(v.heading) * dt,
+                        y=v.y + v.speed * math.sin(v.heading) * dt) for v in scenario.vessels))
+            warnings.append(f'USV position ({x:.1f}, {y:.1f}) is outside the planning bounds '
+                            f'{list(self.base.bounds)}: planned from the grid point ({ix:.0f}, '
+                            f'{iy:.0f}) inside, {math.hypot(ix - x, iy - y):.0f} m away')
+        note = None
+        if self.escape_scale > 0:
+            in_static, in_red = self.start_blocked(scenario)
+            if in_static or in_red:
+                why = []
+                if in_static:
+                    why.append((self.start_conflict(scenario) or "the USV's grid point is "
+                                'inside a static obstacle (radius + safety distance)')
+                               + ': that obstacle shrunk to just outside it')
+                if in_red:
+                    why.append("the USV's grid point is inside the ship domain (red zone) of "
+                               f'vessel {", ".join(map(str, in_red))}: domains sized at '
+                               f'{self.escape_scale:g} of t_sample/r_min/dislimit')
+                note = 'escape plan (' + '; '.join(why) + ')'
+                scenario = self.escape_scenario(scenario, static=in_static,
+                                                vessels=bool(in_red))
+        return scenario, None, warnings, dropped, lead_in, note
 
     def problem_for(self, state, tracks, static, goal, *, now_s: float = 0.0,
                     tracks_stamp_s: float | None = None) -> Problem:
-        """The :class:`Problem` a replan with these inputs plans on (for re-scoring paths).
+        """The :class:`Problem` a replan with these inputs plans on (for re-scoring paths),
+        escape margins and a start moved inside the bounds included.
 
         Raises ReplannerError with the reason when the inputs cannot be planned on.
         """
-        scenario, error, _, _ = self.scenario_for(state, tracks, static, goal, now_s=now_s,
-                                                  tracks_stamp_s=tracks_stamp_s)
+        scenario, error, *_ = self._planned_scenario(state, tracks, static, goal, now_s,
+                                                     tracks_stamp_s)
         if scenario is None:
             raise ReplannerError(error)
+        conflict = self.start_conflict(scenario)
+        if conflict:
+            raise ReplannerError(conflict)
         try:
             return build_problem(scenario, energy=self._energy)
         except (ScenarioError, PlanningError) as exc:
             raise ReplannerError(str(exc)) from None
 
     def score(self, problem: Problem, rows: np.ndarray) -> float:
-        """Objective (eq. 17 + 20) of an ABSOLUTE- or relative-time path on ``problem``."""
+        """Objective (eq. 17 + 20) of an ABSOLUTE- or relative-time path on ``problem``; a
+        lead-in row from outside the planning bounds is left out."""
         rows = np.asarray(rows, dtype=np.float64)
+        x_min, x_max, y_min, y_max = problem.scenario.bounds
+        if len(rows) and not (x_min <= rows[0, 1] <= x_max and y_min <= rows[0, 2] <= y_max):
+            rows = rows[1:]
         if len(rows) < 2:
             return _NAN
         cost, _ = evaluate_steps(problem, rows_to_steps(problem, rows))
@@ -320,28 +428,23 @@ class Replanner:
         if not math.isfinite(now_s):
             return self._finish(ReplanResult(**base, path=np.zeros((0, 5)), feasible=False,
                                              error=f'replan time {now_s!r} is not finite'))
-        state, outside = self._into_bounds(state)
-        scenario, error, warnings, dropped = self.scenario_for(
-            state, tracks, static, goal, now_s=now_s, tracks_stamp_s=tracks_stamp_s,
-            check_start=False)
-        if outside is not None and scenario is not None:
-            return self._finish(self._from_outside(outside, scenario, base, warnings, tracks,
-                                                   dropped, now_s))
+        scenario, error, warnings, dropped, lead_in, note = self._planned_scenario(
+            state, tracks, static, goal, now_s, tracks_stamp_s)
         n_tracks = 0 if tracks is None else len(np.asarray(tracks).reshape(-1, 7))
+        if note:
+            warnings.append(note)
         common = dict(warnings=tuple(warnings), n_tracks=n_tracks, n_dropped_tracks=dropped)
-        if scenario is None:  # bad input: nothing to escape from
+        if scenario is None:
             return self._finish(ReplanResult(**base, path=np.zeros((0, 5)), feasible=False,
                                              error=error, **common))
-        result = self._plan_on(scenario, base, common, now_s)
-        if not result.ok and self.escape_scale > 0:
-            second = self._plan_on(self.escape_scenario(scenario), base, common, now_s)
-            if second.ok:
-                note = (f'escape plan ({result.error}): planned with safety distance 0 m and '
-                        f'vessel domains at {self.escape_scale:g} of t_sample/r_min/dislimit')
-                result = replace(second, escape=True, warnings=second.warnings + (note,),
-                                 runtime_s=result.runtime_s + second.runtime_s,
-                                 iterations=result.iterations + second.iterations)
-        return self._finish(result)
+        plan_now = float(now_s) if lead_in is None else float(now_s) + (
+            math.hypot(scenario.start[0] - lead_in[1], scenario.start[1] - lead_in[2])
+            / lead_in[4])
+        result = self._plan_on(scenario, base, common, plan_now)
+        escape = note is not None or lead_in is not None
+        if lead_in is not None and result.ok:
+            result = replace(result, path=np.vstack([lead_in, result.path]))
+        return self._finish(replace(result, escape=escape))
 
     #: how far outside the planning bounds [grid cells] the USV may be and still be planned
     #: for (from the nearest point inside): a ship that overshoots a goal near the edge
@@ -365,31 +468,6 @@ class Replanner:
         inside[0] = min(max(x, x_min + 0.5 * res), x_max - 0.5 * res)
         inside[1] = min(max(y, y_min + 0.5 * res), y_max - 0.5 * res)
         return inside, st
-
-    def _from_outside(self, outside, scenario: Scenario, base: dict, warnings, tracks,
-                      dropped: int, now_s: float) -> ReplanResult:
-        """Plan from the point inside the bounds and lead in from the USV's position."""
-        x, y, yaw = float(outside[0]), float(outside[1]), float(outside[2])
-        ix, iy, _, speed = scenario.start
-        lead = math.hypot(ix - x, iy - y)
-        dt = lead / max(speed, SPEED_MODES[1])
-        n_tracks = 0 if tracks is None else len(np.asarray(tracks).reshape(-1, 7))
-        note = (f'USV position ({x:.1f}, {y:.1f}) is outside the planning bounds '
-                f'{list(self.base.bounds)}: planned from ({ix:.1f}, {iy:.1f}) inside, '
-                f'{lead:.0f} m away')
-        common = dict(warnings=tuple(warnings) + (note,), n_tracks=n_tracks,
-                      n_dropped_tracks=dropped)
-        inner = replace(scenario, vessels=tuple(
-            replace(v, x=v.x + v.speed * math.cos(v.heading) * dt,
-                    y=v.y + v.speed * math.sin(v.heading) * dt) for v in scenario.vessels))
-        base = {**base, 'now_s': float(now_s) + dt}
-        result = self._plan_on(inner, base, common, float(now_s) + dt)
-        if not result.ok:
-            result = self._plan_on(self.escape_scenario(inner), base, common, float(now_s) + dt)
-            if not result.ok:
-                return result
-        path = np.vstack([[now_s, x, y, math.atan2(iy - y, ix - x), speed], result.path])
-        return replace(result, path=path, now_s=float(now_s), escape=True)
 
     def _plan_on(self, scenario: Scenario, base: dict, common: dict,
                  now_s: float) -> ReplanResult:
@@ -419,6 +497,7 @@ class Replanner:
         self._prev_steps = result.steps
         path = result.path.copy()
         path[:, 0] += now_s
+        self._prev_times = path[:, 0].copy()
         return ReplanResult(
             **{**base, 'iterations': iters}, path=path, feasible=True,
             objective=result.objective, terms=result.terms(), runtime_s=runtime,
@@ -484,7 +563,7 @@ class Replanner:
         hits = np.flatnonzero(steps.node == start)
         if hits.size == 0:
             return warm, False, False
-        i = int(hits[np.argmin(np.abs(prev.path[hits, 0] - now_s))])
+        i = int(hits[np.argmin(np.abs(self._prev_times[hits] - now_s))])
         if i >= steps.n:
             return warm, False, False
         sx, sy, sh, sv = scenario.start

@@ -46,7 +46,7 @@ class GuidanceGains:
 
     # Tuned with bench/bench_tracking.py: lookahead 120 m, kp 1.5, td 12 s held a +-40 m limit
     # cycle on a straight line at 2.5 m/s; these hold it within 3.4 m and track the turns of
-    # that bench 15 % closer (the turns themselves stay at 29-59 m: the hull's limits).
+    # that bench 15 % closer (the turns themselves stay 29-60 m off: the hull's limits).
     lookahead_m: float = 150.0
     accept_m: float = 60.0
     kp: float = 6.0
@@ -163,8 +163,8 @@ class LOSGuidance:
         ku = g.ku / self._len  # [rev/s per m/s] scales like 1/lambda
         eu = u_ref - u
         if u_ref <= 0.0:
-            # stopping: brake with the proportional term only and stop the propellers once
-            # (nearly) still, so the integrator cannot wind up and back the ship away
+            # stopping: full astern down to BRAKE_SPEED, then thrust in proportion to the speed
+            # left (ahead if backing); no integrator, so it cannot wind up and back away
             self._i_u = 0.0
             f = math.sqrt(min(1.0, abs(u) / (BRAKE_SPEED * self._tim)))
             n = self._n_min * f if u > 0 else self._n_max * f

@@ -30,9 +30,9 @@ def default_goal_tolerance(grid_resolution: float, params: VesselParams) -> floa
     """Distance [m] from the goal at which a run counts as arrived: max(2 grid cells, 10 m,
     one USV length at its scale), 87.9 m for CyberShip II at 1:70.
 
-    One length because the prototype turns no tighter than a ~106 m radius (bench/
-    bench_tracking.py) and holds a 22.5 deg turn only to 30-60 m: with 2 cells (20 m) or half
-    a length the closed loop passed the goal 50-60 m off and then orbited it.
+    One length because the prototype turns no tighter than a ~106 m radius and follows a
+    22.5 deg turn only to 29-41 m (45 deg: 46-60 m; bench/bench_tracking.py): with 2 cells
+    (20 m) or half a length the closed loop passed the goal 50-60 m off and then orbited it.
     """
     return max(2.0 * float(grid_resolution), 10.0, params.length * params.scale_lambda)
 
