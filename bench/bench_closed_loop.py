@@ -31,6 +31,7 @@ sys.path.insert(0, str(ROOT))
 from usv_planner.replanner import Replanner  # noqa: E402
 from usv_planner.scenario import load_scenario  # noqa: E402
 from usv_sim.params import load_vessel_params  # noqa: E402
+from usv_sim.guidance import GuidanceGains  # noqa: E402
 from usv_sim.simulation import Simulation  # noqa: E402
 
 
@@ -43,13 +44,16 @@ def tracks_array(sim: Simulation) -> np.ndarray:
 
 def closed_loop(scenario_path: str, seed: int, iterations: int, period: float,
                 time_limit: float, escape_scale: float, planner_domain: dict,
-                planner_grid: float = 0.0, planner_turn_spacing: int = 0) -> dict:
+                planner_grid: float = 0.0, planner_turn_spacing: int = 0,
+                goal_tolerance: float | None = None, gains: tuple | None = None) -> dict:
     """One run; returns the simulator's summary plus replan counts. ``planner_domain``
     overrides ShipDomain fields for the planner only (the simulator scores with the
     scenario's)."""
     sc = load_scenario(scenario_path)
     params = load_vessel_params(ROOT / 'config' / sc.vessel_params)
-    sim = Simulation(sc, params)
+    sim = Simulation(sc, params, goal_tolerance_m=goal_tolerance,
+                     gains=GuidanceGains() if gains is None else GuidanceGains(
+                         lookahead_m=gains[0], kp=gains[1], td=gains[2]))
     planner_sc = replace(sc, ship_domain=replace(sc.ship_domain, **planner_domain))
     if planner_grid > 0:
         planner_sc = replace(planner_sc, grid_resolution=planner_grid)
@@ -109,6 +113,12 @@ def main(argv=None) -> None:
                     help='[m] planner grid resolution (0 = the scenario\'s)')
     ap.add_argument('--planner-turn-spacing', type=int, default=0,
                     help='planner optimizer.turn_spacing (0 = the scenario\'s)')
+    ap.add_argument('--goal-tolerance', type=float, default=None,
+                    help='[m] simulator goal tolerance (default: max(2 cells, 10 m, the USV '
+                         'length))')
+    ap.add_argument('--gains', type=float, nargs=3, default=None,
+                    metavar=('LOOKAHEAD_M', 'KP', 'TD_S'),
+                    help='guidance gains instead of the shipped GuidanceGains()')
     ap.add_argument('--workers', type=int, default=2)
     a = ap.parse_args(argv)
     dom = {}
@@ -118,7 +128,7 @@ def main(argv=None) -> None:
         dom['t_sample'] = a.planner_t_sample
     jobs = [(str(ROOT / p) if not Path(p).is_absolute() else p, seed, a.iterations,
              a.replan_period, a.time_limit, a.escape_scale, dom, a.planner_grid,
-             a.planner_turn_spacing)
+             a.planner_turn_spacing, a.goal_tolerance, a.gains)
             for p in a.scenario for seed in a.seeds]
     print(f'{len(jobs)} runs, {a.workers} workers, {a.iterations} iterations per replan, '
           f'escape_scale {a.escape_scale:g}, planner domain overrides {dom}', file=sys.stderr)
@@ -139,14 +149,15 @@ def main(argv=None) -> None:
               f'{s["replans"]} | {s["no_plan"]} | {s["escapes"]} | {closest:.1f} |')
     print()
     print('| scenario | runs | reached | median red-zone entries | median static contacts | '
-          'runs with 0 red and 0 contacts |')
-    print('|---|---|---|---|---|---|')
+          'runs with 0 red and 0 contacts | median replans without a plan |')
+    print('|---|---|---|---|---|---|---|')
     for name in dict.fromkeys(s['scenario'] for s in results):
         rs = [s for s in results if s['scenario'] == name]
         clean = sum(1 for s in rs if s['red_zone_entries'] == 0 and s['static_contacts'] == 0)
         print(f'| {name} | {len(rs)} | {sum(s["reached_goal"] for s in rs)} | '
               f'{statistics.median(s["red_zone_entries"] for s in rs):g} | '
-              f'{statistics.median(s["static_contacts"] for s in rs):g} | {clean} |')
+              f'{statistics.median(s["static_contacts"] for s in rs):g} | {clean} | '
+              f'{statistics.median(s["no_plan"] for s in rs):g} |')
 
 
 if __name__ == '__main__':

@@ -107,7 +107,7 @@ def static_grid(scenario: Scenario) -> StaticGrid:
                     clear_d=np.maximum(clear - sd, 1e-6), goal_mask=goal_mask, geo=geo,
                     offsets=offsets, log_move=np.ascontiguousarray(log_move.ravel()),
                     viable=viable_states(np.ascontiguousarray(free_edge), offsets, goal_mask))
-    if len(_STATIC_CACHE) >= 4:
+    if len(_STATIC_CACHE) >= 8:  # the scenario's grid and a few escape variants
         _STATIC_CACHE.pop(next(iter(_STATIC_CACHE)))
     _STATIC_CACHE[key] = st
     return st

@@ -309,19 +309,20 @@ class Replanner:
     def escape_scenario(self, scenario: Scenario, *, static: bool = True,
                         vessels: bool = True) -> Scenario:
         """``scenario`` with escape margins for what blocks its start: with ``static`` the
-        obstacles whose margin holds the USV (or its grid node) shrink until it is just
-        outside (the other obstacles keep theirs); with ``vessels`` every vessel's domain is
+        obstacles whose margin holds the USV (or its grid node) shrink until it is outside
+        (to the half cell below; the other obstacles keep theirs); with ``vessels`` every vessel's domain is
         sized with t_sample, r_min and dislimit times ``escape_scale``."""
         if static:
             x, y = scenario.start[0], scenario.start[1]
             nx, ny = self._grid_node(scenario, x, y)
             sd = scenario.ship_domain.usv_safety_distance
             obs = np.array(scenario.static_obstacles, dtype=np.float64).reshape(-1, 3)
-            for row in obs:
+            step = 0.5 * scenario.grid_resolution  # radii on a half-cell ladder: the static
+            for row in obs:                        # grid cache then serves the next replans
                 ox, oy, r = row
                 near = min(math.hypot(x - ox, y - oy), math.hypot(nx - ox, ny - oy))
                 if near <= r + sd:
-                    row[2] = max(near - sd - 1e-3, 1e-3)
+                    row[2] = max(step * math.floor((near - sd - 1e-3) / step), 1e-3)
             scenario = replace(scenario, static_obstacles=np.ascontiguousarray(obs))
         if vessels:
             d, f = scenario.ship_domain, self.escape_scale

@@ -2,7 +2,7 @@ rosbag2_bagfile_information:
   compression_format: ''
   compression_mode: ''
   custom_data:
-    usv_planner.code_fingerprint: f6747072e813b731
+    usv_planner.code_fingerprint: 6eea16e201a7e5bd
     usv_planner.config: '{"scenario": "test/data/overtaking.yaml", "algorithm": "acols_oc",
       "iterations": 30, "time_budget": 0.0, "replan_period": 2.0, "input_timeout":
       1.0, "seed": 7, "goal_x": NaN, "goal_y": NaN, "grid_resolution": 0.0, "w_energy":
@@ -19,68 +19,22 @@ rosbag2_bagfile_information:
       heading_deg: 0.0, speed: 1.5, length: 25.0, beam: 6.0}\noptimizer: {population:
       12, iterations: 30, n_q: 2, n_best: 2}\n"
   duration:
-    nanoseconds: 40000000000
+    nanoseconds: 39800000000
   files:
   - duration:
-      nanoseconds: 40000000000
-    message_count: 847
+      nanoseconds: 39800000000
+    message_count: 834
     path: overtaking.mcap
     starting_time:
-      nanoseconds_since_epoch: 0
-  message_count: 847
+      nanoseconds_since_epoch: 200000000
+  message_count: 834
   relative_file_paths:
   - overtaking.mcap
   ros_distro: rosbags
   starting_time:
-    nanoseconds_since_epoch: 0
+    nanoseconds_since_epoch: 200000000
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 1
-    topic_metadata:
-      name: /obstacles/static
-      offered_qos_profiles:
-      - avoid_ros_namespace_conventions: false
-        deadline:
-          nsec: 0
-          sec: 0
-        depth: 1
-        durability: transient_local
-        history: keep_last
-        lifespan:
-          nsec: 0
-          sec: 0
-        liveliness: system_default
-        liveliness_lease_duration:
-          nsec: 0
-          sec: 0
-        reliability: reliable
-      serialization_format: cdr
-      type: sensor_msgs/msg/PointCloud2
-      type_description_hash: 
-        RIHS01_9198cabf7da3796ae6fe19c4cb3bdd3525492988c70522628af5daa124bae2b5
-  - message_count: 400
-    topic_metadata:
-      name: /clock
-      offered_qos_profiles:
-      - avoid_ros_namespace_conventions: false
-        deadline:
-          nsec: 0
-          sec: 0
-        depth: 1
-        durability: volatile
-        history: keep_last
-        lifespan:
-          nsec: 0
-          sec: 0
-        liveliness: system_default
-        liveliness_lease_duration:
-          nsec: 0
-          sec: 0
-        reliability: best_effort
-      serialization_format: cdr
-      type: rosgraph_msgs/msg/Clock
-      type_description_hash: 
-        RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
   - message_count: 200
     topic_metadata:
       name: /usv/odom
@@ -127,6 +81,52 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/PointCloud2
       type_description_hash: 
         RIHS01_9198cabf7da3796ae6fe19c4cb3bdd3525492988c70522628af5daa124bae2b5
+  - message_count: 399
+    topic_metadata:
+      name: /clock
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 0
+          sec: 0
+        depth: 1
+        durability: volatile
+        history: keep_last
+        lifespan:
+          nsec: 0
+          sec: 0
+        liveliness: system_default
+        liveliness_lease_duration:
+          nsec: 0
+          sec: 0
+        reliability: best_effort
+      serialization_format: cdr
+      type: rosgraph_msgs/msg/Clock
+      type_description_hash: 
+        RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
+  - message_count: 1
+    topic_metadata:
+      name: /obstacles/static
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 0
+          sec: 0
+        depth: 1
+        durability: transient_local
+        history: keep_last
+        lifespan:
+          nsec: 0
+          sec: 0
+        liveliness: system_default
+        liveliness_lease_duration:
+          nsec: 0
+          sec: 0
+        reliability: reliable
+      serialization_format: cdr
+      type: sensor_msgs/msg/PointCloud2
+      type_description_hash: 
+        RIHS01_9198cabf7da3796ae6fe19c4cb3bdd3525492988c70522628af5daa124bae2b5
   - message_count: 1
     topic_metadata:
       name: /goal_pose
@@ -150,7 +150,7 @@ rosbag2_bagfile_information:
       type: geometry_msgs/msg/PoseStamped
       type_description_hash: 
         RIHS01_10f3786d7d40fd2b54367835614bff85d4ad3b5dab62bf8bca0cc232d73b4cd8
-  - message_count: 13
+  - message_count: 7
     topic_metadata:
       name: /plan
       offered_qos_profiles:
@@ -173,7 +173,7 @@ rosbag2_bagfile_information:
       type: nav_msgs/msg/Path
       type_description_hash: 
         RIHS01_1957a5bb3cee5da65c4e52e52b65a93df227efce4c20f8458b36e73066ca334b
-  - message_count: 13
+  - message_count: 7
     topic_metadata:
       name: /plan/markers
       offered_qos_profiles:
