@@ -139,6 +139,7 @@ def test_escape_from_a_safety_margin(scenario):
         r.warnings[-1]
     radii = r.scenario.static_obstacles[:, 2]
     assert radii[0] < 25.0 and radii[1] == 25.0
+    assert np.array_equal(r.inputs_scenario.static_obstacles, scenario.static_obstacles)
     assert r.scenario.ship_domain == scenario.ship_domain
     assert np.all(np.hypot(r.path[:, 1] - 110.0, r.path[:, 2] - 200.0) > 25.0)
     assert math.hypot(r.path[-1, 1] - 280.0, r.path[-1, 2] - 150.0) <= math.sqrt(5) * 10 + 1e-9

@@ -401,7 +401,7 @@ class PlannerNode:
         from usv_interfaces_py.topics import MARKERS
 
         from .cost import ship_domain_axes
-        sc = result.scenario
+        sc = result.inputs_scenario or result.scenario  # the real margins, not escape ones
         if sc is None:
             return
         stamp = sec_to_stamp(result.now_s)

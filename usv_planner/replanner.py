@@ -96,6 +96,9 @@ class ReplanResult:
     warm_path: bool = False  # a suffix of the previous path was offered as a seed path
     warm_path_feasible: bool = False  # ... and it was feasible in the new problem
     escape: bool = False  # planned with the escape margins (see Replanner's escape_scale)
+    #: the scenario of the inputs before any escape margins (what markers should draw);
+    #: ``scenario`` is what the optimizer planned on
+    inputs_scenario: Scenario | None = field(default=None, repr=False)
     scenario: Scenario | None = field(default=None, repr=False)
 
     @property
@@ -310,8 +313,8 @@ class Replanner:
                         vessels: bool = True) -> Scenario:
         """``scenario`` with escape margins for what blocks its start: with ``static`` the
         obstacles whose margin holds the USV (or its grid node) shrink until it is outside
-        (to the half cell below; the other obstacles keep theirs); with ``vessels`` every vessel's domain is
-        sized with t_sample, r_min and dislimit times ``escape_scale``."""
+        (to the half cell below; the other obstacles keep theirs); with ``vessels`` every
+        vessel's domain is sized with t_sample, r_min and dislimit times ``escape_scale``."""
         if static:
             x, y = scenario.start[0], scenario.start[1]
             nx, ny = self._grid_node(scenario, x, y)
@@ -333,16 +336,17 @@ class Replanner:
     def _planned_scenario(self, state, tracks, static, goal, now_s: float,
                           tracks_stamp_s: float | None):
         """The scenario a replan plans on: ``(scenario, error, warnings, dropped, lead_in,
-        escape_note)``. ``lead_in`` is the USV's row ``(now_s, x, y, heading, speed)`` when it
-        is outside the bounds and the plan starts at the grid point inside (the scenario's
-        vessels are then predicted for when it gets there); ``escape_note`` says which escape
-        margins replace which constraint, or None."""
+        escape_note, inputs_scenario)``. ``lead_in`` is the USV's row ``(now_s, x, y,
+        heading, speed)`` when it is outside the bounds and the plan starts at the grid point
+        inside (the scenario's vessels are then predicted for when it gets there);
+        ``escape_note`` says which escape margins replace which constraint, or None;
+        ``inputs_scenario`` is the scenario before them."""
         state, outside = self._into_bounds(state)
         scenario, error, warnings, dropped = self.scenario_for(
             state, tracks, static, goal, now_s=now_s, tracks_stamp_s=tracks_stamp_s,
             check_start=False)
         if scenario is None:
-            return None, error, warnings, dropped, None, None
+            return None, error, warnings, dropped, None, None, None
         lead_in = None
         if outside is not None:
             x, y = float(outside[0]), float(outside[1])
@@ -358,6 +362,7 @@ class Replanner:
                             f'{list(self.base.bounds)}: planned from the grid point ({ix:.0f}, '
                             f'{iy:.0f}) inside, {math.hypot(ix - x, iy - y):.0f} m away')
         note = None
+        inputs = scenario
         if self.escape_scale > 0:
             in_static, in_red = self.start_blocked(scenario)
             if in_static or in_red:
@@ -373,7 +378,7 @@ class Replanner:
                 note = 'escape plan (' + '; '.join(why) + ')'
                 scenario = self.escape_scenario(scenario, static=in_static,
                                                 vessels=bool(in_red))
-        return scenario, None, warnings, dropped, lead_in, note
+        return scenario, None, warnings, dropped, lead_in, note, inputs
 
     def problem_for(self, state, tracks, static, goal, *, now_s: float = 0.0,
                     tracks_stamp_s: float | None = None) -> Problem:
@@ -429,7 +434,7 @@ class Replanner:
         if not math.isfinite(now_s):
             return self._finish(ReplanResult(**base, path=np.zeros((0, 5)), feasible=False,
                                              error=f'replan time {now_s!r} is not finite'))
-        scenario, error, warnings, dropped, lead_in, note = self._planned_scenario(
+        scenario, error, warnings, dropped, lead_in, note, inputs = self._planned_scenario(
             state, tracks, static, goal, now_s, tracks_stamp_s)
         n_tracks = 0 if tracks is None else len(np.asarray(tracks).reshape(-1, 7))
         if note:
@@ -445,7 +450,7 @@ class Replanner:
         escape = note is not None or lead_in is not None
         if lead_in is not None and result.ok:
             result = replace(result, path=np.vstack([lead_in, result.path]))
-        return self._finish(replace(result, escape=escape))
+        return self._finish(replace(result, escape=escape, inputs_scenario=inputs))
 
     #: how far outside the planning bounds [grid cells] the USV may be and still be planned
     #: for (from the nearest point inside): a ship that overshoots a goal near the edge

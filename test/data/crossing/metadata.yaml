@@ -2,7 +2,7 @@ rosbag2_bagfile_information:
   compression_format: ''
   compression_mode: ''
   custom_data:
-    usv_planner.code_fingerprint: 6eea16e201a7e5bd
+    usv_planner.code_fingerprint: 9dbd7dc1bb838563
     usv_planner.config: '{"scenario": "test/data/crossing.yaml", "algorithm": "acols_oc",
       "iterations": 30, "time_budget": 0.0, "replan_period": 2.0, "input_timeout":
       1.0, "seed": 7, "goal_x": NaN, "goal_y": NaN, "grid_resolution": 0.0, "w_energy":
@@ -23,11 +23,11 @@ rosbag2_bagfile_information:
   files:
   - duration:
       nanoseconds: 40000000000
-    message_count: 856
+    message_count: 862
     path: crossing.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 856
+  message_count: 862
   relative_file_paths:
   - crossing.mcap
   ros_distro: rosbags
@@ -173,7 +173,7 @@ rosbag2_bagfile_information:
       type: geometry_msgs/msg/PoseStamped
       type_description_hash: 
         RIHS01_10f3786d7d40fd2b54367835614bff85d4ad3b5dab62bf8bca0cc232d73b4cd8
-  - message_count: 16
+  - message_count: 19
     topic_metadata:
       name: /plan
       offered_qos_profiles:
@@ -196,7 +196,7 @@ rosbag2_bagfile_information:
       type: nav_msgs/msg/Path
       type_description_hash: 
         RIHS01_1957a5bb3cee5da65c4e52e52b65a93df227efce4c20f8458b36e73066ca334b
-  - message_count: 16
+  - message_count: 19
     topic_metadata:
       name: /plan/markers
       offered_qos_profiles:

@@ -2,7 +2,7 @@ rosbag2_bagfile_information:
   compression_format: ''
   compression_mode: ''
   custom_data:
-    usv_planner.code_fingerprint: 6eea16e201a7e5bd
+    usv_planner.code_fingerprint: 9dbd7dc1bb838563
     usv_planner.config: '{"scenario": "test/data/overtaking.yaml", "algorithm": "acols_oc",
       "iterations": 30, "time_budget": 0.0, "replan_period": 2.0, "input_timeout":
       1.0, "seed": 7, "goal_x": NaN, "goal_y": NaN, "grid_resolution": 0.0, "w_energy":
@@ -19,23 +19,46 @@ rosbag2_bagfile_information:
       heading_deg: 0.0, speed: 1.5, length: 25.0, beam: 6.0}\noptimizer: {population:
       12, iterations: 30, n_q: 2, n_best: 2}\n"
   duration:
-    nanoseconds: 39800000000
+    nanoseconds: 40000000000
   files:
   - duration:
-      nanoseconds: 39800000000
-    message_count: 834
+      nanoseconds: 40000000000
+    message_count: 837
     path: overtaking.mcap
     starting_time:
-      nanoseconds_since_epoch: 200000000
-  message_count: 834
+      nanoseconds_since_epoch: 0
+  message_count: 837
   relative_file_paths:
   - overtaking.mcap
   ros_distro: rosbags
   starting_time:
-    nanoseconds_since_epoch: 200000000
+    nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 200
+  - message_count: 1
+    topic_metadata:
+      name: /obstacles/static
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 0
+          sec: 0
+        depth: 1
+        durability: transient_local
+        history: keep_last
+        lifespan:
+          nsec: 0
+          sec: 0
+        liveliness: system_default
+        liveliness_lease_duration:
+          nsec: 0
+          sec: 0
+        reliability: reliable
+      serialization_format: cdr
+      type: sensor_msgs/msg/PointCloud2
+      type_description_hash: 
+        RIHS01_9198cabf7da3796ae6fe19c4cb3bdd3525492988c70522628af5daa124bae2b5
+  - message_count: 201
     topic_metadata:
       name: /usv/odom
       offered_qos_profiles:
@@ -58,7 +81,7 @@ rosbag2_bagfile_information:
       type: nav_msgs/msg/Odometry
       type_description_hash: 
         RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
-  - message_count: 200
+  - message_count: 201
     topic_metadata:
       name: /obstacles/tracks
       offered_qos_profiles:
@@ -104,29 +127,29 @@ rosbag2_bagfile_information:
       type: rosgraph_msgs/msg/Clock
       type_description_hash: 
         RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
-  - message_count: 1
+  - message_count: 20
     topic_metadata:
-      name: /obstacles/static
+      name: /diagnostics
       offered_qos_profiles:
       - avoid_ros_namespace_conventions: false
         deadline:
           nsec: 0
           sec: 0
-        depth: 1
-        durability: transient_local
+        depth: 10
+        durability: volatile
         history: keep_last
         lifespan:
           nsec: 0
           sec: 0
-        liveliness: system_default
+        liveliness: automatic
         liveliness_lease_duration:
           nsec: 0
           sec: 0
         reliability: reliable
       serialization_format: cdr
-      type: sensor_msgs/msg/PointCloud2
+      type: diagnostic_msgs/msg/DiagnosticArray
       type_description_hash: 
-        RIHS01_9198cabf7da3796ae6fe19c4cb3bdd3525492988c70522628af5daa124bae2b5
+        RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
   - message_count: 1
     topic_metadata:
       name: /goal_pose
@@ -196,27 +219,4 @@ rosbag2_bagfile_information:
       type: visualization_msgs/msg/MarkerArray
       type_description_hash: 
         RIHS01_86cb8800b6fb05b5eff1abd7a56f62a5641d3ae9a1c29e78e67e704f1d067dcf
-  - message_count: 19
-    topic_metadata:
-      name: /diagnostics
-      offered_qos_profiles:
-      - avoid_ros_namespace_conventions: false
-        deadline:
-          nsec: 0
-          sec: 0
-        depth: 10
-        durability: volatile
-        history: keep_last
-        lifespan:
-          nsec: 0
-          sec: 0
-        liveliness: automatic
-        liveliness_lease_duration:
-          nsec: 0
-          sec: 0
-        reliability: reliable
-      serialization_format: cdr
-      type: diagnostic_msgs/msg/DiagnosticArray
-      type_description_hash: 
-        RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
   version: 9
