@@ -35,13 +35,6 @@ from usv_sim.guidance import GuidanceGains  # noqa: E402
 from usv_sim.simulation import Simulation  # noqa: E402
 
 
-def tracks_array(sim: Simulation) -> np.ndarray:
-    """The simulator's tracks as the planner takes them: [x, y, vx, vy, length, beam, id]."""
-    rows = sim.tracks()
-    return np.array([[r[1], r[2], r[3], r[4], r[7], r[8], r[0]] for r in rows],
-                    dtype=np.float64).reshape(-1, 7)
-
-
 def closed_loop(scenario_path: str, seed: int, iterations: int, period: float,
                 time_limit: float, escape_scale: float, planner_domain: dict,
                 planner_grid: float = 0.0, planner_turn_spacing: int = 0,
@@ -67,7 +60,7 @@ def closed_loop(scenario_path: str, seed: int, iterations: int, period: float,
     runtimes = []
     while sim.time < time_limit and not sim.encounters.reached_goal:
         eta, nu = sim.pose, sim.body_velocity
-        res = rp.replan(sim.time, [*eta, *nu], tracks_array(sim), None, sc.goal)
+        res = rp.replan(sim.time, [*eta, *nu], sim.planner_tracks(), None, sc.goal)
         replans += 1
         runtimes.append(res.runtime_s)
         if res.ok:

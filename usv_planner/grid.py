@@ -53,6 +53,13 @@ def clearance(x: np.ndarray, y: np.ndarray, obstacles: np.ndarray) -> np.ndarray
     return out
 
 
+def grid_size(bounds, res: float) -> tuple[int, int]:
+    """Grid nodes (nx, ny) over ``bounds`` (x_min, x_max, y_min, y_max) [m] at ``res`` [m]."""
+    x_min, x_max, y_min, y_max = bounds
+    return (int(math.floor((x_max - x_min) / res + 1e-9)) + 1,
+            int(math.floor((y_max - y_min) / res + 1e-9)) + 1)
+
+
 def static_masks(bounds, res: float, obstacles: np.ndarray, safety: float):
     """Feasibility of nodes and of the 16 edges out of every node (eq. 11).
 
@@ -60,9 +67,8 @@ def static_masks(bounds, res: float, obstacles: np.ndarray, safety: float):
     free when its end node is in bounds and every sample along it lies outside
     ``radius + safety`` of every obstacle, and ``clear`` is the clearance of eq. 21's D [m].
     """
-    x_min, x_max, y_min, y_max = bounds
-    nx = int(math.floor((x_max - x_min) / res + 1e-9)) + 1
-    ny = int(math.floor((y_max - y_min) / res + 1e-9)) + 1
+    x_min, _, y_min, _ = bounds
+    nx, ny = grid_size(bounds, res)
     ix, iy = np.meshgrid(np.arange(nx), np.arange(ny), indexing='ij')
     ix = ix.ravel()
     iy = iy.ravel()

@@ -34,10 +34,11 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field, replace
+from typing import NamedTuple
 
 import numpy as np
 
-from .grid import are_neighbours, nearest_direction
+from .grid import are_neighbours, grid_size, nearest_direction
 from .optimizers import ALGORITHMS, PlanResult, Steps, WarmStart, evaluate_steps, plan
 from .problem import PlanningError, Problem, build_problem, energy_table
 from .scenario import SPEED_MODES, Scenario, ScenarioError, Vessel
@@ -63,6 +64,19 @@ def code_fingerprint() -> str:
     for name in _NUMERIC_MODULES:
         h.update((here / name).read_bytes())
     return h.hexdigest()[:16]
+
+
+class _Planned(NamedTuple):
+    """What :meth:`Replanner._planned_scenario` decided for one replan."""
+
+    scenario: Scenario | None  # what the optimizer plans on (None: ``error``)
+    error: str | None
+    warnings: list
+    dropped: int
+    lead_in: tuple | None  # the USV's row (t, x, y, heading, speed) when outside the bounds
+    note: str | None  # the escape warning, or None
+    inputs: Scenario | None  # the scenario before escape margins
+    start_s: float  # time of the scenario's start [s] (later than now with a lead-in)
 
 
 class ReplannerError(ValueError):
@@ -277,36 +291,41 @@ class Replanner:
                         f'({ox:.1f}, {oy:.1f}) radius {r:.1f} m (+ safety distance {sd:g} m)')
         return None
 
-    def start_blocked(self, scenario: Scenario) -> tuple[bool, list[int]]:
+    @classmethod
+    def start_blocked(cls, scenario: Scenario) -> tuple[bool, list[int]]:
         """(inside a static obstacle's margin, ids of the vessels whose red zone holds it) for
         the start of ``scenario``: its position or its grid node within radius + safety
         distance of an obstacle (eq. 11); its grid node inside a domain at the replan time
         (eq. 12-15)."""
-        from .cost import pack_vessels, zone_at
-
         x, y = scenario.start[0], scenario.start[1]
-        nx, ny = self._grid_node(scenario, x, y)
+        nx, ny = cls._grid_node(scenario, x, y)
         sd = scenario.ship_domain.usv_safety_distance
         static = any(min(math.hypot(x - ox, y - oy), math.hypot(nx - ox, ny - oy)) <= r + sd
                      for ox, oy, r in scenario.static_obstacles)
-        red = []
-        if scenario.vessels:
-            d = scenario.ship_domain
-            packed = pack_vessels(scenario.vessels, d)
-            tags = np.array([1.0, 0.0, 0.0])
-            for i, v in enumerate(scenario.vessels):
-                if zone_at(float(nx), float(ny), 0.0, packed[i:i + 1], tags, d.blue_scale ** 2,
-                           d.green_scale ** 2)[0]:
-                    red.append(int(v.id))
-        return static, red
+        return static, cls._red_vessels(scenario, nx, ny)
+
+    @staticmethod
+    def _red_vessels(scenario: Scenario, x: float, y: float) -> list[int]:
+        """Ids of the vessels whose red zone holds (x, y) at the scenario's time 0."""
+        from .cost import pack_vessels, zone_at
+
+        if not scenario.vessels:
+            return []
+        d = scenario.ship_domain
+        packed = pack_vessels(scenario.vessels, d)
+        tags = np.array([1.0, 0.0, 0.0])
+        return [int(v.id) for i, v in enumerate(scenario.vessels)
+                if zone_at(float(x), float(y), 0.0, packed[i:i + 1], tags, d.blue_scale ** 2,
+                           d.green_scale ** 2)[0]]
 
     @staticmethod
     def _grid_node(scenario: Scenario, x: float, y: float) -> tuple[float, float]:
         """The grid node nearest (x, y) (as :meth:`Problem.node_of` picks it) [m]."""
-        x_min, x_max, y_min, y_max = scenario.bounds
+        x_min, _, y_min, _ = scenario.bounds
         res = scenario.grid_resolution
-        gx = x_min + min(max(round((x - x_min) / res), 0), int((x_max - x_min) / res)) * res
-        gy = y_min + min(max(round((y - y_min) / res), 0), int((y_max - y_min) / res)) * res
+        nx, ny = grid_size(scenario.bounds, res)
+        gx = x_min + min(max(round((x - x_min) / res), 0), nx - 1) * res
+        gy = y_min + min(max(round((y - y_min) / res), 0), ny - 1) * res
         return gx, gy
 
     def escape_scenario(self, scenario: Scenario, *, static: bool = True,
@@ -334,20 +353,18 @@ class Replanner:
         return scenario
 
     def _planned_scenario(self, state, tracks, static, goal, now_s: float,
-                          tracks_stamp_s: float | None):
-        """The scenario a replan plans on: ``(scenario, error, warnings, dropped, lead_in,
-        escape_note, inputs_scenario)``. ``lead_in`` is the USV's row ``(now_s, x, y,
-        heading, speed)`` when it is outside the bounds and the plan starts at the grid point
-        inside (the scenario's vessels are then predicted for when it gets there);
-        ``escape_note`` says which escape margins replace which constraint, or None;
-        ``inputs_scenario`` is the scenario before them."""
+                          tracks_stamp_s: float | None) -> _Planned:
+        """The scenario a replan plans on (:class:`_Planned`). Outside the bounds the plan
+        starts at the grid point inside, with the vessels predicted for when the USV gets
+        there; escape margins replace what blocks the start (the note says which)."""
         state, outside = self._into_bounds(state)
         scenario, error, warnings, dropped = self.scenario_for(
             state, tracks, static, goal, now_s=now_s, tracks_stamp_s=tracks_stamp_s,
             check_start=False)
         if scenario is None:
-            return None, error, warnings, dropped, None, None, None
+            return _Planned(None, error, warnings, dropped, None, None, None, float(now_s))
         lead_in = None
+        start_s = float(now_s)
         if outside is not None:
             x, y = float(outside[0]), float(outside[1])
             ix, iy = self._grid_node(scenario, scenario.start[0], scenario.start[1])
@@ -355,6 +372,7 @@ class Replanner:
             heading = math.atan2(iy - y, ix - x)
             dt = math.hypot(ix - x, iy - y) / speed
             lead_in = (float(now_s), x, y, heading, speed)
+            start_s += dt
             scenario = replace(scenario, start=(ix, iy, heading, speed), vessels=tuple(
                 replace(v, x=v.x + v.speed * math.cos(v.heading) * dt,
                         y=v.y + v.speed * math.sin(v.heading) * dt) for v in scenario.vessels))
@@ -378,7 +396,7 @@ class Replanner:
                 note = 'escape plan (' + '; '.join(why) + ')'
                 scenario = self.escape_scenario(scenario, static=in_static,
                                                 vessels=bool(in_red))
-        return scenario, None, warnings, dropped, lead_in, note, inputs
+        return _Planned(scenario, None, warnings, dropped, lead_in, note, inputs, start_s)
 
     def problem_for(self, state, tracks, static, goal, *, now_s: float = 0.0,
                     tracks_stamp_s: float | None = None) -> Problem:
@@ -387,10 +405,10 @@ class Replanner:
 
         Raises ReplannerError with the reason when the inputs cannot be planned on.
         """
-        scenario, error, *_ = self._planned_scenario(state, tracks, static, goal, now_s,
-                                                     tracks_stamp_s)
+        planned = self._planned_scenario(state, tracks, static, goal, now_s, tracks_stamp_s)
+        scenario = planned.scenario
         if scenario is None:
-            raise ReplannerError(error)
+            raise ReplannerError(planned.error)
         conflict = self.start_conflict(scenario)
         if conflict:
             raise ReplannerError(conflict)
@@ -434,23 +452,18 @@ class Replanner:
         if not math.isfinite(now_s):
             return self._finish(ReplanResult(**base, path=np.zeros((0, 5)), feasible=False,
                                              error=f'replan time {now_s!r} is not finite'))
-        scenario, error, warnings, dropped, lead_in, note, inputs = self._planned_scenario(
-            state, tracks, static, goal, now_s, tracks_stamp_s)
+        p = self._planned_scenario(state, tracks, static, goal, now_s, tracks_stamp_s)
         n_tracks = 0 if tracks is None else len(np.asarray(tracks).reshape(-1, 7))
-        if note:
-            warnings.append(note)
-        common = dict(warnings=tuple(warnings), n_tracks=n_tracks, n_dropped_tracks=dropped)
-        if scenario is None:
+        warnings = p.warnings + ([p.note] if p.note else [])
+        common = dict(warnings=tuple(warnings), n_tracks=n_tracks, n_dropped_tracks=p.dropped)
+        if p.scenario is None:
             return self._finish(ReplanResult(**base, path=np.zeros((0, 5)), feasible=False,
-                                             error=error, **common))
-        plan_now = float(now_s) if lead_in is None else float(now_s) + (
-            math.hypot(scenario.start[0] - lead_in[1], scenario.start[1] - lead_in[2])
-            / lead_in[4])
-        result = self._plan_on(scenario, base, common, plan_now)
-        escape = note is not None or lead_in is not None
-        if lead_in is not None and result.ok:
-            result = replace(result, path=np.vstack([lead_in, result.path]))
-        return self._finish(replace(result, escape=escape, inputs_scenario=inputs))
+                                             error=p.error, **common))
+        result = self._plan_on(p.scenario, base, common, p.start_s)
+        if p.lead_in is not None and result.ok:
+            result = replace(result, path=np.vstack([p.lead_in, result.path]))
+        return self._finish(replace(result, escape=p.note is not None or p.lead_in is not None,
+                                    inputs_scenario=p.inputs))
 
     #: how far outside the planning bounds [grid cells] the USV may be and still be planned
     #: for (from the nearest point inside): a ship that overshoots a goal near the edge
@@ -516,20 +529,14 @@ class Replanner:
             self._last_plan = result
         return result
 
-    @staticmethod
-    def _why_infeasible(problem: Problem, iters: int) -> str:
-        from .cost import zone_at
-
+    @classmethod
+    def _why_infeasible(cls, problem: Problem, iters: int) -> str:
         x, y = problem.node_xy(int(problem.ip[2]))
-        inside = []
-        for i, v in enumerate(problem.scenario.vessels):
-            red, _ = zone_at(float(x), float(y), 0.0, problem.vessels[i:i + 1], problem.zone_p,
-                             problem.fp[_F_BLUE2], problem.fp[_F_GREEN2])
-            if red:
-                inside.append(str(v.id))
+        inside = cls._red_vessels(problem.scenario, float(x), float(y))
         if inside:
             return (f'no feasible path: the USV\'s grid point ({float(x):.0f}, {float(y):.0f}) '
-                    f'is inside the ship domain (red zone) of vessel {", ".join(inside)}')
+                    f'is inside the ship domain (red zone) of vessel '
+                    f'{", ".join(map(str, inside))}')
         return f'no feasible path found in {iters} iterations'
 
     @staticmethod

@@ -239,8 +239,7 @@ class SimulatorNode(Node):
         stamp = cv.ns_to_stamp(self._sim_ns)
         state = np.concatenate([sim.pose, sim.body_velocity])
         self._publish(ODOM, cv.array_to_odom(state, stamp))
-        tr = sim.tracks()  # id, x, y, vx, vy, heading, speed, length, beam
-        self._publish(TRACKS, cv.tracks_to_cloud(tr[:, [1, 2, 3, 4, 7, 8, 0]], stamp))
+        self._publish(TRACKS, cv.tracks_to_cloud(sim.planner_tracks(), stamp))
         self._publish(POWER, cv.power_to_msg(0.0 if holding else sim.power_W, sim.energy_J))
 
     def _publish_diagnostics(self, holding: bool) -> None:

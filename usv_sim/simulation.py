@@ -151,6 +151,11 @@ class Simulation:
         """Tracked vessels now (with the configured noise), same columns as vessels()."""
         return self.traffic.tracks(self.time)
 
+    def planner_tracks(self) -> np.ndarray:
+        """:meth:`tracks` in the columns of ``/obstacles/tracks`` and the planner:
+        ``(n, 7)`` ``[x, y, vx, vy, length, beam, id]``."""
+        return self.tracks().reshape(-1, 9)[:, [1, 2, 3, 4, 7, 8, 0]]
+
     # -- stepping ---------------------------------------------------------------------------
     def step(self) -> None:
         """Advance one dt: guidance (or hold still with no plan), dynamics, accounting."""

@@ -2,7 +2,7 @@ rosbag2_bagfile_information:
   compression_format: ''
   compression_mode: ''
   custom_data:
-    usv_planner.code_fingerprint: 9dbd7dc1bb838563
+    usv_planner.code_fingerprint: 4887a2f4281ba716
     usv_planner.config: '{"scenario": "test/data/overtaking.yaml", "algorithm": "acols_oc",
       "iterations": 30, "time_budget": 0.0, "replan_period": 2.0, "input_timeout":
       1.0, "seed": 7, "goal_x": NaN, "goal_y": NaN, "grid_resolution": 0.0, "w_energy":
@@ -23,11 +23,11 @@ rosbag2_bagfile_information:
   files:
   - duration:
       nanoseconds: 40000000000
-    message_count: 837
+    message_count: 839
     path: overtaking.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 837
+  message_count: 839
   relative_file_paths:
   - overtaking.mcap
   ros_distro: rosbags
@@ -35,16 +35,16 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 1
+  - message_count: 401
     topic_metadata:
-      name: /obstacles/static
+      name: /clock
       offered_qos_profiles:
       - avoid_ros_namespace_conventions: false
         deadline:
           nsec: 0
           sec: 0
         depth: 1
-        durability: transient_local
+        durability: volatile
         history: keep_last
         lifespan:
           nsec: 0
@@ -53,11 +53,11 @@ rosbag2_bagfile_information:
         liveliness_lease_duration:
           nsec: 0
           sec: 0
-        reliability: reliable
+        reliability: best_effort
       serialization_format: cdr
-      type: sensor_msgs/msg/PointCloud2
+      type: rosgraph_msgs/msg/Clock
       type_description_hash: 
-        RIHS01_9198cabf7da3796ae6fe19c4cb3bdd3525492988c70522628af5daa124bae2b5
+        RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
   - message_count: 201
     topic_metadata:
       name: /usv/odom
@@ -104,16 +104,16 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/PointCloud2
       type_description_hash: 
         RIHS01_9198cabf7da3796ae6fe19c4cb3bdd3525492988c70522628af5daa124bae2b5
-  - message_count: 399
+  - message_count: 1
     topic_metadata:
-      name: /clock
+      name: /obstacles/static
       offered_qos_profiles:
       - avoid_ros_namespace_conventions: false
         deadline:
           nsec: 0
           sec: 0
         depth: 1
-        durability: volatile
+        durability: transient_local
         history: keep_last
         lifespan:
           nsec: 0
@@ -122,11 +122,11 @@ rosbag2_bagfile_information:
         liveliness_lease_duration:
           nsec: 0
           sec: 0
-        reliability: best_effort
+        reliability: reliable
       serialization_format: cdr
-      type: rosgraph_msgs/msg/Clock
+      type: sensor_msgs/msg/PointCloud2
       type_description_hash: 
-        RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
+        RIHS01_9198cabf7da3796ae6fe19c4cb3bdd3525492988c70522628af5daa124bae2b5
   - message_count: 20
     topic_metadata:
       name: /diagnostics
