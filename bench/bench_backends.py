@@ -23,7 +23,7 @@ sys.path.insert(0, str(ROOT))
 
 from usv_planner.optimizers import ALGORITHMS, plan  # noqa: E402
 from usv_planner.problem import build_problem  # noqa: E402
-from usv_planner.scenario import load_scenario  # noqa: E402
+from usv_interfaces_py.scenario import load_scenario  # noqa: E402
 
 
 def per_iteration_s(problem, algorithm: str, backend: str, iterations: int, seed: int):

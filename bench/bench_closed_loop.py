@@ -29,8 +29,8 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from usv_planner.replanner import Replanner  # noqa: E402
-from usv_planner.scenario import load_scenario  # noqa: E402
-from usv_sim.params import load_vessel_params  # noqa: E402
+from usv_interfaces_py.scenario import load_scenario  # noqa: E402
+from usv_interfaces_py.vessel import load_vessel_params  # noqa: E402
 from usv_sim.guidance import GuidanceGains  # noqa: E402
 from usv_sim.simulation import Simulation  # noqa: E402
 

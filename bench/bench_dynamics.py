@@ -12,9 +12,9 @@ from pathlib import Path
 
 import numpy as np
 
-from usv_planner.scenario import load_scenario
+from usv_interfaces_py.scenario import load_scenario
 from usv_sim.cybership2 import ActuatorCommand, CyberShip2
-from usv_sim.params import load_vessel_params
+from usv_interfaces_py.vessel import load_vessel_params
 from usv_sim.simulation import Simulation
 
 ROOT = Path(__file__).resolve().parent.parent

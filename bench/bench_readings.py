@@ -17,10 +17,10 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from usv_planner.bench import parse_seeds  # noqa: E402
+from usv_tools.bench import parse_seeds  # noqa: E402
 from usv_planner.optimizers import plan  # noqa: E402
 from usv_planner.problem import build_problem  # noqa: E402
-from usv_planner.scenario import load_scenario  # noqa: E402
+from usv_interfaces_py.scenario import load_scenario  # noqa: E402
 
 VARIANTS = (
     ('ours: progress heuristic, tau_min 0.05', {}),

@@ -42,7 +42,7 @@ def run(rtf: float, sim_seconds: float, *, record: bool, env: dict[str, str]) ->
 
     from usv_interfaces_py import convert as cv
     from usv_interfaces_py import topics
-    from usv_planner.scenario import load_scenario
+    from usv_interfaces_py.scenario import load_scenario
 
     sc = load_scenario(ROOT / 'config' / 'workspace1.yaml')
     (x0, y0), (x1, y1) = sc.start[:2], sc.goal

@@ -25,13 +25,13 @@ sys.path.insert(0, str(ROOT))
 
 from usv_planner.optimizers import ALGORITHMS, LABELS, plan  # noqa: E402
 from usv_planner.problem import build_problem  # noqa: E402
-from usv_planner.scenario import load_scenario  # noqa: E402
+from usv_interfaces_py.scenario import load_scenario  # noqa: E402
 
 STARTUP = f"""
 import time
 t0 = time.perf_counter()
 import sys; sys.path.insert(0, {str(ROOT)!r})
-from usv_planner.scenario import load_scenario
+from usv_interfaces_py.scenario import load_scenario
 from usv_planner.problem import build_problem
 from usv_planner.optimizers import plan
 p = build_problem(load_scenario({str(ROOT / 'config/workspace1.yaml')!r}))

@@ -33,10 +33,10 @@ from pathlib import Path
 
 import numpy as np
 
-from usv_planner.scenario import load_scenario
+from usv_interfaces_py.scenario import load_scenario
 from usv_sim.cybership2 import ActuatorCommand, CyberShip2
 from usv_sim.energy import steady_propeller_speed
-from usv_sim.params import load_vessel_params
+from usv_interfaces_py.vessel import load_vessel_params
 from usv_sim.guidance import GuidanceGains
 from usv_sim.simulation import Simulation
 

@@ -88,7 +88,7 @@ def publish_goal(goal: tuple[float, float], start_sim, *, timeout_s: float = 30.
 
 
 def make_bag(encounter: str, *, domain_id: int, time_limit: float) -> Path:
-    from usv_planner.scenario import load_scenario
+    from usv_interfaces_py.scenario import load_scenario
 
     scenario_path = DATA / f'{encounter}.yaml'
     scenario = load_scenario(scenario_path)

@@ -10,9 +10,9 @@ from pathlib import Path
 
 import pytest
 
-from usv_planner.bench import main, parse_seeds
+from usv_tools.bench import main, parse_seeds
 from usv_planner.grid import are_neighbours, nearest_direction
-from usv_planner.scenario import SPEED_MODES
+from usv_interfaces_py.scenario import SPEED_MODES
 
 ROOT = Path(__file__).resolve().parent.parent
 RUN_KEYS = {'algorithm', 'seed', 'iterations', 'backend', 'objective', 'energy_J',
@@ -42,6 +42,7 @@ def test_results_json(bench_run):
     assert data['scenario'] == 'workspace1'
     assert data['lower_bound_m'] > 0
     assert len(data['runs']) == 6
+    assert any(run['feasible'] for run in data['runs'])  # the checks below must see a path
     for run in data['runs']:
         assert RUN_KEYS <= set(run)
         assert run['iterations'] == 20 and run['backend'] == 'numba'
@@ -70,7 +71,7 @@ def test_figures_and_table(bench_run):
 
 
 def _cli(*args):
-    return subprocess.run([sys.executable, '-m', 'usv_planner.bench', *args], cwd=ROOT,
+    return subprocess.run([sys.executable, '-m', 'usv_tools.bench', *args], cwd=ROOT,
                           capture_output=True, text=True, timeout=120)
 
 

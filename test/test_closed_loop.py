@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 
 from usv_interfaces_py.process import ros_args
-from usv_planner.demo import _stop
+from usv_tools.demo import _stop
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = ROOT / 'test' / 'data' / 'closed_loop.yaml'

@@ -18,7 +18,7 @@ SCRIPT = textwrap.dedent('''
     import json, sys
     assert 'rclpy' not in sys.modules
     import numpy as np
-    import usv_planner.scenario as scenario
+    import usv_interfaces_py.scenario as scenario
     import usv_planner.problem as problem
     import usv_planner.optimizers as optimizers
     import usv_planner.cost, usv_planner.grid, usv_planner.reference

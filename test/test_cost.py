@@ -7,11 +7,12 @@ import math
 import numpy as np
 import pytest
 
+from usv_interfaces_py import domain
 from usv_planner import cost
 from usv_planner.cost import C_DTETA, C_ENERGY, C_FEASIBLE, C_OF, C_PICI, C_STOP, C_TIME
 from usv_planner.optimizers import Steps, evaluate_steps
 from usv_planner.problem import build_problem
-from usv_planner.scenario import ShipDomain, Vessel, Weights, scenario_from_dict
+from usv_interfaces_py.scenario import ShipDomain, Vessel, Weights, scenario_from_dict
 
 POWER_W = np.array([50.0, 200.0, 600.0, 1500.0])
 ACCEL_J = np.array([[0.0, 100.0, 300.0, 700.0], [0.0, 0.0, 200.0, 600.0],
@@ -42,7 +43,7 @@ def rows(*steps):
 ])
 def test_ship_domain_axes(speed, want):
     length, beam, sd = 20.0, 6.0, 10.0
-    fore, stern, side = cost.ship_domain_axes(speed, length, beam, 10.0, 20.0, 80.0, sd)
+    fore, stern, side = domain.ship_domain_axes(speed, length, beam, 10.0, 20.0, 80.0, sd)
     # measured from the hull (half length / half beam) plus the USV's own SD (eq. 10)
     assert fore == pytest.approx(want[0] + 10.0 + sd)
     assert stern == pytest.approx(want[1] + 10.0 + sd)
@@ -54,20 +55,20 @@ def test_ship_domain_axes(speed, want):
 def test_pack_vessels_ellipse():
     v = Vessel(id=1, x=5.0, y=-3.0, heading=math.radians(90.0), speed=1.0, length=20.0,
                beam=6.0)
-    (row,) = cost.pack_vessels([v], DOMAIN)
+    (row,) = domain.pack_vessels([v], DOMAIN)
     fore, stern = 40.0, 30.0  # 20 + 10 + 10, 10 + 10 + 10 (case speed 1 above)
-    assert row[cost.V_A] == pytest.approx((fore + stern) / 2)
-    assert row[cost.V_C] == pytest.approx((fore - stern) / 2)
-    assert row[cost.V_B] == pytest.approx(20.0 + 3.0 + 10.0)
-    assert row[cost.V_VX] == pytest.approx(0.0, abs=1e-12)
-    assert row[cost.V_VY] == pytest.approx(1.0)
+    assert row[domain.V_A] == pytest.approx((fore + stern) / 2)
+    assert row[domain.V_C] == pytest.approx((fore - stern) / 2)
+    assert row[domain.V_B] == pytest.approx(20.0 + 3.0 + 10.0)
+    assert row[domain.V_VX] == pytest.approx(0.0, abs=1e-12)
+    assert row[domain.V_VY] == pytest.approx(1.0)
 
 
 # ------------------------------------------------------------------- zones, §4.4
 
 def _zone(vessels, x, y, t=0.0):
     zone_p = np.array([DOMAIN.p_red, DOMAIN.p_blue, DOMAIN.p_green])
-    return cost.zone_at(x, y, t, vessels, zone_p, DOMAIN.blue_scale ** 2,
+    return domain.zone_at(x, y, t, vessels, zone_p, DOMAIN.blue_scale ** 2,
                         DOMAIN.green_scale ** 2)
 
 
@@ -75,7 +76,7 @@ def test_zones_around_a_vessel_heading_north():
     # speed 3: fore = stern = 50 m, side 43 m: an ellipse a = 50, b = 43, centred on the vessel
     v = Vessel(id=1, x=100.0, y=200.0, heading=math.radians(90.0), speed=3.0, length=20.0,
                beam=6.0)
-    vp = cost.pack_vessels([v], DOMAIN)
+    vp = domain.pack_vessels([v], DOMAIN)
     red, blue, green = DOMAIN.p_red, DOMAIN.p_blue, DOMAIN.p_green
     cases = {
         (100.0, 249.0): (True, red),      # ahead, 49 m < 50
@@ -98,7 +99,7 @@ def test_zones_around_a_vessel_heading_north():
 def test_zones_offset_ellipse_and_motion():
     # speed 1: fore 40, stern 30 -> a = 35 centred 5 m ahead; heading east
     v = Vessel(id=1, x=0.0, y=0.0, heading=0.0, speed=1.0, length=20.0, beam=6.0)
-    vp = cost.pack_vessels([v], DOMAIN)
+    vp = domain.pack_vessels([v], DOMAIN)
     assert _zone(vp, 39.0, 0.0)[0]          # (39 - 5) / 35 < 1
     assert _zone(vp, -29.0, 0.0)[0]         # (-29 - 5) / 35 > -1
     assert not _zone(vp, -31.0, 0.0)[0]     # astern beyond 30 m: blue
@@ -111,7 +112,7 @@ def test_zones_offset_ellipse_and_motion():
 def test_zone_probabilities_add_over_vessels():
     a = Vessel(id=1, x=0.0, y=0.0, heading=0.0, speed=0.0, length=20.0, beam=6.0)
     b = Vessel(id=2, x=0.0, y=100.0, heading=0.0, speed=0.0, length=20.0, beam=6.0)
-    vp = cost.pack_vessels([a, b], DOMAIN)
+    vp = domain.pack_vessels([a, b], DOMAIN)
     # at rest: a = (fore + stern)/2 = (40 + 20)/2 = 30, c = 10, b = 33: (0, 50) is 50/33 =
     # 1.52 across both: q = 2.30 -> green for each
     red, p = _zone(vp, 10.0, 50.0)
@@ -123,7 +124,7 @@ def test_zone_probabilities_add_over_vessels():
 
 def test_sum_pici_parked_in_blue_zone_for_10s():
     v = Vessel(id=1, x=0.0, y=0.0, heading=0.0, speed=0.0, length=20.0, beam=6.0)
-    vp = cost.pack_vessels([v], DOMAIN)
+    vp = domain.pack_vessels([v], DOMAIN)
     x, y = 0.0, 40.0  # across: 40 / 33 = 1.21 -> blue
     assert _zone(vp, x, y)[1] == pytest.approx(DOMAIN.p_blue)
     r = rows((0.0, x, y, 0.0, 0.0), (10.0, x, y, 0.0, 0.0))
@@ -135,7 +136,7 @@ def test_sum_pici_parked_in_blue_zone_for_10s():
 
 def test_sum_pici_green_then_white_and_red_flag():
     v = Vessel(id=1, x=0.0, y=0.0, heading=0.0, speed=0.0, length=20.0, beam=6.0)
-    vp = cost.pack_vessels([v], DOMAIN)
+    vp = domain.pack_vessels([v], DOMAIN)
     # 5 s parked in green (across 60 / 33 = 1.82), then 8 s far away in white
     r = rows((0.0, 0.0, 60.0, 90.0, 0.0), (5.0, 0.0, 60.0, 90.0, 0.0),
              (5.0 + 1e-9, 0.0, 500.0, 90.0, 0.0), (13.0, 0.0, 500.0, 90.0, 0.0))

@@ -227,18 +227,40 @@ def test_track_markers():
         cv.track_markers([np.zeros(3)], stamp=cv.sec_to_stamp(0))
 
 
-def test_ship_domain_markers_geometry():
-    heading = math.pi / 2  # heading north: fore along +y
-    arr = cv.ship_domain_markers([[100.0, 50.0]], [heading], [[40.0, 10.0, 15.0]],
-                                 stamp=cv.sec_to_stamp(0), n_points=64)
+@pytest.mark.parametrize('speed', [0.0, 2.0, 4.0, 7.5, 10.0, 16.0])
+def test_ship_domain_markers_match_zone_at(speed):
+    """The drawn red/blue/green outlines are the boundaries the planner's cost scores: a point
+    just inside an outline (towards the ellipse's centre) is in that zone or a worse one, a
+    point just outside it is in a better one (usv_interfaces_py.domain.zone_at)."""
+    from usv_interfaces_py.domain import domain_axes, ellipse_of, pack_vessels, zone_at
+    from usv_interfaces_py.scenario import ShipDomain, Vessel
+
+    dom = ShipDomain(side_ratio=0.5) if speed > 5 else ShipDomain()
+    heading, x0, y0 = 0.7, 100.0, 50.0
+    v = Vessel(1, x0, y0, heading, speed, 60.0, 12.0)
+    axes = domain_axes(speed, 60.0, 12.0, dom)
+    arr = cv.ship_domain_markers([[x0, y0]], [heading], [axes], stamp=cv.sec_to_stamp(0),
+                                 zone_scales=(1.0, dom.blue_scale, dom.green_scale),
+                                 n_points=64)
     assert [m.ns for m in arr.markers] == ['ship_domain/red', 'ship_domain/blue',
                                            'ship_domain/green']
-    for marker, scale in zip(arr.markers, (1.0, 1.5, 2.0), strict=True):
+    packed = pack_vessels([v], dom)
+    tags = np.array([3.0, 2.0, 1.0])  # one vessel: the sum is the zone's tag
+    _, c, _ = ellipse_of(*axes)
+    cx, cy = x0 + c * math.cos(heading), y0 + c * math.sin(heading)
+
+    def tag(x, y):
+        return zone_at(x, y, 0.0, packed, tags, dom.blue_scale ** 2, dom.green_scale ** 2)[1]
+
+    for marker, want in zip(arr.markers, (3.0, 2.0, 1.0), strict=True):
         xy = np.array([[p.x, p.y] for p in marker.points])
         np.testing.assert_allclose(xy[0], xy[-1])  # closed
-        np.testing.assert_allclose(xy[:, 1].max() - 50.0, 40.0 * scale, rtol=1e-9)  # fore
-        np.testing.assert_allclose(50.0 - xy[:, 1].min(), 10.0 * scale, rtol=1e-9)  # stern
-        np.testing.assert_allclose(xy[:, 0].max() - 100.0, 15.0 * scale, rtol=1e-9)  # side
+        for px, py in xy[:-1]:
+            ux, uy = cx - px, cy - py
+            n = math.hypot(ux, uy)
+            ux, uy = ux / n, uy / n
+            assert tag(px + 0.5 * ux, py + 0.5 * uy) >= want
+            assert tag(px - 0.5 * ux, py - 0.5 * uy) < want
     with pytest.raises(ConversionError, match='disagree'):
         cv.ship_domain_markers([[0, 0]], [0, 1], [[1, 1, 1]], stamp=cv.sec_to_stamp(0))
 

@@ -19,7 +19,7 @@ from usv_planner.cost import (C_DIST, C_DTETA, C_ENERGY, C_FEASIBLE, C_OF, C_PIC
                               C_TIME, C_VIOL, N_COST)
 from usv_planner.optimizers import ALGORITHMS, Steps, WarmStart, plan, seed_state, steps_to_rows
 from usv_planner.problem import build_problem
-from usv_planner.scenario import scenario_from_dict
+from usv_interfaces_py.scenario import scenario_from_dict
 
 #: A fixed energy table (steady power [W] per speed mode, speed-change energy [J]) so that
 #: these tests do not depend on the vessel model.
@@ -267,7 +267,7 @@ def test_workspace1_numba_equals_python(algorithm):
     """The shipped workspace with the vessel model's energy table, 2 iterations."""
     from pathlib import Path
 
-    from usv_planner.scenario import load_scenario
+    from usv_interfaces_py.scenario import load_scenario
 
     sc = load_scenario(Path(__file__).resolve().parent.parent / 'config' / 'workspace1.yaml')
     problem = build_problem(sc)
@@ -298,7 +298,7 @@ def test_no_feasible_path_both_backends():
     sc = small_scenario()
     from dataclasses import replace
 
-    from usv_planner.scenario import Vessel
+    from usv_interfaces_py.scenario import Vessel
     sc = replace(sc, vessels=(Vessel(id=1, x=280.0, y=150.0, heading=0.0, speed=0.0,
                                      length=40.0, beam=20.0),))
     problem = build_problem(sc, energy=ENERGY)

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from usv_planner.grid import are_neighbours, nearest_direction
-from usv_planner.scenario import SPEED_MODES, load_scenario
+from usv_interfaces_py.scenario import SPEED_MODES, load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = ROOT / 'test' / 'data' / 'headon.yaml'

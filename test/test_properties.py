@@ -21,7 +21,7 @@ from usv_planner._kernels import I_START
 from usv_planner.grid import DIR_LEN, DIRS, EDGE_SAMPLES, are_neighbours, nearest_direction
 from usv_planner.optimizers import ALGORITHMS, plan
 from usv_planner.problem import PlanningError, build_problem
-from usv_planner.scenario import SPEED_MODES, ScenarioError, scenario_from_dict
+from usv_interfaces_py.scenario import SPEED_MODES, ScenarioError, scenario_from_dict
 
 ENERGY = (np.array([50.0, 200.0, 600.0, 1500.0]),
           np.array([[0.0, 100.0, 300.0, 700.0], [0.0, 0.0, 200.0, 600.0],

@@ -11,9 +11,10 @@ import numpy as np
 import pytest
 
 from usv_planner.grid import are_neighbours, nearest_direction
-from usv_planner.replanner import (ReplanSchedule, Replanner, ReplannerError, path_heading_ok,
+from usv_planner.schedule import ReplanSchedule
+from usv_planner.replanner import (Replanner, ReplannerError, path_heading_ok,
                                    rows_to_steps)
-from usv_planner.scenario import SPEED_MODES, load_scenario
+from usv_interfaces_py.scenario import SPEED_MODES, load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 HEADON = ROOT / 'test' / 'data' / 'headon.yaml'
@@ -64,15 +65,21 @@ def test_turn_limit_and_speed_modes(replanner, scenario):
     assert np.allclose(seg, r.path[1:, 4])
 
 
-def test_warm_start_keeps_or_improves_objective(scenario):
-    rp = Replanner(scenario, iterations_per_replan=15, seed=11)
-    tracks = tracks_of(scenario)
-    first = rp.replan(0.0, START, tracks, None, scenario.goal)
+def test_warm_start_needs_fewer_iterations(scenario):
+    """What warm start is for: a replan a few steps on reaches, in one iteration, an
+    objective that a cold start of the same problem does not reach in one iteration."""
+    rp = Replanner(scenario, iterations_per_replan=40, seed=11)
+    first = rp.replan(0.0, START, tracks_of(scenario), None, scenario.goal)
     assert first.ok
-    # the same problem again: the previous best path is offered as a seed path and kept
-    second = rp.replan(0.0, START, tracks, None, scenario.goal)
-    assert second.warm_path and second.warm_path_feasible
-    assert second.objective <= first.objective + 1e-12
+    row = first.path[3]
+    state = [row[1], row[2], row[3], row[4], 0.0, 0.0]
+    rp.iterations = 1
+    warm = rp.replan(row[0], state, tracks_of(scenario, row[0]), None, scenario.goal)
+    cold = [Replanner(scenario, iterations_per_replan=1, seed=s).replan(
+        row[0], state, tracks_of(scenario, row[0]), None, scenario.goal) for s in range(5)]
+    assert warm.ok and warm.warm_path and warm.warm_path_feasible
+    best_cold = min(c.objective for c in cold if c.ok) if any(c.ok for c in cold) else math.inf
+    assert warm.objective < best_cold
 
 
 def test_warm_path_suffix_from_current_node(replanner, scenario):
@@ -96,9 +103,14 @@ def test_deterministic_with_seed(scenario):
     a, b = run(), run()
     for ra, rb in zip(a, b):
         assert np.array_equal(ra.path, rb.path) and ra.objective == rb.objective
-    rp = Replanner(scenario, iterations_per_replan=15, seed=6)
-    other = rp.replan(0.0, START, tracks_of(scenario), None, scenario.goal)
-    assert other.seed == 6 and a[0].seed == 5
+    # and the seed matters: other seeds give other runs (few iterations, so not all converge)
+    others = [Replanner(scenario, iterations_per_replan=2, seed=s).replan(
+        0.0, START, tracks_of(scenario), None, scenario.goal) for s in range(6, 11)]
+    assert [o.seed for o in others] == list(range(6, 11))
+    few = Replanner(scenario, iterations_per_replan=2, seed=5).replan(
+        0.0, START, tracks_of(scenario), None, scenario.goal)
+    assert any(o.objective != few.objective or not np.array_equal(o.path, few.path)
+               for o in others)
 
 
 @pytest.mark.parametrize('state, needle', [
@@ -242,9 +254,10 @@ def test_score_reproduces_the_objective(replanner, scenario):
 
 
 def test_time_budget_runs_chunks(scenario):
-    rp = Replanner(scenario, time_budget_s=0.05, seed=1)
+    rp = Replanner(scenario, time_budget_s=0.3, seed=1)
     r = rp.replan(0.0, START, tracks_of(scenario), None, scenario.goal)
-    assert r.ok and r.iterations >= 5
+    # the first chunk is 5 iterations: more means the budget chained further chunks
+    assert r.ok and r.iterations > 5
 
 
 def test_bad_arguments(scenario):
@@ -290,6 +303,6 @@ def test_schedule_goal_by_stamp():
 
 
 def test_replanner_imports_no_rclpy():
-    code = ('import sys, usv_planner.replanner, usv_planner.replay_cli; '
+    code = ('import sys, usv_planner.replanner, usv_planner.schedule, usv_planner.escape; '
             'assert "rclpy" not in sys.modules, [m for m in sys.modules if "rclpy" in m]')
     subprocess.run([sys.executable, '-c', code], check=True, cwd=ROOT)

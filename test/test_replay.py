@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from usv_planner.replay_cli import main, recorded_replans, replay_bag, _planner_config
+from usv_tools.replay import main, recorded_replans, replay_bag, _planner_config
 
 ROOT = Path(__file__).resolve().parent.parent
 BAGS = [ROOT / 'test' / 'data' / name for name in ('headon', 'crossing', 'overtaking')]

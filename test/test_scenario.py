@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import yaml
 
-from usv_planner.scenario import ScenarioError, load_scenario, scenario_from_dict
+from usv_interfaces_py.scenario import ScenarioError, load_scenario, scenario_from_dict
 
 CONFIG = Path(__file__).resolve().parent.parent / 'config'
 

@@ -9,9 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from usv_planner.scenario import ShipDomain, Vessel, load_scenario
+from usv_interfaces_py.scenario import ShipDomain, Vessel, load_scenario
 from usv_sim.encounter import BLUE, GREEN, RED, WHITE, EncounterLog, domain_axes, zone_of
-from usv_sim.params import load_vessel_params
+from usv_interfaces_py.vessel import load_vessel_params
 from usv_sim.simulation import PlanError, Simulation, default_goal_tolerance
 from usv_sim.traffic import Traffic
 
@@ -214,8 +214,8 @@ def test_no_plan_holds_still(scenario):
 
 def test_no_rclpy_imported():
     code = ('import sys, usv_sim, usv_sim.simulation, usv_sim.energy\n'
-            'from usv_planner.scenario import load_scenario\n'
-            'from usv_sim.params import load_vessel_params\n'
+            'from usv_interfaces_py.scenario import load_scenario\n'
+            'from usv_interfaces_py.vessel import load_vessel_params\n'
             f'sc = load_scenario({str(ROOT / "config" / "workspace1.yaml")!r})\n'
             'sim = usv_sim.simulation.Simulation(sc, load_vessel_params())\n'
             'sim.run(5.0)\n'

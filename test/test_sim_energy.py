@@ -8,7 +8,7 @@ import pytest
 from usv_sim.cybership2 import ActuatorCommand, CyberShip2
 from usv_sim.energy import speed_mode_energy, steady_power_W, steady_propeller_speed
 from usv_sim.motor import MotorEnergy, motor_constants
-from usv_sim.params import load_vessel_params
+from usv_interfaces_py.vessel import load_vessel_params
 
 P = load_vessel_params()
 

@@ -5,7 +5,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from usv_sim.params import default_vessel_params_path, load_vessel_params
+from usv_interfaces_py.vessel import default_vessel_params_path, load_vessel_params
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIG = ROOT / 'config' / 'cybership2.yaml'

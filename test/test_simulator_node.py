@@ -23,7 +23,7 @@ from mcap_ros2.decoder import DecoderFactory
 
 from usv_interfaces_py import convert as cv
 from usv_interfaces_py import topics
-from usv_planner.scenario import load_scenario
+from usv_interfaces_py.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 WS1 = ROOT / 'config' / 'workspace1.yaml'

@@ -11,9 +11,10 @@ import pytest
 import yaml
 
 from usv_interfaces_py import convert as cv
-from usv_planner.scenario import load_scenario
-from usv_sim.node_config import PARAMETERS, ConfigError, SimulatorConfig
-from usv_sim.params import load_vessel_params
+from usv_interfaces_py.scenario import load_scenario
+from usv_interfaces_py.params import ConfigError
+from usv_sim.node_config import PARAMETERS, SimulatorConfig
+from usv_interfaces_py.vessel import load_vessel_params
 from usv_sim.simulation import PlanError, Simulation
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -3,9 +3,9 @@
 * static obstacles: one CYLINDER per circle ``[x, y, radius]``;
 * predicted vessel tracks: one LINE_STRIP per vessel through its predicted positions;
 * ship-domain zones (SPEC §5, eq. 12-14): red (the domain), blue and green (the
-  domain scaled by ``zone_scales``) drawn as closed LINE_STRIP ellipses whose
-  forward semi-axis is ``fore`` ahead of the vessel, ``stern`` astern, and ``side``
-  abeam, rotated by the vessel's heading [rad, ENU].
+  domain scaled by ``zone_scales`` about the ellipse's centre) drawn as closed LINE_STRIP
+  outlines by :func:`usv_interfaces_py.domain.domain_outline`, the same boundary the
+  planner's cost and the simulator's judging use.
 
 Each builder uses its own namespace and ids 0..n-1, so republishing replaces the
 previous markers; prepend :func:`delete_all_marker` to also remove stale ones.
@@ -22,6 +22,7 @@ from geometry_msgs.msg import Point
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
+from .domain import domain_outline
 from .errors import ConversionError
 from .topics import MAP_FRAME
 
@@ -31,7 +32,6 @@ if TYPE_CHECKING:
 __all__ = [
     'ZONE_COLORS',
     'delete_all_marker',
-    'domain_ellipse',
     'ship_domain_markers',
     'static_obstacle_markers',
     'track_markers',
@@ -130,33 +130,6 @@ def track_markers(
     return out
 
 
-def domain_ellipse(
-    center: ArrayLike,
-    heading: float,
-    axes: ArrayLike,
-    *,
-    n_points: int = 48,
-) -> np.ndarray:
-    """Closed outline ``(n_points + 1, 2)`` of a ship domain.
-
-    ``axes = (fore, stern, side)`` [m]: the semi-axis along the heading is
-    ``fore`` ahead of the centre and ``stern`` astern; ``side`` abeam (two
-    half-ellipses joined at the beam). ``heading`` [rad] is ENU, CCW from +x.
-    """
-    fore, stern, side = (float(a) for a in np.asarray(axes, dtype=np.float64).reshape(3))
-    phi = np.linspace(0.0, 2.0 * np.pi, n_points + 1)
-    c, s = np.cos(phi), np.sin(phi)
-    along = np.where(c >= 0.0, fore, stern) * c
-    across = side * s
-    ch, sh = np.cos(heading), np.sin(heading)
-    cx, cy = (float(v) for v in np.asarray(center, dtype=np.float64).reshape(2))
-    outline = np.empty((n_points + 1, 2))
-    outline[:, 0] = cx + ch * along - sh * across
-    outline[:, 1] = cy + sh * along + ch * across
-    outline[-1] = outline[0]
-    return outline
-
-
 def ship_domain_markers(
     centers: ArrayLike,
     headings: ArrayLike,
@@ -185,7 +158,8 @@ def ship_domain_markers(
     markers = []
     for zone, scale in zip(('red', 'blue', 'green'), zone_scales, strict=True):
         for i in range(len(c)):
-            outline = domain_ellipse(c[i], float(h[i]), a[i] * scale, n_points=n_points)
+            outline = domain_outline(float(c[i, 0]), float(c[i, 1]), float(h[i]), a[i], scale,
+                                     n_points=n_points)
             m = _base_marker(ns=f'{ns}/{zone}', marker_id=i, kind=Marker.LINE_STRIP,
                              stamp=stamp, frame_id=frame_id)
             m.scale.x = float(width)

@@ -3,7 +3,7 @@
 :func:`play_bag` publishes the raw CDR bytes of the chosen topics exactly as recorded, at
 the recorded timing (bag timestamps, the recorder's receive times) divided by ``rate``,
 and records what arrives on the ``collect`` topics meanwhile. It knows nothing of the
-planner: :mod:`usv_planner.replay_cli` builds the planner-specific comparison on top.
+planner: :mod:`usv_tools.replay` builds the planner-specific comparison on top.
 
 Before the first message it waits until every topic in ``require_subscribers`` has a
 matched subscriber, so that a node that just started does not miss the beginning (DDS

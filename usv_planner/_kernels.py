@@ -16,12 +16,18 @@ import math
 
 import numpy as np
 
-from ._jit import njit
+from usv_interfaces_py._jit import njit
 from .cost import (C_DIST, C_DTETA, C_ENERGY, C_FEASIBLE, C_OF, C_PICI, C_STOP, C_TIME,
                    C_VIOL, N_COST, step_zone)
 from .grid import DIR_ANGLE, DIR_LEN, DIRS
 
-# Integer parameters (P[IP]) and float parameters (P[FP]) layout.
+# The kernels' argument tuple P (Problem.kernel_args), by position.
+(A_FREE_EDGE, A_CLEAR, A_LOG_ETA, A_GOAL_MASK, A_VESSELS, A_ZONE_P, A_SPEEDS,
+ A_POWER_W, A_ACCEL_J, A_OBJ_W, A_PRIOR, A_IP, A_FP, A_ETA_LS,
+ A_HDIST, A_PX, A_PY, A_OFFSETS, A_LOG_MOVE, A_VIABLE) = range(20)
+N_ARGS = 20
+
+# Integer parameters (P[A_IP]) and float parameters (P[A_FP]) layout.
 I_NX, I_NY, I_START, I_START_DIR, I_START_MODE, I_MAX_STEPS, I_SUBSTEPS, I_MAX_STOPS, \
     I_POP, I_NDEP, I_NQ, I_NBEST, I_PSO_K, I_ELITIST, I_HEUR, I_TURN_SPACING = range(16)
 N_IP = 16
@@ -108,12 +114,12 @@ def speed_eta_pow(P, beta, sp_pow):
     length class), where ``c`` is what the step adds to the objective: energy (the mode's
     steady power over the step plus the energy of speeding up, eq. 4-9 and 17), time and, for
     a stop, the stop penalty (eq. 19-20). Classes: cardinal, diagonal, knight step."""
-    speeds = P[6]
-    power_W = P[7]
-    accel_J = P[8]
-    obj_w = P[9]
-    prior = P[10]
-    fp = P[12]
+    speeds = P[A_SPEEDS]
+    power_W = P[A_POWER_W]
+    accel_J = P[A_ACCEL_J]
+    obj_w = P[A_OBJ_W]
+    prior = P[A_PRIOR]
+    fp = P[A_FP]
     res = fp[F_RES]
     lens = (res, res * math.sqrt(2.0), res * math.sqrt(5.0))
     for cm in range(4):
@@ -493,7 +499,7 @@ def local_out_teta(P, tau, tau_v, eta_pow, eta_stamp, it, beta, s_node, s_dirs, 
     the source path's neighbourhood (at most 10 steps more than the source)."""
     p1 = out_teta_p1(s_dirs, n, state)
     copy_rows(s_node, s_dirs, s_modes, s_times, node, dirs, modes, times, p1)
-    limit = min(P[11][I_MAX_STEPS], n + 10)
+    limit = min(P[A_IP][I_MAX_STEPS], n + 10)
     return construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, RULE_OUT_TETA, -1, p1,
                      limit, node, dirs, modes, times, visited, vstamp, state,
                      sp_pow, scratch_cost)
@@ -515,7 +521,7 @@ def local_curve(P, tau, tau_v, eta_pow, eta_stamp, it, beta, s_node, s_dirs, s_m
     p1 = max(0, run_start[r] - 2)
     p2 = min(n, run_end[r] + 3)
     copy_rows(s_node, s_dirs, s_modes, s_times, node, dirs, modes, times, p1)
-    max_steps = P[11][I_MAX_STEPS]
+    max_steps = P[A_IP][I_MAX_STEPS]
     limit = min(max_steps - (n - p2), p1 + 3 * (p2 - p1) + 6)
     k = construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, RULE_CURVE, s_node[p2], p1, limit,
                   node, dirs, modes, times, visited, vstamp, state, sp_pow, scratch_cost)
@@ -535,7 +541,7 @@ def local_curve(P, tau, tau_v, eta_pow, eta_stamp, it, beta, s_node, s_dirs, s_m
 
 @njit
 def start_row(P, node, dirs, modes, times):
-    ip = P[11]
+    ip = P[A_IP]
     node[0] = ip[I_START]
     dirs[0] = ip[I_START_DIR]
     modes[0] = ip[I_START_MODE]
@@ -565,8 +571,8 @@ def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, 
     ``conv[it]`` is the best objective so far; ``stats`` counts ants built, infeasible ants,
     local-search attempts and local-search neighbours that became the iteration's best.
     """
-    ip = P[11]
-    fp = P[12]
+    ip = P[A_IP]
+    fp = P[A_FP]
     pop = ip[I_POP]
     S = ip[I_MAX_STEPS]
     n_nodes = ip[I_NX] * ip[I_NY]
@@ -731,10 +737,10 @@ def trace_waypoints(P, wp, seg_modes, node, dirs, modes, limit):
     Returns the last row index (the path may stop short of the goal or cross obstacles:
     :func:`evaluate` counts that).
     """
-    free_edge = P[0]
-    goal_mask = P[3]
-    ip = P[11]
-    fp = P[12]
+    free_edge = P[A_FREE_EDGE]
+    goal_mask = P[A_GOAL_MASK]
+    ip = P[A_IP]
+    fp = P[A_FP]
     nx = ip[I_NX]
     ny = ip[I_NY]
     x_min = fp[F_XMIN]
@@ -757,7 +763,7 @@ def trace_waypoints(P, wp, seg_modes, node, dirs, modes, limit):
             cur = node[k]
             if seg == n_wp and goal_mask[cur]:
                 return k
-            dist = math.hypot(P[15][cur] - tx, P[16][cur] - ty)
+            dist = math.hypot(P[A_PX][cur] - tx, P[A_PY][cur] - ty)
             if seg < n_wp and (dist <= 1.5 * res or dist > mind + 2.0 * res):
                 break
             if dist < mind:
@@ -811,8 +817,8 @@ def run_pso(P, iterations, state, best_node, best_dirs, best_modes, best_times, 
     objective; an infeasible trace scores OF + 1000 per violation, so any feasible path beats
     every infeasible one. Returns the best path's last row index (-1: none feasible).
     """
-    ip = P[11]
-    fp = P[12]
+    ip = P[A_IP]
+    fp = P[A_FP]
     npart = ip[I_POP]
     K = ip[I_PSO_K]
     S = ip[I_MAX_STEPS]
@@ -828,8 +834,8 @@ def run_pso(P, iterations, state, best_node, best_dirs, best_modes, best_times, 
         lo[2 * K + i] = 0.5
         hi[2 * K + i] = 3.49
     vmax = 0.2 * (hi - lo)
-    sx = P[15][ip[I_START]]
-    sy = P[16][ip[I_START]]
+    sx = P[A_PX][ip[I_START]]
+    sy = P[A_PY][ip[I_START]]
     gx = fp[F_GOAL_X]
     gy = fp[F_GOAL_Y]
     spread = 0.25 * math.hypot(gx - sx, gy - sy)

@@ -4,8 +4,9 @@ A path is an array of rows ``(t [s], x [m], y [m], heading [rad], speed [m/s])``
 start. Step ``k`` goes from row ``k-1`` to row ``k`` at speed ``rows[k, 4]`` (one of the four
 speed modes) and arrives at time ``rows[k, 0]``; a stop step keeps the position.
 
-The per-step primitives (``step_zone``, ``ship_domain_axes``) are numba kernels shared by
-the optimizers' kernels, so that every optimizer and these functions compute one objective.
+The per-step primitive ``step_zone`` is a numba kernel shared by the optimizers' kernels; the
+ship-domain geometry (``pack_vessels``, ``zone_at``) is :mod:`usv_interfaces_py.domain`'s,
+so that every optimizer and these functions compute one objective.
 """
 
 from __future__ import annotations
@@ -14,85 +15,13 @@ import math
 
 import numpy as np
 
-from ._jit import njit
-
-# Column layout of the packed vessel array used by the kernels (see pack_vessels).
-V_X, V_Y, V_VX, V_VY, V_COS, V_SIN, V_A, V_C, V_B, V_REACH2, V_REACH, V_SPEED = range(12)
-N_VESSEL_COLS = 12
+from usv_interfaces_py._jit import njit
+from usv_interfaces_py.domain import (V_A, V_B, V_C, V_COS, V_REACH, V_SIN, V_SPEED, V_VX, V_VY,
+                                      V_X, V_Y, pack_vessels, zone_at)
 
 # Cost vector layout returned by the kernels' evaluation.
 C_OF, C_ENERGY, C_TIME, C_PICI, C_DTETA, C_STOP, C_DIST, C_FEASIBLE, C_VIOL = range(9)
 N_COST = 9
-
-
-def ship_domain_axes(speed: float, length: float, beam: float, t_sample: float, r_min: float,
-                     dislimit: float, usv_sd: float) -> tuple[float, float, float]:
-    """Fore, stern and side extents [m] of a vessel's domain (eq. 12-14; SPEC §5).
-
-    ``SD_fore`` (eq. 12-13): r_fore = V t below Dislimit, else 2 Dislimit - V t; at least r_min.
-    ``SD_stern`` (eq. 14): V t below Dislimit, else r_min. Side (our reading of the unstated
-    extent): clamp(V t, r_min, Dislimit). Each extent is measured from the vessel's hull, so
-    half its length (fore/stern) or half its beam (side) is added, and the USV's own safety
-    distance SD of eq. 10 on every axis. ``TotalSD`` of eq. 15 is ``fore + stern``.
-    """
-    vt = speed * t_sample
-    r_fore = vt if vt < dislimit else 2.0 * dislimit - vt
-    sd_fore = r_fore if r_fore >= r_min else r_min
-    sd_stern = vt if vt < dislimit else r_min
-    side = min(max(vt, r_min), dislimit)
-    return (sd_fore + 0.5 * length + usv_sd, sd_stern + 0.5 * length + usv_sd,
-            side + 0.5 * beam + usv_sd)
-
-
-def pack_vessels(vessels, domain) -> np.ndarray:
-    """Pack vessels (``Vessel`` or rows x, y, heading, speed, length, beam) for the kernels.
-
-    Each domain is an ellipse aligned with the vessel's heading: semi-axis ``a`` along track,
-    centred ``c`` ahead of the vessel (``a = (fore + stern)/2``, ``c = (fore - stern)/2``),
-    semi-axis ``b`` across. Vessels move at constant velocity (the planner's prediction).
-    """
-    out = np.zeros((len(vessels), N_VESSEL_COLS))
-    for i, v in enumerate(vessels):
-        if hasattr(v, 'heading'):
-            x, y, hdg, spd, length, beam = v.x, v.y, v.heading, v.speed, v.length, v.beam
-        else:
-            x, y, hdg, spd, length, beam = (float(q) for q in v[:6])
-        fore, stern, side = ship_domain_axes(spd, length, beam, domain.t_sample, domain.r_min,
-                                             domain.dislimit, domain.usv_safety_distance)
-        a = 0.5 * (fore + stern)
-        c = 0.5 * (fore - stern)
-        reach = domain.green_scale * max(a, side) + abs(c)
-        out[i] = (x, y, spd * math.cos(hdg), spd * math.sin(hdg), math.cos(hdg), math.sin(hdg),
-                  a, c, side, reach * reach, reach, abs(spd))
-    return out
-
-
-@njit
-def zone_at(x, y, t, vessels, zone_p, blue2, green2):
-    """Zone of a point at time t (eq. 10 generalised to ellipses; §4.4).
-
-    Returns ``(red, p)``: ``red`` is True inside any vessel's domain (P = 1, infeasible);
-    ``p`` is the sum over vessels of the zone probability (blue ``zone_p[1]`` inside
-    ``blue_scale`` x the domain, green ``zone_p[2]`` inside ``green_scale`` x the domain).
-    """
-    p = 0.0
-    red = False
-    for i in range(vessels.shape[0]):
-        dx = x - (vessels[i, V_X] + vessels[i, V_VX] * t)
-        dy = y - (vessels[i, V_Y] + vessels[i, V_VY] * t)
-        if dx * dx + dy * dy > vessels[i, V_REACH2]:
-            continue
-        along = (dx * vessels[i, V_COS] + dy * vessels[i, V_SIN] - vessels[i, V_C]) / vessels[i, V_A]
-        across = (-dx * vessels[i, V_SIN] + dy * vessels[i, V_COS]) / vessels[i, V_B]
-        q = along * along + across * across
-        if q <= 1.0:
-            red = True
-            p += zone_p[0]
-        elif q <= blue2:
-            p += zone_p[1]
-        elif q <= green2:
-            p += zone_p[2]
-    return red, p
 
 
 @njit

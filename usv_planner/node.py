@@ -39,16 +39,33 @@ import json
 import math
 import sys
 import threading
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import rclpy
+import yaml
+from rclpy.serialization import deserialize_message
+from visualization_msgs.msg import MarkerArray
+
+from usv_interfaces_py import topics as T
+from usv_interfaces_py.bag import message_class
+from usv_interfaces_py.convert import (array_to_path, cloud_to_static, cloud_to_tracks,
+                                       delete_all_marker, make_diagnostic_array, odom_to_array,
+                                       pose_stamped_to_goal, sec_to_stamp, ship_domain_markers,
+                                       static_obstacle_markers, track_markers)
+from usv_interfaces_py.domain import domain_axes
+from usv_interfaces_py.errors import ConversionError, RecorderError
+from usv_interfaces_py.params import ConfigError, Param, declare_parameters, validate_values
+from usv_interfaces_py.recording import BagRecorder
+from usv_interfaces_py.scenario import ScenarioError, load_scenario, scenario_from_dict
+from usv_interfaces_py.spin import spin_until_shutdown
+from usv_interfaces_py.topics import DIAGNOSTICS, MARKERS, PLAN, TOPIC_TYPES, qos_for
 
 from .optimizers import ALGORITHMS
-from .replanner import (ReplanResult, ReplanSchedule, Replanner, ReplannerError,
-                        code_fingerprint)
-from .scenario import ScenarioError, load_scenario
+from .replanner import ReplanResult, Replanner, ReplannerError, code_fingerprint
+from .schedule import ReplanSchedule
 
 __all__ = ['PlannerConfig', 'PlannerNode', 'ConfigError', 'main', 'PARAMETERS']
 
@@ -60,70 +77,67 @@ INPUT_DEPTH = 200  # subscription depth of /usv/odom and /obstacles/tracks
 T_ODOM, T_TRACKS = '/usv/odom', '/obstacles/tracks'
 
 
-class ConfigError(ValueError):
-    """A planner parameter is invalid; the message names the parameter and the value."""
-
-
-#: name -> (default, description, (min, max) or None). Types follow the defaults.
-PARAMETERS: dict[str, tuple[Any, str, tuple[float, float] | None]] = {
-    'scenario': (str(_PKG_CONFIG / 'workspace1.yaml'),
-                 'base scenario file: bounds, grid resolution, ship domain, weights and '
-                 'optimizer parameters (its start/vessels are replaced by odometry/tracks)', None),
-    'algorithm': ('acols_oc', 'optimizer: ' + ', '.join(ALGORITHMS), None),
-    'iterations': (50, 'optimizer iterations per replan', (1, 1_000_000)),
-    'time_budget': (0.0, 'wall-clock budget per replan [s]; 0 = use iterations '
-                         '(> 0 is not reproducible)', (0.0, 3600.0)),
-    'replan_period': (1.0, 'sim time between replans [s]; replan k is at k * period',
-                      (0.01, 3600.0)),
-    'input_timeout': (1.0, 'until a first /obstacles/tracks arrives, plan without vessels once '
-                           'odometry is this far past the replan time [s sim]', (0.0, 3600.0)),
-    'seed': (0, 'random seed; replan k uses seed + k', (0, 2**31 - 1)),
-    'goal_x': (_NAN, 'goal x [m] in map; NaN = wait for /goal_pose (which always overrides)',
-               None),
-    'goal_y': (_NAN, 'goal y [m] in map; NaN = wait for /goal_pose', None),
-    'grid_resolution': (0.0, 'grid resolution override [m per cell]; 0 = the scenario\'s',
-                        (0.0, 1000.0)),
-    'w_energy': (-1.0, 'objective weight W1 (energy); -1 = the scenario\'s', (-1.0, 1.0e6)),
-    'w_time': (-1.0, 'objective weight W2 (time); -1 = the scenario\'s', (-1.0, 1.0e6)),
-    'w_collision': (-1.0, 'objective weight W3 (Sigma P_i C_i); -1 = the scenario\'s',
-                    (-1.0, 1.0e6)),
-    'w_delta_teta': (-1.0, 'objective weight W4 (DeltaTeta); -1 = the scenario\'s',
-                     (-1.0, 1.0e6)),
-    'use_scenario_obstacles': (True, 'plan around the scenario file\'s static obstacles until '
-                                     'a /obstacles/static message arrives', None),
-    'escape_scale': (0.25, 'when the USV is already inside an island\'s margin (that island '
-                           'shrinks), a vessel\'s red zone (domains sized at this fraction) '
-                           'or just outside the bounds, plan the way out (diagnostics WARN); '
-                           '0 = off (no plan then)', (0.0, 1.0)),
-    'drop_late_replans': (False, 'when planning falls behind, skip to the newest replan time '
-                                 '(not reproducible)', None),
-    'record': ('', 'bag directory to record every input and output topic to (MCAP); '
-                   '\'\' = off', None),
-}
+#: The node's ROS parameters, declared once (:mod:`usv_interfaces_py.params`).
+PARAMETERS: tuple[Param, ...] = (
+    Param('scenario', str(_PKG_CONFIG / 'workspace1.yaml'),
+          'base scenario file: bounds, grid resolution, ship domain, weights and optimizer '
+          'parameters (its start/vessels are replaced by odometry/tracks)'),
+    Param('algorithm', 'acols_oc', 'optimizer: ' + ', '.join(ALGORITHMS)),
+    Param('iterations', 50, 'optimizer iterations per replan', 1, 1_000_000),
+    Param('time_budget', 0.0, 'wall-clock budget per replan [s]; 0 = use iterations '
+          '(> 0 is not reproducible)', 0.0, 3600.0),
+    Param('replan_period', 1.0, 'sim time between replans [s]; replan k is at k * period',
+          0.01, 3600.0),
+    Param('input_timeout', 1.0, 'until a first /obstacles/tracks arrives, plan without vessels '
+          'once odometry is this far past the replan time [s sim]', 0.0, 3600.0),
+    Param('seed', 0, 'random seed; replan k uses seed + k', 0, 2**31 - 1),
+    Param('goal_x', _NAN, 'goal x [m] in map; NaN = wait for /goal_pose (which always '
+          'overrides)'),
+    Param('goal_y', _NAN, 'goal y [m] in map; NaN = wait for /goal_pose'),
+    Param('grid_resolution', 0.0, 'grid resolution override [m per cell]; 0 = the '
+          'scenario\'s', 0.0, 1000.0),
+    Param('w_energy', -1.0, 'objective weight W1 (energy); -1 = the scenario\'s', -1.0, 1.0e6),
+    Param('w_time', -1.0, 'objective weight W2 (time); -1 = the scenario\'s', -1.0, 1.0e6),
+    Param('w_collision', -1.0, 'objective weight W3 (Sigma P_i C_i); -1 = the scenario\'s',
+          -1.0, 1.0e6),
+    Param('w_delta_teta', -1.0, 'objective weight W4 (DeltaTeta); -1 = the scenario\'s',
+          -1.0, 1.0e6),
+    Param('use_scenario_obstacles', True, 'plan around the scenario file\'s static obstacles '
+          'until a /obstacles/static message arrives'),
+    Param('escape_scale', 0.25, 'when the USV is already inside an island\'s margin (that '
+          'island shrinks), a vessel\'s red zone (domains sized at this fraction) or just '
+          'outside the bounds, plan the way out (diagnostics WARN); 0 = off (no plan then)',
+          0.0, 1.0),
+    Param('drop_late_replans', False, 'when planning falls behind, skip to the newest replan '
+          'time (not reproducible)'),
+    Param('record', '', 'bag directory to record every input and output topic to (MCAP); '
+          '\'\' = off'),
+)
 
 
 @dataclass(frozen=True)
 class PlannerConfig:
-    """The planner node's parameters, validated (see :data:`PARAMETERS`)."""
+    """The planner node's parameters, validated (see :data:`PARAMETERS`, which holds their
+    defaults, units and ranges); build with :meth:`from_values`."""
 
     scenario: str
-    algorithm: str = 'acols_oc'
-    iterations: int = 50
-    time_budget: float = 0.0
-    replan_period: float = 1.0
-    input_timeout: float = 1.0
-    seed: int = 0
-    goal_x: float = _NAN
-    goal_y: float = _NAN
-    grid_resolution: float = 0.0
-    w_energy: float = -1.0
-    w_time: float = -1.0
-    w_collision: float = -1.0
-    w_delta_teta: float = -1.0
-    use_scenario_obstacles: bool = True
-    escape_scale: float = 0.25
-    drop_late_replans: bool = False
-    record: str = ''
+    algorithm: str
+    iterations: int
+    time_budget: float
+    replan_period: float
+    input_timeout: float
+    seed: int
+    goal_x: float
+    goal_y: float
+    grid_resolution: float
+    w_energy: float
+    w_time: float
+    w_collision: float
+    w_delta_teta: float
+    use_scenario_obstacles: bool
+    escape_scale: float
+    drop_late_replans: bool
+    record: str
 
     @property
     def goal(self) -> tuple[float, float] | None:
@@ -131,37 +145,37 @@ class PlannerConfig:
             return (self.goal_x, self.goal_y)
         return None
 
-    def validate(self) -> None:
-        """Raise ConfigError naming the first bad parameter."""
-        def bad(name: str, reason: str) -> ConfigError:
-            return ConfigError(f'parameter {name} = {getattr(self, name)!r}: {reason}')
+    @classmethod
+    def from_values(cls, values: dict[str, Any]) -> PlannerConfig:
+        """Validate ``{name: value}`` (missing names take their defaults); raises ConfigError
+        naming the first bad parameter."""
+        config = cls(**validate_values(PARAMETERS, values))
+        config.validate()
+        return config
 
+    def validate(self) -> None:
+        """Raise ConfigError naming the first bad parameter (the checks beyond the table)."""
         if self.algorithm not in ALGORITHMS:
-            raise bad('algorithm', f'must be one of {", ".join(ALGORITHMS)}')
-        for name, (_, _, rng) in PARAMETERS.items():
-            value = getattr(self, name)
-            if rng is not None and not (rng[0] <= value <= rng[1]):
-                raise bad(name, f'must be in [{rng[0]}, {rng[1]}]')
+            raise ConfigError('algorithm', self.algorithm,
+                              f'must be one of {", ".join(ALGORITHMS)}')
         for name in ('w_energy', 'w_time', 'w_collision', 'w_delta_teta'):
             v = getattr(self, name)
             if v != -1.0 and not v >= 0.0:
-                raise bad(name, 'must be >= 0 (or -1 for the scenario\'s weight)')
+                raise ConfigError(name, v, 'must be >= 0 (or -1 for the scenario\'s weight)')
         if math.isfinite(self.goal_x) != math.isfinite(self.goal_y):
-            raise bad('goal_y' if math.isfinite(self.goal_x) else 'goal_x',
-                      'set both goal_x and goal_y, or neither (NaN)')
+            name = 'goal_y' if math.isfinite(self.goal_x) else 'goal_x'
+            raise ConfigError(name, getattr(self, name),
+                              'set both goal_x and goal_y, or neither (NaN)')
         if self.record and Path(self.record).exists():
-            raise bad('record', 'exists; choose a new bag directory')
+            raise ConfigError('record', self.record, 'exists; choose a new bag directory')
 
     def load_scenario(self):
         """The base scenario with the overrides applied (raises ConfigError)."""
-        from dataclasses import replace
-
-        from .scenario import scenario_from_dict
         try:
             base = load_scenario(self.scenario)
         except ScenarioError as exc:
             detail = exc.reason if exc.field == 'scenario' else str(exc)
-            raise ConfigError(f'parameter scenario = {self.scenario!r}: {detail}') from None
+            raise ConfigError('scenario', self.scenario, detail) from None
         weights = base.weights
         for name, field_name in (('w_energy', 'energy'), ('w_time', 'time'),
                                  ('w_collision', 'collision'),
@@ -171,18 +185,16 @@ class PlannerConfig:
                 weights = replace(weights, **{field_name: v})
         base = replace(base, weights=weights)
         if self.grid_resolution > 0:
-            import yaml
             data = yaml.safe_load(Path(self.scenario).read_text())
             data['grid_resolution'] = self.grid_resolution
             try:
                 base = replace(scenario_from_dict(data, source=self.scenario), weights=weights)
             except ScenarioError as exc:
-                raise ConfigError(f'parameter grid_resolution = {self.grid_resolution!r}: '
-                                  f'{exc}') from None
+                raise ConfigError('grid_resolution', self.grid_resolution, str(exc)) from None
         if self.goal is not None:
             x0, x1, y0, y1 = base.bounds
             if not (x0 <= self.goal_x <= x1 and y0 <= self.goal_y <= y1):
-                raise ConfigError(f'parameter goal_x/goal_y = ({self.goal_x}, {self.goal_y}): '
+                raise ConfigError('goal_x/goal_y', (self.goal_x, self.goal_y),
                                   f'outside the scenario bounds {list(base.bounds)}')
         return base
 
@@ -199,11 +211,6 @@ class PlannerNode:
     """
 
     def __init__(self, node, config: PlannerConfig, replanner: Replanner, recorder=None) -> None:
-        from rclpy.serialization import deserialize_message
-
-        from usv_interfaces_py import topics as T
-        from usv_interfaces_py.bag import message_class
-
         self.node = node
         self.config = config
         self.replanner = replanner
@@ -241,23 +248,19 @@ class PlannerNode:
                                   use_scenario_obstacles=config.use_scenario_obstacles,
                                   escape_scale=config.escape_scale)
         except ReplannerError as exc:
-            raise ConfigError(str(exc)) from None
+            raise ConfigError('iterations/time_budget/escape_scale', None, str(exc)) from None
         recorder = None
         if config.record:
-            from usv_interfaces_py.errors import RecorderError
-            from usv_interfaces_py.recording import BagRecorder
             custom = {'usv_planner.config': json.dumps(asdict(config), allow_nan=True),
                       'usv_planner.scenario_yaml': Path(config.scenario).read_text(),
                       'usv_planner.code_fingerprint': code_fingerprint()}
             try:
                 recorder = BagRecorder(config.record, custom_data=custom)
             except RecorderError as exc:
-                raise ConfigError(f'parameter record = {config.record!r}: {exc}') from None
+                raise ConfigError('record', config.record, str(exc)) from None
         return cls(node, config, replanner, recorder)
 
     def _raw_subscription(self, topic: str, handler):
-        from usv_interfaces_py.topics import TOPIC_TYPES, qos_for
-
         cls = self._types[topic]
         qos = qos_for(topic)
         if topic in (T_ODOM, T_TRACKS):
@@ -275,7 +278,6 @@ class PlannerNode:
 
     # --- input callbacks --------------------------------------------------------------
     def _on_odom(self, msg) -> None:
-        from usv_interfaces_py.convert import odom_to_array
         stamp = _stamp_s(msg.header.stamp)
         with self.cond:
             ok = self.schedule.add_odom(stamp, odom_to_array(msg))
@@ -286,8 +288,6 @@ class PlannerNode:
                 throttle_duration_sec=5.0)
 
     def _on_tracks(self, msg) -> None:
-        from usv_interfaces_py.convert import cloud_to_tracks
-        from usv_interfaces_py.errors import ConversionError
         try:
             tracks = cloud_to_tracks(msg)
         except ConversionError as exc:
@@ -299,8 +299,6 @@ class PlannerNode:
             self.cond.notify_all()
 
     def _on_static(self, msg) -> None:
-        from usv_interfaces_py.convert import cloud_to_static
-        from usv_interfaces_py.errors import ConversionError
         try:
             static = cloud_to_static(msg)
         except ConversionError as exc:
@@ -311,7 +309,6 @@ class PlannerNode:
             self.cond.notify_all()
 
     def _on_goal(self, msg) -> None:
-        from usv_interfaces_py.convert import pose_stamped_to_goal
         goal = pose_stamped_to_goal(msg)
         with self.cond:
             self.schedule.add_goal(_stamp_s(msg.header.stamp), goal)
@@ -386,21 +383,11 @@ class PlannerNode:
             self.recorder.write_msg(topic, msg, self.node.get_clock().now().nanoseconds)
 
     def _publish_plan(self, result: ReplanResult) -> None:
-        from usv_interfaces_py.convert import array_to_path, sec_to_stamp
-        from usv_interfaces_py.topics import PLAN
         msg = array_to_path(result.path, stamp=sec_to_stamp(result.now_s))
         self.pub_plan.publish(msg)
         self._write(PLAN, msg)
 
     def _publish_markers(self, result: ReplanResult) -> None:
-        from visualization_msgs.msg import MarkerArray
-
-        from usv_interfaces_py.convert import (delete_all_marker, sec_to_stamp,
-                                               ship_domain_markers, static_obstacle_markers,
-                                               track_markers)
-        from usv_interfaces_py.topics import MARKERS
-
-        from .cost import ship_domain_axes
         sc = result.inputs_scenario or result.scenario  # the real margins, not escape ones
         if sc is None:
             return
@@ -416,8 +403,7 @@ class PlannerNode:
                      for v in sc.vessels]
             markers += track_markers(lines, stamp=stamp).markers
             d = sc.ship_domain
-            axes = [ship_domain_axes(v.speed, v.length, v.beam, d.t_sample, d.r_min,
-                                     d.dislimit, d.usv_safety_distance) for v in sc.vessels]
+            axes = [domain_axes(v.speed, v.length, v.beam, d) for v in sc.vessels]
             markers += ship_domain_markers(
                 [(v.x, v.y) for v in sc.vessels], [v.heading for v in sc.vessels], axes,
                 stamp=stamp, zone_scales=(1.0, d.blue_scale, d.green_scale)).markers
@@ -427,8 +413,6 @@ class PlannerNode:
 
     def _publish_diag(self, result: ReplanResult | None, k: int, inp: dict, *, level: str,
                       message: str) -> None:
-        from usv_interfaces_py.convert import make_diagnostic_array, sec_to_stamp
-        from usv_interfaces_py.topics import DIAGNOSTICS
         values: dict[str, object] = {
             'algorithm': self.config.algorithm, 'replan_index': k, 'replan_time_s': inp['t_k'],
             'plan_start_s': inp['now_s'], 'seed': self.config.seed + k,
@@ -468,62 +452,13 @@ def resolve_scenario_path(path: str) -> str:
 def declare_config(node) -> PlannerConfig:
     """Declare every parameter of :data:`PARAMETERS` once (type, default, description,
     range) and return the validated :class:`PlannerConfig` (raises ConfigError)."""
-    from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
-    from rclpy.exceptions import (InvalidParameterTypeException,
-                                  InvalidParameterValueException)
-    from rclpy.parameter import Parameter
-
-    overrides = getattr(node, '_parameter_overrides', {})
-    values: dict[str, Any] = {}
-    for name, (default, description, rng) in PARAMETERS.items():
-        kwargs: dict[str, Any] = {'description': description}
-        if isinstance(default, float):
-            ptype = Parameter.Type.DOUBLE
-            if rng is not None:
-                kwargs['floating_point_range'] = [FloatingPointRange(
-                    from_value=float(rng[0]), to_value=float(rng[1]), step=0.0)]
-            # `-p x:=1` arrives as an integer: accept it for a double parameter.
-            ov = overrides.get(name)
-            if ov is not None and ov.type_ == Parameter.Type.INTEGER:
-                overrides[name] = Parameter(name, Parameter.Type.DOUBLE, float(ov.value))
-        elif isinstance(default, bool):
-            ptype = Parameter.Type.BOOL
-        elif isinstance(default, int):
-            ptype = Parameter.Type.INTEGER
-            if rng is not None:
-                kwargs['integer_range'] = [IntegerRange(from_value=int(rng[0]),
-                                                        to_value=int(rng[1]), step=1)]
-        else:
-            ptype = Parameter.Type.STRING
-        if rng is not None:
-            kwargs['additional_constraints'] = f'in [{rng[0]}, {rng[1]}]'
-        descriptor = ParameterDescriptor(type=ptype.value, **kwargs)
-        try:
-            param = node.declare_parameter(name, default, descriptor)
-        except InvalidParameterTypeException:
-            ov = overrides.get(name)
-            kind = {'DOUBLE': 'a number', 'INTEGER': 'an integer', 'BOOL': 'true or false',
-                    'STRING': 'a string'}[ptype.name]
-            raise ConfigError(f'parameter {name} = {getattr(ov, "value", "?")!r}: must be '
-                              f'{kind}') from None
-        except InvalidParameterValueException:
-            ov = overrides.get(name)
-            raise ConfigError(f'parameter {name} = {getattr(ov, "value", "?")!r}: must be in '
-                              f'[{rng[0]}, {rng[1]}]' if rng else
-                              f'parameter {name}: invalid value') from None
-        values[name] = param.value
+    values = declare_parameters(node, PARAMETERS)
     values['scenario'] = resolve_scenario_path(values['scenario'])
-    config = PlannerConfig(**values)
-    config.validate()
-    return config
+    return PlannerConfig.from_values(values)
 
 
 def main(argv: list[str] | None = None) -> int:
     """Console script ``planner_node``; returns the exit code (2 on a bad parameter)."""
-    import rclpy
-
-    from usv_interfaces_py.spin import spin_until_shutdown
-
     rclpy.init(args=argv)
     node = rclpy.create_node(NODE_NAME)
     planner: PlannerNode | None = None

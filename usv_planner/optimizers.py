@@ -3,7 +3,7 @@
 Every optimizer returns the same path representation, rows ``(t [s], x [m], y [m],
 heading [rad], speed [m/s])``, scored with the same objective (:mod:`usv_planner.cost`).
 
->>> from usv_planner.scenario import load_scenario
+>>> from usv_interfaces_py.scenario import load_scenario
 >>> from usv_planner.problem import build_problem
 >>> problem = build_problem(load_scenario('config/workspace1.yaml'))
 >>> result = plan(problem, 'acols_oc', iterations=200, seed=1)   # doctest: +SKIP

@@ -13,6 +13,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from usv_interfaces_py.domain import pack_vessels
+from usv_interfaces_py.scenario import SPEED_MODES, Scenario, ScenarioError, vessel_params_path
+from usv_interfaces_py.vessel import load_vessel_params
+from usv_sim.energy import speed_mode_energy
+
 from . import grid
 from ._kernels import (F_ALPHA, F_ALPHA_LS, F_BETA0, F_BETA1, F_BETA_LS, F_BLUE2, F_EVAP,
                        F_GOAL_X, F_GOAL_Y, F_GREEN2, F_PSO_C1, F_PSO_C2, F_PSO_W, F_Q, F_RES,
@@ -21,8 +26,7 @@ from ._kernels import (F_ALPHA, F_ALPHA_LS, F_BETA0, F_BETA1, F_BETA_LS, F_BLUE2
                        I_NX, I_NY, I_POP, I_PSO_K,
                        I_START, I_START_DIR, I_START_MODE, I_SUBSTEPS, N_FP, N_IP)
 from ._kernels import viable_states
-from .cost import normalisation, pack_vessels
-from .scenario import SPEED_MODES, Scenario, ScenarioError, vessel_params_path
+from .cost import normalisation
 
 
 class PlanningError(RuntimeError):
@@ -35,9 +39,6 @@ def energy_table(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
     Computed by ``usv_sim.energy`` from the same vessel-parameter file the simulator reads
     (SPEC §6: one source of truth).
     """
-    from usv_sim.energy import speed_mode_energy
-    from usv_sim.params import load_vessel_params
-
     params = load_vessel_params(vessel_params_path(scenario))
     power, accel = speed_mode_energy(params, SPEED_MODES)
     return np.asarray(power, dtype=np.float64), np.asarray(accel, dtype=np.float64)

@@ -21,48 +21,61 @@ current heading and speed mode; if that breaks the turn limit the kernel rejects
 infeasible). Seeds: replan ``k`` runs with ``seed + k``, so a run is reproducible; with a wall
 ``time_budget_s`` the iteration count depends on the machine and it is not.
 
-Escape (``escape_scale`` > 0): a USV already inside an island's safety margin gets a plan
-with that island shrunk to just outside it, one inside a vessel's red zone a plan with the
-domains sized at ``escape_scale`` of their t_sample/r_min/dislimit, and one up to
-``OUTSIDE_CELLS`` cells outside the bounds a plan from the grid point inside with a lead-in
-row from its position; such results are ``escape=True`` with a warning. Anything else that
+Escape (``escape_scale`` > 0, :mod:`usv_planner.escape`): a USV already inside an island's
+safety margin, a vessel's red zone or just outside the bounds gets a plan out of it; such
+results are ``escape=True`` with a warning. Anything else that
 cannot be planned (bad input, a goal that cannot be reached) stays an error.
 """
 
 from __future__ import annotations
 
+import hashlib
 import math
 import time
 from dataclasses import dataclass, field, replace
+from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
 
-from .grid import are_neighbours, grid_size, nearest_direction
+from usv_interfaces_py.scenario import SPEED_MODES, Scenario, ScenarioError, Vessel
+
+from . import escape
+from ._kernels import I_START
+from .cost import C_FEASIBLE, C_OF
+from .errors import ReplannerError
+from .grid import are_neighbours, nearest_direction
 from .optimizers import ALGORITHMS, PlanResult, Steps, WarmStart, evaluate_steps, plan
 from .problem import PlanningError, Problem, build_problem, energy_table
-from .scenario import SPEED_MODES, Scenario, ScenarioError, Vessel
 
-__all__ = ['code_fingerprint', 'ReplanResult', 'ReplanSchedule', 'Replanner', 'ReplannerError', 'path_heading_ok', 'rows_to_steps']
+__all__ = ['code_fingerprint', 'PLAN_MODULES', 'ReplanResult', 'Replanner', 'ReplannerError',
+           'path_heading_ok', 'rows_to_steps']
 
 _NAN = float('nan')
-from ._kernels import F_BLUE2 as _F_BLUE2, F_GREEN2 as _F_GREEN2  # noqa: E402
 
 
-_NUMERIC_MODULES = ('_kernels.py', '_jit.py', 'cost.py', 'grid.py', 'optimizers.py', 'problem.py',
-                    'scenario.py', 'replanner.py')
+#: Every module that shapes a plan: the planner's numeric core, the shared contract it plans
+#: on (scenario, ship domain, vessel parameters, JIT flags) and the vessel model that prices
+#: its moves. Paths relative to the directory that holds the packages.
+PLAN_MODULES = (
+    'usv_interfaces_py/_jit.py', 'usv_interfaces_py/domain.py', 'usv_interfaces_py/scenario.py',
+    'usv_interfaces_py/vessel.py',
+    'usv_sim/cybership2.py', 'usv_sim/energy.py', 'usv_sim/motor.py',
+    'usv_planner/_kernels.py', 'usv_planner/cost.py', 'usv_planner/grid.py',
+    'usv_planner/optimizers.py', 'usv_planner/problem.py', 'usv_planner/replanner.py',
+    'usv_planner/escape.py',
+)
 
 
 def code_fingerprint() -> str:
-    """sha256 (16 hex digits) of the sources that decide a plan; stored in recorded bags so
-    a replay can tell "the planner changed" from "the planner is not deterministic"."""
-    import hashlib
-    from pathlib import Path
-
+    """sha256 (16 hex digits) of the sources that decide a plan (:data:`PLAN_MODULES`);
+    stored in recorded bags so a replay can tell "the planner changed" from "the planner is
+    not deterministic"."""
     h = hashlib.sha256()
-    here = Path(__file__).resolve().parent
-    for name in _NUMERIC_MODULES:
-        h.update((here / name).read_bytes())
+    root = Path(__file__).resolve().parent.parent
+    for name in PLAN_MODULES:
+        h.update(name.encode())
+        h.update((root / name).read_bytes())
     return h.hexdigest()[:16]
 
 
@@ -77,10 +90,6 @@ class _Planned(NamedTuple):
     note: str | None  # the escape warning, or None
     inputs: Scenario | None  # the scenario before escape margins
     start_s: float  # time of the scenario's start [s] (later than now with a lead-in)
-
-
-class ReplannerError(ValueError):
-    """A Replanner argument is invalid (names the argument and the value)."""
 
 
 @dataclass(frozen=True)
@@ -193,12 +202,6 @@ class Replanner:
         """The last replan's result."""
         return self._prev
 
-    def reset(self) -> None:
-        """Forget the warm start (pheromone and previous path) and the replan counter."""
-        self._count = 0
-        self._warm = self._warm_key = self._prev = self._last_plan = self._prev_steps = None
-        self._prev_times = None
-
     def warmup(self) -> float:
         """Plan a tiny problem once so numba compiles (or loads its cache); returns [s]."""
         t0 = time.perf_counter()
@@ -227,7 +230,7 @@ class Replanner:
         """The per-replan scenario, or ``(None, error, warnings, n_dropped)``.
 
         Returns ``(scenario, error, warnings, n_dropped_tracks)``. With ``check_start`` a USV
-        inside a static obstacle's safety margin is an error too (:meth:`start_conflict`).
+        inside a static obstacle's safety margin is an error too (:func:`usv_planner.escape.start_conflict`).
         """
         warnings: list[str] = []
         b = self.base
@@ -274,90 +277,20 @@ class Replanner:
         scenario = replace(b, start=(x, y, yaw, speed), goal=(gx, gy),
                            static_obstacles=np.ascontiguousarray(obstacles), vessels=vessels)
         if check_start:
-            conflict = self.start_conflict(scenario)
+            conflict = escape.start_conflict(scenario)
             if conflict:
                 return None, conflict, warnings, dropped
         return scenario, None, warnings, dropped
-
-    @staticmethod
-    def start_conflict(scenario: Scenario) -> str | None:
-        """Why the start cannot be planned from: inside a static obstacle's radius + the
-        USV's safety distance (eq. 11), or None."""
-        x, y = scenario.start[0], scenario.start[1]
-        sd = scenario.ship_domain.usv_safety_distance
-        for i, (ox, oy, r) in enumerate(scenario.static_obstacles):
-            if math.hypot(x - ox, y - oy) <= r + sd:
-                return (f'USV position ({x:.1f}, {y:.1f}) is inside static obstacle {i} at '
-                        f'({ox:.1f}, {oy:.1f}) radius {r:.1f} m (+ safety distance {sd:g} m)')
-        return None
-
-    @classmethod
-    def start_blocked(cls, scenario: Scenario) -> tuple[bool, list[int]]:
-        """(inside a static obstacle's margin, ids of the vessels whose red zone holds it) for
-        the start of ``scenario``: its position or its grid node within radius + safety
-        distance of an obstacle (eq. 11); its grid node inside a domain at the replan time
-        (eq. 12-15)."""
-        x, y = scenario.start[0], scenario.start[1]
-        nx, ny = cls._grid_node(scenario, x, y)
-        sd = scenario.ship_domain.usv_safety_distance
-        static = any(min(math.hypot(x - ox, y - oy), math.hypot(nx - ox, ny - oy)) <= r + sd
-                     for ox, oy, r in scenario.static_obstacles)
-        return static, cls._red_vessels(scenario, nx, ny)
-
-    @staticmethod
-    def _red_vessels(scenario: Scenario, x: float, y: float) -> list[int]:
-        """Ids of the vessels whose red zone holds (x, y) at the scenario's time 0."""
-        from .cost import pack_vessels, zone_at
-
-        if not scenario.vessels:
-            return []
-        d = scenario.ship_domain
-        packed = pack_vessels(scenario.vessels, d)
-        tags = np.array([1.0, 0.0, 0.0])
-        return [int(v.id) for i, v in enumerate(scenario.vessels)
-                if zone_at(float(x), float(y), 0.0, packed[i:i + 1], tags, d.blue_scale ** 2,
-                           d.green_scale ** 2)[0]]
-
-    @staticmethod
-    def _grid_node(scenario: Scenario, x: float, y: float) -> tuple[float, float]:
-        """The grid node nearest (x, y) (as :meth:`Problem.node_of` picks it) [m]."""
-        x_min, _, y_min, _ = scenario.bounds
-        res = scenario.grid_resolution
-        nx, ny = grid_size(scenario.bounds, res)
-        gx = x_min + min(max(round((x - x_min) / res), 0), nx - 1) * res
-        gy = y_min + min(max(round((y - y_min) / res), 0), ny - 1) * res
-        return gx, gy
-
-    def escape_scenario(self, scenario: Scenario, *, static: bool = True,
-                        vessels: bool = True) -> Scenario:
-        """``scenario`` with escape margins for what blocks its start: with ``static`` the
-        obstacles whose margin holds the USV (or its grid node) shrink until it is outside
-        (to the half cell below; the other obstacles keep theirs); with ``vessels`` every
-        vessel's domain is sized with t_sample, r_min and dislimit times ``escape_scale``."""
-        if static:
-            x, y = scenario.start[0], scenario.start[1]
-            nx, ny = self._grid_node(scenario, x, y)
-            sd = scenario.ship_domain.usv_safety_distance
-            obs = np.array(scenario.static_obstacles, dtype=np.float64).reshape(-1, 3)
-            step = 0.5 * scenario.grid_resolution  # radii on a half-cell ladder: the static
-            for row in obs:                        # grid cache then serves the next replans
-                ox, oy, r = row
-                near = min(math.hypot(x - ox, y - oy), math.hypot(nx - ox, ny - oy))
-                if near <= r + sd:
-                    row[2] = max(step * math.floor((near - sd - 1e-3) / step), 1e-3)
-            scenario = replace(scenario, static_obstacles=np.ascontiguousarray(obs))
-        if vessels:
-            d, f = scenario.ship_domain, self.escape_scale
-            scenario = replace(scenario, ship_domain=replace(
-                d, t_sample=d.t_sample * f, r_min=d.r_min * f, dislimit=d.dislimit * f))
-        return scenario
 
     def _planned_scenario(self, state, tracks, static, goal, now_s: float,
                           tracks_stamp_s: float | None) -> _Planned:
         """The scenario a replan plans on (:class:`_Planned`). Outside the bounds the plan
         starts at the grid point inside, with the vessels predicted for when the USV gets
         there; escape margins replace what blocks the start (the note says which)."""
-        state, outside = self._into_bounds(state)
+        outside = None
+        if self.escape_scale > 0:
+            state, outside = escape.into_bounds(state, self.base.bounds,
+                                                self.base.grid_resolution)
         scenario, error, warnings, dropped = self.scenario_for(
             state, tracks, static, goal, now_s=now_s, tracks_stamp_s=tracks_stamp_s,
             check_start=False)
@@ -366,36 +299,10 @@ class Replanner:
         lead_in = None
         start_s = float(now_s)
         if outside is not None:
-            x, y = float(outside[0]), float(outside[1])
-            ix, iy = self._grid_node(scenario, scenario.start[0], scenario.start[1])
-            speed = max(scenario.start[3], SPEED_MODES[1])
-            heading = math.atan2(iy - y, ix - x)
-            dt = math.hypot(ix - x, iy - y) / speed
-            lead_in = (float(now_s), x, y, heading, speed)
-            start_s += dt
-            scenario = replace(scenario, start=(ix, iy, heading, speed), vessels=tuple(
-                replace(v, x=v.x + v.speed * math.cos(v.heading) * dt,
-                        y=v.y + v.speed * math.sin(v.heading) * dt) for v in scenario.vessels))
-            warnings.append(f'USV position ({x:.1f}, {y:.1f}) is outside the planning bounds '
-                            f'{list(self.base.bounds)}: planned from the grid point ({ix:.0f}, '
-                            f'{iy:.0f}) inside, {math.hypot(ix - x, iy - y):.0f} m away')
-        note = None
+            scenario, lead_in, start_s, warning = escape.lead_in(scenario, outside, now_s)
+            warnings.append(warning)
         inputs = scenario
-        if self.escape_scale > 0:
-            in_static, in_red = self.start_blocked(scenario)
-            if in_static or in_red:
-                why = []
-                if in_static:
-                    why.append((self.start_conflict(scenario) or "the USV's grid point is "
-                                'inside a static obstacle (radius + safety distance)')
-                               + ': that obstacle shrunk to just outside it')
-                if in_red:
-                    why.append("the USV's grid point is inside the ship domain (red zone) of "
-                               f'vessel {", ".join(map(str, in_red))}: domains sized at '
-                               f'{self.escape_scale:g} of t_sample/r_min/dislimit')
-                note = 'escape plan (' + '; '.join(why) + ')'
-                scenario = self.escape_scenario(scenario, static=in_static,
-                                                vessels=bool(in_red))
+        scenario, note = escape.escape_for(scenario, self.escape_scale)
         return _Planned(scenario, None, warnings, dropped, lead_in, note, inputs, start_s)
 
     def problem_for(self, state, tracks, static, goal, *, now_s: float = 0.0,
@@ -409,7 +316,7 @@ class Replanner:
         scenario = planned.scenario
         if scenario is None:
             raise ReplannerError(planned.error)
-        conflict = self.start_conflict(scenario)
+        conflict = escape.start_conflict(scenario)
         if conflict:
             raise ReplannerError(conflict)
         try:
@@ -427,7 +334,7 @@ class Replanner:
         if len(rows) < 2:
             return _NAN
         cost, _ = evaluate_steps(problem, rows_to_steps(problem, rows))
-        return float(cost[0])
+        return float(cost[C_OF])
 
     def replan(self, now_s: float, state, tracks=None, static=None, goal=None, *,
                tracks_stamp_s: float | None = None, index: int | None = None) -> ReplanResult:
@@ -465,33 +372,10 @@ class Replanner:
         return self._finish(replace(result, escape=p.note is not None or p.lead_in is not None,
                                     inputs_scenario=p.inputs))
 
-    #: how far outside the planning bounds [grid cells] the USV may be and still be planned
-    #: for (from the nearest point inside): a ship that overshoots a goal near the edge
-    OUTSIDE_CELLS = 20
-
-    def _into_bounds(self, state):
-        """(state, None), or (state moved half a cell inside the bounds, original state) when
-        escape is on and the USV is outside the bounds by at most OUTSIDE_CELLS cells."""
-        st = np.asarray(state, dtype=np.float64).reshape(-1)
-        if self.escape_scale <= 0 or st.size < 3 or not np.all(np.isfinite(st[:2])):
-            return state, None
-        x_min, x_max, y_min, y_max = self.base.bounds
-        res = self.base.grid_resolution
-        x, y = float(st[0]), float(st[1])
-        if x_min <= x <= x_max and y_min <= y <= y_max:
-            return state, None
-        reach = self.OUTSIDE_CELLS * res
-        if not (x_min - reach <= x <= x_max + reach and y_min - reach <= y <= y_max + reach):
-            return state, None
-        inside = st.copy()
-        inside[0] = min(max(x, x_min + 0.5 * res), x_max - 0.5 * res)
-        inside[1] = min(max(y, y_min + 0.5 * res), y_max - 0.5 * res)
-        return inside, st
-
     def _plan_on(self, scenario: Scenario, base: dict, common: dict,
                  now_s: float) -> ReplanResult:
         """One optimizer run on the per-replan ``scenario`` (no bookkeeping of the result)."""
-        conflict = self.start_conflict(scenario)
+        conflict = escape.start_conflict(scenario)
         if conflict:
             return ReplanResult(**base, path=np.zeros((0, 5)), feasible=False, error=conflict,
                                 scenario=scenario, **common)
@@ -531,8 +415,8 @@ class Replanner:
 
     @classmethod
     def _why_infeasible(cls, problem: Problem, iters: int) -> str:
-        x, y = problem.node_xy(int(problem.ip[2]))
-        inside = cls._red_vessels(problem.scenario, float(x), float(y))
+        x, y = problem.node_xy(int(problem.ip[I_START]))
+        inside = escape.red_vessels(problem.scenario, float(x), float(y))
         if inside:
             return (f'no feasible path: the USV\'s grid point ({float(x):.0f}, {float(y):.0f}) '
                     f'is inside the ship domain (red zone) of vessel '
@@ -572,7 +456,7 @@ class Replanner:
         prev, steps = self._last_plan, self._prev_steps
         if steps is None or prev is None or not prev.feasible or prev.scenario is None:
             return warm, False, False
-        start = int(problem.ip[2])  # I_START
+        start = int(problem.ip[I_START])
         hits = np.flatnonzero(steps.node == start)
         if hits.size == 0:
             return warm, False, False
@@ -590,7 +474,7 @@ class Replanner:
             return warm, False, False
         warm.steps = suffix
         cost, _ = evaluate_steps(problem, suffix)
-        return warm, True, bool(cost[7] > 0)  # C_FEASIBLE
+        return warm, True, bool(cost[C_FEASIBLE] > 0)
 
     def _run(self, problem: Problem, seed: int, warm: WarmStart | None) -> tuple[PlanResult, int]:
         if self.time_budget_s <= 0:
@@ -626,134 +510,3 @@ def path_heading_ok(path: np.ndarray) -> bool:
     """True when consecutive headings of ``path`` rows obey the 16-grid turn limit."""
     dirs = [nearest_direction(h) for h in np.asarray(path)[:, 3]]
     return all(are_neighbours(a, b) for a, b in zip(dirs, dirs[1:]))
-
-
-
-class ReplanSchedule:
-    """When to replan and on which inputs: stamp-driven, so a replay reproduces it.
-
-    Not thread-safe (the node holds a lock). Feed messages in arrival order with
-    :meth:`add_odom`, :meth:`add_tracks`, :meth:`add_static`, :meth:`add_goal` (times [s]
-    are header stamps); :meth:`next_job` returns replan ``k`` for ``t_k = k * period`` once
-    odometry stamped after ``t_k`` has arrived and tracks stamped after ``t_k`` have arrived
-    (while no tracks message has ever arrived: once odometry has passed
-    ``t_k + input_timeout``, and the replan has no vessels). The job holds the latest odometry
-    stamped ``<= t_k`` (the plan starts at its stamp), the latest tracks stamped ``<= t_k``
-    and the latest goal/static obstacles whose time is ``<= t_k`` (their stamp; an unstamped
-    one (0) counts from the latest odometry stamp when it arrived).
-    """
-
-    def __init__(self, period_s: float, *, input_timeout_s: float = 1.0,
-                 goal: tuple[float, float] | None = None, drop_late: bool = False) -> None:
-        if not period_s > 0:
-            raise ReplannerError(f'period_s = {period_s!r}: must be > 0')
-        self.period = float(period_s)
-        self.input_timeout = float(input_timeout_s)
-        self.drop_late = drop_late
-        self.odom: list[tuple[float, np.ndarray]] = []
-        self.tracks: list[tuple[float, np.ndarray]] = []
-        self.static: list[tuple[float, np.ndarray]] = []
-        self.goals: list[tuple[float, tuple[float, float]]] = \
-            [(-math.inf, (float(goal[0]), float(goal[1])))] if goal is not None else []
-        self.odom_mark = -math.inf
-        self.tracks_mark = -math.inf
-        self.next_k: int | None = None
-
-    # --- inputs -----------------------------------------------------------------------
-    def _effective(self, stamp_s: float) -> float:
-        if stamp_s > 0:
-            return float(stamp_s)
-        return self.odom_mark
-
-    def add_odom(self, stamp_s: float, state) -> bool:
-        """Add odometry; False (ignored) if it is older than the last one."""
-        if stamp_s < self.odom_mark:
-            return False
-        self.odom.append((float(stamp_s), np.asarray(state, dtype=np.float64)))
-        self.odom_mark = float(stamp_s)
-        return True
-
-    def add_tracks(self, stamp_s: float, tracks) -> bool:
-        """Add tracks ``(n, 7)``; an unstamped message takes the latest odometry stamp."""
-        if stamp_s <= 0:
-            stamp_s = self.odom_mark if math.isfinite(self.odom_mark) else 0.0
-        if stamp_s < self.tracks_mark:
-            return False
-        self.tracks.append((float(stamp_s), np.asarray(tracks, dtype=np.float64).reshape(-1, 7)))
-        self.tracks_mark = float(stamp_s)
-        return True
-
-    def add_static(self, stamp_s: float, static) -> None:
-        self.static.append((self._effective(stamp_s),
-                            np.asarray(static, dtype=np.float64).reshape(-1, 3)))
-        self.static.sort(key=lambda item: item[0])
-
-    def add_goal(self, stamp_s: float, goal: tuple[float, float]) -> None:
-        self.goals.append((self._effective(stamp_s), (float(goal[0]), float(goal[1]))))
-        self.goals.sort(key=lambda item: item[0])
-
-    # --- schedule ---------------------------------------------------------------------
-    @staticmethod
-    def _latest(buf: list, t: float):
-        out = None
-        for item in buf:
-            if item[0] <= t + 1e-9:
-                out = item
-            else:
-                break
-        return out
-
-    @staticmethod
-    def _prune(buf: list, t: float) -> None:
-        i = 0
-        while i + 1 < len(buf) and buf[i + 1][0] <= t + 1e-9:
-            i += 1
-        del buf[:i]
-
-    def _is_ready(self, t_k: float) -> bool:
-        # Once tracks have been seen, always wait for them: a timeout here would make the
-        # inputs depend on delivery order across topics (and so break replay).
-        if not self.odom_mark > t_k + 1e-9:
-            return False
-        if math.isfinite(self.tracks_mark):
-            return self.tracks_mark > t_k + 1e-9
-        return self.odom_mark > t_k + self.input_timeout
-
-    def waiting_for_tracks(self) -> bool:
-        """True when the next replan is held up by tracks lagging odometry > input_timeout."""
-        if self.next_k is None or not math.isfinite(self.tracks_mark):
-            return False
-        t_k = self.next_k * self.period
-        return self.tracks_mark <= t_k + 1e-9 and self.odom_mark > t_k + self.input_timeout
-
-    def next_job(self) -> tuple[int, dict] | None:
-        """``(k, inputs)`` of the next replan whose inputs are complete, else None.
-
-        ``inputs``: ``t_k``, ``now_s`` (odometry stamp), ``state``, ``tracks``,
-        ``tracks_stamp_s``, ``static``, ``goal`` (None when missing).
-        """
-        if not self.odom:
-            return None
-        if self.next_k is None:
-            self.next_k = math.ceil(self.odom[0][0] / self.period - 1e-9)
-        k = self.next_k
-        if self.drop_late:
-            while self._is_ready((k + 1) * self.period):
-                k += 1
-        t_k = k * self.period
-        if not self._is_ready(t_k):
-            return None
-        self.next_k = k + 1
-        odom = self._latest(self.odom, t_k)
-        if odom is None:  # only if odometry older than t_k was never seen
-            return None
-        tracks = self._latest(self.tracks, t_k)
-        static = self._latest(self.static, t_k)
-        goal = self._latest(self.goals, t_k)
-        self._prune(self.odom, t_k)
-        self._prune(self.tracks, t_k)
-        return k, {'t_k': t_k, 'now_s': odom[0], 'state': odom[1],
-                   'tracks': None if tracks is None else tracks[1],
-                   'tracks_stamp_s': None if tracks is None else tracks[0],
-                   'static': None if static is None else static[1],
-                   'goal': None if goal is None else goal[1]}

@@ -24,13 +24,14 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
-from .motor import JIT, _motor_terms, motor_constants
-from .params import VesselParams
+from usv_interfaces_py._jit import njit
+from usv_interfaces_py.vessel import VesselParams
+
+from .motor import _motor_terms, motor_constants
 
 __all__ = ['CyberShip2', 'ActuatorCommand', 'scaled_coefficients', 'FROUDE_EXPONENTS',
-           'run_steps', 'enu_to_ned', 'ned_to_enu', 'STATE_SIZE', 'LOG_COLUMNS']
+           'enu_to_ned', 'ned_to_enu', 'STATE_SIZE', 'LOG_COLUMNS']
 
 #: Froude exponent k of each model-scale coefficient: value(lambda) = value(1) * lambda^k.
 FROUDE_EXPONENTS = {
@@ -84,7 +85,7 @@ def scaled_coefficients(params: VesselParams, scale: float | None = None) -> np.
     return c
 
 
-@njit(**JIT)
+@njit
 def _thrust(c, n, u):
     """Main-propeller thrust [N] for n [rev/s], surge u [m/s] (Skjetne et al. 2004)."""
     n_bar_u = max(0.0, c[TNUF] / c[TNNF] * u)
@@ -96,7 +97,7 @@ def _thrust(c, n, u):
     return 0.0
 
 
-@njit(**JIT)
+@njit
 def _rudder_lift(c, delta, thrust, u):
     """Lift [N] of one rudder in its propeller's slipstream (Skjetne et al. 2004)."""
     if u >= 0.0:
@@ -110,7 +111,7 @@ def _rudder_lift(c, delta, thrust, u):
     return (c[LDR] * delta - c[LDDR] * abs(delta) * delta) * abs(u_rud) * u_rud
 
 
-@njit(**JIT)
+@njit
 def _deriv(c, x, dx):
     """dx = f(x) for the rigid-body and energy states; actuators are held (x[6:11])."""
     psi, u, v, r = x[2], x[3], x[4], x[5]
@@ -167,14 +168,14 @@ def _deriv(c, x, dx):
     dx[11] = dx[12] + dx[13] + dx[15]
 
 
-@njit(**JIT)
+@njit
 def _rate_limit(x, target, lo, hi, rate, dt):
     t = min(max(target, lo), hi)
     step = rate * dt
     return x + min(max(t - x, -step), step)
 
 
-@njit(**JIT)
+@njit
 def _step(c, x, cmd, dt, k1, k2, k3, k4, tmp):
     """One step of dt [s]: rate-limited actuators, then RK4 on rigid body and energy."""
     x[6] = _rate_limit(x[6], cmd[0], c[NMIN], c[NMAX], c[NRATE], dt)
@@ -203,7 +204,7 @@ def _step(c, x, cmd, dt, k1, k2, k3, k4, tmp):
     x[_T] += dt
 
 
-@njit(**JIT)
+@njit
 def _log_row(c, x, row, k):
     _deriv(c, x, k)
     row[0] = x[_T]
@@ -219,7 +220,7 @@ def _log_row(c, x, row, k):
     row[13] = x[11]
 
 
-@njit(**JIT)
+@njit
 def _run(c, x, commands, dt, n, log, log_start):
     """Advance n steps; command row i (or row 0 if there is only one) drives step i.
     Writes one log row per step into log[log_start + i] when log has that row."""
@@ -235,7 +236,7 @@ def _run(c, x, commands, dt, n, log, log_start):
             _log_row(c, x, log[log_start + i], k1)
 
 
-@njit(**JIT)
+@njit
 def _run_const(c, x, cmd, dt, n):
     """Advance n steps with one command, no log (the fast path)."""
     k1 = np.empty(STATE_SIZE)
@@ -247,7 +248,7 @@ def _run_const(c, x, cmd, dt, n):
         _step(c, x, cmd, dt, k1, k2, k3, k4, tmp)
 
 
-@njit(**JIT)
+@njit
 def _outputs(c, x, out):
     """Instantaneous drive quantities at state x into out: T_port, T_stbd [N], Q_port,
     Q_stbd [N m], omega_port, omega_stbd [rad/s], I_port, I_stbd [A], V_port, V_stbd [V],
@@ -276,20 +277,6 @@ def _outputs(c, x, out):
 
 
 _NO_LOG = np.empty((0, len(LOG_COLUMNS)))
-
-
-def run_steps(coeffs: np.ndarray, state: np.ndarray, commands: np.ndarray, dt: float,
-              log: np.ndarray | None = None) -> None:
-    """Advance ``state`` in place by ``len(commands)`` steps of ``dt`` [s] in one numba call.
-
-    ``commands`` (k, 5): n_port, n_stbd [rev/s], delta_port, delta_stbd [rad], n_bow [rev/s]
-    per step. ``log`` (k, len(LOG_COLUMNS)) receives one ENU row per step when given.
-    """
-    cmds = np.ascontiguousarray(commands, dtype=np.float64).reshape(-1, 5)
-    if not np.all(np.isfinite(cmds)):
-        raise ValueError('commands contain NaN or inf')
-    _run(coeffs, state, cmds, float(dt), cmds.shape[0],
-         log if log is not None else np.empty((0, len(LOG_COLUMNS))), 0)
 
 
 def ned_to_enu(eta_ned: np.ndarray, nu_ned: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -1,8 +1,8 @@
 """Encounter accounting of a simulated run: zones, contacts, Sum P_i C_i, smoothness, stops.
 
-The ship-domain geometry is the planner's, not a copy: :func:`domain_axes` and
-:func:`zone_of` call ``usv_planner.cost.ship_domain_axes``, ``pack_vessels`` and
-``zone_at`` (eq. 12-15: an ellipse along the vessel's heading reaching SD_fore ahead and
+The ship-domain geometry is the one of :mod:`usv_interfaces_py.domain`, shared with the
+planner: :func:`domain_axes` and :func:`zone_of` call its ``domain_axes``, ``pack_vessels``
+and ``zone_at`` (eq. 12-15: an ellipse along the vessel's heading reaching SD_fore ahead and
 SD_stern astern, side extent clamp(V t, r_min, Dislimit), each plus half the vessel's length
 or beam and the USV's safety distance; blue and green zones are the domain scaled by
 ``blue_scale`` and ``green_scale``), so the simulator scores a run exactly as the planner
@@ -16,7 +16,8 @@ from typing import Sequence
 
 import numpy as np
 
-from usv_planner.cost import pack_vessels, ship_domain_axes, zone_at
+from usv_interfaces_py import domain as _domain
+from usv_interfaces_py.domain import pack_vessels, zone_at
 
 __all__ = ['WHITE', 'GREEN', 'BLUE', 'RED', 'domain_axes', 'zone_of', 'EncounterLog']
 
@@ -28,8 +29,7 @@ STOP_SPEED = 0.1  # [m/s] below this the USV counts as stopped
 def domain_axes(speed: float, length: float, beam: float, domain) -> tuple[float, float, float]:
     """(fore, stern, side) extents [m] of a vessel's domain (eq. 12-14, SPEC §5), measured
     from its centre: speed [m/s], length, beam [m], ``domain`` a ShipDomain."""
-    return ship_domain_axes(speed, length, beam, domain.t_sample, domain.r_min,
-                            domain.dislimit, domain.usv_safety_distance)
+    return _domain.domain_axes(speed, length, beam, domain)
 
 
 def zone_of(dx: float, dy: float, heading: float, speed: float, length: float, beam: float,

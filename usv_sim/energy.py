@@ -5,7 +5,7 @@ L_pow = Ra Q^2/Kt^2 + (Ke/Kt) Q omega + P_b per motor (eq. 9's structure). The s
 Q and speed omega come from CyberShip II's propeller model (:mod:`usv_sim.cybership2`) at
 the thrust that holds each speed, and the acceleration energy from integrating that same
 model, so the planner's estimate and the simulator's energy integral share one source of
-truth (:class:`usv_sim.params.VesselParams`). All values are at Froude scale
+truth (:class:`usv_interfaces_py.vessel.VesselParams`). All values are at Froude scale
 ``params.scale_lambda`` (full scale) unless ``scale`` is given: speeds [m/s], power [W],
 energy [J].
 """
@@ -20,7 +20,7 @@ import numpy as np
 from .cybership2 import CyberShip2, ActuatorCommand, scaled_coefficients
 from .cybership2 import (KQ, NMAX, PD, TNNF, TNUF, XU, XUU, XUUU)
 from .motor import motor_constants, motor_power
-from .params import VesselParams
+from usv_interfaces_py.vessel import VesselParams
 
 __all__ = ['surge_resistance_N', 'steady_propeller_speed', 'steady_power_W',
            'speed_mode_energy', 'top_speed', 'EnergyModelError']

@@ -19,7 +19,7 @@ import numpy as np
 
 from .cybership2 import ActuatorCommand
 from .energy import steady_propeller_speed, top_speed
-from .params import VesselParams
+from usv_interfaces_py.vessel import VesselParams
 
 __all__ = ['GuidanceGains', 'LOSGuidance', 'wrap_angle']
 
@@ -97,10 +97,6 @@ class LOSGuidance:
     @property
     def finished(self) -> bool:
         return self.segment >= self.rows.shape[0] - 1
-
-    def clear(self) -> None:
-        self.rows = np.zeros((0, 5))
-        self.segment = 0
 
     def _feedforward(self, u_ref: float) -> float:
         key = round(u_ref, 6)

@@ -18,13 +18,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
-from .params import VesselParams
+from usv_interfaces_py._jit import njit
+from usv_interfaces_py.vessel import VesselParams
 
 __all__ = ['MotorConstants', 'motor_constants', 'motor_power', 'MotorEnergy']
 
-JIT = dict(cache=True, fastmath=False)
+
 
 
 @dataclass(frozen=True)
@@ -58,7 +58,7 @@ def motor_constants(params: VesselParams, scale: float | None = None) -> MotorCo
                           n_motors=params.n_motors, P_b=params.payload_power_W * s ** 3.5)
 
 
-@njit(**JIT)
+@njit
 def _motor_terms(Q, omega, Ra, Ke, Kt, gear):
     """One motor: (copper loss [W], electromotive power [W], shaft power Q omega [W],
     current [A], voltage [V]) for shaft torque Q [N m] and shaft speed omega [rad/s]."""

@@ -51,9 +51,27 @@ from typing import Any
 
 import numpy as np
 import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from nav_msgs.msg import Odometry, Path as PathMsg
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message, serialize_message
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import PointCloud2
+from std_msgs.msg import Float64MultiArray
 
-from .node_config import PARAMETERS, ConfigError, _type_name, SimulatorConfig, resolve_config_file
+from usv_interfaces_py import convert as cv
+from usv_interfaces_py import topics as tp
+from usv_interfaces_py.convert import ns_to_stamp, path_to_array
+from usv_interfaces_py.diagnostics import DiagnosticLevel
+from usv_interfaces_py.errors import RecorderError
+from usv_interfaces_py.recording import BagRecorder, msg_type_name
+from usv_interfaces_py.spin import spin_until_shutdown
+from usv_interfaces_py.topics import CLOCK, DIAGNOSTICS, MAP_FRAME, ODOM, PLAN, POWER, STATIC, TRACKS
+from usv_interfaces_py.params import ConfigError, declare_parameters, resolve_config_file
+from usv_interfaces_py.scenario import ScenarioError, load_scenario, vessel_params_path
+from usv_interfaces_py.vessel import load_vessel_params
+
+from .node_config import PARAMETERS, SimulatorConfig
 from .simulation import PlanError, Simulation, validate_plan
 
 __all__ = ['SimulatorNode', 'main', 'plan_rows_from_path', 'ZONE_NAMES']
@@ -78,9 +96,6 @@ def plan_rows_from_path(msg: Any) -> np.ndarray:
         PlanError: naming what is wrong (frame, emptiness, NaN/inf, time order, zero-time
             segments).
     """
-    from usv_interfaces_py.convert import path_to_array
-    from usv_interfaces_py.topics import MAP_FRAME
-
     frame = msg.header.frame_id
     if frame not in ('', MAP_FRAME):
         raise PlanError(f"plan frame_id is {frame!r}: must be '{MAP_FRAME}' (no TF here)")
@@ -122,14 +137,6 @@ class SimulatorNode(Node):
 
     def setup(self, sim: Simulation, recorder=None) -> None:
         """Create publishers, the /plan subscription and the simulation thread."""
-        from nav_msgs.msg import Odometry, Path as PathMsg
-        from rosgraph_msgs.msg import Clock
-        from sensor_msgs.msg import PointCloud2
-        from diagnostic_msgs.msg import DiagnosticArray
-        from std_msgs.msg import Float64MultiArray
-
-        from usv_interfaces_py import topics as tp
-
         self.sim = sim
         self.recorder = recorder
         self._lock = threading.Lock()
@@ -164,10 +171,6 @@ class SimulatorNode(Node):
 
     # -- plan (executor thread) -------------------------------------------------------
     def _on_plan(self, data: bytes) -> None:
-        from rclpy.serialization import deserialize_message
-
-        from usv_interfaces_py.topics import PLAN
-
         if self.recorder is not None:
             self.recorder.write(PLAN, 'nav_msgs/msg/Path', data, self._sim_ns,
                                 qos=self._qos[PLAN])
@@ -204,10 +207,6 @@ class SimulatorNode(Node):
 
     # -- publishing (simulation thread) --------------------------------------------------
     def _publish(self, topic: str, msg: Any) -> None:
-        from rclpy.serialization import serialize_message
-
-        from usv_interfaces_py.recording import msg_type_name
-
         if self.recorder is None:
             self._pubs[topic].publish(msg)
             return
@@ -217,24 +216,13 @@ class SimulatorNode(Node):
                             qos=self._qos[topic])
 
     def _publish_clock(self) -> None:
-        from rosgraph_msgs.msg import Clock
-
-        from usv_interfaces_py.convert import ns_to_stamp
-        from usv_interfaces_py.topics import CLOCK
-
         self._publish(CLOCK, Clock(clock=ns_to_stamp(self._sim_ns)))
 
     def _publish_static(self) -> None:
-        from usv_interfaces_py import convert as cv
-        from usv_interfaces_py.topics import STATIC
-
         self._publish(STATIC, cv.static_to_cloud(self.sim.scenario.static_obstacles,
                                                  cv.ns_to_stamp(self._sim_ns)))
 
     def _publish_state(self, holding: bool) -> None:
-        from usv_interfaces_py import convert as cv
-        from usv_interfaces_py.topics import ODOM, POWER, TRACKS
-
         sim = self.sim
         stamp = cv.ns_to_stamp(self._sim_ns)
         state = np.concatenate([sim.pose, sim.body_velocity])
@@ -243,10 +231,6 @@ class SimulatorNode(Node):
         self._publish(POWER, cv.power_to_msg(0.0 if holding else sim.power_W, sim.energy_J))
 
     def _publish_diagnostics(self, holding: bool) -> None:
-        from usv_interfaces_py import convert as cv
-        from usv_interfaces_py.diagnostics import DiagnosticLevel
-        from usv_interfaces_py.topics import DIAGNOSTICS
-
         sim = self.sim
         enc = sim.encounters
         x, y = sim.pose[:2]
@@ -395,35 +379,7 @@ def declare_config(node) -> SimulatorConfig:
     Raises:
         ConfigError: a parameter override has the wrong type or value.
     """
-    from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
-    from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
-    from rclpy.parameter import Parameter
-
-    overrides = getattr(node, '_parameter_overrides', {})
-    values: dict[str, Any] = {}
-    for p in PARAMETERS:
-        ov = overrides.get(p.name)
-        # `-p dt:=1` arrives as an integer: accept it for a double parameter
-        if (ov is not None and isinstance(p.default, float)
-                and ov.type_ == Parameter.Type.INTEGER):
-            overrides[p.name] = Parameter(p.name, Parameter.Type.DOUBLE, float(ov.value))
-        d = ParameterDescriptor(description=p.description, read_only=True)
-        if p.min is not None and isinstance(p.default, float):
-            d.floating_point_range = [FloatingPointRange(from_value=float(p.min),
-                                                         to_value=float(p.max))]
-        elif p.min is not None and isinstance(p.default, int) and not isinstance(
-                p.default, bool):
-            d.integer_range = [IntegerRange(from_value=int(p.min), to_value=int(p.max))]
-        try:
-            values[p.name] = node.declare_parameter(p.name, p.default, d).value
-        except InvalidParameterTypeException:
-            ov = overrides.get(p.name)
-            raise ConfigError(p.name, None if ov is None else ov.value,
-                              f'must be {_type_name(p.default)}') from None
-        except InvalidParameterValueException:
-            ov = overrides.get(p.name)
-            raise ConfigError(p.name, None if ov is None else ov.value,
-                              f'must be in [{p.min:g}, {p.max:g}]') from None
+    values = declare_parameters(node, PARAMETERS)
     if node.get_parameter('use_sim_time').value:
         raise ConfigError('use_sim_time', True, 'the simulator is the /clock source and runs '
                           'on its own time: leave use_sim_time false')
@@ -436,10 +392,6 @@ def build_simulation(config: SimulatorConfig) -> Simulation:
     Raises:
         StartupError: a one-line reason (the file and the field).
     """
-    from usv_planner.scenario import ScenarioError, load_scenario, vessel_params_path
-
-    from .params import load_vessel_params
-
     try:
         scenario = load_scenario(resolve_config_file(config.scenario))
         vp = (resolve_config_file(config.vessel_params) if config.vessel_params
@@ -468,10 +420,6 @@ def _error(message: str) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the simulator node; ``argv`` as for ``rclpy.init(args=...)`` (ROS args)."""
-    from usv_interfaces_py.errors import RecorderError
-    from usv_interfaces_py.recording import BagRecorder
-    from usv_interfaces_py.spin import spin_until_shutdown
-
     rclpy.init(args=sys.argv if argv is None else argv)
     node = recorder = None
     try:

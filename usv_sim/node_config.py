@@ -1,45 +1,26 @@
 """The simulator node's parameters: declared once here, turned into one frozen config object.
 
 :data:`PARAMETERS` is the single table of the node's ROS parameters (name, default, unit,
-description, range); :mod:`usv_sim.node` declares exactly these, and ``config/simulator.yaml``
-lists them. :meth:`SimulatorConfig.from_values` validates a ``{name: value}`` mapping and
-raises :class:`ConfigError` (one line naming the parameter and the value) on a bad one.
+description, range) in the one table format of :mod:`usv_interfaces_py.params`;
+:mod:`usv_sim.node` declares exactly these, and ``config/simulator.yaml`` lists them.
+:meth:`SimulatorConfig.from_values` validates a ``{name: value}`` mapping and raises
+:class:`ConfigError` (one line naming the parameter and the value) on a bad one.
 This module imports no rclpy.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
-__all__ = ['PARAMETERS', 'ConfigError', 'Param', 'SimulatorConfig', 'resolve_config_file']
+from usv_interfaces_py.params import ConfigError, Param, resolve_config_file, validate_values
+
+__all__ = ['PARAMETERS', 'SimulatorConfig']
 
 #: Default scenario: looked up in the config directories when not a path (see
 #: :func:`resolve_config_file`).
 DEFAULT_SCENARIO = 'workspace1.yaml'
-
-
-class ConfigError(ValueError):
-    """A parameter has a bad value; the message names the parameter, the value and the fix."""
-
-    def __init__(self, name: str, value: Any, reason: str):
-        self.name = name
-        self.value = value
-        self.reason = reason
-        super().__init__(f'parameter {name} = {value!r}: {reason}')
-
-
-@dataclass(frozen=True)
-class Param:
-    """One ROS parameter: ``default`` fixes its type (bool, int, float or str)."""
-
-    name: str
-    default: Any
-    description: str
-    min: float | None = None  # inclusive range advertised in the ParameterDescriptor
-    max: float | None = None
 
 
 PARAMETERS: tuple[Param, ...] = (
@@ -76,29 +57,6 @@ PARAMETERS: tuple[Param, ...] = (
           'the USV length)',
           0.0, 1.0e5),
 )
-
-_BY_NAME = {p.name: p for p in PARAMETERS}
-
-
-def _type_name(value: Any) -> str:
-    return {bool: 'a bool (true/false)', int: 'an integer', float: 'a double (e.g. 1.0)',
-            str: 'a string'}[type(value)]
-
-
-def resolve_config_file(name: str) -> Path:
-    """A config file from a path, or from a bare file name looked up in ``./config``, the
-    repository's ``config/`` and the installed ``share/usv_planner/config``.
-
-    Raises:
-        FileNotFoundError: naming where it looked.
-    """
-    p = Path(name).expanduser()
-    if p.is_file() or p.parent != Path('.'):
-        return p  # a path: load_scenario reports a missing file with its name
-    from .params import default_vessel_params_path  # the same lookup as the vessel params
-
-    return default_vessel_params_path(name)
-
 
 @dataclass(frozen=True)
 class SimulatorConfig:
@@ -148,23 +106,7 @@ class SimulatorConfig:
         Raises:
             ConfigError: an unknown name, a wrong type or a value out of range.
         """
-        out: dict[str, Any] = {}
-        for name in values:
-            if name not in _BY_NAME:
-                raise ConfigError(name, values[name], 'unknown parameter (known: '
-                                  + ', '.join(p.name for p in PARAMETERS) + ')')
-        for p in PARAMETERS:
-            v = values.get(p.name, p.default)
-            kind = type(p.default)
-            if kind is float and isinstance(v, int) and not isinstance(v, bool):
-                v = float(v)
-            if type(v) is not kind:
-                raise ConfigError(p.name, v, f'must be {_type_name(p.default)}')
-            if kind is float and not math.isfinite(v):
-                raise ConfigError(p.name, v, 'must be finite')
-            if p.min is not None and v < p.min or p.max is not None and v > p.max:
-                raise ConfigError(p.name, v, f'must be in [{p.min:g}, {p.max:g}]')
-            out[p.name] = v
+        out = validate_values(PARAMETERS, values)
         if out['dt'] <= 0:
             raise ConfigError('dt', out['dt'], 'must be > 0 [s]')
         if out['time_limit'] <= 0:

@@ -16,7 +16,7 @@ from .cybership2 import _T as _TIME, ActuatorCommand, CyberShip2
 from .encounter import EncounterLog
 from .energy import steady_propeller_speed
 from .guidance import GuidanceGains, LOSGuidance
-from .params import VesselParams
+from usv_interfaces_py.vessel import VesselParams
 from .traffic import Traffic
 
 __all__ = ['Simulation', 'PlanError', 'validate_plan', 'default_goal_tolerance']
@@ -69,7 +69,7 @@ class Simulation:
     """One scenario at full scale: ``step()`` advances ``dt`` [s] (default 0.05 s).
 
     Args:
-        scenario: a ``usv_planner.scenario.Scenario`` (start, goal, obstacles, vessels,
+        scenario: a ``usv_interfaces_py.scenario.Scenario`` (start, goal, obstacles, vessels,
             ship domain).
         params: the vessel parameters (one source of truth with the planner's energy).
         dt: step [s]. rng: seeded Generator for tracker noise (sigma_pos [m],
@@ -112,10 +112,6 @@ class Simulation:
         plan = validate_plan(rows)
         self.plan = plan
         self.guidance.set_path(plan, position=tuple(self.pose[:2]))
-
-    def clear_plan(self) -> None:
-        self.plan = None
-        self.guidance.clear()
 
     # -- state ------------------------------------------------------------------------------
     @property

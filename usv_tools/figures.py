@@ -11,9 +11,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .cost import ship_domain_axes
-from .optimizers import LABELS
-from .scenario import Scenario
+from usv_interfaces_py.domain import domain_axes, domain_outline
+from usv_planner.optimizers import LABELS
+from usv_interfaces_py.scenario import Scenario
 
 COLORS = {'aco': '#1f77b4', 'acols_out_teta': '#ff7f0e', 'acols_curve_path': '#2ca02c',
           'acols_oc': '#d62728', 'pso': '#9467bd'}
@@ -27,16 +27,11 @@ def _plt():
     return plt
 
 
-def domain_polygon(x, y, heading, fore, stern, side, scale=1.0, n=72):
-    """Outline of an elliptical ship domain [m] (eq. 12-15): centre (fore - stern)/2 ahead."""
-    a = 0.5 * (fore + stern) * scale
-    c = 0.5 * (fore - stern)
-    b = side * scale
-    s = np.linspace(0.0, 2.0 * math.pi, n)
-    along = c + a * np.cos(s)
-    across = b * np.sin(s)
-    ch, sh = math.cos(heading), math.sin(heading)
-    return x + along * ch - across * sh, y + along * sh + across * ch
+def domain_polygon(x, y, heading, axes, scale=1.0, n=72):
+    """Outline (xs, ys) [m] of a zone of a ship domain with extents ``axes`` (fore, stern,
+    side): :func:`usv_interfaces_py.domain.domain_outline`, the boundary the cost scores."""
+    out = domain_outline(x, y, heading, axes, scale, n_points=n)
+    return out[:, 0], out[:, 1]
 
 
 def vessel_position(v, t):
@@ -84,10 +79,9 @@ def draw_closest_domains(ax, scenario: Scenario, path: np.ndarray) -> None:
     for v in scenario.vessels:
         vx, vy = vessel_position(v, t)
         k = int(np.argmin(np.hypot(ux - vx, uy - vy)))
-        fore, stern, side = ship_domain_axes(v.speed, v.length, v.beam, dom.t_sample, dom.r_min,
-                                             dom.dislimit, dom.usv_safety_distance)
+        axes = domain_axes(v.speed, v.length, v.beam, dom)
         for (name, color), scale in zip(ZONE_STYLE, (dom.green_scale, dom.blue_scale, 1.0)):
-            px, py = domain_polygon(vx[k], vy[k], v.heading, fore, stern, side, scale)
+            px, py = domain_polygon(vx[k], vy[k], v.heading, axes, scale)
             ax.fill(px, py, color=color, alpha=0.10 if name != 'red' else 0.25, lw=0, zorder=3)
             ax.plot(px, py, color=color, lw=0.7, zorder=3)
         ax.plot([ux[k], vx[k]], [uy[k], vy[k]], color='k', lw=0.5, ls='-', zorder=4)

@@ -56,7 +56,11 @@ class ShipDomain:
     [m] as in eq. 12-14. The red zone is the domain itself (P = 1, infeasible); blue and green
     are the domain scaled by ``blue_scale`` and ``green_scale`` with probabilities ``p_blue`` and
     ``p_green``. ``usv_safety_distance`` is the USV's own SD of eq. 10-11 [m], added to every
-    obstacle's radius and every domain axis.
+    obstacle's radius and every domain axis. ``side_ratio`` is our reading of the unstated side
+    extent: clamp(side_ratio V t, r_min, Dislimit) (1 = the first reading, under which a
+    domain is never longer than wide; ship-scale scenarios use 0.5, so that a vessel at
+    speed has the longer extent ahead, as the paper intends; see
+    :func:`usv_interfaces_py.domain.ship_domain_axes`).
     """
 
     t_sample: float = 10.0
@@ -68,6 +72,7 @@ class ShipDomain:
     p_blue: float = 0.5e-4
     p_green: float = 0.25e-4
     usv_safety_distance: float = 10.0
+    side_ratio: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -293,7 +298,7 @@ def scenario_from_dict(data: Any, source: str | None = None) -> Scenario:
     weights = _dataclass_section(Weights, data.get('weights'), 'weights', src)
     opt = _dataclass_section(OptimizerParams, data.get('optimizer'), 'optimizer', src)
     _check_optimizer(opt, src)
-    for key in ('t_sample', 'r_min', 'dislimit'):
+    for key in ('t_sample', 'r_min', 'dislimit', 'side_ratio'):
         if getattr(domain, key) <= 0:
             raise ScenarioError(f'ship_domain.{key}', getattr(domain, key), 'must be > 0', src)
     if not 1.0 <= domain.blue_scale <= domain.green_scale:

@@ -22,9 +22,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .optimizers import ALGORITHMS, BACKENDS, LABELS, plan
-from .problem import PlanningError, build_problem
-from .scenario import ScenarioError, load_scenario
+from usv_interfaces_py.scenario import ScenarioError, load_scenario
+from usv_planner.optimizers import ALGORITHMS, BACKENDS, LABELS, plan
+from usv_planner.problem import PlanningError, build_problem
+
+from .figures import plot_convergence, plot_paths
 
 METRICS = (
     ('objective', 'Objective OF', '{:.4f}', 1.0),
@@ -162,7 +164,6 @@ def run_benchmark(scenario_path: str, algorithms: list[str], iterations: int, se
     (out / 'results.json').write_text(json.dumps(_json_safe(result), indent=1))
     table = make_table(runs, algorithms, problem.lower_bound_m)
     (out / 'table.md').write_text(table + '\n')
-    from .figures import plot_convergence, plot_paths
     best = {}
     for alg in algorithms:
         feas = [r for r in runs if r['algorithm'] == alg and r['feasible']]

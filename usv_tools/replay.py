@@ -15,7 +15,7 @@ recorded ones by plan start time (the header stamp).
 A pair *matches* when the poses are identical (same inputs and seed: the expected case),
 or else when the objectives, both recomputed the same way -- the path scored on the
 replanner's problem for that replan's inputs, rebuilt from the bag with the planner's own
-:class:`~usv_planner.replanner.ReplanSchedule` -- differ by at most ``tolerance``
+:class:`~usv_planner.schedule.ReplanSchedule` -- differ by at most ``tolerance``
 (relative). Exit code 0: every recorded plan has a matching replayed plan; 1: not; 2: bad
 input (no bag, no recorded plans, bad arguments, the planner failed to start).
 
@@ -40,6 +40,20 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import rclpy
+from rclpy.context import Context
+
+from usv_interfaces_py.bag import read_messages
+from usv_interfaces_py.convert import (cloud_to_static, cloud_to_tracks, odom_to_array,
+                                       path_to_array, pose_stamped_to_goal)
+from usv_interfaces_py.errors import BagError
+from usv_interfaces_py.replay import bag_custom_data, play_bag
+from usv_interfaces_py.scenario import ScenarioError, load_scenario
+from usv_interfaces_py.topics import GOAL, ODOM, PLAN, STATIC, TRACKS
+from usv_planner.node import resolve_scenario_path
+from usv_planner.optimizers import ALGORITHMS
+from usv_planner.replanner import ReplannerError, Replanner, code_fingerprint
+from usv_planner.schedule import ReplanSchedule
 
 __all__ = ['PlanComparison', 'ReplayReport', 'main', 'recorded_replans', 'replay_bag']
 
@@ -114,8 +128,6 @@ def _stamp_s(stamp) -> float:
 
 
 def _planner_config(bag_dir: Path) -> tuple[dict, str | None]:
-    from usv_interfaces_py.replay import bag_custom_data
-
     custom = bag_custom_data(bag_dir)
     config = json.loads(custom['usv_planner.config']) if 'usv_planner.config' in custom else {}
     return config, custom.get('usv_planner.scenario_yaml')
@@ -123,8 +135,6 @@ def _planner_config(bag_dir: Path) -> tuple[dict, str | None]:
 
 def _scenario_file(config: dict, scenario_yaml: str | None, tmpdir: Path) -> str:
     """The recorded scenario: its path if it still exists, else the text stored in the bag."""
-    from .node import resolve_scenario_path
-
     path = config.get('scenario')
     if path:
         resolved = resolve_scenario_path(path)
@@ -157,13 +167,6 @@ def _param_args(params: dict) -> list[str]:
 
 def recorded_replans(bag_dir: str | Path, config: dict) -> dict[float, dict]:
     """Each replan's inputs, rebuilt from the bag's input messages (plan start -> inputs)."""
-    from usv_interfaces_py.bag import read_messages
-    from usv_interfaces_py.convert import (cloud_to_static, cloud_to_tracks, odom_to_array,
-                                           pose_stamped_to_goal)
-    from usv_interfaces_py.topics import GOAL, ODOM, STATIC, TRACKS
-
-    from .replanner import ReplanSchedule
-
     goal = None
     if config.get('goal_x') is not None and math.isfinite(config['goal_x']) and \
             math.isfinite(config.get('goal_y', math.nan)):
@@ -187,8 +190,6 @@ def recorded_replans(bag_dir: str | Path, config: dict) -> dict[float, dict]:
 
 
 def _score(replanner, inputs: dict | None, rows: np.ndarray) -> float:
-    from .replanner import ReplannerError
-
     if inputs is None or inputs['goal'] is None or len(rows) < 2:
         return math.nan
     try:
@@ -203,8 +204,6 @@ def _score(replanner, inputs: dict | None, rows: np.ndarray) -> float:
 def compare_plans(recorded: list, replayed: list, *, replanner, jobs: dict[float, dict],
                   tolerance: float) -> tuple[list[PlanComparison], int]:
     """Pair plans (``nav_msgs/Path``) by header stamp and compare them."""
-    from usv_interfaces_py.convert import path_to_array
-
     def by_stamp(msgs):
         out = {}
         for m in msgs:
@@ -253,26 +252,12 @@ def replay_bag(bag_dir: str | Path, *, rate: float = 1.0, algorithm: str | None 
     Raises:
         ReplayError: bad input (exit code 2 in the CLI).
     """
-    import rclpy
-    from rclpy.context import Context
-
-    from usv_interfaces_py.bag import read_messages
-    from usv_interfaces_py.errors import BagError
-    from usv_interfaces_py.replay import play_bag
-    from usv_interfaces_py.topics import PLAN
-
-    from .replanner import Replanner
-    from .scenario import ScenarioError, load_scenario
-
     bag = Path(bag_dir)
     if not (bag / 'metadata.yaml').exists():
         raise ReplayError(f'{bag} is not a complete rosbag2 bag (no metadata.yaml)')
     if not rate >= 0:
         raise ReplayError(f'rate = {rate!r}: must be >= 0')
     config, scenario_yaml = _planner_config(bag)
-    from usv_interfaces_py.replay import bag_custom_data
-
-    from .replanner import code_fingerprint
     recorded_fp = bag_custom_data(bag).get('usv_planner.code_fingerprint')
     try:
         recorded = [m for _, _, _, m in read_messages(bag, (PLAN,))]
@@ -344,8 +329,6 @@ def replay_bag(bag_dir: str | Path, *, rate: float = 1.0, algorithm: str | None 
 
 def main(argv: list[str] | None = None) -> int:
     """Console script ``usv_replay``."""
-    from .optimizers import ALGORITHMS
-
     parser = argparse.ArgumentParser(
         prog='usv_replay', description='Replay a recorded encounter into a fresh planner_node '
         'and compare its /plan with the recorded one (exit 0 match, 1 mismatch, 2 bad input).')

@@ -28,10 +28,14 @@ from pathlib import Path
 
 import numpy as np
 
+from usv_interfaces_py.bag import read_messages
+from usv_interfaces_py.convert import cloud_to_tracks, odom_to_array, path_to_array, stamp_to_sec
+from usv_interfaces_py.domain import domain_axes
 from usv_interfaces_py.process import ros_args
+from usv_interfaces_py.scenario import ScenarioError, load_scenario
+from usv_planner.optimizers import ALGORITHMS
 
-from .optimizers import ALGORITHMS
-from .scenario import ScenarioError, load_scenario
+from .figures import ZONE_STYLE, _plt, domain_polygon, draw_workspace
 
 
 def _stop(proc: subprocess.Popen, sig=signal.SIGINT, timeout: float = 20.0) -> int:
@@ -58,7 +62,6 @@ def rss_mb(pid: int) -> float:
 
 def replan_stats(planner_bag: Path) -> dict:
     """Replans and their runtimes, from the planner's recorded /diagnostics."""
-    from usv_interfaces_py.bag import read_messages
     runtimes = []
     seen = set()
     for _, _, _, msg in read_messages(planner_bag, topics=['/diagnostics']):
@@ -75,9 +78,6 @@ def replan_stats(planner_bag: Path) -> dict:
 
 def read_run(sim_bag: Path, planner_bag: Path):
     """Flown trajectory (t, x, y, yaw), vessel tracks {id: (t, x, y, vx, vy)} and plans."""
-    from usv_interfaces_py.bag import read_messages
-    from usv_interfaces_py.convert import cloud_to_tracks, odom_to_array, path_to_array, \
-        stamp_to_sec
     flown, tracks = [], {}
     for topic, _, _, msg in read_messages(sim_bag, topics=['/usv/odom', '/obstacles/tracks']):
         t = stamp_to_sec(msg.header.stamp)
@@ -94,8 +94,6 @@ def read_run(sim_bag: Path, planner_bag: Path):
 
 
 def plot_trajectory(scenario, flown, tracks, plans, out: Path) -> Path:
-    from .cost import ship_domain_axes
-    from .figures import ZONE_STYLE, _plt, domain_polygon, draw_workspace
     plt = _plt()
     fig, ax = plt.subplots(figsize=(9, 8.5))
     horizon = float(flown[-1, 0]) if len(flown) else 200.0
@@ -117,10 +115,9 @@ def plot_trajectory(scenario, flown, tracks, plans, out: Path) -> Path:
         k = int(np.argmin(np.hypot(ux - tr[:, 1], uy - tr[:, 2])))
         t, x, y, vx, vy, length, beam = tr[k]
         speed, heading = math.hypot(vx, vy), math.atan2(vy, vx)
-        fore, stern, side = ship_domain_axes(speed, length, beam, dom.t_sample, dom.r_min,
-                                             dom.dislimit, dom.usv_safety_distance)
+        axes = domain_axes(speed, length, beam, dom)
         for (name, color), scale in zip(ZONE_STYLE, (dom.green_scale, dom.blue_scale, 1.0)):
-            px, py = domain_polygon(x, y, heading, fore, stern, side, scale)
+            px, py = domain_polygon(x, y, heading, axes, scale)
             ax.fill(px, py, color=color, alpha=0.10 if name != 'red' else 0.25, lw=0)
             ax.plot(px, py, color=color, lw=0.7)
         ax.plot([ux[k], x], [uy[k], y], 'k-', lw=0.5)

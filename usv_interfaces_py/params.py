@@ -1,0 +1,145 @@
+"""One parameter layer for both nodes (STYLE: generate_parameter_library).
+
+Each node lists its ROS parameters once, as a tuple of :class:`Param` (name, default — whose
+type is the parameter's type —, description with the unit in brackets, inclusive range).
+:func:`validate_values` checks a ``{name: value}`` mapping against such a table (unknown
+names, types, finiteness, ranges) and :func:`declare_parameters` declares the table on an
+rclpy node (read only, typed, with the range in the descriptor) and returns the validated
+values; both raise :class:`ConfigError`, one line naming the parameter, the value and the
+fix. Each node turns the values into its own frozen config object.
+
+Imports no rclpy at module level (:func:`declare_parameters` imports it when called).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from .vessel import default_vessel_params_path
+
+__all__ = ['ConfigError', 'Param', 'type_name', 'validate_values', 'declare_parameters',
+           'resolve_config_file']
+
+
+class ConfigError(ValueError):
+    """A parameter has a bad value; the message names the parameter, the value and the fix."""
+
+    def __init__(self, name: str, value: Any, reason: str):
+        self.name = name
+        self.value = value
+        self.reason = reason
+        super().__init__(f'parameter {name} = {value!r}: {reason}')
+
+
+@dataclass(frozen=True)
+class Param:
+    """One ROS parameter: ``default`` fixes its type (bool, int, float or str); ``min`` and
+    ``max`` are an inclusive range (numbers only; None = unbounded on that side)."""
+
+    name: str
+    default: Any
+    description: str
+    min: float | None = None
+    max: float | None = None
+
+    @property
+    def range_text(self) -> str:
+        lo = '-inf' if self.min is None else f'{self.min:g}'
+        hi = 'inf' if self.max is None else f'{self.max:g}'
+        return f'[{lo}, {hi}]'
+
+
+def type_name(value: Any) -> str:
+    """How a parameter's type is named in an error message."""
+    return {bool: 'a bool (true/false)', int: 'an integer', float: 'a double (e.g. 1.0)',
+            str: 'a string'}[type(value)]
+
+
+def validate_values(table: Sequence[Param], values: Mapping[str, Any]) -> dict[str, Any]:
+    """``values`` checked against ``table``; missing names take their defaults.
+
+    An integer is accepted for a double. NaN is allowed only where it is the default (it
+    means "unset" there, e.g. a goal coordinate); infinities never.
+
+    Raises:
+        ConfigError: an unknown name, a wrong type, a non-finite number or a value out of
+            range.
+    """
+    by_name = {p.name: p for p in table}
+    for name in values:
+        if name not in by_name:
+            raise ConfigError(name, values[name], 'unknown parameter (known: '
+                              + ', '.join(p.name for p in table) + ')')
+    out: dict[str, Any] = {}
+    for p in table:
+        v = values.get(p.name, p.default)
+        kind = type(p.default)
+        if kind is float and isinstance(v, int) and not isinstance(v, bool):
+            v = float(v)
+        if type(v) is not kind:
+            raise ConfigError(p.name, v, f'must be {type_name(p.default)}')
+        if kind is float and not math.isfinite(v):
+            if not (math.isnan(v) and math.isnan(p.default)):
+                raise ConfigError(p.name, v, 'must be finite')
+        elif kind in (int, float) and (p.min is not None and v < p.min
+                                       or p.max is not None and v > p.max):
+            raise ConfigError(p.name, v, f'must be in {p.range_text}')
+        out[p.name] = v
+    return out
+
+
+def declare_parameters(node, table: Sequence[Param], *, read_only: bool = True
+                       ) -> dict[str, Any]:
+    """Declare every parameter of ``table`` on the rclpy ``node`` (typed, with its
+    description and range) and return the validated values (:func:`validate_values`).
+
+    Raises:
+        ConfigError: an override (``-p`` or ``--params-file``) has the wrong type or value.
+    """
+    from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+    from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+    from rclpy.parameter import Parameter
+
+    overrides = getattr(node, '_parameter_overrides', {})
+    values: dict[str, Any] = {}
+    for p in table:
+        ov = overrides.get(p.name)
+        # `-p dt:=1` arrives as an integer: accept it for a double parameter
+        if (ov is not None and isinstance(p.default, float)
+                and ov.type_ == Parameter.Type.INTEGER):
+            overrides[p.name] = Parameter(p.name, Parameter.Type.DOUBLE, float(ov.value))
+        d = ParameterDescriptor(description=p.description, read_only=read_only)
+        bounded = p.min is not None and p.max is not None
+        if bounded and isinstance(p.default, float):
+            d.floating_point_range = [FloatingPointRange(from_value=float(p.min),
+                                                         to_value=float(p.max))]
+        elif bounded and isinstance(p.default, int) and not isinstance(p.default, bool):
+            d.integer_range = [IntegerRange(from_value=int(p.min), to_value=int(p.max))]
+        try:
+            values[p.name] = node.declare_parameter(p.name, p.default, d).value
+        except InvalidParameterTypeException:
+            ov = overrides.get(p.name)
+            raise ConfigError(p.name, None if ov is None else ov.value,
+                              f'must be {type_name(p.default)}') from None
+        except InvalidParameterValueException:
+            ov = overrides.get(p.name)
+            raise ConfigError(p.name, None if ov is None else ov.value,
+                              f'must be in {p.range_text}') from None
+    return validate_values(table, values)
+
+
+def resolve_config_file(name: str) -> Path:
+    """A config file from a path, or from a bare file name looked up in ``./config``, the
+    repository's ``config/`` and the installed ``share/usv_planner/config``.
+
+    Raises:
+        FileNotFoundError: naming where it looked.
+    """
+    p = Path(name).expanduser()
+    if p.is_file() or p.parent != Path('.'):
+        return p  # a path: load_scenario reports a missing file with its name
+    return default_vessel_params_path(name)  # the same lookup as the vessel params
