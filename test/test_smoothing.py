@@ -257,8 +257,7 @@ def test_flyable_path_keeps_vessel_clearance():
                 break
         if found is not None:
             break
-    if found is None:
-        pytest.skip('no such crossing in the search range')
+    assert found is not None, 'no such crossing in the search range'
     out, kept = flyable_path(g, R, np.zeros((0, 3)), 0.0, found, ZONE_P, blue2, green2)
     assert kept >= 1
     assert np.all(clearance_ok(out, np.zeros((0, 3)), 0.0, found, ZONE_P, blue2, green2))
@@ -273,3 +272,14 @@ def test_rejects_bad_input():
         smooth_path(np.zeros((3, 4)), 10.0)
     one = np.array([[5.0, 1.0, 2.0, 0.3, 0.0]])
     assert np.array_equal(smooth_path(one, 10.0), one)
+
+
+def test_a_grid_leg_that_fails_reverts_nothing():
+    # an island on the second leg's straight part: the grid path fails there too, so no
+    # fillet is undone for it (only fillets that break clearance themselves are)
+    g = polyline([(0, 0), (1000, 0), (1000, 1000), (0, 1000)])
+    island = np.array([[1000.0, 500.0, 30.0]])
+    assert not np.all(clearance_ok(g, island, 20.0, NO_VESSELS, ZONE_P, 2.25, 4.0))
+    out, kept = flyable_path(g, 300.0, island, 20.0, NO_VESSELS, ZONE_P, 2.25, 4.0)
+    assert kept == 0
+    assert np.array_equal(out, smooth_path(g, 300.0))
