@@ -1,5 +1,6 @@
 """Encounter accounting on hand-built cases, traffic motion, plan validation, no rclpy."""
 
+import json
 import math
 from dataclasses import replace
 import subprocess
@@ -10,7 +11,9 @@ import numpy as np
 import pytest
 
 from usv_planner.scenario import ShipDomain, Vessel, load_scenario
-from usv_sim.encounter import BLUE, GREEN, RED, WHITE, EncounterLog, domain_axes, zone_of
+from usv_sim.encounter import (BLUE, GREEN, RED, WHITE, EncounterLog, domain_axes, footprint,
+                               rect_circle_distance, rect_corners, rect_edge_distance,
+                               rect_rect_distance, rects_overlap, segment_distance, zone_of)
 from usv_sim.params import load_vessel_params
 from usv_sim.simulation import PlanError, Simulation, default_goal_tolerance
 from usv_sim.traffic import Traffic
@@ -222,3 +225,173 @@ def test_no_rclpy_imported():
             'usv_sim.energy.speed_mode_energy(load_vessel_params())\n'
             'assert "rclpy" not in sys.modules, "rclpy was imported"\n')
     subprocess.run([sys.executable, '-c', code], check=True, cwd=ROOT)
+
+
+# --- hull judging (SPEC §7) --------------------------------------------------------------
+def test_rect_corners_and_side_by_side_gap():
+    a = footprint(0.0, 0.0, 0.0, 10.0, 4.0)
+    assert rect_corners(a) == pytest.approx(np.array([[5, 2], [-5, 2], [-5, -2], [5, -2]]))
+    assert rect_corners(footprint(0, 0, math.pi / 2, 10, 4)) == pytest.approx(
+        np.array([[-2, 5], [-2, -5], [2, -5], [2, 5]]))
+    beside = footprint(0.0, 7.0, 0.0, 10.0, 4.0)  # y in [5, 9]: a 3 m gap abeam
+    assert not rects_overlap(a, beside) and rect_rect_distance(a, beside) == pytest.approx(3.0)
+    touching = footprint(0.0, 4.0, math.pi, 10.0, 4.0)
+    assert rects_overlap(a, touching) and rect_rect_distance(a, touching) == 0.0
+    corner = footprint(13.0, 7.0, 0.0, 10.0, 4.0)  # corner (8, 5) to corner (5, 2)
+    assert rect_rect_distance(a, corner) == pytest.approx(3 * math.sqrt(2))
+    # vectorised over the second argument, symmetric
+    many = np.stack([beside, touching, corner])
+    assert rect_rect_distance(a, many) == pytest.approx([3.0, 0.0, 3 * math.sqrt(2)])
+    assert rect_rect_distance(many, a) == pytest.approx([3.0, 0.0, 3 * math.sqrt(2)])
+
+
+def test_rects_crossing_at_90_deg_and_rotated():
+    a = footprint(0.0, 0.0, 0.0, 20.0, 2.0)
+    cross = footprint(0.0, 0.0, math.pi / 2, 20.0, 2.0)  # a plus sign: no corner inside
+    assert rects_overlap(a, cross) and rect_rect_distance(a, cross) == 0.0
+    assert rect_edge_distance(a, cross) == 0.0  # its edges cross
+    beyond = footprint(15.0, 0.0, math.pi / 2, 20.0, 2.0)  # x in [14, 16] vs a's [-10, 10]
+    assert not rects_overlap(a, beyond) and rect_rect_distance(a, beyond) == pytest.approx(4.0)
+    # a diamond whose bounding box overlaps the square: only its own axes separate them
+    sq = footprint(0.0, 0.0, 0.0, 2.0, 2.0)
+    diamond = footprint(2.0, 2.0, math.pi / 4, 2.0, 2.0)  # edge x + y = 4 - sqrt 2
+    assert not rects_overlap(sq, diamond)
+    assert rect_rect_distance(sq, diamond) == pytest.approx(math.sqrt(2) - 1)
+    assert rects_overlap(sq, footprint(1.3, 1.3, math.pi / 4, 2.0, 2.0))
+    # a point is a footprint: inside or not
+    assert rects_overlap(a, footprint(9.0, 0.5, 0.0, 0.0, 0.0))
+    assert rect_rect_distance(a, footprint(12.0, 0.0, 1.0, 0.0, 0.0)) == pytest.approx(2.0)
+    assert not rects_overlap(footprint(0, 0, 0, 0, 0), footprint(1e-6, 0, 0, 0, 0))
+
+
+def test_rect_rect_distance_is_the_least_edge_segment_distance():
+    rng = np.random.default_rng(7)
+    a = footprint(rng.uniform(-50, 50, 400), rng.uniform(-50, 50, 400),
+                  rng.uniform(-4, 4, 400), rng.uniform(0, 60, 400), rng.uniform(0, 20, 400))
+    b = footprint(0.0, 0.0, 0.3, 40.0, 10.0)
+    d = rect_rect_distance(a, b)
+    apart = ~rects_overlap(a, b)
+    assert 50 < apart.sum() < 400
+    assert d[apart] == pytest.approx(rect_edge_distance(a, b)[apart], abs=1e-9)
+    assert np.all(d[~apart] == 0.0) and np.all(d[apart] > 0.0)
+    assert segment_distance([0, 0], [2, 2], [0, 2], [2, 0]) == 0.0  # an X
+    assert segment_distance([0, 0], [2, 0], [1, 1], [1, 3]) == pytest.approx(1.0)  # a T
+
+
+def test_rect_circle_distance_side_and_corner():
+    a = footprint(0.0, 0.0, 0.0, 10.0, 4.0)
+    circles = np.array([[0.0, 6.0, 1.0],  # abeam: 6 - 2 - 1
+                        [8.0, 6.0, 1.0],  # off the corner (5, 2): hypot(3, 4) - 1
+                        [1.0, 1.0, 0.5],  # centre inside
+                        [7.0, 0.0, 2.0]])  # touching the bow
+    assert rect_circle_distance(a, circles) == pytest.approx([3.0, 4.0, 0.0, 0.0])
+    turned = footprint(0.0, 0.0, math.pi / 2, 10.0, 4.0)
+    assert rect_circle_distance(turned, [0.0, 9.0, 1.0]) == pytest.approx(3.0)
+    assert rect_circle_distance(turned, [6.0, 0.0, 1.0]) == pytest.approx(3.0)
+
+
+L_USV, B_USV = 80.0, 20.0  # the USV's hull in the hand-fed cases [m]
+
+
+def _hull_log(static=np.zeros((0, 3)), goal=(1000.0, 1000.0), ids=(1,)):
+    return EncounterLog(domain=D, static_obstacles=static, goal=goal, vessel_ids=list(ids),
+                        goal_tolerance_m=10.0, start_xy=None, start_yaw=None,
+                        usv_length=L_USV, usv_beam=B_USV)
+
+
+def test_abeam_pass_at_5_m_is_no_collision():
+    y = 5.0 + B_USV / 2 + 12.0 / 2  # hull to hull 5 m abeam of a 60 x 12 m vessel
+    log = _hull_log(goal=(300.0, y))
+    for k, x in enumerate(np.arange(-300.0, 300.5, 0.5)):
+        log.update(0.1, 0.1 * (k + 1), x, y, 0.0, 5.0, _row(0.0, 0.0, speed=0.0), 0.0)
+    s = log.summary()
+    assert s['reached_goal'] and s['collisions'] == 0 and s['collision_time_s'] == 0.0
+    cpa = s['cpa']['1']
+    assert cpa['hull_m'] == pytest.approx(5.0) and cpa['centre_m'] == pytest.approx(y)
+    assert cpa['centre_t_s'] == pytest.approx(0.1 * 601)  # at x = 0
+    assert cpa['hull_t_s'] < cpa['centre_t_s']  # 5 m as soon as the hulls overlap in x
+    assert s['min_distance_m']['1'] == pytest.approx(y)
+    # 21 m from its centre is inside the vessel's domain: a red-zone entry, so not safe
+    assert s['red_zone_entries'] == 1 and s['red_zone_time_s'] > 0
+    assert [e['kind'] for e in s['events']] == ['red_zone']
+    assert not s['safe'] and not s['safe_except_goal']
+
+
+def test_head_on_through_pass_is_one_collision():
+    log = _hull_log()
+    dt, first = 0.1, None
+    for k in range(1, 800):  # USV east at 5 m/s from x = -200, vessel west at 4 m/s from 200
+        t = dt * k
+        xu, xv = -200.0 + 5.0 * t, 200.0 - 4.0 * t
+        log.update(dt, t, xu, 0.0, 0.0, 5.0, _row(xv, 0.0, heading=math.pi), 0.0)
+        if first is None and xv - xu <= (L_USV + 60.0) / 2:
+            first = (t, xu)
+    s = log.summary()
+    assert s['collisions'] == 1
+    # overlapping while |xv - xu| <= 70 m: from t = 330/9 to 470/9 s
+    assert s['collision_time_s'] == pytest.approx(140 / 9, abs=dt)
+    hits = [e for e in s['events'] if e['kind'] == 'collision']
+    assert len(hits) == 1 and hits[0]['id'] == 1
+    assert hits[0]['t_s'] == pytest.approx(first[0]) and hits[0]['x'] == pytest.approx(first[1])
+    assert hits[0]['y'] == 0.0
+    assert s['cpa']['1']['hull_m'] == 0.0 and s['cpa']['1']['centre_m'] < 5.0
+    assert not s['safe'] and not s['safe_except_goal']
+
+
+def _pass_island(y, radius=50.0):
+    log = _hull_log(static=np.array([[0.0, 0.0, radius]]), goal=(400.0, y), ids=())
+    for k, x in enumerate(np.arange(-400.0, 401.0, 1.0)):
+        log.update(0.2, 0.2 * (k + 1), x, y, 0.0, 5.0, np.zeros((0, 9)), 0.0)
+    return log.summary()
+
+
+def test_island_margin_intrusion_and_grounding():
+    sd = D.usv_safety_distance
+    s = _pass_island(50.0 + B_USV / 2 + 0.5 * sd)  # clearance 0.5 SD abeam
+    assert s['reached_goal'] and s['margin_intrusions'] == 1 and s['groundings'] == 0
+    assert s['static_contacts'] == 0  # the centre stays outside radius + SD (eq. 11)
+    assert 0 < s['margin_time_s'] < 100 and s['grounding_time_s'] == 0.0
+    (ev,) = s['events']
+    assert ev['kind'] == 'margin' and ev['id'] == 0 and -L_USV / 2 - 50 < ev['x'] < 0
+    assert not s['safe'] and not s['safe_except_goal']
+    # the hull's side touches the island's top (0, 50) while |x| <= L / 2: 81 steps of 1 m
+    s = _pass_island(50.0 + B_USV / 2)
+    assert s['groundings'] == 1 and s['margin_intrusions'] == 1
+    assert s['grounding_time_s'] == pytest.approx(81 * 0.2)
+    assert [e['kind'] for e in s['events']] == ['margin', 'grounding']
+    assert s['events'][1]['x'] == -L_USV / 2 and not s['safe']
+    s = _pass_island(50.0 + B_USV / 2 + 1.5 * sd)  # clear of the margin
+    assert s['margin_intrusions'] == 0 and s['groundings'] == 0 and s['safe']
+
+
+def test_clean_arrival_is_safe_and_points_still_work():
+    log = _hull_log(static=np.array([[0.0, 500.0, 50.0]]), goal=(300.0, 0.0))
+    for k, x in enumerate(np.arange(-300.0, 301.0, 1.0)):
+        log.update(0.2, 0.2 * (k + 1), x, 0.0, 0.0, 5.0, _row(0.0, -900.0), 0.0)
+    s = log.summary()
+    assert s['reached_goal'] and s['safe'] and s['safe_except_goal'] and s['events'] == []
+    assert s['cpa']['1']['centre_m'] == pytest.approx(900.0)
+    assert s['cpa']['1']['hull_m'] == pytest.approx(900.0 - 6.0 - 10.0)
+    json.dumps(s)  # the summary file is JSON
+    # old callers: the USV is a point (its default hull), the same head-on pass collides
+    # only when the centre enters the vessel's footprint
+    log = _log()
+    log.update(0.1, 0.1, 0.0, 0.0, 0.0, 5.0, _row(25.0, 0.0), 0.0)
+    log.update(0.1, 0.2, 0.0, 0.0, 0.0, 5.0, _row(35.0, 0.0), 0.0)
+    s = log.summary()
+    assert s['collisions'] == 1 and s['cpa']['1']['hull_m'] == 0.0
+    assert s['collision_time_s'] == pytest.approx(0.1)
+
+
+def test_simulation_judges_the_full_scale_hull(scenario):
+    params = load_vessel_params()
+    sim = Simulation(scenario, params)
+    enc = sim.encounters
+    assert enc.usv_length == pytest.approx(params.length * params.scale_lambda)
+    assert enc.usv_beam == pytest.approx(params.beam * params.scale_lambda)
+    sim.run(1.0)
+    s = sim.summary()
+    for key in ('collisions', 'collision_time_s', 'groundings', 'grounding_time_s',
+                'margin_intrusions', 'margin_time_s', 'red_zone_time_s', 'cpa', 'events',
+                'safe', 'safe_except_goal'):
+        assert key in s, key

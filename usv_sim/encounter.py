@@ -1,4 +1,6 @@
-"""Encounter accounting of a simulated run: zones, contacts, Sum P_i C_i, smoothness, stops.
+"""Encounter accounting of a simulated run: zones, contacts, Sum P_i C_i, smoothness, stops,
+and the hull-based judging of SPEC §7 (collisions, groundings, margin intrusions, red-zone
+time, closest points of approach, ``safe``).
 
 The ship-domain geometry is the planner's, not a copy: :func:`domain_axes` and
 :func:`zone_of` call ``usv_planner.cost.ship_domain_axes``, ``pack_vessels`` and
@@ -7,6 +9,13 @@ SD_stern astern, side extent clamp(V t, r_min, Dislimit), each plus half the ves
 or beam and the USV's safety distance; blue and green zones are the domain scaled by
 ``blue_scale`` and ``green_scale``), so the simulator scores a run exactly as the planner
 predicts it.
+
+Hulls are judged as footprints: oriented rectangles length x beam centred on the position and
+aligned with the heading (the USV's yaw, a vessel's ``heading`` column). The pure functions
+:func:`footprint`, :func:`rect_corners`, :func:`rects_overlap`, :func:`segment_distance`,
+:func:`rect_edge_distance`, :func:`rect_rect_distance` and :func:`rect_circle_distance` take
+footprints as arrays ``(..., 5)`` of x, y, heading, length, beam and broadcast over leading
+axes (vessels, islands); a zero length and beam is a point.
 """
 
 from __future__ import annotations
@@ -18,11 +27,15 @@ import numpy as np
 
 from usv_planner.cost import pack_vessels, ship_domain_axes, zone_at
 
-__all__ = ['WHITE', 'GREEN', 'BLUE', 'RED', 'domain_axes', 'zone_of', 'EncounterLog']
+__all__ = ['WHITE', 'GREEN', 'BLUE', 'RED', 'domain_axes', 'zone_of', 'footprint',
+           'rect_corners', 'rects_overlap', 'segment_distance', 'rect_edge_distance',
+           'rect_rect_distance', 'rect_circle_distance', 'EncounterLog']
 
 WHITE, GREEN, BLUE, RED = 0, 1, 2, 3
 _ZONE_TAGS = np.array([float(RED), float(BLUE), float(GREEN)])
 STOP_SPEED = 0.1  # [m/s] below this the USV counts as stopped
+MAX_EVENTS = 200  # events kept for a figure; the counts go on past it
+_TINY = 1e-300
 
 
 def domain_axes(speed: float, length: float, beam: float, domain) -> tuple[float, float, float]:
@@ -48,6 +61,133 @@ def _zone(dx, dy, packed_one, domain) -> int:
     return int(round(tag))
 
 
+# --- hull footprints ---------------------------------------------------------------------
+# A footprint is an array (..., 5): x, y [m], heading [rad, ENU], length, beam [m]; an
+# oriented rectangle centred on (x, y) with its length along the heading. All functions
+# broadcast over the leading axes (vessels, islands).
+_CORNER_SIGNS = np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])
+
+
+def footprint(x, y, heading, length, beam) -> np.ndarray:
+    """Stack pose and hull into footprints ``(..., 5)`` (arguments broadcast)."""
+    return np.stack(np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in
+                                          (x, y, heading, length, beam))), axis=-1)
+
+
+def rect_corners(rect) -> np.ndarray:
+    """Corners ``(..., 4, 2)`` [m] of footprints ``(..., 5)``, counter-clockwise from the
+    front-left one (front-left, rear-left, rear-right, front-right)."""
+    r = np.asarray(rect, dtype=float)
+    c, s = np.cos(r[..., 2:3]), np.sin(r[..., 2:3])
+    a = _CORNER_SIGNS[:, 0] * (0.5 * r[..., 3:4])  # along the heading
+    b = _CORNER_SIGNS[:, 1] * (0.5 * r[..., 4:5])  # across, to the left
+    return np.stack([r[..., 0:1] + a * c - b * s, r[..., 1:2] + a * s + b * c], axis=-1)
+
+
+def _frames(a, b):
+    """Centre of b in a's frame (ta), of a in b's frame (tb), |cos|, |sin| of the relative
+    heading, and the half sizes."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    dx, dy = b[..., 0] - a[..., 0], b[..., 1] - a[..., 1]
+    ca, sa = np.cos(a[..., 2]), np.sin(a[..., 2])
+    cb, sb = np.cos(b[..., 2]), np.sin(b[..., 2])
+    ta = (dx * ca + dy * sa, dy * ca - dx * sa)
+    tb = (-(dx * cb + dy * sb), dx * sb - dy * cb)
+    cphi, sphi = ca * cb + sa * sb, ca * sb - sa * cb  # cos, sin of (heading b - heading a)
+    return (ta, tb, cphi, sphi, 0.5 * a[..., 3], 0.5 * a[..., 4], 0.5 * b[..., 3],
+            0.5 * b[..., 4])
+
+
+def _apart(ta, tb, c, s, la, ba, lb, bb):
+    c, s = np.abs(c), np.abs(s)
+    return ((np.abs(ta[0]) > la + lb * c + bb * s) | (np.abs(ta[1]) > ba + lb * s + bb * c)
+            | (np.abs(tb[0]) > lb + la * c + ba * s) | (np.abs(tb[1]) > bb + la * s + ba * c))
+
+
+def rects_overlap(a, b) -> np.ndarray:
+    """Whether footprints a and b ``(..., 5)`` overlap (touching counts), by the separating
+    axis theorem: they are apart iff their projections on one of the four axes (along and
+    across each heading; taken from the heading, so a degenerate footprint, a segment or a
+    point, still has them) are disjoint."""
+    return ~_apart(*_frames(a, b))
+
+
+def _point_segment_distance(p, a, b) -> np.ndarray:
+    """Distance from points p to segments a-b (all ``(..., 2)``); a-b may be a point."""
+    ab, ap = b - a, p - a
+    t = np.clip(np.sum(ap * ab, -1) / np.maximum(np.sum(ab * ab, -1), _TINY), 0.0, 1.0)
+    q = ap - t[..., None] * ab
+    return np.hypot(q[..., 0], q[..., 1])
+
+
+def _cross(u, v):
+    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+
+
+def segment_distance(p1, p2, q1, q2) -> np.ndarray:
+    """Distance [m] between segments p1-p2 and q1-q2 (points ``(..., 2)``; broadcasts): 0
+    where they cross, else the least distance of an endpoint to the other segment."""
+    p1, p2, q1, q2 = (np.asarray(v, dtype=float) for v in (p1, p2, q1, q2))
+    d = np.minimum(np.minimum(_point_segment_distance(p1, q1, q2),
+                              _point_segment_distance(p2, q1, q2)),
+                   np.minimum(_point_segment_distance(q1, p1, p2),
+                              _point_segment_distance(q2, p1, p2)))
+    r, s = p2 - p1, q2 - q1
+    crossing = ((_cross(r, q1 - p1) * _cross(r, q2 - p1) < 0)
+                & (_cross(s, p1 - q1) * _cross(s, p2 - q1) < 0))
+    return np.where(crossing, 0.0, d)
+
+
+def rect_edge_distance(a, b) -> np.ndarray:
+    """Least segment-segment distance over the 4 x 4 edge pairs of footprints a and b (the
+    definition :func:`rect_rect_distance` computes faster; 0 if edges cross, but not for a
+    footprint wholly inside the other)."""
+    ca, cb = rect_corners(a), rect_corners(b)
+    ca, cb = np.broadcast_arrays(ca, cb)
+    ea, eb = np.roll(ca, -1, axis=-2), np.roll(cb, -1, axis=-2)  # edge k: corner k to k+1
+    d = segment_distance(ca[..., :, None, :], ea[..., :, None, :], cb[..., None, :, :],
+                         eb[..., None, :, :])
+    return d.min(axis=(-2, -1))
+
+
+def _corners_to_rect(t, c, s, la, ba, lb, bb):
+    """Least distance of a's corners to rectangle b, with a's centre t in b's frame and
+    (c, s) the cos, sin of heading a - heading b."""
+    ua, va = (la * c)[..., None], (la * s)[..., None]  # a's half-length axis in b's frame
+    wa, za = (-ba * s)[..., None], (ba * c)[..., None]  # a's half-beam axis in b's frame
+    px = t[0][..., None] + _CORNER_SIGNS[:, 0] * ua + _CORNER_SIGNS[:, 1] * wa
+    py = t[1][..., None] + _CORNER_SIGNS[:, 0] * va + _CORNER_SIGNS[:, 1] * za
+    ex = np.maximum(np.abs(px) - lb[..., None], 0.0)
+    ey = np.maximum(np.abs(py) - bb[..., None], 0.0)
+    return np.hypot(ex, ey).min(-1)
+
+
+def rect_rect_distance(a, b) -> np.ndarray:
+    """Distance [m] between footprints a and b ``(..., 5)``: 0 where they overlap, else the
+    least segment-segment distance over their edges (:func:`rect_edge_distance`). Edges of
+    disjoint convex polygons do not cross and their closest pair includes a corner, so that
+    is the least distance of a corner of either to the other rectangle, computed here in
+    the rectangles' frames."""
+    f = _frames(a, b)
+    ta, tb, c, s, la, ba, lb, bb = f
+    # corners of a in b's frame (relative heading -phi), corners of b in a's frame (+phi)
+    d = np.minimum(_corners_to_rect(tb, c, -s, la, ba, lb, bb),
+                   _corners_to_rect(ta, c, s, lb, bb, la, ba))
+    return np.where(_apart(*f), d, 0.0)
+
+
+def rect_circle_distance(rect, circles) -> np.ndarray:
+    """Clearance [m] from footprints ``(..., 5)`` to circles ``(..., 3)`` (x, y, radius):
+    distance from each circle's centre to the rectangle minus the radius, clipped at 0
+    (0 = touching or overlapping)."""
+    r, k = np.asarray(rect, dtype=float), np.asarray(circles, dtype=float)
+    dx, dy = k[..., 0] - r[..., 0], k[..., 1] - r[..., 1]
+    c, s = np.cos(r[..., 2]), np.sin(r[..., 2])
+    ex = np.maximum(np.abs(dx * c + dy * s) - 0.5 * r[..., 3], 0.0)
+    ey = np.maximum(np.abs(dy * c - dx * s) - 0.5 * r[..., 4], 0.0)
+    return np.maximum(np.hypot(ex, ey) - k[..., 2], 0.0)
+
+
 class EncounterLog:
     """Per-step accounting of one run.
 
@@ -55,15 +195,31 @@ class EncounterLog:
     USV's ENU pose [m, rad], its speed over ground [m/s], the vessels' true states (rows of
     id, x, y, vx, vy, heading, speed, length, beam; see :mod:`usv_sim.traffic`) and the
     electrical energy used so far [J]. Accounting stops once the goal is reached.
+
+    ``usv_length``, ``usv_beam`` [m] are the USV's full-scale hull (0 = a point). The hull
+    judging (SPEC §7): a collision is the USV's footprint overlapping a vessel's, a grounding
+    its footprint touching an island, a margin intrusion its hull clearance to an island below
+    the scenario's safety distance; each counts once per entry (a false-to-true transition,
+    per vessel or island) and its time is the time with at least one such contact. Exact hull
+    tests are skipped when the centres are too far apart for the outcome to change (the sum of
+    half-diagonals, island radius and safety distance; for a vessel's hull CPA, when that
+    bound cannot beat the closest hull distance so far).
     """
 
     def __init__(self, *, domain, static_obstacles: np.ndarray, goal: Sequence[float],
                  vessel_ids: Sequence[int], goal_tolerance_m: float, start_xy=None,
-                 start_yaw: float | None = None):
+                 start_yaw: float | None = None, usv_length: float = 0.0,
+                 usv_beam: float = 0.0):
         self.domain = domain
         self.static = np.asarray(static_obstacles, dtype=float).reshape(-1, 3)
         self.goal = (float(goal[0]), float(goal[1]))
         self.goal_tolerance_m = float(goal_tolerance_m)
+        self.usv_length = float(usv_length)
+        self.usv_beam = float(usv_beam)
+        if not (self.usv_length >= 0 and self.usv_beam >= 0):
+            raise ValueError(f'usv_length, usv_beam = {usv_length!r}, {usv_beam!r}: '
+                             'must be >= 0 [m]')
+        self._usv_half_diag = 0.5 * math.hypot(self.usv_length, self.usv_beam)
         self.p_zone = {WHITE: 0.0, GREEN: domain.p_green, BLUE: domain.p_blue,
                        RED: domain.p_red}
         self.ids = [int(i) for i in vessel_ids]
@@ -71,8 +227,22 @@ class EncounterLog:
         self.zone_time_s = {i: np.zeros(4) for i in self.ids}
         self.min_distance_m = {i: math.inf for i in self.ids}
         self.red_zone_entries = 0
+        self.red_zone_time_s = 0.0
         self.static_contacts = 0
         self._in_contact = np.zeros(len(self.static), dtype=bool)
+        # hull judging
+        self.collisions = 0
+        self.collision_time_s = 0.0
+        self._colliding = {i: False for i in self.ids}
+        self.groundings = 0
+        self.grounding_time_s = 0.0
+        self._grounded = np.zeros(len(self.static), dtype=bool)
+        self.margin_intrusions = 0
+        self.margin_time_s = 0.0
+        self._in_margin = np.zeros(len(self.static), dtype=bool)
+        self.cpa = {i: {'centre_m': math.inf, 'centre_t_s': None, 'hull_m': math.inf,
+                        'hull_t_s': None} for i in self.ids}
+        self.events: list[dict] = []
         self.sum_PiCi = 0.0
         self.stop_time_s = 0.0
         self.abs_dyaw_deg = 0.0
@@ -89,10 +259,80 @@ class EncounterLog:
         """eq. 16 for a continuous trajectory: (1/45) sum |delta heading| [deg]."""
         return self.abs_dyaw_deg / 45.0
 
+    @property
+    def safe_except_goal(self) -> bool:
+        """No collision, grounding, margin intrusion or red-zone entry (SPEC §7)."""
+        return (self.collisions == 0 and self.groundings == 0 and self.margin_intrusions == 0
+                and self.red_zone_entries == 0)
+
+    @property
+    def safe(self) -> bool:
+        """:attr:`safe_except_goal` and the goal reached."""
+        return bool(self.reached_goal and self.safe_except_goal)
+
+    def _event(self, kind: str, t: float, x: float, y: float, ident: int) -> None:
+        if len(self.events) < MAX_EVENTS:
+            self.events.append({'kind': kind, 't_s': float(t), 'x': float(x), 'y': float(y),
+                                'id': int(ident)})
+
+    def _vessel_cpa(self, t: float, x: float, y: float, yaw: float, rows: np.ndarray) -> bool:
+        """Centre and hull CPA per vessel, collisions (hull overlap) and their entries;
+        whether any vessel's hull overlaps the USV's now."""
+        d = np.hypot(rows[:, 1] - x, rows[:, 2] - y)
+        # lower bound of the hull distance: centre distance minus both half-diagonals
+        lower = d - self._usv_half_diag - 0.5 * np.hypot(rows[:, 7], rows[:, 8])
+        best_hull = np.array([self.cpa[int(v)]['hull_m'] for v in rows[:, 0]])
+        exact = (lower <= self.domain.usv_safety_distance) | (lower < best_hull)
+        hull = np.full(len(rows), math.inf)
+        if exact.any():
+            usv = np.array([x, y, yaw, self.usv_length, self.usv_beam])
+            hull[exact] = rect_rect_distance(usv, rows[exact][:, [1, 2, 5, 7, 8]])
+        overlap = hull <= 0.0
+        for k, vid in enumerate(rows[:, 0].astype(int).tolist()):
+            c = self.cpa[vid]
+            if d[k] < c['centre_m']:
+                c['centre_m'], c['centre_t_s'] = float(d[k]), float(t)
+            if hull[k] < c['hull_m']:
+                c['hull_m'], c['hull_t_s'] = float(hull[k]), float(t)
+            hit = bool(overlap[k])
+            if hit and not self._colliding[vid]:
+                self.collisions += 1
+                self._event('collision', t, x, y, vid)
+            self._colliding[vid] = hit
+        return bool(overlap.any())
+
+    def _islands(self, dt: float, t: float, x: float, y: float, yaw: float) -> None:
+        """eq. 11 point contacts, and the hull's groundings and margin intrusions."""
+        st, sd = self.static, self.domain.usv_safety_distance
+        d = np.hypot(st[:, 0] - x, st[:, 1] - y)
+        inside = d <= st[:, 2] + sd  # eq. 11
+        self.static_contacts += int(np.count_nonzero(inside & ~self._in_contact))
+        self._in_contact = inside
+        near = d - self._usv_half_diag - st[:, 2] < sd  # else the clearance is >= sd
+        grounded = np.zeros(len(st), dtype=bool)
+        in_margin = np.zeros(len(st), dtype=bool)
+        if near.any():
+            clear = rect_circle_distance(np.array([x, y, yaw, self.usv_length, self.usv_beam]),
+                                         st[near])
+            grounded[near] = clear <= 0.0
+            in_margin[near] = clear < sd
+        for kind, now, before in (('grounding', grounded, self._grounded),
+                                  ('margin', in_margin, self._in_margin)):
+            for j in np.flatnonzero(now & ~before).tolist():
+                self._event(kind, t, x, y, j)
+        self.groundings += int(np.count_nonzero(grounded & ~self._grounded))
+        self.margin_intrusions += int(np.count_nonzero(in_margin & ~self._in_margin))
+        self._grounded, self._in_margin = grounded, in_margin
+        if grounded.any():
+            self.grounding_time_s += dt
+        if in_margin.any():
+            self.margin_time_s += dt
+
     def update(self, dt: float, t: float, x: float, y: float, yaw: float, speed: float,
                vessels: np.ndarray, energy_J: float) -> None:
         if self.reached_goal:
             return
+        x, y, yaw = float(x), float(y), float(yaw)
         self.time_s = float(t)
         self.energy_J = float(energy_J)
         if self._xy is not None:
@@ -104,29 +344,37 @@ class EncounterLog:
         self._yaw = yaw
         if speed < STOP_SPEED:
             self.stop_time_s += dt
-        for row in np.atleast_2d(vessels):
-            if row.size == 0:
-                continue
+        rows = np.asarray(vessels, dtype=float)
+        rows = rows.reshape(-1, 9) if rows.size else np.zeros((0, 9))
+        in_red = False
+        for row in rows:
             vid = int(row[0])
             dx, dy = x - row[1], y - row[2]
             self.min_distance_m[vid] = min(self.min_distance_m[vid], math.hypot(dx, dy))
             zone = zone_of(dx, dy, row[5], row[6], row[7], row[8], self.domain)
-            if zone == RED and self.zone[vid] != RED:
-                self.red_zone_entries += 1
+            if zone == RED:
+                in_red = True
+                if self.zone[vid] != RED:
+                    self.red_zone_entries += 1
+                    self._event('red_zone', t, x, y, vid)
             self.zone[vid] = zone
             self.zone_time_s[vid][zone] += dt
             self.sum_PiCi += self.p_zone[zone] * dt  # eq. 18: P_i C_i
+        if in_red:
+            self.red_zone_time_s += dt
+        if len(rows) and self._vessel_cpa(t, x, y, yaw, rows):
+            self.collision_time_s += dt
         if len(self.static):
-            d = np.hypot(self.static[:, 0] - x, self.static[:, 1] - y)
-            inside = d <= self.static[:, 2] + self.domain.usv_safety_distance  # eq. 11
-            self.static_contacts += int(np.count_nonzero(inside & ~self._in_contact))
-            self._in_contact = inside
+            self._islands(dt, t, x, y, yaw)
         if math.hypot(x - self.goal[0], y - self.goal[1]) <= self.goal_tolerance_m:
             self.reached_goal = True
             self.travel_time_s = float(t)
 
     def summary(self) -> dict:
-        """The run's figures (see the keys); distances [m], times [s], energy [J]."""
+        """The run's figures (see the keys); distances [m], times [s], energy [J]. ``cpa``
+        per vessel id: closest centre-to-centre and hull-to-hull distances and their times;
+        ``events``: the first :data:`MAX_EVENTS` entries (collision, grounding, margin,
+        red_zone) with the USV's position and the vessel id or island index."""
         return {
             'reached_goal': bool(self.reached_goal),
             'travel_time_s': float(self.travel_time_s if self.reached_goal else self.time_s),
@@ -138,4 +386,17 @@ class EncounterLog:
             'red_zone_entries': int(self.red_zone_entries),
             'static_contacts': int(self.static_contacts),
             'min_distance_m': {str(k): float(v) for k, v in self.min_distance_m.items()},
+            'red_zone_time_s': float(self.red_zone_time_s),
+            'collisions': int(self.collisions),
+            'collision_time_s': float(self.collision_time_s),
+            'groundings': int(self.groundings),
+            'grounding_time_s': float(self.grounding_time_s),
+            'margin_intrusions': int(self.margin_intrusions),
+            'margin_time_s': float(self.margin_time_s),
+            'cpa': {str(k): dict(v) for k, v in self.cpa.items()},
+            'events': [dict(e) for e in self.events],
+            'usv_length_m': self.usv_length,
+            'usv_beam_m': self.usv_beam,
+            'safe': self.safe,
+            'safe_except_goal': bool(self.safe_except_goal),
         }

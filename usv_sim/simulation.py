@@ -98,7 +98,9 @@ class Simulation:
         self.encounters = EncounterLog(domain=scenario.ship_domain,
                                        static_obstacles=scenario.static_obstacles,
                                        goal=scenario.goal, vessel_ids=self.traffic.ids,
-                                       goal_tolerance_m=tol, start_xy=(x, y), start_yaw=yaw)
+                                       goal_tolerance_m=tol, start_xy=(x, y), start_yaw=yaw,
+                                       usv_length=params.length * params.scale_lambda,
+                                       usv_beam=params.beam * params.scale_lambda)
         self.plan: np.ndarray | None = None
         self.command = ActuatorCommand()
 
@@ -190,5 +192,7 @@ class Simulation:
 
     def summary(self) -> dict:
         """Run figures: reached_goal, travel_time_s, distance_m, energy_J, sum_PiCi,
-        delta_teta, stop_time_s, red_zone_entries, static_contacts, min_distance_m."""
+        delta_teta, stop_time_s, red_zone_entries, static_contacts, min_distance_m, and the
+        hull judging of :class:`usv_sim.encounter.EncounterLog` (collisions, groundings,
+        margin_intrusions with their times, red_zone_time_s, cpa, events, safe)."""
         return self.encounters.summary()
