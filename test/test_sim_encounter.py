@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import usv_sim.encounter
 from usv_planner.scenario import ShipDomain, Vessel, load_scenario
 from usv_sim.encounter import (BLUE, GREEN, RED, WHITE, EncounterLog, domain_axes, footprint,
                                rect_circle_distance, rect_corners, rect_edge_distance,
@@ -395,3 +396,42 @@ def test_simulation_judges_the_full_scale_hull(scenario):
                 'margin_intrusions', 'margin_time_s', 'red_zone_time_s', 'cpa', 'events',
                 'safe', 'safe_except_goal'):
         assert key in s, key
+
+
+def test_hull_figures_match_an_exact_test_every_step(monkeypatch):
+    """The skipped exact tests change no figure: cpa and collisions against a brute-force
+    vectorised rect_rect_distance at every step, with turning, crossing traffic."""
+    exact = usv_sim.encounter._rect_rect_distance_1
+    calls = []
+    monkeypatch.setattr(usv_sim.encounter, '_rect_rect_distance_1',
+                        lambda *a: calls.append(1) or exact(*a))
+    rng = np.random.default_rng(11)
+    n, dt = 6, 0.5
+    p0 = rng.uniform(-400, 400, (n, 2))
+    h = rng.uniform(-math.pi, math.pi, n)
+    v = rng.uniform(1, 8, n)
+    rate = rng.uniform(-0.02, 0.02, n)  # [rad/s] turning vessels
+    size = np.column_stack([rng.uniform(20, 150, n), rng.uniform(5, 30, n)])
+    log = _hull_log(ids=range(1, n + 1))
+    best = np.full(n, np.inf)
+    best_t = np.zeros(n)
+    entries, was = 0, np.zeros(n, dtype=bool)
+    for k in range(1, 400):
+        t = dt * k
+        heads = h + rate * t
+        xy = p0 + (v * t)[:, None] * np.column_stack([np.cos(h), np.sin(h)])
+        x, y, yaw = 3.0 * t - 300, 100 * math.sin(0.01 * t), 0.3 * math.cos(0.01 * t)
+        rows = np.column_stack([np.arange(1, n + 1), xy, np.zeros((n, 2)), heads, v, size])
+        log.update(dt, t, x, y, yaw, 3.0, rows, 0.0)
+        hull = rect_rect_distance(footprint(x, y, yaw, L_USV, B_USV),
+                                  footprint(xy[:, 0], xy[:, 1], heads, size[:, 0], size[:, 1]))
+        better = hull < best
+        best[better], best_t[better] = hull[better], t
+        entries += int(np.count_nonzero((hull <= 0) & ~was))
+        was = hull <= 0
+    s = log.summary()
+    assert [s['cpa'][str(i + 1)]['hull_m'] for i in range(n)] == pytest.approx(best, abs=1e-9)
+    assert [s['cpa'][str(i + 1)]['hull_t_s'] for i in range(n)] == pytest.approx(best_t)
+    assert s['collisions'] == entries and entries > 0
+    print(f'{len(calls)} exact hull tests in {399 * n} vessel-steps')
+    assert len(calls) < 0.8 * 399 * n  # the skips happen

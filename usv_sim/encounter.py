@@ -188,6 +188,42 @@ def rect_circle_distance(rect, circles) -> np.ndarray:
     return np.maximum(np.hypot(ex, ey) - k[..., 2], 0.0)
 
 
+
+def _rect_rect_distance_1(ax, ay, ah, al, ab, bx, by, bh, bl, bb) -> float:
+    """:func:`rect_rect_distance` of one pair, in plain floats (a few us, against tens for
+    numpy's per-call overhead on a handful of vessels); footprints as x, y, heading, length,
+    beam."""
+    dx, dy = bx - ax, by - ay
+    ca, sa, cb, sb = math.cos(ah), math.sin(ah), math.cos(bh), math.sin(bh)
+    la, ba, lb, bb = 0.5 * al, 0.5 * ab, 0.5 * bl, 0.5 * bb
+    tax, tay = dx * ca + dy * sa, dy * ca - dx * sa  # b's centre in a's frame
+    tbx, tby = -(dx * cb + dy * sb), dx * sb - dy * cb  # a's centre in b's frame
+    c, s = ca * cb + sa * sb, ca * sb - sa * cb  # cos, sin of heading b - heading a
+    ac, as_ = abs(c), abs(s)
+    if (abs(tax) <= la + lb * ac + bb * as_ and abs(tay) <= ba + lb * as_ + bb * ac
+            and abs(tbx) <= lb + la * ac + ba * as_ and abs(tby) <= bb + la * as_ + ba * ac):
+        return 0.0  # no separating axis
+    best = math.inf
+    for tx, ty, cc, ss, l1, b1, l2, b2 in ((tbx, tby, c, -s, la, ba, lb, bb),
+                                           (tax, tay, c, s, lb, bb, la, ba)):
+        ux, uy, wx, wy = l1 * cc, l1 * ss, -b1 * ss, b1 * cc  # half axes in the other frame
+        for px, py in ((tx + ux + wx, ty + uy + wy), (tx - ux + wx, ty - uy + wy),
+                       (tx - ux - wx, ty - uy - wy), (tx + ux - wx, ty + uy - wy)):
+            ex, ey = abs(px) - l2, abs(py) - b2
+            d = math.hypot(ex if ex > 0.0 else 0.0, ey if ey > 0.0 else 0.0)
+            if d < best:
+                best = d
+    return best
+
+
+def _rect_circle_distance_1(x, y, c, s, half_length, half_beam, cx, cy, radius) -> float:
+    """:func:`rect_circle_distance` of one footprint (c, s = cos, sin of its heading) and
+    one circle, in plain floats."""
+    dx, dy = cx - x, cy - y
+    ex, ey = abs(dx * c + dy * s) - half_length, abs(dy * c - dx * s) - half_beam
+    d = math.hypot(ex if ex > 0.0 else 0.0, ey if ey > 0.0 else 0.0) - radius
+    return d if d > 0.0 else 0.0
+
 class EncounterLog:
     """Per-step accounting of one run.
 
@@ -234,12 +270,15 @@ class EncounterLog:
         self.collisions = 0
         self.collision_time_s = 0.0
         self._colliding = {i: False for i in self.ids}
+        # last exact hull distance per vessel and the relative pose it was taken at, for
+        # skipping exact tests that cannot change an outcome (see _vessels)
+        self._hull_ref: dict[int, tuple[float, ...]] = {}
         self.groundings = 0
         self.grounding_time_s = 0.0
-        self._grounded = np.zeros(len(self.static), dtype=bool)
+        self._grounded: set[int] = set()
         self.margin_intrusions = 0
         self.margin_time_s = 0.0
-        self._in_margin = np.zeros(len(self.static), dtype=bool)
+        self._in_margin: set[int] = set()
         self.cpa = {i: {'centre_m': math.inf, 'centre_t_s': None, 'hull_m': math.inf,
                         'hull_t_s': None} for i in self.ids}
         self.events: list[dict] = []
@@ -275,57 +314,94 @@ class EncounterLog:
             self.events.append({'kind': kind, 't_s': float(t), 'x': float(x), 'y': float(y),
                                 'id': int(ident)})
 
-    def _vessel_cpa(self, t: float, x: float, y: float, yaw: float, rows: np.ndarray) -> bool:
-        """Centre and hull CPA per vessel, collisions (hull overlap) and their entries;
-        whether any vessel's hull overlaps the USV's now."""
-        d = np.hypot(rows[:, 1] - x, rows[:, 2] - y)
-        # lower bound of the hull distance: centre distance minus both half-diagonals
-        lower = d - self._usv_half_diag - 0.5 * np.hypot(rows[:, 7], rows[:, 8])
-        best_hull = np.array([self.cpa[int(v)]['hull_m'] for v in rows[:, 0]])
-        exact = (lower <= self.domain.usv_safety_distance) | (lower < best_hull)
-        hull = np.full(len(rows), math.inf)
-        if exact.any():
-            usv = np.array([x, y, yaw, self.usv_length, self.usv_beam])
-            hull[exact] = rect_rect_distance(usv, rows[exact][:, [1, 2, 5, 7, 8]])
-        overlap = hull <= 0.0
-        for k, vid in enumerate(rows[:, 0].astype(int).tolist()):
-            c = self.cpa[vid]
-            if d[k] < c['centre_m']:
-                c['centre_m'], c['centre_t_s'] = float(d[k]), float(t)
-            if hull[k] < c['hull_m']:
-                c['hull_m'], c['hull_t_s'] = float(hull[k]), float(t)
-            hit = bool(overlap[k])
-            if hit and not self._colliding[vid]:
-                self.collisions += 1
-                self._event('collision', t, x, y, vid)
+    def _vessels(self, dt: float, t: float, x: float, y: float, yaw: float,
+                 rows: np.ndarray) -> None:
+        """Zones, Sum P_i C_i, red-zone entries and time; centre and hull CPA per vessel;
+        collisions (hull overlap) and their entries and time.
+
+        The exact hull distance is skipped when a lower bound of it is above 0 (no overlap)
+        and not below the closest hull distance so far (no new CPA). The bound is the larger
+        of the centre distance minus both half-diagonals and the last exact distance minus
+        how far any point of either hull can have moved relative to the other since
+        (relative centre displacement plus each half-diagonal times its heading change), so
+        a receding or distant vessel costs no exact test and the figures stay exact."""
+        hd_usv = self._usv_half_diag
+        in_red = colliding = False
+        for vid, vx, vy, _, _, vh, vs, vl, vb in rows.tolist():
+            vid = int(vid)
+            dx, dy = x - vx, y - vy
+            d = math.hypot(dx, dy)
+            if d < self.min_distance_m[vid]:
+                self.min_distance_m[vid] = d
+            zone = zone_of(dx, dy, vh, vs, vl, vb, self.domain)
+            if zone == RED:
+                in_red = True
+                if self.zone[vid] != RED:
+                    self.red_zone_entries += 1
+                    self._event('red_zone', t, x, y, vid)
+            self.zone[vid] = zone
+            self.zone_time_s[vid][zone] += dt
+            self.sum_PiCi += self.p_zone[zone] * dt  # eq. 18: P_i C_i
+            cpa = self.cpa[vid]
+            if d < cpa['centre_m']:
+                cpa['centre_m'], cpa['centre_t_s'] = d, float(t)
+            hd_v = 0.5 * math.hypot(vl, vb)
+            lower = d - hd_usv - hd_v
+            ref = self._hull_ref.get(vid)
+            if ref is not None and ref[5] == vl and ref[6] == vb:  # same hull
+                h0, rdx, rdy, ryaw, rvh = ref[:5]
+                moved = (math.hypot(dx - rdx, dy - rdy)
+                         + hd_usv * abs(math.remainder(yaw - ryaw, math.tau))
+                         + hd_v * abs(math.remainder(vh - rvh, math.tau)))
+                lower = max(lower, h0 - moved)
+            hit = False
+            if lower <= 0.0 or lower < cpa['hull_m']:
+                h = _rect_rect_distance_1(x, y, yaw, self.usv_length, self.usv_beam,
+                                          vx, vy, vh, vl, vb)
+                self._hull_ref[vid] = (h, dx, dy, yaw, vh, vl, vb)
+                if h < cpa['hull_m']:
+                    cpa['hull_m'], cpa['hull_t_s'] = h, float(t)
+                hit = h <= 0.0
+            if hit:
+                colliding = True
+                if not self._colliding[vid]:
+                    self.collisions += 1
+                    self._event('collision', t, x, y, vid)
             self._colliding[vid] = hit
-        return bool(overlap.any())
+        if in_red:
+            self.red_zone_time_s += dt
+        if colliding:
+            self.collision_time_s += dt
 
     def _islands(self, dt: float, t: float, x: float, y: float, yaw: float) -> None:
-        """eq. 11 point contacts, and the hull's groundings and margin intrusions."""
+        """eq. 11 point contacts, and the hull's groundings and margin intrusions; the exact
+        clearance only for islands within the USV's half-diagonal + radius + SD."""
         st, sd = self.static, self.domain.usv_safety_distance
         d = np.hypot(st[:, 0] - x, st[:, 1] - y)
         inside = d <= st[:, 2] + sd  # eq. 11
         self.static_contacts += int(np.count_nonzero(inside & ~self._in_contact))
         self._in_contact = inside
-        near = d - self._usv_half_diag - st[:, 2] < sd  # else the clearance is >= sd
-        grounded = np.zeros(len(st), dtype=bool)
-        in_margin = np.zeros(len(st), dtype=bool)
-        if near.any():
-            clear = rect_circle_distance(np.array([x, y, yaw, self.usv_length, self.usv_beam]),
-                                         st[near])
-            grounded[near] = clear <= 0.0
-            in_margin[near] = clear < sd
-        for kind, now, before in (('grounding', grounded, self._grounded),
-                                  ('margin', in_margin, self._in_margin)):
-            for j in np.flatnonzero(now & ~before).tolist():
-                self._event(kind, t, x, y, j)
-        self.groundings += int(np.count_nonzero(grounded & ~self._grounded))
-        self.margin_intrusions += int(np.count_nonzero(in_margin & ~self._in_margin))
+        grounded, in_margin = set(), set()
+        near = np.flatnonzero(d - st[:, 2] < self._usv_half_diag + sd)  # else clearance >= SD
+        if len(near):
+            c, s = math.cos(yaw), math.sin(yaw)
+            hl, hb = 0.5 * self.usv_length, 0.5 * self.usv_beam
+            for j in near.tolist():
+                clear = _rect_circle_distance_1(x, y, c, s, hl, hb, *st[j].tolist())
+                if clear < sd:
+                    in_margin.add(j)
+                    if clear <= 0.0:
+                        grounded.add(j)
+        for j in sorted(in_margin - self._in_margin):
+            self.margin_intrusions += 1
+            self._event('margin', t, x, y, j)
+        for j in sorted(grounded - self._grounded):
+            self.groundings += 1
+            self._event('grounding', t, x, y, j)
         self._grounded, self._in_margin = grounded, in_margin
-        if grounded.any():
+        if grounded:
             self.grounding_time_s += dt
-        if in_margin.any():
+        if in_margin:
             self.margin_time_s += dt
 
     def update(self, dt: float, t: float, x: float, y: float, yaw: float, speed: float,
@@ -345,25 +421,8 @@ class EncounterLog:
         if speed < STOP_SPEED:
             self.stop_time_s += dt
         rows = np.asarray(vessels, dtype=float)
-        rows = rows.reshape(-1, 9) if rows.size else np.zeros((0, 9))
-        in_red = False
-        for row in rows:
-            vid = int(row[0])
-            dx, dy = x - row[1], y - row[2]
-            self.min_distance_m[vid] = min(self.min_distance_m[vid], math.hypot(dx, dy))
-            zone = zone_of(dx, dy, row[5], row[6], row[7], row[8], self.domain)
-            if zone == RED:
-                in_red = True
-                if self.zone[vid] != RED:
-                    self.red_zone_entries += 1
-                    self._event('red_zone', t, x, y, vid)
-            self.zone[vid] = zone
-            self.zone_time_s[vid][zone] += dt
-            self.sum_PiCi += self.p_zone[zone] * dt  # eq. 18: P_i C_i
-        if in_red:
-            self.red_zone_time_s += dt
-        if len(rows) and self._vessel_cpa(t, x, y, yaw, rows):
-            self.collision_time_s += dt
+        if rows.size:
+            self._vessels(dt, t, x, y, yaw, rows.reshape(-1, 9))
         if len(self.static):
             self._islands(dt, t, x, y, yaw)
         if math.hypot(x - self.goal[0], y - self.goal[1]) <= self.goal_tolerance_m:
