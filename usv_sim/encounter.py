@@ -237,9 +237,10 @@ class EncounterLog:
     its footprint touching an island, a margin intrusion its hull clearance to an island below
     the scenario's safety distance; each counts once per entry (a false-to-true transition,
     per vessel or island) and its time is the time with at least one such contact. Exact hull
-    tests are skipped when the centres are too far apart for the outcome to change (the sum of
-    half-diagonals, island radius and safety distance; for a vessel's hull CPA, when that
-    bound cannot beat the closest hull distance so far).
+    tests are skipped only where they cannot change a figure: an island farther than the
+    USV's half-diagonal + radius + safety distance; a vessel whose hull distance is bounded
+    below (centre distance minus both half-diagonals, or the last exact distance minus the
+    relative motion since) above 0 and above its closest hull distance so far.
     """
 
     def __init__(self, *, domain, static_obstacles: np.ndarray, goal: Sequence[float],
