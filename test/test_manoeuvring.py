@@ -14,7 +14,7 @@ from usv_sim.cybership2 import CyberShip2
 from usv_sim.energy import steady_propeller_speed
 from usv_sim.manoeuvring import (GRID16_DIRECTIONS, GRID16_RADIUS_FACTOR, check_grid_suits_vessel,
                                  grid16_radius_factor, grid_turn_radius, steady_turn_radius)
-from usv_sim.params import load_vessel_params
+from usv_interfaces_py.vessel import load_vessel_params
 
 CONFIG = Path(__file__).resolve().parent.parent / 'config' / 'cybership2.yaml'
 

@@ -8,7 +8,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from usv_planner.cost import pack_vessels
+from usv_interfaces_py.domain import pack_vessels
 from usv_planner.grid import DIR_ANGLE, DIRS
 from usv_planner.smoothing import (clearance_ok, fillet_radii, flyable_path, min_turn_radius,
                                    smooth_path, turn_radii)

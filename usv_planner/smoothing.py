@@ -37,7 +37,7 @@ import math
 
 import numpy as np
 
-from usv_planner.cost import zone_at
+from usv_interfaces_py.domain import zone_at
 
 __all__ = ['smooth_path', 'fillet_radii', 'turn_radii', 'min_turn_radius', 'clearance_ok',
            'flyable_path']
@@ -252,7 +252,7 @@ def clearance_ok(rows, static_obstacles, margin_m: float, vessels_packed, zone_p
     Static: the segment's exact distance to every island ``[x, y, radius]`` [m] must exceed
     radius + ``margin_m``. Vessels: the segment is sampled at ``max(min_samples, its length
     or the distance the fastest vessel covers meanwhile / sample_m)`` points, end points
-    included, and no sample may be in a red zone (:func:`usv_planner.cost.zone_at` at time
+    included, and no sample may be in a red zone (:func:`usv_interfaces_py.domain.zone_at` at time
     ``t - t_offset`` [s], the time the packed vessel positions refer to).
     """
     r = _check_rows(rows)

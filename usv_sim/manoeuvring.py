@@ -27,7 +27,7 @@ import numpy as np
 
 from .cybership2 import CyberShip2
 from .energy import steady_propeller_speed
-from .params import VesselParams
+from usv_interfaces_py.vessel import VesselParams
 
 __all__ = ['steady_turn_radius', 'GRID16_DIRECTIONS', 'GRID16_RADIUS_FACTOR',
            'grid16_radius_factor', 'grid_turn_radius', 'check_grid_suits_vessel',
