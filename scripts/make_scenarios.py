@@ -1,0 +1,362 @@
+#!/usr/bin/env python3
+"""Write the ship-scale scenario files (SPEC §6 "Scale"): workspaces, encounter suite, test data.
+
+    PYTHONPATH=. python scripts/make_scenarios.py            # writes every file, prints the table
+    PYTHONPATH=. python scripts/make_scenarios.py --check    # only checks, writes nothing
+
+Deterministic (no randomness). Every vessel is put on a collision course with the USV: if the
+USV flew the straight start-goal line at a constant cruise speed V_usv from the start, it would
+be at the meeting point M at t_m = |M - start| / V_usv; the vessel's start is computed
+backwards, P0 = M - v_vessel * t_m * (cos h, sin h), and the script asserts that the two
+centres are < 1 m apart at t_m. It also asserts the layout rules of the brief: island radii,
+passage widths (edge to edge, between islands and between an island and the bounds), start and
+goal clearance from islands, and that each vessel's approach (t in [0, t_m]) keeps its hull at
+least ``TRACK_CLEARANCE`` m off every island edge.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+RES = 100.0                      # [m per cell]
+START_SPEED = 5.0                # [m/s]
+PLANNER_MARGIN = 100.0           # [m] what the planner adds (half hull + tracking allowance)
+TRACK_CLEARANCE = 100.0          # [m] vessel hull to island edge on its approach
+MIN_PASSAGE = 600.0              # [m] edge to edge, workspaces
+SHIP_DOMAIN = [('t_sample', '60.0', '[s] eq. 13-14'),
+               ('r_min', '150.0', '[m]'),
+               ('dislimit', '500.0', '[m]'),
+               ('blue_scale', '1.5', ''),
+               ('green_scale', '2.0', ''),
+               ('p_red', '1.0', ''),
+               ('p_blue', '0.5e-4', ''),
+               ('p_green', '0.25e-4', ''),
+               ('usv_safety_distance', '50.0', '[m] SD of eq. 10-11')]
+WEIGHTS = ('{energy: 0.3, time: 0.2, collision: 1.0, delta_teta: 0.1, penalty_collision: 1.0, '
+           'penalty_stop: 0.01}')
+# A stop step waits stop_duration [s]; at 10 m cells 2 s was one normal step's time (10 m at
+# 5 m/s). With 100 m cells a step takes 20 s, so the stop keeps that ratio (and 15 stops can
+# wait 300 s, about the time a 5 m/s vessel's domain takes to pass a point).
+STOP_DURATION = 20.0
+
+
+@dataclass
+class Ship:
+    """A vessel placed on a collision course: it is at ``meet`` when the USV is."""
+
+    id: int
+    kind: str                 # comment: head-on, crossing from starboard, ...
+    meet: tuple[float, float]  # meeting point on the USV's straight line [m]
+    heading_deg: float
+    speed: float              # [m/s]
+    length: float             # [m]
+    beam: float               # [m]
+    # filled in by place()
+    t_meet: float = 0.0
+    x: float = 0.0
+    y: float = 0.0
+
+
+@dataclass
+class World:
+    name: str
+    path: str                 # relative to ROOT
+    header: list[str]         # comment lines (without '# ')
+    bounds: tuple[float, float, float, float]
+    start: tuple[float, float]
+    goal: tuple[float, float]
+    islands: list[tuple[float, float, float]]
+    ships: list[Ship]
+    usv_speed: float = 5.0    # the cruise speed the vessels are timed for [m/s]
+    optimizer: str = ''       # optimizer block (YAML text)
+    vessel_params: str = 'cybership2.yaml'
+    vessel_params_comment: str = ''
+    passage_rule: bool = True  # check MIN_PASSAGE between every pair of islands
+    radius_rule: tuple[float, float] | None = (150.0, 400.0)
+    start_clearance: float = 800.0
+    notes: list[str] = field(default_factory=list)
+
+
+def usv_at(w: World, t: float) -> tuple[float, float]:
+    (sx, sy), (gx, gy) = w.start, w.goal
+    d = math.hypot(gx - sx, gy - sy)
+    s = w.usv_speed * t
+    return sx + (gx - sx) * s / d, sy + (gy - sy) * s / d
+
+
+def ship_at(s: Ship, t: float) -> tuple[float, float]:
+    h = math.radians(s.heading_deg)
+    return s.x + s.speed * t * math.cos(h), s.y + s.speed * t * math.sin(h)
+
+
+def place(w: World) -> None:
+    """Compute each vessel's start backwards from its meeting point and check the claim."""
+    (sx, sy), (gx, gy) = w.start, w.goal
+    for s in w.ships:
+        mx, my = s.meet
+        # the meeting point must be on the straight start-goal line
+        cross = (gx - sx) * (my - sy) - (gy - sy) * (mx - sx)
+        assert abs(cross) / math.hypot(gx - sx, gy - sy) < 1e-6, (w.name, s.id, 'meet off line')
+        s.t_meet = math.hypot(mx - sx, my - sy) / w.usv_speed
+        h = math.radians(s.heading_deg)
+        s.x = round(mx - s.speed * s.t_meet * math.cos(h), 1)
+        s.y = round(my - s.speed * s.t_meet * math.sin(h), 1)
+        ux, uy = usv_at(w, s.t_meet)
+        vx, vy = ship_at(s, s.t_meet)
+        miss = math.hypot(ux - vx, uy - vy)
+        assert miss < 1.0, (w.name, s.id, f'misses by {miss:.2f} m')
+
+
+def edge_distance(p: tuple[float, float], isl: tuple[float, float, float]) -> float:
+    return math.hypot(p[0] - isl[0], p[1] - isl[1]) - isl[2]
+
+
+def segment_edge_distance(a, b, isl) -> float:
+    ax, ay = a
+    bx, by = b
+    dx, dy = bx - ax, by - ay
+    L2 = dx * dx + dy * dy
+    f = 0.0 if L2 == 0 else max(0.0, min(1.0, ((isl[0] - ax) * dx + (isl[1] - ay) * dy) / L2))
+    return math.hypot(ax + f * dx - isl[0], ay + f * dy - isl[1]) - isl[2]
+
+
+def check(w: World) -> list[str]:
+    """Assert the layout rules; return lines describing passages and track clearances."""
+    x0, x1, y0, y1 = w.bounds
+    info = []
+    for label, p in (('start', w.start), ('goal', w.goal)):
+        assert x0 + 500 <= p[0] <= x1 - 500 and y0 + 500 <= p[1] <= y1 - 500, (w.name, label)
+        for i, isl in enumerate(w.islands):
+            d = edge_distance(p, isl)
+            assert d >= w.start_clearance, (w.name, label, i, d)
+    if w.radius_rule:
+        for i, (_, _, r) in enumerate(w.islands):
+            assert w.radius_rule[0] <= r <= w.radius_rule[1], (w.name, i, r)
+    if w.passage_rule:
+        gaps = []
+        for i, a in enumerate(w.islands):
+            for j in range(i + 1, len(w.islands)):
+                b = w.islands[j]
+                gaps.append((math.hypot(a[0] - b[0], a[1] - b[1]) - a[2] - b[2], i, j))
+            for side, g in (('x_min', a[0] - a[2] - x0), ('x_max', x1 - a[0] - a[2]),
+                            ('y_min', a[1] - a[2] - y0), ('y_max', y1 - a[1] - a[2])):
+                gaps.append((g, i, side))
+        gaps.sort()
+        for g, i, j in gaps:
+            assert g >= MIN_PASSAGE, (w.name, 'passage', i, j, round(g))
+        info.append(f'narrowest passages: ' + ', '.join(
+            f'{i}-{j} {g:.0f} m' for g, i, j in gaps[:3]))
+    # the straight start-goal line is blocked by at least one island (workspaces)
+    blocked = [i for i, isl in enumerate(w.islands)
+               if segment_edge_distance(w.start, w.goal, isl) < 0]
+    info.append(f'islands on the straight line: {blocked}')
+    for s in w.ships:
+        clear = min((segment_edge_distance((s.x, s.y), s.meet, isl) - s.length / 2
+                     for isl in w.islands), default=math.inf)
+        assert clear >= TRACK_CLEARANCE, (w.name, s.id, 'approach too close to an island',
+                                          round(clear))
+        # when (after the meeting) the hull first reaches an island, if before the USV would
+        # reach the goal at cruise speed + 30 %
+        t_goal = math.hypot(w.goal[0] - w.start[0], w.goal[1] - w.start[1]) / w.usv_speed
+        hit = None
+        for k in range(int(1.3 * t_goal) + 1):
+            p = ship_at(s, float(k))
+            if any(edge_distance(p, isl) < s.length / 2 for isl in w.islands):
+                hit = k
+                break
+        s_note = f'; its track reaches an island at t = {hit} s' if hit is not None else ''
+        info.append(f'vessel {s.id}: approach clears islands by {clear:.0f} m (hull){s_note}')
+        # the USV must not start inside a vessel's planning domain (red + margin)
+        ux, uy = w.start
+        d0 = math.hypot(ux - s.x, uy - s.y)
+        assert d0 > domain_reach(s, w) , (w.name, s.id, 'USV starts in the domain', round(d0))
+    return info
+
+
+def domain_reach(s: Ship, w: World) -> float:
+    """Largest red-domain extent [m] from the vessel's centre, with the planner's margin."""
+    vt = s.speed * 60.0
+    fore = max(vt if vt < 500 else 1000 - vt, 150.0)
+    side = min(max(vt, 150.0), 500.0)
+    return max(fore + s.length / 2, side + s.beam / 2) + 50.0 + PLANNER_MARGIN
+
+
+def fmt(v: float) -> str:
+    return f'{v:.1f}'
+
+
+def render(w: World) -> str:
+    x0, x1, y0, y1 = w.bounds
+    out = [f'# {line}' if line else '#' for line in w.header]
+    out.append('#')
+    out.append(f'# Generated by scripts/make_scenarios.py (edit that, not this file). Timing: each '
+               f'vessel is at its')
+    out.append(f'# meeting point M when a USV flying the straight start-goal line at '
+               f'{w.usv_speed:g} m/s from the start')
+    out.append('# is: t_m = |M - start| / V_usv, vessel start = M - v * t_m * (cos h, sin h); '
+               'the script asserts')
+    out.append('# the centres are < 1 m apart at t_m.')
+    for s in w.ships:
+        out.append(f'#   vessel {s.id}: {s.kind}; {s.length:g} m, {s.speed:g} m/s, heading '
+                   f'{s.heading_deg:g} deg, meets at ({s.meet[0]:g}, {s.meet[1]:g}) at t_m = '
+                   f'{s.t_meet:.1f} s')
+    for n in w.notes:
+        out.append(f'# {n}')
+    out.append(f'name: {w.name}')
+    out.append(f'bounds: {{x_min: {fmt(x0)}, x_max: {fmt(x1)}, y_min: {fmt(y0)}, '
+               f'y_max: {fmt(y1)}}}   # [m], ENU map frame')
+    out.append(f'grid_resolution: {fmt(RES)}                                   # [m per cell]')
+    out.append(f'start: {{x: {fmt(w.start[0])}, y: {fmt(w.start[1])}, heading_deg: 0.0, '
+               f'speed: {fmt(START_SPEED)}}}   # [m], [deg CCW from +x], [m/s]')
+    out.append(f'goal: {{x: {fmt(w.goal[0])}, y: {fmt(w.goal[1])}}}')
+    out.append(f'vessel_params: {w.vessel_params}{w.vessel_params_comment}')
+    if w.islands:
+        out.append('static_obstacles:            # [x, y, radius] in metres')
+        for x, y, r in w.islands:
+            out.append(f'  - [{fmt(x)}, {fmt(y)}, {fmt(r)}]')
+    else:
+        out.append('static_obstacles: []        # open water')
+    out.append('vessels:                     # x, y [m], heading [deg], speed [m/s], '
+               'length, beam [m]')
+    for s in w.ships:
+        out.append(f'  - {{id: {s.id}, x: {fmt(s.x)}, y: {fmt(s.y)}, heading_deg: '
+                   f'{fmt(s.heading_deg)}, speed: {fmt(s.speed)}, length: {fmt(s.length)}, '
+                   f'beam: {fmt(s.beam)}}}   # {s.kind}')
+    out.append('ship_domain:                 # eq. 12-15 and §4.4, sized for ships (SPEC §6)')
+    for k, v, c in SHIP_DOMAIN:
+        pad = ' ' * max(1, 27 - len(f'  {k}: {v}'))
+        out.append(f'  {k}: {v}' + (f'{pad}# {c}' if c else ''))
+    out.append(f'weights: {WEIGHTS}')
+    out.append(w.optimizer.rstrip())
+    return '\n'.join(out) + '\n'
+
+
+def paper_optimizer(population: int) -> str:
+    return f"""optimizer:                   # §4.1, §5, §6.1
+  population: {population}
+  iterations: 10000
+  alpha: 1.0
+  beta_start: 1.0
+  beta_end: 2.0
+  evaporation: 0.5
+  q: 0.5
+  tau0: 0.5
+  n_deposit: 3
+  n_q: 3
+  n_best: 3
+  stop_duration: {STOP_DURATION}        # [s] one stop = one 100 m step at 5 m/s (was 2 s at 10 m)
+"""
+
+
+# --------------------------------------------------------------------------------------------
+# Workspaces (paper §6.1, Tables 1-2), 10 km square, start (500, 5000), goal (9500, 5000)
+
+WS_HEADER_COMMON = [
+    'Ship scale (SPEC §6): CyberShip II at 1:70 is 87.9 m x 20.3 m and turns on >= 106 m, so the',
+    'world is ~10 km square on 100 m cells (the paper\'s ~100 x 100 points); islands 150-400 m in',
+    'radius, every passage between islands (and island to bounds) >= 600 m edge to edge (the',
+    'planner adds ~100 m to each island: half the hull plus a tracking allowance), start and goal',
+    '>= 800 m from any island edge. The paper does not publish its obstacle positions; this',
+    'layout is ours (today\'s 1 km layout x 10, islands moved off the vessels\' lanes).',
+]
+
+
+def workspace1() -> World:
+    w = World(
+        name='workspace1', path='config/workspace1.yaml',
+        header=['Workspace 1 (paper §6.1, Table 1): 9 static obstacles, 4 moving vessels, '
+                'population 30.'] + WS_HEADER_COMMON +
+               ['The straight start-goal line is blocked by island 4 (0-based); vessels: '
+                'head-on (1), crossing', 'from starboard (2), crossing from port (3), a slow '
+                'vessel ahead to overtake (4).'],
+        bounds=(0.0, 10000.0, 0.0, 10000.0), start=(500.0, 5000.0), goal=(9500.0, 5000.0),
+        islands=[(2000.0, 5600.0, 400.0), (3000.0, 4200.0, 400.0), (4400.0, 6600.0, 300.0),
+                 (4400.0, 3600.0, 300.0), (6000.0, 5150.0, 400.0), (6800.0, 3000.0, 400.0),
+                 (7200.0, 6800.0, 400.0), (8300.0, 4100.0, 400.0), (8800.0, 6000.0, 300.0)],
+        ships=[
+            Ship(1, 'head-on, from the goal side, beyond the blocking island',
+                 (7600.0, 5000.0), 180.0, 2.5, 250.0, 42.0),
+            Ship(2, 'crossing from starboard (from the south, heading north)',
+                 (3800.0, 5000.0), 90.0, 4.5, 120.0, 20.0),
+            Ship(3, 'crossing from port (from the north, heading south)',
+                 (5000.0, 5000.0), -90.0, 3.5, 150.0, 25.0),
+            Ship(4, 'slower vessel ahead on the line, to overtake',
+                 (2700.0, 5000.0), 0.0, 2.0, 60.0, 10.0),
+        ],
+        optimizer=paper_optimizer(30))
+    return w
+
+
+def workspace2() -> World:
+    w = World(
+        name='workspace2', path='config/workspace2.yaml',
+        header=['Workspace 2 (paper Table 2): 15 static obstacles, 7 moving vessels, '
+                'population 50.'] + WS_HEADER_COMMON +
+               ['The straight line is blocked by island 5 (0-based; island 2 with the planner margin). '
+                'Vessels: head-on (1), '
+                'nearly head-on (6),', 'crossing from starboard (2, 5), crossing from port '
+                '(3, 7) and one to overtake (4).'],
+        bounds=(0.0, 10000.0, 0.0, 10000.0), start=(500.0, 5000.0), goal=(9500.0, 5000.0),
+        islands=[(1800.0, 4300.0, 350.0), (2500.0, 6000.0, 400.0), (3300.0, 4600.0, 300.0),
+                 (4000.0, 3200.0, 400.0), (4200.0, 6500.0, 400.0), (5200.0, 5200.0, 400.0),
+                 (5600.0, 2500.0, 400.0), (5600.0, 7500.0, 400.0), (6500.0, 4200.0, 350.0),
+                 (7200.0, 5800.0, 400.0), (7800.0, 3000.0, 350.0), (8200.0, 7000.0, 300.0),
+                 (8600.0, 4200.0, 350.0), (3000.0, 2300.0, 300.0), (1500.0, 7500.0, 400.0)],
+        ships=[
+            Ship(1, 'head-on, from the goal side', (7700.0, 5000.0), 180.0, 2.0, 300.0, 50.0),
+            Ship(2, 'crossing from starboard (from the south-south-west)',
+                 (2800.0, 5000.0), 80.0, 4.0, 100.0, 17.0),
+            Ship(3, 'crossing from port (from the north-north-east)',
+                 (6000.0, 5000.0), -100.0, 4.0, 180.0, 30.0),
+            Ship(4, 'slower vessel ahead on the line, to overtake',
+                 (2200.0, 5000.0), 0.0, 2.0, 70.0, 12.0),
+            Ship(5, 'crossing from starboard (from the south-east)',
+                 (6900.0, 5000.0), 135.0, 3.0, 150.0, 25.0),
+            Ship(6, 'nearly head-on, 25 deg off reciprocal (on the starboard bow)',
+                 (4200.0, 5000.0), 155.0, 2.5, 120.0, 20.0),
+            Ship(7, 'crossing from port (from the north-west)',
+                 (4600.0, 5000.0), -45.0, 3.5, 90.0, 15.0),
+        ],
+        optimizer=paper_optimizer(50))
+    return w
+
+
+def all_worlds() -> list[World]:
+    return [workspace1(), workspace2()]
+
+
+def print_table(worlds: list[World]) -> None:
+    print(f'{"scenario":<28} {"vessel":>6} {"kind":<44} {"v [m/s]":>7} {"L [m]":>6} '
+          f'{"t_m [s]":>8} {"meeting point":>18} {"start":>20}')
+    for w in worlds:
+        for s in w.ships:
+            print(f'{w.name:<28} {s.id:>6} {s.kind[:44]:<44} {s.speed:>7.1f} {s.length:>6.0f} '
+                  f'{s.t_meet:>8.1f} {str(s.meet):>18} {str((s.x, s.y)):>20}')
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    ap.add_argument('--check', action='store_true', help='check only, write nothing')
+    args = ap.parse_args(argv)
+    worlds = all_worlds()
+    for w in worlds:
+        place(w)
+        for line in check(w):
+            print(f'{w.name}: {line}')
+        if not args.check:
+            p = ROOT / w.path
+            p.parent.mkdir(parents=True, exist_ok=True)
+            p.write_text(render(w))
+    print_table(worlds)
+    if not args.check:
+        print(f'wrote {len(worlds)} files')
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
