@@ -358,8 +358,7 @@ def _enc(case: str, v_usv: float, header: list[str], ships: list[Ship],
     name = f'{case}_{tag}'
     return World(
         name=name, path=f'config/encounters/{name}.yaml',
-        header=[f'Encounter suite: {case}, timed for a USV cruising at {v_usv:g} m/s. ' +
-                header[0]] + header[1:] +
+        header=[f'Encounter suite: {case}, timed for a USV cruising at {v_usv:g} m/s.'] + header +
                ['Open water unless stated; 6 km x 4 km on 100 m cells. The start speed is 5 m/s in '
                 'every file;', 'the timing assumes the USV cruises at the speed in the file name.'],
         bounds=ENC_BOUNDS, start=(start_x, ENC_Y), goal=(5500.0, ENC_Y),

@@ -1,4 +1,5 @@
-# Encounter suite: crossing_port, timed for a USV cruising at 5 m/s. A vessel crosses from the USV's left (from the north, heading south).
+# Encounter suite: crossing_port, timed for a USV cruising at 5 m/s.
+# A vessel crosses from the USV's left (from the north, heading south).
 # Open water unless stated; 6 km x 4 km on 100 m cells. The start speed is 5 m/s in every file;
 # the timing assumes the USV cruises at the speed in the file name.
 #

@@ -1,4 +1,5 @@
-# Encounter suite: fast_crosser, timed for a USV cruising at 5 m/s. A fast ferry crosses from starboard at 8 m/s.
+# Encounter suite: fast_crosser, timed for a USV cruising at 5 m/s.
+# A fast ferry crosses from starboard at 8 m/s.
 # Open water unless stated; 6 km x 4 km on 100 m cells. The start speed is 5 m/s in every file;
 # the timing assumes the USV cruises at the speed in the file name.
 #

@@ -1,4 +1,5 @@
-# Encounter suite: overtaken, timed for a USV cruising at 2.5 m/s. A fast vessel comes up from behind on the USV's line.
+# Encounter suite: overtaken, timed for a USV cruising at 2.5 m/s.
+# A fast vessel comes up from behind on the USV's line.
 # Open water unless stated; 6 km x 4 km on 100 m cells. The start speed is 5 m/s in every file;
 # the timing assumes the USV cruises at the speed in the file name.
 #

@@ -1,4 +1,5 @@
-# Encounter suite: strait, timed for a USV cruising at 5 m/s. Two islands (radius 900 m, reaching past the bounds) leave an 800 m strait at
+# Encounter suite: strait, timed for a USV cruising at 5 m/s.
+# Two islands (radius 900 m, reaching past the bounds) leave an 800 m strait at
 # x = 3000 that the USV must pass through; a vessel crosses the strait from its
 # starboard bow (from the south-east, heading 150 deg) and meets the USV in it.
 # Open water unless stated; 6 km x 4 km on 100 m cells. The start speed is 5 m/s in every file;

@@ -1,4 +1,5 @@
-# Encounter suite: three_ships, timed for a USV cruising at 5 m/s. Head-on plus two crossers, converging on the USV's line within 120 s: the
+# Encounter suite: three_ships, timed for a USV cruising at 5 m/s.
+# Head-on plus two crossers, converging on the USV's line within 120 s: the
 # starboard crosser 60 s before the head-on vessel, the port crosser 60 s after.
 # Open water unless stated; 6 km x 4 km on 100 m cells. The start speed is 5 m/s in every file;
 # the timing assumes the USV cruises at the speed in the file name.
