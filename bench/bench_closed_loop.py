@@ -1,25 +1,30 @@
-"""Benchmark: the closed loop in one process (Simulation + Replanner, no ROS), over seeds.
+"""Benchmark: the closed loop in one process (Simulation + FlightPlanner, no ROS), over
+scenarios and seeds, with the safe-arrival table.
 
-Run: .venv/bin/python bench/bench_closed_loop.py [--scenario config/workspace1.yaml ...]
-     [--seeds 0 1 2 3] [--iterations 50] [--time-limit 600] [--escape-scale 0.25]
+Run: .venv/bin/python bench/bench_closed_loop.py [--scenario FILE|GLOB ...] [--seeds 0-15]
+     [--iterations 50] [--replan-period 20] [--commit-horizon 40] [--margin M] ...
 
-What the demo does with two node processes, minus DDS: every ``--replan-period`` s of sim
-time the Replanner plans from the simulated USV state and the tracked vessels, and the
-Simulation follows the plan (LOS guidance, CyberShip II at 1:70). Differences from the
-nodes: a plan is applied at the replan time (no latency) and the tracks are exact. Prints
-one row per run (reached goal, time, red-zone entries, static contacts, replans that gave
-no plan, escape plans, closest approach) and the medians per scenario. Runs use two worker
-processes; seeds make every run reproducible.
+What ``usv_demo`` does with two node processes, minus DDS: every ``--replan-period`` s of
+sim time the FlightPlanner replans from where the USV will be a commit horizon ahead on the
+plan in force (or from its state when off the plan), with the vessels predicted from the
+simulator's tracks, and the Simulation follows the flyable plan (LOS guidance with schedule
+keeping, CyberShip II at 1:70). Differences from the nodes: a plan is applied at its replan
+time (no latency) and the tracks are exact. Defaults are the planner node's. A run is *safe*
+when the simulator judges it so on the hulls (SPEC §7): goal reached within one hull length,
+no collision, no grounding, no margin intrusion, no red-zone entry. Prints one row per run
+and one per scenario (safe arrivals, the worst of each count, the closest hull-to-hull
+approach, replan latency median and p95 [wall s]). Runs use ``--workers`` processes; seeds
+make every run reproducible (the seed is the planner's; the world is deterministic).
 """
 
 from __future__ import annotations
 
 import argparse
+import glob
 import math
 import statistics
 import sys
 import time
-from dataclasses import replace
 from multiprocessing import Pool
 from pathlib import Path
 
@@ -28,54 +33,57 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from usv_planner.replanner import Replanner  # noqa: E402
-from usv_interfaces_py.scenario import load_scenario  # noqa: E402
+from usv_interfaces_py.scenario import load_scenario, vessel_params_path  # noqa: E402
 from usv_interfaces_py.vessel import load_vessel_params  # noqa: E402
-from usv_sim.guidance import GuidanceGains  # noqa: E402
+from usv_planner.flight import FlightParams, FlightPlanner, vessel_defaults  # noqa: E402
+from usv_planner.replanner import Replanner  # noqa: E402
 from usv_sim.simulation import Simulation  # noqa: E402
 
+COUNTS = ('collisions', 'groundings', 'margin_intrusions', 'red_zone_entries')
 
-def closed_loop(scenario_path: str, seed: int, iterations: int, period: float,
-                time_limit: float, escape_scale: float, planner_domain: dict,
-                planner_grid: float = 0.0, planner_turn_spacing: int = 0,
-                goal_tolerance: float | None = None, gains: tuple | None = None) -> dict:
-    """One run; returns the simulator's summary plus replan counts. ``planner_domain``
-    overrides ShipDomain fields for the planner only (the simulator scores with the
-    scenario's)."""
-    sc = load_scenario(scenario_path)
-    params = load_vessel_params(ROOT / 'config' / sc.vessel_params)
-    sim = Simulation(sc, params, goal_tolerance_m=goal_tolerance,
-                     gains=GuidanceGains() if gains is None else GuidanceGains(
-                         lookahead_m=gains[0], kp=gains[1], td=gains[2]))
-    planner_sc = replace(sc, ship_domain=replace(sc.ship_domain, **planner_domain))
-    if planner_grid > 0:
-        planner_sc = replace(planner_sc, grid_resolution=planner_grid)
-    if planner_turn_spacing > 0:
-        planner_sc = planner_sc.with_optimizer(turn_spacing=planner_turn_spacing)
-    rp = Replanner(planner_sc, iterations_per_replan=iterations, seed=seed,
-                   escape_scale=escape_scale)
-    rp.warmup()
-    steps = int(round(period / sim.dt))
-    no_plan = escapes = replans = 0
-    runtimes = []
-    while sim.time < time_limit and not sim.encounters.reached_goal:
+
+def closed_loop(path: str, seed: int, opts: dict) -> dict:
+    """One run; the simulator's summary plus replan figures."""
+    sc = load_scenario(path)
+    params = load_vessel_params(vessel_params_path(sc))
+    sim = Simulation(sc, params)
+    margin, radius = vessel_defaults(params)
+    margin = margin if opts['margin'] is None else opts['margin']
+    radius = radius if opts['turn_radius'] is None else opts['turn_radius']
+    rp = Replanner(sc, algorithm=opts['algorithm'], iterations_per_replan=opts['iterations'],
+                   seed=seed, escape_scale=opts['escape_scale'], margin_m=margin)
+    fp = FlightPlanner(rp, FlightParams(commit_horizon_s=opts['commit_horizon'],
+                                        replace_margin=opts['replace_margin'],
+                                        deviation_m=opts['deviation'], turn_radius_m=radius))
+    fp.warmup()
+    steps = int(round(opts['period'] / sim.dt))
+    n = dict(replans=0, no_plan=0, escapes=0, kept=0, committed=0, corners_kept=0)
+    latency = []
+    k = 0
+    while sim.time < opts['time_limit'] and not sim.encounters.reached_goal:
         eta, nu = sim.pose, sim.body_velocity
-        res = rp.replan(sim.time, [*eta, *nu], sim.planner_tracks(), None, sc.goal)
-        replans += 1
-        runtimes.append(res.runtime_s)
-        if res.ok:
-            sim.set_plan(res.path)
-            escapes += res.escape
+        t0 = time.perf_counter()
+        fl = fp.replan(sim.time, [*eta, *nu], sim.planner_tracks(), None, sc.goal, index=k)
+        latency.append(time.perf_counter() - t0)
+        k += 1
+        n['replans'] += 1
+        if fl.ok:
+            n['kept'] += fl.kept
+            n['committed'] += fl.committed and not fl.kept
+            n['escapes'] += fl.result.escape and not fl.kept
+            if not fl.kept:
+                n['corners_kept'] += fl.corners_kept
+                sim.set_plan(fl.path)
         else:
-            no_plan += 1
+            n['no_plan'] += 1
         for _ in range(steps):
             sim.step()
             if sim.encounters.reached_goal:
                 break
     s = sim.summary()
-    s.update(scenario=Path(scenario_path).stem, seed=seed, replans=replans,
-             no_plan=no_plan, escapes=escapes,
-             replan_time_median_s=float(np.median(runtimes)) if runtimes else math.nan)
+    s.update(n, scenario=Path(path).stem, seed=seed,
+             latency_median_s=float(np.median(latency)) if latency else math.nan,
+             latency_p95_s=float(np.percentile(latency, 95)) if latency else math.nan)
     return s
 
 
@@ -86,71 +94,94 @@ def _job(args):
     return s
 
 
+def parse_seeds(text: list[str]) -> list[int]:
+    out: list[int] = []
+    for item in text:
+        for part in item.split(','):
+            if '-' in part:
+                a, b = part.split('-')
+                out.extend(range(int(a), int(b) + 1))
+            elif part:
+                out.append(int(part))
+    return out
+
+
+def _closest_hull(s: dict) -> float:
+    vals = [c['hull_m'] for c in s.get('cpa', {}).values()]
+    return min(vals) if vals else math.inf
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     ap.add_argument('--scenario', nargs='+',
-                    default=['config/workspace1.yaml', 'config/workspace2.yaml'])
-    ap.add_argument('--seeds', nargs='+', type=int, default=[0, 1, 2, 3])
+                    default=['config/workspace1.yaml', 'config/workspace2.yaml'],
+                    help='scenario files or globs (e.g. "config/encounters/*.yaml")')
+    ap.add_argument('--seeds', nargs='+', default=['0-3'], help='e.g. 0-15 or 0,3,5')
+    ap.add_argument('--algorithm', default='acols_oc')
     ap.add_argument('--iterations', type=int, default=50, help='per replan')
-    ap.add_argument('--replan-period', type=float, default=1.0, help='[s of sim time]')
-    ap.add_argument('--time-limit', type=float, default=600.0, help='[s of sim time]')
-    ap.add_argument('--escape-scale', type=float, default=0.25,
-                    help='Replanner escape_scale (0 = no escape plans)')
-    ap.add_argument('--planner-safety-distance', type=float, default=None,
-                    help='[m] the planner plans with this USV safety distance (eq. 10-11) '
-                         'instead of the scenario\'s; the simulator still scores with the '
-                         'scenario\'s')
-    ap.add_argument('--planner-t-sample', type=float, default=None,
-                    help='[s] the planner sizes vessel domains with this t of eq. 13-14')
-    ap.add_argument('--planner-grid', type=float, default=0.0,
-                    help='[m] planner grid resolution (0 = the scenario\'s)')
-    ap.add_argument('--planner-turn-spacing', type=int, default=0,
-                    help='planner optimizer.turn_spacing (0 = the scenario\'s)')
-    ap.add_argument('--goal-tolerance', type=float, default=None,
-                    help='[m] simulator goal tolerance (default: max(2 cells, 10 m, the USV '
-                         'length))')
-    ap.add_argument('--gains', type=float, nargs=3, default=None,
-                    metavar=('LOOKAHEAD_M', 'KP', 'TD_S'),
-                    help='guidance gains instead of the shipped GuidanceGains()')
+    ap.add_argument('--replan-period', type=float, default=20.0, help='[s of sim time]')
+    ap.add_argument('--commit-horizon', type=float, default=40.0, help='[s of sim time]')
+    ap.add_argument('--replace-margin', type=float, default=0.02)
+    ap.add_argument('--deviation', type=float, default=150.0, help='[m]')
+    ap.add_argument('--margin', type=float, default=None,
+                    help='[m] planning margin (default: half the hull + the tracking allowance)')
+    ap.add_argument('--turn-radius', type=float, default=None,
+                    help='[m] fillet radius (default: 2 x the turning radius at 5 m/s; 0 = no '
+                         'smoothing)')
+    ap.add_argument('--escape-scale', type=float, default=0.25)
+    ap.add_argument('--time-limit', type=float, default=4000.0, help='[s of sim time]')
     ap.add_argument('--workers', type=int, default=2)
     a = ap.parse_args(argv)
-    dom = {}
-    if a.planner_safety_distance is not None:
-        dom['usv_safety_distance'] = a.planner_safety_distance
-    if a.planner_t_sample is not None:
-        dom['t_sample'] = a.planner_t_sample
-    jobs = [(str(ROOT / p) if not Path(p).is_absolute() else p, seed, a.iterations,
-             a.replan_period, a.time_limit, a.escape_scale, dom, a.planner_grid,
-             a.planner_turn_spacing, a.goal_tolerance, a.gains)
-            for p in a.scenario for seed in a.seeds]
-    print(f'{len(jobs)} runs, {a.workers} workers, {a.iterations} iterations per replan, '
-          f'escape_scale {a.escape_scale:g}, planner domain overrides {dom}', file=sys.stderr)
+    paths = []
+    for p in a.scenario:
+        hits = sorted(glob.glob(str(ROOT / p) if not Path(p).is_absolute() else p))
+        if not hits:
+            ap.error(f'--scenario {p}: no such file')
+        paths.extend(hits)
+    seeds = parse_seeds(a.seeds)
+    opts = dict(algorithm=a.algorithm, iterations=a.iterations, period=a.replan_period,
+                commit_horizon=a.commit_horizon, replace_margin=a.replace_margin,
+                deviation=a.deviation, margin=a.margin, turn_radius=a.turn_radius,
+                escape_scale=a.escape_scale, time_limit=a.time_limit)
+    jobs = [(p, seed, opts) for p in paths for seed in seeds]
+    print(f'{len(jobs)} runs ({len(paths)} scenarios x {len(seeds)} seeds), {a.workers} '
+          f'workers; {opts}', file=sys.stderr)
     results = []
     with Pool(a.workers) as pool:
         for i, s in enumerate(pool.imap(_job, jobs), 1):
             results.append(s)
+            bad = ', '.join(f'{s[c]} {c}' for c in COUNTS if s[c])
             print(f'[{i}/{len(jobs)}] {s["scenario"]} seed {s["seed"]}: '
-                  f'{"reached" if s["reached_goal"] else "NOT reached"} '
-                  f'({s["wall_s"]:.0f} s wall)', file=sys.stderr, flush=True)
-    print('| scenario | seed | reached | time [s] | red-zone entries | static contacts | '
-          'replans | no plan | escape plans | closest vessel [m] |')
-    print('|---|---|---|---|---|---|---|---|---|---|')
+                  f'{"SAFE" if s["safe"] else "unsafe"} ('
+                  f'{"reached" if s["reached_goal"] else "NOT reached"}'
+                  f'{", " + bad if bad else ""}; {s["wall_s"]:.0f} s wall)',
+                  file=sys.stderr, flush=True)
+    print('| scenario | seed | safe | reached | time [s] | collisions | groundings | '
+          'margin intrusions | red-zone entries | closest hull [m] | replans | kept | '
+          'no plan |')
+    print('|---|---|---|---|---|---|---|---|---|---|---|---|---|')
     for s in results:
-        closest = min(s['min_distance_m'].values()) if s['min_distance_m'] else math.nan
-        print(f'| {s["scenario"]} | {s["seed"]} | {"yes" if s["reached_goal"] else "no"} | '
-              f'{s["travel_time_s"]:.0f} | {s["red_zone_entries"]} | {s["static_contacts"]} | '
-              f'{s["replans"]} | {s["no_plan"]} | {s["escapes"]} | {closest:.1f} |')
+        print(f'| {s["scenario"]} | {s["seed"]} | {"yes" if s["safe"] else "no"} | '
+              f'{"yes" if s["reached_goal"] else "no"} | {s["travel_time_s"]:.0f} | '
+              + ' | '.join(str(s[c]) for c in COUNTS)
+              + f' | {_closest_hull(s):.0f} | {s["replans"]} | {s["kept"]} | {s["no_plan"]} |')
     print()
-    print('| scenario | runs | reached | median red-zone entries | median static contacts | '
-          'runs with 0 red and 0 contacts | median replans without a plan |')
-    print('|---|---|---|---|---|---|---|')
+    print('| scenario | safe arrivals | reached | worst collisions / groundings / intrusions / '
+          'red-zone entries | closest hull [m] | replan latency median / p95 [s] |')
+    print('|---|---|---|---|---|---|')
+    total = safe_total = 0
     for name in dict.fromkeys(s['scenario'] for s in results):
         rs = [s for s in results if s['scenario'] == name]
-        clean = sum(1 for s in rs if s['red_zone_entries'] == 0 and s['static_contacts'] == 0)
-        print(f'| {name} | {len(rs)} | {sum(s["reached_goal"] for s in rs)} | '
-              f'{statistics.median(s["red_zone_entries"] for s in rs):g} | '
-              f'{statistics.median(s["static_contacts"] for s in rs):g} | {clean} | '
-              f'{statistics.median(s["no_plan"] for s in rs):g} |')
+        safe = sum(s['safe'] for s in rs)
+        total += len(rs)
+        safe_total += safe
+        worst = ' / '.join(str(max(s[c] for s in rs)) for c in COUNTS)
+        lat_med = statistics.median(s['latency_median_s'] for s in rs)
+        lat_p95 = max(s['latency_p95_s'] for s in rs)
+        print(f'| {name} | {safe}/{len(rs)} | {sum(s["reached_goal"] for s in rs)}/{len(rs)} | '
+              f'{worst} | {min(_closest_hull(s) for s in rs):.0f} | '
+              f'{lat_med:.3f} / {lat_p95:.3f} |')
+    print(f'\n{safe_total}/{total} safe arrivals', file=sys.stderr)
 
 
 if __name__ == '__main__':

@@ -66,6 +66,7 @@ ship_domain:                 # eq. 12-15 and §4.4, sized for ships (SPEC §6)
   p_blue: 0.5e-4
   p_green: 0.25e-4
   usv_safety_distance: 50.0 # [m] SD of eq. 10-11
+  side_ratio: 0.5          # side = clamp(0.5 V t, r_min, Dislimit): longer ahead
 weights: {energy: 0.3, time: 0.2, collision: 1.0, delta_teta: 0.1, penalty_collision: 1.0, penalty_stop: 0.01}
 optimizer:                   # §4.1, §5, §6.1
   population: 50
@@ -80,3 +81,6 @@ optimizer:                   # §4.1, §5, §6.1
   n_q: 3
   n_best: 3
   stop_duration: 20.0        # [s] one stop = one 100 m step at 5 m/s (was 2 s at 10 m)
+  goal_tolerance: 75.0        # [m] plans end at the grid point nearest the goal (arrival is
+                              # judged within one hull length; a plan that ended sqrt(5) cells
+                              # short left the ship stopped in the way of an overtaking vessel)

@@ -36,13 +36,15 @@ SHIP_DOMAIN = [('t_sample', '60.0', '[s] eq. 13-14'),
                ('p_red', '1.0', ''),
                ('p_blue', '0.5e-4', ''),
                ('p_green', '0.25e-4', ''),
-               ('usv_safety_distance', '50.0', '[m] SD of eq. 10-11')]
+               ('usv_safety_distance', '50.0', '[m] SD of eq. 10-11'),
+               ('side_ratio', '0.5', 'side = clamp(0.5 V t, r_min, Dislimit): longer ahead')]
 WEIGHTS = ('{energy: 0.3, time: 0.2, collision: 1.0, delta_teta: 0.1, penalty_collision: 1.0, '
            'penalty_stop: 0.01}')
 # A stop step waits stop_duration [s]; at 10 m cells 2 s was one normal step's time (10 m at
 # 5 m/s). With 100 m cells a step takes 20 s, so the stop keeps that ratio (and 15 stops can
 # wait 300 s, about the time a 5 m/s vessel's domain takes to pass a point).
 STOP_DURATION = 20.0
+GOAL_TOLERANCE = 75.0  # [m] < one cell: the grid point nearest the goal (a goal on the grid: itself)
 
 
 @dataclass
@@ -269,6 +271,9 @@ def paper_optimizer(population: int) -> str:
   n_q: 3
   n_best: 3
   stop_duration: {STOP_DURATION}        # [s] one stop = one 100 m step at 5 m/s (was 2 s at 10 m)
+  goal_tolerance: {GOAL_TOLERANCE}        # [m] plans end at the grid point nearest the goal (arrival is
+                              # judged within one hull length; a plan that ended sqrt(5) cells
+                              # short left the ship stopped in the way of an overtaking vessel)
 """
 
 
@@ -433,7 +438,8 @@ def _direct(id_, kind, x, y, hdg, v, length, beam) -> Ship:
     return s
 
 
-SMALL_OPT = """optimizer: {{population: {pop}, iterations: 30, n_q: 2, n_best: 2, stop_duration: 20.0}}
+SMALL_OPT = """optimizer: {{population: {pop}, iterations: 30, n_q: 2, n_best: 2, stop_duration: 20.0,
+           goal_tolerance: 75.0}}
 """
 
 

@@ -194,8 +194,7 @@ def test_stopping_does_not_back_away(scenario):
 def test_default_goal_tolerance_is_one_hull_length():
     params = load_vessel_params()
     length = params.length * params.scale_lambda
-    assert default_goal_tolerance(10.0, params) == pytest.approx(length)  # 87.9 m at 1:70
-    assert default_goal_tolerance(50.0, params) == pytest.approx(100.0)  # 2 cells win
+    assert default_goal_tolerance(params) == pytest.approx(length)  # 87.9 m at 1:70
 
 
 def test_plan_validation(scenario):

@@ -44,7 +44,7 @@ from . import escape
 from ._kernels import I_START
 from .cost import C_FEASIBLE, C_OF
 from .errors import ReplannerError
-from .grid import are_neighbours, nearest_direction
+from .grid import are_neighbours, grid_size, nearest_direction
 from .optimizers import ALGORITHMS, PlanResult, Steps, WarmStart, evaluate_steps, plan
 from .problem import PlanningError, Problem, build_problem, energy_table
 
@@ -119,6 +119,9 @@ class ReplanResult:
     warm_path: bool = False  # a suffix of the previous path was offered as a seed path
     warm_path_feasible: bool = False  # ... and it was feasible in the new problem
     escape: bool = False  # planned with the escape margins (see Replanner's escape_scale)
+    #: time of the optimizer's start [s] (``now_s``, later with a lead-in row): the time the
+    #: planned scenario's vessel positions refer to
+    start_s: float = _NAN
     #: the scenario of the inputs before any escape margins (what markers should draw);
     #: ``scenario`` is what the optimizer planned on
     inputs_scenario: Scenario | None = field(default=None, repr=False)
@@ -162,12 +165,18 @@ class Replanner:
             vessel's red zone or just outside the bounds, plan the way out (see the module
             docstring; vessel domains sized with this fraction of t_sample, r_min and
             dislimit), marked ``escape=True`` with a warning, instead of no plan. 0 = off.
+        margin_m: the planner's own margin [m] (SPEC §7: the hull's footprint plus a tracking
+            allowance), added to the scenario's safety distance for planning only: every
+            island radius and every domain axis grows by it (eq. 10-15 with SD + margin).
+            The inputs' scenario (``inputs_scenario``, what the simulator judges with) keeps
+            the scenario's own safety distance.
     """
 
     def __init__(self, base_scenario: Scenario, *, algorithm: str = 'acols_oc',
                  iterations_per_replan: int | None = None, time_budget_s: float = 0.0,
                  seed: int = 0, use_scenario_obstacles: bool = True,
-                 backend: str = 'numba', escape_scale: float = 0.25) -> None:
+                 backend: str = 'numba', escape_scale: float = 0.25,
+                 margin_m: float = 0.0) -> None:
         if algorithm not in ALGORITHMS:
             raise ReplannerError(f'algorithm = {algorithm!r}: must be one of '
                                  f'{", ".join(ALGORITHMS)}')
@@ -179,7 +188,10 @@ class Replanner:
             raise ReplannerError(f'time_budget_s = {time_budget_s!r}: must be >= 0')
         if not (math.isfinite(escape_scale) and 0.0 <= escape_scale <= 1.0):
             raise ReplannerError(f'escape_scale = {escape_scale!r}: must be in [0, 1]')
+        if not (math.isfinite(margin_m) and margin_m >= 0.0):
+            raise ReplannerError(f'margin_m = {margin_m!r}: must be a finite number >= 0 [m]')
         self.escape_scale = float(escape_scale)
+        self.margin_m = float(margin_m)
         self.base = base_scenario
         self.algorithm = algorithm
         self.iterations = iters
@@ -302,8 +314,45 @@ class Replanner:
             scenario, lead_in, start_s, warning = escape.lead_in(scenario, outside, now_s)
             warnings.append(warning)
         inputs = scenario
+        scenario = self.planning_view(scenario)
         scenario, note = escape.escape_for(scenario, self.escape_scale)
         return _Planned(scenario, None, warnings, dropped, lead_in, note, inputs, start_s)
+
+    def seed_with(self, rows: np.ndarray) -> None:
+        """Offer grid rows ``(t [s] absolute, x, y, heading, speed)`` (a plan in force) as
+        the next replans' seed path instead of the last optimizer result."""
+        rows = np.asarray(rows, dtype=np.float64)
+        x_min, _, y_min, _ = self.base.bounds
+        res = self.base.grid_resolution
+        nx, ny = grid_size(self.base.bounds, res)
+        ix = np.clip(np.round((rows[:, 1] - x_min) / res), 0, nx - 1).astype(np.int64)
+        iy = np.clip(np.round((rows[:, 2] - y_min) / res), 0, ny - 1).astype(np.int64)
+        dirs = np.array([nearest_direction(h) for h in rows[:, 3]], dtype=np.int64)
+        modes = np.argmin(np.abs(rows[:, 4:5] - np.asarray(SPEED_MODES)[None, :]),
+                          axis=1).astype(np.int64)
+        self._prev_steps = Steps(ix * ny + iy, dirs, modes)
+        self._prev_times = rows[:, 0].copy()
+
+    def planning_view(self, scenario: Scenario) -> Scenario:
+        """``scenario`` as the optimizer sees it: the safety distance grown by ``margin_m``."""
+        if self.margin_m <= 0:
+            return scenario
+        d = scenario.ship_domain
+        return replace(scenario, ship_domain=replace(
+            d, usv_safety_distance=d.usv_safety_distance + self.margin_m))
+
+    def evaluate(self, scenario: Scenario, rows: np.ndarray) -> tuple[float, bool]:
+        """(objective, feasible) of grid rows on the planning ``scenario`` (a result's
+        ``scenario``): rows from its start, times taken from the steps themselves."""
+        rows = np.asarray(rows, dtype=np.float64)
+        if len(rows) < 2:
+            return _NAN, False
+        try:
+            problem = build_problem(scenario, energy=self._energy)
+        except (ScenarioError, PlanningError):
+            return _NAN, False
+        cost, _ = evaluate_steps(problem, rows_to_steps(problem, rows))
+        return float(cost[C_OF]), bool(cost[C_FEASIBLE] > 0)
 
     def problem_for(self, state, tracks, static, goal, *, now_s: float = 0.0,
                     tracks_stamp_s: float | None = None) -> Problem:
@@ -370,7 +419,7 @@ class Replanner:
         if p.lead_in is not None and result.ok:
             result = replace(result, path=np.vstack([p.lead_in, result.path]))
         return self._finish(replace(result, escape=p.note is not None or p.lead_in is not None,
-                                    inputs_scenario=p.inputs))
+                                    inputs_scenario=p.inputs, start_s=p.start_s))
 
     def _plan_on(self, scenario: Scenario, base: dict, common: dict,
                  now_s: float) -> ReplanResult:

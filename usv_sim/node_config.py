@@ -53,8 +53,7 @@ PARAMETERS: tuple[Param, ...] = (
           'this long [s of sim time]; the clock and the traffic run; 0 = do not wait',
           0.0, 1.0e7),
     Param('goal_tolerance', 0.0,
-          'distance to the goal that counts as reached [m]; 0 = max(2 grid cells, 10 m, '
-          'the USV length)',
+          'distance to the goal that counts as reached [m]; 0 = one USV length (SPEC §7)',
           0.0, 1.0e5),
 )
 

@@ -26,15 +26,11 @@ class PlanError(ValueError):
     """A plan was refused; the message says what is wrong (the last good plan is kept)."""
 
 
-def default_goal_tolerance(grid_resolution: float, params: VesselParams) -> float:
-    """Distance [m] from the goal at which a run counts as arrived: max(2 grid cells, 10 m,
-    one USV length at its scale), 87.9 m for CyberShip II at 1:70.
-
-    One length because the prototype turns no tighter than a ~106 m radius and follows a
-    22.5 deg turn only to 29-41 m (45 deg: 46-60 m; bench/bench_tracking.py): with 2 cells
-    (20 m) or half a length the closed loop passed the goal 50-60 m off and then orbited it.
-    """
-    return max(2.0 * float(grid_resolution), 10.0, params.length * params.scale_lambda)
+def default_goal_tolerance(params: VesselParams) -> float:
+    """Distance [m] from the goal at which a run counts as arrived: one USV length at its
+    scale (SPEC §7), 87.9 m for CyberShip II at 1:70 (Fossen 2011 suggests a circle of
+    acceptance of 2 L; the planner's path ends at the goal itself, so one L is asked)."""
+    return params.length * params.scale_lambda
 
 
 def validate_plan(rows) -> np.ndarray:
@@ -93,7 +89,7 @@ class Simulation:
         self.guidance = LOSGuidance(params, gains=gains)
         self.traffic = Traffic(scenario.vessels, sigma_pos=sigma_pos, sigma_vel=sigma_vel,
                                rng=rng)
-        tol = (default_goal_tolerance(scenario.grid_resolution, params) if goal_tolerance_m is None
+        tol = (default_goal_tolerance(params) if goal_tolerance_m is None
                else float(goal_tolerance_m))
         self.encounters = EncounterLog(domain=scenario.ship_domain,
                                        static_obstacles=scenario.static_obstacles,

@@ -25,5 +25,7 @@ ship_domain:                 # eq. 12-15 and §4.4, sized for ships (SPEC §6)
   p_blue: 0.5e-4
   p_green: 0.25e-4
   usv_safety_distance: 50.0 # [m] SD of eq. 10-11
+  side_ratio: 0.5          # side = clamp(0.5 V t, r_min, Dislimit): longer ahead
 weights: {energy: 0.3, time: 0.2, collision: 1.0, delta_teta: 0.1, penalty_collision: 1.0, penalty_stop: 0.01}
-optimizer: {population: 12, iterations: 30, n_q: 2, n_best: 2, stop_duration: 20.0}
+optimizer: {population: 12, iterations: 30, n_q: 2, n_best: 2, stop_duration: 20.0,
+           goal_tolerance: 75.0}

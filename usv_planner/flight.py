@@ -1,0 +1,257 @@
+"""Plans the ship can fly, kept steady between replans (SPEC §7): the closed-loop layer.
+
+ROS-free. :class:`FlightPlanner` wraps a :class:`~usv_planner.replanner.Replanner` (which
+plans on the grid with the planner's margins) and adds what flying a plan needs:
+
+* **Commitment.** A replan starts from where the USV will be ``commit_horizon_s`` ahead on
+  the plan in force: the first grid row of that plan stamped at or after ``now +
+  commit_horizon_s``, a grid node with a grid heading and a speed mode, so the optimizer
+  starts exactly there. The published plan keeps the committed part (the plan in force up to
+  that row) and appends the new one. The USV is off its plan (farther than ``deviation_m``
+  from where the plan says it is now), there is no plan yet, or the goal changed: then it
+  plans from the USV's own state, as the Replanner alone does.
+* **Hysteresis.** The new plan replaces the plan in force only when the plan in force has
+  become infeasible on the latest inputs (the optimizer's own check: islands + margins, red
+  zones of the predicted vessels) or the new one's objective is lower by ``replace_margin``
+  of it; otherwise the plan in force stays (``kept``).
+* **Flyable output.** The grid plan is turned into a curvature-bounded path of fillets of
+  ``turn_radius_m`` (:func:`usv_planner.smoothing.flyable_path`), re-stamped from its
+  speeds and clearance-checked against the planning margins (islands and the predicted
+  vessels' red zones); where a fillet would break clearance the grid corner stays. The path
+  ends at the goal itself (the optimizer's ends at a grid point of the goal region).
+
+The objective (what the paper's tables score) is the optimizer's grid path's; the flyable
+path is what ``/plan`` carries and the ship follows.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from usv_interfaces_py.domain import pack_vessels
+from usv_interfaces_py.scenario import SPEED_MODES
+from usv_sim.manoeuvring import steady_turn_radius
+
+from .errors import ReplannerError
+from .replanner import Replanner, ReplanResult
+from .smoothing import clearance_ok, flyable_path
+
+__all__ = ['FlightParams', 'Flight', 'FlightPlanner', 'plan_position', 'vessel_defaults',
+           'TRACKING_ALLOWANCE_M', 'TURN_RADIUS_FACTOR']
+
+_EMPTY = np.zeros((0, 5))
+
+
+@dataclass(frozen=True)
+class FlightParams:
+    """How plans are committed to and flown (SPEC §7); lengths [m], times [s of sim time].
+
+    ``commit_horizon_s``: replans start this far ahead on the plan in force (0 = always from
+    the USV's state). ``replace_margin``: a new plan must lower the objective by this
+    fraction of the plan in force's to replace it. ``deviation_m``: farther than this from
+    the plan's position now, the USV is off its plan and the next replan starts from its
+    state. ``turn_radius_m``: fillet radius of the flyable path (0 = publish the grid path).
+    ``spacing_m``: arc sampling of the fillets.
+    """
+
+    commit_horizon_s: float = 40.0
+    replace_margin: float = 0.02
+    deviation_m: float = 150.0
+    turn_radius_m: float = 0.0
+    spacing_m: float = 10.0
+
+    def __post_init__(self) -> None:
+        for name in ('commit_horizon_s', 'replace_margin', 'deviation_m', 'turn_radius_m'):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0):
+                raise ReplannerError(f'{name} = {v!r}: must be a finite number >= 0')
+        if not (math.isfinite(self.spacing_m) and self.spacing_m > 0):
+            raise ReplannerError(f'spacing_m = {self.spacing_m!r}: must be > 0 [m]')
+
+
+@dataclass(frozen=True)
+class Flight:
+    """Outcome of one replan of the closed loop.
+
+    ``path``: the flyable rows ``(t [s], x, y [m], heading [rad], speed [m/s])`` to publish
+    (absolute times; empty when there is no plan). ``grid``: the grid plan in force (the
+    committed part, then the optimizer's), ``result`` the optimizer's run of this replan.
+    ``committed``: planned from the commit point; ``kept``: the plan in force stayed;
+    ``corners_kept``: grid corners the smoothing left sharp (clearance);
+    ``deviation_m``: distance from the USV to where the plan in force put it now.
+    """
+
+    result: ReplanResult
+    path: np.ndarray = field(default_factory=lambda: _EMPTY.copy())
+    grid: np.ndarray = field(default_factory=lambda: _EMPTY.copy())
+    committed: bool = False
+    kept: bool = False
+    corners_kept: int = 0
+    deviation_m: float = math.nan
+
+    @property
+    def ok(self) -> bool:
+        """True when there is a plan to publish."""
+        return len(self.path) > 0
+
+    @property
+    def error(self) -> str | None:
+        return None if self.ok else (self.result.error or 'no feasible path')
+
+
+def plan_position(rows: np.ndarray, t: float) -> tuple[float, float]:
+    """Where the plan ``rows`` puts the USV at time ``t`` [s] (linear in time between rows;
+    before the first row its position, after the last row the last one)."""
+    rows = np.asarray(rows, dtype=np.float64)
+    ts = rows[:, 0]
+    i = int(np.searchsorted(ts, t, side='right'))
+    if i <= 0:
+        return float(rows[0, 1]), float(rows[0, 2])
+    if i >= len(rows):
+        return float(rows[-1, 1]), float(rows[-1, 2])
+    t0, t1 = ts[i - 1], ts[i]
+    f = 0.0 if t1 <= t0 else (t - t0) / (t1 - t0)
+    return (float(rows[i - 1, 1] + f * (rows[i, 1] - rows[i - 1, 1])),
+            float(rows[i - 1, 2] + f * (rows[i, 2] - rows[i - 1, 2])))
+
+
+class FlightPlanner:
+    """Commitment, hysteresis and flyable output around a :class:`Replanner`."""
+
+    def __init__(self, replanner: Replanner, params: FlightParams = FlightParams()) -> None:
+        self.replanner = replanner
+        self.params = params
+        self._current: Flight | None = None
+        self._goal: tuple[float, float] | None = None
+
+    @property
+    def current(self) -> Flight | None:
+        """The flight in force (the last one with a plan)."""
+        return self._current
+
+    def warmup(self) -> float:
+        return self.replanner.warmup()
+
+    def replan(self, now_s: float, state, tracks=None, static=None, goal=None, *,
+               tracks_stamp_s: float | None = None, index: int | None = None) -> Flight:
+        """One replan at sim time ``now_s`` [s]; arguments as :meth:`Replanner.replan`."""
+        rp, P = self.replanner, self.params
+        stamp = now_s if tracks_stamp_s is None else tracks_stamp_s
+        goal_t = None if goal is None else (float(goal[0]), float(goal[1]))
+        cur = self._current if goal_t == self._goal else None
+        st = np.asarray(state, dtype=np.float64).reshape(-1)
+        commit, dev = None, math.nan
+        if cur is not None and P.commit_horizon_s > 0 and st.size >= 2 \
+                and np.all(np.isfinite(st[:2])):
+            px, py = plan_position(cur.path, now_s)
+            dev = math.hypot(float(st[0]) - px, float(st[1]) - py)
+            at_goal = goal_t is not None and math.hypot(
+                cur.path[-1, 1] - goal_t[0], cur.path[-1, 2] - goal_t[1]) < 1.0
+            if dev <= P.deviation_m and now_s < cur.path[-1, 0]:  # on a plan not yet flown
+                ts = cur.grid[:, 0]
+                later = np.flatnonzero(ts >= now_s + P.commit_horizon_s)
+                if (later.size == 0 or later[0] >= len(ts) - 1) and not at_goal:
+                    later = np.zeros(0, dtype=np.int64)  # ends short of the goal: plan anew
+                elif later.size == 0 or later[0] >= len(ts) - 1:
+                    # less than the horizon left: nothing to replan, fly the rest
+                    res = ReplanResult(index=-1 if index is None else int(index),
+                                       now_s=float(now_s), seed=-1, algorithm=rp.algorithm,
+                                       iterations=0, path=_EMPTY.copy(), feasible=False,
+                                       error='less than the commit horizon left: plan kept')
+                    return self._keep(cur, res, dev)
+                commit = int(later[0]) if later.size else None
+        if commit is not None:
+            row = cur.grid[commit]
+            res = rp.replan(float(row[0]), [row[1], row[2], row[3], row[4], 0.0, 0.0], tracks,
+                            static, goal, tracks_stamp_s=stamp, index=index)
+            old_obj, old_ok = (rp.evaluate(res.scenario, cur.grid[commit:])
+                               if res.scenario is not None else (math.nan, False))
+            if res.ok and old_ok and not (
+                    res.objective < old_obj - P.replace_margin * abs(old_obj)):
+                return self._keep(cur, res, dev)
+            if res.ok:
+                first = max(0, int(np.searchsorted(cur.grid[:, 0], now_s, side='right')) - 1)
+                grid = np.vstack([cur.grid[first:commit], res.path])
+                return self._fly(res, grid, committed=True, dev=dev)
+            if old_ok:  # no new plan, and the one in force is still clear
+                return self._keep(cur, res, dev)
+            # the plan in force broke and nothing was found from its commit point: plan from
+            # the USV itself (the escape plans live there)
+        res = rp.replan(now_s, state, tracks, static, goal, tracks_stamp_s=tracks_stamp_s,
+                        index=index)
+        if not res.ok:
+            return Flight(result=res, deviation_m=dev)
+        self._goal = goal_t
+        return self._fly(res, res.path, committed=False, dev=dev)
+
+    # --- internals --------------------------------------------------------------------
+    def _keep(self, cur: Flight, res: ReplanResult, dev: float) -> Flight:
+        flight = Flight(result=res, path=cur.path, grid=cur.grid, committed=cur.committed,
+                        kept=True, corners_kept=cur.corners_kept, deviation_m=dev)
+        self._current = flight
+        self.replanner.seed_with(cur.grid)
+        return flight
+
+    def _fly(self, res: ReplanResult, grid: np.ndarray, *, committed: bool,
+             dev: float) -> Flight:
+        P = self.params
+        sc = res.scenario  # the planning view: safety distance + the planner's margin
+        packed = pack_vessels(sc.vessels, sc.ship_domain)
+        d = sc.ship_domain
+        zone_p = np.array([d.p_red, d.p_blue, d.p_green])
+        margin = d.usv_safety_distance
+        t0 = res.start_s if math.isfinite(res.start_s) else res.now_s
+        corners = 0
+        if P.turn_radius_m > 0 and len(grid) > 2:
+            path, corners = flyable_path(grid, P.turn_radius_m, sc.static_obstacles, margin,
+                                         packed, zone_p, d.blue_scale ** 2, d.green_scale ** 2,
+                                         spacing_m=P.spacing_m, t0=t0)
+        else:
+            path = np.array(grid, dtype=np.float64)
+        path = _to_goal(path, sc, packed, zone_p, margin, t0)
+        flight = Flight(result=res, path=path, grid=np.array(grid, dtype=np.float64),
+                        committed=committed, corners_kept=int(corners), deviation_m=dev)
+        self._current = flight
+        self.replanner.seed_with(flight.grid)
+        return flight
+
+
+def _to_goal(path: np.ndarray, sc, packed, zone_p, margin: float, t0: float) -> np.ndarray:
+    """``path`` with a last leg from its grid point to the goal itself, when that leg keeps
+    clear (the optimizer stops at a grid point of the goal region, up to ~2 cells off)."""
+    gx, gy = sc.goal
+    x, y = path[-1, 1], path[-1, 2]
+    dist = math.hypot(gx - x, gy - y)
+    if dist < 1.0:
+        return path
+    moving = path[1:, 4][path[1:, 4] > 0]
+    speed = float(moving[-1]) if moving.size else SPEED_MODES[1]
+    row = np.array([[path[-1, 0] + dist / speed, gx, gy, math.atan2(gy - y, gx - x), speed]])
+    leg = np.vstack([path[-1:], row])
+    d = sc.ship_domain
+    if not clearance_ok(leg, sc.static_obstacles, margin, packed, zone_p, d.blue_scale ** 2,
+                        d.green_scale ** 2, t_offset=t0).all():
+        return path
+    return np.vstack([path, row])
+
+
+#: [m] how far the ship strays from a flyable plan, beyond its hull (SPEC §7): measured by
+#: ``bench/bench_tracking.py`` for the default vessel (CyberShip II at 1:70) following arcs
+#: of ``TURN_RADIUS_FACTOR`` x its turning radius at 2.5-5 m/s (see the README's table)
+TRACKING_ALLOWANCE_M = 50.0
+#: fillet radius of the flyable path in units of the vessel's steady turning radius at cruise
+#: (5 m/s, full rudder): twice it leaves the autopilot rudder to spare (SPEC §6)
+TURN_RADIUS_FACTOR = 2.0
+CRUISE_SPEED = SPEED_MODES[2]
+
+
+def vessel_defaults(params) -> tuple[float, float]:
+    """(planning margin [m], fillet radius [m]) for a vessel: half its hull length plus
+    :data:`TRACKING_ALLOWANCE_M`, and :data:`TURN_RADIUS_FACTOR` x its steady turning radius
+    at cruise (``usv_sim.manoeuvring.steady_turn_radius``)."""
+    half_length = 0.5 * params.length * params.scale_lambda
+    return (half_length + TRACKING_ALLOWANCE_M,
+            TURN_RADIUS_FACTOR * steady_turn_radius(params, CRUISE_SPEED))
