@@ -1,5 +1,5 @@
 # planner_node parameters (usv_planner/node.py: PARAMETERS has every one with its range).
-# python -m usv_planner.node --ros-args --params-file config/planner.yaml -p goal_x:=950.0 -p goal_y:=500.0
+# python -m usv_planner.node --ros-args --params-file config/planner.yaml -p goal_x:=9500.0 -p goal_y:=5000.0
 planner_node:
   ros__parameters:
     use_sim_time: true            # /clock from the simulator (or a bag replay)
@@ -7,7 +7,12 @@ planner_node:
     algorithm: acols_oc           # aco | acols_out_teta | acols_curve_path | acols_oc | pso
     iterations: 50                # per replan
     time_budget: 0.0              # [s wall] per replan; 0 = use iterations (reproducible)
-    replan_period: 1.0            # [s sim]; replan k is at k * replan_period (1 Hz sim)
+    replan_period: 20.0           # [s sim]; replan k is at k * replan_period (one 100 m step at 5 m/s)
+    commit_horizon: 40.0          # [s sim] replans start this far ahead on the plan in force (0 = from odometry)
+    replace_margin: 0.02          # a new plan must lower the objective by this fraction to replace the one in force
+    deviation_limit: 150.0        # [m] farther than this off the plan: replan from the odometry
+    tracking_allowance: 50.0      # [m] planning margin = half the hull + this (bench/bench_tracking.py)
+    turn_radius: -1.0             # [m] fillets of the published path; -1 = 2 x the turning radius at 5 m/s; 0 = grid path
     input_timeout: 1.0            # [s sim] until a first tracks message: plan without vessels this far past
     seed: 0                       # replan k uses seed + k
     goal_x: .nan                  # [m]; NaN = wait for /goal_pose (a /goal_pose always overrides)

@@ -30,9 +30,9 @@ simulator_node:
     tracker_sigma_vel: 0.0
     # Seed of the tracker-noise generator (same seed, same noise).
     seed: 0
-    # Hold the USV frozen at its start state until the first plan arrives, for at most this
-    # long [s]; the clock and the traffic run meanwhile. 0 = do not wait (no plan: slow to
-    # a stop).
-    wait_for_plan: 30.0
-    # Distance to the goal that counts as reached [m]; 0 = max(2 grid cells, 10 m, the USV length).
+    # Hold the clock, the traffic and the USV at the start until the first plan arrives, for
+    # at most this long [s wall], so a cold JIT compile in the planner changes nothing.
+    # 0 = do not wait (no plan: slow to a stop).
+    wait_for_plan: 600.0
+    # Distance to the goal that counts as reached [m]; 0 = one USV length (87.9 m at 1:70).
     goal_tolerance: 0.0

@@ -248,10 +248,11 @@ TURN_RADIUS_FACTOR = 2.0
 CRUISE_SPEED = SPEED_MODES[2]
 
 
-def vessel_defaults(params) -> tuple[float, float]:
-    """(planning margin [m], fillet radius [m]) for a vessel: half its hull length plus
-    :data:`TRACKING_ALLOWANCE_M`, and :data:`TURN_RADIUS_FACTOR` x its steady turning radius
-    at cruise (``usv_sim.manoeuvring.steady_turn_radius``)."""
+def vessel_defaults(params, *, tracking_allowance_m: float = TRACKING_ALLOWANCE_M
+                    ) -> tuple[float, float]:
+    """(planning margin [m], fillet radius [m]) for a vessel: half its hull length plus the
+    tracking allowance (:data:`TRACKING_ALLOWANCE_M`), and :data:`TURN_RADIUS_FACTOR` x its
+    steady turning radius at cruise (``usv_sim.manoeuvring.steady_turn_radius``)."""
     half_length = 0.5 * params.length * params.scale_lambda
-    return (half_length + TRACKING_ALLOWANCE_M,
+    return (half_length + float(tracking_allowance_m),
             TURN_RADIUS_FACTOR * steady_turn_radius(params, CRUISE_SPEED))

@@ -59,11 +59,16 @@ from usv_interfaces_py.domain import domain_axes
 from usv_interfaces_py.errors import ConversionError, RecorderError
 from usv_interfaces_py.params import ConfigError, Param, declare_parameters, validate_values
 from usv_interfaces_py.recording import BagRecorder
-from usv_interfaces_py.scenario import ScenarioError, load_scenario, scenario_from_dict
+from usv_interfaces_py.scenario import (ScenarioError, load_scenario, scenario_from_dict,
+                                        vessel_params_path)
 from usv_interfaces_py.spin import spin_until_shutdown
 from usv_interfaces_py.topics import DIAGNOSTICS, MARKERS, PLAN, TOPIC_TYPES, qos_for
+from usv_interfaces_py.vessel import load_vessel_params
+from usv_sim.manoeuvring import check_grid_suits_vessel
 
 from .optimizers import ALGORITHMS
+from .flight import (TRACKING_ALLOWANCE_M, TURN_RADIUS_FACTOR, Flight, FlightParams,
+                     FlightPlanner, vessel_defaults)
 from .replanner import ReplanResult, Replanner, ReplannerError, code_fingerprint
 from .schedule import ReplanSchedule
 
@@ -86,8 +91,20 @@ PARAMETERS: tuple[Param, ...] = (
     Param('iterations', 50, 'optimizer iterations per replan', 1, 1_000_000),
     Param('time_budget', 0.0, 'wall-clock budget per replan [s]; 0 = use iterations '
           '(> 0 is not reproducible)', 0.0, 3600.0),
-    Param('replan_period', 1.0, 'sim time between replans [s]; replan k is at k * period',
-          0.01, 3600.0),
+    Param('replan_period', 20.0, 'sim time between replans [s]; replan k is at k * period '
+          '(one 100 m grid step at 5 m/s)', 0.01, 3600.0),
+    Param('commit_horizon', 40.0, 'replans start where the USV will be this far ahead on the '
+          'plan in force [s sim]; 0 = always from the odometry', 0.0, 3600.0),
+    Param('replace_margin', 0.02, 'a new plan replaces the one in force only when it lowers '
+          'the objective by this fraction (or the one in force became infeasible)', 0.0, 1.0),
+    Param('deviation_limit', 150.0, 'farther than this from where the plan puts it now, the '
+          'USV is off its plan and the next replan starts from the odometry [m]', 0.0, 1.0e5),
+    Param('tracking_allowance', TRACKING_ALLOWANCE_M, 'how far the ship strays from a plan '
+          'beyond its hull [m] (bench/bench_tracking.py); the planning margin is half the hull '
+          'length plus this, added to the safety distance for planning only', 0.0, 1.0e4),
+    Param('turn_radius', -1.0, 'fillet radius of the published path [m]; -1 = '
+          f'{TURN_RADIUS_FACTOR:g} x the vessel\'s turning radius at 5 m/s, 0 = publish the '
+          'grid path', -1.0, 1.0e5),
     Param('input_timeout', 1.0, 'until a first /obstacles/tracks arrives, plan without vessels '
           'once odometry is this far past the replan time [s sim]', 0.0, 3600.0),
     Param('seed', 0, 'random seed; replan k uses seed + k', 0, 2**31 - 1),
@@ -125,6 +142,11 @@ class PlannerConfig:
     iterations: int
     time_budget: float
     replan_period: float
+    commit_horizon: float
+    replace_margin: float
+    deviation_limit: float
+    tracking_allowance: float
+    turn_radius: float
     input_timeout: float
     seed: int
     goal_x: float
@@ -168,6 +190,35 @@ class PlannerConfig:
                               'set both goal_x and goal_y, or neither (NaN)')
         if self.record and Path(self.record).exists():
             raise ConfigError('record', self.record, 'exists; choose a new bag directory')
+        if self.turn_radius != -1.0 and self.turn_radius < 0:
+            raise ConfigError('turn_radius', self.turn_radius, 'must be >= 0 (or -1 for the '
+                              'default)')
+
+    def flight_planner(self, base) -> FlightPlanner:
+        """The FlightPlanner these parameters describe, on the base scenario ``base``
+        (raises ConfigError; a grid the vessel cannot fly is refused here, SPEC §6)."""
+        try:
+            params = load_vessel_params(vessel_params_path(base))
+        except (FileNotFoundError, ValueError) as exc:
+            raise ConfigError('scenario', self.scenario, f'vessel parameters: {exc}') from None
+        why = check_grid_suits_vessel(base.grid_resolution, params)
+        if why:
+            raise ConfigError('scenario', self.scenario, why)
+        margin, radius = vessel_defaults(params, tracking_allowance_m=self.tracking_allowance)
+        try:
+            replanner = Replanner(base, algorithm=self.algorithm,
+                                  iterations_per_replan=self.iterations,
+                                  time_budget_s=self.time_budget, seed=self.seed,
+                                  use_scenario_obstacles=self.use_scenario_obstacles,
+                                  escape_scale=self.escape_scale, margin_m=margin)
+            flight = FlightParams(commit_horizon_s=self.commit_horizon,
+                                  replace_margin=self.replace_margin,
+                                  deviation_m=self.deviation_limit,
+                                  turn_radius_m=radius if self.turn_radius < 0
+                                  else self.turn_radius)
+        except ReplannerError as exc:
+            raise ConfigError('planner', None, str(exc)) from None
+        return FlightPlanner(replanner, flight)
 
     def load_scenario(self):
         """The base scenario with the overrides applied (raises ConfigError)."""
@@ -210,10 +261,12 @@ class PlannerNode:
     worker; :meth:`stop` joins it.
     """
 
-    def __init__(self, node, config: PlannerConfig, replanner: Replanner, recorder=None) -> None:
+    def __init__(self, node, config: PlannerConfig, planner: FlightPlanner,
+                 recorder=None) -> None:
         self.node = node
         self.config = config
-        self.replanner = replanner
+        self.planner = planner
+        self.replanner = planner.replanner
         self.recorder = recorder
         self.schedule = ReplanSchedule(config.replan_period, input_timeout_s=config.input_timeout,
                                        goal=config.goal, drop_late=config.drop_late_replans)
@@ -240,15 +293,7 @@ class PlannerNode:
     def create(cls, node) -> PlannerNode:
         """Declare the parameters on ``node``, validate them, build the Replanner."""
         config = declare_config(node)
-        base = config.load_scenario()
-        try:
-            replanner = Replanner(base, algorithm=config.algorithm,
-                                  iterations_per_replan=config.iterations,
-                                  time_budget_s=config.time_budget, seed=config.seed,
-                                  use_scenario_obstacles=config.use_scenario_obstacles,
-                                  escape_scale=config.escape_scale)
-        except ReplannerError as exc:
-            raise ConfigError('iterations/time_budget/escape_scale', None, str(exc)) from None
+        planner = config.flight_planner(config.load_scenario())
         recorder = None
         if config.record:
             custom = {'usv_planner.config': json.dumps(asdict(config), allow_nan=True),
@@ -258,7 +303,7 @@ class PlannerNode:
                 recorder = BagRecorder(config.record, custom_data=custom)
             except RecorderError as exc:
                 raise ConfigError('record', config.record, str(exc)) from None
-        return cls(node, config, replanner, recorder)
+        return cls(node, config, planner, recorder)
 
     def _raw_subscription(self, topic: str, handler):
         cls = self._types[topic]
@@ -357,33 +402,35 @@ class PlannerNode:
             self._publish_diag(None, k, inp, level='WARN',
                                message='waiting for a goal (/goal_pose or goal_x/goal_y)')
             return
-        result = self.replanner.replan(inp['now_s'], inp['state'], inp['tracks'],
-                                       inp['static'], inp['goal'],
-                                       tracks_stamp_s=inp['tracks_stamp_s'], index=k)
+        flight = self.planner.replan(inp['now_s'], inp['state'], inp['tracks'], inp['static'],
+                                     inp['goal'], tracks_stamp_s=inp['tracks_stamp_s'], index=k)
+        result = flight.result
         self.results.append(result)
         if len(self.results) > 100:
             del self.results[:50]
-        if result.ok:
-            self._publish_plan(result)
-            self._publish_markers(result)
-            level = 'WARN' if result.warnings else 'OK'
-            message = 'plan published' + (': ' + '; '.join(result.warnings)
-                                          if result.warnings else '')
+        if flight.ok:
+            if not flight.kept:
+                self._publish_plan(flight, inp['now_s'])
+                self._publish_markers(result)
+            level = 'WARN' if result.warnings and not flight.kept else 'OK'
+            message = ('plan in force kept' if flight.kept else
+                       'plan published' + (': ' + '; '.join(result.warnings)
+                                           if result.warnings else ''))
         else:
             level, message = 'ERROR', f'cannot plan: {result.error}'
             if result.warnings:
                 message += ' (' + '; '.join(result.warnings) + ')'
             self.node.get_logger().error(f'replan {k} at {inp["now_s"]:.2f} s: {message}',
                                          throttle_duration_sec=5.0)
-        self._publish_diag(result, k, inp, level=level, message=message)
+        self._publish_diag(result, k, inp, level=level, message=message, flight=flight)
 
     # --- output -----------------------------------------------------------------------
     def _write(self, topic: str, msg) -> None:
         if self.recorder is not None:
             self.recorder.write_msg(topic, msg, self.node.get_clock().now().nanoseconds)
 
-    def _publish_plan(self, result: ReplanResult) -> None:
-        msg = array_to_path(result.path, stamp=sec_to_stamp(result.now_s))
+    def _publish_plan(self, flight: Flight, now_s: float) -> None:
+        msg = array_to_path(flight.path, stamp=sec_to_stamp(now_s))
         self.pub_plan.publish(msg)
         self._write(PLAN, msg)
 
@@ -412,7 +459,7 @@ class PlannerNode:
         self._write(MARKERS, out)
 
     def _publish_diag(self, result: ReplanResult | None, k: int, inp: dict, *, level: str,
-                      message: str) -> None:
+                      message: str, flight: Flight | None = None) -> None:
         values: dict[str, object] = {
             'algorithm': self.config.algorithm, 'replan_index': k, 'replan_time_s': inp['t_k'],
             'plan_start_s': inp['now_s'], 'seed': self.config.seed + k,
@@ -428,6 +475,11 @@ class PlannerNode:
                 'dropped_tracks': result.n_dropped_tracks, 'warm_path': result.warm_path,
                 'warm_path_feasible': result.warm_path_feasible, 'escape': result.escape,
             })
+        if flight is not None:
+            values.update({'kept': flight.kept, 'committed': flight.committed,
+                           'corners_kept': flight.corners_kept,
+                           'deviation_m': flight.deviation_m,
+                           'published_poses': len(flight.path)})
             if result.error:
                 values['error'] = result.error
         msg = make_diagnostic_array(name=DIAG_NAME, level=level, message=message, values=values,

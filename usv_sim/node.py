@@ -71,6 +71,7 @@ from usv_interfaces_py.params import ConfigError, declare_parameters, resolve_co
 from usv_interfaces_py.scenario import ScenarioError, load_scenario, vessel_params_path
 from usv_interfaces_py.vessel import load_vessel_params
 
+from .manoeuvring import check_grid_suits_vessel
 from .node_config import PARAMETERS, SimulatorConfig
 from .simulation import PlanError, Simulation, validate_plan
 
@@ -245,6 +246,9 @@ class SimulatorNode(Node):
             'reached_goal': enc.reached_goal,
             'red_zone_entries': enc.red_zone_entries,
             'static_contacts': enc.static_contacts,
+            'collisions': enc.collisions,
+            'groundings': enc.groundings,
+            'margin_intrusions': enc.margin_intrusions,
             'plan': 'holding for the first plan' if holding else
                     ('following' if self._have_plan else 'none: stopping'),
             'plans_received': self._plans_received,
@@ -254,7 +258,10 @@ class SimulatorNode(Node):
         values.update({f'zone_vessel_{vid}': name for vid, name in zones.items()})
         if self._last_rejection:
             values['last_plan_rejection'] = self._last_rejection
-        if 'red' in zones.values():
+        if enc.collisions or enc.groundings:
+            level, message = DiagnosticLevel.ERROR, (f'{enc.collisions} collision(s), '
+                                                     f'{enc.groundings} grounding(s)')
+        elif 'red' in zones.values():
             level, message = DiagnosticLevel.WARN, 'USV inside a vessel\'s red zone'
         elif self._plans_rejected and not self._have_plan:
             level, message = DiagnosticLevel.WARN, 'every plan so far was refused'
@@ -298,8 +305,11 @@ class SimulatorNode(Node):
         self._sim_ns = round(sim.time * 1e9)
         self._publish_clock()
         self._publish_static()
-        self._publish_state(holding=cfg.wait_for_plan > 0)
-        self._publish_diagnostics(holding=cfg.wait_for_plan > 0)
+        waiting = cfg.wait_for_plan > 0
+        self._publish_state(holding=waiting)
+        self._publish_diagnostics(holding=waiting)
+        if waiting:
+            self._hold_for_first_plan()
         last_pub = math.floor(sim.time * cfg.publish_rate + 1e-9)
         last_diag = math.floor(sim.time * DIAGNOSTIC_RATE + 1e-9)
         self._wall_start = wall0 = time.monotonic()
@@ -315,11 +325,8 @@ class SimulatorNode(Node):
                 if ahead < -_MAX_LAG_S:  # fell behind (a stall): resume the pace from here
                     wall0, sim0 = now, sim.time
             self._take_plan()
-            holding = not self._have_plan and sim.time < cfg.wait_for_plan - 1e-9
-            if holding:
-                sim.hold()
-            else:
-                sim.step()
+            holding = False
+            sim.step()
             step += 1
             t = sim.time
             self._sim_ns = round(t * 1e9)
@@ -340,6 +347,51 @@ class SimulatorNode(Node):
                 if self.finish_reason is not None and cfg.exit_on_finish:
                     break
         self._wall_end = time.monotonic()
+
+    def _hold_for_first_plan(self) -> None:
+        """Readiness (SPEC §7): hold the clock, the traffic and the USV until the first plan
+        arrives (at most ``wait_for_plan`` wall seconds), so a cold JIT compile in the planner
+        changes no outcome. The start state (t = 0) is re-published every 0.5 s wall until
+        /usv/odom and /obstacles/tracks have subscribers, and once more a second later (DDS
+        may drop what is published before a subscriber is matched), so that the planner holds
+        the inputs of its replan 0 (for t = 0); then the clock moves one publish period on,
+        the USV frozen, and stands still there: inputs stamped after t = 0 are what lets the
+        planner's stamp-driven schedule run replan 0."""
+        cfg, sim = self.config, self.sim
+        deadline = time.monotonic() + cfg.wait_for_plan
+        matched_at = None
+        while not self._stop.is_set() and self.context.ok() and time.monotonic() < deadline:
+            now = time.monotonic()
+            if matched_at is None and self._pubs[ODOM].get_subscription_count() > 0 \
+                    and self._pubs[TRACKS].get_subscription_count() > 0:
+                matched_at = now
+            if matched_at is not None and now - matched_at >= 1.0:
+                break
+            self._publish_clock()
+            self._publish_state(holding=True)
+            time.sleep(0.25)
+        self._publish_state(holding=True)
+        for _ in range(max(1, round(1.0 / (cfg.publish_rate * cfg.dt)))):
+            sim.hold()
+        self._sim_ns = round(sim.time * 1e9)
+        last = -math.inf
+        while not self._stop.is_set() and self.context.ok():
+            with self._lock:
+                arrived = self._pending_plan is not None
+            if arrived:
+                return
+            now = time.monotonic()
+            if now >= deadline:
+                self.get_logger().warning(
+                    f'no plan within wait_for_plan = {cfg.wait_for_plan:g} s (wall): starting '
+                    'without one (the USV brakes and holds)')
+                return
+            if now - last >= 0.5:
+                last = now
+                self._publish_clock()
+                self._publish_state(holding=True)
+                self._publish_diagnostics(holding=True)
+            time.sleep(0.01)
 
     def _finish(self, reason: str) -> None:
         self.finish_reason = reason
@@ -403,6 +455,9 @@ def build_simulation(config: SimulatorConfig) -> Simulation:
         raise StartupError(str(exc)) from None
     except ValueError as exc:  # vessel parameters
         raise StartupError(str(exc)) from None
+    why = check_grid_suits_vessel(scenario.grid_resolution, params)
+    if why:
+        raise StartupError(f'scenario {config.scenario!r}: {why}')
     rng = np.random.default_rng(config.seed)
     try:
         return Simulation(scenario, params, dt=config.dt, rng=rng,

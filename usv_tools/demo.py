@@ -1,7 +1,7 @@
 """``usv_demo``: the closed loop, end to end — simulator and planner as real node processes.
 
     usv_demo --scenario config/workspace1.yaml --out DIR [--algorithm acols_oc]
-             [--real-time-factor 10] [--time-limit 600] [--iterations 50] [--seed 0]
+             [--real-time-factor 100] [--time-limit 5000] [--iterations 50] [--seed 0]
 
 Starts ``simulator_node`` and ``planner_node`` (as ``python -m usv_sim.node`` and
 ``python -m usv_planner.node`` with ``--ros-args``), both recording MCAP bags under
@@ -9,9 +9,12 @@ Starts ``simulator_node`` and ``planner_node`` (as ``python -m usv_sim.node`` an
 reached or its time limit; then stops the planner with SIGINT, prints a summary table and
 writes ``DIR/summary.json`` (the simulator's summary plus ``replans``,
 ``replan_time_median_s``, ``replan_time_p95_s``, ``wall_time_s`` and
-``planner_rss_max_MB``, ``safe``) and ``DIR/trajectory.png``.
-Exit code 0 for a safe arrival (goal reached with no red-zone entry and no static contact),
-1 otherwise, 2 for bad arguments.
+``planner_rss_max_MB``; ``safe`` is the simulator's hull-based judgement, SPEC §7) and
+``DIR/trajectory.png`` (collisions, groundings, margin intrusions and red-zone entries marked
+where they happened). While it runs, a progress bar in sim time (from the simulator's
+``/diagnostics``). Exit code 0 for a safe arrival (goal reached within one hull length, no
+collision, grounding, margin intrusion or red-zone entry), 1 otherwise, 2 for bad arguments
+(including a scenario whose grid the vessel cannot fly).
 """
 
 from __future__ import annotations
@@ -23,17 +26,23 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
 import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.executors import SingleThreadedExecutor
 
 from usv_interfaces_py.bag import read_messages
 from usv_interfaces_py.convert import cloud_to_tracks, odom_to_array, path_to_array, stamp_to_sec
 from usv_interfaces_py.domain import domain_axes
 from usv_interfaces_py.process import ros_args
-from usv_interfaces_py.scenario import ScenarioError, load_scenario
+from usv_interfaces_py.scenario import ScenarioError, load_scenario, vessel_params_path
+from usv_interfaces_py.vessel import load_vessel_params
 from usv_planner.optimizers import ALGORITHMS
+from usv_sim.manoeuvring import check_grid_suits_vessel
 
 from .figures import ZONE_STYLE, _plt, domain_polygon, draw_workspace
 
@@ -58,6 +67,77 @@ def rss_mb(pid: int) -> float:
     except (OSError, ValueError):
         pass
     return 0.0
+
+
+class Progress:
+    """A progress bar in sim time, from the simulator's ``/diagnostics`` (``sim_time_s`` and
+    ``goal_distance_m``), listened to by a small rclpy node of its own (own context).
+    On a terminal one line redrawn in place; otherwise a line per 10 % of the time limit."""
+
+    WIDTH = 30
+
+    def __init__(self, time_limit_s: float, env: dict) -> None:
+        self.limit = float(time_limit_s)
+        self.sim_t = 0.0
+        self.goal_m = math.nan
+        self.tty = sys.stderr.isatty()
+        self._printed = -1
+        self._ctx = None
+        try:
+            os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE',
+                                  env.get('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST'))
+            self._ctx = rclpy.Context()
+            rclpy.init(context=self._ctx)
+            self._node = rclpy.create_node('usv_demo_progress', context=self._ctx)
+            self._node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag, 50)
+            self._exec = SingleThreadedExecutor(context=self._ctx)
+            self._exec.add_node(self._node)
+            self._thread = threading.Thread(target=self._spin, daemon=True)
+            self._thread.start()
+        except Exception as exc:  # noqa: BLE001 - progress is a nicety, never fatal
+            print(f'usv_demo: no progress bar ({exc})', file=sys.stderr)
+            self._ctx = None
+
+    def _spin(self) -> None:
+        try:
+            while self._ctx is not None and self._ctx.ok():
+                self._exec.spin_once(timeout_sec=0.1)
+        except Exception:  # noqa: BLE001 - shut down under us
+            pass
+
+    def _on_diag(self, msg) -> None:
+        for status in msg.status:
+            kv = {v.key: v.value for v in status.values}
+            if 'sim_time_s' in kv and 'goal_distance_m' in kv:
+                self.sim_t = float(kv['sim_time_s'])
+                self.goal_m = float(kv['goal_distance_m'])
+
+    def show(self, wall_s: float) -> None:
+        frac = min(1.0, self.sim_t / self.limit) if self.limit > 0 else 0.0
+        if self.tty:
+            n = int(round(frac * self.WIDTH))
+            goal = f'{self.goal_m / 1000:.2f} km to the goal' if math.isfinite(self.goal_m) \
+                else 'waiting for the first plan'
+            print(f'\r  [{"#" * n}{"." * (self.WIDTH - n)}] {self.sim_t:6.0f} / '
+                  f'{self.limit:.0f} s sim, {goal}, {wall_s:.0f} s wall   ', end='',
+                  file=sys.stderr, flush=True)
+        elif int(frac * 10) > self._printed:
+            self._printed = int(frac * 10)
+            print(f'usv_demo: {self.sim_t:.0f} / {self.limit:.0f} s sim '
+                  f'({self.goal_m:.0f} m to the goal), {wall_s:.0f} s wall', file=sys.stderr,
+                  flush=True)
+
+    def close(self, wall_s: float) -> None:
+        self.show(wall_s)
+        if self.tty:
+            print(file=sys.stderr)
+        if self._ctx is not None:
+            ctx, self._ctx = self._ctx, None
+            try:
+                self._node.destroy_node()
+                ctx.try_shutdown()
+            except Exception:  # noqa: BLE001
+                pass
 
 
 def replan_stats(planner_bag: Path) -> dict:
@@ -93,9 +173,33 @@ def read_run(sim_bag: Path, planner_bag: Path):
             [p for p in plans if len(p)])
 
 
-def plot_trajectory(scenario, flown, tracks, plans, out: Path) -> Path:
+#: how each kind of event is marked on the trajectory (SPEC §7's judging)
+EVENT_STYLE = {'collision': ('X', '#d62728', 'collision'),
+               'grounding': ('s', '#8c564b', 'grounding'),
+               'margin': ('^', '#ff7f0e', 'margin intrusion'),
+               'red_zone': ('o', '#e377c2', 'red-zone entry')}
+
+
+def _label_inside(ax, x: float, y: float, text: str, **kw) -> None:
+    """A text label at (x, y) moved inside the axes' limits (right/top aligned near the
+    right/top edge), so that no label falls outside the figure."""
+    x0, x1 = ax.get_xlim()
+    y0, y1 = ax.get_ylim()
+    pad_x, pad_y = 0.01 * (x1 - x0), 0.01 * (y1 - y0)
+    cx = min(max(x, x0 + pad_x), x1 - pad_x)
+    cy = min(max(y, y0 + pad_y), y1 - pad_y)
+    ha = 'right' if cx > x0 + 0.8 * (x1 - x0) else 'left'
+    va = 'top' if cy > y0 + 0.9 * (y1 - y0) else 'bottom'
+    ax.text(cx, cy, text, ha=ha, va=va, clip_on=True, **kw)
+
+
+def plot_trajectory(scenario, flown, tracks, plans, out: Path, events=()) -> Path:
+    """The flown trajectory over the workspace, the plans, each vessel's track and its
+    domains at closest approach, and every judged event (collision, grounding, margin
+    intrusion, red-zone entry) marked where it happened."""
     plt = _plt()
     fig, ax = plt.subplots(figsize=(9, 8.5))
+    x_min, x_max, y_min, y_max = scenario.bounds
     horizon = float(flown[-1, 0]) if len(flown) else 200.0
     draw_workspace(ax, scenario.without_vessels(), horizon)
     for i, p in enumerate(plans):
@@ -104,10 +208,13 @@ def plot_trajectory(scenario, flown, tracks, plans, out: Path) -> Path:
     if len(flown):
         ax.plot(flown[:, 1], flown[:, 2], color='k', lw=2.2, label='flown (CyberShip II)',
                 zorder=6)
+    ax.set_xlim(x_min, x_max)
+    ax.set_ylim(y_min, y_max)
+    ax.set_aspect('equal')
     dom = scenario.ship_domain
     for vid, tr in sorted(tracks.items()):
         ax.plot(tr[:, 1], tr[:, 2], color='#444444', ls=':', lw=1.0, zorder=3)
-        ax.text(tr[0, 1], tr[0, 2], f' V{vid}', fontsize=8, color='#444444')
+        _label_inside(ax, tr[0, 1], tr[0, 2], f' V{vid}', fontsize=8, color='#444444')
         if not len(flown):
             continue
         ux = np.interp(tr[:, 0], flown[:, 0], flown[:, 1])
@@ -121,7 +228,19 @@ def plot_trajectory(scenario, flown, tracks, plans, out: Path) -> Path:
             ax.fill(px, py, color=color, alpha=0.10 if name != 'red' else 0.25, lw=0)
             ax.plot(px, py, color=color, lw=0.7)
         ax.plot([ux[k], x], [uy[k], y], 'k-', lw=0.5)
-        ax.text(x, y, f'V{vid} t={t:.0f}s', fontsize=7)
+        _label_inside(ax, x, y, f'V{vid} t={t:.0f}s', fontsize=7)
+    seen = set()
+    for ev in events:
+        marker, color, label = EVENT_STYLE.get(ev.get('kind'), ('*', 'k', ev.get('kind')))
+        ax.plot(ev['x'], ev['y'], marker, color=color, ms=11, mec='k', zorder=9,
+                label=label if label not in seen else None)
+        seen.add(label)
+        _label_inside(ax, ev['x'], ev['y'], f" {label} t={ev['t_s']:.0f}s", fontsize=7,
+                      color=color)
+    ax.set_xlim(x_min, x_max)
+    ax.set_ylim(y_min, y_max)
+    ax.set_xlabel('x [m] (map, east)')
+    ax.set_ylabel('y [m] (map, north)')
     ax.legend(loc='upper left', fontsize=8)
     ax.set_title(f'{scenario.name}: closed loop (domains at closest approach)')
     fig.tight_layout()
@@ -138,10 +257,17 @@ def format_summary(s: dict) -> str:
             ('Σ P_i C_i', f'{s.get("sum_PiCi", float("nan")):.3e}'),
             ('DeltaTeta', f'{s.get("delta_teta", float("nan")):.2f}'),
             ('time stopped', f'{s.get("stop_time_s", float("nan")):.1f} s'),
-            ('red-zone entries', str(s.get('red_zone_entries'))),
-            ('static contacts', str(s.get('static_contacts')))]
-    for vid, d in sorted((s.get('min_distance_m') or {}).items(), key=lambda kv: str(kv[0])):
-        rows.append((f'closest approach V{vid}', f'{d:.1f} m'))
+            ('safe', 'yes' if s.get('safe') else 'NO'),
+            ('collisions', str(s.get('collisions'))),
+            ('groundings', str(s.get('groundings'))),
+            ('margin intrusions', f'{s.get("margin_intrusions")} '
+                                  f'({s.get("margin_time_s", 0.0):.1f} s inside)'),
+            ('red-zone entries', f'{s.get("red_zone_entries")} '
+                                 f'({s.get("red_zone_time_s", 0.0):.1f} s inside)')]
+    for vid, c in sorted((s.get('cpa') or {}).items(), key=lambda kv: str(kv[0])):
+        rows.append((f'closest approach V{vid}',
+                     f'{c["hull_m"]:.1f} m hull to hull at t = {c["hull_t_s"]:.0f} s, '
+                     f'{c["centre_m"]:.1f} m centre to centre'))
     rows.append(('replans', str(s.get('replans'))))
     med, p95 = s.get('replan_time_median_s'), s.get('replan_time_p95_s')
     rows.append(('replan time median / p95',
@@ -157,17 +283,22 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--scenario', default='config/workspace1.yaml')
     ap.add_argument('--out', default='out/demo')
     ap.add_argument('--algorithm', default='acols_oc', choices=ALGORITHMS)
-    ap.add_argument('--real-time-factor', type=float, default=10.0)
-    ap.add_argument('--time-limit', type=float, default=600.0, help='[s of sim time]')
+    ap.add_argument('--real-time-factor', type=float, default=100.0)
+    ap.add_argument('--time-limit', type=float, default=5000.0, help='[s of sim time]')
     ap.add_argument('--iterations', type=int, default=50, help='per replan')
-    ap.add_argument('--replan-period', type=float, default=1.0, help='[s of sim time]')
+    ap.add_argument('--replan-period', type=float, default=20.0, help='[s of sim time]')
     ap.add_argument('--seed', type=int, default=0)
     ap.add_argument('--wall-timeout', type=float, default=900.0, help='[s of wall time]')
     args = ap.parse_args(argv)
     try:
         scenario = load_scenario(args.scenario)
-    except ScenarioError as exc:
+        params = load_vessel_params(vessel_params_path(scenario))
+    except (ScenarioError, FileNotFoundError, ValueError) as exc:
         print(f'usv_demo: error: {exc}', file=sys.stderr)
+        return 2
+    why = check_grid_suits_vessel(scenario.grid_resolution, params)
+    if why:
+        print(f'usv_demo: error: --scenario {args.scenario}: {why}', file=sys.stderr)
         return 2
     if args.real_time_factor <= 0 or args.iterations < 1 or args.time_limit <= 0:
         print('usv_demo: error: --real-time-factor, --iterations and --time-limit must be > 0',
@@ -194,7 +325,7 @@ def main(argv: list[str] | None = None) -> int:
         'scenario': scenario_path, 'real_time_factor': args.real_time_factor,
         'time_limit': args.time_limit, 'exit_on_finish': True, 'record': str(sim_bag),
         'summary_path': str(out / 'simulator_summary.json'), 'seed': args.seed,
-        'wait_for_plan': 60.0})
+        'wait_for_plan': 600.0})
     logs = {name: open(out / f'{name}.log', 'w') for name in ('planner', 'simulator')}
     print(f'usv_demo: {scenario.name}, {args.algorithm}, real-time factor '
           f'{args.real_time_factor:g}; logs in {out}/*.log', file=sys.stderr)
@@ -204,8 +335,8 @@ def main(argv: list[str] | None = None) -> int:
     sim = subprocess.Popen(sim_cmd, env=env, stdout=logs['simulator'], stderr=subprocess.STDOUT)
     rc_sim = None
     planner_rss = 0.0
+    progress = Progress(args.time_limit, env)
     try:
-        last = 0.0
         while True:
             planner_rss = max(planner_rss, rss_mb(planner.pid))
             rc_sim = sim.poll()
@@ -219,13 +350,12 @@ def main(argv: list[str] | None = None) -> int:
             if elapsed > args.wall_timeout:
                 print('usv_demo: wall timeout; stopping', file=sys.stderr)
                 break
-            if elapsed - last >= 10.0:
-                last = elapsed
-                print(f'usv_demo: running, {elapsed:.0f} s wall', file=sys.stderr, flush=True)
+            progress.show(elapsed)
             time.sleep(0.2)
     except KeyboardInterrupt:
         print('usv_demo: interrupted; closing the bags', file=sys.stderr)
     finally:
+        progress.close(time.monotonic() - t0)
         _stop(sim)
         _stop(planner)
         for f in logs.values():
@@ -240,18 +370,20 @@ def main(argv: list[str] | None = None) -> int:
     summary.update(replan_stats(planner_bag))
     summary['wall_time_s'] = wall
     summary['planner_rss_max_MB'] = planner_rss
-    summary['safe'] = bool(summary.get('reached_goal') and summary.get('red_zone_entries') == 0
-                           and summary.get('static_contacts') == 0)
+    summary['safe'] = bool(summary.get('safe'))  # the simulator's judgement, on the hulls
     (out / 'summary.json').write_text(json.dumps(summary, indent=1))
     flown, tracks, plans = read_run(sim_bag, planner_bag)
-    plot_trajectory(scenario, flown, tracks, plans, out / 'trajectory.png')
+    plot_trajectory(scenario, flown, tracks, plans, out / 'trajectory.png',
+                    events=summary.get('events') or ())
     print(f'\n{scenario.name}: closed loop with {args.algorithm} ({wall:.0f} s wall)\n')
     print(format_summary(summary))
     print(f'\nwrote {out}/summary.json, {out}/trajectory.png, bags {sim_bag} and {planner_bag}')
     if not summary['safe']:
         print(f'usv_demo: not a safe arrival (reached goal: {summary.get("reached_goal")}, '
-              f'red-zone entries: {summary.get("red_zone_entries")}, static contacts: '
-              f'{summary.get("static_contacts")})', file=sys.stderr)
+              f'collisions: {summary.get("collisions")}, groundings: '
+              f'{summary.get("groundings")}, margin intrusions: '
+              f'{summary.get("margin_intrusions")}, red-zone entries: '
+              f'{summary.get("red_zone_entries")})', file=sys.stderr)
     return 0 if summary['safe'] else 1
 
 
