@@ -92,10 +92,11 @@ def test_errors_exit_2_with_one_line(args, needle):
 
 def test_bad_scenario_value_names_the_field(tmp_path):
     text = (ROOT / 'config/workspace1.yaml').read_text().replace(
-        '[300.0, 420.0, 45.0]', '[300.0, 420.0, -45.0]')
+        '[3000.0, 4200.0, 400.0]', '[3000.0, 4200.0, -400.0]')
+    assert '-400.0' in text  # the replace found island 1's line
     bad = tmp_path / 'bad.yaml'
     bad.write_text(text)
     out = _cli('--scenario', str(bad), '--iterations', '1', '--out', str(tmp_path / 'o'))
     assert out.returncode == 2
-    assert 'static_obstacles[1].radius' in out.stderr and '-45.0' in out.stderr
+    assert 'static_obstacles[1].radius' in out.stderr and '-400.0' in out.stderr
     assert 'Traceback' not in out.stderr

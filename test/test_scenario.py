@@ -26,9 +26,9 @@ def test_workspaces_load(name, n_static, n_vessels, population):
     assert sc.static_obstacles.shape == (n_static, 3)
     assert len(sc.vessels) == n_vessels
     assert sc.optimizer.population == population
-    assert sc.bounds == (0.0, 1000.0, 0.0, 1000.0)
-    assert sc.grid_resolution == 10.0
-    assert sc.start[:2] == (50.0, 500.0) and sc.goal == (950.0, 500.0)
+    assert sc.bounds == (0.0, 10000.0, 0.0, 10000.0)
+    assert sc.grid_resolution == 100.0
+    assert sc.start[:2] == (500.0, 5000.0) and sc.goal == (9500.0, 5000.0)
     assert np.all(sc.static_obstacles[:, 2] > 0)
     assert len({v.id for v in sc.vessels}) == n_vessels
     # headings are radians in the Scenario, degrees in the file
@@ -47,8 +47,13 @@ def test_workspaces_build_a_problem():
 
     energy = (np.array([50.0, 200.0, 600.0, 1500.0]), np.zeros((4, 4)))
     for name in ('workspace1', 'workspace2'):
-        p = build_problem(load_scenario(CONFIG / f'{name}.yaml'), energy=energy)
-        assert p.lower_bound_m >= 900.0 - 30.0  # at least the straight line (minus goal tol.)
+        sc = load_scenario(CONFIG / f'{name}.yaml')
+        p = build_problem(sc, energy=energy)
+        # at least the straight start-goal line, minus the goal tolerance (plans end within
+        # it; 0 = one knight step)
+        straight = math.hypot(sc.goal[0] - sc.start[0], sc.goal[1] - sc.start[1])
+        tol = sc.optimizer.goal_tolerance or math.sqrt(5.0) * sc.grid_resolution
+        assert p.lower_bound_m >= straight - tol
         assert p.vessels.shape[0] == len(p.scenario.vessels)
 
 
@@ -149,8 +154,9 @@ def test_not_a_mapping():
 
 
 def test_yaml_file_with_nan_names_file_and_field(tmp_path):
-    text = (CONFIG / 'workspace1.yaml').read_text().replace('goal: {x: 950.0, y: 500.0}',
-                                                            'goal: {x: .nan, y: 500.0}')
+    text = (CONFIG / 'workspace1.yaml').read_text().replace('goal: {x: 9500.0, y: 5000.0}',
+                                                            'goal: {x: .nan, y: 5000.0}')
+    assert '.nan' in text  # the replace found the goal line
     f = tmp_path / 'ws.yaml'
     f.write_text(text)
     with pytest.raises(ScenarioError) as info:
