@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -14,6 +15,7 @@ from usv_planner.grid import are_neighbours, nearest_direction
 from usv_planner.schedule import ReplanSchedule
 from usv_planner.replanner import (Replanner, ReplannerError, path_heading_ok,
                                    rows_to_steps)
+from usv_interfaces_py.domain import domain_axes
 from usv_interfaces_py.scenario import SPEED_MODES, load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -40,7 +42,15 @@ def replanner(scenario):
     return rp
 
 
-START = [20.0, 150.0, 0.0, 5.0, 0.0, 0.0]
+# headon.yaml: 3 km x 3 km on 100 m cells, start (200, 1500), goal (2800, 1500), islands
+# (1100, 2000, 250) and (2000, 950, 250), safety distance 50 m, goal tolerance 75 m
+START = [200.0, 1500.0, 0.0, 5.0, 0.0, 0.0]
+
+
+def goal_tol(scenario) -> float:
+    """How far from the goal a plan may end [m] (0 in the file = one knight step)."""
+    tol = scenario.optimizer.goal_tolerance
+    return tol if tol > 0 else math.sqrt(5) * scenario.grid_resolution
 
 
 def test_feasible_plan_in_absolute_time(replanner, scenario):
@@ -48,8 +58,8 @@ def test_feasible_plan_in_absolute_time(replanner, scenario):
     assert r.ok, r.error
     assert r.path[0, 0] == pytest.approx(10.0)
     assert np.all(np.diff(r.path[:, 0]) > 0)
-    assert r.path[0, 1:3].tolist() == [20.0, 150.0]
-    assert math.hypot(r.path[-1, 1] - 280.0, r.path[-1, 2] - 150.0) <= math.sqrt(5) * 10 + 1e-9
+    assert r.path[0, 1:3].tolist() == [200.0, 1500.0]
+    assert math.hypot(r.path[-1, 1] - 2800.0, r.path[-1, 2] - 1500.0) <= goal_tol(scenario) + 1e-9
     assert math.isfinite(r.objective) and r.terms['energy_J'] > 0
     assert r.seed == 3 and r.index == 0
 
@@ -114,10 +124,11 @@ def test_deterministic_with_seed(scenario):
 
 
 @pytest.mark.parametrize('state, needle', [
-    ([math.nan, 150.0, 0.0, 5.0, 0.0, 0.0], 'odometry is not finite'),
-    ([20.0, 150.0, math.inf, 5.0, 0.0, 0.0], 'odometry is not finite'),
-    ([-500.0, 150.0, 0.0, 5.0, 0.0, 0.0], 'outside the planning bounds'),
-    ([110.0, 200.0, 0.0, 5.0, 0.0, 0.0], 'inside static obstacle'),
+    ([math.nan, 1500.0, 0.0, 5.0, 0.0, 0.0], 'odometry is not finite'),
+    ([200.0, 1500.0, math.inf, 5.0, 0.0, 0.0], 'odometry is not finite'),
+    # 50 cells out: beyond the OUTSIDE_CELLS (20) a lead-in is planned from
+    ([-5000.0, 1500.0, 0.0, 5.0, 0.0, 0.0], 'outside the planning bounds'),
+    ([1100.0, 2000.0, 0.0, 5.0, 0.0, 0.0], 'inside static obstacle'),
 ])
 def test_bad_odometry_rejected(replanner, scenario, state, needle):
     r = replanner.replan(0.0, state, tracks_of(scenario), None, scenario.goal)
@@ -126,8 +137,8 @@ def test_bad_odometry_rejected(replanner, scenario, state, needle):
 
 
 @pytest.mark.parametrize('goal, needle', [
-    ((110.0, 200.0), 'inside static obstacle 0'),
-    ((400.0, 150.0), 'outside the planning bounds'),
+    ((1100.0, 2000.0), 'inside static obstacle 0'),
+    ((4000.0, 1500.0), 'outside the planning bounds'),
     ((math.nan, 1.0), 'not finite'),
     (None, 'no goal'),
 ])
@@ -137,24 +148,24 @@ def test_bad_goal_rejected(replanner, scenario, goal, needle):
 
 
 def test_escape_from_a_safety_margin(scenario):
-    """A USV that drifted into an island's safety margin (30 m from the centre of a 25 m
-    island, margin 35 m) gets an escape plan, marked and warned about, with only that island
-    shrunk; with escape off it gets none."""
-    state = [140.0, 200.0, 0.0, 5.0, 0.0, 0.0]
+    """A USV that drifted into an island's safety margin (280 m from the centre of a 250 m
+    island, margin 300 m; its grid point (1400, 2000) 300 m) gets an escape plan, marked and
+    warned about, with only that island shrunk; with escape off it gets none."""
+    state = [1380.0, 2000.0, 0.0, 5.0, 0.0, 0.0]
     off = Replanner(scenario, iterations_per_replan=20, seed=3, escape_scale=0.0)
     r = off.replan(0.0, state, tracks_of(scenario), None, scenario.goal)
     assert not r.ok and 'inside static obstacle 0' in r.error and not r.escape
     on = Replanner(scenario, iterations_per_replan=20, seed=3)
     r = on.replan(0.0, state, tracks_of(scenario), None, scenario.goal)
     assert r.ok and r.escape
-    assert 'escape plan (USV position (140.0, 200.0) is inside static obstacle 0' in \
+    assert 'escape plan (USV position (1380.0, 2000.0) is inside static obstacle 0' in \
         r.warnings[-1]
     radii = r.scenario.static_obstacles[:, 2]
-    assert radii[0] < 25.0 and radii[1] == 25.0
+    assert radii[0] < 250.0 and radii[1] == 250.0
     assert np.array_equal(r.inputs_scenario.static_obstacles, scenario.static_obstacles)
     assert r.scenario.ship_domain == scenario.ship_domain
-    assert np.all(np.hypot(r.path[:, 1] - 110.0, r.path[:, 2] - 200.0) > 25.0)
-    assert math.hypot(r.path[-1, 1] - 280.0, r.path[-1, 2] - 150.0) <= math.sqrt(5) * 10 + 1e-9
+    assert np.all(np.hypot(r.path[:, 1] - 1100.0, r.path[:, 2] - 2000.0) > 250.0)
+    assert math.hypot(r.path[-1, 1] - 2800.0, r.path[-1, 2] - 1500.0) <= goal_tol(scenario) + 1e-9
     again = Replanner(scenario, iterations_per_replan=20, seed=3).replan(
         0.0, state, tracks_of(scenario), None, scenario.goal)
     assert np.array_equal(again.path, r.path)  # same seed, same escape plan
@@ -166,9 +177,16 @@ def test_escape_from_a_safety_margin(scenario):
 
 
 def test_escape_from_a_vessel_domain(scenario):
-    """A vessel 30 m abeam (its domain reaches 44 m to the side): no feasible plan from
-    inside its red zone, but an escape plan with the domains at a quarter of their size."""
-    tracks = np.array([[20.0, 120.0, 3.0, 0.0, 30.0, 8.0, 7]])
+    """A vessel 150 m abeam (its domain reaches 212.5 m to the side, 100 m at a quarter of
+    its size): no feasible plan from inside its red zone, but an escape plan with the domains
+    at a quarter of their size."""
+    tracks = np.array([[200.0, 1350.0, 3.0, 0.0, 150.0, 25.0, 7]])
+    d = scenario.ship_domain
+    side = domain_axes(3.0, 150.0, 25.0, d)[2]
+    quarter = domain_axes(3.0, 150.0, 25.0, replace(d, t_sample=0.25 * d.t_sample,
+                                                    r_min=0.25 * d.r_min,
+                                                    dislimit=0.25 * d.dislimit))[2]
+    assert quarter < 150.0 < side  # the premise: inside the domain, outside a quarter of it
     off = Replanner(scenario, iterations_per_replan=20, seed=3, escape_scale=0.0)
     r = off.replan(0.0, START, tracks, None, scenario.goal)
     assert not r.ok and 'red zone) of vessel 7' in r.error
@@ -182,34 +200,35 @@ def test_escape_from_a_vessel_domain(scenario):
 
 
 def test_no_escape_when_the_way_is_blocked(scenario):
-    """A wall of islands with 10 m gaps (less than twice the 10 m safety distance) blocks the
+    """A wall of islands with 50 m gaps (less than twice the 50 m safety distance) blocks the
     goal: an error, not an escape plan through a gap."""
-    wall = np.array([[150.0, y, 25.0] for y in range(0, 301, 60)])
+    wall = np.array([[1500.0, y, 250.0] for y in range(0, 3001, 550)])
     rp = Replanner(scenario, iterations_per_replan=20, seed=3)
     r = rp.replan(0.0, START, None, wall, scenario.goal)
     assert not r.ok and not r.escape and 'cannot be reached' in r.error
 
 
 def test_plan_from_just_outside_the_bounds(scenario):
-    """A USV that overshot the edge of the planning area by 40 m, still pointing out and
-    stopped, is led back in: row 0 is its own position, row 1 the grid point inside, headings
-    continuous from there, vessels predicted for when it gets there; 300 m out is an error."""
+    """A USV that overshot the edge of the planning area by 400 m (4 cells), still pointing
+    out and stopped, is led back in: row 0 is its own position, row 1 the grid point inside,
+    headings continuous from there, vessels predicted for when it gets there; 3000 m out (30
+    cells, beyond OUTSIDE_CELLS) is an error."""
     rp = Replanner(scenario, iterations_per_replan=20, seed=3)
     tracks = tracks_of(scenario, 50.0)
-    state = [150.0, -40.0, -math.pi / 2, 0.0, 0.0, 0.0]
+    state = [1500.0, -400.0, -math.pi / 2, 0.0, 0.0, 0.0]
     r = rp.replan(50.0, state, tracks, None, scenario.goal)
     assert r.ok and r.escape and 'outside the planning bounds' in r.warnings[-1]
-    assert r.path[0, :3].tolist() == [50.0, 150.0, -40.0]
-    assert r.path[1, 1:3].tolist() == [150.0, 0.0]
+    assert r.path[0, :3].tolist() == [50.0, 1500.0, -400.0]
+    assert r.path[1, 1:3].tolist() == [1500.0, 0.0]
     assert r.path[0, 3] == pytest.approx(math.pi / 2) and r.path[0, 4] == SPEED_MODES[1]
-    dt = 40.0 / SPEED_MODES[1]
+    dt = 400.0 / SPEED_MODES[1]
     assert r.path[1, 0] == pytest.approx(50.0 + dt)
     assert path_heading_ok(r.path)
     assert r.scenario.vessels[0].x == pytest.approx(tracks[0, 0] + tracks[0, 2] * dt)
     assert np.all(np.diff(r.path[:, 0]) > 0) and len(r.path) > 5
     problem = rp.problem_for(state, tracks, None, scenario.goal, now_s=50.0)
     assert rp.score(problem, r.path) == pytest.approx(r.objective, rel=1e-12)
-    far = rp.replan(51.0, [150.0, -300.0, math.pi / 2, 5.0, 0.0, 0.0], None, None,
+    far = rp.replan(51.0, [1500.0, -3000.0, math.pi / 2, 5.0, 0.0, 0.0], None, None,
                     scenario.goal)
     assert not far.ok and 'outside the planning bounds' in far.error
     off = Replanner(scenario, iterations_per_replan=20, seed=3, escape_scale=0.0)
@@ -218,7 +237,7 @@ def test_plan_from_just_outside_the_bounds(scenario):
 
 def test_no_escape_from_bad_input(scenario):
     rp = Replanner(scenario, iterations_per_replan=20, seed=3)
-    r = rp.replan(0.0, [math.nan, 150.0, 0.0, 5.0, 0.0, 0.0], None, None, scenario.goal)
+    r = rp.replan(0.0, [math.nan, 1500.0, 0.0, 5.0, 0.0, 0.0], None, None, scenario.goal)
     assert not r.ok and not r.escape and 'odometry is not finite' in r.error
     with pytest.raises(ReplannerError, match='escape_scale'):
         Replanner(scenario, escape_scale=1.5)
@@ -232,17 +251,19 @@ def test_nan_tracks_dropped_and_reported(replanner, scenario):
 
 
 def test_empty_tracks_and_static_override(replanner, scenario):
-    r = replanner.replan(0.0, START, np.zeros((0, 7)), np.array([[150.0, 150.0, 20.0]]),
+    r = replanner.replan(0.0, START, np.zeros((0, 7)), np.array([[1500.0, 1500.0, 200.0]]),
                          scenario.goal)
     assert r.ok and r.scenario.vessels == ()
-    assert np.all(np.hypot(r.path[:, 1] - 150.0, r.path[:, 2] - 150.0) > 20.0 + 10.0)
+    sd = scenario.ship_domain.usv_safety_distance
+    assert np.all(np.hypot(r.path[:, 1] - 1500.0, r.path[:, 2] - 1500.0) > 200.0 + sd)
 
 
 def test_tracks_moved_to_the_replan_time(replanner, scenario):
     r = replanner.replan(5.0, START, tracks_of(scenario, 3.0), None, scenario.goal,
                          tracks_stamp_s=3.0)
     v = r.scenario.vessels[0]
-    assert v.x == pytest.approx(290.0 - 3.0 * 5.0) and v.heading == pytest.approx(math.pi)
+    # headon.yaml's vessel: x 2900 at t = 0, 3 m/s due west; tracks of t = 3 moved to t = 5
+    assert v.x == pytest.approx(2900.0 - 3.0 * 5.0) and v.heading == pytest.approx(math.pi)
 
 
 def test_score_reproduces_the_objective(replanner, scenario):
@@ -250,7 +271,7 @@ def test_score_reproduces_the_objective(replanner, scenario):
     problem = replanner.problem_for(START, tracks_of(scenario), None, scenario.goal)
     assert replanner.score(problem, r.path) == pytest.approx(r.objective, rel=1e-12)
     steps = rows_to_steps(problem, r.path)
-    assert steps.node[0] == problem.node_of(20.0, 150.0)
+    assert steps.node[0] == problem.node_of(200.0, 1500.0)
 
 
 def test_time_budget_runs_chunks(scenario):
