@@ -125,7 +125,8 @@ def _plan(points, speed):
 
 def test_follows_straight_path_within_5_m(scenario):
     sim = Simulation(scenario, load_vessel_params())
-    rows, t_end = _plan([(50, 500), (250, 520), (700, 520)], 5.0)
+    rows, t_end = _plan([(500, 5000), (700, 5020), (1150, 5020)], 5.0)
+    assert sim.pose[:2].tolist() == rows[0, 1:3].tolist()  # the plan starts at the USV
     sim.set_plan(rows)
     worst = 0.0
     for _ in range(int((t_end - 60) / sim.dt)):
@@ -139,9 +140,11 @@ def test_follows_straight_path_within_5_m(scenario):
 def test_follows_turning_path_within_60_m(scenario):
     """A 90 deg arc of radius 500 m in 40 chords at 5 m/s: |cross-track| < 60 m."""
     sim = Simulation(scenario, load_vessel_params())
-    pts = [(50, 500), (250, 500)] + [(250 + 500 * math.sin(a), 500 + 500 * (1 - math.cos(a)))
-                                     for a in np.linspace(0, math.pi / 2, 41)[1:]]
+    pts = [(500, 5000), (700, 5000)] + [(700 + 500 * math.sin(a),
+                                         5000 + 500 * (1 - math.cos(a)))
+                                        for a in np.linspace(0, math.pi / 2, 41)[1:]]
     rows, t_end = _plan(pts, 5.0)
+    assert sim.pose[:2].tolist() == rows[0, 1:3].tolist()  # the plan starts at the USV
     sim.set_plan(rows)
     worst = 0.0
     for _ in range(int((t_end + 20) / sim.dt)):
@@ -153,8 +156,9 @@ def test_follows_turning_path_within_60_m(scenario):
 
 def test_stop_segment_waits_then_goes(scenario):
     sim = Simulation(scenario, load_vessel_params())
-    rows = np.array([(0, 50, 500, 0, 5), (40, 250, 500, 0, 5), (140, 250, 500, 0, 0),
-                     (180, 450, 500, 0, 5)], dtype=float)
+    rows = np.array([(0, 500, 5000, 0, 5), (40, 700, 5000, 0, 5), (140, 700, 5000, 0, 0),
+                     (180, 900, 5000, 0, 5)], dtype=float)
+    assert sim.pose[:2].tolist() == rows[0, 1:3].tolist()  # the plan starts at the USV
     sim.set_plan(rows)
     while sim.time < 130:
         sim.step()
@@ -199,7 +203,7 @@ def test_default_goal_tolerance_is_one_hull_length():
 
 def test_plan_validation(scenario):
     sim = Simulation(scenario, load_vessel_params())
-    good = np.array([(0, 50, 500, 0, 5), (10, 100, 500, 0, 5)], dtype=float)
+    good = np.array([(0, 500, 5000, 0, 5), (10, 550, 5000, 0, 5)], dtype=float)
     sim.set_plan(good)
     for bad, words in (([], 'empty'), ([(0, 1, 2, 0, float('nan'))], 'speed'),
                        ([(5, 1, 2, 0, 1), (4, 1, 2, 0, 1)], 'back in time'),
