@@ -1,0 +1,385 @@
+"""FlightPlanner (ROS-free closed-loop layer, SPEC §7): commitment, hysteresis, deviation,
+goal changes, flyable output (fillets + the last leg to the goal), parameter validation and
+one closed loop with the simulator (no ROS)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from usv_interfaces_py.domain import pack_vessels
+from usv_interfaces_py.scenario import load_scenario, vessel_params_path
+from usv_interfaces_py.vessel import load_vessel_params
+from usv_planner.errors import ReplannerError
+from usv_planner.flight import FlightParams, FlightPlanner, plan_position, vessel_defaults
+from usv_planner.replanner import Replanner
+from usv_planner.smoothing import clearance_ok, fillet_radii, min_turn_radius, turn_radii
+
+ROOT = Path(__file__).resolve().parent.parent
+HEADON = ROOT / 'test' / 'data' / 'headon.yaml'
+HEADON_V5 = ROOT / 'config' / 'encounters' / 'headon_v5.yaml'
+ITER = 20
+
+
+def tracks_of(scenario, t: float = 0.0) -> np.ndarray:
+    """The scenario's vessels moved at constant velocity to time ``t``, as track rows."""
+    rows = []
+    for v in scenario.vessels:
+        vx, vy = v.speed * math.cos(v.heading), v.speed * math.sin(v.heading)
+        rows.append([v.x + vx * t, v.y + vy * t, vx, vy, v.length, v.beam, v.id])
+    return np.array(rows, dtype=np.float64).reshape(-1, 7)
+
+
+def start_state(sc) -> list[float]:
+    x, y, h, v = sc.start
+    return [x, y, h, v, 0.0, 0.0]
+
+
+def on_plan_state(path: np.ndarray, t: float) -> list[float]:
+    """The USV exactly where the plan ``path`` puts it at ``t``, with the heading and speed
+    of the segment it is on."""
+    x, y = plan_position(path, t)
+    i = min(int(np.searchsorted(path[:, 0], t, side='right')), len(path) - 1)
+    return [x, y, float(path[i, 3]), float(path[i, 4]), 0.0, 0.0]
+
+
+@pytest.fixture(scope='module')
+def headon():
+    return load_scenario(HEADON)
+
+
+@pytest.fixture(scope='module')
+def headon_v5():
+    return load_scenario(HEADON_V5)
+
+
+@pytest.fixture(scope='module')
+def defaults(headon_v5):
+    """(margin [m], fillet radius [m]) of the scenario's vessel."""
+    return vessel_defaults(load_vessel_params(vessel_params_path(headon_v5)))
+
+
+@pytest.fixture(scope='module', autouse=True)
+def _compiled(headon_v5):
+    Replanner(headon_v5, iterations_per_replan=2, seed=0).warmup()
+
+
+def planner(sc, defaults, *, seed: int = 3, **flight) -> FlightPlanner:
+    margin, radius = defaults
+    flight.setdefault('turn_radius_m', radius)
+    rp = Replanner(sc, iterations_per_replan=ITER, seed=seed, margin_m=margin)
+    return FlightPlanner(rp, FlightParams(**flight))
+
+
+def assert_starts_at_state(sc, path: np.ndarray, state) -> None:
+    """A plan from the USV's state starts at the grid node nearest the USV (the Replanner
+    plans from grid nodes: ``Problem.node_of`` rounds to the nearest one)."""
+    x0, _, y0, _ = sc.bounds
+    res = sc.grid_resolution
+    node = [x0 + res * round((state[0] - x0) / res), y0 + res * round((state[1] - y0) / res)]
+    assert path[0, 1:3].tolist() == pytest.approx(node, abs=1e-9)
+    assert abs(path[0, 1] - state[0]) <= 0.5 * res and abs(path[0, 2] - state[1]) <= 0.5 * res
+
+
+def moving_speeds_consistent(path: np.ndarray) -> None:
+    seg = np.hypot(np.diff(path[:, 1]), np.diff(path[:, 2]))
+    dt = np.diff(path[:, 0])
+    moving = seg > 1e-6
+    assert moving.sum() >= 2
+    assert np.all(dt[moving] > 0)
+    np.testing.assert_allclose(seg[moving] / dt[moving], path[1:, 4][moving], rtol=1e-9)
+
+
+# --- 1. first replan ---------------------------------------------------------------------
+@pytest.mark.parametrize('which, now', [('headon', 10.0), ('headon_v5', 0.0)])
+def test_first_replan_plans_from_state_and_is_flyable(which, now, request, defaults):
+    sc = request.getfixturevalue(which)
+    fp = planner(sc, defaults)
+    state = start_state(sc)
+    fl = fp.replan(now, state, tracks_of(sc, now), None, sc.goal, index=0)
+    assert fl.ok, fl.error
+    assert fl.result.ok and not fl.committed and not fl.kept
+    assert fl.result.now_s == now
+    np.testing.assert_array_equal(fl.grid, fl.result.path)  # nothing committed before it
+    assert fl.path[0, 0] == pytest.approx(now, abs=1e-9)
+    assert fl.path[0, 1:3].tolist() == state[:2]
+    assert math.hypot(fl.path[-1, 1] - sc.goal[0], fl.path[-1, 2] - sc.goal[1]) <= 1e-6
+    assert np.all(np.diff(fl.path[:, 0]) >= 0)
+    moving_speeds_consistent(fl.path)
+    assert fp.current is fl
+    # fillets: the tightest turn of the path is no tighter than the fillets the grid allows
+    _, radius = defaults
+    fr = fillet_radii(fl.grid, radius)
+    assert np.isfinite(fr).any(), 'the grid path has corners (so fillets were built)'
+    assert fl.corners_kept == 0
+    assert min_turn_radius(fl.path) >= fr[np.isfinite(fr)].min() * (1 - 1e-9)
+    assert min_turn_radius(fl.path) < math.inf
+    assert len(fl.path) > len(fl.grid)  # arcs were sampled
+
+
+def test_final_leg_to_an_off_grid_goal_reaches_it(headon_v5, defaults):
+    """A goal off the grid: the optimizer ends at a grid point near it, the path at it."""
+    sc, goal = headon_v5, (5450.0, 2040.0)
+    fl = planner(sc, defaults).replan(0.0, start_state(sc), tracks_of(sc), None, goal, index=0)
+    assert fl.ok, fl.error
+    assert math.hypot(fl.grid[-1, 1] - goal[0], fl.grid[-1, 2] - goal[1]) > 1.0
+    assert math.hypot(fl.path[-1, 1] - goal[0], fl.path[-1, 2] - goal[1]) <= 1e-6
+    assert fl.path[-1, 0] > fl.path[-2, 0]
+    moving_speeds_consistent(fl.path)
+
+
+@pytest.mark.xfail(strict=True, reason='flight._to_goal appends a straight leg from the last '
+                   'grid point to an off-grid goal after smoothing: the corner at that grid '
+                   'point is neither filleted nor counted in corners_kept, so the published '
+                   'path turns tighter than turn_radius_m (even tighter than the vessel\'s '
+                   'steady turning radius at full rudder)')
+@pytest.mark.parametrize('goal', [(5450.0, 2040.0), (5530.0, 1960.0)])
+def test_final_leg_to_an_off_grid_goal_is_curvature_bounded(headon_v5, defaults, goal):
+    sc = headon_v5
+    _, radius = defaults
+    fl = planner(sc, defaults).replan(0.0, start_state(sc), tracks_of(sc), None, goal, index=0)
+    assert fl.ok, fl.error
+    assert math.hypot(fl.path[-1, 1] - goal[0], fl.path[-1, 2] - goal[1]) <= 1e-6
+    fr = fillet_radii(fl.grid, radius)
+    bound = min(radius, fr[np.isfinite(fr)].min()) if np.isfinite(fr).any() else radius
+    assert fl.corners_kept > 0 or min_turn_radius(fl.path) >= bound * (1 - 1e-9), (
+        f'turn radii at the end {turn_radii(fl.path)[-3:]}, fillet radius {radius}')
+
+
+# --- 2. commitment ---------------------------------------------------------------------------
+def test_commitment_keeps_the_committed_part(headon_v5, defaults):
+    sc = headon_v5
+    horizon = 40.0
+    fp = planner(sc, defaults, commit_horizon_s=horizon)
+    fl = fp.replan(0.0, start_state(sc), tracks_of(sc), None, sc.goal, index=0)
+    assert fl.ok
+    n_replaced = 0
+    for k in range(1, 6):
+        now = 20.0 * k
+        old = fl
+        fl = fp.replan(now, on_plan_state(old.path, now), tracks_of(sc, now), None, sc.goal,
+                       index=k)
+        assert fl.ok, fl.error
+        assert fl.kept or fl.committed
+        assert fl.deviation_m == pytest.approx(0.0, abs=1e-9)
+        c = int(np.flatnonzero(old.grid[:, 0] >= now + horizon)[0])
+        assert fl.result.now_s == old.grid[c, 0]
+        if fl.kept:
+            assert fl.path is old.path and fl.grid is old.grid
+            continue
+        n_replaced += 1
+        first = int(np.searchsorted(old.grid[:, 0], now, side='right')) - 1
+        head = fl.grid[fl.grid[:, 0] <= old.grid[c, 0]]
+        np.testing.assert_array_equal(head, old.grid[first:c + 1])
+        np.testing.assert_array_equal(fl.result.path[0, :3], old.grid[c, :3])
+        np.testing.assert_array_equal(fl.grid[len(head) - 1:], fl.result.path)
+        # the published path starts on the plan in force, at or before now, and ends at goal
+        assert fl.path[0, 0] <= now
+        np.testing.assert_array_equal(fl.path[0, :3], old.grid[first, :3])
+        assert math.hypot(fl.path[-1, 1] - sc.goal[0], fl.path[-1, 2] - sc.goal[1]) <= 1e-6
+        assert np.all(np.diff(fl.path[:, 0]) >= 0)
+        moving_speeds_consistent(fl.path)
+    assert n_replaced >= 1, 'no committed replacement happened: the check above never ran'
+
+
+def test_less_than_the_horizon_left_keeps_the_plan(headon_v5, defaults):
+    sc = headon_v5
+    fp = planner(sc, defaults)
+    fl = fp.replan(0.0, start_state(sc), tracks_of(sc), None, sc.goal, index=0)
+    now = float(fl.grid[-1, 0]) - 10.0
+    now = min(now, float(fl.path[-1, 0]) - 1.0)
+    fl2 = fp.replan(now, on_plan_state(fl.path, now), tracks_of(sc, now), None, sc.goal,
+                    index=1)
+    assert fl2.kept and fl2.ok
+    assert fl2.path is fl.path
+    assert 'commit horizon' in (fl2.result.error or '')
+
+
+# --- 3. hysteresis ---------------------------------------------------------------------------
+def test_hysteresis_keeps_the_plan_in_force(headon_v5, defaults):
+    sc = headon_v5
+    fp = planner(sc, defaults, replace_margin=1e9)
+    fl = fp.replan(0.0, start_state(sc), tracks_of(sc), None, sc.goal, index=0)
+    for k in range(1, 4):
+        now = 20.0 * k
+        fl2 = fp.replan(now, on_plan_state(fl.path, now), tracks_of(sc, now), None, sc.goal,
+                        index=k)
+        assert fl2.kept, fl2.result.error
+        assert fl2.result.ok  # a new plan was found, and still not taken
+        np.testing.assert_array_equal(fl2.path, fl.path)
+        np.testing.assert_array_equal(fl2.grid, fl.grid)
+        assert fp.current is fl2
+
+
+def test_infeasible_plan_in_force_is_replaced(headon_v5, defaults):
+    sc = headon_v5
+    horizon, now = 40.0, 20.0
+    fp = planner(sc, defaults, replace_margin=0.0, commit_horizon_s=horizon)
+    fl = fp.replan(0.0, start_state(sc), tracks_of(sc), None, sc.goal, index=0)
+    assert fl.ok
+    # a slow vessel (0.5 m/s northward) on the old grid path ~300 s after the commit point
+    j = int(np.flatnonzero(fl.grid[:, 0] >= now + horizon + 300.0)[0])
+    tj, px, py = fl.grid[j, :3]
+    vy = 0.5
+    blocker = [px, py - vy * (tj - now), 0.0, vy, 150.0, 25.0, 99]
+    tracks = np.vstack([tracks_of(sc, now), blocker])
+    fl2 = fp.replan(now, on_plan_state(fl.path, now), tracks, None, sc.goal, index=1)
+    assert fl2.ok, fl2.error
+    assert fl2.committed and not fl2.kept
+    res = fl2.result
+    c = int(np.flatnonzero(fl.grid[:, 0] >= now + horizon)[0])
+    assert res.now_s == fl.grid[c, 0]
+    rp = fp.replanner
+    # the premise: the plan in force broke on the new inputs
+    assert rp.evaluate(res.scenario, fl.grid[c:])[1] is False
+    # the new one is clear: the optimizer's check ...
+    obj, ok = rp.evaluate(res.scenario, res.path)
+    assert ok and obj == pytest.approx(res.objective, rel=1e-9)
+    assert rp.evaluate(res.scenario, fl2.grid[fl2.grid[:, 0] >= res.now_s])[1] is True
+    # ... and the published path, sampled, keeps out of every red zone (the blocker's too)
+    d = res.scenario.ship_domain
+    zone_p = np.array([d.p_red, d.p_blue, d.p_green])
+    packed = pack_vessels(res.scenario.vessels, d)
+    args = (res.scenario.static_obstacles, d.usv_safety_distance, packed, zone_p,
+            d.blue_scale ** 2, d.green_scale ** 2)
+    assert not clearance_ok(fl.grid[c:], *args, t_offset=res.start_s).all()
+    after = fl2.path[fl2.path[:, 0] >= res.now_s]
+    assert clearance_ok(after, *args, t_offset=res.start_s).all()
+
+
+# --- 4. deviation ----------------------------------------------------------------------------
+def test_off_the_plan_replans_from_the_state(headon_v5, defaults):
+    sc = headon_v5
+    fp = planner(sc, defaults, deviation_m=150.0)
+    fl = fp.replan(0.0, start_state(sc), tracks_of(sc), None, sc.goal, index=0)
+    now = 20.0
+    st = on_plan_state(fl.path, now)
+    px, py = st[0], st[1]
+    st[1] += 400.0  # 400 m north of the plan
+    fl2 = fp.replan(now, st, tracks_of(sc, now), None, sc.goal, index=1)
+    assert fl2.ok, fl2.error
+    assert not fl2.committed and not fl2.kept
+    assert fl2.deviation_m == pytest.approx(math.hypot(st[0] - px, st[1] - py), abs=1e-6)
+    assert fl2.deviation_m > fp.params.deviation_m
+    assert fl2.result.now_s == now
+    assert fl2.path[0, 0] == pytest.approx(now, abs=1e-9)
+    assert_starts_at_state(sc, fl2.path, st)
+    assert math.hypot(fl2.path[-1, 1] - sc.goal[0], fl2.path[-1, 2] - sc.goal[1]) <= 1e-6
+
+
+# --- 5. goal change --------------------------------------------------------------------------
+def test_new_goal_replans_from_the_state(headon_v5, defaults):
+    sc = headon_v5
+    fp = planner(sc, defaults)
+    fl = fp.replan(0.0, start_state(sc), tracks_of(sc), None, sc.goal, index=0)
+    now, goal = 20.0, (5000.0, 3050.0)
+    st = on_plan_state(fl.path, now)
+    fl2 = fp.replan(now, st, tracks_of(sc, now), None, goal, index=1)
+    assert fl2.ok, fl2.error
+    assert not fl2.committed and not fl2.kept
+    assert fl2.result.now_s == now
+    assert_starts_at_state(sc, fl2.path, st)
+    assert math.hypot(fl2.path[-1, 1] - goal[0], fl2.path[-1, 2] - goal[1]) <= 1e-6
+    # the new goal is the one in force now: the next on-plan replan commits to it
+    now2 = 40.0
+    fl3 = fp.replan(now2, on_plan_state(fl2.path, now2), tracks_of(sc, now2), None, goal,
+                    index=2)
+    assert fl3.ok and (fl3.kept or fl3.committed)
+    assert math.hypot(fl3.path[-1, 1] - goal[0], fl3.path[-1, 2] - goal[1]) <= 1e-6
+
+
+# --- 6. no commitment ------------------------------------------------------------------------
+def test_commit_horizon_zero_always_plans_from_the_state(headon_v5, defaults):
+    sc = headon_v5
+    fp = planner(sc, defaults, commit_horizon_s=0.0)
+    fl = fp.replan(0.0, start_state(sc), tracks_of(sc), None, sc.goal, index=0)
+    for k in range(1, 5):
+        now = 20.0 * k
+        st = on_plan_state(fl.path, now)
+        fl = fp.replan(now, st, tracks_of(sc, now), None, sc.goal, index=k)
+        assert fl.ok, fl.error
+        assert not fl.committed and not fl.kept
+        assert fl.result.now_s == now
+        assert fl.path[0, 0] == pytest.approx(now, abs=1e-9)
+        assert_starts_at_state(sc, fl.path, st)
+
+
+# --- 7. no smoothing -------------------------------------------------------------------------
+@pytest.mark.parametrize('goal, extra', [(None, 0), ((5450.0, 2040.0), 1)])
+def test_turn_radius_zero_publishes_the_grid_path(headon_v5, defaults, goal, extra):
+    sc = headon_v5
+    goal = sc.goal if goal is None else goal
+    fp = planner(sc, defaults, turn_radius_m=0.0)
+    fl = fp.replan(0.0, start_state(sc), tracks_of(sc), None, goal, index=0)
+    flights = [fl]
+    for k in range(1, 3):
+        now = 20.0 * k
+        fl = fp.replan(now, on_plan_state(fl.path, now), tracks_of(sc, now), None, goal,
+                       index=k)
+        flights.append(fl)
+    assert any(f.committed and not f.kept for f in flights[1:]) or all(
+        f.kept for f in flights[1:])
+    for f in flights:
+        assert f.ok and f.corners_kept == 0
+        n = len(f.grid)
+        assert len(f.path) == n + extra
+        np.testing.assert_array_equal(f.path[:n], f.grid)
+        assert math.hypot(f.path[-1, 1] - goal[0], f.path[-1, 2] - goal[1]) <= 1e-6
+
+
+# --- 8. parameters ---------------------------------------------------------------------------
+@pytest.mark.parametrize('name', ['commit_horizon_s', 'replace_margin', 'deviation_m',
+                                  'turn_radius_m', 'spacing_m'])
+@pytest.mark.parametrize('value', [-1.0, math.nan, math.inf])
+def test_flight_params_reject_bad_values(name, value):
+    with pytest.raises(ReplannerError, match=name):
+        FlightParams(**{name: value})
+
+
+def test_flight_params_accept_zero_and_reject_zero_spacing():
+    p = FlightParams(commit_horizon_s=0.0, replace_margin=0.0, deviation_m=0.0,
+                     turn_radius_m=0.0)
+    assert (p.commit_horizon_s, p.replace_margin, p.deviation_m, p.turn_radius_m) == (0,) * 4
+    with pytest.raises(ReplannerError, match='spacing_m'):
+        FlightParams(spacing_m=0.0)
+
+
+def test_vessel_defaults(headon_v5, defaults):
+    from usv_planner.flight import TRACKING_ALLOWANCE_M, TURN_RADIUS_FACTOR
+    from usv_sim.manoeuvring import steady_turn_radius
+    params = load_vessel_params(vessel_params_path(headon_v5))
+    margin, radius = defaults
+    assert margin == pytest.approx(0.5 * params.length * params.scale_lambda
+                                   + TRACKING_ALLOWANCE_M)
+    assert radius == pytest.approx(TURN_RADIUS_FACTOR * steady_turn_radius(params, 5.0))
+    assert margin > TRACKING_ALLOWANCE_M and radius > 0
+
+
+# --- 9. closed loop --------------------------------------------------------------------------
+def test_closed_loop_headon_v5_is_safe(headon_v5, defaults):
+    from usv_sim.simulation import Simulation
+
+    sc = headon_v5
+    params = load_vessel_params(vessel_params_path(sc))
+    sim = Simulation(sc, params)
+    fp = planner(sc, defaults, seed=0)
+    k = replaced = 0
+    while sim.time < 2500.0 and not sim.encounters.reached_goal:
+        fl = fp.replan(sim.time, [*sim.pose, *sim.body_velocity], sim.planner_tracks(), None,
+                       sc.goal, index=k)
+        k += 1
+        if fl.ok and not fl.kept:
+            sim.set_plan(fl.path)
+            replaced += 1
+        for _ in range(400):
+            sim.step()
+            if sim.encounters.reached_goal:
+                break
+    s = sim.summary()
+    assert s['reached_goal'], s
+    assert s['safe'], {c: s[c] for c in ('collisions', 'groundings', 'margin_intrusions',
+                                         'red_zone_entries')}
+    assert replaced >= 1 and k > replaced  # plans were published, and some kept
