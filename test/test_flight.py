@@ -214,10 +214,12 @@ def test_hysteresis_keeps_the_plan_in_force(headon_v5, defaults):
         assert fp.current is fl2
 
 
-def test_infeasible_plan_in_force_is_replaced(headon_v5, defaults):
+@pytest.mark.parametrize('replace_margin', [0.0, 1e9])
+def test_infeasible_plan_in_force_is_replaced(headon_v5, defaults, replace_margin):
+    """With a margin no new plan can beat (1e9), only the broken plan in force replaces."""
     sc = headon_v5
     horizon, now = 40.0, 20.0
-    fp = planner(sc, defaults, replace_margin=0.0, commit_horizon_s=horizon)
+    fp = planner(sc, defaults, replace_margin=replace_margin, commit_horizon_s=horizon)
     fl = fp.replan(0.0, start_state(sc), tracks_of(sc), None, sc.goal, index=0)
     assert fl.ok
     # a slow vessel (0.5 m/s northward) on the old grid path ~300 s after the commit point
