@@ -134,8 +134,9 @@ def test_final_leg_to_an_off_grid_goal_reaches_it(headon_v5, defaults):
 @pytest.mark.xfail(strict=True, reason='flight._to_goal appends a straight leg from the last '
                    'grid point to an off-grid goal after smoothing: the corner at that grid '
                    'point is neither filleted nor counted in corners_kept, so the published '
-                   'path turns tighter than turn_radius_m (even tighter than the vessel\'s '
-                   'steady turning radius at full rudder)')
+                   'path turns tighter than turn_radius_m (212.6 m): 124 m at (5400, 2000) '
+                   'for the goal (5450, 2040), 85 m at (5500, 2000) for (5530, 1960), below '
+                   'the vessel\'s steady turning radius at full rudder (106.3 m)')
 @pytest.mark.parametrize('goal', [(5450.0, 2040.0), (5530.0, 1960.0)])
 def test_final_leg_to_an_off_grid_goal_is_curvature_bounded(headon_v5, defaults, goal):
     sc = headon_v5
