@@ -20,8 +20,11 @@ import pytest
 from usv_interfaces_py.process import ros_args
 from usv_tools.demo import _stop
 
+from usv_interfaces_py.scenario import load_scenario
+
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = ROOT / 'test' / 'data' / 'closed_loop.yaml'
+START_X, GOAL = load_scenario(SCENARIO).start[0], load_scenario(SCENARIO).goal
 PUBLISH_RATE = 10.0
 
 
@@ -46,7 +49,8 @@ def read_mcap(bag: Path) -> tuple[Counter, dict[str, list]]:
 def planner(tmp_path: Path, name: str, env: dict) -> subprocess.Popen:
     cmd = [sys.executable, '-m', 'usv_planner.node'] + ros_args({
         'scenario': str(SCENARIO), 'use_sim_time': True, 'algorithm': 'acols_oc',
-        'iterations': 30, 'replan_period': 2.0, 'seed': 3, 'goal_x': 650.0, 'goal_y': 150.0,
+        'iterations': 30, 'replan_period': 10.0, 'seed': 3, 'goal_x': GOAL[0],
+        'goal_y': GOAL[1],
         'record': str(tmp_path / name)})
     return subprocess.Popen(cmd, env=env, stdout=open(tmp_path / f'{name}.log', 'w'),
                             stderr=subprocess.STDOUT)
@@ -117,6 +121,7 @@ def test_closed_loop_with_a_planner_restart(run):
     s = run['summary']
     assert run['sim_rc'] == 0
     assert s['reached_goal'] is True, s
+    assert s['safe'] is True, s  # judged on the hulls: no collision, grounding, intrusion, red
     assert s['red_zone_entries'] == 0 and s['static_contacts'] == 0, s
 
     sim_counts, sim_msgs = read_mcap(run['dir'] / 'simulator')
@@ -142,4 +147,26 @@ def test_closed_loop_with_a_planner_restart(run):
     assert all(first_stamp(m) < run['killed_at'] + 2.0 for m in p1_msgs['/plan'])
     assert min(first_stamp(m) for m in p2_msgs['/plan']) >= run['restarted_at'] - 2.0
     x0 = p2_msgs['/plan'][0].poses[0].pose.position.x
-    assert x0 > 60.0, 'the restarted planner should start from the ship, well past the start'
+    assert x0 > START_X + 150.0, 'the restarted planner should start from the ship, well past ' \
+        'the start'
+
+
+def test_demo_on_workspace_1_is_a_safe_arrival(tmp_path, ros_env):
+    """The README's main job over DDS (usv_demo: both nodes as processes, both recording) on
+    workspace 1: exit 0 only for a safe arrival, judged on the hulls (SPEC §7)."""
+    out = tmp_path / 'demo'
+    proc = subprocess.run([sys.executable, '-m', 'usv_tools.demo', '--scenario',
+                           str(ROOT / 'config' / 'workspace1.yaml'), '--out', str(out)],
+                          env=ros_env, capture_output=True, text=True, timeout=900)
+    summary = json.loads((out / 'summary.json').read_text())
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert summary['reached_goal'] is True and summary['safe'] is True, summary
+    assert summary['collisions'] == summary['groundings'] == 0
+    assert summary['margin_intrusions'] == summary['red_zone_entries'] == 0
+    assert (out / 'trajectory.png').stat().st_size > 10_000
+    sim_counts, sim_msgs = read_mcap(out / 'simulator')
+    planner_counts, _ = read_mcap(out / 'planner')
+    assert sim_counts['/plan'] == planner_counts['/plan'] >= 1
+    # the ship held at the start until the first plan: the first plan starts at t < 1 s
+    first = sim_msgs['/plan'][0].poses[0].header.stamp
+    assert first.sec + 1e-9 * first.nanosec < 1.0

@@ -131,12 +131,6 @@ def test_final_leg_to_an_off_grid_goal_reaches_it(headon_v5, defaults):
     moving_speeds_consistent(fl.path)
 
 
-@pytest.mark.xfail(strict=True, reason='flight._to_goal appends a straight leg from the last '
-                   'grid point to an off-grid goal after smoothing: the corner at that grid '
-                   'point is neither filleted nor counted in corners_kept, so the published '
-                   'path turns tighter than turn_radius_m (212.6 m): 124 m at (5400, 2000) '
-                   'for the goal (5450, 2040), 85 m at (5500, 2000) for (5530, 1960), below '
-                   'the vessel\'s steady turning radius at full rudder (106.3 m)')
 @pytest.mark.parametrize('goal', [(5450.0, 2040.0), (5530.0, 1960.0)])
 def test_final_leg_to_an_off_grid_goal_is_curvature_bounded(headon_v5, defaults, goal):
     sc = headon_v5
@@ -144,7 +138,10 @@ def test_final_leg_to_an_off_grid_goal_is_curvature_bounded(headon_v5, defaults,
     fl = planner(sc, defaults).replan(0.0, start_state(sc), tracks_of(sc), None, goal, index=0)
     assert fl.ok, fl.error
     assert math.hypot(fl.path[-1, 1] - goal[0], fl.path[-1, 2] - goal[1]) <= 1e-6
-    fr = fillet_radii(fl.grid, radius)
+    # the leg to the goal is smoothed with the grid rows: its corner gets a fillet too, as
+    # large as the legs allow (the same rule as every other corner)
+    legs = np.vstack([fl.grid, [[fl.path[-1, 0], goal[0], goal[1], 0.0, fl.path[-1, 4]]]])
+    fr = fillet_radii(legs, radius)
     bound = min(radius, fr[np.isfinite(fr)].min()) if np.isfinite(fr).any() else radius
     assert fl.corners_kept > 0 or min_turn_radius(fl.path) >= bound * (1 - 1e-9), (
         f'turn radii at the end {turn_radii(fl.path)[-3:]}, fillet radius {radius}')

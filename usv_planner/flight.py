@@ -205,13 +205,15 @@ class FlightPlanner:
         margin = d.usv_safety_distance
         t0 = res.start_s if math.isfinite(res.start_s) else res.now_s
         corners = 0
-        if P.turn_radius_m > 0 and len(grid) > 2:
-            path, corners = flyable_path(grid, P.turn_radius_m, sc.static_obstacles, margin,
+        # the leg to the goal itself joins the grid rows before smoothing, so that the corner
+        # where it starts gets its fillet like any other
+        legs = _to_goal(np.array(grid, dtype=np.float64), sc, packed, zone_p, margin, t0)
+        if P.turn_radius_m > 0 and len(legs) > 2:
+            path, corners = flyable_path(legs, P.turn_radius_m, sc.static_obstacles, margin,
                                          packed, zone_p, d.blue_scale ** 2, d.green_scale ** 2,
                                          spacing_m=P.spacing_m, t0=t0)
         else:
-            path = np.array(grid, dtype=np.float64)
-        path = _to_goal(path, sc, packed, zone_p, margin, t0)
+            path = legs
         flight = Flight(result=res, path=path, grid=np.array(grid, dtype=np.float64),
                         committed=committed, corners_kept=int(corners), deviation_m=dev)
         self._current = flight
@@ -221,7 +223,8 @@ class FlightPlanner:
 
 def _to_goal(path: np.ndarray, sc, packed, zone_p, margin: float, t0: float) -> np.ndarray:
     """``path`` with a last leg from its grid point to the goal itself, when that leg keeps
-    clear (the optimizer stops at a grid point of the goal region, up to ~2 cells off)."""
+    clear (the optimizer stops at a grid point of the goal region, which is the goal itself
+    only when the goal lies on the grid)."""
     gx, gy = sc.goal
     x, y = path[-1, 1], path[-1, 2]
     dist = math.hypot(gx - x, gy - y)
