@@ -37,7 +37,7 @@ DATA = ROOT / 'test' / 'data'
 ENCOUNTERS = ('headon', 'crossing', 'overtaking')
 
 #: Planner parameters of the recorded runs (stored in each bag; the replay reuses them).
-PLANNER_PARAMS = {'algorithm': 'acols_oc', 'iterations': 30, 'replan_period': 2.0, 'seed': 7}
+PLANNER_PARAMS = {'algorithm': 'acols_oc', 'iterations': 30, 'replan_period': 5.0, 'seed': 7}
 SIM_PARAMS = {'real_time_factor': 10.0, 'dt': 0.1, 'publish_rate': 5.0, 'wait_for_plan': 10.0}
 
 
@@ -133,7 +133,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     parser.add_argument('encounters', nargs='*', metavar='ENCOUNTER',
                         help=f'any of {", ".join(ENCOUNTERS)} (default: all)')
-    parser.add_argument('--time-limit', type=float, default=40.0, help='sim time per run [s]')
+    parser.add_argument('--time-limit', type=float, default=150.0, help='sim time per run [s]')
     args = parser.parse_args(argv)
     for enc in args.encounters:
         if enc not in ENCOUNTERS:

@@ -91,7 +91,7 @@ def run(tmp_path, ros_env, rclpy_context):
     summary = tmp_path / 'summary.json'
     p1 = planner(tmp_path, 'planner1', ros_env)
     sim_cmd = [sys.executable, '-m', 'usv_sim.node'] + ros_args({
-        'scenario': str(SCENARIO), 'real_time_factor': 10.0, 'time_limit': 400.0,
+        'scenario': str(SCENARIO), 'real_time_factor': 20.0, 'time_limit': 900.0,
         'exit_on_finish': True, 'record': str(tmp_path / 'simulator'),
         'summary_path': str(summary), 'wait_for_plan': 60.0, 'publish_rate': PUBLISH_RATE})
     sim = subprocess.Popen(sim_cmd, env=ros_env, stdout=open(tmp_path / 'sim.log', 'w'),

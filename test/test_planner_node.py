@@ -21,6 +21,10 @@ from usv_interfaces_py.scenario import SPEED_MODES, load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = ROOT / 'test' / 'data' / 'headon.yaml'
+START = [200.0, 1500.0, 0.0, 5.0, 0.0, 0.0]  # headon.yaml's start, held by the script
+GOAL_XY = (2800.0, 1500.0)  # headon.yaml's goal, a grid point
+IN_MARGIN = (1400.0, 1900.0)  # outside island 0's R + SD (300 m), inside the planner's margin
+GOAL_IN_ISLAND = (1100.0, 2000.0)  # island 0's centre
 PERIOD = 1.0
 STEP = 0.2
 HANG_S = 60.0  # guard against a hung session, not a performance requirement
@@ -95,7 +99,7 @@ class Session:
         self.t = round(self.t + STEP, 6)
         stamp = sec_to_stamp(self.t)
         self.pub[T.CLOCK].publish(Clock(clock=stamp))
-        state = [20.0, 150.0, 0.0, 5.0, 0.0, 0.0] if state is None else state
+        state = START if state is None else state
         self.pub[T.ODOM].publish(array_to_odom(state, stamp))
         self.pub[T.TRACKS].publish(tracks_to_cloud(self.tracks(self.t) if tracks is None
                                                    else tracks, stamp))
@@ -146,7 +150,11 @@ def session(ros_env, tmp_path_factory):
     proc = subprocess.Popen(
         [sys.executable, '-m', 'usv_planner.node', '--ros-args', '-p', 'use_sim_time:=true',
          '-p', f'scenario:={SCENARIO}', '-p', 'iterations:=15', '-p', f'replan_period:={PERIOD}',
-         '-p', 'seed:=1', '-p', f'record:={bag}'],
+         '-p', 'seed:=1', '-p', f'record:={bag}',
+         # the script holds the odometry still: every replan from it, grid paths published
+         # (commitment and fillets are tested in test_flight.py and over DDS in
+         # test_closed_loop.py)
+         '-p', 'commit_horizon:=0.0', '-p', 'turn_radius:=0.0'],
         env=ros_env, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     context = Context()
     rclpy.init(context=context)
@@ -160,17 +168,17 @@ def session(ros_env, tmp_path_factory):
         # phase 0: no goal yet -> WARN (the first odometry is at 0.2 s: replan 1 is first)
         out['phases']['no_goal'] = s.run_until_replan(1)
         # phase 1: a goal -> plans
-        s.publish_goal(280.0, 150.0)
+        s.publish_goal(*GOAL_XY)
         out['phases']['plan'] = [s.run_until_replan(k) for k in (2, 3)]
         # phase 2: NaN odometry -> ERROR, no plan
-        nan_state = [math.nan, 150.0, 0.0, 5.0, 0.0, 0.0]
+        nan_state = [math.nan, 1500.0, 0.0, 5.0, 0.0, 0.0]
         out['phases']['nan_odom'] = s.run_until_replan(4, state=nan_state)
         # phase 3: empty tracks -> a plan without vessels
         out['phases']['empty_tracks'] = s.run_until_replan(5, tracks=np.zeros((0, 7)))
         # phase 4: odometry inside island 0's safety margin -> an escape plan, WARN
-        out['phases']['escape'] = s.run_until_replan(6, state=[140.0, 200.0, 0.0, 5.0, 0.0, 0.0])
+        out['phases']['escape'] = s.run_until_replan(6, state=[*IN_MARGIN, 0.0, 5.0, 0.0, 0.0])
         # phase 5: goal inside a static obstacle -> ERROR
-        s.publish_goal(110.0, 200.0)
+        s.publish_goal(*GOAL_IN_ISLAND)
         out['phases']['goal_in_obstacle'] = s.run_until_replan(7)
         s.spin(0.5)
     finally:
@@ -210,7 +218,7 @@ def test_plan_appears_after_goal(session):
         assert t in plans
         path = plans[t]
         assert path[0, 0] == pytest.approx(t)
-        assert math.hypot(path[-1, 1] - 280.0, path[-1, 2] - 150.0) < 30.0
+        assert math.hypot(path[-1, 1] - GOAL_XY[0], path[-1, 2] - GOAL_XY[1]) < 1e-6  # the goal itself
 
 
 def test_plans_obey_turn_limit_and_speed_modes(session):
@@ -248,12 +256,12 @@ def test_empty_tracks_still_plan(session):
 def test_inside_a_margin_gets_an_escape_plan(session):
     status, values = session['phases']['escape']
     assert status.level == bytes([1]), status.message
-    assert 'escape plan (USV position (140.0, 200.0) is inside static obstacle 0' in \
-        status.message
+    assert (f'escape plan (USV position ({IN_MARGIN[0]:.1f}, {IN_MARGIN[1]:.1f}) is inside '
+            'static obstacle 0') in status.message
     assert values['escape'] == 'True' and values['feasible'] == 'True'
     path = _plans_by_stamp(session)[round(float(values['plan_start_s']), 6)]
-    assert path[0, 1:3].tolist() == [140.0, 200.0]
-    assert math.hypot(path[-1, 1] - 280.0, path[-1, 2] - 150.0) <= math.sqrt(5) * 10 + 1e-6
+    assert path[0, 1:3].tolist() == list(IN_MARGIN)  # a grid point: the plan starts there
+    assert math.hypot(path[-1, 1] - GOAL_XY[0], path[-1, 2] - GOAL_XY[1]) < 1e-6
 
 
 def test_goal_inside_obstacle_is_an_error_without_plan(session):
@@ -262,7 +270,8 @@ def test_goal_inside_obstacle_is_an_error_without_plan(session):
     assert 'inside static obstacle' in status.message
     start = float(values['plan_start_s'])
     for t, path in _plans_by_stamp(session).items():
-        assert t < start or math.hypot(path[-1, 1] - 110.0, path[-1, 2] - 200.0) > 30.0
+        assert t < start or math.hypot(path[-1, 1] - GOAL_IN_ISLAND[0],
+                                       path[-1, 2] - GOAL_IN_ISLAND[1]) > 250.0
 
 
 def test_node_exits_cleanly_on_sigint(session):
@@ -296,7 +305,12 @@ def test_bad_parameter_exits_2_with_one_line(ros_env):
     for args, needle in ((['-p', 'iterations:=0'], 'parameter iterations = 0'),
                          (['-p', 'algorithm:=ants'], 'parameter algorithm = \'ants\''),
                          (['-p', 'goal_x:=5.0'], 'goal_y'),
-                         (['-p', 'scenario:=/no/such.yaml'], 'parameter scenario')):
+                         (['-p', 'scenario:=/no/such.yaml'], 'parameter scenario'),
+                         # a grid the 88 m ship cannot fly (SPEC §6): refused, naming the
+                         # grid, the radius it implies and the vessel's radius
+                         (['-p', f'scenario:={SCENARIO}', '-p', 'grid_resolution:=10.0'],
+                          'grid_resolution 10 m implies turns of 21.6 m radius'),
+                         (['-p', 'tracking_allowance:=-5.0'], 'parameter tracking_allowance')):
         proc = subprocess.run([sys.executable, '-m', 'usv_planner.node', '--ros-args', *args],
                               env=ros_env, cwd=ROOT, capture_output=True, text=True, timeout=60)
         assert proc.returncode == 2, (args, proc.stderr)

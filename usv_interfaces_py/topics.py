@@ -66,6 +66,9 @@ GOAL = '/goal_pose'
 PLAN = '/plan'
 MARKERS = '/plan/markers'
 DIAGNOSTICS = '/diagnostics'
+#: ``DiagnosticStatus.name`` of the planner's reports on :data:`DIAGNOSTICS` (the simulator
+#: holds its clock until the planner has reported once, SPEC §7 "Readiness")
+PLANNER_STATUS = 'usv_planner: planner'
 POWER = '/usv/power'
 
 # --- frames ---------------------------------------------------------------------------

@@ -76,7 +76,7 @@ __all__ = ['PlannerConfig', 'PlannerNode', 'ConfigError', 'main', 'PARAMETERS']
 
 _PKG_CONFIG = Path(__file__).resolve().parent.parent / 'config'
 NODE_NAME = 'planner_node'
-DIAG_NAME = 'usv_planner: planner'
+DIAG_NAME = T.PLANNER_STATUS
 _NAN = float('nan')
 INPUT_DEPTH = 200  # subscription depth of /usv/odom and /obstacles/tracks
 T_ODOM, T_TRACKS = '/usv/odom', '/obstacles/tracks'

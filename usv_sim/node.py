@@ -167,6 +167,9 @@ class SimulatorNode(Node):
         # one raw subscription: the bag holds exactly the bytes the simulation acted on
         self._plan_sub = self.create_subscription(PathMsg, tp.PLAN, self._on_plan,
                                                   self._qos[tp.PLAN], raw=True)
+        self._planner_reported = threading.Event()
+        self._diag_sub = self.create_subscription(DiagnosticArray, tp.DIAGNOSTICS,
+                                                  self._on_diagnostics, 10)
         self._thread = threading.Thread(target=self._run_guarded, name='simulation',
                                         daemon=True)
 
@@ -186,6 +189,10 @@ class SimulatorNode(Node):
             return
         with self._lock:
             self._pending_plan = rows
+
+    def _on_diagnostics(self, msg) -> None:
+        if any(status.name == tp.PLANNER_STATUS for status in msg.status):
+            self._planner_reported.set()
 
     def _take_plan(self) -> None:
         with self._lock:
@@ -325,8 +332,13 @@ class SimulatorNode(Node):
                 if ahead < -_MAX_LAG_S:  # fell behind (a stall): resume the pace from here
                     wall0, sim0 = now, sim.time
             self._take_plan()
-            holding = False
-            sim.step()
+            # until the first plan the USV stays frozen at its start (the planner reported
+            # but had nothing to fly yet, e.g. no goal): the clock and the traffic run
+            holding = cfg.wait_for_plan > 0 and not self._have_plan
+            if holding:
+                sim.hold()
+            else:
+                sim.step()
             step += 1
             t = sim.time
             self._sim_ns = round(t * 1e9)
@@ -350,8 +362,10 @@ class SimulatorNode(Node):
 
     def _hold_for_first_plan(self) -> None:
         """Readiness (SPEC §7): hold the clock, the traffic and the USV until the first plan
-        arrives (at most ``wait_for_plan`` wall seconds), so a cold JIT compile in the planner
-        changes no outcome. The start state (t = 0) is re-published every 0.5 s wall until
+        arrives or the planner reports on /diagnostics (at most ``wait_for_plan`` wall
+        seconds), so a cold JIT compile in the planner changes no outcome; a planner that
+        reports without a plan (no goal yet) gets its clock, the USV staying frozen at the
+        start until the first plan. The start state (t = 0) is re-published every 0.5 s wall until
         /usv/odom and /obstacles/tracks have subscribers, and once more a second later (DDS
         may drop what is published before a subscriber is matched), so that the planner holds
         the inputs of its replan 0 (for t = 0); then the clock moves one publish period on,
@@ -378,7 +392,7 @@ class SimulatorNode(Node):
         while not self._stop.is_set() and self.context.ok():
             with self._lock:
                 arrived = self._pending_plan is not None
-            if arrived:
+            if arrived or self._planner_reported.is_set():
                 return
             now = time.monotonic()
             if now >= deadline:

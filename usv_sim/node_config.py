@@ -49,9 +49,10 @@ PARAMETERS: tuple[Param, ...] = (
           0.0, 1.0e3),
     Param('seed', 0, 'seed of the tracker-noise generator', 0, 2**31 - 1),
     Param('wait_for_plan', 600.0,
-          'hold the clock, the traffic and the USV at the start until the first plan arrives, '
-          'for at most this long [s wall] (a cold JIT compile then changes nothing); 0 = do '
-          'not wait', 0.0, 1.0e7),
+          'hold the clock, the traffic and the USV at the start until the first plan arrives '
+          'or the planner reports on /diagnostics, for at most this long [s wall] (a cold JIT '
+          'compile then changes nothing); the USV then stays frozen until the first plan; 0 = '
+          'do not wait', 0.0, 1.0e7),
     Param('goal_tolerance', 0.0,
           'distance to the goal that counts as reached [m]; 0 = one USV length (SPEC §7)',
           0.0, 1.0e5),
