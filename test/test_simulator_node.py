@@ -27,10 +27,14 @@ from usv_interfaces_py.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 WS1 = ROOT / 'config' / 'workspace1.yaml'
+VESSEL_PARAMS = ROOT / 'config' / 'cybership2.yaml'
 TIMEOUT_S = 30.0
+PUBLISH_RATE = 10.0  # [Hz sim] passed to the node where the hold's clock step matters
+HOLD_T = 1.0 / PUBLISH_RATE  # [s sim] the clock stands here while it holds for a plan
 SUMMARY_KEYS = {'reached_goal', 'travel_time_s', 'distance_m', 'energy_J', 'sum_PiCi',
                 'delta_teta', 'stop_time_s', 'red_zone_entries', 'static_contacts',
-                'min_distance_m'}
+                'min_distance_m', 'collisions', 'groundings', 'margin_intrusions',
+                'red_zone_time_s', 'cpa', 'events', 'safe'}
 PUBLISHED = {topics.CLOCK, topics.ODOM, topics.TRACKS, topics.STATIC, topics.POWER,
              topics.DIAGNOSTICS}
 
@@ -172,12 +176,25 @@ def decoded_topics(bag_dir: Path) -> dict[str, list]:
 
 # --- tests -------------------------------------------------------------------------------
 def test_publishes_clock_start_pose_static_and_tracks(start_sim, listener):
+    """Readiness (SPEC §7): without a plan the node publishes everything but holds: the
+    clock moves one publish period on and stands there, the USV at its start state; the
+    first plan makes the clock run."""
     scenario = load_scenario(WS1)
-    sim = start_sim(scenario=str(WS1), real_time_factor=50.0, wait_for_plan=1000.0)
+    sim = start_sim(scenario=str(WS1), real_time_factor=50.0, publish_rate=PUBLISH_RATE,
+                    wait_for_plan=1000.0)
     assert listener.spin_until(lambda: all(listener.msgs[t] for t in PUBLISHED)), \
         sim.output()
-    t_first = listener.sim_time()
-    assert listener.spin_until(lambda: listener.sim_time() > t_first + 5.0), sim.output()
+    assert listener.spin_until(lambda: listener.sim_time() >= HOLD_T - 1e-9), sim.output()
+    # it stands at one publish period, re-publishing (at 50x a running clock would be
+    # hundreds of seconds on by the time ten more /clock messages have come)
+    n_clock = len(listener.msgs[topics.CLOCK])
+    assert listener.spin_until(lambda: len(listener.msgs[topics.CLOCK]) >= n_clock + 10), \
+        sim.output()
+    clock = [cv.stamp_to_sec(m.clock) for m in listener.msgs[topics.CLOCK]]
+    assert max(clock) == pytest.approx(HOLD_T, abs=1e-9) and clock == sorted(clock)
+    assert listener.sim_time() == pytest.approx(HOLD_T, abs=1e-9)
+    assert all(cv.stamp_to_sec(m.header.stamp) <= HOLD_T + 1e-9
+               for m in listener.msgs[topics.ODOM])
 
     x, y, yaw, u, v, r = listener.odom()
     sx, sy, syaw, su = scenario.start
@@ -202,10 +219,22 @@ def test_publishes_clock_start_pose_static_and_tracks(start_sim, listener):
     power, energy = cv.msg_to_power(listener.latest(topics.POWER))
     assert math.isfinite(power) and energy == 0.0  # holding: no energy used yet
     diag = listener.diagnostics()
-    assert {'sim_time_s', 'energy_J', 'sum_PiCi', 'goal_distance_m'} <= diag.keys()
+    assert {'sim_time_s', 'energy_J', 'sum_PiCi', 'goal_distance_m', 'collisions',
+            'groundings', 'margin_intrusions'} <= diag.keys()
     assert {f'zone_vessel_{v.id}' for v in scenario.vessels} <= diag.keys()
     assert float(diag['goal_distance_m']) == pytest.approx(
         math.dist(scenario.start[:2], scenario.goal), rel=1e-6)
+    assert diag['plan'] == 'holding for the first plan'
+    assert (int(diag['collisions']), int(diag['groundings'])) == (0, 0)
+    assert sim.alive()
+
+    # the first plan makes the clock run
+    listener.publish_plan(straight_plan(listener.sim_time(), scenario.start[:2],
+                                        scenario.goal))
+    assert listener.spin_until(lambda: listener.sim_time() > HOLD_T + 5.0), sim.output()
+    assert listener.spin_until(lambda: listener.diagnostics()['plan'] == 'following'), \
+        sim.output()
+    assert listener.diagnostics()['plans_received'] == '1'
     assert sim.alive()
 
 
@@ -229,8 +258,11 @@ def test_late_static_subscriber_gets_transient_local_obstacles(start_sim, rclpy_
 def test_follows_a_straight_plan_and_survives_a_nan_plan(start_sim, listener):
     scenario = load_scenario(WS1)
     start, goal = scenario.start[:2], scenario.goal
-    sim = start_sim(scenario=str(WS1), real_time_factor=50.0, wait_for_plan=1000.0)
-    assert listener.spin_until(lambda: listener.msgs[topics.ODOM] and listener.sim_time() > 1)
+    sim = start_sim(scenario=str(WS1), real_time_factor=50.0, publish_rate=PUBLISH_RATE,
+                    wait_for_plan=1000.0)
+    # held for the first plan: the clock stands one publish period on
+    assert listener.spin_until(lambda: listener.msgs[topics.ODOM]
+                               and listener.sim_time() >= HOLD_T - 1e-9), sim.output()
     # pose stamps are absolute sim time: plan from now
     listener.publish_plan(straight_plan(listener.sim_time(), start, goal))
     d0 = math.dist(start, goal)
@@ -238,10 +270,10 @@ def test_follows_a_straight_plan_and_survives_a_nan_plan(start_sim, listener):
     def goal_distance() -> float:
         return math.dist(listener.odom()[:2], goal)
 
-    assert listener.spin_until(lambda: goal_distance() < d0 - 150.0), sim.output()
+    assert listener.spin_until(lambda: goal_distance() < d0 - 1500.0), sim.output()
     x, y = listener.odom()[:2]
-    assert x > start[0] + 100.0
-    assert abs(y - start[1]) < 30.0  # along the line y = 500 (LOS cross-track bounded)
+    assert x > start[0] + 1000.0
+    assert abs(y - start[1]) < 30.0  # along the line y = 5000 (LOS cross-track bounded)
 
     bad = straight_plan(listener.sim_time(), (x, y), goal)
     bad[3, 1] = math.nan
@@ -252,33 +284,36 @@ def test_follows_a_straight_plan_and_survives_a_nan_plan(start_sim, listener):
     assert 'pose 3 x' in diag['last_plan_rejection'] and 'finite' in diag['last_plan_rejection']
     # the node lives on and keeps following the last good plan
     d1 = goal_distance()
-    assert listener.spin_until(lambda: goal_distance() < d1 - 50.0), sim.output()
+    assert listener.spin_until(lambda: goal_distance() < d1 - 500.0), sim.output()
     assert sim.alive()
     assert 'plan refused' in sim.output()
 
 
 def test_latched_plan_published_before_start_reaches_the_goal(start_sim, listener, tmp_path):
-    """Open water: a /plan published before the node starts (transient local) takes the USV
-    to the goal; the node exits 0 with end_reason 'goal'."""
+    """Open water at ship scale (SPEC §6: 100 m cells for the 88 m ship): a /plan published
+    before the node starts (transient local) takes the USV to the goal; the node exits 0 with
+    end_reason 'goal', judged safe (the one vessel passes 4.5 km off the line)."""
     scenario_file = tmp_path / 'open_water.yaml'
     scenario_file.write_text(yaml.safe_dump({
-        'name': 'open_water', 'bounds': {'x_min': 0, 'x_max': 1000, 'y_min': 0, 'y_max': 1000},
-        'grid_resolution': 10.0, 'start': {'x': 50.0, 'y': 500.0, 'heading_deg': 0.0,
-                                           'speed': 5.0},
-        'goal': {'x': 650.0, 'y': 500.0}, 'vessel_params': str(ROOT / 'config' /
-                                                               'cybership2.yaml'),
-        'vessels': [{'id': 7, 'x': 500.0, 'y': 950.0, 'heading_deg': 180.0, 'speed': 2.0,
-                     'length': 40.0, 'beam': 8.0}]}))
-    listener.publish_plan(straight_plan(0.0, (50.0, 500.0), (650.0, 500.0)))
+        'name': 'open_water',
+        'bounds': {'x_min': 0, 'x_max': 10000, 'y_min': 0, 'y_max': 10000},
+        'grid_resolution': 100.0, 'start': {'x': 500.0, 'y': 5000.0, 'heading_deg': 0.0,
+                                            'speed': 5.0},
+        'goal': {'x': 6500.0, 'y': 5000.0}, 'vessel_params': str(VESSEL_PARAMS),
+        'vessels': [{'id': 7, 'x': 5000.0, 'y': 9500.0, 'heading_deg': 180.0, 'speed': 2.0,
+                     'length': 200.0, 'beam': 33.0}]}))
+    listener.publish_plan(straight_plan(0.0, (500.0, 5000.0), (6500.0, 5000.0)))
     summary = tmp_path / 'out' / 'summary.json'
     # as fast as possible, DDS discovery takes many sim seconds: hold until the plan is in
-    sim = start_sim(scenario=str(scenario_file), real_time_factor=0.0, time_limit=3000.0,
+    sim = start_sim(scenario=str(scenario_file), real_time_factor=0.0, time_limit=6000.0,
                     wait_for_plan=2000.0, summary_path=str(summary))
-    assert sim.wait(timeout=50) == 0, sim.output()
+    assert sim.wait(timeout=150) == 0, sim.output()
     data = json.loads(summary.read_text())
     assert data['end_reason'] == 'goal' and data['reached_goal'] is True
-    assert 60.0 < data['travel_time_s'] - data['first_plan_s'] < 300.0  # 600 m at ~5 m/s
+    assert 600.0 < data['travel_time_s'] - data['first_plan_s'] < 3000.0  # 6 km at ~5 m/s
     assert data['min_distance_m'].keys() == {'7'}
+    assert data['safe'] is True
+    assert (data['collisions'], data['groundings'], data['margin_intrusions']) == (0, 0, 0)
 
 
 def test_bad_parameter_exits_2_with_one_line(start_sim):
@@ -313,15 +348,43 @@ def test_bad_scenario_exits_2_naming_file_and_field(start_sim, tmp_path):
     assert str(bad) in lines[0] and 'grid_resolution' in lines[0]
 
 
+def test_grid_the_vessel_cannot_fly_exits_2_naming_resolution_and_turning_radius(start_sim,
+                                                                                  tmp_path):
+    """SPEC §6: 10 m cells (the old 1 km worlds) for the 88 m CyberShip II at 1:70 are
+    refused at startup with one line."""
+    from usv_interfaces_py.vessel import load_vessel_params
+    from usv_sim.manoeuvring import steady_turn_radius
+
+    small = tmp_path / 'small_grid.yaml'
+    small.write_text(yaml.safe_dump({
+        'name': 'small_grid', 'bounds': {'x_min': 0, 'x_max': 1000, 'y_min': 0, 'y_max': 1000},
+        'grid_resolution': 10.0, 'start': {'x': 50.0, 'y': 500.0, 'heading_deg': 0.0,
+                                           'speed': 5.0},
+        'goal': {'x': 650.0, 'y': 500.0}, 'vessel_params': str(VESSEL_PARAMS),
+        'vessels': [{'id': 7, 'x': 500.0, 'y': 950.0, 'heading_deg': 180.0, 'speed': 2.0,
+                     'length': 40.0, 'beam': 8.0}]}))
+    sim = start_sim(scenario=str(small))
+    assert sim.wait() == 2
+    lines = sim.output().strip().splitlines()
+    assert len(lines) == 1, lines
+    radius = steady_turn_radius(load_vessel_params(VESSEL_PARAMS), 5.0)
+    assert str(small) in lines[0] and 'grid_resolution 10 m' in lines[0]
+    assert f'turns on {radius:.1f} m' in lines[0] and 'Traceback' not in lines[0]
+
+
 @pytest.mark.parametrize('sig', [signal.SIGTERM, signal.SIGINT])
 def test_record_is_complete_after_signal(start_sim, listener, tmp_path, sig):
     scenario = load_scenario(WS1)
     bag_dir = tmp_path / 'bag'
-    sim = start_sim(scenario=str(WS1), real_time_factor=50.0, record=str(bag_dir))
-    assert listener.spin_until(lambda: listener.msgs[topics.ODOM] and listener.sim_time() > 2)
+    sim = start_sim(scenario=str(WS1), real_time_factor=50.0, publish_rate=PUBLISH_RATE,
+                    record=str(bag_dir))
+    # held (default wait_for_plan) one publish period on until the plan
+    assert listener.spin_until(lambda: listener.msgs[topics.ODOM]
+                               and listener.sim_time() >= HOLD_T - 1e-9), sim.output()
     listener.publish_plan(straight_plan(listener.sim_time(), scenario.start[:2], scenario.goal))
     assert listener.spin_until(lambda: listener.diagnostics().get('plans_received') == '1'
                                if listener.msgs[topics.DIAGNOSTICS] else False), sim.output()
+    assert listener.spin_until(lambda: listener.sim_time() > HOLD_T + 3.0), sim.output()
     assert sim.alive()
     sim.proc.send_signal(sig)
     assert sim.wait() == 0, sim.output()
@@ -331,6 +394,8 @@ def test_record_is_complete_after_signal(start_sim, listener, tmp_path, sig):
     assert len(msgs[topics.STATIC]) == 1 and len(msgs[topics.PLAN]) == 1
     clock = [cv.stamp_to_sec(m.clock) for _, m in msgs[topics.CLOCK]]
     assert len(clock) > 40 and clock == sorted(clock)
+    # the plan came in while the clock stood at one publish period (the hold)
+    assert msgs[topics.PLAN][0][0] == round(HOLD_T * 1e9)
     # bag log times are sim time: each odom's log time is its stamp
     for log_time, m in msgs[topics.ODOM]:
         assert log_time == cv.stamp_to_ns(m.header.stamp)
@@ -342,17 +407,19 @@ def test_record_is_complete_after_signal(start_sim, listener, tmp_path, sig):
     assert info['message_count'] == sum(len(v) for v in msgs.values())
     summary = json.loads((bag_dir / 'summary.json').read_text())
     assert SUMMARY_KEYS <= summary.keys() and summary['end_reason'] == 'interrupted'
+    assert summary['first_plan_s'] == pytest.approx(HOLD_T)
 
 
 def test_time_limit_exits_0_with_summary(start_sim, tmp_path):
     bag_dir = tmp_path / 'run'
+    # no plan and no wait for one: the clock runs from the start (the USV brakes)
     sim = start_sim(scenario=str(WS1), real_time_factor=0.0, time_limit=20.0,
-                    record=str(bag_dir), tracker_sigma_pos=2.0, seed=3)
+                    record=str(bag_dir), tracker_sigma_pos=2.0, seed=3, wait_for_plan=0.0)
     assert sim.wait() == 0, sim.output()
     summary = json.loads((bag_dir / 'summary.json').read_text())
     assert SUMMARY_KEYS <= summary.keys()
     assert summary['end_reason'] == 'time_limit' and summary['reached_goal'] is False
-    assert summary['sim_time_s'] == pytest.approx(20.0)
+    assert summary['sim_time_s'] == pytest.approx(20.0) and summary['first_plan_s'] is None
     assert set(summary['min_distance_m']) == {'1', '2', '3', '4'}
     msgs = decoded_topics(bag_dir)
     assert PUBLISHED <= set(msgs)
@@ -365,8 +432,9 @@ def test_without_exit_on_finish_writes_summary_and_keeps_running(start_sim, list
                                                                   tmp_path):
     summary = tmp_path / 'summary.json'
     # `dt:=1`-style integers are accepted for double parameters
+    # no plan: wait_for_plan 0 so that the clock runs to time_limit
     sim = start_sim(scenario=str(WS1), real_time_factor=50.0, time_limit=5,
-                    exit_on_finish=False, summary_path=str(summary))
+                    exit_on_finish=False, summary_path=str(summary), wait_for_plan=0.0)
     deadline = time.monotonic() + TIMEOUT_S
     while not summary.exists() and time.monotonic() < deadline and sim.alive():
         time.sleep(0.1)
