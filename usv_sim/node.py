@@ -25,8 +25,11 @@ Topics (SPEC §4; QoS from :func:`usv_interfaces_py.topics.qos_for`):
   warning naming the fault; the last good plan stays in force. A plan received mid-run is
   applied before the next step.
 
-Until the first plan (for at most ``wait_for_plan`` sim seconds) the USV is held frozen at
-its start state (:meth:`Simulation.hold`); with no plan after that it slows to a stop.
+Readiness (SPEC §7): the clock, the traffic and the USV are held at the start until the first
+plan arrives or the planner reports on ``/diagnostics`` (for at most ``wait_for_plan`` wall
+seconds), so a cold JIT compile in the planner changes no outcome; after that the USV stays
+frozen at its start state (:meth:`Simulation.hold`) until the first plan, the clock and the
+traffic running.
 
 Recording: with ``record`` set, every message published and every ``/plan`` received (its
 raw CDR bytes) goes to an MCAP rosbag2 bag, closed on SIGINT/SIGTERM and at the finish.
@@ -365,7 +368,7 @@ class SimulatorNode(Node):
         arrives or the planner reports on /diagnostics (at most ``wait_for_plan`` wall
         seconds), so a cold JIT compile in the planner changes no outcome; a planner that
         reports without a plan (no goal yet) gets its clock, the USV staying frozen at the
-        start until the first plan. The start state (t = 0) is re-published every 0.5 s wall until
+        start until the first plan. The start state (t = 0) is re-published every 0.25 s wall until
         /usv/odom and /obstacles/tracks have subscribers, and once more a second later (DDS
         may drop what is published before a subscriber is matched), so that the planner holds
         the inputs of its replan 0 (for t = 0); then the clock moves one publish period on,
