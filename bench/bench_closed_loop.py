@@ -35,7 +35,8 @@ sys.path.insert(0, str(ROOT))
 
 from usv_interfaces_py.scenario import load_scenario, vessel_params_path  # noqa: E402
 from usv_interfaces_py.vessel import load_vessel_params  # noqa: E402
-from usv_planner.flight import FlightParams, FlightPlanner, vessel_defaults  # noqa: E402
+from usv_planner.flight import (TRACKING_ALLOWANCE_M, FlightParams, FlightPlanner,  # noqa: E402
+                                vessel_defaults)
 from usv_planner.replanner import Replanner  # noqa: E402
 from usv_sim.simulation import Simulation  # noqa: E402
 
@@ -122,7 +123,8 @@ def main(argv=None) -> None:
     ap.add_argument('--replan-period', type=float, default=20.0, help='[s of sim time]')
     ap.add_argument('--commit-horizon', type=float, default=40.0, help='[s of sim time]')
     ap.add_argument('--replace-margin', type=float, default=0.02)
-    ap.add_argument('--deviation', type=float, default=150.0, help='[m]')
+    ap.add_argument('--deviation', type=float, default=TRACKING_ALLOWANCE_M,
+                    help='[m] off-plan distance that replans from the state')
     ap.add_argument('--margin', type=float, default=None,
                     help='[m] planning margin (default: half the hull + the tracking allowance)')
     ap.add_argument('--turn-radius', type=float, default=None,

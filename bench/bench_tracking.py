@@ -39,6 +39,8 @@ from usv_sim.energy import steady_propeller_speed
 from usv_interfaces_py.vessel import load_vessel_params
 from usv_sim.guidance import GuidanceGains
 from usv_sim.simulation import Simulation
+from usv_planner.flight import TRACKING_ALLOWANCE_M, vessel_defaults
+from usv_planner.smoothing import smooth_path
 
 ROOT = Path(__file__).resolve().parent.parent
 DT = 0.05  # [s]
@@ -237,6 +239,56 @@ def tracking(params, sc, gains: GuidanceGains = GuidanceGains()) -> dict:
     return out
 
 
+# -- 6. the planner's flyable paths ---------------------------------------------------------
+#: grid turn sequences on 100 m cells (moves in cells after 5 straight cells, then 12 more)
+GRID_SEQUENCES = {'one turn (26.6 deg)': [(2, -1)],
+                  '45 deg (two turns)': [(2, -1), (1, -1)],
+                  'S-turn': [(2, -1), (1, 0), (2, 1)],
+                  'tight S (two knight moves)': [(2, -1), (2, 1)]}
+FLY_SPEEDS = (2.5, 5.0, 7.5)  # [m/s]
+
+
+def grid_sequence(moves, s: float, res: float = 100.0) -> np.ndarray:
+    """A grid path (t, x, y, heading, speed) at constant speed: 5 cells east, ``moves``,
+    then 12 cells on along the last move."""
+    pts = [(res * i, 0.0) for i in range(6)]
+    for dx, dy in moves:
+        pts.append((pts[-1][0] + res * dx, pts[-1][1] + res * dy))
+    d = np.subtract(pts[-1], pts[-2])
+    d = d / np.hypot(*d)
+    for _ in range(12):
+        pts.append((pts[-1][0] + res * d[0], pts[-1][1] + res * d[1]))
+    rows = [(0.0, *pts[0], 0.0, s)]
+    for a, b in zip(pts, pts[1:]):
+        rows.append((rows[-1][0] + math.dist(a, b) / s, *b,
+                     math.atan2(b[1] - a[1], b[0] - a[0]), s))
+    return np.array(rows)
+
+
+def flyable_tracking(params, sc) -> dict:
+    """Max distance [m] of the ship to the planner's flyable path (the grid path smoothed
+    with fillets of the default radius, usv_planner.flight.vessel_defaults) until
+    END_MARGIN s before its end: what the planner's tracking allowance must cover."""
+    _, radius = vessel_defaults(params)
+    every = int(round(0.5 / DT))
+    out = {}
+    for name, moves in GRID_SEQUENCES.items():
+        for s in FLY_SPEEDS:
+            rows = smooth_path(grid_sequence(moves, s), radius)
+            t_end = rows[-1, 0]
+            sim = Simulation(_open_water(sc, (0.0, 0.0, 0.0, s), tuple(rows[-1, 1:3])), params)
+            sim.set_plan(rows)
+            xy, k = [sim.pose[:2].copy()], 0
+            while sim.time < t_end - 1e-9:
+                sim.step()
+                k += 1
+                if k % every == 0:
+                    xy.append(sim.pose[:2].copy())
+            d, t_near = polyline_distance(np.array(xy), rows)
+            out[name, s] = float(d[t_near < t_end - END_MARGIN].max())
+    return out, radius
+
+
 # -- 5. straight line -----------------------------------------------------------------------
 def straight_offset(params, sc, s: float, gains: GuidanceGains, duration: float = 700.0,
                     window: float = 250.0) -> float:
@@ -310,6 +362,16 @@ def main() -> None:
            [[f'{s:g}', f'{straight_offset(params, sc, s, g):.1f} / '
                        f'{straight_offset(params, sc, s, PREVIOUS_GAINS):.1f}']
             for s in STRAIGHT_SPEEDS])
+
+    print('## 6. The planner\'s flyable paths: max distance to the path [m] (grid turns on '
+          '100 m cells smoothed with the default fillet radius)\n')
+    fly, radius = flyable_tracking(params, sc)
+    print(f'fillet radius {radius:.1f} m (2 x the turning radius at 5 m/s); the planner\'s '
+          f'tracking allowance is {TRACKING_ALLOWANCE_M:g} m (usv_planner.flight)\n')
+    _table(['grid sequence'] + [f'{s:g} m/s' for s in FLY_SPEEDS],
+           [[name] + [f'{fly[name, s]:.1f}' for s in FLY_SPEEDS] for name in GRID_SEQUENCES])
+    vals = sorted(fly.values())
+    print(f'median {float(np.median(vals)):.1f} m, max {vals[-1]:.1f} m\n')
 
     worst = max(track, key=track.get)
     best = min(track, key=track.get)

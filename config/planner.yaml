@@ -10,8 +10,8 @@ planner_node:
     replan_period: 20.0           # [s sim]; replan k is at k * replan_period (one 100 m step at 5 m/s)
     commit_horizon: 40.0          # [s sim] replans start this far ahead on the plan in force (0 = from odometry)
     replace_margin: 0.02          # a new plan must lower the objective by this fraction to replace the one in force
-    deviation_limit: 150.0        # [m] farther than this off the plan: replan from the odometry
-    tracking_allowance: 50.0      # [m] planning margin = half the hull + this (bench/bench_tracking.py)
+    deviation_limit: 75.0         # [m] farther than this off the plan: replan from the odometry
+    tracking_allowance: 75.0      # [m] planning margin = half the hull + this (bench/bench_tracking.py)
     turn_radius: -1.0             # [m] fillets of the published path; -1 = 2 x the turning radius at 5 m/s; 0 = grid path
     input_timeout: 1.0            # [s sim] until a first tracks message: plan without vessels this far past
     seed: 0                       # replan k uses seed + k

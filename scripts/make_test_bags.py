@@ -37,7 +37,9 @@ DATA = ROOT / 'test' / 'data'
 ENCOUNTERS = ('headon', 'crossing', 'overtaking')
 
 #: Planner parameters of the recorded runs (stored in each bag; the replay reuses them).
-PLANNER_PARAMS = {'algorithm': 'acols_oc', 'iterations': 30, 'replan_period': 5.0, 'seed': 7}
+#: (replace_margin 0: every better plan is published, so the bags hold many plans to compare)
+PLANNER_PARAMS = {'algorithm': 'acols_oc', 'iterations': 30, 'replan_period': 5.0, 'seed': 7,
+                  'replace_margin': 0.0}
 SIM_PARAMS = {'real_time_factor': 10.0, 'dt': 0.1, 'publish_rate': 5.0, 'wait_for_plan': 10.0}
 
 

@@ -44,6 +44,16 @@ __all__ = ['FlightParams', 'Flight', 'FlightPlanner', 'plan_position', 'vessel_d
 
 _EMPTY = np.zeros((0, 5))
 
+#: [m] how far the ship strays from a flyable plan, beyond its hull (SPEC §7): measured by
+#: ``bench/bench_tracking.py`` section 6 for the default vessel (CyberShip II at 1:70) flying
+#: the planner's own fillet paths of grid turn sequences at 2.5, 5 and 7.5 m/s: single turns
+#: 38-45 m, S-turns 60-73 m (max 73.3 m); rounded up
+TRACKING_ALLOWANCE_M = 75.0
+#: fillet radius of the flyable path in units of the vessel's steady turning radius at cruise
+#: (5 m/s, full rudder): twice it leaves the autopilot rudder to spare (SPEC §6)
+TURN_RADIUS_FACTOR = 2.0
+CRUISE_SPEED = SPEED_MODES[2]
+
 
 @dataclass(frozen=True)
 class FlightParams:
@@ -53,13 +63,13 @@ class FlightParams:
     the USV's state). ``replace_margin``: a new plan must lower the objective by this
     fraction of the plan in force's to replace it. ``deviation_m``: farther than this from
     the plan's position now, the USV is off its plan and the next replan starts from its
-    state. ``turn_radius_m``: fillet radius of the flyable path (0 = publish the grid path).
+    state (default the tracking allowance: beyond it the plan's margins no longer hold). ``turn_radius_m``: fillet radius of the flyable path (0 = publish the grid path).
     ``spacing_m``: arc sampling of the fillets.
     """
 
     commit_horizon_s: float = 40.0
     replace_margin: float = 0.02
-    deviation_m: float = 150.0
+    deviation_m: float = TRACKING_ALLOWANCE_M
     turn_radius_m: float = 0.0
     spacing_m: float = 10.0
 
@@ -241,14 +251,6 @@ def _to_goal(path: np.ndarray, sc, packed, zone_p, margin: float, t0: float) -> 
     return np.vstack([path, row])
 
 
-#: [m] how far the ship strays from a flyable plan, beyond its hull (SPEC §7): measured by
-#: ``bench/bench_tracking.py`` for the default vessel (CyberShip II at 1:70) following arcs
-#: of ``TURN_RADIUS_FACTOR`` x its turning radius at 2.5-5 m/s (see the README's table)
-TRACKING_ALLOWANCE_M = 50.0
-#: fillet radius of the flyable path in units of the vessel's steady turning radius at cruise
-#: (5 m/s, full rudder): twice it leaves the autopilot rudder to spare (SPEC §6)
-TURN_RADIUS_FACTOR = 2.0
-CRUISE_SPEED = SPEED_MODES[2]
 
 
 def vessel_defaults(params, *, tracking_allowance_m: float = TRACKING_ALLOWANCE_M

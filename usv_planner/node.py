@@ -97,8 +97,9 @@ PARAMETERS: tuple[Param, ...] = (
           'plan in force [s sim]; 0 = always from the odometry', 0.0, 3600.0),
     Param('replace_margin', 0.02, 'a new plan replaces the one in force only when it lowers '
           'the objective by this fraction (or the one in force became infeasible)', 0.0, 1.0),
-    Param('deviation_limit', 150.0, 'farther than this from where the plan puts it now, the '
-          'USV is off its plan and the next replan starts from the odometry [m]', 0.0, 1.0e5),
+    Param('deviation_limit', TRACKING_ALLOWANCE_M, 'farther than this from where the plan puts '
+          'it now, the USV is off its plan and the next replan starts from the odometry [m] '
+          '(default: the tracking allowance)', 0.0, 1.0e5),
     Param('tracking_allowance', TRACKING_ALLOWANCE_M, 'how far the ship strays from a plan '
           'beyond its hull [m] (bench/bench_tracking.py); the planning margin is half the hull '
           'length plus this, added to the safety distance for planning only', 0.0, 1.0e4),

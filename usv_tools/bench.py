@@ -22,7 +22,9 @@ from pathlib import Path
 
 import numpy as np
 
-from usv_interfaces_py.scenario import ScenarioError, load_scenario
+from usv_interfaces_py.scenario import ScenarioError, load_scenario, vessel_params_path
+from usv_interfaces_py.vessel import load_vessel_params
+from usv_sim.manoeuvring import check_grid_suits_vessel
 from usv_planner.optimizers import ALGORITHMS, BACKENDS, LABELS, plan
 from usv_planner.problem import PlanningError, build_problem
 
@@ -227,6 +229,10 @@ def main(argv: list[str] | None = None) -> int:
             scenario.optimizer.iterations
         if iterations < 1:
             raise UsageError(f'--iterations {iterations}: must be >= 1')
+        why = check_grid_suits_vessel(scenario.grid_resolution,
+                                      load_vessel_params(vessel_params_path(scenario)))
+        if why:  # the offline bench does not fly its plans: say so and run (SPEC §6)
+            print(f'usv_bench: warning: {why} (plans are scored, not flown)', file=sys.stderr)
         result = run_benchmark(args.scenario, algorithms, iterations, seeds, Path(args.out),
                                backend=args.backend, no_vessels=args.no_vessels)
     except (UsageError, ScenarioError, PlanningError) as exc:

@@ -5,7 +5,7 @@ rosbag2_bagfile_information:
     usv_planner.code_fingerprint: '85991e5375020970'
     usv_planner.config: '{"scenario": "test/data/crossing.yaml", "algorithm": "acols_oc",
       "iterations": 30, "time_budget": 0.0, "replan_period": 5.0, "commit_horizon":
-      40.0, "replace_margin": 0.02, "deviation_limit": 150.0, "tracking_allowance":
+      40.0, "replace_margin": 0.0, "deviation_limit": 150.0, "tracking_allowance":
       50.0, "turn_radius": -1.0, "input_timeout": 1.0, "seed": 7, "goal_x": NaN, "goal_y":
       NaN, "grid_resolution": 0.0, "w_energy": -1.0, "w_time": -1.0, "w_collision":
       -1.0, "w_delta_teta": -1.0, "use_scenario_obstacles": true, "escape_scale":
@@ -39,11 +39,11 @@ rosbag2_bagfile_information:
   files:
   - duration:
       nanoseconds: 150000000000
-    message_count: 3051
+    message_count: 3046
     path: crossing.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 3051
+  message_count: 3046
   relative_file_paths:
   - crossing.mcap
   ros_distro: rosbags
@@ -74,30 +74,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/PointCloud2
       type_description_hash: 
         RIHS01_9198cabf7da3796ae6fe19c4cb3bdd3525492988c70522628af5daa124bae2b5
-  - message_count: 1503
-    topic_metadata:
-      name: /clock
-      offered_qos_profiles:
-      - avoid_ros_namespace_conventions: false
-        deadline:
-          nsec: 0
-          sec: 0
-        depth: 1
-        durability: volatile
-        history: keep_last
-        lifespan:
-          nsec: 0
-          sec: 0
-        liveliness: system_default
-        liveliness_lease_duration:
-          nsec: 0
-          sec: 0
-        reliability: best_effort
-      serialization_format: cdr
-      type: rosgraph_msgs/msg/Clock
-      type_description_hash: 
-        RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
-  - message_count: 756
+  - message_count: 754
     topic_metadata:
       name: /usv/odom
       offered_qos_profiles:
@@ -120,7 +97,7 @@ rosbag2_bagfile_information:
       type: nav_msgs/msg/Odometry
       type_description_hash: 
         RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
-  - message_count: 756
+  - message_count: 754
     topic_metadata:
       name: /obstacles/tracks
       offered_qos_profiles:
@@ -143,6 +120,29 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/PointCloud2
       type_description_hash: 
         RIHS01_9198cabf7da3796ae6fe19c4cb3bdd3525492988c70522628af5daa124bae2b5
+  - message_count: 1502
+    topic_metadata:
+      name: /clock
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 0
+          sec: 0
+        depth: 1
+        durability: volatile
+        history: keep_last
+        lifespan:
+          nsec: 0
+          sec: 0
+        liveliness: system_default
+        liveliness_lease_duration:
+          nsec: 0
+          sec: 0
+        reliability: best_effort
+      serialization_format: cdr
+      type: rosgraph_msgs/msg/Clock
+      type_description_hash: 
+        RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
   - message_count: 30
     topic_metadata:
       name: /diagnostics
