@@ -44,7 +44,7 @@ from usv_interfaces_py.vessel import load_vessel_params
 from usv_planner.optimizers import ALGORITHMS
 from usv_sim.manoeuvring import check_grid_suits_vessel
 
-from .figures import ZONE_STYLE, _plt, domain_polygon, draw_workspace
+from .figures import ZONE_STYLE, _plt, domain_polygon, draw_workspace, label_inside
 
 
 def _stop(proc: subprocess.Popen, sig=signal.SIGINT, timeout: float = 20.0) -> int:
@@ -180,19 +180,6 @@ EVENT_STYLE = {'collision': ('X', '#d62728', 'collision'),
                'red_zone': ('o', '#e377c2', 'red-zone entry')}
 
 
-def _label_inside(ax, x: float, y: float, text: str, **kw) -> None:
-    """A text label at (x, y) moved inside the axes' limits (right/top aligned near the
-    right/top edge), so that no label falls outside the figure."""
-    x0, x1 = ax.get_xlim()
-    y0, y1 = ax.get_ylim()
-    pad_x, pad_y = 0.01 * (x1 - x0), 0.01 * (y1 - y0)
-    cx = min(max(x, x0 + pad_x), x1 - pad_x)
-    cy = min(max(y, y0 + pad_y), y1 - pad_y)
-    ha = 'right' if cx > x0 + 0.8 * (x1 - x0) else 'left'
-    va = 'top' if cy > y0 + 0.9 * (y1 - y0) else 'bottom'
-    ax.text(cx, cy, text, ha=ha, va=va, clip_on=True, **kw)
-
-
 def plot_trajectory(scenario, flown, tracks, plans, out: Path, events=()) -> Path:
     """The flown trajectory over the workspace, the plans, each vessel's track and its
     domains at closest approach, and every judged event (collision, grounding, margin
@@ -214,7 +201,7 @@ def plot_trajectory(scenario, flown, tracks, plans, out: Path, events=()) -> Pat
     dom = scenario.ship_domain
     for vid, tr in sorted(tracks.items()):
         ax.plot(tr[:, 1], tr[:, 2], color='#444444', ls=':', lw=1.0, zorder=3)
-        _label_inside(ax, tr[0, 1], tr[0, 2], f' V{vid}', fontsize=8, color='#444444')
+        label_inside(ax, tr[0, 1], tr[0, 2], f' V{vid}', fontsize=8, color='#444444')
         if not len(flown):
             continue
         ux = np.interp(tr[:, 0], flown[:, 0], flown[:, 1])
@@ -228,14 +215,14 @@ def plot_trajectory(scenario, flown, tracks, plans, out: Path, events=()) -> Pat
             ax.fill(px, py, color=color, alpha=0.10 if name != 'red' else 0.25, lw=0)
             ax.plot(px, py, color=color, lw=0.7)
         ax.plot([ux[k], x], [uy[k], y], 'k-', lw=0.5)
-        _label_inside(ax, x, y, f'V{vid} t={t:.0f}s', fontsize=7)
+        label_inside(ax, x, y, f'V{vid} t={t:.0f}s', fontsize=7)
     seen = set()
     for ev in events:
         marker, color, label = EVENT_STYLE.get(ev.get('kind'), ('*', 'k', ev.get('kind')))
         ax.plot(ev['x'], ev['y'], marker, color=color, ms=11, mec='k', zorder=9,
                 label=label if label not in seen else None)
         seen.add(label)
-        _label_inside(ax, ev['x'], ev['y'], f" {label} t={ev['t_s']:.0f}s", fontsize=7,
+        label_inside(ax, ev['x'], ev['y'], f" {label} t={ev['t_s']:.0f}s", fontsize=7,
                       color=color)
     ax.set_xlim(x_min, x_max)
     ax.set_ylim(y_min, y_max)

@@ -34,6 +34,19 @@ def domain_polygon(x, y, heading, axes, scale=1.0, n=72):
     return out[:, 0], out[:, 1]
 
 
+def label_inside(ax, x: float, y: float, text: str, **kw) -> None:
+    """A text label at (x, y) moved inside the axes' current limits (right/top aligned near
+    the right/top edge), so that no label falls outside the axes."""
+    x0, x1 = ax.get_xlim()
+    y0, y1 = ax.get_ylim()
+    pad_x, pad_y = 0.01 * (x1 - x0), 0.01 * (y1 - y0)
+    cx = min(max(x, x0 + pad_x), x1 - pad_x)
+    cy = min(max(y, y0 + pad_y), y1 - pad_y)
+    ha = 'right' if cx > x0 + 0.8 * (x1 - x0) else 'left'
+    va = 'top' if cy > y0 + 0.9 * (y1 - y0) else 'bottom'
+    ax.text(cx, cy, text, ha=ha, va=va, clip_on=True, **kw)
+
+
 def vessel_position(v, t):
     return v.x + v.speed * math.cos(v.heading) * t, v.y + v.speed * math.sin(v.heading) * t
 
@@ -49,15 +62,16 @@ def draw_workspace(ax, scenario: Scenario, horizon_s: float) -> None:
     gx, gy = scenario.goal
     ax.plot(sx, sy, 'ks', ms=7, zorder=6, label='start')
     ax.plot(gx, gy, 'k*', ms=12, zorder=6, label='goal')
+    x0, x1b, y0, y1b = scenario.bounds
+    ax.set_xlim(x0, x1b)
+    ax.set_ylim(y0, y1b)
     for v in scenario.vessels:
         x1, y1 = vessel_position(v, horizon_s)
         ax.plot([v.x, x1], [v.y, y1], color='#444444', lw=1.0, ls=':', zorder=3)
         ax.annotate('', xy=vessel_position(v, min(horizon_s, 30.0)), xytext=(v.x, v.y),
-                    arrowprops={'arrowstyle': '->', 'color': '#444444'}, zorder=3)
-        ax.text(v.x, v.y, f' V{v.id}', fontsize=8, color='#444444', zorder=3)
-    x0, x1b, y0, y1b = scenario.bounds
-    ax.set_xlim(x0, x1b)
-    ax.set_ylim(y0, y1b)
+                    arrowprops={'arrowstyle': '->', 'color': '#444444'}, zorder=3,
+                    annotation_clip=True)
+        label_inside(ax, v.x, v.y, f' V{v.id}', fontsize=8, color='#444444', zorder=3)
     ax.set_aspect('equal')
     ax.set_xlabel('x (east) [m]')
     ax.set_ylabel('y (north) [m]')
@@ -85,7 +99,7 @@ def draw_closest_domains(ax, scenario: Scenario, path: np.ndarray) -> None:
             ax.fill(px, py, color=color, alpha=0.10 if name != 'red' else 0.25, lw=0, zorder=3)
             ax.plot(px, py, color=color, lw=0.7, zorder=3)
         ax.plot([ux[k], vx[k]], [uy[k], vy[k]], color='k', lw=0.5, ls='-', zorder=4)
-        ax.text(vx[k], vy[k], f'V{v.id} t={t[k]:.0f}s', fontsize=7, zorder=5)
+        label_inside(ax, vx[k], vy[k], f'V{v.id} t={t[k]:.0f}s', fontsize=7, zorder=5)
 
 
 def plot_paths(scenario: Scenario, best: dict[str, np.ndarray], out: Path,
