@@ -50,7 +50,8 @@ from usv_interfaces_py.errors import BagError
 from usv_interfaces_py.replay import bag_custom_data, play_bag
 from usv_interfaces_py.scenario import ScenarioError, load_scenario
 from usv_interfaces_py.topics import GOAL, ODOM, PLAN, STATIC, TRACKS
-from usv_planner.node import resolve_scenario_path
+from usv_interfaces_py.params import ConfigError
+from usv_planner.node import PlannerConfig, resolve_scenario_path
 from usv_planner.optimizers import ALGORITHMS
 from usv_planner.replanner import ReplannerError, Replanner, code_fingerprint
 from usv_planner.schedule import ReplanSchedule
@@ -189,8 +190,33 @@ def recorded_replans(bag_dir: str | Path, config: dict) -> dict[float, dict]:
     return jobs
 
 
+def _on_grid(replanner, rows: np.ndarray) -> bool:
+    """True when every row inside the bounds lies on a grid node (a grid path, not the
+    flyable path with its fillets, which has no objective of its own)."""
+    b, res = replanner.base.bounds, replanner.base.grid_resolution
+    x, y = rows[:, 1], rows[:, 2]
+    inside = (x >= b[0]) & (x <= b[1]) & (y >= b[2]) & (y <= b[3])
+    f = np.concatenate([(x[inside] - b[0]) / res, (y[inside] - b[2]) / res])
+    return bool(np.all(np.abs(f - np.round(f)) < 1e-6))
+
+
+def _scorer(params: dict, base) -> Replanner:
+    """A Replanner that scores plans on the problem the recorded planner planned on (its
+    margins included); the scenario's plain problem for a bag whose config is not this
+    version's."""
+    try:
+        cfg = PlannerConfig.from_values({**params, 'record': '', 'iterations': 1})
+        return cfg.flight_planner(base).replanner
+    except ConfigError:
+        return Replanner(base, algorithm=params.get('algorithm', 'acols_oc'),
+                         iterations_per_replan=1,
+                         use_scenario_obstacles=params.get('use_scenario_obstacles', True))
+
+
 def _score(replanner, inputs: dict | None, rows: np.ndarray) -> float:
-    if inputs is None or inputs['goal'] is None or len(rows) < 2:
+    """The objective of a recorded or replayed grid plan on its inputs; NaN for a flyable
+    (smoothed) plan, which is then compared only as identical or not."""
+    if inputs is None or inputs['goal'] is None or len(rows) < 2 or not _on_grid(replanner, rows):
         return math.nan
     try:
         problem = replanner.problem_for(inputs['state'], inputs['tracks'], inputs['static'],
@@ -276,9 +302,7 @@ def replay_bag(bag_dir: str | Path, *, rate: float = 1.0, algorithm: str | None 
             base = load_scenario(params['scenario'])
         except ScenarioError as exc:
             raise ReplayError(str(exc)) from None
-        scorer = Replanner(base, algorithm=params.get('algorithm', 'acols_oc'),
-                           iterations_per_replan=1,
-                           use_scenario_obstacles=params.get('use_scenario_obstacles', True))
+        scorer = _scorer(params, base)
         jobs = recorded_replans(bag, config)
 
         proc = None
