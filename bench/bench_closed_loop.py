@@ -47,7 +47,9 @@ def closed_loop(path: str, seed: int, opts: dict) -> dict:
     """One run; the simulator's summary plus replan figures."""
     sc = load_scenario(path)
     params = load_vessel_params(vessel_params_path(sc))
-    sim = Simulation(sc, params)
+    noise_pos, noise_vel = opts['tracker_noise']
+    sim = Simulation(sc, params, rng=np.random.default_rng(seed), sigma_pos=noise_pos,
+                     sigma_vel=noise_vel)
     margin, radius = vessel_defaults(params)
     margin = margin if opts['margin'] is None else opts['margin']
     radius = radius if opts['turn_radius'] is None else opts['turn_radius']
@@ -132,6 +134,10 @@ def main(argv=None) -> None:
                          'smoothing)')
     ap.add_argument('--escape-scale', type=float, default=0.25)
     ap.add_argument('--time-limit', type=float, default=4000.0, help='[s of sim time]')
+    ap.add_argument('--tracker-noise', type=float, nargs=2, default=(0.0, 0.0),
+                    metavar=('SIGMA_POS_M', 'SIGMA_VEL_MS'),
+                    help='Gaussian noise on the tracks the planner sees (1 sigma; the seed seeds '
+                         'it too); the simulator judges the true vessels')
     ap.add_argument('--workers', type=int, default=2)
     a = ap.parse_args(argv)
     paths = []
@@ -144,7 +150,8 @@ def main(argv=None) -> None:
     opts = dict(algorithm=a.algorithm, iterations=a.iterations, period=a.replan_period,
                 commit_horizon=a.commit_horizon, replace_margin=a.replace_margin,
                 deviation=a.deviation, margin=a.margin, turn_radius=a.turn_radius,
-                escape_scale=a.escape_scale, time_limit=a.time_limit)
+                escape_scale=a.escape_scale, time_limit=a.time_limit,
+                tracker_noise=tuple(a.tracker_noise))
     jobs = [(p, seed, opts) for p in paths for seed in seeds]
     print(f'{len(jobs)} runs ({len(paths)} scenarios x {len(seeds)} seeds), {a.workers} '
           f'workers; {opts}', file=sys.stderr)

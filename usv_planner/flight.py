@@ -27,7 +27,7 @@ path is what ``/plan`` carries and the ship follows.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -166,12 +166,15 @@ class FlightPlanner:
                 if (later.size == 0 or later[0] >= len(ts) - 1) and not at_goal:
                     later = np.zeros(0, dtype=np.int64)  # ends short of the goal: plan anew
                 elif later.size == 0 or later[0] >= len(ts) - 1:
-                    # less than the horizon left: nothing to replan, fly the rest
-                    res = ReplanResult(index=-1 if index is None else int(index),
-                                       now_s=float(now_s), seed=-1, algorithm=rp.algorithm,
-                                       iterations=0, path=_EMPTY.copy(), feasible=False,
-                                       error='less than the commit horizon left: plan kept')
-                    return self._keep(cur, res, dev)
+                    # less than the horizon left: fly the rest while it stays clear on the
+                    # latest inputs, else plan anew from the USV itself
+                    res = rp.replan(now_s, state, tracks, static, goal,
+                                    tracks_stamp_s=tracks_stamp_s, index=index)
+                    if not res.ok or self._still_clear(cur, res, now_s):
+                        return self._keep(cur, replace(res, error=res.error or
+                                                       'less than the commit horizon left: '
+                                                       'plan kept'), dev)
+                    return self._fly(res, res.path, committed=False, dev=dev)
                 commit = int(later[0]) if later.size else None
         if commit is not None:
             row = cur.grid[commit]
@@ -182,14 +185,17 @@ class FlightPlanner:
             if res.ok and old_ok and not (
                     res.objective < old_obj - P.replace_margin * abs(old_obj)):
                 return self._keep(cur, res, dev)
-            if res.ok:
+            if res.ok and res.escape and old_ok:
+                return self._keep(cur, res, dev)
+            if res.ok and not res.escape:
                 first = max(0, int(np.searchsorted(cur.grid[:, 0], now_s, side='right')) - 1)
                 grid = np.vstack([cur.grid[first:commit], res.path])
                 return self._fly(res, grid, committed=True, dev=dev)
             if old_ok:  # no new plan, and the one in force is still clear
                 return self._keep(cur, res, dev)
-            # the plan in force broke and nothing was found from its commit point: plan from
-            # the USV itself (the escape plans live there)
+            # the plan in force broke and nothing was found from its commit point (or only an
+            # escape plan: the commit point itself fell in a margin or a domain, e.g. by
+            # tracker noise): plan from the USV itself, where escape plans belong
         res = rp.replan(now_s, state, tracks, static, goal, tracks_stamp_s=tracks_stamp_s,
                         index=index)
         if not res.ok:
@@ -198,6 +204,23 @@ class FlightPlanner:
         return self._fly(res, res.path, committed=False, dev=dev)
 
     # --- internals --------------------------------------------------------------------
+    @staticmethod
+    def _still_clear(cur: Flight, res: ReplanResult, now_s: float) -> bool:
+        """Whether the rest of the flight in force keeps clear of the islands + margins and
+        of the predicted red zones of ``res``'s planning scenario (the latest inputs)."""
+        sc = res.scenario
+        if sc is None:
+            return True
+        rest = cur.path[max(0, int(np.searchsorted(cur.path[:, 0], now_s, side='right')) - 1):]
+        if len(rest) < 2:
+            return True
+        d = sc.ship_domain
+        t0 = res.start_s if math.isfinite(res.start_s) else res.now_s
+        return bool(clearance_ok(rest, sc.static_obstacles, d.usv_safety_distance,
+                                 pack_vessels(sc.vessels, d),
+                                 np.array([d.p_red, d.p_blue, d.p_green]), d.blue_scale ** 2,
+                                 d.green_scale ** 2, t_offset=t0).all())
+
     def _keep(self, cur: Flight, res: ReplanResult, dev: float) -> Flight:
         flight = Flight(result=res, path=cur.path, grid=cur.grid, committed=cur.committed,
                         kept=True, corners_kept=cur.corners_kept, deviation_m=dev)
