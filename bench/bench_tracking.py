@@ -215,28 +215,30 @@ def polyline_distance(points: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray,
     return d[i, j], t
 
 
-def tracking(params, sc, gains: GuidanceGains = GuidanceGains()) -> dict:
+def max_distance_flown(params, sc, rows: np.ndarray,
+                       gains: GuidanceGains = GuidanceGains()) -> float:
+    """Fly the plan ``rows`` (starting on it at its first speed) in open water and return the
+    ship's largest distance [m] to it, sampled every 0.5 s, until END_MARGIN s of plan time
+    before its end."""
     every = int(round(0.5 / DT))
-    out = {}
-    for s in TRACK_SPEEDS:
-        for turn in TRACK_TURNS_DEG:
-            for radius in TRACK_RADII:
-                rows = turn_plan(s, turn, radius)
-                t_end = rows[-1, 0]
-                sim = Simulation(_open_water(sc, (0.0, 0.0, 0.0, s), tuple(rows[-1, 1:3])),
-                                 params, gains=gains)
-                sim.set_plan(rows)
-                xy = [sim.pose[:2].copy()]
-                k = 0
-                while sim.time < t_end - 1e-9:
-                    sim.step()
-                    k += 1
-                    if k % every == 0:
-                        xy.append(sim.pose[:2].copy())
-                d, t_near = polyline_distance(np.array(xy), rows)
-                keep = t_near < t_end - END_MARGIN
-                out[s, turn, radius] = float(d[keep].max())
-    return out
+    t_end = rows[-1, 0]
+    sim = Simulation(_open_water(sc, (*rows[0, 1:3], rows[0, 3], rows[0, 4]),
+                                 tuple(rows[-1, 1:3])), params, gains=gains)
+    sim.set_plan(rows)
+    xy = [sim.pose[:2].copy()]
+    k = 0
+    while sim.time < t_end - 1e-9:
+        sim.step()
+        k += 1
+        if k % every == 0:
+            xy.append(sim.pose[:2].copy())
+    d, t_near = polyline_distance(np.array(xy), rows)
+    return float(d[t_near < t_end - END_MARGIN].max())
+
+
+def tracking(params, sc, gains: GuidanceGains = GuidanceGains()) -> dict:
+    return {(s, turn, radius): max_distance_flown(params, sc, turn_plan(s, turn, radius), gains)
+            for s in TRACK_SPEEDS for turn in TRACK_TURNS_DEG for radius in TRACK_RADII}
 
 
 # -- 6. the planner's flyable paths ---------------------------------------------------------
@@ -270,23 +272,9 @@ def flyable_tracking(params, sc) -> dict:
     with fillets of the default radius, usv_planner.flight.vessel_defaults) until
     END_MARGIN s before its end: what the planner's tracking allowance must cover."""
     _, radius = vessel_defaults(params)
-    every = int(round(0.5 / DT))
-    out = {}
-    for name, moves in GRID_SEQUENCES.items():
-        for s in FLY_SPEEDS:
-            rows = smooth_path(grid_sequence(moves, s), radius)
-            t_end = rows[-1, 0]
-            sim = Simulation(_open_water(sc, (0.0, 0.0, 0.0, s), tuple(rows[-1, 1:3])), params)
-            sim.set_plan(rows)
-            xy, k = [sim.pose[:2].copy()], 0
-            while sim.time < t_end - 1e-9:
-                sim.step()
-                k += 1
-                if k % every == 0:
-                    xy.append(sim.pose[:2].copy())
-            d, t_near = polyline_distance(np.array(xy), rows)
-            out[name, s] = float(d[t_near < t_end - END_MARGIN].max())
-    return out, radius
+    return {(name, s): max_distance_flown(params, sc, smooth_path(grid_sequence(moves, s),
+                                                                  radius))
+            for name, moves in GRID_SEQUENCES.items() for s in FLY_SPEEDS}, radius
 
 
 # -- 5. straight line -----------------------------------------------------------------------

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from typing import NamedTuple
 
 import numpy as np
 
@@ -63,7 +64,8 @@ class FlightParams:
     the USV's state). ``replace_margin``: a new plan must lower the objective by this
     fraction of the plan in force's to replace it. ``deviation_m``: farther than this from
     the plan's position now, the USV is off its plan and the next replan starts from its
-    state (default the tracking allowance: beyond it the plan's margins no longer hold). ``turn_radius_m``: fillet radius of the flyable path (0 = publish the grid path).
+    state (default the tracking allowance: beyond it the plan's margins no longer hold).
+    ``turn_radius_m``: fillet radius of the flyable path (0 = publish the grid path).
     ``spacing_m``: arc sampling of the fillets.
     """
 
@@ -188,8 +190,7 @@ class FlightPlanner:
             if res.ok and res.escape and old_ok:
                 return self._keep(cur, res, dev)
             if res.ok and not res.escape:
-                first = max(0, int(np.searchsorted(cur.grid[:, 0], now_s, side='right')) - 1)
-                grid = np.vstack([cur.grid[first:commit], res.path])
+                grid = np.vstack([cur.grid[_row_at(cur.grid, now_s):commit], res.path])
                 return self._fly(res, grid, committed=True, dev=dev)
             if old_ok:  # no new plan, and the one in force is still clear
                 return self._keep(cur, res, dev)
@@ -208,18 +209,10 @@ class FlightPlanner:
     def _still_clear(cur: Flight, res: ReplanResult, now_s: float) -> bool:
         """Whether the rest of the flight in force keeps clear of the islands + margins and
         of the predicted red zones of ``res``'s planning scenario (the latest inputs)."""
-        sc = res.scenario
-        if sc is None:
+        rest = cur.path[_row_at(cur.path, now_s):]
+        if res.scenario is None or len(rest) < 2:
             return True
-        rest = cur.path[max(0, int(np.searchsorted(cur.path[:, 0], now_s, side='right')) - 1):]
-        if len(rest) < 2:
-            return True
-        d = sc.ship_domain
-        t0 = res.start_s if math.isfinite(res.start_s) else res.now_s
-        return bool(clearance_ok(rest, sc.static_obstacles, d.usv_safety_distance,
-                                 pack_vessels(sc.vessels, d),
-                                 np.array([d.p_red, d.p_blue, d.p_green]), d.blue_scale ** 2,
-                                 d.green_scale ** 2, t_offset=t0).all())
+        return _Clearance.of(res).clear(rest)
 
     def _keep(self, cur: Flight, res: ReplanResult, dev: float) -> Flight:
         flight = Flight(result=res, path=cur.path, grid=cur.grid, committed=cur.committed,
@@ -231,20 +224,14 @@ class FlightPlanner:
     def _fly(self, res: ReplanResult, grid: np.ndarray, *, committed: bool,
              dev: float) -> Flight:
         P = self.params
-        sc = res.scenario  # the planning view: safety distance + the planner's margin
-        packed = pack_vessels(sc.vessels, sc.ship_domain)
-        d = sc.ship_domain
-        zone_p = np.array([d.p_red, d.p_blue, d.p_green])
-        margin = d.usv_safety_distance
-        t0 = res.start_s if math.isfinite(res.start_s) else res.now_s
+        c = _Clearance.of(res)
         corners = 0
         # the leg to the goal itself joins the grid rows before smoothing, so that the corner
         # where it starts gets its fillet like any other
-        legs = _to_goal(np.array(grid, dtype=np.float64), sc, packed, zone_p, margin, t0)
+        legs = _to_goal(np.array(grid, dtype=np.float64), res.scenario.goal, c)
         if P.turn_radius_m > 0 and len(legs) > 2:
-            path, corners = flyable_path(legs, P.turn_radius_m, sc.static_obstacles, margin,
-                                         packed, zone_p, d.blue_scale ** 2, d.green_scale ** 2,
-                                         spacing_m=P.spacing_m, t0=t0)
+            path, corners = flyable_path(legs, P.turn_radius_m, *c.args,
+                                         spacing_m=P.spacing_m, t0=c.t0)
         else:
             path = legs
         flight = Flight(result=res, path=path, grid=np.array(grid, dtype=np.float64),
@@ -254,11 +241,36 @@ class FlightPlanner:
         return flight
 
 
-def _to_goal(path: np.ndarray, sc, packed, zone_p, margin: float, t0: float) -> np.ndarray:
+class _Clearance(NamedTuple):
+    """What a path is clearance-checked against for one replan result: its planning
+    scenario's islands and safety distance (+ the planner's margin), its predicted vessels
+    (positions at ``t0`` [s]) and their zones."""
+
+    args: tuple  # static_obstacles, margin, packed vessels, zone_p, blue2, green2
+    t0: float
+
+    @classmethod
+    def of(cls, res: ReplanResult) -> _Clearance:
+        sc = res.scenario
+        d = sc.ship_domain
+        args = (sc.static_obstacles, d.usv_safety_distance, pack_vessels(sc.vessels, d),
+                np.array([d.p_red, d.p_blue, d.p_green]), d.blue_scale ** 2, d.green_scale ** 2)
+        return cls(args, res.start_s if math.isfinite(res.start_s) else res.now_s)
+
+    def clear(self, rows: np.ndarray) -> bool:
+        return bool(clearance_ok(rows, *self.args, t_offset=self.t0).all())
+
+
+def _row_at(rows: np.ndarray, t: float) -> int:
+    """Index of the last row stamped at or before ``t`` (0 before the first)."""
+    return max(0, int(np.searchsorted(rows[:, 0], t, side='right')) - 1)
+
+
+def _to_goal(path: np.ndarray, goal, clearance: _Clearance) -> np.ndarray:
     """``path`` with a last leg from its grid point to the goal itself, when that leg keeps
     clear (the optimizer stops at a grid point of the goal region, which is the goal itself
     only when the goal lies on the grid)."""
-    gx, gy = sc.goal
+    gx, gy = goal
     x, y = path[-1, 1], path[-1, 2]
     dist = math.hypot(gx - x, gy - y)
     if dist < 1.0:
@@ -266,14 +278,9 @@ def _to_goal(path: np.ndarray, sc, packed, zone_p, margin: float, t0: float) -> 
     moving = path[1:, 4][path[1:, 4] > 0]
     speed = float(moving[-1]) if moving.size else SPEED_MODES[1]
     row = np.array([[path[-1, 0] + dist / speed, gx, gy, math.atan2(gy - y, gx - x), speed]])
-    leg = np.vstack([path[-1:], row])
-    d = sc.ship_domain
-    if not clearance_ok(leg, sc.static_obstacles, margin, packed, zone_p, d.blue_scale ** 2,
-                        d.green_scale ** 2, t_offset=t0).all():
+    if not clearance.clear(np.vstack([path[-1:], row])):
         return path
     return np.vstack([path, row])
-
-
 
 
 def vessel_defaults(params, *, tracking_allowance_m: float = TRACKING_ALLOWANCE_M

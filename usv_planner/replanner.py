@@ -54,16 +54,18 @@ __all__ = ['code_fingerprint', 'PLAN_MODULES', 'ReplanResult', 'Replanner', 'Rep
 _NAN = float('nan')
 
 
-#: Every module that shapes a plan: the planner's numeric core, the shared contract it plans
+#: Every module that shapes a published plan: the planner's numeric core, the closed-loop
+#: layer that turns it into /plan (schedule, flight, smoothing), the shared contract it plans
 #: on (scenario, ship domain, vessel parameters, JIT flags) and the vessel model that prices
-#: its moves. Paths relative to the directory that holds the packages.
+#: its moves and sizes its fillets. Paths relative to the directory that holds the packages.
 PLAN_MODULES = (
     'usv_interfaces_py/_jit.py', 'usv_interfaces_py/domain.py', 'usv_interfaces_py/scenario.py',
     'usv_interfaces_py/vessel.py',
-    'usv_sim/cybership2.py', 'usv_sim/energy.py', 'usv_sim/motor.py',
+    'usv_sim/cybership2.py', 'usv_sim/energy.py', 'usv_sim/manoeuvring.py', 'usv_sim/motor.py',
     'usv_planner/_kernels.py', 'usv_planner/cost.py', 'usv_planner/grid.py',
     'usv_planner/optimizers.py', 'usv_planner/problem.py', 'usv_planner/replanner.py',
-    'usv_planner/escape.py',
+    'usv_planner/escape.py', 'usv_planner/flight.py', 'usv_planner/schedule.py',
+    'usv_planner/smoothing.py',
 )
 
 
@@ -242,7 +244,8 @@ class Replanner:
         """The per-replan scenario, or ``(None, error, warnings, n_dropped)``.
 
         Returns ``(scenario, error, warnings, n_dropped_tracks)``. With ``check_start`` a USV
-        inside a static obstacle's safety margin is an error too (:func:`usv_planner.escape.start_conflict`).
+        inside a static obstacle's safety margin is an error too
+        (:func:`usv_planner.escape.start_conflict`).
         """
         warnings: list[str] = []
         b = self.base

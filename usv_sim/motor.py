@@ -25,8 +25,6 @@ from usv_interfaces_py.vessel import VesselParams
 __all__ = ['MotorConstants', 'motor_constants', 'motor_power', 'MotorEnergy']
 
 
-
-
 @dataclass(frozen=True)
 class MotorConstants:
     """Drive constants at one Froude scale: Ra [ohm], Ke [V s/rad], Kt [N m/A], gear [-],

@@ -69,7 +69,8 @@ from usv_interfaces_py.diagnostics import DiagnosticLevel
 from usv_interfaces_py.errors import RecorderError
 from usv_interfaces_py.recording import BagRecorder, msg_type_name
 from usv_interfaces_py.spin import spin_until_shutdown
-from usv_interfaces_py.topics import CLOCK, DIAGNOSTICS, MAP_FRAME, ODOM, PLAN, POWER, STATIC, TRACKS
+from usv_interfaces_py.topics import (CLOCK, DIAGNOSTICS, MAP_FRAME, ODOM, PLAN, POWER, STATIC,
+                                      TRACKS)
 from usv_interfaces_py.params import ConfigError, declare_parameters, resolve_config_file
 from usv_interfaces_py.scenario import ScenarioError, load_scenario, vessel_params_path
 from usv_interfaces_py.vessel import load_vessel_params

@@ -2,11 +2,11 @@ rosbag2_bagfile_information:
   compression_format: ''
   compression_mode: ''
   custom_data:
-    usv_planner.code_fingerprint: '85991e5375020970'
+    usv_planner.code_fingerprint: b2804704a0cdb23b
     usv_planner.config: '{"scenario": "test/data/headon.yaml", "algorithm": "acols_oc",
       "iterations": 30, "time_budget": 0.0, "replan_period": 5.0, "commit_horizon":
-      40.0, "replace_margin": 0.0, "deviation_limit": 150.0, "tracking_allowance":
-      50.0, "turn_radius": -1.0, "input_timeout": 1.0, "seed": 7, "goal_x": NaN, "goal_y":
+      40.0, "replace_margin": 0.0, "deviation_limit": 75.0, "tracking_allowance":
+      75.0, "turn_radius": -1.0, "input_timeout": 1.0, "seed": 7, "goal_x": NaN, "goal_y":
       NaN, "grid_resolution": 0.0, "w_energy": -1.0, "w_time": -1.0, "w_collision":
       -1.0, "w_delta_teta": -1.0, "use_scenario_obstacles": true, "escape_scale":
       0.25, "drop_late_replans": false, "record": "test/data/headon"}'
@@ -38,11 +38,11 @@ rosbag2_bagfile_information:
   files:
   - duration:
       nanoseconds: 150000000000
-    message_count: 3050
+    message_count: 3060
     path: headon.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 3050
+  message_count: 3060
   relative_file_paths:
   - headon.mcap
   ros_distro: rosbags
@@ -50,7 +50,7 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 1502
+  - message_count: 1504
     topic_metadata:
       name: /clock
       offered_qos_profiles:
@@ -188,7 +188,7 @@ rosbag2_bagfile_information:
       type: geometry_msgs/msg/PoseStamped
       type_description_hash: 
         RIHS01_10f3786d7d40fd2b54367835614bff85d4ad3b5dab62bf8bca0cc232d73b4cd8
-  - message_count: 2
+  - message_count: 6
     topic_metadata:
       name: /plan
       offered_qos_profiles:
@@ -211,7 +211,7 @@ rosbag2_bagfile_information:
       type: nav_msgs/msg/Path
       type_description_hash: 
         RIHS01_1957a5bb3cee5da65c4e52e52b65a93df227efce4c20f8458b36e73066ca334b
-  - message_count: 2
+  - message_count: 6
     topic_metadata:
       name: /plan/markers
       offered_qos_profiles:
