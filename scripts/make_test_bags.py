@@ -135,7 +135,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     parser.add_argument('encounters', nargs='*', metavar='ENCOUNTER',
                         help=f'any of {", ".join(ENCOUNTERS)} (default: all)')
-    parser.add_argument('--time-limit', type=float, default=150.0, help='sim time per run [s]')
+    parser.add_argument('--time-limit', type=float, default=120.0, help='sim time per run [s]')
     args = parser.parse_args(argv)
     for enc in args.encounters:
         if enc not in ENCOUNTERS:

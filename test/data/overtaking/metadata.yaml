@@ -34,15 +34,15 @@ rosbag2_bagfile_information:
       iterations: 30, n_q: 2, n_best: 2, stop_duration: 20.0,\n           goal_tolerance:
       75.0}\n"
   duration:
-    nanoseconds: 150000000000
+    nanoseconds: 120000000000
   files:
   - duration:
-      nanoseconds: 150000000000
-    message_count: 3054
+      nanoseconds: 120000000000
+    message_count: 2447
     path: overtaking.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 3054
+  message_count: 2447
   relative_file_paths:
   - overtaking.mcap
   ros_distro: rosbags
@@ -50,30 +50,7 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 1504
-    topic_metadata:
-      name: /clock
-      offered_qos_profiles:
-      - avoid_ros_namespace_conventions: false
-        deadline:
-          nsec: 0
-          sec: 0
-        depth: 1
-        durability: volatile
-        history: keep_last
-        lifespan:
-          nsec: 0
-          sec: 0
-        liveliness: system_default
-        liveliness_lease_duration:
-          nsec: 0
-          sec: 0
-        reliability: best_effort
-      serialization_format: cdr
-      type: rosgraph_msgs/msg/Clock
-      type_description_hash: 
-        RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
-  - message_count: 756
+  - message_count: 606
     topic_metadata:
       name: /usv/odom
       offered_qos_profiles:
@@ -96,6 +73,29 @@ rosbag2_bagfile_information:
       type: nav_msgs/msg/Odometry
       type_description_hash: 
         RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
+  - message_count: 606
+    topic_metadata:
+      name: /obstacles/tracks
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 0
+          sec: 0
+        depth: 200
+        durability: volatile
+        history: keep_last
+        lifespan:
+          nsec: 0
+          sec: 0
+        liveliness: system_default
+        liveliness_lease_duration:
+          nsec: 0
+          sec: 0
+        reliability: reliable
+      serialization_format: cdr
+      type: sensor_msgs/msg/PointCloud2
+      type_description_hash: 
+        RIHS01_9198cabf7da3796ae6fe19c4cb3bdd3525492988c70522628af5daa124bae2b5
   - message_count: 1
     topic_metadata:
       name: /obstacles/static
@@ -119,15 +119,15 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/PointCloud2
       type_description_hash: 
         RIHS01_9198cabf7da3796ae6fe19c4cb3bdd3525492988c70522628af5daa124bae2b5
-  - message_count: 756
+  - message_count: 1203
     topic_metadata:
-      name: /obstacles/tracks
+      name: /clock
       offered_qos_profiles:
       - avoid_ros_namespace_conventions: false
         deadline:
           nsec: 0
           sec: 0
-        depth: 200
+        depth: 1
         durability: volatile
         history: keep_last
         lifespan:
@@ -137,12 +137,12 @@ rosbag2_bagfile_information:
         liveliness_lease_duration:
           nsec: 0
           sec: 0
-        reliability: reliable
+        reliability: best_effort
       serialization_format: cdr
-      type: sensor_msgs/msg/PointCloud2
+      type: rosgraph_msgs/msg/Clock
       type_description_hash: 
-        RIHS01_9198cabf7da3796ae6fe19c4cb3bdd3525492988c70522628af5daa124bae2b5
-  - message_count: 30
+        RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
+  - message_count: 24
     topic_metadata:
       name: /diagnostics
       offered_qos_profiles:
