@@ -17,14 +17,38 @@ Array layouts
 * path ``(n, 5)``: ``[t, x, y, heading, speed]`` -- planned arrival time [s]
   (the pose stamp), position [m], heading [rad], speed [m/s].
 
-NaN policy: the cloud readers return every point, NaN rows included; use
-:func:`finite_rows` to drop them (the caller decides). Writers set ``is_dense``
-to whether all values are finite.
+Cloud layout rules (readers fail closed): before any byte is viewed,
+:func:`cloud_to_array` checks the layout and raises :class:`ConversionError`
+naming the field or value if
+
+* a field name is declared twice, or a requested field is missing, has an
+  unknown datatype (not 1..8) or a ``count`` other than 1;
+* ``point_step`` is 0 (or negative), or over 2**31 - 1 bytes (numpy's limit);
+* any declared field of known datatype (requested or not; ``size*count``
+  bytes) has a negative offset, ends past ``point_step`` or overlaps another
+  such field (fields of unknown datatype that are not requested are ignored);
+* ``height*width`` exceeds :data:`MAX_CLOUD_POINTS` (1,000,000 points);
+* a cloud with points has ``row_step < width*point_step`` -- for every
+  ``height``, 1 included (the writers set ``row_step = width*point_step``);
+* ``data`` holds fewer than ``(height-1)*row_step + width*point_step`` bytes
+  (extra bytes, e.g. row padding, are ignored).
+
+Only then is the buffer viewed, so no other exception type escapes. An empty
+cloud (``height*width == 0``) returns ``(0, len(fields))`` once its fields
+pass the checks above. The other readers (odometry, path, goal, power) raise
+only :class:`ConversionError` too (for objects that are not the expected
+message or hold non-numeric values); they do not check physical bounds.
+
+NaN policy: the readers return non-finite values as they are; the cloud
+readers return every point, NaN rows included; use :func:`finite_rows` to drop
+them (the caller decides). Writers set ``is_dense`` to whether all values are
+finite.
 """
 
 from __future__ import annotations
 
 import math
+import operator
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
@@ -50,6 +74,7 @@ if TYPE_CHECKING:
     from numpy.typing import ArrayLike
 
 __all__ = [
+    'MAX_CLOUD_POINTS',
     'STATIC_FIELDS',
     'TRACK_FIELDS',
     'DiagnosticLevel',
@@ -85,6 +110,9 @@ __all__ = [
 TRACK_FIELDS: tuple[str, ...] = ('x', 'y', 'vx', 'vy', 'length', 'beam', 'id')
 STATIC_FIELDS: tuple[str, ...] = ('x', 'y', 'radius')
 
+#: Most points (``height*width``) a cloud reader accepts; a larger cloud is refused.
+MAX_CLOUD_POINTS = 1_000_000
+
 _NS_PER_S = 1_000_000_000
 _INT32_MAX = 2**31 - 1
 
@@ -99,12 +127,64 @@ _POINTFIELD_DTYPES: dict[int, str] = {
     PointField.FLOAT32: 'f4',
     PointField.FLOAT64: 'f8',
 }
+_POINTFIELD_NAMES: dict[int, str] = {
+    PointField.INT8: 'INT8', PointField.UINT8: 'UINT8', PointField.INT16: 'INT16',
+    PointField.UINT16: 'UINT16', PointField.INT32: 'INT32', PointField.UINT32: 'UINT32',
+    PointField.FLOAT32: 'FLOAT32', PointField.FLOAT64: 'FLOAT64',
+}
+
+
+# --- validation helpers (ConversionError, never TypeError & co.) ------------------------
+def _index(value: object, what: str) -> int:
+    """``value`` as an exact integer (``operator.index``), else :class:`ConversionError`."""
+    try:
+        return operator.index(value)  # type: ignore[arg-type]
+    except TypeError:
+        msg = f'{what} must be an integer, got {value!r}'
+        raise ConversionError(msg) from None
+
+
+def _int(value: object, what: str) -> int:
+    """``int(value)`` (stamps: truncates like ``int``), else :class:`ConversionError`."""
+    try:
+        return int(value)  # type: ignore[call-overload]
+    except (TypeError, ValueError, OverflowError):
+        msg = f'{what} must be an integer, got {value!r}'
+        raise ConversionError(msg) from None
+
+
+def _float(value: object, what: str) -> float:
+    """``float(value)`` (NaN/inf kept), else :class:`ConversionError`."""
+    try:
+        return float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError, OverflowError):
+        msg = f'{what} must be a number, got {value!r}'
+        raise ConversionError(msg) from None
+
+
+def _attr(obj: object, path: str, what: str) -> object:
+    """``obj.<path>`` (dotted), else :class:`ConversionError` naming ``what``."""
+    for name in path.split('.'):
+        try:
+            obj = getattr(obj, name)
+        except AttributeError:
+            msg = f'{what} has no {path!r}'
+            raise ConversionError(msg) from None
+    return obj
+
+
+def _check_type(msg: object, cls: type, what: str) -> None:
+    if not isinstance(msg, cls):
+        ros_name = f"{cls.__module__.split('.')[0]}/msg/{cls.__name__}"
+        text = f'{what} must be a {ros_name}, got {type(msg).__name__}'
+        raise ConversionError(text)
 
 
 # --- time ------------------------------------------------------------------------------
 def stamp_to_ns(stamp: Time) -> int:
-    """``builtin_interfaces/Time`` -> integer nanoseconds."""
-    return int(stamp.sec) * _NS_PER_S + int(stamp.nanosec)
+    """``builtin_interfaces/Time`` -> integer nanoseconds (``sec*1e9 + nanosec``)."""
+    return (_int(_attr(stamp, 'sec', 'stamp'), 'stamp sec') * _NS_PER_S
+            + _int(_attr(stamp, 'nanosec', 'stamp'), 'stamp nanosec'))
 
 
 def ns_to_stamp(t_ns: int) -> Time:
@@ -117,8 +197,17 @@ def ns_to_stamp(t_ns: int) -> Time:
 
 
 def stamp_to_sec(stamp: Time) -> float:
-    """``builtin_interfaces/Time`` -> seconds [s] (the double nearest ``sec + nanosec/1e9``)."""
-    return int(stamp.sec) + int(stamp.nanosec) / _NS_PER_S
+    """``builtin_interfaces/Time`` -> seconds [s] (the double nearest ``sec + nanosec/1e9``).
+
+    A ``nanosec`` of 1e9 or more (not normalised) is added as it is, like rclpy's ``Time``.
+    """
+    sec = _int(_attr(stamp, 'sec', 'stamp'), 'stamp sec')
+    nanosec = _int(_attr(stamp, 'nanosec', 'stamp'), 'stamp nanosec')
+    try:
+        return sec + nanosec / _NS_PER_S
+    except OverflowError:
+        msg = f'stamp sec={sec} nanosec={nanosec} does not fit a double'
+        raise ConversionError(msg) from None
 
 
 def sec_to_stamp(t: float) -> Time:
@@ -145,17 +234,26 @@ def yaw_to_quaternion(yaw: float) -> Quaternion:
 
 def quaternion_to_yaw(q: Quaternion) -> float:
     """Yaw [rad] in (-pi, pi] of a quaternion (ZYX convention; roll/pitch ignored)."""
-    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+    return _yaw(q.x, q.y, q.z, q.w)
+
+
+def _yaw(x: float, y: float, z: float, w: float) -> float:
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
 # --- odometry --------------------------------------------------------------------------
 def odom_to_array(msg: Odometry) -> npt.NDArray[np.float64]:
     """``nav_msgs/Odometry`` -> state ``[x, y, yaw, u, v, r]`` (float64, shape (6,))."""
-    p = msg.pose.pose.position
-    lin = msg.twist.twist.linear
+    _check_type(msg, Odometry, 'odometry')
+
+    def leaf(path: str) -> float:
+        return _float(_attr(msg, path, 'odometry'), f'odometry {path}')
+
+    qx, qy, qz, qw = (leaf(f'pose.pose.orientation.{c}') for c in 'xyzw')
     return np.array(
-        [p.x, p.y, quaternion_to_yaw(msg.pose.pose.orientation), lin.x, lin.y,
-         msg.twist.twist.angular.z],
+        [leaf('pose.pose.position.x'), leaf('pose.pose.position.y'), _yaw(qx, qy, qz, qw),
+         leaf('twist.twist.linear.x'), leaf('twist.twist.linear.y'),
+         leaf('twist.twist.angular.z')],
         dtype=np.float64,
     )
 
@@ -228,53 +326,143 @@ def array_to_cloud(
     return cloud
 
 
+def _cloud_field_layout(msg: PointCloud2) -> list[tuple[str, int, int, int]]:
+    """Declared fields as ``(name, offset, datatype, count)``; names are unique strings."""
+    fields = _attr(msg, 'fields', 'PointCloud2')
+    if not isinstance(fields, Sequence):
+        text = f'PointCloud2 fields must be a sequence of PointField, got {type(fields).__name__}'
+        raise ConversionError(text)
+    layout: list[tuple[str, int, int, int]] = []
+    seen: set[str] = set()
+    for i, f in enumerate(fields):
+        if not isinstance(f, PointField):
+            text = f'PointCloud2 field {i} is a {type(f).__name__}, not a PointField'
+            raise ConversionError(text)
+        name = f.name
+        if not isinstance(name, str):
+            text = f'PointCloud2 field {i} has a non-string name {name!r}'
+            raise ConversionError(text)
+        if name in seen:
+            text = f'PointCloud2 declares field {name!r} twice'
+            raise ConversionError(text)
+        seen.add(name)
+        layout.append((name, _index(f.offset, f'PointCloud2 field {name!r} offset'),
+                       _index(f.datatype, f'PointCloud2 field {name!r} datatype'),
+                       _index(f.count, f'PointCloud2 field {name!r} count')))
+    return layout
+
+
+def _cloud_is_bigendian(msg: PointCloud2) -> bool:
+    value = _attr(msg, 'is_bigendian', 'PointCloud2')
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    flag = _index(value, 'PointCloud2 is_bigendian')
+    if flag not in (0, 1):
+        text = f'PointCloud2 is_bigendian must be a bool, got {value!r}'
+        raise ConversionError(text)
+    return bool(flag)
+
+
 def cloud_to_array(msg: PointCloud2, fields: Sequence[str]) -> npt.NDArray[np.float64]:
     """``PointCloud2`` -> float64 ``(height*width, len(fields))`` in the order of ``fields``.
 
     Honours each field's offset and datatype, ``point_step``, ``row_step`` and
-    ``is_bigendian``; extra fields are ignored. NaN rows are kept.
+    ``is_bigendian``; extra fields are ignored. NaN rows are kept. The layout is
+    checked first (module docstring, "Cloud layout rules"): a layout that does
+    not add up raises :class:`ConversionError` naming the field or value, and
+    no other exception type can escape.
     """
-    by_name = {f.name: f for f in msg.fields}
+    _check_type(msg, PointCloud2, 'cloud')
+    layout = _cloud_field_layout(msg)
+    by_name = {name: (offset, datatype, count) for name, offset, datatype, count in layout}
     missing = [name for name in fields if name not in by_name]
     if missing:
-        have = [f.name for f in msg.fields]
+        have = [name for name, *_ in layout]
         msg_ = f'PointCloud2 lacks field(s) {missing}; it has {have}'
         raise ConversionError(msg_)
-    order = '>' if msg.is_bigendian else '<'
-    formats = []
     for name in fields:
-        f = by_name[name]
-        if f.datatype not in _POINTFIELD_DTYPES:
-            msg_ = f'PointCloud2 field {name!r} has unknown datatype {f.datatype}'
+        _offset, datatype, count = by_name[name]
+        if datatype not in _POINTFIELD_DTYPES:
+            msg_ = f'PointCloud2 field {name!r} has unknown datatype {datatype}'
             raise ConversionError(msg_)
-        if f.count != 1:
-            msg_ = f'PointCloud2 field {name!r} has count {f.count}; only 1 is supported'
+        if count != 1:
+            msg_ = f'PointCloud2 field {name!r} has count {count}; only 1 is supported'
             raise ConversionError(msg_)
-        formats.append(order + _POINTFIELD_DTYPES[f.datatype])
-    height, width, point_step = int(msg.height), int(msg.width), int(msg.point_step)
+
+    point_step = _index(_attr(msg, 'point_step', 'PointCloud2'), 'PointCloud2 point_step')
+    if point_step <= 0:
+        msg_ = f'PointCloud2 point_step is {point_step}; it must be positive'
+        raise ConversionError(msg_)
+    if point_step > _INT32_MAX:  # numpy's itemsize limit (a C int)
+        msg_ = f'PointCloud2 point_step {point_step} is over {_INT32_MAX} bytes'
+        raise ConversionError(msg_)
+    # Byte span [start, end) of every declared field whose datatype (so size) is known.
+    spans: list[tuple[int, int, str]] = []
+    for name, offset, datatype, count in layout:
+        if datatype not in _POINTFIELD_DTYPES:
+            continue  # an extra field of unknown type: its size is unknown, it is not read
+        if offset < 0:
+            msg_ = f'PointCloud2 field {name!r} has negative offset {offset}'
+            raise ConversionError(msg_)
+        if count < 0:
+            msg_ = f'PointCloud2 field {name!r} has negative count {count}'
+            raise ConversionError(msg_)
+        size = np.dtype(_POINTFIELD_DTYPES[datatype]).itemsize * count
+        kind = _POINTFIELD_NAMES[datatype] + ('' if count == 1 else f' x{count}')
+        if offset + size > point_step:
+            msg_ = (f'PointCloud2 field {name!r} ({kind}, {size} bytes at offset {offset}) ends '
+                    f'at byte {offset + size}, beyond point_step {point_step}')
+            raise ConversionError(msg_)
+        if size > 0:
+            spans.append((offset, offset + size, name))
+    spans.sort()
+    for (a0, a1, a), (b0, b1, b) in zip(spans, spans[1:], strict=False):
+        if b0 < a1:
+            msg_ = (f'PointCloud2 fields {a!r} (bytes {a0}..{a1 - 1}) and {b!r} '
+                    f'(bytes {b0}..{b1 - 1}) overlap')
+            raise ConversionError(msg_)
+
+    height = _index(_attr(msg, 'height', 'PointCloud2'), 'PointCloud2 height')
+    width = _index(_attr(msg, 'width', 'PointCloud2'), 'PointCloud2 width')
+    row_step = _index(_attr(msg, 'row_step', 'PointCloud2'), 'PointCloud2 row_step')
+    if height < 0 or width < 0:
+        msg_ = f'PointCloud2 is {height}x{width}: height and width must be >= 0'
+        raise ConversionError(msg_)
     n = height * width
+    if n > MAX_CLOUD_POINTS:
+        msg_ = (f'PointCloud2 has {height}x{width} = {n} points, more than the '
+                f'{MAX_CLOUD_POINTS} accepted')
+        raise ConversionError(msg_)
+    order = '>' if _cloud_is_bigendian(msg) else '<'
     if n == 0:
         return np.empty((0, len(fields)), dtype=np.float64)
+    if row_step < width * point_step:
+        msg_ = (f'PointCloud2 row_step {row_step} is less than width*point_step = '
+                f'{width}*{point_step} = {width * point_step}')
+        raise ConversionError(msg_)
+    try:
+        raw = np.frombuffer(_attr(msg, 'data', 'PointCloud2'), dtype=np.uint8)
+    except (TypeError, ValueError):
+        msg_ = 'PointCloud2 data is not a byte buffer'
+        raise ConversionError(msg_) from None
+    need = (height - 1) * row_step + width * point_step
+    if raw.size < need:
+        msg_ = (f'PointCloud2 data has {raw.size} bytes, too few for {height}x{width} points '
+                f'of {point_step} bytes (row_step {row_step}): needs {need}')
+        raise ConversionError(msg_)
+
+    # Validated: every requested field lies inside point_step, the strided view inside data.
     dtype = np.dtype({
         'names': list(fields),
-        'formats': formats,
-        'offsets': [int(by_name[name].offset) for name in fields],
+        'formats': [order + _POINTFIELD_DTYPES[by_name[name][1]] for name in fields],
+        'offsets': [by_name[name][0] for name in fields],
         'itemsize': point_step,
     })
-    raw = np.frombuffer(msg.data, dtype=np.uint8)
-    row_step = int(msg.row_step)
-    if raw.size < (height - 1) * row_step + width * point_step:
-        msg_ = (f'PointCloud2 data has {raw.size} bytes, too few for {height}x{width} points '
-                f'of {point_step} bytes (row_step {row_step})')
-        raise ConversionError(msg_)
-    rows = [
-        np.frombuffer(raw[r * row_step: r * row_step + width * point_step].tobytes(), dtype=dtype)
-        for r in range(height)
-    ]
-    points = rows[0] if height == 1 else np.concatenate(rows)
+    points = np.ndarray((height, width), dtype=dtype, buffer=raw, offset=0,
+                        strides=(row_step, point_step))
     out = np.empty((n, len(fields)), dtype=np.float64)
     for i, name in enumerate(fields):
-        out[:, i] = points[name]
+        out[:, i] = points[name].reshape(n)
     return out
 
 
@@ -308,19 +496,32 @@ def path_to_array(msg: Path) -> npt.NDArray[np.float64]:
     single pose). A zero-duration segment gets speed 0 if it has zero length
     and NaN otherwise (an inconsistent plan: the caller decides).
     """
-    n = len(msg.poses)
+    _check_type(msg, Path, 'path')
+    poses = _attr(msg, 'poses', 'path')
+    if not isinstance(poses, Sequence):
+        text = f'path poses must be a sequence of PoseStamped, got {type(poses).__name__}'
+        raise ConversionError(text)
+    n = len(poses)
     out = np.zeros((n, 5), dtype=np.float64)
-    for i, ps in enumerate(msg.poses):
-        out[i, 0] = stamp_to_sec(ps.header.stamp)
-        out[i, 1] = ps.pose.position.x
-        out[i, 2] = ps.pose.position.y
-        out[i, 3] = quaternion_to_yaw(ps.pose.orientation)
+    for i, ps in enumerate(poses):
+        _check_type(ps, PoseStamped, f'path pose {i}')
+
+        def leaf(path: str, i: int = i, ps: PoseStamped = ps) -> float:
+            return _float(_attr(ps, path, f'path pose {i}'), f'path pose {i} {path}')
+
+        out[i, 0] = stamp_to_sec(_attr(ps, 'header.stamp', f'path pose {i}'))
+        out[i, 1] = leaf('pose.position.x')
+        out[i, 2] = leaf('pose.position.y')
+        qx, qy, qz, qw = (leaf(f'pose.orientation.{c}') for c in 'xyzw')
+        out[i, 3] = _yaw(qx, qy, qz, qw)
     if n >= 2:
-        dist = np.hypot(np.diff(out[:, 1]), np.diff(out[:, 2]))
-        dt = np.diff(out[:, 0])
-        speed = np.where(dist == 0.0, 0.0, np.nan)
-        moving = dt > 0.0
-        speed[moving] = dist[moving] / dt[moving]
+        # Non-finite or huge inputs give NaN/inf speeds: reported, not raised (even with -W error).
+        with np.errstate(all='ignore'):
+            dist = np.hypot(np.diff(out[:, 1]), np.diff(out[:, 2]))
+            dt = np.diff(out[:, 0])
+            speed = np.where(dist == 0.0, 0.0, np.nan)
+            moving = dt > 0.0
+            speed[moving] = dist[moving] / dt[moving]
         out[1:, 4] = speed
         out[0, 4] = speed[0]
     return out
@@ -365,8 +566,10 @@ def array_to_path(
 
 # --- goal ------------------------------------------------------------------------------
 def pose_stamped_to_goal(msg: PoseStamped) -> tuple[float, float]:
-    """``geometry_msgs/PoseStamped`` (RViz's goal tool) -> goal ``(x, y)`` [m]."""
-    return float(msg.pose.position.x), float(msg.pose.position.y)
+    """``geometry_msgs/PoseStamped`` (RViz's goal tool) -> goal ``(x, y)`` [m] (NaN/inf kept)."""
+    _check_type(msg, PoseStamped, 'goal')
+    return (_float(_attr(msg, 'pose.position.x', 'goal'), 'goal x'),
+            _float(_attr(msg, 'pose.position.y', 'goal'), 'goal y'))
 
 
 def goal_to_pose_stamped(
@@ -397,8 +600,11 @@ def power_to_msg(power: float, energy: float) -> Float64MultiArray:
 
 
 def msg_to_power(msg: Float64MultiArray) -> tuple[float, float]:
-    """``std_msgs/Float64MultiArray`` -> ``(power [W], energy [J])``."""
-    if len(msg.data) != 2:
-        msg_ = f'power message must carry [power_W, energy_J], got {len(msg.data)} values'
+    """``std_msgs/Float64MultiArray`` -> ``(power [W], energy [J])`` (NaN/inf kept)."""
+    _check_type(msg, Float64MultiArray, 'power message')
+    data = _attr(msg, 'data', 'power message')
+    if not isinstance(data, Sequence) or len(data) != 2:
+        count = len(data) if isinstance(data, Sequence) else type(data).__name__
+        msg_ = f'power message must carry [power_W, energy_J], got {count} values'
         raise ConversionError(msg_)
-    return float(msg.data[0]), float(msg.data[1])
+    return _float(data[0], 'power'), _float(data[1], 'energy')
