@@ -14,6 +14,9 @@ planner_node:
     tracking_allowance: 75.0      # [m] planning margin = half the hull + this (bench/bench_tracking.py)
     turn_radius: -1.0             # [m] fillets of the published path; -1 = 2 x the turning radius at 5 m/s; 0 = grid path
     input_timeout: 1.0            # [s sim] until a first tracks message: plan without vessels this far past
+    max_stamp_jump: 60.0          # [s sim] inputs stamped this far after the last odometry are refused (future)
+    max_input_age: 10.0           # [s sim] last valid tracks older than this at a replan: ERROR (stale)
+    goal_tolerance: 0.0           # [m] "goal reached" within this (no more replans); 0 = one USV length
     seed: 0                       # replan k uses seed + k
     goal_x: .nan                  # [m]; NaN = wait for /goal_pose (a /goal_pose always overrides)
     goal_y: .nan

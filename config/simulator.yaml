@@ -36,3 +36,7 @@ simulator_node:
     wait_for_plan: 600.0
     # Distance to the goal that counts as reached [m]; 0 = one USV length (87.9 m at 1:70).
     goal_tolerance: 0.0
+    # A /plan stamped (header) more than this before the sim time, or whose poses all lie
+    # that far in the past, is refused [s sim]; so are plans off the map by more than two USV
+    # lengths and plans faster than the top speed (the last good plan stays).
+    plan_max_age: 60.0

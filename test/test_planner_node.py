@@ -25,6 +25,7 @@ START = [200.0, 1500.0, 0.0, 5.0, 0.0, 0.0]  # headon.yaml's start, held by the 
 GOAL_XY = (2800.0, 1500.0)  # headon.yaml's goal, a grid point
 IN_MARGIN = (1400.0, 1900.0)  # outside island 0's R + SD (300 m), inside the planner's margin
 GOAL_IN_ISLAND = (1100.0, 2000.0)  # island 0's centre
+BLOCK = (1500.0, 1500.0, 200.0)  # an island published on the straight start-goal line
 PERIOD = 1.0
 STEP = 0.2
 HANG_S = 60.0  # guard against a hung session, not a performance requirement
@@ -90,7 +91,7 @@ class Session:
             rows.append([v.x + vx * t, v.y + vy * t, vx, vy, v.length, v.beam, v.id])
         return np.array(rows).reshape(-1, 7)
 
-    def step(self, *, state=None, tracks=None) -> None:
+    def step(self, *, state=None, tracks=None, cloud=None) -> None:
         from rosgraph_msgs.msg import Clock
 
         from usv_interfaces_py.convert import array_to_odom, sec_to_stamp, tracks_to_cloud
@@ -101,23 +102,43 @@ class Session:
         self.pub[T.CLOCK].publish(Clock(clock=stamp))
         state = START if state is None else state
         self.pub[T.ODOM].publish(array_to_odom(state, stamp))
-        self.pub[T.TRACKS].publish(tracks_to_cloud(self.tracks(self.t) if tracks is None
-                                                   else tracks, stamp))
+        if cloud is not None:  # a hand-made PointCloud2 as this step's tracks
+            cloud.header.stamp = stamp
+        else:
+            cloud = tracks_to_cloud(self.tracks(self.t) if tracks is None else tracks, stamp)
+        self.pub[T.TRACKS].publish(cloud)
         self.spin(0.02)
 
-    def publish_goal(self, x: float, y: float) -> None:
+    def publish_goal(self, x: float, y: float, frame_id: str = 'map') -> None:
         from usv_interfaces_py.convert import goal_to_pose_stamped, sec_to_stamp
         from usv_interfaces_py.topics import GOAL
 
-        self.pub[GOAL].publish(goal_to_pose_stamped(x, y, sec_to_stamp(self.t + 0.1)))
+        self.pub[GOAL].publish(goal_to_pose_stamped(x, y, sec_to_stamp(self.t + 0.1),
+                                                    frame_id=frame_id))
         self.spin(0.1)
 
-    def publish_static(self) -> None:
+    def publish_static(self, extra=(), t: float = 0.0) -> None:
         from usv_interfaces_py.convert import static_to_cloud, sec_to_stamp
         from usv_interfaces_py.topics import STATIC
 
-        self.pub[STATIC].publish(static_to_cloud(self.scenario.static_obstacles,
-                                                 sec_to_stamp(0.0)))
+        rows = np.vstack([np.asarray(self.scenario.static_obstacles).reshape(-1, 3),
+                          np.asarray(extra, dtype=float).reshape(-1, 3)])
+        self.pub[STATIC].publish(static_to_cloud(rows, sec_to_stamp(t)))
+        self.spin(0.05)
+
+    def publish_raw(self, topic: str, msg) -> None:
+        self.pub[topic].publish(msg)
+        self.spin(0.05)
+
+    def refusals(self, topic: str) -> list[str]:
+        """Messages of the ERROR statuses that refused a message of ``topic``."""
+        return [d.status[0].message for d in self.diags
+                if d.status[0].message.startswith(f'{topic} refused: ')]
+
+    def hold(self, seconds: float, **step_kwargs) -> None:
+        """Step sim time for ``seconds`` (inputs keep flowing)."""
+        for _ in range(round(seconds / STEP)):
+            self.step(**step_kwargs)
 
     def diag_for(self, k: int):
         for d in self.diags:
@@ -170,9 +191,11 @@ def session(ros_env, tmp_path_factory):
         # phase 1: a goal -> plans
         s.publish_goal(*GOAL_XY)
         out['phases']['plan'] = [s.run_until_replan(k) for k in (2, 3)]
-        # phase 2: NaN odometry -> ERROR, no plan
+        # phase 2: NaN odometry -> refused whole (ERROR), no replan on it
         nan_state = [math.nan, 1500.0, 0.0, 5.0, 0.0, 0.0]
-        out['phases']['nan_odom'] = s.run_until_replan(4, state=nan_state)
+        s.hold(1.6, state=nan_state, tracks=np.zeros((0, 7)))
+        s.spin(0.5)
+        out['phases']['nan_odom'] = (s.refusals(ODOM), s.diag_for(4))
         # phase 3: empty tracks -> a plan without vessels
         out['phases']['empty_tracks'] = s.run_until_replan(5, tracks=np.zeros((0, 7)))
         # phase 4: odometry inside island 0's safety margin -> an escape plan, WARN
@@ -180,6 +203,7 @@ def session(ros_env, tmp_path_factory):
         # phase 5: goal inside a static obstacle -> ERROR
         s.publish_goal(*GOAL_IN_ISLAND)
         out['phases']['goal_in_obstacle'] = s.run_until_replan(7)
+        _hostile_phases(s, out['phases'])
         s.spin(0.5)
     finally:
         proc.send_signal(signal.SIGINT)
@@ -192,6 +216,88 @@ def session(ros_env, tmp_path_factory):
         s.node.destroy_node()
         rclpy.try_shutdown(context=context)
     return out
+
+
+def bad_clouds():
+    """The five layouts that crashed the node (issue #12): name -> PointCloud2 of 1 vessel."""
+    from sensor_msgs.msg import PointCloud2, PointField
+
+    from usv_interfaces_py.convert import TRACK_FIELDS, sec_to_stamp, tracks_to_cloud
+
+    good = tracks_to_cloud(np.array([[2000.0, 1500.0, -3.0, 0.0, 100.0, 16.0, 1.0]]),
+                           sec_to_stamp(0.0))
+
+    def variant(point_step=None, fields=None):
+        c = PointCloud2()
+        c.header = good.header
+        c.height, c.width, c.is_bigendian, c.is_dense = 1, 1, False, True
+        c.fields = fields if fields is not None else list(good.fields)
+        c.point_step = good.point_step if point_step is None else point_step
+        c.row_step = c.point_step
+        c.data = bytes(good.data)
+        return c
+
+    f32 = PointField.FLOAT32
+    fields = [PointField(name=n, offset=4 * i, datatype=f32, count=1)
+              for i, n in enumerate(TRACK_FIELDS)]
+    beyond = [*fields[:-1], PointField(name='id', offset=40, datatype=f32, count=1)]
+    id64 = [*fields[:-1], PointField(name='id', offset=24, datatype=PointField.FLOAT64, count=1)]
+    x64 = [PointField(name='x', offset=0, datatype=PointField.FLOAT64, count=1), *fields[1:]]
+    return {'point_step 0': variant(point_step=0),
+            'point_step smaller than the fields': variant(point_step=20),
+            'offset beyond point_step': variant(fields=beyond),
+            'FLOAT64 id past point_step': variant(fields=id64),
+            'FLOAT64 x over y': variant(fields=x64)}
+
+
+def _hostile_phases(s: Session, phases: dict) -> None:
+    """Issue #12's probes, over DDS against the running node (goal back at GOAL_XY). Each
+    probe is stamped after the last replan's time, so the first replan after it is
+    ``next_k()``."""
+    from usv_interfaces_py.convert import array_to_odom, sec_to_stamp
+    from usv_interfaces_py.topics import ODOM, STATIC, TRACKS
+
+    def next_k() -> int:
+        return math.floor(s.t / PERIOD + 1e-9) + 1
+
+    s.publish_goal(*GOAL_XY)
+    s.run_until_replan(next_k())
+    # five crash layouts on /obstacles/tracks, each as the tracks of one step, > 1 s apart
+    # (one ERROR a second per topic): each refused whole; the replan after the last one
+    # plans on the last valid tracks and says so
+    clouds = list(bad_clouds().values())
+    for cloud in clouds:
+        s.step(cloud=cloud)
+        s.spin(1.1)
+    phases['bad_layouts'] = (s.refusals(TRACKS), s.run_until_replan(next_k() - 1
+                                                                    if s.t % PERIOD < 1e-9
+                                                                    else next_k(),
+                                                                    cloud=clouds[-1]))
+    # an island on the straight line: planned around; then the same map with its x NaN:
+    # refused whole, the plans still go around it
+    s.publish_static(extra=[BLOCK], t=s.t + 0.1)
+    phases['block'] = s.run_until_replan(next_k())
+    s.spin(1.1)
+    s.publish_static(extra=[(math.nan, BLOCK[1], BLOCK[2])], t=s.t + 0.1)
+    k = next_k()
+    phases['nan_island'] = (s.refusals(STATIC), s.run_until_replan(k), s.run_until_replan(k + 1))
+    # one odometry from the future: refused; the next replans start from later odometry
+    s.publish_raw(ODOM, array_to_odom(START, sec_to_stamp(1.0e6)))
+    s.spin(0.2)
+    k = next_k()
+    phases['future_odom'] = (s.refusals(ODOM), s.run_until_replan(k), s.run_until_replan(k + 1))
+    # a goal in base_link: refused, the map goal stays
+    s.spin(1.1)
+    s.publish_goal(100.0, 0.0, frame_id='base_link')
+    phases['goal_frame'] = (s.refusals('/goal_pose'), s.run_until_replan(next_k()))
+    # the USV at its goal: "goal reached" and no more plans
+    s.spin(0.3)
+    n_plans = len(s.plans)
+    at_goal = [*GOAL_XY, 0.0, 0.0, 0.0, 0.0]
+    k = next_k()
+    phases['goal_reached'] = [s.run_until_replan(j, state=at_goal) for j in (k, k + 1, k + 2)]
+    s.spin(0.5)
+    phases['plans_after_goal'] = len(s.plans) - n_plans
 
 
 def _plans_by_stamp(session) -> dict[float, np.ndarray]:
@@ -239,11 +345,62 @@ def test_plans_have_map_frame_and_markers(session):
     assert {'static_obstacles', 'predicted_tracks', 'ship_domain/red'} <= namespaces
 
 
-def test_nan_odometry_is_an_error_without_plan(session):
-    status, values = session['phases']['nan_odom']
-    assert status.level == bytes([2])
-    assert 'odometry is not finite' in status.message
-    assert round(float(values['plan_start_s']), 6) not in _plans_by_stamp(session)
+def test_nan_odometry_is_refused_and_not_planned_on(session):
+    refusals, replan_4 = session['phases']['nan_odom']
+    assert refusals and 'x = nan: must be finite' in refusals[0]
+    assert replan_4 is None  # no replan ran while every odometry was refused
+
+
+def test_crash_layouts_are_refused_whole_and_the_node_plans_on(session):
+    refusals, (status, values) = session['phases']['bad_layouts']
+    assert len(refusals) >= 5, refusals  # one per layout (they were sent > 1 s apart)
+    # the replan after them runs on the last valid tracks, and says the newest was refused
+    assert status.level == bytes([2]) and values['feasible'] == 'True', status.message
+    assert 'the newest /obstacles/tracks was refused' in status.message
+    assert round(float(values['plan_start_s']), 6) in _plans_by_stamp(session)
+
+
+def _clearance(path, island) -> float:
+    return float(np.min(np.hypot(path[:, 1] - island[0], path[:, 2] - island[1])) - island[2])
+
+
+def test_an_island_with_a_nan_is_refused_and_plans_still_avoid_it(session):
+    plans = _plans_by_stamp(session)
+    status, values = session['phases']['block']
+    assert status.level == bytes([0]), status.message
+    before = plans[round(float(values['plan_start_s']), 6)]
+    assert _clearance(before, BLOCK) > 0  # the valid map was planned around
+    refusals, *replans = session['phases']['nan_island']
+    assert any('radius' not in r and 'x = nan' in r for r in refusals), refusals
+    for status, values in replans:
+        assert status.level == bytes([2]), status.message
+        assert 'the newest /obstacles/static was refused' in status.message
+        path = plans[round(float(values['plan_start_s']), 6)]
+        assert _clearance(path, BLOCK) > 0  # still around the island the bad map lost
+
+
+def test_odometry_from_the_future_is_refused_not_adopted(session):
+    refusals, *replans = session['phases']['future_odom']
+    assert any('from the future' in r for r in refusals), refusals
+    for status, values in replans:
+        assert float(values['plan_start_s']) < 1000.0  # later odometry was taken
+        assert '/usv/odom' not in status.message and values['feasible'] == 'True', \
+            status.message
+
+
+def test_a_goal_not_in_map_is_refused(session):
+    refusals, (status, values) = session['phases']['goal_frame']
+    assert refusals and "frame_id 'base_link': must be 'map'" in refusals[-1]
+    path = _plans_by_stamp(session).get(round(float(values['plan_start_s']), 6))
+    assert path is not None and math.hypot(path[-1, 1] - GOAL_XY[0],
+                                           path[-1, 2] - GOAL_XY[1]) < 1e-6
+
+
+def test_at_the_goal_it_reports_goal_reached_and_stops_planning(session):
+    for status, values in session['phases']['goal_reached']:
+        assert status.level == bytes([0]) and status.message.startswith('goal reached'), \
+            status.message
+    assert session['phases']['plans_after_goal'] == 0
 
 
 def test_empty_tracks_still_plan(session):
@@ -297,7 +454,7 @@ def test_recorded_bag_read_back_with_mcap_ros2(session):
     for topic in ('/clock', '/usv/odom', '/obstacles/tracks', '/obstacles/static',
                   '/goal_pose', '/plan', '/plan/markers', '/diagnostics'):
         assert counts.get(topic, 0) > 0, (topic, counts)
-    assert counts['/goal_pose'] == 2
+    assert counts['/goal_pose'] == 4
     assert sorted(round(t, 6) for t in plan_stamps) == sorted(_plans_by_stamp(session))
 
 

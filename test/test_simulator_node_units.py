@@ -132,3 +132,46 @@ def test_hold_freezes_the_usv_while_time_and_traffic_run():
     # released, it moves on from the held state
     sim.step()
     assert sim.pose[0] > pose0[0] and sim.energy_J > 0.0
+
+
+# --- plans the ship cannot fly (issue #12) ------------------------------------------------
+def _ws1_sim() -> Simulation:
+    sc = load_scenario(ROOT / 'config' / 'workspace1.yaml')
+    return Simulation(sc, load_vessel_params(ROOT / 'config' / 'cybership2.yaml'))
+
+
+def _plan(*xy_t) -> np.ndarray:
+    from usv_interfaces_py.convert import array_to_path, path_to_array
+
+    rows = np.array([[t, x, y, 0.0, 0.0] for x, y, t in xy_t])
+    return path_to_array(array_to_path(rows))
+
+
+@pytest.mark.parametrize('plan, kwargs, words', [
+    (lambda x0, y0: _plan((x0, y0, 0.0), (1.0e6, y0, 2.0e5)), {}, ['off the map', 'limit 176 m']),
+    (lambda x0, y0: _plan((x0, y0, 0.0), (x0 + 1.0e3, y0, 0.1)), {}, ['m/s', 'top speed 8.44']),
+    (lambda x0, y0: _plan((x0, y0, 0.0), (x0 + 500, y0, 100.0)), {'now': 300.0},
+     ['ends at 100.000 s', 'limit 60 s']),
+    (lambda x0, y0: _plan((x0, y0, 200.0), (x0 + 500, y0, 400.0)), {'now': 300.0,
+                                                                     'stamp_s': 200.0},
+     ['plan stamped 200.000 s', '100.000 s before']),
+])
+def test_plans_the_ship_cannot_fly_are_refused(plan, kwargs, words):
+    sim = _ws1_sim()
+    x0, y0 = sim.pose[:2]
+    from usv_sim.cybership2 import _T
+
+    sim.ship.state[_T] = kwargs.pop('now', 0.0)
+    with pytest.raises(PlanError) as err:
+        sim.check_flyable(plan(x0, y0), max_age_s=60.0, **kwargs)
+    assert all(w in str(err.value) for w in words), str(err.value)
+
+
+def test_a_flyable_plan_passes_and_a_refused_one_keeps_the_last_good_plan():
+    sim = _ws1_sim()
+    x0, y0 = sim.pose[:2]
+    good = _plan((x0, y0, 0.0), (x0 + 500.0, y0, 100.0))
+    sim.set_plan(good)
+    with pytest.raises(PlanError):
+        sim.set_plan(_plan((x0, y0, 0.0), (x0 + 1.0e3, y0, 0.1)))
+    np.testing.assert_array_equal(sim.plan, good)

@@ -13,7 +13,9 @@ Imports no rclpy at module level (:func:`declare_parameters` imports it when cal
 
 from __future__ import annotations
 
+import difflib
 import math
+import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,7 +24,7 @@ from typing import Any
 from .vessel import default_vessel_params_path
 
 __all__ = ['ConfigError', 'Param', 'type_name', 'validate_values', 'declare_parameters',
-           'resolve_config_file']
+           'init_rclpy', 'resolve_config_file']
 
 
 class ConfigError(ValueError):
@@ -98,7 +100,8 @@ def declare_parameters(node, table: Sequence[Param], *, read_only: bool = True
     description and range) and return the validated values (:func:`validate_values`).
 
     Raises:
-        ConfigError: an override (``-p`` or ``--params-file``) has the wrong type or value.
+        ConfigError: an override (``-p`` or ``--params-file``) has the wrong type or value, or
+            names a parameter the node does not have (with the nearest known name).
     """
     from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
     from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
@@ -129,7 +132,56 @@ def declare_parameters(node, table: Sequence[Param], *, read_only: bool = True
             ov = overrides.get(p.name)
             raise ConfigError(p.name, None if ov is None else ov.value,
                               f'must be in {p.range_text}') from None
+    known = [p.name for p in table] + [n for n in node._parameters if n not in values]
+    for name, ov in overrides.items():
+        if name not in known:
+            near = difflib.get_close_matches(name, known, n=1, cutoff=0.5)
+            hint = (f"did you mean '{near[0]}'?" if near else
+                    'known: ' + ', '.join(p.name for p in table))
+            raise ConfigError(name, ov.value, f'unknown parameter of {node.get_name()}; {hint}')
     return validate_values(table, values)
+
+
+def init_rclpy(args: Sequence[str] | None) -> None:
+    """``rclpy.init(args=args)``, with a params file that cannot be read or parsed (or other
+    bad ``--ros-args``) turned into one line.
+
+    Raises:
+        ConfigError: naming the file and rcl's reason (without rcl's source locations).
+    """
+    import rclpy
+    import yaml
+    from rclpy._rclpy_pybind11 import RCLError
+
+    import sys
+
+    argv = list(sys.argv if args is None else args)
+    for flag, path in zip(argv, argv[1:]):  # read each file first: rcl would log two lines
+        if flag != '--params-file':
+            continue
+        try:
+            data = yaml.safe_load(Path(path).read_text())
+        except OSError as exc:
+            raise ConfigError('--params-file', path, f'cannot be read: {exc.strerror}') from None
+        except yaml.YAMLError as exc:
+            where = getattr(exc, 'problem_mark', None)
+            at = f' (line {where.line + 1})' if where is not None else ''
+            raise ConfigError('--params-file', path, f'is not YAML{at}: '
+                              f'{getattr(exc, "problem", None) or exc}') from None
+        if not isinstance(data, dict) or not all(
+                isinstance(v, dict) and 'ros__parameters' in v for v in data.values()):
+            raise ConfigError('--params-file', path, 'must map node names to '
+                              "{ros__parameters: {name: value}} (see config/planner.yaml)")
+    try:
+        rclpy.init(args=args)
+    except RCLError as exc:
+        text = ' '.join(str(exc).split())
+        text = re.sub(r',? at /\S+:\d+', '', text).replace('failed to initialize rcl: ', '')
+        m = re.search(r"'--params-file ([^']*)'", text)
+        if m:
+            reason = text.split('Error:', 1)[-1].strip().rstrip('.') or text
+            raise ConfigError('--params-file', m.group(1), f'cannot be read: {reason}') from None
+        raise ConfigError('--ros-args', ' '.join(argv[1:]), text) from None
 
 
 def resolve_config_file(name: str) -> Path:

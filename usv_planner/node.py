@@ -35,10 +35,13 @@ first plan.
 
 from __future__ import annotations
 
+import difflib
+import functools
 import json
 import math
 import sys
 import threading
+import time
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -57,7 +60,8 @@ from usv_interfaces_py.convert import (array_to_path, cloud_to_static, cloud_to_
                                        static_obstacle_markers, track_markers)
 from usv_interfaces_py.domain import domain_axes
 from usv_interfaces_py.errors import ConversionError, RecorderError
-from usv_interfaces_py.params import ConfigError, Param, declare_parameters, validate_values
+from usv_interfaces_py.params import (ConfigError, Param, declare_parameters, init_rclpy,
+                                      validate_values)
 from usv_interfaces_py.recording import BagRecorder
 from usv_interfaces_py.scenario import (ScenarioError, load_scenario, scenario_from_dict,
                                         vessel_params_path)
@@ -65,6 +69,7 @@ from usv_interfaces_py.spin import spin_until_shutdown
 from usv_interfaces_py.topics import DIAGNOSTICS, MARKERS, PLAN, TOPIC_TYPES, qos_for
 from usv_interfaces_py.vessel import load_vessel_params
 from usv_sim.manoeuvring import check_grid_suits_vessel
+from usv_sim.simulation import default_goal_tolerance
 
 from .optimizers import ALGORITHMS
 from .flight import (TRACKING_ALLOWANCE_M, TURN_RADIUS_FACTOR, Flight, FlightParams,
@@ -79,6 +84,7 @@ NODE_NAME = 'planner_node'
 DIAG_NAME = T.PLANNER_STATUS
 _NAN = float('nan')
 INPUT_DEPTH = 200  # subscription depth of /usv/odom and /obstacles/tracks
+REFUSAL_REPORT_S = 1.0  # [s wall] at most one log line and ERROR status per topic per second
 T_ODOM, T_TRACKS = '/usv/odom', '/obstacles/tracks'
 
 
@@ -108,6 +114,14 @@ PARAMETERS: tuple[Param, ...] = (
           'grid path', -1.0, 1.0e5),
     Param('input_timeout', 1.0, 'until a first /obstacles/tracks arrives, plan without vessels '
           'once odometry is this far past the replan time [s sim]', 0.0, 3600.0),
+    Param('max_stamp_jump', 60.0, 'inputs stamped more than this after the last accepted '
+          'odometry are from the future and refused [s sim]', 0.001, 1.0e6),
+    Param('max_input_age', 10.0, 'a replan whose last valid tracks are older than this reports '
+          'them stale (ERROR; it still plans on them, moved at their velocity) [s sim]',
+          0.0, 1.0e6),
+    Param('goal_tolerance', 0.0, 'within this of the goal the planner reports "goal reached" '
+          'and stops replanning until a new goal [m]; 0 = one USV length (as the simulator)',
+          0.0, 1.0e5),
     Param('seed', 0, 'random seed; replan k uses seed + k', 0, 2**31 - 1),
     Param('goal_x', _NAN, 'goal x [m] in map; NaN = wait for /goal_pose (which always '
           'overrides)'),
@@ -149,6 +163,9 @@ class PlannerConfig:
     tracking_allowance: float
     turn_radius: float
     input_timeout: float
+    max_stamp_jump: float
+    max_input_age: float
+    goal_tolerance: float
     seed: int
     goal_x: float
     goal_y: float
@@ -195,13 +212,29 @@ class PlannerConfig:
             raise ConfigError('turn_radius', self.turn_radius, 'must be >= 0 (or -1 for the '
                               'default)')
 
+    def vessel(self, base):
+        """The vessel parameters the base scenario names (raises ConfigError)."""
+        try:
+            return load_vessel_params(vessel_params_path(base))
+        except (FileNotFoundError, ValueError, ScenarioError) as exc:
+            raise ConfigError('scenario', self.scenario, f'vessel parameters: {exc}') from None
+
+    def goal_tolerance_m(self, base) -> float:
+        """The goal tolerance [m]: the parameter, or one hull length (as the simulator)."""
+        if self.goal_tolerance > 0:
+            return self.goal_tolerance
+        return default_goal_tolerance(self.vessel(base))
+
+    def schedule(self, base) -> ReplanSchedule:
+        """The replan schedule these parameters describe (goals checked against ``base``)."""
+        return ReplanSchedule(self.replan_period, input_timeout_s=self.input_timeout,
+                              goal=self.goal, drop_late=self.drop_late_replans,
+                              max_stamp_jump_s=self.max_stamp_jump, bounds=base.bounds)
+
     def flight_planner(self, base) -> FlightPlanner:
         """The FlightPlanner these parameters describe, on the base scenario ``base``
         (raises ConfigError; a grid the vessel cannot fly is refused here, SPEC §6)."""
-        try:
-            params = load_vessel_params(vessel_params_path(base))
-        except (FileNotFoundError, ValueError) as exc:
-            raise ConfigError('scenario', self.scenario, f'vessel parameters: {exc}') from None
+        params = self.vessel(base)
         why = check_grid_suits_vessel(base.grid_resolution, params)
         if why:
             raise ConfigError('scenario', self.scenario, why)
@@ -255,6 +288,27 @@ def _stamp_s(stamp) -> float:
     return int(stamp.sec) + int(stamp.nanosec) * 1e-9
 
 
+def feed(schedule: ReplanSchedule, topic: str, msg) -> str | None:
+    """Give one input message to the schedule, as the node does (replay does the same, so
+    that it refuses what the node refused); returns why it was refused whole, or None."""
+    try:
+        stamp = _stamp_s(msg.header.stamp)
+        if topic == T.ODOM:
+            return schedule.add_odom(stamp, odom_to_array(msg))
+        if topic == T.GOAL:
+            return schedule.add_goal(stamp, pose_stamped_to_goal(msg),
+                                     frame_id=msg.header.frame_id)
+    except ConversionError as exc:
+        return str(exc)
+    add, read = ((schedule.add_tracks, cloud_to_tracks) if topic == T.TRACKS
+                 else (schedule.add_static, cloud_to_static))
+    try:
+        rows, error = read(msg), None
+    except ConversionError as exc:
+        rows, error = None, str(exc)
+    return add(stamp, rows, error=error)
+
+
 class PlannerNode:
     """Holds the rclpy node, its subscriptions/publishers, the recorder and the worker.
 
@@ -263,14 +317,14 @@ class PlannerNode:
     """
 
     def __init__(self, node, config: PlannerConfig, planner: FlightPlanner,
-                 recorder=None) -> None:
+                 recorder=None, *, goal_tolerance_m: float = 0.0) -> None:
         self.node = node
         self.config = config
         self.planner = planner
         self.replanner = planner.replanner
         self.recorder = recorder
-        self.schedule = ReplanSchedule(config.replan_period, input_timeout_s=config.input_timeout,
-                                       goal=config.goal, drop_late=config.drop_late_replans)
+        self.goal_tolerance_m = goal_tolerance_m
+        self.schedule = config.schedule(self.replanner.base)
         self.cond = threading.Condition()
         self._stop = threading.Event()
         self._worker: threading.Thread | None = None
@@ -282,8 +336,12 @@ class PlannerNode:
                                                  T.qos_for(T.MARKERS))
         self.pub_diag = node.create_publisher(self._types[T.DIAGNOSTICS], T.DIAGNOSTICS,
                                               T.qos_for(T.DIAGNOSTICS))
-        handlers = {T.ODOM: self._on_odom, T.TRACKS: self._on_tracks, T.STATIC: self._on_static,
-                    T.GOAL: self._on_goal}
+        self.refused: dict[str, int] = {}
+        self.last_refusal: dict[str, str] = {}
+        self._refusal_said: dict[str, float] = {}
+        self.reached_goal: tuple[float, float] | None = None
+        handlers = {topic: functools.partial(self._on_input, topic)
+                    for topic in (T.ODOM, T.TRACKS, T.STATIC, T.GOAL)}
         if recorder is not None:
             handlers[T.CLOCK] = None
         self._subs = [self._raw_subscription(topic, handler) for topic, handler in
@@ -294,7 +352,8 @@ class PlannerNode:
     def create(cls, node) -> PlannerNode:
         """Declare the parameters on ``node``, validate them, build the Replanner."""
         config = declare_config(node)
-        planner = config.flight_planner(config.load_scenario())
+        base = config.load_scenario()
+        planner = config.flight_planner(base)
         recorder = None
         if config.record:
             custom = {'usv_planner.config': json.dumps(asdict(config), allow_nan=True),
@@ -304,7 +363,7 @@ class PlannerNode:
                 recorder = BagRecorder(config.record, custom_data=custom)
             except RecorderError as exc:
                 raise ConfigError('record', config.record, str(exc)) from None
-        return cls(node, config, planner, recorder)
+        return cls(node, config, planner, recorder, goal_tolerance_m=config.goal_tolerance_m(base))
 
     def _raw_subscription(self, topic: str, handler):
         cls = self._types[topic]
@@ -323,43 +382,38 @@ class PlannerNode:
         return self.node.create_subscription(cls, topic, on_message, qos, raw=True)
 
     # --- input callbacks --------------------------------------------------------------
-    def _on_odom(self, msg) -> None:
-        stamp = _stamp_s(msg.header.stamp)
+    def _on_input(self, topic: str, msg) -> None:
         with self.cond:
-            ok = self.schedule.add_odom(stamp, odom_to_array(msg))
+            why = feed(self.schedule, topic, msg)
             self.cond.notify_all()
-        if not ok:
-            self.node.get_logger().warning(
-                f'/usv/odom stamp {stamp:.3f} s is older than the last one; ignored',
-                throttle_duration_sec=5.0)
-
-    def _on_tracks(self, msg) -> None:
-        try:
-            tracks = cloud_to_tracks(msg)
-        except ConversionError as exc:
-            self.node.get_logger().error(f'/obstacles/tracks ignored: {exc}',
-                                         throttle_duration_sec=5.0)
+        if why is None:
+            if topic == T.GOAL:
+                goal = pose_stamped_to_goal(msg)
+                self.node.get_logger().info(f'goal ({goal[0]:.1f}, {goal[1]:.1f}) received')
             return
-        with self.cond:
-            self.schedule.add_tracks(_stamp_s(msg.header.stamp), tracks)
-            self.cond.notify_all()
+        self._refuse(topic, _stamp_s(msg.header.stamp), why)
 
-    def _on_static(self, msg) -> None:
-        try:
-            static = cloud_to_static(msg)
-        except ConversionError as exc:
-            self.node.get_logger().error(f'/obstacles/static ignored: {exc}')
+    def _refuse(self, topic: str, stamp_s: float, why: str) -> None:
+        """Say (log and /diagnostics ERROR, at most once per second per topic) that a
+        message was refused whole; the count is kept for the next replan's status."""
+        self.refused[topic] = self.refused.get(topic, 0) + 1
+        self.last_refusal[topic] = why
+        wall = time.monotonic()
+        if wall - self._refusal_said.get(topic, -math.inf) < REFUSAL_REPORT_S:
             return
-        with self.cond:
-            self.schedule.add_static(_stamp_s(msg.header.stamp), static)
-            self.cond.notify_all()
-
-    def _on_goal(self, msg) -> None:
-        goal = pose_stamped_to_goal(msg)
-        with self.cond:
-            self.schedule.add_goal(_stamp_s(msg.header.stamp), goal)
-            self.cond.notify_all()
-        self.node.get_logger().info(f'goal ({goal[0]:.1f}, {goal[1]:.1f}) received')
+        self._refusal_said[topic] = wall
+        message = f'{topic} refused: {why}'
+        kept = {T.TRACKS: '; planning on the last valid tracks',
+                T.STATIC: '; planning on the last valid static obstacles',
+                T.GOAL: '; the previous goal stays', T.ODOM: ''}.get(topic, '')
+        self.node.get_logger().error(message + kept)
+        values = {'topic': topic, 'stamp_s': stamp_s, 'refused': self.refused[topic]}
+        now = self.schedule.odom_mark if math.isfinite(self.schedule.odom_mark) else 0.0
+        msg = make_diagnostic_array(name=DIAG_NAME, level='ERROR', message=message + kept,
+                                    values=values, stamp=sec_to_stamp(max(now, 0.0)),
+                                    hardware_id=self.node.get_fully_qualified_name())
+        self.pub_diag.publish(msg)
+        self._write(DIAGNOSTICS, msg)
 
     # --- worker -----------------------------------------------------------------------
     def start(self) -> None:
@@ -399,9 +453,34 @@ class PlannerNode:
                 log.error(f'replan {k} failed: {type(exc).__name__}: {exc}')
 
     def _replan(self, k: int, inp: dict) -> None:
-        if inp['goal'] is None:
+        goal = inp['goal']
+        if goal is None:
             self._publish_diag(None, k, inp, level='WARN',
                                message='waiting for a goal (/goal_pose or goal_x/goal_y)')
+            return
+        if goal != self.reached_goal:
+            d = math.hypot(inp['state'][0] - goal[0], inp['state'][1] - goal[1])
+            if d <= self.goal_tolerance_m:
+                self.reached_goal = goal
+                self.node.get_logger().info(
+                    f'goal ({goal[0]:.1f}, {goal[1]:.1f}) reached ({d:.1f} m from it at '
+                    f'{inp["now_s"]:.1f} s); no more replans until a new goal')
+        if goal == self.reached_goal:
+            self._publish_diag(None, k, inp, level='OK',
+                               message='goal reached; waiting for a new goal')
+            return
+        faults = self._input_faults(inp)
+        missing = None
+        if inp['tracks_refused'] and inp['tracks'] is None:
+            missing = f'no valid {T.TRACKS} yet'
+        elif (inp['static_refused'] and inp['static'] is None
+              and not self.config.use_scenario_obstacles):
+            missing = f'no valid {T.STATIC} yet'
+        if missing is not None:
+            message = f'cannot plan: {missing} ({"; ".join(faults)})'
+            self.node.get_logger().error(f'replan {k} at {inp["now_s"]:.2f} s: {message}',
+                                         throttle_duration_sec=5.0)
+            self._publish_diag(None, k, inp, level='ERROR', message=message)
             return
         flight = self.planner.replan(inp['now_s'], inp['state'], inp['tracks'], inp['static'],
                                      inp['goal'], tracks_stamp_s=inp['tracks_stamp_s'], index=k)
@@ -423,7 +502,26 @@ class PlannerNode:
                 message += ' (' + '; '.join(result.warnings) + ')'
             self.node.get_logger().error(f'replan {k} at {inp["now_s"]:.2f} s: {message}',
                                          throttle_duration_sec=5.0)
+        if faults:
+            level = 'ERROR'
+            message += ' (' + '; '.join(faults) + ')'
         self._publish_diag(result, k, inp, level=level, message=message, flight=flight)
+
+    def _input_faults(self, inp: dict) -> list[str]:
+        """What is wrong with the inputs a replan runs on (each makes its status ERROR)."""
+        faults = []
+        for topic, key, what in ((T.TRACKS, 'tracks', 'tracks'),
+                                 (T.STATIC, 'static', 'static obstacles')):
+            if inp[f'{key}_refused']:
+                faults.append(f'the newest {topic} was refused '
+                              f'({self.last_refusal.get(topic, "")}); '
+                              + ('none valid before it' if inp[key] is None else
+                                 f'planning on the last valid {what}'))
+        stamp = inp['tracks_stamp_s']
+        if stamp is not None and inp['now_s'] - stamp > self.config.max_input_age:
+            faults.append(f'tracks stale: the last valid set is {inp["now_s"] - stamp:.1f} s '
+                          f'old (max_input_age {self.config.max_input_age:g} s)')
+        return faults
 
     # --- output -----------------------------------------------------------------------
     def _write(self, topic: str, msg) -> None:
@@ -512,7 +610,11 @@ def declare_config(node) -> PlannerConfig:
 
 def main(argv: list[str] | None = None) -> int:
     """Console script ``planner_node``; returns the exit code (2 on a bad parameter)."""
-    rclpy.init(args=argv)
+    try:
+        init_rclpy(argv)
+    except ConfigError as exc:
+        print(f'{NODE_NAME}: {exc}', file=sys.stderr)
+        return 2
     node = rclpy.create_node(NODE_NAME)
     planner: PlannerNode | None = None
     try:

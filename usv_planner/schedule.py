@@ -8,6 +8,7 @@ import math
 import numpy as np
 
 from .errors import ReplannerError
+from .inputs import check_goal, check_odom, check_static, check_tracks
 
 __all__ = ['ReplanSchedule']
 
@@ -24,15 +25,31 @@ class ReplanSchedule:
     stamped ``<= t_k`` (the plan starts at its stamp), the latest tracks stamped ``<= t_k``
     and the latest goal/static obstacles whose time is ``<= t_k`` (their stamp; an unstamped
     one (0) counts from the latest odometry stamp when it arrived).
+
+    Fail closed (:mod:`usv_planner.inputs`): each ``add_*`` returns ``None`` when it took the
+    input, else the one-line reason it refused it whole. A refused tracks or static message
+    still counts as "that topic has spoken at this stamp" (so the schedule does not wait for
+    it), but the job carries the last *valid* set of that topic, with its own stamp, and says
+    that the newest one was refused (``tracks_refused`` / ``static_refused``). Odometry,
+    tracks and static obstacles stamped more than ``max_stamp_jump_s`` after the last
+    accepted odometry are from the future and refused without moving any stamp mark, as is
+    odometry older than the last accepted; a goal must be in ``map`` and inside ``bounds``.
     """
 
     def __init__(self, period_s: float, *, input_timeout_s: float = 1.0,
-                 goal: tuple[float, float] | None = None, drop_late: bool = False) -> None:
+                 goal: tuple[float, float] | None = None, drop_late: bool = False,
+                 max_stamp_jump_s: float = 60.0,
+                 bounds: tuple[float, float, float, float] | None = None) -> None:
         if not period_s > 0:
             raise ReplannerError(f'period_s = {period_s!r}: must be > 0')
+        if not max_stamp_jump_s > 0:
+            raise ReplannerError(f'max_stamp_jump_s = {max_stamp_jump_s!r}: must be > 0')
         self.period = float(period_s)
         self.input_timeout = float(input_timeout_s)
         self.drop_late = drop_late
+        self.max_stamp_jump = float(max_stamp_jump_s)
+        self.bounds = bounds
+        self._tracks_valid_pruned: tuple[float, np.ndarray] | None = None
         self.odom: list[tuple[float, np.ndarray]] = []
         self.tracks: list[tuple[float, np.ndarray]] = []
         self.static: list[tuple[float, np.ndarray]] = []
@@ -48,32 +65,70 @@ class ReplanSchedule:
             return float(stamp_s)
         return self.odom_mark
 
-    def add_odom(self, stamp_s: float, state) -> bool:
-        """Add odometry; False (ignored) if it is older than the last one."""
-        if stamp_s < self.odom_mark:
-            return False
-        self.odom.append((float(stamp_s), np.asarray(state, dtype=np.float64)))
-        self.odom_mark = float(stamp_s)
-        return True
+    def _future(self, what: str, stamp_s: float) -> str | None:
+        if math.isfinite(self.odom_mark) and stamp_s > self.odom_mark + self.max_stamp_jump:
+            return (f'{what} stamped {stamp_s:.6g} s, {stamp_s - self.odom_mark:.6g} s after the '
+                    f'last accepted odometry ({self.odom_mark:.3f} s): from the future '
+                    f'(limit {self.max_stamp_jump:g} s)')
+        return None
 
-    def add_tracks(self, stamp_s: float, tracks) -> bool:
-        """Add tracks ``(n, 7)``; an unstamped message takes the latest odometry stamp."""
+    def add_odom(self, stamp_s: float, state) -> str | None:
+        """Add odometry ``[x, y, yaw, u, v, r]``; returns why it was refused, or None."""
+        state = np.asarray(state, dtype=np.float64)
+        why = check_odom(state) or self._future('odometry', stamp_s)
+        if why is None and stamp_s < self.odom_mark:
+            why = (f'stamp {stamp_s:.6g} s is older than the last accepted odometry '
+                   f'({self.odom_mark:.3f} s)')
+        if why is not None:
+            return why
+        self.odom.append((float(stamp_s), state))
+        self.odom_mark = float(stamp_s)
+        return None
+
+    def add_tracks(self, stamp_s: float, tracks, *, error: str | None = None) -> str | None:
+        """Add tracks ``(n, 7)`` (``error``: the message could not be read; ``tracks`` is
+        ignored then); an unstamped message takes the latest odometry stamp. Returns why the
+        message was refused, or None."""
         if stamp_s <= 0:
             stamp_s = self.odom_mark if math.isfinite(self.odom_mark) else 0.0
-        if stamp_s < self.tracks_mark:
-            return False
-        self.tracks.append((float(stamp_s), np.asarray(tracks, dtype=np.float64).reshape(-1, 7)))
+        why = self._future('tracks', stamp_s)
+        if why is None and stamp_s < self.tracks_mark:
+            return (f'stamp {stamp_s:.6g} s is older than the last tracks '
+                    f'({self.tracks_mark:.3f} s)')
+        if why is not None:
+            return why
+        arr = None
+        if error is None:
+            arr = np.asarray(tracks, dtype=np.float64).reshape(-1, 7)
+            error = check_tracks(arr)
+        self.tracks.append((float(stamp_s), None if error else arr))
         self.tracks_mark = float(stamp_s)
-        return True
+        return error
 
-    def add_static(self, stamp_s: float, static) -> None:
-        self.static.append((self._effective(stamp_s),
-                            np.asarray(static, dtype=np.float64).reshape(-1, 3)))
+    def add_static(self, stamp_s: float, static, *, error: str | None = None) -> str | None:
+        """Add static obstacles ``(n, 3)`` (``error`` as for :meth:`add_tracks`); returns why
+        the message was refused, or None."""
+        why = self._future('static obstacles', stamp_s)
+        if why is not None:
+            return why
+        arr = None
+        if error is None:
+            arr = np.asarray(static, dtype=np.float64).reshape(-1, 3)
+            error = check_static(arr)
+        self.static.append((self._effective(stamp_s), None if error else arr))
         self.static.sort(key=lambda item: item[0])
+        return error
 
-    def add_goal(self, stamp_s: float, goal: tuple[float, float]) -> None:
+    def add_goal(self, stamp_s: float, goal: tuple[float, float], *,
+                 frame_id: str = 'map') -> str | None:
+        """Add a goal; returns why it was refused (frame, non-finite, outside ``bounds``)."""
+        bounds = self.bounds if self.bounds is not None else (-math.inf, math.inf) * 2
+        why = check_goal(frame_id, goal, bounds) or self._future('goal', stamp_s)
+        if why is not None:
+            return why
         self.goals.append((self._effective(stamp_s), (float(goal[0]), float(goal[1]))))
         self.goals.sort(key=lambda item: item[0])
+        return None
 
     # --- schedule ---------------------------------------------------------------------
     @staticmethod
@@ -84,6 +139,17 @@ class ReplanSchedule:
                 out = item
             else:
                 break
+        return out
+
+    @staticmethod
+    def _latest_valid(buf: list, t: float, before=None):
+        """The latest entry stamped ``<= t`` whose set was not refused (else ``before``)."""
+        out = before
+        for item in buf:
+            if item[0] > t + 1e-9:
+                break
+            if item[1] is not None:
+                out = item
         return out
 
     @staticmethod
@@ -112,8 +178,10 @@ class ReplanSchedule:
     def next_job(self) -> tuple[int, dict] | None:
         """``(k, inputs)`` of the next replan whose inputs are complete, else None.
 
-        ``inputs``: ``t_k``, ``now_s`` (odometry stamp), ``state``, ``tracks``,
-        ``tracks_stamp_s``, ``static``, ``goal`` (None when missing).
+        ``inputs``: ``t_k``, ``now_s`` (odometry stamp), ``state``, ``tracks`` and
+        ``tracks_stamp_s`` (the last valid set), ``tracks_refused`` (the newest one stamped
+        ``<= t_k`` was refused), ``static`` (the last valid set), ``static_refused``,
+        ``goal`` (None when missing).
         """
         if not self.odom:
             return None
@@ -130,13 +198,18 @@ class ReplanSchedule:
         odom = self._latest(self.odom, t_k)
         if odom is None:  # only if odometry older than t_k was never seen
             return None
-        tracks = self._latest(self.tracks, t_k)
-        static = self._latest(self.static, t_k)
+        newest_tracks = self._latest(self.tracks, t_k)
+        tracks = self._latest_valid(self.tracks, t_k, self._tracks_valid_pruned)
+        newest_static = self._latest(self.static, t_k)
+        static = self._latest_valid(self.static, t_k)
         goal = self._latest(self.goals, t_k)
         self._prune(self.odom, t_k)
+        self._tracks_valid_pruned = tracks
         self._prune(self.tracks, t_k)
         return k, {'t_k': t_k, 'now_s': odom[0], 'state': odom[1],
                    'tracks': None if tracks is None else tracks[1],
                    'tracks_stamp_s': None if tracks is None else tracks[0],
+                   'tracks_refused': newest_tracks is not None and newest_tracks[1] is None,
                    'static': None if static is None else static[1],
+                   'static_refused': newest_static is not None and newest_static[1] is None,
                    'goal': None if goal is None else goal[1]}

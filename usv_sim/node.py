@@ -22,7 +22,10 @@ Topics (SPEC §4; QoS from :func:`usv_interfaces_py.topics.qos_for`):
   guidance takes each segment's speed from its length over its stamp difference and waits
   at a stop until the next stamp. A plan that is empty, not in ``map``, has NaN/inf, stamps
   going back in time, or a segment that moves in zero time is refused with a throttled
-  warning naming the fault; the last good plan stays in force. A plan received mid-run is
+  warning naming the fault; so is a plan the ship cannot fly (:meth:`Simulation.check_flyable`:
+  a pose more than two USV lengths off the map, a speed beyond the top speed, a plan stamped
+  or ending more than ``plan_max_age`` before the sim time); the last good plan stays in
+  force. A plan received mid-run is
   applied before the next step.
 
 Readiness (SPEC §7): the clock, the traffic and the USV are held at the start until the first
@@ -71,7 +74,8 @@ from usv_interfaces_py.recording import BagRecorder, msg_type_name
 from usv_interfaces_py.spin import spin_until_shutdown
 from usv_interfaces_py.topics import (CLOCK, DIAGNOSTICS, MAP_FRAME, ODOM, PLAN, POWER, STATIC,
                                       TRACKS)
-from usv_interfaces_py.params import ConfigError, declare_parameters, resolve_config_file
+from usv_interfaces_py.params import (ConfigError, declare_parameters, init_rclpy,
+                                      resolve_config_file)
 from usv_interfaces_py.scenario import ScenarioError, load_scenario, vessel_params_path
 from usv_interfaces_py.vessel import load_vessel_params
 
@@ -184,7 +188,10 @@ class SimulatorNode(Node):
                                 qos=self._qos[PLAN])
         self._plans_received += 1
         try:
-            rows = plan_rows_from_path(deserialize_message(data, self._path_cls))
+            msg = deserialize_message(data, self._path_cls)
+            rows = plan_rows_from_path(msg)
+            self.sim.check_flyable(rows, stamp_s=cv.stamp_to_sec(msg.header.stamp),
+                                   max_age_s=self.config.plan_max_age)
         except PlanError as exc:
             self._plans_rejected += 1
             self._last_rejection = str(exc)
@@ -493,7 +500,10 @@ def _error(message: str) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the simulator node; ``argv`` as for ``rclpy.init(args=...)`` (ROS args)."""
-    rclpy.init(args=sys.argv if argv is None else argv)
+    try:
+        init_rclpy(sys.argv if argv is None else argv)
+    except ConfigError as exc:
+        return _error(str(exc))
     node = recorder = None
     try:
         node = SimulatorNode()

@@ -56,6 +56,9 @@ PARAMETERS: tuple[Param, ...] = (
     Param('goal_tolerance', 0.0,
           'distance to the goal that counts as reached [m]; 0 = one USV length (SPEC §7)',
           0.0, 1.0e5),
+    Param('plan_max_age', 60.0,
+          'a /plan stamped (header) more than this before the sim time, or whose poses all '
+          'lie that far in the past, is refused [s of sim time]', 0.0, 1.0e7),
 )
 
 @dataclass(frozen=True)
@@ -76,6 +79,7 @@ class SimulatorConfig:
     seed: int
     wait_for_plan: float
     goal_tolerance: float
+    plan_max_age: float
 
     @property
     def as_fast_as_possible(self) -> bool:

@@ -14,7 +14,7 @@ import numpy as np
 
 from .cybership2 import _T as _TIME, ActuatorCommand, CyberShip2
 from .encounter import EncounterLog
-from .energy import steady_propeller_speed
+from .energy import steady_propeller_speed, top_speed
 from .guidance import GuidanceGains, LOSGuidance
 from usv_interfaces_py.vessel import VesselParams
 from .traffic import Traffic
@@ -24,6 +24,12 @@ __all__ = ['Simulation', 'PlanError', 'validate_plan', 'default_goal_tolerance']
 
 class PlanError(ValueError):
     """A plan was refused; the message says what is wrong (the last good plan is kept)."""
+
+
+#: a plan may leave the map by this many USV lengths (an escape from just outside it)
+PLAN_OFF_MAP_LENGTHS = 2.0
+#: a plan may ask for this much more than the top speed (stamps are rounded to 1 ns)
+PLAN_SPEED_SLACK = 1.05
 
 
 def default_goal_tolerance(params: VesselParams) -> float:
@@ -80,6 +86,7 @@ class Simulation:
             raise ValueError(f'dt = {dt!r}: must be a finite number > 0 [s]')
         self.scenario = scenario
         self.params = params
+        self.top_speed = top_speed(params)  # [m/s] at the scenario's scale
         self.dt = float(dt)
         x, y, yaw, u0 = scenario.start
         self.ship = CyberShip2(params, eta=(x, y, yaw), nu=(u0, 0.0, 0.0),
@@ -108,8 +115,42 @@ class Simulation:
             PlanError: the plan is refused; the previous plan stays in force.
         """
         plan = validate_plan(rows)
+        self.check_flyable(plan)
         self.plan = plan
         self.guidance.set_path(plan, position=tuple(self.pose[:2]))
+
+    def check_flyable(self, plan: np.ndarray, *, stamp_s: float | None = None,
+                      max_age_s: float = math.inf) -> None:
+        """Refuse validated plan rows this ship cannot fly from now on.
+
+        Raises:
+            PlanError: a pose more than :data:`PLAN_OFF_MAP_LENGTHS` USV lengths outside the
+                scenario bounds; a speed (row ``speed`` column) beyond
+                :data:`PLAN_SPEED_SLACK` x the top speed; the plan's ``stamp_s`` (when given,
+                > 0) or its last pose more than ``max_age_s`` before the sim time.
+        """
+        x0, x1, y0, y1 = self.scenario.bounds
+        slack = PLAN_OFF_MAP_LENGTHS * self.params.length * self.params.scale_lambda
+        x, y = plan[:, 1], plan[:, 2]
+        out = np.maximum.reduce([x0 - x, x - x1, y0 - y, y - y1])
+        far = np.nonzero(out > slack)[0]
+        if len(far):
+            i = int(far[0])
+            raise PlanError(f'plan pose {i} ({x[i]:.6g}, {y[i]:.6g}) m is {out[i]:.6g} m off the '
+                            f'map {[x0, x1, y0, y1]} (limit {slack:.0f} m)')
+        vmax = PLAN_SPEED_SLACK * self.top_speed
+        fast = np.nonzero(plan[:, 4] > vmax)[0]
+        if len(fast):
+            i = int(fast[0])
+            raise PlanError(f'plan pose {i} asks for {plan[i, 4]:.6g} m/s: beyond the top speed '
+                            f'{self.top_speed:.2f} m/s')
+        now = self.time
+        if stamp_s is not None and stamp_s > 0 and stamp_s < now - max_age_s:
+            raise PlanError(f'plan stamped {stamp_s:.3f} s, {now - stamp_s:.3f} s before the sim '
+                            f'time {now:.3f} s (limit {max_age_s:g} s)')
+        if plan[-1, 0] < now - max_age_s:
+            raise PlanError(f'plan ends at {plan[-1, 0]:.3f} s, {now - plan[-1, 0]:.3f} s before '
+                            f'the sim time {now:.3f} s (limit {max_age_s:g} s)')
 
     # -- state ------------------------------------------------------------------------------
     @property

@@ -44,14 +44,13 @@ import rclpy
 from rclpy.context import Context
 
 from usv_interfaces_py.bag import read_messages
-from usv_interfaces_py.convert import (cloud_to_static, cloud_to_tracks, odom_to_array,
-                                       path_to_array, pose_stamped_to_goal)
+from usv_interfaces_py.convert import path_to_array
 from usv_interfaces_py.errors import BagError
 from usv_interfaces_py.replay import bag_custom_data, play_bag
 from usv_interfaces_py.scenario import ScenarioError, load_scenario
 from usv_interfaces_py.topics import GOAL, ODOM, PLAN, STATIC, TRACKS
 from usv_interfaces_py.params import ConfigError
-from usv_planner.node import PlannerConfig, resolve_scenario_path
+from usv_planner.node import PlannerConfig, feed, resolve_scenario_path
 from usv_planner.optimizers import ALGORITHMS
 from usv_planner.replanner import ReplannerError, Replanner, code_fingerprint
 from usv_planner.schedule import ReplanSchedule
@@ -166,25 +165,21 @@ def _param_args(params: dict) -> list[str]:
     return out
 
 
-def recorded_replans(bag_dir: str | Path, config: dict) -> dict[float, dict]:
-    """Each replan's inputs, rebuilt from the bag's input messages (plan start -> inputs)."""
+def recorded_replans(bag_dir: str | Path, config: dict, base=None) -> dict[float, dict]:
+    """Each replan's inputs, rebuilt from the bag's input messages (plan start -> inputs),
+    refusing what the planner node refuses (:func:`usv_planner.node.feed`); goals are checked
+    against ``base``'s bounds when given."""
     goal = None
     if config.get('goal_x') is not None and math.isfinite(config['goal_x']) and \
             math.isfinite(config.get('goal_y', math.nan)):
         goal = (config['goal_x'], config['goal_y'])
     sched = ReplanSchedule(config.get('replan_period', 2.0),
-                           input_timeout_s=config.get('input_timeout', 1.0), goal=goal)
+                           input_timeout_s=config.get('input_timeout', 1.0), goal=goal,
+                           max_stamp_jump_s=config.get('max_stamp_jump', 60.0),
+                           bounds=None if base is None else base.bounds)
     jobs: dict[float, dict] = {}
     for topic, _, _, msg in read_messages(bag_dir, (ODOM, TRACKS, STATIC, GOAL)):
-        stamp = _stamp_s(msg.header.stamp)
-        if topic == ODOM:
-            sched.add_odom(stamp, odom_to_array(msg))
-        elif topic == TRACKS:
-            sched.add_tracks(stamp, cloud_to_tracks(msg))
-        elif topic == STATIC:
-            sched.add_static(stamp, cloud_to_static(msg))
-        else:
-            sched.add_goal(stamp, pose_stamped_to_goal(msg))
+        feed(sched, topic, msg)
         while (job := sched.next_job()) is not None:
             jobs[round(job[1]['now_s'], 6)] = job[1]
     return jobs
@@ -303,7 +298,7 @@ def replay_bag(bag_dir: str | Path, *, rate: float = 1.0, algorithm: str | None 
         except ScenarioError as exc:
             raise ReplayError(str(exc)) from None
         scorer = _scorer(params, base)
-        jobs = recorded_replans(bag, config)
+        jobs = recorded_replans(bag, config, base)
 
         proc = None
         if spawn_planner:
