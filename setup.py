@@ -29,6 +29,7 @@ setup(
             'simulator_node = usv_sim.node:main',
             'usv_replay = usv_tools.replay:main',
             'usv_demo = usv_tools.demo:main',
+            'usv_bag_recover = usv_tools.bag_recover:main',
         ],
     },
 )

@@ -19,7 +19,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 BIN = Path(sys.executable).parent
-EXECUTABLES = ('planner_node', 'simulator_node', 'usv_replay', 'usv_bench', 'usv_demo')
+EXECUTABLES = ('planner_node', 'simulator_node', 'usv_replay', 'usv_bench', 'usv_demo',
+               'usv_bag_recover')
 IGNORE = shutil.ignore_patterns('.git', '.venv', 'build', 'install', 'log', 'out', '__pycache__',
                                 '*.egg-info', '.pytest_cache', '.hypothesis', 'data')
 

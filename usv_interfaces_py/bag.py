@@ -49,7 +49,7 @@ def _open(bag_dir: str | Path) -> Reader:
         reader.open()
     except ReaderError as exc:
         msg = (f'cannot open bag {path}: {exc} (a bag whose recorder was killed without '
-               f'close() lacks metadata.yaml)')
+               f'close() has no MCAP footer: run usv_bag_recover {path})')
         raise BagError(msg) from exc
     return reader
 

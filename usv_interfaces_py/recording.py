@@ -6,11 +6,25 @@ message definitions and RIHS01 hashes from the ROS 2 Jazzy typestore. Messages
 are raw CDR bytes, exactly what DDS delivers to a ``raw=True`` subscription and
 what ``rclpy.serialization.serialize_message`` returns.
 
+Flushing
+--------
+rosbags' MCAP storage keeps the open chunk (up to 1 MiB) in memory. The recorder
+closes that chunk and flushes the file to the OS at least every
+``flush_interval_s`` (default 1.0 s wall clock): on a :meth:`~BagRecorder.write`
+when that much time has passed since the last flush, and from a daemon timer
+thread (``usv-bag-flush``) so a quiet topic is flushed too. Each flush writes one
+MCAP chunk (with its message indexes), so a 1 s interval costs about one chunk
+per second. A flush does not ``fsync``: the data survive the death of the process,
+not necessarily a power loss or kernel crash.
+
+``metadata.yaml`` is written when the bag is opened -- zero messages, no topics,
+and ``custom_data`` ``usv_bag_state: recording`` (:data:`BAG_STATE_KEY`) -- and
+rewritten by rosbags in :meth:`~BagRecorder.close` (without that key). The MCAP
+summary and footer are written only by ``close()``.
+
 Shutdown
 --------
-rosbags keeps the open chunk (up to 1 MiB) in memory and writes the MCAP
-summary and ``metadata.yaml`` only in ``close()``: a bag is complete only once
-:meth:`BagRecorder.close` has run. Therefore:
+A bag is complete only once :meth:`BagRecorder.close` has run. Therefore:
 
 * **In an rclpy node**, keep rclpy's own signal handlers (the default of
   ``rclpy.init()``): on SIGINT *and* SIGTERM they shut the context down and
@@ -32,7 +46,11 @@ summary and ``metadata.yaml`` only in ``close()``: a bag is complete only once
   installed outside Python (rclpy's), which would stop rclpy's executor from
   waking up; call it before ``rclpy.init()`` if you want both.
 
-SIGKILL (or a crash) leaves the last chunk unwritten and no ``metadata.yaml``.
+SIGKILL (or a crash) leaves an MCAP file without summary or footer (neither
+rosbags nor ``mcap_ros2`` can open it) holding every message written up to the
+last flush -- all but at most the last ``flush_interval_s`` -- and the
+provisional ``metadata.yaml``. :func:`usv_interfaces_py.recovery.recover_bag`
+(console script ``usv_bag_recover BAG``) rebuilds a complete bag from it.
 
 Writes after ``close()`` (e.g. an executor thread racing the shutdown) are
 dropped and counted in :attr:`BagRecorder.dropped`; they do not raise.
@@ -43,10 +61,12 @@ from __future__ import annotations
 import atexit
 import signal
 import threading
+import time
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+import yaml
 from rosbags.interfaces import (
     Qos,
     QosDurability,
@@ -56,6 +76,7 @@ from rosbags.interfaces import (
     QosTime,
 )
 from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
+from rosbags.rosbag2.storage_mcap import McapWriter
 from rosbags.typesys import Stores, get_typestore
 
 from .errors import RecorderError
@@ -72,6 +93,7 @@ if TYPE_CHECKING:
     from rosbags.typesys.store import Typestore
 
 __all__ = [
+    'BAG_STATE_KEY',
     'BagRecorder',
     'install_shutdown_handlers',
     'msg_type_name',
@@ -80,6 +102,11 @@ __all__ = [
 ]
 
 _ZERO = QosTime(0, 0)
+
+#: ``custom_data`` key of the provisional ``metadata.yaml`` written at open
+#: (value ``'recording'``); ``close()`` rewrites the file without it, and
+#: :mod:`.recovery` sets it to ``'recovered'``.
+BAG_STATE_KEY = 'usv_bag_state'
 
 
 def msg_type_name(msg_or_type: Any) -> str:
@@ -144,7 +171,12 @@ class BagRecorder:
     Args:
         path: Bag directory to create; must not exist.
         typestore: Source of message definitions (default: ROS 2 Jazzy).
-        custom_data: Strings stored in ``metadata.yaml`` ``custom_data``.
+        custom_data: Strings stored in ``metadata.yaml`` ``custom_data``
+            (the key :data:`BAG_STATE_KEY` is reserved).
+        flush_interval_s: Longest wall-clock time [s] a written message stays
+            in memory before it reaches the file (see the module docstring);
+            a SIGKILL loses at most this much (plus thread-scheduling delay).
+            Must be > 0.
 
     Use as a context manager or call :meth:`close` (idempotent). The context
     manager always closes -- also on exceptions -- so the bag stays readable.
@@ -156,8 +188,16 @@ class BagRecorder:
         *,
         typestore: Typestore | None = None,
         custom_data: Mapping[str, str] | None = None,
+        flush_interval_s: float = 1.0,
     ) -> None:
+        if not flush_interval_s > 0:
+            msg = f'flush_interval_s must be > 0, got {flush_interval_s!r}'
+            raise RecorderError(msg)
+        if custom_data and BAG_STATE_KEY in custom_data:
+            msg = f'custom_data key {BAG_STATE_KEY!r} is reserved for the recorder'
+            raise RecorderError(msg)
         self._path = Path(path)
+        self._flush_interval = float(flush_interval_s)
         self._typestore = typestore if typestore is not None else get_typestore(Stores.ROS2_JAZZY)
         # Re-entrant: a signal handler on the main thread may close() while the
         # main thread is between acquiring and releasing (see install_shutdown_handlers).
@@ -178,6 +218,22 @@ class BagRecorder:
         except WriterError as exc:
             msg = f'cannot create bag {self._path}: {exc} (choose a new directory)'
             raise RecorderError(msg) from exc
+        self._storage = self._writer.storage
+        # Flushing closes the open chunk through rosbags' McapWriter (rosbags is
+        # pinned, see requirements.txt); fail here rather than record unflushed.
+        if not (isinstance(self._storage, McapWriter)
+                and callable(getattr(self._storage, 'close_chunk', None))):
+            self._writer.abort()
+            msg = f'rosbags MCAP storage {type(self._storage)!r} cannot close a chunk early'
+            raise RecorderError(msg)
+        _write_provisional_metadata(self._path, self._storage.path.name,
+                                    dict(custom_data or {}))
+        self._last_flush = time.monotonic()
+        self._flush_locked()  # the MCAP header reaches the file now
+        self._stop = threading.Event()
+        self._flusher = threading.Thread(target=self._flush_loop, name='usv-bag-flush',
+                                         daemon=True)
+        self._flusher.start()
 
     # --- properties -----------------------------------------------------------------
     @property
@@ -200,6 +256,28 @@ class BagRecorder:
     def dropped(self) -> int:
         """Messages offered after :meth:`close` and not written."""
         return self._dropped
+
+    # --- flushing -------------------------------------------------------------------
+    def _flush_locked(self) -> None:
+        """Close the open chunk if it holds messages, flush the file (lock held)."""
+        storage = self._storage
+        if storage.chunk.msgs:  # schema/channel records alone wait for the next message
+            storage.close_chunk()
+        storage.bio.flush()
+        self._last_flush = time.monotonic()
+
+    def _flush_loop(self) -> None:
+        """Timer thread: flush whenever ``flush_interval_s`` passed since the last flush."""
+        wait = self._flush_interval
+        while not self._stop.wait(wait):
+            with self._lock:
+                if self._writer is None:
+                    return
+                due = self._last_flush + self._flush_interval - time.monotonic()
+                if due <= 0:
+                    self._flush_locked()
+                    due = self._flush_interval
+            wait = due
 
     # --- writing --------------------------------------------------------------------
     def _connection(self, topic: str, msg_type: str, qos: QoSProfile | Qos | None) -> Connection:
@@ -248,6 +326,8 @@ class BagRecorder:
                 conn = self._connection(topic, msg_type, qos)
                 self._writer.write(conn, int(timestamp_ns), data)
                 self._counts[topic] += 1
+                if time.monotonic() - self._last_flush >= self._flush_interval:
+                    self._flush_locked()
             finally:
                 self._owner = None
         self._handle_deferred_signal()
@@ -273,9 +353,14 @@ class BagRecorder:
             try:
                 writer, self._writer = self._writer, None
                 if writer is not None:
+                    self._stop.set()
                     writer.close()
             finally:
                 self._owner = None
+        # Outside the lock: the timer thread may be waiting for it (it then sees
+        # the recorder closed and returns).
+        if self._flusher is not threading.current_thread():
+            self._flusher.join(timeout=5.0)
         self._handle_deferred_signal()
 
     # --- signals (see install_shutdown_handlers) ------------------------------------
@@ -302,6 +387,30 @@ class BagRecorder:
     def __repr__(self) -> str:
         state = 'closed' if self.closed else 'open'
         return f'BagRecorder({str(self._path)!r}, {state}, {sum(self._counts.values())} msgs)'
+
+
+def _write_provisional_metadata(bag_dir: Path, mcap_name: str,
+                                custom_data: dict[str, str]) -> None:
+    """``metadata.yaml`` of an open bag: rosbag2 version 9 layout, zero messages."""
+    zero = {'nanoseconds': 0}
+    info = {
+        'version': 9,
+        'storage_identifier': 'mcap',
+        'relative_file_paths': [mcap_name],
+        'duration': zero,
+        'starting_time': {'nanoseconds_since_epoch': 0},
+        'message_count': 0,
+        'topics_with_message_count': [],
+        'compression_format': '',
+        'compression_mode': '',
+        'files': [{'path': mcap_name, 'starting_time': {'nanoseconds_since_epoch': 0},
+                   'duration': zero, 'message_count': 0}],
+        'custom_data': {**custom_data, BAG_STATE_KEY: 'recording'},
+        'ros_distro': 'rosbags',
+    }
+    tmp = bag_dir / 'metadata.yaml.tmp'
+    tmp.write_text(yaml.safe_dump({'rosbag2_bagfile_information': info}), 'utf8')
+    tmp.replace(bag_dir / 'metadata.yaml')
 
 
 def install_shutdown_handlers(
