@@ -293,9 +293,9 @@ def test_unchecked_message_fields_raise_conversion_error():
         cv.cloud_to_tracks(msg)
     msg = _cloud(_tracks_fields(), 28)
     msg.fields = msg.fields + ['z']
-    with pytest.raises(ConversionError, match='not a PointField'):
+    with pytest.raises(ConversionError, match="field 7 has no 'name'"):
         cv.cloud_to_tracks(msg)
-    with pytest.raises(ConversionError, match='must be a sensor_msgs'):
+    with pytest.raises(ConversionError, match="PointCloud2 has no 'fields'"):
         cv.cloud_to_tracks(Odometry())
 
 
@@ -338,11 +338,13 @@ def test_odom_goal_power_with_odd_values(v):
 
 
 def test_other_readers_with_wrong_objects():
-    with pytest.raises(ConversionError, match='must be a nav_msgs/msg/Odometry, got PoseStamped'):
+    # readers duck-type (rosbags and mcap_ros2 decode to their own classes): a missing
+    # field is the error
+    with pytest.raises(ConversionError, match="odometry has no 'pose.pose"):
         cv.odom_to_array(PoseStamped())
-    with pytest.raises(ConversionError, match='must be a nav_msgs'):
+    with pytest.raises(ConversionError, match="has no 'poses'"):
         cv.path_to_array(Odometry())
-    with pytest.raises(ConversionError, match='must be a geometry_msgs'):
+    with pytest.raises(ConversionError, match="has no 'pose"):
         cv.pose_stamped_to_goal(None)
     odom = Odometry()
     odom.pose.pose.position.x = 'far'  # unchecked assignment
@@ -353,5 +355,5 @@ def test_other_readers_with_wrong_objects():
     path.poses[0].header.stamp.sec = None
     with pytest.raises(ConversionError, match='stamp sec must be an integer'):
         cv.path_to_array(path)
-    with pytest.raises(ConversionError, match='must be a std_msgs'):
+    with pytest.raises(ConversionError, match="has no 'data'"):
         cv.msg_to_power([1.0, 2.0])

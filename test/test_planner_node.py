@@ -458,7 +458,14 @@ def test_recorded_bag_read_back_with_mcap_ros2(session):
     assert sorted(round(t, 6) for t in plan_stamps) == sorted(_plans_by_stamp(session))
 
 
-def test_bad_parameter_exits_2_with_one_line(ros_env):
+def test_bad_parameter_exits_2_with_one_line(ros_env, tmp_path):
+    garbage = tmp_path / 'garbage.yaml'
+    garbage.write_text('planner_node: [unclosed\n')
+    unknown = tmp_path / 'unknown.yaml'
+    unknown.write_text('planner_node:\n  ros__parameters:\n    algoritm: aco\n')
+    no_vessel = tmp_path / 'no_vessel.yaml'
+    no_vessel.write_text(SCENARIO.read_text().replace('vessel_params: cybership2.yaml',
+                                                      'vessel_params: no_such_vessel.yaml'))
     for args, needle in ((['-p', 'iterations:=0'], 'parameter iterations = 0'),
                          (['-p', 'algorithm:=ants'], 'parameter algorithm = \'ants\''),
                          (['-p', 'goal_x:=5.0'], 'goal_y'),
@@ -467,7 +474,17 @@ def test_bad_parameter_exits_2_with_one_line(ros_env):
                          # grid, the radius it implies and the vessel's radius
                          (['-p', f'scenario:={SCENARIO}', '-p', 'grid_resolution:=10.0'],
                           'grid_resolution 10 m implies turns of 21.6 m radius'),
-                         (['-p', 'tracking_allowance:=-5.0'], 'parameter tracking_allowance')):
+                         (['-p', 'tracking_allowance:=-5.0'], 'parameter tracking_allowance'),
+                         # issue #12: unknown keys, unreadable params files, a missing
+                         # vessel_params file: one line, exit 2
+                         (['-p', 'seedd:=3'], "parameter seedd = 3: unknown parameter of "
+                          "planner_node; did you mean 'seed'?"),
+                         (['--params-file', '/no/such/params.yaml'],
+                          "--params-file = '/no/such/params.yaml': cannot be read"),
+                         (['--params-file', str(garbage)], 'is not YAML (line 2)'),
+                         (['--params-file', str(unknown)], "parameter algoritm = 'aco': unknown "
+                          "parameter of planner_node; did you mean 'algorithm'?"),
+                         (['-p', f'scenario:={no_vessel}'], 'no_such_vessel.yaml')):
         proc = subprocess.run([sys.executable, '-m', 'usv_planner.node', '--ros-args', *args],
                               env=ros_env, cwd=ROOT, capture_output=True, text=True, timeout=60)
         assert proc.returncode == 2, (args, proc.stderr)

@@ -336,6 +336,25 @@ def test_other_bad_parameters_exit_2(start_sim, params, words):
     assert len(lines) == 1 and all(w in lines[0] for w in words), lines
 
 
+def test_unknown_parameter_and_unreadable_params_file_exit_2_with_one_line(start_sim,
+                                                                          tmp_path, ros_env):
+    sim = start_sim(real_time_factr=3.0)
+    assert sim.wait() == 2
+    lines = sim.output().strip().splitlines()
+    assert len(lines) == 1 and "unknown parameter of simulator_node; did you mean " \
+        "'real_time_factor'?" in lines[0], lines
+    garbage = tmp_path / 'garbage.yaml'
+    garbage.write_text('simulator_node: [unclosed\n')
+    for path, words in ((tmp_path / 'missing.yaml', 'cannot be read'),
+                        (garbage, 'is not YAML')):
+        proc = subprocess.run([sys.executable, '-m', 'usv_sim.node', '--ros-args',
+                               '--params-file', str(path)], cwd=ROOT, env=ros_env,
+                              capture_output=True, text=True, timeout=TIMEOUT_S)
+        lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
+        assert proc.returncode == 2 and len(lines) == 1, proc.stderr
+        assert str(path) in lines[0] and words in lines[0], lines
+
+
 def test_bad_scenario_exits_2_naming_file_and_field(start_sim, tmp_path):
     data = yaml.safe_load(WS1.read_text())
     data['grid_resolution'] = -5.0

@@ -173,11 +173,11 @@ def _attr(obj: object, path: str, what: str) -> object:
     return obj
 
 
-def _check_type(msg: object, cls: type, what: str) -> None:
-    if not isinstance(msg, cls):
-        ros_name = f"{cls.__module__.split('.')[0]}/msg/{cls.__name__}"
-        text = f'{what} must be a {ros_name}, got {type(msg).__name__}'
-        raise ConversionError(text)
+def _is_sequence(value: object) -> bool:
+    """A list, tuple, array.array or numpy array (what rclpy, rosbags and mcap_ros2 give)."""
+    return isinstance(value, (Sequence, np.ndarray)) or (
+        hasattr(value, '__len__') and hasattr(value, '__getitem__') and not isinstance(
+            value, (str, bytes, dict)))
 
 
 # --- time ------------------------------------------------------------------------------
@@ -244,7 +244,6 @@ def _yaw(x: float, y: float, z: float, w: float) -> float:
 # --- odometry --------------------------------------------------------------------------
 def odom_to_array(msg: Odometry) -> npt.NDArray[np.float64]:
     """``nav_msgs/Odometry`` -> state ``[x, y, yaw, u, v, r]`` (float64, shape (6,))."""
-    _check_type(msg, Odometry, 'odometry')
 
     def leaf(path: str) -> float:
         return _float(_attr(msg, path, 'odometry'), f'odometry {path}')
@@ -329,16 +328,13 @@ def array_to_cloud(
 def _cloud_field_layout(msg: PointCloud2) -> list[tuple[str, int, int, int]]:
     """Declared fields as ``(name, offset, datatype, count)``; names are unique strings."""
     fields = _attr(msg, 'fields', 'PointCloud2')
-    if not isinstance(fields, Sequence):
+    if not _is_sequence(fields):
         text = f'PointCloud2 fields must be a sequence of PointField, got {type(fields).__name__}'
         raise ConversionError(text)
     layout: list[tuple[str, int, int, int]] = []
     seen: set[str] = set()
     for i, f in enumerate(fields):
-        if not isinstance(f, PointField):
-            text = f'PointCloud2 field {i} is a {type(f).__name__}, not a PointField'
-            raise ConversionError(text)
-        name = f.name
+        name = _attr(f, 'name', f'PointCloud2 field {i}')
         if not isinstance(name, str):
             text = f'PointCloud2 field {i} has a non-string name {name!r}'
             raise ConversionError(text)
@@ -346,9 +342,9 @@ def _cloud_field_layout(msg: PointCloud2) -> list[tuple[str, int, int, int]]:
             text = f'PointCloud2 declares field {name!r} twice'
             raise ConversionError(text)
         seen.add(name)
-        layout.append((name, _index(f.offset, f'PointCloud2 field {name!r} offset'),
-                       _index(f.datatype, f'PointCloud2 field {name!r} datatype'),
-                       _index(f.count, f'PointCloud2 field {name!r} count')))
+        layout.append((name, *(_index(_attr(f, key, f'PointCloud2 field {name!r}'),
+                                      f'PointCloud2 field {name!r} {key}')
+                               for key in ('offset', 'datatype', 'count'))))
     return layout
 
 
@@ -372,7 +368,6 @@ def cloud_to_array(msg: PointCloud2, fields: Sequence[str]) -> npt.NDArray[np.fl
     not add up raises :class:`ConversionError` naming the field or value, and
     no other exception type can escape.
     """
-    _check_type(msg, PointCloud2, 'cloud')
     layout = _cloud_field_layout(msg)
     by_name = {name: (offset, datatype, count) for name, offset, datatype, count in layout}
     missing = [name for name in fields if name not in by_name]
@@ -496,15 +491,13 @@ def path_to_array(msg: Path) -> npt.NDArray[np.float64]:
     single pose). A zero-duration segment gets speed 0 if it has zero length
     and NaN otherwise (an inconsistent plan: the caller decides).
     """
-    _check_type(msg, Path, 'path')
     poses = _attr(msg, 'poses', 'path')
-    if not isinstance(poses, Sequence):
+    if not _is_sequence(poses):
         text = f'path poses must be a sequence of PoseStamped, got {type(poses).__name__}'
         raise ConversionError(text)
     n = len(poses)
     out = np.zeros((n, 5), dtype=np.float64)
     for i, ps in enumerate(poses):
-        _check_type(ps, PoseStamped, f'path pose {i}')
 
         def leaf(path: str, i: int = i, ps: PoseStamped = ps) -> float:
             return _float(_attr(ps, path, f'path pose {i}'), f'path pose {i} {path}')
@@ -567,7 +560,6 @@ def array_to_path(
 # --- goal ------------------------------------------------------------------------------
 def pose_stamped_to_goal(msg: PoseStamped) -> tuple[float, float]:
     """``geometry_msgs/PoseStamped`` (RViz's goal tool) -> goal ``(x, y)`` [m] (NaN/inf kept)."""
-    _check_type(msg, PoseStamped, 'goal')
     return (_float(_attr(msg, 'pose.position.x', 'goal'), 'goal x'),
             _float(_attr(msg, 'pose.position.y', 'goal'), 'goal y'))
 
@@ -601,10 +593,9 @@ def power_to_msg(power: float, energy: float) -> Float64MultiArray:
 
 def msg_to_power(msg: Float64MultiArray) -> tuple[float, float]:
     """``std_msgs/Float64MultiArray`` -> ``(power [W], energy [J])`` (NaN/inf kept)."""
-    _check_type(msg, Float64MultiArray, 'power message')
     data = _attr(msg, 'data', 'power message')
-    if not isinstance(data, Sequence) or len(data) != 2:
-        count = len(data) if isinstance(data, Sequence) else type(data).__name__
+    if not _is_sequence(data) or len(data) != 2:
+        count = len(data) if _is_sequence(data) else type(data).__name__
         msg_ = f'power message must carry [power_W, energy_J], got {count} values'
         raise ConversionError(msg_)
     return _float(data[0], 'power'), _float(data[1], 'energy')
