@@ -2,14 +2,15 @@ rosbag2_bagfile_information:
   compression_format: ''
   compression_mode: ''
   custom_data:
-    usv_planner.code_fingerprint: b2804704a0cdb23b
+    usv_planner.code_fingerprint: ae390eaed99e0326
     usv_planner.config: '{"scenario": "test/data/headon.yaml", "algorithm": "acols_oc",
       "iterations": 30, "time_budget": 0.0, "replan_period": 5.0, "commit_horizon":
       40.0, "replace_margin": 0.0, "deviation_limit": 75.0, "tracking_allowance":
-      75.0, "turn_radius": -1.0, "input_timeout": 1.0, "seed": 7, "goal_x": NaN, "goal_y":
-      NaN, "grid_resolution": 0.0, "w_energy": -1.0, "w_time": -1.0, "w_collision":
-      -1.0, "w_delta_teta": -1.0, "use_scenario_obstacles": true, "escape_scale":
-      0.25, "drop_late_replans": false, "record": "test/data/headon"}'
+      75.0, "turn_radius": -1.0, "input_timeout": 1.0, "max_stamp_jump": 60.0, "max_input_age":
+      10.0, "goal_tolerance": 0.0, "seed": 7, "goal_x": NaN, "goal_y": NaN, "grid_resolution":
+      0.0, "w_energy": -1.0, "w_time": -1.0, "w_collision": -1.0, "w_delta_teta":
+      -1.0, "use_scenario_obstacles": true, "escape_scale": 0.25, "drop_late_replans":
+      false, "record": "test/data/headon"}'
     usv_planner.scenario_yaml: "# Test encounter (headon) for the planner's recorded-bag
       regression tests (test/test_replay.py).\n# Head-on: a vessel comes down the
       start-goal line from the goal.\n# 3 km x 3 km (31 x 31 points), two islands,
@@ -38,11 +39,11 @@ rosbag2_bagfile_information:
   files:
   - duration:
       nanoseconds: 120000000000
-    message_count: 2452
+    message_count: 2454
     path: headon.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 2452
+  message_count: 2454
   relative_file_paths:
   - headon.mcap
   ros_distro: rosbags
@@ -50,30 +51,7 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 1
-    topic_metadata:
-      name: /obstacles/static
-      offered_qos_profiles:
-      - avoid_ros_namespace_conventions: false
-        deadline:
-          nsec: 0
-          sec: 0
-        depth: 1
-        durability: transient_local
-        history: keep_last
-        lifespan:
-          nsec: 0
-          sec: 0
-        liveliness: system_default
-        liveliness_lease_duration:
-          nsec: 0
-          sec: 0
-        reliability: reliable
-      serialization_format: cdr
-      type: sensor_msgs/msg/PointCloud2
-      type_description_hash: 
-        RIHS01_9198cabf7da3796ae6fe19c4cb3bdd3525492988c70522628af5daa124bae2b5
-  - message_count: 1202
+  - message_count: 1204
     topic_metadata:
       name: /clock
       offered_qos_profiles:
@@ -129,6 +107,29 @@ rosbag2_bagfile_information:
           sec: 0
         depth: 200
         durability: volatile
+        history: keep_last
+        lifespan:
+          nsec: 0
+          sec: 0
+        liveliness: system_default
+        liveliness_lease_duration:
+          nsec: 0
+          sec: 0
+        reliability: reliable
+      serialization_format: cdr
+      type: sensor_msgs/msg/PointCloud2
+      type_description_hash: 
+        RIHS01_9198cabf7da3796ae6fe19c4cb3bdd3525492988c70522628af5daa124bae2b5
+  - message_count: 1
+    topic_metadata:
+      name: /obstacles/static
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 0
+          sec: 0
+        depth: 1
+        durability: transient_local
         history: keep_last
         lifespan:
           nsec: 0
