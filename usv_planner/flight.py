@@ -182,6 +182,11 @@ class FlightPlanner:
             row = cur.grid[commit]
             res = rp.replan(float(row[0]), [row[1], row[2], row[3], row[4], 0.0, 0.0], tracks,
                             static, goal, tracks_stamp_s=stamp, index=index)
+            if not self._committed_clear(cur, res, now_s, float(row[0])):
+                # the latest tracks put a red zone on the part to be flown before the
+                # commit point (a vessel turned): no part of this plan is kept
+                commit = None
+        if commit is not None:
             old_obj, old_ok = (rp.evaluate(res.scenario, cur.grid[commit:])
                                if res.scenario is not None else (math.nan, False))
             if res.ok and old_ok and not (
@@ -213,6 +218,20 @@ class FlightPlanner:
         if res.scenario is None or len(rest) < 2:
             return True
         return _Clearance.of(res).clear(rest)
+
+    def _committed_clear(self, cur: Flight, res: ReplanResult, now_s: float,
+                         commit_s: float) -> bool:
+        """Whether the flight in force, from now to the commit point, keeps clear of the
+        islands + margins and of the predicted red zones on the latest inputs (the full
+        planning domains, not the escape or least-risk ones)."""
+        if res.inputs_scenario is None:
+            return True
+        rows = cur.path[_row_at(cur.path, now_s):_row_at(cur.path, commit_s) + 2]
+        if len(rows) < 2:
+            return True
+        sc = self.replanner.planning_view(res.inputs_scenario)
+        t0 = res.start_s if math.isfinite(res.start_s) else res.now_s
+        return _Clearance.of_scenario(sc, t0).clear(rows)
 
     def _keep(self, cur: Flight, res: ReplanResult, dev: float) -> Flight:
         flight = Flight(result=res, path=cur.path, grid=cur.grid, committed=cur.committed,
@@ -251,11 +270,15 @@ class _Clearance(NamedTuple):
 
     @classmethod
     def of(cls, res: ReplanResult) -> _Clearance:
-        sc = res.scenario
+        return cls.of_scenario(res.scenario,
+                               res.start_s if math.isfinite(res.start_s) else res.now_s)
+
+    @classmethod
+    def of_scenario(cls, sc, t0: float) -> _Clearance:
         d = sc.ship_domain
         args = (sc.static_obstacles, d.usv_safety_distance, pack_vessels(sc.vessels, d),
                 np.array([d.p_red, d.p_blue, d.p_green]), d.blue_scale ** 2, d.green_scale ** 2)
-        return cls(args, res.start_s if math.isfinite(res.start_s) else res.now_s)
+        return cls(args, t0)
 
     def clear(self, rows: np.ndarray) -> bool:
         return bool(clearance_ok(rows, *self.args, t_offset=self.t0).all())

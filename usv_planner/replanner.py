@@ -22,9 +22,11 @@ infeasible). Seeds: replan ``k`` runs with ``seed + k``, so a run is reproducibl
 ``time_budget_s`` the iteration count depends on the machine and it is not.
 
 Escape (``escape_scale`` > 0, :mod:`usv_planner.escape`): a USV already inside an island's
-safety margin, a vessel's red zone or just outside the bounds gets a plan out of it; such
-results are ``escape=True`` with a warning. Anything else that
-cannot be planned (bad input, a goal that cannot be reached) stays an error.
+safety margin, a vessel's red zone or just outside the bounds gets a plan out of it; and when
+no path keeps out of the ship domains at all, the replan falls back to the *least-risk plan*,
+one that keeps out of smaller domains (``escape_scale``, then its square). Such results are
+``escape=True`` with a warning. Anything else that cannot be planned (bad input, a goal that
+cannot be reached) stays an error.
 """
 
 from __future__ import annotations
@@ -419,10 +421,33 @@ class Replanner:
             return self._finish(ReplanResult(**base, path=np.zeros((0, 5)), feasible=False,
                                              error=p.error, **common))
         result = self._plan_on(p.scenario, base, common, p.start_s)
+        fell_back = False
+        if not result.ok and result.scenario is not None and p.scenario.vessels:
+            result, fell_back = self._least_risk(result, p.scenario, base, common, p.start_s)
         if p.lead_in is not None and result.ok:
             result = replace(result, path=np.vstack([p.lead_in, result.path]))
-        return self._finish(replace(result, escape=p.note is not None or p.lead_in is not None,
+        return self._finish(replace(result, escape=(p.note is not None or p.lead_in is not None
+                                                    or fell_back),
                                     inputs_scenario=p.inputs, start_s=p.start_s))
+
+    def _least_risk(self, failed: ReplanResult, scenario: Scenario, base: dict, common: dict,
+                    start_s: float) -> tuple[ReplanResult, bool]:
+        """When no path keeps out of the ship domains, the path that keeps out of smaller
+        ones: the domains' t_sample, r_min and dislimit times ``escape_scale``, then its
+        square (the planning margin -- half the hull plus the tracking allowance -- stays, so
+        the hulls keep apart). A plan, even one through the full domains, beats flying a plan
+        in force that no longer fits (or none). Returns (result, whether it fell back)."""
+        if self.escape_scale <= 0:
+            return failed, False
+        for scale in (self.escape_scale, self.escape_scale ** 2):
+            smaller = escape.escape_scenario(scenario, scale, static=False, vessels=True)
+            note = (f'least-risk plan ({failed.error}; planned with the ship domains at '
+                    f'{scale:g} of t_sample/r_min/dislimit)')
+            result = self._plan_on(smaller, base, {**common, 'warnings': (*common['warnings'],
+                                                                           note)}, start_s)
+            if result.ok:
+                return result, True
+        return failed, False
 
     def _plan_on(self, scenario: Scenario, base: dict, common: dict,
                  now_s: float) -> ReplanResult:
