@@ -8,8 +8,9 @@ plans on the grid with the planner's margins) and adds what flying a plan needs:
   commit_horizon_s``, a grid node with a grid heading and a speed mode, so the optimizer
   starts exactly there. The published plan keeps the committed part (the plan in force up to
   that row) and appends the new one. The USV is off its plan (farther than ``deviation_m``
-  from where the plan says it is now), there is no plan yet, or the goal changed: then it
-  plans from the USV's own state, as the Replanner alone does.
+  from where the plan says it is now), there is no plan yet, the goal changed, or the latest
+  tracks put a red zone on the committed part (a vessel turned): then it plans from the
+  USV's own state, as the Replanner alone does.
 * **Hysteresis.** The new plan replaces the plan in force only when the plan in force has
   become infeasible on the latest inputs (the optimizer's own check: islands + margins, red
   zones of the predicted vessels) or the new one's objective is lower by ``replace_margin``

@@ -1,7 +1,7 @@
 """``usv_demo``: the closed loop, end to end — simulator and planner as real node processes.
 
     usv_demo --scenario config/workspace1.yaml --out DIR [--algorithm acols_oc]
-             [--real-time-factor 100] [--time-limit 5000] [--iterations 50] [--seed 0]
+             [--real-time-factor 100] [--time-limit 0] [--iterations 50] [--seed 0]
 
 Starts ``simulator_node`` and ``planner_node`` (as ``python -m usv_sim.node`` and
 ``python -m usv_planner.node`` with ``--ros-args``), both recording MCAP bags under
@@ -39,7 +39,7 @@ from usv_interfaces_py.bag import read_messages
 from usv_interfaces_py.convert import cloud_to_tracks, odom_to_array, path_to_array, stamp_to_sec
 from usv_interfaces_py.domain import domain_axes
 from usv_interfaces_py.process import ros_args
-from usv_interfaces_py.scenario import ScenarioError, load_scenario, vessel_params_path
+from usv_interfaces_py.scenario import SPEED_MODES, ScenarioError, load_scenario, vessel_params_path
 from usv_interfaces_py.vessel import load_vessel_params
 from usv_planner.optimizers import ALGORITHMS
 from usv_sim.manoeuvring import check_grid_suits_vessel
@@ -265,13 +265,23 @@ def format_summary(s: dict) -> str:
     return '\n'.join(f'  {k:<{w}}  {v}' for k, v in rows)
 
 
+def auto_time_limit(scenario) -> float:
+    """The default time limit [s sim]: twice the straight start-goal line at the slowest
+    cruise speed (the planner often cruises at 2.5 m/s, the energy-optimal mode), at least
+    5000 s."""
+    d = math.hypot(scenario.goal[0] - scenario.start[0], scenario.goal[1] - scenario.start[1])
+    return max(5000.0, 2.0 * d / SPEED_MODES[1])
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog='usv_demo', description=__doc__.split('\n\n')[0])
     ap.add_argument('--scenario', default='config/workspace1.yaml')
     ap.add_argument('--out', default='out/demo')
     ap.add_argument('--algorithm', default='acols_oc', choices=ALGORITHMS)
     ap.add_argument('--real-time-factor', type=float, default=100.0)
-    ap.add_argument('--time-limit', type=float, default=5000.0, help='[s of sim time]')
+    ap.add_argument('--time-limit', type=float, default=0.0,
+                    help='[s of sim time]; 0 = auto: twice the straight start-goal line at the '
+                    'slowest cruise speed (2.5 m/s), at least 5000 s')
     ap.add_argument('--iterations', type=int, default=50, help='per replan')
     ap.add_argument('--replan-period', type=float, default=20.0, help='[s of sim time]')
     ap.add_argument('--seed', type=int, default=0)
@@ -287,10 +297,12 @@ def main(argv: list[str] | None = None) -> int:
     if why:
         print(f'usv_demo: error: --scenario {args.scenario}: {why}', file=sys.stderr)
         return 2
-    if args.real_time_factor <= 0 or args.iterations < 1 or args.time_limit <= 0:
-        print('usv_demo: error: --real-time-factor, --iterations and --time-limit must be > 0',
-              file=sys.stderr)
+    if args.real_time_factor <= 0 or args.iterations < 1 or args.time_limit < 0:
+        print('usv_demo: error: --real-time-factor and --iterations must be > 0, --time-limit '
+              '>= 0', file=sys.stderr)
         return 2
+    if args.time_limit == 0:
+        args.time_limit = auto_time_limit(scenario)
     out = Path(args.out)
     sim_bag, planner_bag = out / 'simulator', out / 'planner'
     for bag in (sim_bag, planner_bag):
