@@ -35,8 +35,8 @@ sys.path.insert(0, str(ROOT))
 
 from usv_interfaces_py.scenario import load_scenario, vessel_params_path  # noqa: E402
 from usv_interfaces_py.vessel import load_vessel_params  # noqa: E402
-from usv_planner.flight import (TRACKING_ALLOWANCE_M, FlightParams, FlightPlanner,  # noqa: E402
-                                vessel_defaults)
+from usv_planner.flight import (TIME_MARGIN_S, TRACKING_ALLOWANCE_M, FlightParams,  # noqa: E402
+                                FlightPlanner, vessel_defaults)
 from usv_planner.replanner import Replanner  # noqa: E402
 from usv_sim.simulation import Simulation  # noqa: E402
 
@@ -54,7 +54,8 @@ def closed_loop(path: str, seed: int, opts: dict) -> dict:
     margin = margin if opts['margin'] is None else opts['margin']
     radius = radius if opts['turn_radius'] is None else opts['turn_radius']
     rp = Replanner(sc, algorithm=opts['algorithm'], iterations_per_replan=opts['iterations'],
-                   seed=seed, escape_scale=opts['escape_scale'], margin_m=margin)
+                   seed=seed, escape_scale=opts['escape_scale'], margin_m=margin,
+                   time_margin_s=opts.get('time_margin', TIME_MARGIN_S))
     fp = FlightPlanner(rp, FlightParams(commit_horizon_s=opts['commit_horizon'],
                                         replace_margin=opts['replace_margin'],
                                         deviation_m=opts['deviation'], turn_radius_m=radius))
@@ -133,6 +134,8 @@ def main(argv=None) -> None:
                     help='[m] fillet radius (default: 2 x the turning radius at 5 m/s; 0 = no '
                          'smoothing)')
     ap.add_argument('--escape-scale', type=float, default=0.25)
+    ap.add_argument('--time-margin', type=float, default=TIME_MARGIN_S,
+                    help='[s] schedule-slip margin: domains grow fore and aft by V x this')
     ap.add_argument('--time-limit', type=float, default=4000.0, help='[s of sim time]')
     ap.add_argument('--tracker-noise', type=float, nargs=2, default=(0.0, 0.0),
                     metavar=('SIGMA_POS_M', 'SIGMA_VEL_MS'),
@@ -151,7 +154,7 @@ def main(argv=None) -> None:
                 commit_horizon=a.commit_horizon, replace_margin=a.replace_margin,
                 deviation=a.deviation, margin=a.margin, turn_radius=a.turn_radius,
                 escape_scale=a.escape_scale, time_limit=a.time_limit,
-                tracker_noise=tuple(a.tracker_noise))
+                tracker_noise=tuple(a.tracker_noise), time_margin=a.time_margin)
     jobs = [(p, seed, opts) for p in paths for seed in seeds]
     print(f'{len(jobs)} runs ({len(paths)} scenarios x {len(seeds)} seeds), {a.workers} '
           f'workers; {opts}', file=sys.stderr)

@@ -65,7 +65,7 @@ sys.path.insert(0, str(ROOT / 'bench'))
 from bench_closed_loop import COUNTS, closed_loop, parse_seeds, _closest_hull  # noqa: E402
 from usv_interfaces_py.domain import ship_domain_axes  # noqa: E402
 from usv_interfaces_py.scenario import load_scenario  # noqa: E402
-from usv_planner.flight import TRACKING_ALLOWANCE_M  # noqa: E402
+from usv_planner.flight import TIME_MARGIN_S, TRACKING_ALLOWANCE_M  # noqa: E402
 
 RES = 100.0
 SIDE_KM = (6.0, 14.0)
@@ -331,19 +331,20 @@ def write_worlds(seeds, out_dir: Path) -> list[Path]:
     return paths
 
 
-def default_opts(time_limit: float) -> dict:
+def default_opts(time_limit: float, time_margin: float = TIME_MARGIN_S) -> dict:
     """bench_closed_loop's defaults (the planner node's)."""
     return dict(algorithm='acols_oc', iterations=50, period=20.0, commit_horizon=40.0,
                 replace_margin=0.02, deviation=TRACKING_ALLOWANCE_M, margin=None,
                 turn_radius=None, escape_scale=0.25, time_limit=time_limit,
-                tracker_noise=(0.0, 0.0))
+                tracker_noise=(0.0, 0.0), time_margin=time_margin)
 
 
 def time_limit_for(path: Path, base: float) -> float:
-    """``base`` or, on long trips, 1 s per 1.5 m of the start-goal distance."""
+    """``base`` or, on long trips, usv_demo's automatic limit (twice the straight start-goal
+    line at 2.5 m/s)."""
     sc = load_scenario(path)
     D = math.hypot(sc.goal[0] - sc.start[0], sc.goal[1] - sc.start[1])
-    return max(base, D / 1.5)
+    return max(base, 2.0 * D / 2.5)
 
 
 def _job(args):
@@ -368,7 +369,10 @@ def main(argv=None) -> None:
     ap.add_argument('--run', action='store_true', help='fly the closed loop over the worlds')
     ap.add_argument('--seeds', nargs='+', default=['0-1'], help="planner seeds")
     ap.add_argument('--time-limit', type=float, default=4000.0,
-                    help='[s of sim time] at least; longer trips get D / 1.5 m/s')
+                    help='[s of sim time] at least; longer trips get usv_demo\'s automatic '
+                    'limit (2 D / 2.5 m/s)')
+    ap.add_argument('--time-margin', type=float, default=TIME_MARGIN_S,
+                    help='[s] the planner\'s schedule-slip margin (Replanner time_margin_s)')
     ap.add_argument('--workers', type=int, default=2)
     ap.add_argument('--json', default=None, help='write every run summary here (JSON lines)')
     a = ap.parse_args(argv)
@@ -388,7 +392,7 @@ def main(argv=None) -> None:
     if not a.run:
         return
     seeds = parse_seeds(a.seeds)
-    jobs = [(str(p), seed, default_opts(time_limit_for(p, a.time_limit)))
+    jobs = [(str(p), seed, default_opts(time_limit_for(p, a.time_limit), a.time_margin))
             for p in paths for seed in seeds]
     print(f'{len(jobs)} runs ({len(paths)} worlds x {len(seeds)} planner seeds), {a.workers} '
           f'workers; {default_opts(a.time_limit)}', file=sys.stderr)

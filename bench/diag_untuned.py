@@ -38,7 +38,8 @@ def record(path: str, seed: int, opts: dict) -> dict:
     sim = Simulation(sc, params, rng=np.random.default_rng(seed), sigma_pos=0.0, sigma_vel=0.0)
     margin, radius = vessel_defaults(params)
     rp = Replanner(sc, algorithm=opts['algorithm'], iterations_per_replan=opts['iterations'],
-                   seed=seed, escape_scale=opts['escape_scale'], margin_m=margin)
+                   seed=seed, escape_scale=opts['escape_scale'], margin_m=margin,
+                   time_margin_s=opts['time_margin'])
     fp = FlightPlanner(rp, FlightParams(commit_horizon_s=opts['commit_horizon'],
                                         replace_margin=opts['replace_margin'],
                                         deviation_m=opts['deviation'], turn_radius_m=radius))

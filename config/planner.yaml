@@ -12,6 +12,7 @@ planner_node:
     replace_margin: 0.02          # a new plan must lower the objective by this fraction to replace the one in force
     deviation_limit: 75.0         # [m] farther than this off the plan: replan from the odometry
     tracking_allowance: 75.0      # [m] planning margin = half the hull + this (bench/bench_tracking.py)
+    time_margin: 20.0             # [s] domains grow fore and aft by V x this, for planning (schedule slip)
     turn_radius: -1.0             # [m] fillets of the published path; -1 = 2 x the turning radius at 5 m/s; 0 = grid path
     input_timeout: 1.0            # [s sim] until a first tracks message: plan without vessels this far past
     max_stamp_jump: 60.0          # [s sim] inputs stamped this far after the last odometry are refused (future)

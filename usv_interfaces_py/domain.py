@@ -52,11 +52,13 @@ def ship_domain_axes(speed: float, length: float, beam: float, t_sample: float, 
 def domain_axes(speed: float, length: float, beam: float, domain, *,
                 margin_m: float = 0.0) -> tuple[float, float, float]:
     """:func:`ship_domain_axes` with the parameters of a ``ShipDomain``; ``margin_m`` [m] is
-    added to every axis (the planner's hull-and-tracking margin, SPEC §7)."""
+    added to every axis (the planner's hull-and-tracking margin, SPEC §7), and ``speed`` x
+    the domain's ``time_margin_s`` to fore and stern (the planner's schedule-slip margin)."""
     fore, stern, side = ship_domain_axes(speed, length, beam, domain.t_sample, domain.r_min,
                                          domain.dislimit, domain.usv_safety_distance,
                                          getattr(domain, 'side_ratio', 1.0))
-    return fore + margin_m, stern + margin_m, side + margin_m
+    slip = abs(speed) * getattr(domain, 'time_margin_s', 0.0)
+    return fore + margin_m + slip, stern + margin_m + slip, side + margin_m
 
 
 def ellipse_of(fore: float, stern: float, side: float) -> tuple[float, float, float]:

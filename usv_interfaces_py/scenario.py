@@ -73,6 +73,10 @@ class ShipDomain:
     p_green: float = 0.25e-4
     usv_safety_distance: float = 10.0
     side_ratio: float = 1.0
+    #: planning only (SPEC §7, like the hull margin): fore and stern extents grow by the
+    #: vessel's speed times this [s], so that a USV a little late or early on its plan stays
+    #: out of a domain it was planned to cross ahead of or behind; 0 in every judged domain
+    time_margin_s: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -301,6 +305,9 @@ def scenario_from_dict(data: Any, source: str | None = None) -> Scenario:
     for key in ('t_sample', 'r_min', 'dislimit', 'side_ratio'):
         if getattr(domain, key) <= 0:
             raise ScenarioError(f'ship_domain.{key}', getattr(domain, key), 'must be > 0', src)
+    if not domain.time_margin_s >= 0:
+        raise ScenarioError('ship_domain.time_margin_s', domain.time_margin_s, 'must be >= 0',
+                            src)
     if not 1.0 <= domain.blue_scale <= domain.green_scale:
         raise ScenarioError('ship_domain.green_scale', domain.green_scale,
                             f'need 1 <= blue_scale ({domain.blue_scale}) <= green_scale', src)

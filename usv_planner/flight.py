@@ -42,7 +42,8 @@ from .replanner import Replanner, ReplanResult
 from .smoothing import clearance_ok, flyable_path
 
 __all__ = ['FlightParams', 'Flight', 'FlightPlanner', 'plan_position', 'vessel_defaults',
-           'TRACKING_ALLOWANCE_M', 'TURN_RADIUS_FACTOR']
+           'TRACKING_ALLOWANCE_M', 'TURN_RADIUS_FACTOR',
+           'TIME_MARGIN_S']
 
 _EMPTY = np.zeros((0, 5))
 
@@ -51,6 +52,10 @@ _EMPTY = np.zeros((0, 5))
 #: the planner's own fillet paths of grid turn sequences at 2.5, 5 and 7.5 m/s: single turns
 #: 38-45 m, S-turns 60-73 m (max 73.3 m); rounded up
 TRACKING_ALLOWANCE_M = 75.0
+#: [s] the schedule-slip margin (Replanner ``time_margin_s``): how far off its plan's schedule
+#: the ship may run, in time -- it needs 24-29 s to change speed by a mode (SPEC §6). 20 s
+#: took the random worlds of bench/bench_untuned.py from 110 to 116 safe of 120 (README)
+TIME_MARGIN_S = 20.0
 #: fillet radius of the flyable path in units of the vessel's steady turning radius at cruise
 #: (5 m/s, full rudder): twice it leaves the autopilot rudder to spare (SPEC §6)
 TURN_RADIUS_FACTOR = 2.0

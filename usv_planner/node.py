@@ -72,8 +72,8 @@ from usv_sim.manoeuvring import check_grid_suits_vessel
 from usv_sim.simulation import default_goal_tolerance
 
 from .optimizers import ALGORITHMS
-from .flight import (TRACKING_ALLOWANCE_M, TURN_RADIUS_FACTOR, Flight, FlightParams,
-                     FlightPlanner, vessel_defaults)
+from .flight import (TIME_MARGIN_S, TRACKING_ALLOWANCE_M, TURN_RADIUS_FACTOR, Flight,
+                     FlightParams, FlightPlanner, vessel_defaults)
 from .replanner import ReplanResult, Replanner, ReplannerError, code_fingerprint
 from .schedule import ReplanSchedule
 
@@ -109,6 +109,10 @@ PARAMETERS: tuple[Param, ...] = (
     Param('tracking_allowance', TRACKING_ALLOWANCE_M, 'how far the ship strays from a plan '
           'beyond its hull [m] (bench/bench_tracking.py); the planning margin is half the hull '
           'length plus this, added to the safety distance for planning only', 0.0, 1.0e4),
+    Param('time_margin', TIME_MARGIN_S, 'schedule-slip margin [s]: for planning, each vessel\'s '
+          'domain grows fore and aft by its speed times this, so that a USV some seconds off '
+          'its plan\'s schedule still clears the domains it was planned to pass',
+          0.0, 600.0),
     Param('turn_radius', -1.0, 'fillet radius of the published path [m]; -1 = '
           f'{TURN_RADIUS_FACTOR:g} x the vessel\'s turning radius at 5 m/s, 0 = publish the '
           'grid path', -1.0, 1.0e5),
@@ -161,6 +165,7 @@ class PlannerConfig:
     replace_margin: float
     deviation_limit: float
     tracking_allowance: float
+    time_margin: float
     turn_radius: float
     input_timeout: float
     max_stamp_jump: float
@@ -244,7 +249,8 @@ class PlannerConfig:
                                   iterations_per_replan=self.iterations,
                                   time_budget_s=self.time_budget, seed=self.seed,
                                   use_scenario_obstacles=self.use_scenario_obstacles,
-                                  escape_scale=self.escape_scale, margin_m=margin)
+                                  escape_scale=self.escape_scale, margin_m=margin,
+                                  time_margin_s=self.time_margin)
             flight = FlightParams(commit_horizon_s=self.commit_horizon,
                                   replace_margin=self.replace_margin,
                                   deviation_m=self.deviation_limit,

@@ -174,13 +174,17 @@ class Replanner:
             island radius and every domain axis grows by it (eq. 10-15 with SD + margin).
             The inputs' scenario (``inputs_scenario``, what the simulator judges with) keeps
             the scenario's own safety distance.
+        time_margin_s: the planner's schedule-slip margin [s], planning only like
+            ``margin_m``: each vessel's domain grows fore and aft by its speed times this, so
+            that a USV some seconds off its plan's schedule still clears a domain the plan
+            crossed ahead of or behind (the ship needs 24-29 s to change speed, SPEC §6).
     """
 
     def __init__(self, base_scenario: Scenario, *, algorithm: str = 'acols_oc',
                  iterations_per_replan: int | None = None, time_budget_s: float = 0.0,
                  seed: int = 0, use_scenario_obstacles: bool = True,
                  backend: str = 'numba', escape_scale: float = 0.25,
-                 margin_m: float = 0.0) -> None:
+                 margin_m: float = 0.0, time_margin_s: float = 0.0) -> None:
         if algorithm not in ALGORITHMS:
             raise ReplannerError(f'algorithm = {algorithm!r}: must be one of '
                                  f'{", ".join(ALGORITHMS)}')
@@ -196,6 +200,10 @@ class Replanner:
             raise ReplannerError(f'margin_m = {margin_m!r}: must be a finite number >= 0 [m]')
         self.escape_scale = float(escape_scale)
         self.margin_m = float(margin_m)
+        if not (math.isfinite(time_margin_s) and time_margin_s >= 0.0):
+            raise ReplannerError(f'time_margin_s = {time_margin_s!r}: must be a finite number '
+                                 '>= 0 [s]')
+        self.time_margin_s = float(time_margin_s)
         self.base = base_scenario
         self.algorithm = algorithm
         self.iterations = iters
@@ -340,11 +348,12 @@ class Replanner:
 
     def planning_view(self, scenario: Scenario) -> Scenario:
         """``scenario`` as the optimizer sees it: the safety distance grown by ``margin_m``."""
-        if self.margin_m <= 0:
+        if self.margin_m <= 0 and self.time_margin_s <= 0:
             return scenario
         d = scenario.ship_domain
         return replace(scenario, ship_domain=replace(
-            d, usv_safety_distance=d.usv_safety_distance + self.margin_m))
+            d, usv_safety_distance=d.usv_safety_distance + self.margin_m,
+            time_margin_s=d.time_margin_s + self.time_margin_s))
 
     def evaluate(self, scenario: Scenario, rows: np.ndarray) -> tuple[float, bool]:
         """(objective, feasible) of grid rows on the planning ``scenario`` (a result's
