@@ -2,15 +2,15 @@ rosbag2_bagfile_information:
   compression_format: ''
   compression_mode: ''
   custom_data:
-    usv_planner.code_fingerprint: ae390eaed99e0326
+    usv_planner.code_fingerprint: 4e3dcdeb2c56cc43
     usv_planner.config: '{"scenario": "test/data/overtaking.yaml", "algorithm": "acols_oc",
       "iterations": 30, "time_budget": 0.0, "replan_period": 5.0, "commit_horizon":
       40.0, "replace_margin": 0.0, "deviation_limit": 75.0, "tracking_allowance":
-      75.0, "turn_radius": -1.0, "input_timeout": 1.0, "max_stamp_jump": 60.0, "max_input_age":
-      10.0, "goal_tolerance": 0.0, "seed": 7, "goal_x": NaN, "goal_y": NaN, "grid_resolution":
-      0.0, "w_energy": -1.0, "w_time": -1.0, "w_collision": -1.0, "w_delta_teta":
-      -1.0, "use_scenario_obstacles": true, "escape_scale": 0.25, "drop_late_replans":
-      false, "record": "test/data/overtaking"}'
+      75.0, "time_margin": 20.0, "turn_radius": -1.0, "input_timeout": 1.0, "max_stamp_jump":
+      60.0, "max_input_age": 10.0, "goal_tolerance": 0.0, "seed": 7, "goal_x": NaN,
+      "goal_y": NaN, "grid_resolution": 0.0, "w_energy": -1.0, "w_time": -1.0, "w_collision":
+      -1.0, "w_delta_teta": -1.0, "use_scenario_obstacles": true, "escape_scale":
+      0.25, "drop_late_replans": false, "record": "test/data/overtaking"}'
     usv_planner.scenario_yaml: "# Test encounter (overtaking) for the planner's recorded-bag
       regression tests (test/test_replay.py).\n# Overtaking: a slow vessel ahead on
       the start-goal line.\n# 3 km x 3 km (31 x 31 points), two islands, small optimizer
@@ -74,6 +74,29 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/PointCloud2
       type_description_hash: 
         RIHS01_9198cabf7da3796ae6fe19c4cb3bdd3525492988c70522628af5daa124bae2b5
+  - message_count: 1203
+    topic_metadata:
+      name: /clock
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 0
+          sec: 0
+        depth: 1
+        durability: volatile
+        history: keep_last
+        lifespan:
+          nsec: 0
+          sec: 0
+        liveliness: system_default
+        liveliness_lease_duration:
+          nsec: 0
+          sec: 0
+        reliability: best_effort
+      serialization_format: cdr
+      type: rosgraph_msgs/msg/Clock
+      type_description_hash: 
+        RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
   - message_count: 605
     topic_metadata:
       name: /usv/odom
@@ -120,29 +143,6 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/PointCloud2
       type_description_hash: 
         RIHS01_9198cabf7da3796ae6fe19c4cb3bdd3525492988c70522628af5daa124bae2b5
-  - message_count: 1203
-    topic_metadata:
-      name: /clock
-      offered_qos_profiles:
-      - avoid_ros_namespace_conventions: false
-        deadline:
-          nsec: 0
-          sec: 0
-        depth: 1
-        durability: volatile
-        history: keep_last
-        lifespan:
-          nsec: 0
-          sec: 0
-        liveliness: system_default
-        liveliness_lease_duration:
-          nsec: 0
-          sec: 0
-        reliability: best_effort
-      serialization_format: cdr
-      type: rosgraph_msgs/msg/Clock
-      type_description_hash: 
-        RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
   - message_count: 24
     topic_metadata:
       name: /diagnostics
