@@ -53,8 +53,9 @@ _EMPTY = np.zeros((0, 5))
 #: 38-45 m, S-turns 60-73 m (max 73.3 m); rounded up
 TRACKING_ALLOWANCE_M = 75.0
 #: [s] the schedule-slip margin (Replanner ``time_margin_s``): how far off its plan's schedule
-#: the ship may run, in time -- it needs 24-29 s to change speed by a mode (SPEC §6). 20 s
-#: took the random worlds of bench/bench_untuned.py from 110 to 116 safe of 120 (README)
+#: the ship may run, in time -- it needs 24-29 s to change speed by a mode (SPEC §6). On the
+#: random worlds of bench/bench_untuned.py (seeds 0-59 x 2): 113/120 safe with 20 s; 0 s gave
+#: 110/120 (with a shorter time limit), 10 s 9 unsafe runs in the first 92 (README)
 TIME_MARGIN_S = 20.0
 #: fillet radius of the flyable path in units of the vessel's steady turning radius at cruise
 #: (5 m/s, full rudder): twice it leaves the autopilot rudder to spare (SPEC §6)
