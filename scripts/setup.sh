@@ -16,4 +16,8 @@ if [ "$(cat "$stamp" 2>/dev/null || true)" != "$want" ]; then
   .venv/bin/python -m pip install --quiet --no-deps -e .
   echo "$want" > "$stamp"
 fi
+# compile every JIT kernel once (numba's cache; about a second when it is already there), so
+# that the first plan of the README's first command does not pay it
+.venv/bin/python scripts/warmup.py \
+  || echo "usv_planner: JIT warm-up failed; the nodes will compile on first use" >&2
 echo "usv_planner environment ready: $here/.venv" >&2
