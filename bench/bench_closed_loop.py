@@ -110,6 +110,15 @@ def parse_seeds(text: list[str]) -> list[int]:
     return out
 
 
+def progress_line(i: int, n: int, s: dict) -> str:
+    """``[i/n] scenario seed k: SAFE (reached; 7 s wall)`` for run summary ``s``."""
+    bad = ', '.join(f'{s[c]} {c}' for c in COUNTS if s[c])
+    return (f'[{i}/{n}] {s["scenario"]} seed {s["seed"]}: '
+            f'{"SAFE" if s["safe"] else "unsafe"} ('
+            f'{"reached" if s["reached_goal"] else "NOT reached"}'
+            f'{", " + bad if bad else ""}; {s["wall_s"]:.0f} s wall)')
+
+
 def _closest_hull(s: dict) -> float:
     vals = [c['hull_m'] for c in s.get('cpa', {}).values()]
     return min(vals) if vals else math.inf
@@ -162,12 +171,7 @@ def main(argv=None) -> None:
     with Pool(a.workers) as pool:
         for i, s in enumerate(pool.imap(_job, jobs), 1):
             results.append(s)
-            bad = ', '.join(f'{s[c]} {c}' for c in COUNTS if s[c])
-            print(f'[{i}/{len(jobs)}] {s["scenario"]} seed {s["seed"]}: '
-                  f'{"SAFE" if s["safe"] else "unsafe"} ('
-                  f'{"reached" if s["reached_goal"] else "NOT reached"}'
-                  f'{", " + bad if bad else ""}; {s["wall_s"]:.0f} s wall)',
-                  file=sys.stderr, flush=True)
+            print(progress_line(i, len(jobs), s), file=sys.stderr, flush=True)
     print('| scenario | seed | safe | reached | time [s] | collisions | groundings | '
           'margin intrusions | red-zone entries | closest hull [m] | replans | kept | '
           'no plan |')

@@ -62,7 +62,8 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / 'bench'))
 
-from bench_closed_loop import COUNTS, closed_loop, parse_seeds, _closest_hull  # noqa: E402
+from bench_closed_loop import (COUNTS, closed_loop, parse_seeds, progress_line,  # noqa: E402
+                               _closest_hull)
 from usv_interfaces_py.domain import ship_domain_axes  # noqa: E402
 from usv_interfaces_py.scenario import load_scenario  # noqa: E402
 from usv_planner.flight import TIME_MARGIN_S, TRACKING_ALLOWANCE_M  # noqa: E402
@@ -405,12 +406,7 @@ def main(argv=None) -> None:
             if jf:
                 jf.write(json.dumps(s) + '\n')
                 jf.flush()
-            bad = ', '.join(f'{s[c]} {c}' for c in COUNTS if s[c])
-            print(f'[{i}/{len(jobs)}] {s["scenario"]} seed {s["seed"]}: '
-                  f'{"SAFE" if s["safe"] else "unsafe"} ('
-                  f'{"reached" if s["reached_goal"] else "NOT reached"}'
-                  f'{", " + bad if bad else ""}; {s["wall_s"]:.0f} s wall)',
-                  file=sys.stderr, flush=True)
+            print(progress_line(i, len(jobs), s), file=sys.stderr, flush=True)
     wall = time.perf_counter() - t0
     print('| world | seed | safe | reached | time [s] | collisions | groundings | '
           'margin intrusions | red-zone entries | closest hull [m] | replans | kept | '

@@ -69,20 +69,26 @@ def check_odom(state: np.ndarray) -> str | None:
     return None
 
 
+def _check_rows(rows: np.ndarray, cols: tuple[str, ...]) -> str | None:
+    """Every row finite, every position within :data:`MAX_COORD_M`."""
+    why = _first_non_finite(rows, cols)
+    if why:
+        return why
+    far = np.nonzero(np.abs(rows[:, :2]).max(axis=1) > MAX_COORD_M)[0]
+    if len(far):
+        i = int(far[0])
+        return f'row {i} position ({rows[i, 0]:.6g}, {rows[i, 1]:.6g}) m is beyond ' \
+               f'{MAX_COORD_M:g} m'
+    return None
+
+
 def check_tracks(tracks: np.ndarray) -> str | None:
     """Tracks ``(n, 7)`` ``[x, y, vx, vy, length, beam, id]``: every row finite and real."""
     if len(tracks) == 0:
         return None
-    why = _first_non_finite(tracks, _TRACK_COLS)
-    if why:
-        return why
-    far = np.nonzero(np.abs(tracks[:, :2]).max(axis=1) > MAX_COORD_M)[0]
-    if len(far):
-        i = int(far[0])
-        return f'row {i} position ({tracks[i, 0]:.6g}, {tracks[i, 1]:.6g}) m is beyond ' \
-               f'{MAX_COORD_M:g} m'
     speed = np.hypot(tracks[:, 2], tracks[:, 3])
-    return (_first_beyond(speed, 0.0, MAX_SPEED_MPS, 'speed', 'm/s')
+    return (_check_rows(tracks, _TRACK_COLS)
+            or _first_beyond(speed, 0.0, MAX_SPEED_MPS, 'speed', 'm/s')
             or _first_beyond(tracks[:, 4], 0.0, MAX_LENGTH_M, 'length', 'm', lo_open=True)
             or _first_beyond(tracks[:, 5], 0.0, MAX_BEAM_M, 'beam', 'm', lo_open=True))
 
@@ -91,15 +97,8 @@ def check_static(static: np.ndarray) -> str | None:
     """Static obstacles ``(n, 3)`` ``[x, y, radius]``: every row finite, radius > 0."""
     if len(static) == 0:
         return None
-    why = _first_non_finite(static, _STATIC_COLS)
-    if why:
-        return why
-    far = np.nonzero(np.abs(static[:, :2]).max(axis=1) > MAX_COORD_M)[0]
-    if len(far):
-        i = int(far[0])
-        return f'row {i} position ({static[i, 0]:.6g}, {static[i, 1]:.6g}) m is beyond ' \
-               f'{MAX_COORD_M:g} m'
-    return _first_beyond(static[:, 2], 0.0, MAX_RADIUS_M, 'radius', 'm', lo_open=True)
+    return (_check_rows(static, _STATIC_COLS)
+            or _first_beyond(static[:, 2], 0.0, MAX_RADIUS_M, 'radius', 'm', lo_open=True))
 
 
 def check_goal(frame_id: str, goal: tuple[float, float],

@@ -13,6 +13,18 @@ from .inputs import check_goal, check_odom, check_static, check_tracks
 __all__ = ['ReplanSchedule']
 
 
+def _checked(rows, width: int, check, error: str | None):
+    """(the rows as an (n, width) array, None) for a set that passes ``check``, else (None,
+    the reason): a set that could not be read (``error``) or has a bad row is kept as a
+    refusal, never in part."""
+    if error is None:
+        arr = np.asarray(rows, dtype=np.float64).reshape(-1, width)
+        error = check(arr)
+        if error is None:
+            return arr, None
+    return None, error
+
+
 class ReplanSchedule:
     """When to replan and on which inputs: stamp-driven, so a replay reproduces it.
 
@@ -93,15 +105,12 @@ class ReplanSchedule:
             stamp_s = self.odom_mark if math.isfinite(self.odom_mark) else 0.0
         why = self._future('tracks', stamp_s)
         if why is None and stamp_s < self.tracks_mark:
-            return (f'stamp {stamp_s:.6g} s is older than the last tracks '
-                    f'({self.tracks_mark:.3f} s)')
+            why = (f'stamp {stamp_s:.6g} s is older than the last tracks '
+                   f'({self.tracks_mark:.3f} s)')
         if why is not None:
             return why
-        arr = None
-        if error is None:
-            arr = np.asarray(tracks, dtype=np.float64).reshape(-1, 7)
-            error = check_tracks(arr)
-        self.tracks.append((float(stamp_s), None if error else arr))
+        arr, error = _checked(tracks, 7, check_tracks, error)
+        self.tracks.append((float(stamp_s), arr))
         self.tracks_mark = float(stamp_s)
         return error
 
@@ -111,11 +120,8 @@ class ReplanSchedule:
         why = self._future('static obstacles', stamp_s)
         if why is not None:
             return why
-        arr = None
-        if error is None:
-            arr = np.asarray(static, dtype=np.float64).reshape(-1, 3)
-            error = check_static(arr)
-        self.static.append((self._effective(stamp_s), None if error else arr))
+        arr, error = _checked(static, 3, check_static, error)
+        self.static.append((self._effective(stamp_s), arr))
         self.static.sort(key=lambda item: item[0])
         return error
 

@@ -2,7 +2,7 @@ rosbag2_bagfile_information:
   compression_format: ''
   compression_mode: ''
   custom_data:
-    usv_planner.code_fingerprint: f22a7150f33c7bb7
+    usv_planner.code_fingerprint: b23e6950fb6bf8df
     usv_planner.config: '{"scenario": "test/data/crossing.yaml", "algorithm": "acols_oc",
       "iterations": 30, "time_budget": 0.0, "replan_period": 5.0, "commit_horizon":
       40.0, "replace_margin": 0.0, "deviation_limit": 75.0, "tracking_allowance":
@@ -40,11 +40,11 @@ rosbag2_bagfile_information:
   files:
   - duration:
       nanoseconds: 120000000000
-    message_count: 2444
+    message_count: 2440
     path: crossing.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 2444
+  message_count: 2440
   relative_file_paths:
   - crossing.mcap
   ros_distro: rosbags
@@ -52,7 +52,7 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 1204
+  - message_count: 1200
     topic_metadata:
       name: /clock
       offered_qos_profiles:
