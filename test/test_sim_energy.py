@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from usv_sim.cybership2 import ActuatorCommand, CyberShip2
+from usv_sim.cybership2 import NMAX, ActuatorCommand, CyberShip2
 from usv_sim.energy import speed_mode_energy, steady_power_W, steady_propeller_speed
 from usv_sim.motor import MotorEnergy, motor_constants
 from usv_interfaces_py.vessel import load_vessel_params
@@ -67,6 +67,67 @@ def test_speed_mode_energy_shape_and_order():
     assert accel[0, 2] > accel[1, 2] > 0
     assert np.all(np.tril(accel) == 0)
     assert speed_mode_energy(P)[0] is power  # cached
+
+
+def _speed_up(u0, u1):
+    """Integrate CyberShip II at full propeller from steady u0 until u1: energy, distance."""
+    ship = CyberShip2(P, log_capacity=0)
+    n0 = steady_propeller_speed(P, u0)
+    ship.set_state((0.0, 0.0, 0.0), (u0, 0.0, 0.0), (n0, n0, 0.0, 0.0, 0.0))
+    full = ActuatorCommand.straight(ship.coeffs[NMAX]).as_array()
+    while ship.nu[0] < u1:
+        ship.run(1, 0.01, full)
+    return ship.energy['electrical_J'], math.hypot(*ship.eta[:2])
+
+
+def test_acceleration_energy_is_monotone_in_the_target_speed():
+    """#10 item 1: speeding up to a faster mode never costs less (it did: 0 -> 7.5 m/s was
+    charged 0.37 GJ against 0.65 GJ for 0 -> 5 m/s)."""
+    _, accel = speed_mode_energy(P)
+    for i in range(4):
+        row = accel[i, i + 1:]
+        assert np.all(np.diff(row) > 0), (i, row)
+    for j in range(1, 4):
+        col = accel[:j, j]
+        assert np.all(np.diff(col) < 0), (j, col)
+
+
+@pytest.mark.parametrize('u0,u1', [(0.0, 7.5), (2.5, 5.0), (2.5, 7.5), (5.0, 7.5)])
+def test_planner_charge_over_a_speed_up_is_what_the_hull_spends(u0, u1):
+    """The planner charges power_W[j] per second at mode j plus accel_J[i, j]; over the
+    distance a speed-up covers (one straight run at full propeller) that must be the
+    electrical energy the dynamics integrate (independently here, at a 5x finer step)."""
+    power, accel = speed_mode_energy(P)
+    i, j = (0.0, 2.5, 5.0, 7.5).index(u0), (0.0, 2.5, 5.0, 7.5).index(u1)
+    e_sim, dist = _speed_up(u0, u1)
+    charged = accel[i, j] + power[j] * dist / u1
+    assert charged == pytest.approx(e_sim, rel=0.01)
+
+
+def test_planned_energy_within_10_percent_of_the_flown_path():
+    """A straight plan with six speed changes, flown by the simulator (LOS guidance, speed
+    keeping, CyberShip II): the planner's energy is within 10 % of the simulator's integral
+    (with the old acceleration table it was 16.5 % short)."""
+    from dataclasses import replace
+    from usv_interfaces_py.scenario import SPEED_MODES, load_scenario
+    from usv_planner.cost import energy_J
+    from usv_sim.simulation import Simulation
+    rows, t, x = [(0.0, 0.0, 0.0, 0.0, 2.5)], 0.0, 0.0
+    for speed, dist in [(7.5, 600), (2.5, 400)] * 3:
+        for _ in range(dist // 100):
+            t, x = t + 100 / speed, x + 100.0
+            rows.append((t, x, 0.0, 0.0, speed))
+    rows = np.array(rows)
+    sc = load_scenario('config/workspace1.yaml')
+    sc = replace(sc, start=(0.0, 0.0, 0.0, 2.5), goal=(x, 0.0), vessels=(),
+                 static_obstacles=np.zeros((0, 3)), bounds=(-1000.0, x + 1000.0, -2000.0, 2000.0))
+    sim = Simulation(sc, P)
+    sim.set_plan(rows)
+    sim.run(2 * t)
+    assert sim.summary()['reached_goal']
+    power, accel = speed_mode_energy(P)
+    planned = energy_J(rows, power, accel, SPEED_MODES)
+    assert planned == pytest.approx(sim.energy_J, rel=0.10)
 
 
 def test_steady_power_matches_dynamic_sim_at_5_mps():

@@ -92,21 +92,23 @@ def steady_power_W(params: VesselParams, u: float, scale: float | None = None) -
 
 
 def _accel_energy(params: VesselParams, u0: float, u1: float, scale: float | None,
-                  dt: float, t_max: float) -> tuple[float, float]:
-    """Electrical energy [J] and time [s] to accelerate u0 -> u1 [m/s] at full propeller
-    (rate-limited from the steady n at u0), integrating CyberShip II in straight surge."""
+                  dt: float, t_max: float) -> tuple[float, float, float]:
+    """Electrical energy [J], time [s] and distance [m] to accelerate u0 -> u1 [m/s] at full
+    propeller (rate-limited from the steady n at u0), integrating CyberShip II in straight
+    surge."""
     ship = CyberShip2(params, scale=scale, log_capacity=0)
     n0 = steady_propeller_speed(params, u0, scale)
     ship.set_state((0.0, 0.0, 0.0), (u0, 0.0, 0.0), (n0, n0, 0.0, 0.0, 0.0))
     cmd = ActuatorCommand.straight(ship.coeffs[NMAX]).as_array()
-    t_prev, e_prev, u_prev = 0.0, 0.0, u0
+    t_prev, e_prev, u_prev, d_prev = 0.0, 0.0, u0, 0.0
     while ship.time < t_max:
         ship.run(1, dt, cmd)
         u, e = ship.state[3], ship.state[11]
+        d = math.hypot(ship.state[0], ship.state[1])
         if u >= u1:
             f = (u1 - u_prev) / (u - u_prev)
-            return e_prev + f * (e - e_prev), t_prev + f * dt
-        t_prev, e_prev, u_prev = ship.time, e, u
+            return e_prev + f * (e - e_prev), t_prev + f * dt, d_prev + f * (d - d_prev)
+        t_prev, e_prev, u_prev, d_prev = ship.time, e, u, d
     raise EnergyModelError(f'speed {u1!r} m/s not reached from {u0!r} m/s in {t_max} s')
 
 
@@ -121,8 +123,8 @@ def _speed_mode_energy(params: VesselParams, speeds: tuple[float, ...], scale: f
     for i in range(k):
         for j in range(k):
             if speeds[j] > speeds[i]:
-                e, t = _accel_energy(params, speeds[i], speeds[j], scale, dt, t_max)
-                accel[i, j] = max(0.0, e - power[j] * t)
+                e, _t, d = _accel_energy(params, speeds[i], speeds[j], scale, dt, t_max)
+                accel[i, j] = max(0.0, e - power[j] * d / speeds[j])
     power.flags.writeable = False
     accel.flags.writeable = False
     return power, accel
@@ -135,8 +137,10 @@ def speed_mode_energy(params: VesselParams, speeds=SPEED_MODES, *, scale: float 
     Returns ``power_W`` (k,) [W]: total electrical power (both motors + P_b) holding
     ``speeds[k]`` [m/s] in straight surge; ``accel_J`` (k, k) [J]: the electrical energy to
     accelerate from ``speeds[i]`` to ``speeds[j]`` at full (saturated, rate-limited)
-    propeller speed beyond ``power_W[j]`` times the time it takes; 0 when j <= i
-    (decelerating costs nothing extra), clamped at 0 below. Cached per (params, speeds,
+    propeller speed beyond what holding ``speeds[j]`` over the distance the speed-up covers
+    would cost (``power_W[j] * distance / speeds[j]``), so that a planner charging
+    ``power_W[j]`` per step-time plus ``accel_J`` pays what the hull spends on the way; 0
+    when j <= i (decelerating costs nothing extra), clamped at 0 below. Cached per (params, speeds,
     scale, dt); the arrays are read-only. ``dt`` [s] defaults to 0.05 s at full scale.
     """
     sp = tuple(float(s) for s in speeds)
