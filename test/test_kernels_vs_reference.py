@@ -314,9 +314,11 @@ def test_no_feasible_path_both_backends():
 def _terms_from_rows(problem, rows):
     sc = problem.scenario
     pici, red = cost.sum_pici(rows, problem.vessels, sc.ship_domain,
-                              substeps=sc.optimizer.substeps)
+                              substeps=sc.optimizer.substeps,
+                              static_obstacles=sc.static_obstacles)
     terms = {
-        'energy': cost.energy_J(rows, problem.power_W, problem.accel_J, problem.speeds),
+        'energy': cost.energy_J(rows, problem.power_W, problem.accel_J, problem.speeds,
+                                problem.turn_J),
         'time': cost.travel_time_s(rows),
         'pici': pici,
         'dteta': cost.delta_teta(rows),

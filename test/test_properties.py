@@ -110,8 +110,9 @@ def check_path(problem, result):
     tol = sc.optimizer.goal_tolerance or math.sqrt(5.0) * RES
     assert math.hypot(x[-1] - sc.goal[0], y[-1] - sc.goal[1]) <= tol + 1e-9
     # the reported objective is the path's (row-based cost functions)
-    e = cost.energy_J(rows, problem.power_W, problem.accel_J, problem.speeds)
-    pici, _ = cost.sum_pici(rows, problem.vessels, sc.ship_domain, substeps=sc.optimizer.substeps)
+    e = cost.energy_J(rows, problem.power_W, problem.accel_J, problem.speeds, problem.turn_J)
+    pici, _ = cost.sum_pici(rows, problem.vessels, sc.ship_domain, substeps=sc.optimizer.substeps,
+                            static_obstacles=sc.static_obstacles)
     of = cost.objective(e, cost.travel_time_s(rows), pici, cost.delta_teta(rows),
                         cost.stop_time_s(rows), sc.weights, problem.s1, problem.s2)
     assert result.objective == pytest.approx(of, rel=1e-9)

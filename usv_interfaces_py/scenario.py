@@ -91,6 +91,12 @@ class Weights:
     penalty_stop: float = 0.01  # W_stop of eq. 20 [1/s]
 
 
+#: Extra energy [J] per degree of grid heading change at each speed mode (stop, 2.5, 5,
+#: 7.5 m/s), measured by ``bench/bench_turn_energy.py``: the simulator flying filleted
+#: zig-zag plans against the planner's straight-surge estimate (#10 item 2).
+TURN_ENERGY_J_PER_DEG = (0.0, 4.17e6, 10.4e6, 22.1e6)
+
+
 @dataclass(frozen=True)
 class OptimizerParams:
     """Optimizer parameters; defaults are the paper's §6.1 settings where it gives them.
@@ -132,6 +138,11 @@ class OptimizerParams:
     pso_inertia: float = 0.7298
     pso_cognitive: float = 1.49618
     pso_social: float = 1.49618
+    # #10 (the cost model): readings with the first one still selectable
+    deposit: str = 'point'  # eq. 2 once per point of a path ('row': once per row, stops repeat)
+    island_zones: bool = True  # blue/green rings beyond radius + SD carry P_i C_i (eq. 18)
+    ls_clearance: str = 'all'  # eq. 21's D: islands and predicted vessels ('islands': islands)
+    turn_energy: tuple[float, float, float, float] = TURN_ENERGY_J_PER_DEG
 
 
 @dataclass(frozen=True)
@@ -256,6 +267,11 @@ def _check_optimizer(opt: OptimizerParams, src: str | None) -> None:
         raise ScenarioError('optimizer.substeps', opt.substeps, 'must be >= 1', src)
     if opt.pso_waypoints < 1:
         raise ScenarioError('optimizer.pso_waypoints', opt.pso_waypoints, 'must be >= 1', src)
+    if opt.deposit not in ('point', 'row'):
+        raise ScenarioError('optimizer.deposit', opt.deposit, "must be 'point' or 'row'", src)
+    if opt.ls_clearance not in ('all', 'islands'):
+        raise ScenarioError('optimizer.ls_clearance', opt.ls_clearance,
+                            "must be 'all' or 'islands'", src)
     if opt.stop_duration <= 0:
         raise ScenarioError('optimizer.stop_duration', opt.stop_duration, 'must be > 0', src)
 

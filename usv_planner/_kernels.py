@@ -19,18 +19,21 @@ import numpy as np
 from usv_interfaces_py._jit import njit
 from .cost import (C_DIST, C_DTETA, C_ENERGY, C_FEASIBLE, C_OF, C_PICI, C_STOP, C_TIME,
                    C_VIOL, N_COST, step_zone)
+from usv_interfaces_py.domain import V_A, V_B, V_C, V_COS, V_SIN, V_VX, V_VY, V_X, V_Y
 from .grid import DIR_ANGLE, DIR_LEN, DIRS
 
 # The kernels' argument tuple P (Problem.kernel_args), by position.
 (A_FREE_EDGE, A_CLEAR, A_LOG_ETA, A_GOAL_MASK, A_VESSELS, A_ZONE_P, A_SPEEDS,
  A_POWER_W, A_ACCEL_J, A_OBJ_W, A_PRIOR, A_IP, A_FP, A_ETA_LS,
- A_HDIST, A_PX, A_PY, A_OFFSETS, A_LOG_MOVE, A_VIABLE) = range(20)
-N_ARGS = 20
+ A_HDIST, A_PX, A_PY, A_OFFSETS, A_LOG_MOVE, A_VIABLE, A_TURN_J, A_SZ_EDGE,
+ A_SZ_NODE) = range(23)
+N_ARGS = 23
 
 # Integer parameters (P[A_IP]) and float parameters (P[A_FP]) layout.
 I_NX, I_NY, I_START, I_START_DIR, I_START_MODE, I_MAX_STEPS, I_SUBSTEPS, I_MAX_STOPS, \
-    I_POP, I_NDEP, I_NQ, I_NBEST, I_PSO_K, I_ELITIST, I_HEUR, I_TURN_SPACING = range(16)
-N_IP = 16
+    I_POP, I_NDEP, I_NQ, I_NBEST, I_PSO_K, I_ELITIST, I_HEUR, I_TURN_SPACING, I_DEP_ROWS, \
+    I_LS_VESSELS = range(18)
+N_IP = 18
 F_XMIN, F_YMIN, F_RES, F_STOP_DT, F_ALPHA, F_BETA0, F_BETA1, F_EVAP, F_Q, F_TAU0, F_TAU_MIN, \
     F_ALPHA_LS, F_BETA_LS, F_BLUE2, F_GREEN2, F_GOAL_X, F_GOAL_Y, F_PSO_W, F_PSO_C1, \
     F_PSO_C2, F_XMAX, F_YMAX = range(22)
@@ -106,6 +109,30 @@ def eta_pow_at(node, eta_pow, eta_stamp, log_eta, beta, it):
         eta_stamp[node] = it
         eta_pow[node] = math.exp(beta * log_eta[node])
     return eta_pow[node]
+
+
+@njit
+def vessel_clearance(vessels, x, y, t, d_static):
+    """Eq. 21's D at (x, y) [m] and time t [s]: the smaller of ``d_static`` (the clearance
+    beyond the islands' safety distance) and, for every vessel predicted at constant
+    velocity, the distance from (x, y) to its domain ellipse along the ray from the ellipse's
+    centre (1e-6 inside it)."""
+    dmin = d_static
+    for i in range(vessels.shape[0]):
+        ci = vessels[i, V_COS]
+        si = vessels[i, V_SIN]
+        ex = x - (vessels[i, V_X] + vessels[i, V_VX] * t) - vessels[i, V_C] * ci
+        ey = y - (vessels[i, V_Y] + vessels[i, V_VY] * t) - vessels[i, V_C] * si
+        along = (ex * ci + ey * si) / vessels[i, V_A]
+        across = (-ex * si + ey * ci) / vessels[i, V_B]
+        q = math.sqrt(along * along + across * across)
+        if q <= 1.0:
+            dv = 1e-6
+        else:
+            dv = math.sqrt(ex * ex + ey * ey) * (1.0 - 1.0 / q)
+        if dv < dmin:
+            dmin = dv
+    return dmin
 
 
 @njit
@@ -214,9 +241,12 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
     accumulated exactly as :func:`evaluate` does; otherwise ``cost[C_FEASIBLE]`` is -1.
     """
     free_edge, clear, log_eta, goal_mask, vessels, zone_p, speeds, power_W, accel_J, obj_w, \
-        prior, ip, fp, eta_ls, hdist, px, py, offs, log_move, viable = P
+        prior, ip, fp, eta_ls, hdist, px, py, offs, log_move, viable, turn_J, sz_edge, \
+        sz_node = P
     substeps = ip[I_SUBSTEPS]
     max_stops = ip[I_MAX_STOPS]
+    ls_vessels = ip[I_LS_VESSELS] == 1 and vessels.shape[0] > 0
+    alpha_ls = fp[F_ALPHA_LS]
     res = fp[F_RES]
     stop_dt = fp[F_STOP_DT]
     beta_ls = fp[F_BETA_LS]
@@ -289,6 +319,12 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
                 base = tn * eb
             elif rule == RULE_OUT_TETA:
                 dn = clear[nxt]
+                if ls_vessels:
+                    dv = vessel_clearance(vessels, px[nxt], py[nxt],
+                                          times[k] + _DIR_LEN[d] * res / speeds[2], math.inf)
+                    dv = dv if alpha_ls == 1.0 else dv ** alpha_ls
+                    if dv < dn:
+                        dn = dv
                 eb = math.exp(beta_ls * log_move[cur * 16 + d]) if progress else eta_ls[nxt]
                 base = dn * eb
             else:
@@ -311,6 +347,11 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
                 base = tn * eb
             elif rule == RULE_OUT_TETA:
                 dn = clear[cur]
+                if ls_vessels:
+                    dv = vessel_clearance(vessels, cx, cy, times[k] + stop_dt, math.inf)
+                    dv = dv if alpha_ls == 1.0 else dv ** alpha_ls
+                    if dv < dn:
+                        dn = dv
                 eb = stop_eta_bls if progress else eta_ls[cur]
                 base = dn * eb
             else:
@@ -340,7 +381,9 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
             break
         d = cand_dir[c]
         e += power_W[mo] * dt + accel_J[cm, mo]
+        e += turn_J[mo] * _TURN_DEG[d0, d]
         pici += pc
+        pici += (sz_node[cur] if mo == 0 else sz_edge[cur * 16 + d]) * dt
         dteta += _TURN_DEG[d0, d]
         if mo == 0:
             stop += dt
@@ -369,7 +412,7 @@ def evaluate(P, node, dirs, modes, n, times, cost):
     needs it); the colony ranks them last.
     """
     free_edge, clear, log_eta, goal_mask, vessels, zone_p, speeds, power_W, accel_J, obj_w, \
-        prior, ip, fp, eta_ls, hdist, px, py, offs, _lm, _vi = P
+        prior, ip, fp, eta_ls, hdist, px, py, offs, _lm, _vi, turn_J, sz_edge, sz_node = P
     substeps = ip[I_SUBSTEPS]
     res = fp[F_RES]
     stop_dt = fp[F_STOP_DT]
@@ -407,11 +450,13 @@ def evaluate(P, node, dirs, modes, n, times, cost):
         x1 = px[node[k]]
         y1 = py[node[k]]
         e += power_W[mo] * dt + accel_J[modes[k - 1], mo]
+        e += turn_J[mo] * _TURN_DEG[dirs[k - 1], d]
         red, pc = step_zone(x0, y0, x1, y1, times[k - 1], dt, substeps, vessels, zone_p,
                             fp[F_BLUE2], fp[F_GREEN2])
         if red:
             viol += 1
         pici += pc
+        pici += (sz_node[node[k - 1]] if mo == 0 else sz_edge[node[k - 1] * 16 + d]) * dt
         dteta += _TURN_DEG[dirs[k - 1], d]
         times[k] = times[k - 1] + dt
         x0 = x1
@@ -558,6 +603,25 @@ def evaporate(tau, keep, tau_min):
 
 
 @njit
+def deposit(tau, tau_v, node, modes, n, amount, per_row, stamp, count, n_nodes):
+    """Eq. 2: ``amount`` on the points of a path (rows 0..n), and on the speed mode taken from
+    each point. Once per point (a stop repeats its point: it deposits once), or, with
+    ``per_row``, once per row (the first reading: a point held by 16 stop rows got 16
+    deposits). ``stamp[:n_nodes]`` marks points, ``stamp[n_nodes:]`` (point, mode) pairs,
+    with ``count``, a number new to this deposit."""
+    for k in range(n + 1):
+        nd = node[k]
+        if per_row or stamp[nd] != count:
+            stamp[nd] = count
+            tau[nd] += amount
+    for k in range(1, n + 1):
+        pv = node[k - 1] * 4 + modes[k]
+        if per_row or stamp[n_nodes + pv] != count:
+            stamp[n_nodes + pv] = count
+            tau_v[node[k - 1], modes[k]] += amount
+
+
+@njit
 def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, init_modes,
                init_n, best_node, best_dirs, best_modes, best_times, best_cost, conv, stats):
     """ACO (§4.1) and ACOLS (§5) over ``iterations``; returns the best path's last row index.
@@ -601,6 +665,9 @@ def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, 
     run_end = np.zeros(S + 1, dtype=np.int64)
     cost = np.zeros(N_COST)
     sp_pow = np.zeros((4, 4, 3))
+    dep_rows = ip[I_DEP_ROWS] == 1
+    dstamp = np.zeros(n_nodes * 5, dtype=np.int64)  # node, then node * 4 + mode, per deposit
+    dcount = 0
     vstamp = 0
     best_n = -1
     best_cost[C_OF] = np.inf
@@ -701,17 +768,13 @@ def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, 
             a = order[j]
             if pcost[a, C_FEASIBLE] == 0.0:
                 break
-            dep = q_dep / (j + 1)
-            n = plen[a]
-            for k in range(n + 1):
-                tau[pn[a, k]] += dep
-            for k in range(1, n + 1):
-                tau_v[pn[a, k - 1], pm[a, k]] += dep
+            dcount += 1
+            deposit(tau, tau_v, pn[a], pm[a], plen[a], q_dep / (j + 1), dep_rows, dstamp,
+                    dcount, n_nodes)
         if ip[I_ELITIST] > 0 and best_n >= 0:
-            for k in range(best_n + 1):
-                tau[best_node[k]] += q_dep
-            for k in range(1, best_n + 1):
-                tau_v[best_node[k - 1], best_modes[k]] += q_dep
+            dcount += 1
+            deposit(tau, tau_v, best_node, best_modes, best_n, q_dep, dep_rows, dstamp, dcount,
+                    n_nodes)
         if alpha != 1.0:
             for i in range(n_nodes):
                 tau_a[i] = tau[i] ** alpha

@@ -71,18 +71,22 @@ def speed_modes_of(rows: np.ndarray, speeds) -> np.ndarray:
     return np.argmin(np.abs(rows[:, 4:5] - sp[None, :]), axis=1)
 
 
-def energy_J(rows: np.ndarray, power_W, accel_J, speeds) -> float:
+def energy_J(rows: np.ndarray, power_W, accel_J, speeds, turn_J=None) -> float:
     """Energy of a path [J] (eq. 4-9 through the vessel model; SPEC §5 "Energy").
 
     Each step draws the steady electrical power of its speed mode (``power_W``, eq. 9 with the
     thrust that holds that speed and the payload P_b) for its duration, plus the extra
-    energy ``accel_J[from, to]`` that accelerating to it takes (from a stop included).
+    energy ``accel_J[from, to]`` that accelerating to it takes (from a stop included), plus
+    ``turn_J[mode]`` [J per degree] times its heading change (#10 item 2; None: turns free).
     """
     modes = speed_modes_of(rows, speeds)
     dt = np.diff(rows[:, 0])
+    turn = np.degrees(np.abs((np.diff(rows[:, 3]) + math.pi) % (2 * math.pi) - math.pi))
     e = 0.0
     for k in range(1, len(rows)):
         e += power_W[modes[k]] * dt[k - 1] + accel_J[modes[k - 1], modes[k]]
+        if turn_J is not None:
+            e += turn_J[modes[k]] * turn[k - 1]
     return float(e)
 
 
@@ -96,10 +100,40 @@ def travel_distance_m(rows: np.ndarray) -> float:
     return float(np.hypot(np.diff(rows[:, 1]), np.diff(rows[:, 2])).sum())
 
 
-def sum_pici(rows: np.ndarray, vessels_packed: np.ndarray, domain, substeps: int = 3):
+def island_pici(rows: np.ndarray, static_obstacles, domain, substeps: int = 3) -> float:
+    """The islands' share of Sigma P_i C_i (#10 item 5): an island of radius R is blue out to
+    R + blue_scale * SD and green out to R + green_scale * SD (SD the domain's
+    ``usv_safety_distance``; inside R + SD is the red wall of eq. 11), each sample standing
+    for 1 / ``substeps`` of its step's time (a stop: its point, the whole step)."""
+    obs = np.asarray(static_obstacles, dtype=np.float64).reshape(-1, 3)
+    if len(obs) == 0:
+        return 0.0
+    sd = domain.usv_safety_distance
+
+    def p_at(x, y):
+        d = (np.hypot(x - obs[:, 0], y - obs[:, 1]) - obs[:, 2]).min()
+        return (domain.p_blue if d <= domain.blue_scale * sd else
+                domain.p_green if d <= domain.green_scale * sd else 0.0)
+
+    pc = 0.0
+    for k in range(1, len(rows)):
+        (x0, y0), (x1, y1) = rows[k - 1, 1:3], rows[k, 1:3]
+        dt = rows[k, 0] - rows[k - 1, 0]
+        if x0 == x1 and y0 == y1:
+            pc += p_at(x0, y0) * dt
+            continue
+        for j in range(1, substeps + 1):
+            f = j / substeps
+            pc += p_at(x0 + f * (x1 - x0), y0 + f * (y1 - y0)) * dt / substeps
+    return float(pc)
+
+
+def sum_pici(rows: np.ndarray, vessels_packed: np.ndarray, domain, substeps: int = 3,
+             static_obstacles=None):
     """Sigma P_i C_i (eq. 18) and whether the path enters a red zone (eq. 10 violated).
 
-    P_i is the zone's probability, C_i the time spent there, sampled ``substeps`` times a step.
+    P_i is the zone's probability, C_i the time spent there, sampled ``substeps`` times a step;
+    with ``static_obstacles``, the islands' zones too (:func:`island_pici`).
     """
     zone_p = np.array([domain.p_red, domain.p_blue, domain.p_green])
     red = False
@@ -110,6 +144,8 @@ def sum_pici(rows: np.ndarray, vessels_packed: np.ndarray, domain, substeps: int
                          domain.blue_scale ** 2, domain.green_scale ** 2)
         red = red or r
         pc += p
+    if static_obstacles is not None:
+        pc += island_pici(rows, static_obstacles, domain, substeps)
     return float(pc), bool(red)
 
 

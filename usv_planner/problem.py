@@ -23,7 +23,7 @@ from ._kernels import (F_ALPHA, F_ALPHA_LS, F_BETA0, F_BETA1, F_BETA_LS, F_BLUE2
                        F_GOAL_X, F_GOAL_Y, F_GREEN2, F_PSO_C1, F_PSO_C2, F_PSO_W, F_Q, F_RES,
                        F_STOP_DT, F_TAU0, F_TAU_MIN, F_XMAX, F_XMIN, F_YMAX, F_YMIN, I_MAX_STEPS,
                        I_MAX_STOPS, I_ELITIST, I_HEUR, I_NBEST, I_TURN_SPACING, I_NDEP, I_NQ,
-                       I_NX, I_NY, I_POP, I_PSO_K,
+                       I_NX, I_NY, I_POP, I_PSO_K, I_DEP_ROWS, I_LS_VESSELS,
                        I_START, I_START_DIR, I_START_MODE, I_SUBSTEPS, N_FP, N_IP)
 from ._kernels import viable_states
 from .cost import normalisation
@@ -60,6 +60,8 @@ class StaticGrid:
     offsets: np.ndarray  # flat index offset of each direction
     log_move: np.ndarray  # log eta of each move (node * 16 + dir), ``progress`` heuristic
     viable: np.ndarray  # (node * 16 + dir) states that can reach the goal (turn limit)
+    sz_edge: np.ndarray  # islands' zone probability per second along each move (node * 16 + dir)
+    sz_node: np.ndarray  # the same at each node (a stop)
 
 
 _STATIC_CACHE: dict[bytes, StaticGrid] = {}
@@ -70,8 +72,48 @@ def _static_key(scenario: Scenario) -> bytes:
     parts = np.concatenate([np.asarray(scenario.bounds, dtype=np.float64),
                             [scenario.grid_resolution, scenario.ship_domain.usv_safety_distance,
                              scenario.goal[0], scenario.goal[1], opt.goal_tolerance],
-                            np.asarray(scenario.static_obstacles, dtype=np.float64).ravel()])
+                            np.asarray(scenario.static_obstacles, dtype=np.float64).ravel(),
+                            [opt.substeps, float(opt.island_zones), scenario.ship_domain.blue_scale,
+                             scenario.ship_domain.green_scale, scenario.ship_domain.p_blue,
+                             scenario.ship_domain.p_green]])
     return parts.tobytes()
+
+
+def island_zone_rates(px, py, offsets, obstacles, sd: float, substeps: int, blue_scale: float,
+                      green_scale: float, p_blue: float, p_green: float
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """The islands' share of eq. 18 (#10 item 5): P_i per second along each move and at each
+    node.
+
+    An island of radius R has a blue ring out to R + blue_scale * SD and a green ring out to
+    R + green_scale * SD beyond its red wall R + SD (which no free move enters), with the
+    vessels' blue and green probabilities. A move is sampled where the kernels sample a
+    vessel's zones (fractions k / substeps, k = 1..substeps), each sample standing for
+    1 / substeps of the step's time; the islands' P is the largest ring met, not a sum.
+    """
+    n = len(px)
+    edge = np.zeros(n * 16)
+    node = np.zeros(n)
+    if len(obstacles) == 0 or (p_blue == 0.0 and p_green == 0.0):
+        return edge, node
+    obstacles = np.asarray(obstacles, dtype=np.float64)
+
+    def rate(x, y):
+        d = np.full(x.shape, np.inf)
+        for ox, oy, r in obstacles:
+            d = np.minimum(d, np.hypot(x - ox, y - oy) - r)
+        return np.where(d <= blue_scale * sd, p_blue, np.where(d <= green_scale * sd, p_green,
+                                                               0.0))
+
+    node[:] = rate(px, py)
+    nx_ = np.clip(np.arange(n)[:, None] + offsets[None, :], 0, n - 1)
+    acc = np.zeros((n, 16))
+    for k in range(1, substeps + 1):
+        f = k / substeps
+        acc += rate(px[:, None] + f * (px[nx_] - px[:, None]),
+                    py[:, None] + f * (py[nx_] - py[:, None]))
+    edge[:] = (acc / substeps).ravel()
+    return edge, node
 
 
 def static_grid(scenario: Scenario) -> StaticGrid:
@@ -103,11 +145,17 @@ def static_grid(scenario: Scenario) -> StaticGrid:
     nxt = np.clip(nodes[:, None] + offsets[None, :], 0, nx * ny - 1)
     detour = hd[nxt] - hd[:, None] + grid.DIR_LEN[None, :] * res
     log_move = np.where(free_edge, -np.log(np.maximum(detour, 0.0) + 0.5 * res), -np.inf)
+    dom = scenario.ship_domain
+    obstacles = scenario.static_obstacles if scenario.optimizer.island_zones else np.zeros((0, 3))
+    sz_edge, sz_node = island_zone_rates(px, py, offsets, obstacles, sd,
+                                         scenario.optimizer.substeps, dom.blue_scale,
+                                         dom.green_scale, dom.p_blue, dom.p_green)
     st = StaticGrid(nx=nx, ny=ny, px=px, py=py, free_node=free_node,
                     free_edge=np.ascontiguousarray(free_edge),
                     clear_d=np.maximum(clear - sd, 1e-6), goal_mask=goal_mask, geo=geo,
                     offsets=offsets, log_move=np.ascontiguousarray(log_move.ravel()),
-                    viable=viable_states(np.ascontiguousarray(free_edge), offsets, goal_mask))
+                    viable=viable_states(np.ascontiguousarray(free_edge), offsets, goal_mask),
+                    sz_edge=sz_edge, sz_node=sz_node)
     if len(_STATIC_CACHE) >= 8:  # the scenario's grid and a few escape variants
         _STATIC_CACHE.pop(next(iter(_STATIC_CACHE)))
     _STATIC_CACHE[key] = st
@@ -147,6 +195,9 @@ class Problem:
     s2: float
     lower_bound_m: float
     free_node: np.ndarray
+    turn_J: np.ndarray  # extra energy [J] per degree of heading change, per speed mode
+    sz_edge: np.ndarray
+    sz_node: np.ndarray
 
     @property
     def max_steps(self) -> int:
@@ -156,7 +207,7 @@ class Problem:
         return (self.free_edge, self.clear, self.log_eta, self.goal_mask, self.vessels,
                 self.zone_p, self.speeds, self.power_W, self.accel_J, self.obj_w, self.prior,
                 self.ip, self.fp, self.eta_ls, self.hdist, self.px, self.py, self.offsets,
-                self.log_move, self.viable)
+                self.log_move, self.viable, self.turn_J, self.sz_edge, self.sz_node)
 
     def node_xy(self, node) -> tuple[np.ndarray, np.ndarray]:
         node = np.asarray(node)
@@ -247,6 +298,8 @@ def build_problem(scenario: Scenario, *, energy: tuple[np.ndarray, np.ndarray] |
     ip[I_ELITIST] = int(opt.elitist)
     ip[I_HEUR] = 1 if opt.heuristic == 'progress' else 0
     ip[I_TURN_SPACING] = opt.turn_spacing
+    ip[I_DEP_ROWS] = 1 if opt.deposit == 'row' else 0
+    ip[I_LS_VESSELS] = 1 if opt.ls_clearance == 'all' else 0
     fp = np.zeros(N_FP)
     fp[F_XMIN], fp[F_YMIN], fp[F_RES] = x_min, y_min, res
     fp[F_XMAX], fp[F_YMAX] = scenario.bounds[1], scenario.bounds[3]
@@ -266,4 +319,5 @@ def build_problem(scenario: Scenario, *, energy: tuple[np.ndarray, np.ndarray] |
         speeds=np.array(SPEED_MODES, dtype=np.float64), power_W=power_W, accel_J=accel_J,
         obj_w=obj_w, prior=np.array(opt.speed_prior, dtype=np.float64), ip=ip, fp=fp,
         e_ref=float(e_ref), t_ref=float(t_ref), s1=s1, s2=s2, lower_bound_m=lower,
-        free_node=st.free_node)
+        free_node=st.free_node, turn_J=np.array(opt.turn_energy, dtype=np.float64),
+        sz_edge=st.sz_edge, sz_node=st.sz_node)

@@ -36,7 +36,7 @@ from ._kernels import (ACO, F_ALPHA, F_BETA0, F_BETA1, F_BETA_LS, F_BLUE2, F_EVA
                        F_STOP_DT, F_TAU_MIN, F_XMAX, F_XMIN, F_YMAX, F_YMIN, I_ELITIST, I_HEUR,
                        I_MAX_STEPS, I_MAX_STOPS, I_NBEST, I_NDEP, I_NQ, I_NX, I_NY, I_POP,
                        I_PSO_K, I_START, I_START_DIR, I_START_MODE, I_SUBSTEPS, I_TURN_SPACING,
-                       OC, OUT_TETA,
+                       I_DEP_ROWS, I_LS_VESSELS, F_ALPHA_LS, OC, OUT_TETA,
                        RULE_ACO, RULE_CURVE, RULE_OUT_TETA)
 from .cost import (C_DIST, C_DTETA, C_ENERGY, C_FEASIBLE, C_OF, C_PICI, C_STOP, C_TIME, C_VIOL,
                    N_COST, V_A, V_B, V_C, V_COS, V_SIN, V_VX, V_VY, V_X, V_Y)
@@ -150,10 +150,13 @@ class Arrays:
     offs: list
     log_move: list  # -log(detour + res / 2) of each move node * 16 + d (``progress`` eta)
     viable: list  # whether state node * 16 + d can still reach the goal (see viable_states)
+    turn_J: list  # extra energy [J] per degree of heading change, per speed mode
+    sz_edge: list  # islands' zone P per second along move node * 16 + d (eq. 18, #10)
+    sz_node: list  # the same at a node (a stop)
 
     @classmethod
     def from_kernel_args(cls, P) -> Arrays:
-        return cls(*(np.asarray(a).tolist() for a in P[:20]))
+        return cls(*(np.asarray(a).tolist() for a in P[:23]))
 
     @property
     def res(self) -> float:
@@ -297,11 +300,14 @@ def evaluate(pb: Arrays, path: Path) -> list[float]:
                 viol += 1
             dist += _LEN[d] * res
         e += pb.power_W[mo] * dt + pb.accel_J[path.modes[k - 1]][mo]
+        e += pb.turn_J[mo] * _TURN[prev_dir][d]  # #10 item 2: a turn's extra energy
         red, pc = step_zone(pb, pb.px[prev_node], pb.py[prev_node], pb.px[path.node[k]],
                             pb.py[path.node[k]], path.times[k - 1], dt)
         if red:
             viol += 1
         pici += pc
+        # the islands' zones (#10 item 5)
+        pici += (pb.sz_node[prev_node] if mo == 0 else pb.sz_edge[prev_node * 16 + d]) * dt
         dteta += _TURN[prev_dir][d]
         path.times[k] = path.times[k - 1] + dt
     if not pb.goal_mask[path.node[path.n]]:
@@ -366,7 +372,25 @@ def _pow(x: float, a: float) -> float:
     return x if a == 1.0 else x ** a
 
 
-def _attraction(pb: Arrays, tau, beta, rule, cur, nxt, d, target_xy) -> float:
+def vessel_clearance(pb: Arrays, x: float, y: float, t: float, d_static: float) -> float:
+    """Eq. 21's D with the vessels (#10 item 6): the smaller of ``d_static`` and, for each
+    vessel predicted at constant velocity to time t, the distance from (x, y) to its domain
+    ellipse along the ray from the ellipse's centre (1e-6 inside it)."""
+    dmin = d_static
+    for v in pb.vessels:
+        ci, si = v[V_COS], v[V_SIN]
+        ex = x - (v[V_X] + v[V_VX] * t) - v[V_C] * ci
+        ey = y - (v[V_Y] + v[V_VY] * t) - v[V_C] * si
+        along = (ex * ci + ey * si) / v[V_A]
+        across = (-ex * si + ey * ci) / v[V_B]
+        q = math.sqrt(along * along + across * across)
+        dv = 1e-6 if q <= 1.0 else math.sqrt(ex * ex + ey * ey) * (1.0 - 1.0 / q)
+        if dv < dmin:
+            dmin = dv
+    return dmin
+
+
+def _attraction(pb: Arrays, tau, beta, rule, cur, nxt, d, target_xy, t_cur=0.0) -> float:
     """The node part of the transition weight of moving cur -> nxt along d (or stopping at
     cur: nxt == cur, d == -1).
 
@@ -401,7 +425,14 @@ def _attraction(pb: Arrays, tau, beta, rule, cur, nxt, d, target_xy) -> float:
             eb = stop_eta ** beta_ls
         else:
             eb = math.exp(beta_ls * pb.log_move[cur * 16 + d])
-        return pb.clear[nxt] * eb
+        dn = pb.clear[nxt]
+        if pb.ip[I_LS_VESSELS] == 1 and pb.vessels:
+            t = t_cur + (fp[F_STOP_DT] if stopping else _LEN[d] * res / pb.speeds[2])
+            dv = vessel_clearance(pb, pb.px[nxt], pb.py[nxt], t, math.inf)
+            dv = _pow(dv, fp[F_ALPHA_LS])
+            if dv < dn:
+                dn = dv
+        return dn * eb
     tx, ty = target_xy
     return _pow(tau[nxt], fp[F_ALPHA]) * (hypot(pb.px[nxt] - tx, pb.py[nxt] - ty) + res) ** -beta
 
@@ -469,12 +500,12 @@ def construct(pb: Arrays, tau, tau_v, beta, rule, target, path: Path, limit: int
             nxt = cur + pb.offs[d]
             if nxt in visited or not pb.viable[nxt * 16 + d]:
                 continue
-            base = _attraction(pb, tau, beta, rule, cur, nxt, d, target_xy)
+            base = _attraction(pb, tau, beta, rule, cur, nxt, d, target_xy, path.times[k])
             for mo in (1, 2, 3):
                 cand.append((nxt, d, mo))
                 weights.append(base * _pow(tau_v[cur][mo], alpha) * sp_pow[cm][mo][_LEN_CLASS[d]])
         if stops < pb.ip[I_MAX_STOPS]:
-            base = _attraction(pb, tau, beta, rule, cur, cur, -1, target_xy)
+            base = _attraction(pb, tau, beta, rule, cur, cur, -1, target_xy, path.times[k])
             cand.append((cur, d0, 0))
             weights.append(base * _pow(tau_v[cur][0], alpha) * sp_pow[cm][0][0])
         while True:
@@ -489,7 +520,9 @@ def construct(pb: Arrays, tau, tau_v, beta, rule, target, path: Path, limit: int
                 break
             weights[c] = 0.0
         e += pb.power_W[mo] * dt + pb.accel_J[cm][mo]
+        e += pb.turn_J[mo] * _TURN[d0][d]
         pici += pc
+        pici += (pb.sz_node[cur] if mo == 0 else pb.sz_edge[cur * 16 + d]) * dt
         dteta += _TURN[d0][d]
         if mo == 0:
             stop += dt
@@ -703,9 +736,9 @@ def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, 
             a = ranked[j]
             if costs[a] is None:
                 break
-            _deposit(T, Tv, paths[a], q_dep / (j + 1))
+            _deposit(T, Tv, paths[a], q_dep / (j + 1), ip[I_DEP_ROWS] == 1)
         if ip[I_ELITIST] > 0 and best is not None:
-            _deposit(T, Tv, best, q_dep)
+            _deposit(T, Tv, best, q_dep, ip[I_DEP_ROWS] == 1)
         a = ranked[0]
         if costs[a] is not None and costs[a][C_OF] < best_vec[C_OF]:
             best, best_vec = paths[a], costs[a]
@@ -731,12 +764,20 @@ def _write_result(best, best_vec, st, rng, state, stats, best_node, best_dirs, b
     return best.n
 
 
-def _deposit(T, Tv, path: Path, amount: float) -> None:
-    """Eq. 2: ``amount`` on every row's point, and on the speed mode taken from each point."""
+def _deposit(T, Tv, path: Path, amount: float, per_row: bool) -> None:
+    """Eq. 2: ``amount`` on each point of the path, and on each (point, speed mode taken from
+    it), once (a stop's repeated rows deposit once); with ``per_row`` once per row."""
+    seen = set()
     for k in range(path.n + 1):
-        T[path.node[k]] += amount
+        if per_row or path.node[k] not in seen:
+            seen.add(path.node[k])
+            T[path.node[k]] += amount
+    seen = set()
     for k in range(1, path.n + 1):
-        Tv[path.node[k - 1]][path.modes[k]] += amount
+        pv = (path.node[k - 1], path.modes[k])
+        if per_row or pv not in seen:
+            seen.add(pv)
+            Tv[path.node[k - 1]][path.modes[k]] += amount
 
 
 # ---------------------------------------------------------------------------------------- PSO
