@@ -253,8 +253,11 @@ def test_plan_numba_equals_python(problem, algorithm, seed):
     {'max_stop_steps': 0, 'substeps': 5},
     {'max_steps': 30, 'n_deposit': 1, 'goal_tolerance': 12.0, 'stop_duration': 3.5},
     {'turn_spacing': 2},
+    {'deposit': 'row', 'island_zones': False, 'ls_clearance': 'islands',
+     'turn_energy': [0.0, 0.0, 0.0, 0.0]},
+    {'alpha_ls': 2.0, 'elitist': True, 'speed_prior': [5.0, 1.0, 1.0, 1.0]},
 ], ids=['euclidean', 'geodesic', 'alpha-elitist', 'nostop-substeps5', 'short-limit',
-        'turn-spacing-2'])
+        'turn-spacing-2', 'first-readings', 'ls-alpha2-stops'])
 def test_plan_numba_equals_python_other_parameters(algorithm, changes):
     problem = build_problem(small_scenario(**changes), energy=ENERGY)
     for seed in (3, 4):
