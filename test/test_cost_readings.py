@@ -129,3 +129,28 @@ def test_unknown_readings_are_refused():
         small_scenario(deposit='twice')
     with pytest.raises(ScenarioError, match='optimizer.ls_clearance'):
         small_scenario(ls_clearance='vessels')
+
+
+def test_escape_outward_plans_out_of_a_red_zone():
+    """A start inside a vessel's red zone has no plan (every first move is red); with
+    ``escape_outward`` the plan leaves the zone, each red step deeper out than the last,
+    and pays P_red for the time inside."""
+    from usv_interfaces_py.domain import zone_at
+    from usv_planner.optimizers import plan
+    sc = small_scenario()
+    v = Vessel(id=1, x=30.0, y=150.0, heading=math.pi / 2, speed=1.0, length=20.0, beam=5.0)
+    sc = replace(sc, vessels=(v,) + sc.vessels)
+    stuck = build_problem(sc, energy=ENERGY)
+    free = build_problem(sc.with_optimizer(escape_outward=True), energy=ENERGY)
+    assert not any(plan(stuck, 'aco', iterations=5, seed=s).feasible for s in range(3))
+    r = plan(free, 'aco', iterations=5, seed=0)
+    assert r.feasible
+    packed = free.vessels[:1]
+    q = []
+    for t, x, y, _h, _v in r.path:
+        red, _ = zone_at(x, y, t, packed, np.array([1.0, 0.0, 0.0]), 2.25, 4.0)
+        q.append(red)
+    assert q[0] and not q[-1]
+    first_out = q.index(False)
+    assert not any(q[first_out:])  # once out, never back in
+    assert r.sum_PiCi >= 1.0 * (r.path[first_out - 1, 0] - r.path[0, 0]) / 3

@@ -9,6 +9,7 @@ parametrised equivalence tests against the fast kernel).
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -256,8 +257,9 @@ def test_plan_numba_equals_python(problem, algorithm, seed):
     {'deposit': 'row', 'island_zones': False, 'ls_clearance': 'islands',
      'turn_energy': [0.0, 0.0, 0.0, 0.0]},
     {'alpha_ls': 2.0, 'elitist': True, 'speed_prior': [5.0, 1.0, 1.0, 1.0]},
+    {'escape_outward': True},
 ], ids=['euclidean', 'geodesic', 'alpha-elitist', 'nostop-substeps5', 'short-limit',
-        'turn-spacing-2', 'first-readings', 'ls-alpha2-stops'])
+        'turn-spacing-2', 'first-readings', 'ls-alpha2-stops', 'escape-outward'])
 def test_plan_numba_equals_python_other_parameters(algorithm, changes):
     problem = build_problem(small_scenario(**changes), energy=ENERGY)
     for seed in (3, 4):
@@ -390,3 +392,17 @@ def test_evaluate_kernel_equals_cost_rows_with_zones_and_stops(problem):
     assert c[C_FEASIBLE] == 0.0
     assert bool(red) == bool(cost.sum_pici(rows, problem.vessels, sc.ship_domain,
                                            substeps=sc.optimizer.substeps)[1])
+
+
+@pytest.mark.parametrize('algorithm', ALGORITHMS)
+def test_escape_outward_numba_equals_python_from_inside_a_red_zone(algorithm):
+    """A start inside a vessel's red zone: with ``escape_outward`` moves that lead out of it
+    are allowed, in both backends alike."""
+    from usv_interfaces_py.scenario import Vessel
+    sc = small_scenario(escape_outward=True)
+    sc = replace(sc, vessels=(Vessel(id=1, x=30.0, y=150.0, heading=math.pi / 2, speed=1.0,
+                                     length=20.0, beam=5.0),) + sc.vessels)
+    problem = build_problem(sc, energy=ENERGY)
+    for seed in (0, 1):
+        assert_same_result(plan(problem, algorithm, iterations=3, seed=seed),
+                           plan(problem, algorithm, iterations=3, seed=seed, backend='python'))

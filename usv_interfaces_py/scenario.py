@@ -143,6 +143,8 @@ class OptimizerParams:
     island_zones: bool = True  # blue/green rings beyond radius + SD carry P_i C_i (eq. 18)
     ls_clearance: str = 'all'  # eq. 21's D: islands and predicted vessels ('islands': islands)
     turn_energy: tuple[float, float, float, float] = TURN_ENERGY_J_PER_DEG
+    # escape plans: a move inside a red zone is allowed when it leads out of it
+    escape_outward: bool = False
 
 
 @dataclass(frozen=True)

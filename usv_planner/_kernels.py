@@ -32,8 +32,8 @@ N_ARGS = 23
 # Integer parameters (P[A_IP]) and float parameters (P[A_FP]) layout.
 I_NX, I_NY, I_START, I_START_DIR, I_START_MODE, I_MAX_STEPS, I_SUBSTEPS, I_MAX_STOPS, \
     I_POP, I_NDEP, I_NQ, I_NBEST, I_PSO_K, I_ELITIST, I_HEUR, I_TURN_SPACING, I_DEP_ROWS, \
-    I_LS_VESSELS = range(18)
-N_IP = 18
+    I_LS_VESSELS, I_ESCAPE_OUT = range(19)
+N_IP = 19
 F_XMIN, F_YMIN, F_RES, F_STOP_DT, F_ALPHA, F_BETA0, F_BETA1, F_EVAP, F_Q, F_TAU0, F_TAU_MIN, \
     F_ALPHA_LS, F_BETA_LS, F_BLUE2, F_GREEN2, F_GOAL_X, F_GOAL_Y, F_PSO_W, F_PSO_C1, \
     F_PSO_C2, F_XMAX, F_YMAX = range(22)
@@ -133,6 +133,36 @@ def vessel_clearance(vessels, x, y, t, d_static):
         if dv < dmin:
             dmin = dv
     return dmin
+
+
+@njit
+def _q_at(vessels, i, x, y, t):
+    """Squared elliptic radius of (x, y) in vessel i's domain at time t (1 on its edge)."""
+    ci = vessels[i, V_COS]
+    si = vessels[i, V_SIN]
+    ex = x - (vessels[i, V_X] + vessels[i, V_VX] * t)
+    ey = y - (vessels[i, V_Y] + vessels[i, V_VY] * t)
+    along = (ex * ci + ey * si - vessels[i, V_C]) / vessels[i, V_A]
+    across = (-ex * si + ey * ci) / vessels[i, V_B]
+    return along * along + across * across
+
+
+@njit
+def step_leaves_red(x0, y0, x1, y1, t0, dt, substeps, vessels):
+    """Whether a step that meets red zones is a way out (escape plans, ``I_ESCAPE_OUT``):
+    every red zone the USV starts the step in, it ends the step deeper out of (a larger
+    elliptic radius), and no sample enters a red zone it did not start in."""
+    for i in range(vessels.shape[0]):
+        q0 = _q_at(vessels, i, x0, y0, t0)
+        if q0 <= 1.0:
+            if not _q_at(vessels, i, x1, y1, t0 + dt) > q0:
+                return False
+        else:
+            for k in range(1, substeps + 1):
+                f = k / substeps
+                if _q_at(vessels, i, x0 + f * (x1 - x0), y0 + f * (y1 - y0), t0 + f * dt) <= 1.0:
+                    return False
+    return True
 
 
 @njit
@@ -247,6 +277,7 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
     max_stops = ip[I_MAX_STOPS]
     ls_vessels = ip[I_LS_VESSELS] == 1 and vessels.shape[0] > 0
     alpha_ls = fp[F_ALPHA_LS]
+    escape_out = ip[I_ESCAPE_OUT] == 1
     res = fp[F_RES]
     stop_dt = fp[F_STOP_DT]
     beta_ls = fp[F_BETA_LS]
@@ -375,7 +406,8 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
             y1 = py[cand_node[c]]
             red, pc = step_zone(cx, cy, x1, y1, times[k], dt, substeps, vessels, zone_p,
                                 blue2, green2)
-            if red:
+            if red and not (escape_out and step_leaves_red(cx, cy, x1, y1, times[k], dt,
+                                                           substeps, vessels)):
                 w[c] = 0.0
                 continue
             break
@@ -453,7 +485,8 @@ def evaluate(P, node, dirs, modes, n, times, cost):
         e += turn_J[mo] * _TURN_DEG[dirs[k - 1], d]
         red, pc = step_zone(x0, y0, x1, y1, times[k - 1], dt, substeps, vessels, zone_p,
                             fp[F_BLUE2], fp[F_GREEN2])
-        if red:
+        if red and not (ip[I_ESCAPE_OUT] == 1 and step_leaves_red(x0, y0, x1, y1, times[k - 1],
+                                                                  dt, substeps, vessels)):
             viol += 1
         pici += pc
         pici += (sz_node[node[k - 1]] if mo == 0 else sz_edge[node[k - 1] * 16 + d]) * dt

@@ -79,7 +79,8 @@ def escape_scenario(scenario: Scenario, escape_scale: float, *, static: bool = T
     """``scenario`` with escape margins for what blocks its start: with ``static`` the
     obstacles whose margin holds the USV (or its grid node) shrink until it is outside (to
     the half cell below; the other obstacles keep theirs); with ``vessels`` every vessel's
-    domain is sized with t_sample, r_min and dislimit times ``escape_scale``."""
+    domain is sized with t_sample, r_min and dislimit times ``escape_scale``, and moves
+    inside a red zone that lead out of it are allowed (``optimizer.escape_outward``)."""
     if static:
         x, y = scenario.start[0], scenario.start[1]
         nx, ny = grid_node(scenario, x, y)
@@ -96,6 +97,8 @@ def escape_scenario(scenario: Scenario, escape_scale: float, *, static: bool = T
         d, f = scenario.ship_domain, escape_scale
         scenario = replace(scenario, ship_domain=replace(
             d, t_sample=d.t_sample * f, r_min=d.r_min * f, dislimit=d.dislimit * f))
+        # a USV still inside a (smaller) red zone may move in it when the move leads out
+        scenario = scenario.with_optimizer(escape_outward=True)
     return scenario
 
 

@@ -23,7 +23,7 @@ from ._kernels import (F_ALPHA, F_ALPHA_LS, F_BETA0, F_BETA1, F_BETA_LS, F_BLUE2
                        F_GOAL_X, F_GOAL_Y, F_GREEN2, F_PSO_C1, F_PSO_C2, F_PSO_W, F_Q, F_RES,
                        F_STOP_DT, F_TAU0, F_TAU_MIN, F_XMAX, F_XMIN, F_YMAX, F_YMIN, I_MAX_STEPS,
                        I_MAX_STOPS, I_ELITIST, I_HEUR, I_NBEST, I_TURN_SPACING, I_NDEP, I_NQ,
-                       I_NX, I_NY, I_POP, I_PSO_K, I_DEP_ROWS, I_LS_VESSELS,
+                       I_NX, I_NY, I_POP, I_PSO_K, I_DEP_ROWS, I_LS_VESSELS, I_ESCAPE_OUT,
                        I_START, I_START_DIR, I_START_MODE, I_SUBSTEPS, N_FP, N_IP)
 from ._kernels import viable_states
 from .cost import normalisation
@@ -300,6 +300,7 @@ def build_problem(scenario: Scenario, *, energy: tuple[np.ndarray, np.ndarray] |
     ip[I_TURN_SPACING] = opt.turn_spacing
     ip[I_DEP_ROWS] = 1 if opt.deposit == 'row' else 0
     ip[I_LS_VESSELS] = 1 if opt.ls_clearance == 'all' else 0
+    ip[I_ESCAPE_OUT] = int(opt.escape_outward)
     fp = np.zeros(N_FP)
     fp[F_XMIN], fp[F_YMIN], fp[F_RES] = x_min, y_min, res
     fp[F_XMAX], fp[F_YMAX] = scenario.bounds[1], scenario.bounds[3]

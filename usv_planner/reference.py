@@ -36,7 +36,7 @@ from ._kernels import (ACO, F_ALPHA, F_BETA0, F_BETA1, F_BETA_LS, F_BLUE2, F_EVA
                        F_STOP_DT, F_TAU_MIN, F_XMAX, F_XMIN, F_YMAX, F_YMIN, I_ELITIST, I_HEUR,
                        I_MAX_STEPS, I_MAX_STOPS, I_NBEST, I_NDEP, I_NQ, I_NX, I_NY, I_POP,
                        I_PSO_K, I_START, I_START_DIR, I_START_MODE, I_SUBSTEPS, I_TURN_SPACING,
-                       I_DEP_ROWS, I_LS_VESSELS, F_ALPHA_LS, OC, OUT_TETA,
+                       I_DEP_ROWS, I_LS_VESSELS, I_ESCAPE_OUT, F_ALPHA_LS, OC, OUT_TETA,
                        RULE_ACO, RULE_CURVE, RULE_OUT_TETA)
 from .cost import (C_DIST, C_DTETA, C_ENERGY, C_FEASIBLE, C_OF, C_PICI, C_STOP, C_TIME, C_VIOL,
                    N_COST, V_A, V_B, V_C, V_COS, V_SIN, V_VX, V_VY, V_X, V_Y)
@@ -241,6 +241,32 @@ def step_zone(pb: Arrays, x0, y0, x1, y1, t0, dt) -> tuple[bool, float]:
     return red, pc
 
 
+def _q_at(v, x: float, y: float, t: float) -> float:
+    """Squared elliptic radius of (x, y) in vessel row v's domain at time t (1 on its edge)."""
+    ex = x - (v[V_X] + v[V_VX] * t)
+    ey = y - (v[V_Y] + v[V_VY] * t)
+    along = (ex * v[V_COS] + ey * v[V_SIN] - v[V_C]) / v[V_A]
+    across = (-ex * v[V_SIN] + ey * v[V_COS]) / v[V_B]
+    return along * along + across * across
+
+
+def step_leaves_red(pb: Arrays, x0, y0, x1, y1, t0, dt) -> bool:
+    """Escape plans (``I_ESCAPE_OUT``): a step that meets red zones may be taken when it
+    ends deeper out of every red zone it starts in and enters no other."""
+    substeps = pb.ip[I_SUBSTEPS]
+    for v in pb.vessels:
+        q0 = _q_at(v, x0, y0, t0)
+        if q0 <= 1.0:
+            if not _q_at(v, x1, y1, t0 + dt) > q0:
+                return False
+        else:
+            for k in range(1, substeps + 1):
+                f = k / substeps
+                if _q_at(v, x0 + f * (x1 - x0), y0 + f * (y1 - y0), t0 + f * dt) <= 1.0:
+                    return False
+    return True
+
+
 def step_dt(pb: Arrays, d: int, mode: int) -> float:
     """Duration [s] of a step: the stop duration, or the move's length over its speed."""
     if mode == 0:
@@ -303,7 +329,9 @@ def evaluate(pb: Arrays, path: Path) -> list[float]:
         e += pb.turn_J[mo] * _TURN[prev_dir][d]  # #10 item 2: a turn's extra energy
         red, pc = step_zone(pb, pb.px[prev_node], pb.py[prev_node], pb.px[path.node[k]],
                             pb.py[path.node[k]], path.times[k - 1], dt)
-        if red:
+        if red and not (pb.ip[I_ESCAPE_OUT] == 1 and step_leaves_red(
+                pb, pb.px[prev_node], pb.py[prev_node], pb.px[path.node[k]],
+                pb.py[path.node[k]], path.times[k - 1], dt)):
             viol += 1
         pici += pc
         # the islands' zones (#10 item 5)
@@ -516,7 +544,8 @@ def construct(pb: Arrays, tau, tau_v, beta, rule, target, path: Path, limit: int
             dt = step_dt(pb, d, mo)
             red, pc = step_zone(pb, pb.px[cur], pb.py[cur], pb.px[nxt], pb.py[nxt],
                                 path.times[k], dt)
-            if not red:
+            if not red or (pb.ip[I_ESCAPE_OUT] == 1 and step_leaves_red(
+                    pb, pb.px[cur], pb.py[cur], pb.px[nxt], pb.py[nxt], path.times[k], dt)):
                 break
             weights[c] = 0.0
         e += pb.power_W[mo] * dt + pb.accel_J[cm][mo]
