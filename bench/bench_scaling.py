@@ -18,13 +18,19 @@ time is that of failing, not of planning).
    100, 50, 25 m: 101^2, 201^2, 401^2 nodes. The physical world is kept and the cells are
    refined, so the obstacles, vessels and start-goal distance stay the same and a path
    takes 2x, 4x the steps. (Scaling the world at a fixed resolution would change the path
-   length as well: that is curve 4.)
+   length as well: that is curve 4.) The table's evaporation column times the one part of
+   an iteration that grows with the nodes rather than with the steps (tau and tau_v, 5
+   values a node).
    1b. The one-off build per grid, static-grid cache emptied: ``grid.static_masks``, the
    geodesic Dijkstra, the turn-limit viability search, and the whole ``build_problem``.
 2. Vessels: workspace 1 at 100 m without its vessels plus 0, 1, 2, 5, 10, 20, 50 random
    vessels (seeded, nested: each set is the first n of one list of 50), each meeting a USV
    that flies the straight start-goal line at 5 m/s: a meeting point on the middle 70 % of
-   the line (300 m sigma across it), a random heading, 1.5-5 m/s, 50-250 m long.
+   the line (300 m sigma across it), a random heading, 1.5-5 m/s, 50-250 m long. Vessels
+   change what the ants do (detours, waits, dead ends), so this curve mixes the cost of a
+   vessel with its effect on the search; the extra ACO series "vessels 100 km away" (the
+   same vessels moved out of reach: every vessel test still runs, the ants and the plan are
+   those with no vessel, checked) measures the cost alone.
    2b. ``usv_planner.cost.step_zone`` alone (the per-step vessel test every ant step and
    every evaluation makes): ns per call against n vessels all far (only the reach test) and
    all near (every vessel's 3 substeps scored).
@@ -82,7 +88,7 @@ from usv_interfaces_py.scenario import (Scenario, Vessel, load_scenario,  # noqa
 from usv_interfaces_py.vessel import load_vessel_params  # noqa: E402
 from usv_planner import grid as G  # noqa: E402
 from usv_planner import problem as PR  # noqa: E402
-from usv_planner._kernels import viable_states  # noqa: E402
+from usv_planner._kernels import evaporate, viable_states  # noqa: E402
 from usv_planner.cost import step_zone  # noqa: E402
 from usv_planner.optimizers import LABELS, plan  # noqa: E402
 from usv_planner.problem import build_problem  # noqa: E402
@@ -137,6 +143,12 @@ def line_vessels(scenario: Scenario, n: int, seed: int = 0) -> tuple[Vessel, ...
     return tuple(out)
 
 
+def far_vessels(vessels, shift_m: float = 1e5) -> tuple[Vessel, ...]:
+    """The same vessels ``shift_m`` east: every ``step_zone`` call still loops over them,
+    but none is ever within reach, so the ants (and the plan) are those without vessels."""
+    return tuple(dataclasses.replace(v, x=v.x + shift_m) for v in vessels)
+
+
 def long_world(base: Scenario, distance_m: float) -> Scenario:
     """Curve 4's world: 18 x 10 km, workspace 1's islands at x and x + 9 km, no vessels,
     start (1000, 5000) heading east, goal ``distance_m`` east of it."""
@@ -158,18 +170,31 @@ def straight_plan(scenario: Scenario) -> np.ndarray:
 
 
 # --- planner timing ------------------------------------------------------------------------
-def time_plans(problems: list, iterations: int, repeats: int, label: str) -> dict:
+def same_result(a: float, b: float) -> bool:
+    return a == b or (math.isnan(a) and math.isnan(b))
+
+
+def time_plans(problems: list, iterations: int, repeats: int, label: str, *,
+               far: list | None = None) -> dict:
     """Per algorithm, per point: CPU ms per iteration of each repeat (``alg``) and how many
     repeats found a path (``found/alg``); per point for ACO: wall ms per iteration of the
     kernel (``aco_wall``, its ``runtime_s``), share of infeasible ants (``infeasible``) and
-    steps of the best path (``steps``). Points and algorithms interleaved in each repeat."""
+    steps of the best path (``steps``). Points and algorithms interleaved in each repeat.
+
+    ``far``: per point a problem whose vessels cannot reach the plan (``far_vessels``): ACO
+    on it (``aco_far``) does the work of the point's vessel count with the ants of point 0
+    (``far_same``: every such plan's objective equals point 0's, seed for seed)."""
     out: dict = {}
+    if far is not None:
+        out['aco_far'] = [[] for _ in problems]
+        out['far_same'] = True
     for a in ALGS:
         out[a] = [[] for _ in problems]
         out['found/' + a] = [0 for _ in problems]
     for k in ('aco_wall', 'infeasible', 'steps'):
         out[k] = [[] for _ in problems]
     for rep in range(repeats):
+        ref = math.nan
         for i, p in enumerate(problems):
             for alg in ALGS:
                 t = cpu()
@@ -180,6 +205,13 @@ def time_plans(problems: list, iterations: int, repeats: int, label: str) -> dic
                     out['aco_wall'][i].append(res.runtime_s / iterations * 1e3)
                     out['infeasible'][i].append(res.infeasible_ants / max(res.ants, 1))
                     out['steps'][i].append(res.steps.n if res.feasible else math.nan)
+                    if i == 0:
+                        ref = res.objective
+            if far is not None:
+                t = cpu()
+                res = plan(far[i], 'aco', iterations=iterations, seed=rep)
+                out['aco_far'][i].append((cpu() - t) / iterations * 1e3)
+                out['far_same'] = out['far_same'] and same_result(res.objective, ref)
         print(f'  {label}: repeat {rep + 1}/{repeats} done', file=sys.stderr, flush=True)
     for k in ('aco_wall', 'infeasible', 'steps'):
         out[k] = [med(x) for x in out[k]]
@@ -214,6 +246,20 @@ def time_build(scenario: Scenario, repeats: int) -> dict:
         parts['total'].append(cpu() - t)
         PR._STATIC_CACHE.clear()
     return {k: statistics.median(v) for k, v in parts.items()}
+
+
+def time_evaporation(n_nodes: int, calls: int = 50) -> float:
+    """CPU ms of one iteration's evaporation (``run_colony`` evaporates tau, n nodes, and
+    tau_v, 4 n), the part of an iteration that grows with the grid, not with the path."""
+    tau, tau_v = np.full(n_nodes, 0.5), np.full(4 * n_nodes, 0.5)
+    evaporate(tau, 0.5, 0.05)
+    ts = []
+    for _ in range(calls):
+        t = cpu()
+        evaporate(tau, 0.5, 0.05)
+        evaporate(tau_v, 0.5, 0.05)
+        ts.append(cpu() - t)
+    return statistics.median(ts) * 1e3
 
 
 _ZONE_LOOP = None
@@ -467,19 +513,25 @@ class Report:
         ms, infeasible ants and best path steps), each algorithm's slope, and a panel."""
         print(f'\n{title}')
         head = [xname, *extra] + [h for a in ALGS for h in (f'{LABELS[a]} [ms/it]', '÷ first')]
+        far = 'aco_far' in timing
+        if far:
+            head += ['ACO, vessels 100 km away [ms/it]', '÷ first']
         head += ['ACO min-max [ms/it]', 'ACO wall [ms/it]', 'ACO infeasible ants',
                  'ACO best path steps']
         print('| ' + ' | '.join(head) + ' |')
         print('|' + '---|' * len(head))
         reps = timing['repeats']
         meds = {a: [med(v) for v in timing[a]] for a in ALGS}
-        ok = {a: [f > 0 for f in timing['found/' + a]] for a in ALGS}
+        ok = {a: [2 * f > reps for f in timing['found/' + a]] for a in ALGS}
         for i, x in enumerate(xs):
             cells = [f'{x:g}', *(str(col[i]) for col in extra.values())]
             for a in ALGS:
                 found = timing['found/' + a][i]
                 note = '' if found == reps else f' ({found}/{reps} found a path)'
                 cells += [f'{meds[a][i]:.3f}{note}', f'{meds[a][i] / meds[a][0]:.2f}']
+            if far:
+                mf = [med(v) for v in timing['aco_far']]
+                cells += [f'{mf[i]:.3f}', f'{mf[i] / mf[0]:.2f}']
             cells += [f'{min(timing["aco"][i]):.3f}-{max(timing["aco"][i]):.3f}',
                       f'{timing["aco_wall"][i]:.3f}', f'{timing["infeasible"][i]:.0%}',
                       f'{timing["steps"][i]:.0f}']
@@ -503,6 +555,18 @@ class Report:
                 ser['y0'] = meds[a][list(xs).index(0)]
                 ser['label'] = f'{label} (above 0 vessels: {inc:.2f})'
             series.append(ser)
+        if far:
+            label = 'ACO, vessels 100 km away'
+            fit = [i for i, x in enumerate(xs) if x >= slope_from and x > 0]
+            s = self.slope(curve, label, slope([xs[i] for i in fit], [mf[i] for i in fit]))
+            inc = self.slope(curve, label, incremental_slope(xs, mf), kind='above-0 slope')
+            series.append({'x': [xs[i] for i in fit], 'y': [mf[i] for i in fit], 'y0': mf[0],
+                           'slope': s, 'style': 's--',
+                           'label': f'{label}: the ants of 0 vessels (above 0: {inc:.2f})'})
+            per = np.polyfit(xs, mf, 1)[0] * 1e3
+            print(f'ACO with the vessels 100 km away: {per:.1f} µs per vessel per iteration '
+                  f'(linear fit); the same objective as with no vessel, every seed: '
+                  f'{"yes" if timing["far_same"] else "NO"}')
         self.panels.append({'title': panel_title, 'xlabel': xlabel,
                             'ylabel': 'CPU ms per iteration', 'series': series})
         return meds
@@ -598,7 +662,8 @@ def main(argv: list[str] | None = None) -> int:
                    'vessels; grid_resolution refined)',
                    '1. grid (workspace 1 at 100 / 50 / 25 m)', 'nodes', 'grid nodes', cells,
                    {'res [m]': [f'{r:g}' for r in resolutions],
-                    'max steps': [p.max_steps for p in probs]},
+                    'max steps': [p.max_steps for p in probs],
+                    'evaporation [ms/it]': [f'{time_evaporation(c):.3f}' for c in cells]},
                    time_plans(probs, iters, reps, 'grid'), 'grid')
 
     print('\n## 1b. One-off problem build vs grid size (CPU s, static-grid cache emptied)')
@@ -624,7 +689,10 @@ def main(argv: list[str] | None = None) -> int:
     rep.plan_curve('## 2. Plan time vs vessels (workspace 1 at 100 m, random vessels meeting '
                    'the straight start-goal line)',
                    '2. vessels (workspace 1 at 100 m; dotted: 0 vessels)', 'vessels',
-                   'vessels', vessel_counts, {}, time_plans(probs, iters, reps, 'vessels'),
+                   'vessels', vessel_counts, {},
+                   time_plans(probs, iters, reps, 'vessels', far=[
+                       build_problem(dataclasses.replace(bare, vessels=far_vessels(pool[:n])))
+                       for n in vessel_counts]),
                    'vessels', slope_from=1, zero_line=True)
 
     zone_counts = [n for n in vessel_counts if n > 0]
