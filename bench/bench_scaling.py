@@ -717,7 +717,9 @@ def main(argv: list[str] | None = None) -> int:
                        'xlabel': 'vessels', 'ylabel': 'CPU ns per call', 'series': series})
 
     if args.count_steps:
+        t_count = time.perf_counter()
         rows = count_steps(bare, pool, vessel_counts, iters)
+        t_count = time.perf_counter() - t_count
         print('\n## 2c. ACO per iteration vs vessels, counted on the reference backend '
               '(seed 0)')
         print('| vessels | kernel CPU [ms/it] | step_zone calls | red rejections | steps '
@@ -727,6 +729,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f'| {r["n"]} | {r["ms"]:.3f} | {r["calls"]:.0f} | {r["red"]:.0f} | '
                   f'{r["calls"] - r["red"]:.0f} | {r["near"] / max(r["calls"], 1):.2f} | '
                   f'{"yes" if r["same"] else "NO"} |')
+        print(f'(2c took {t_count:.0f} s wall)')
 
     # 3. population
     probs = [build_problem(base.with_optimizer(population=n)) for n in populations]
