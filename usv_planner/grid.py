@@ -80,10 +80,20 @@ def static_masks(bounds, res: float, obstacles: np.ndarray, safety: float):
     for d, (dx, dy) in enumerate(DIRS):
         jx = ix + dx
         jy = iy + dy
-        ok = free_node & (jx >= 0) & (jx < nx) & (jy >= 0) & (jy < ny)
-        for f in EDGE_SAMPLES:
-            ok &= clearance(px + f * dx * res, py + f * dy * res, obstacles) > safety
-        free_edge[:, d] = ok
+        free_edge[:, d] = free_node & (jx >= 0) & (jx < nx) & (jy >= 0) & (jy < ny)
+    # An edge's samples lie within a knight move (sqrt(5) cells) of its node, so an obstacle
+    # can only block the edges of nodes in a box of half-side radius + safety + that reach.
+    reach = safety + math.sqrt(5.0) * res + 1e-9
+    for ox, oy, r in np.asarray(obstacles, dtype=np.float64).reshape(-1, 3):
+        near = np.flatnonzero((np.abs(px - ox) <= r + reach) & (np.abs(py - oy) <= r + reach))
+        if near.size == 0:
+            continue
+        for d, (dx, dy) in enumerate(DIRS):
+            ok = free_edge[near, d]
+            for f in EDGE_SAMPLES:
+                ok &= np.hypot(px[near] + f * dx * res - ox, py[near] + f * dy * res - oy) - r \
+                    > safety
+            free_edge[near, d] = ok
     return nx, ny, free_node, free_edge, clear
 
 

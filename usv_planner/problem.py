@@ -79,8 +79,8 @@ def _static_key(scenario: Scenario) -> bytes:
     return parts.tobytes()
 
 
-def island_zone_rates(px, py, offsets, obstacles, sd: float, substeps: int, blue_scale: float,
-                      green_scale: float, p_blue: float, p_green: float
+def island_zone_rates(px, py, offsets, obstacles, sd: float, res: float, substeps: int,
+                      blue_scale: float, green_scale: float, p_blue: float, p_green: float
                       ) -> tuple[np.ndarray, np.ndarray]:
     """The islands' share of eq. 18 (#10 item 5): P_i per second along each move and at each
     node.
@@ -90,28 +90,37 @@ def island_zone_rates(px, py, offsets, obstacles, sd: float, substeps: int, blue
     vessels' blue and green probabilities. A move is sampled where the kernels sample a
     vessel's zones (fractions k / substeps, k = 1..substeps), each sample standing for
     1 / substeps of the step's time; the islands' P is the largest ring met, not a sum.
+    Only nodes within a knight move (sqrt(5) cells) of an island's rings are computed.
     """
     n = len(px)
     edge = np.zeros(n * 16)
     node = np.zeros(n)
     if len(obstacles) == 0 or (p_blue == 0.0 and p_green == 0.0):
         return edge, node
-    obstacles = np.asarray(obstacles, dtype=np.float64)
+    reach = max(blue_scale, green_scale) * sd + math.sqrt(5.0) * res + 1e-9
+    nxt = np.clip(np.arange(n)[:, None] + offsets[None, :], 0, n - 1)
+    d_node = np.full(n, np.inf)
+    d_edge = np.full((substeps, n, 16), np.inf)
+    for ox, oy, r in np.asarray(obstacles, dtype=np.float64):
+        near = np.flatnonzero((np.abs(px - ox) <= r + reach) & (np.abs(py - oy) <= r + reach))
+        if near.size == 0:
+            continue
+        d_node[near] = np.minimum(d_node[near], np.hypot(px[near] - ox, py[near] - oy) - r)
+        x0, y0 = px[near][:, None], py[near][:, None]
+        x1, y1 = px[nxt[near]], py[nxt[near]]
+        for k in range(1, substeps + 1):
+            f = k / substeps
+            d = np.hypot(x0 + f * (x1 - x0) - ox, y0 + f * (y1 - y0) - oy) - r
+            d_edge[k - 1, near] = np.minimum(d_edge[k - 1, near], d)
 
-    def rate(x, y):
-        d = np.full(x.shape, np.inf)
-        for ox, oy, r in obstacles:
-            d = np.minimum(d, np.hypot(x - ox, y - oy) - r)
-        return np.where(d <= blue_scale * sd, p_blue, np.where(d <= green_scale * sd, p_green,
-                                                               0.0))
+    def rate(d):
+        return np.where(d <= blue_scale * sd, p_blue,
+                        np.where(d <= green_scale * sd, p_green, 0.0))
 
-    node[:] = rate(px, py)
-    nx_ = np.clip(np.arange(n)[:, None] + offsets[None, :], 0, n - 1)
+    node[:] = rate(d_node)
     acc = np.zeros((n, 16))
-    for k in range(1, substeps + 1):
-        f = k / substeps
-        acc += rate(px[:, None] + f * (px[nx_] - px[:, None]),
-                    py[:, None] + f * (py[nx_] - py[:, None]))
+    for k in range(substeps):
+        acc += rate(d_edge[k])
     edge[:] = (acc / substeps).ravel()
     return edge, node
 
@@ -147,7 +156,7 @@ def static_grid(scenario: Scenario) -> StaticGrid:
     log_move = np.where(free_edge, -np.log(np.maximum(detour, 0.0) + 0.5 * res), -np.inf)
     dom = scenario.ship_domain
     obstacles = scenario.static_obstacles if scenario.optimizer.island_zones else np.zeros((0, 3))
-    sz_edge, sz_node = island_zone_rates(px, py, offsets, obstacles, sd,
+    sz_edge, sz_node = island_zone_rates(px, py, offsets, obstacles, sd, res,
                                          scenario.optimizer.substeps, dom.blue_scale,
                                          dom.green_scale, dom.p_blue, dom.p_green)
     st = StaticGrid(nx=nx, ny=ny, px=px, py=py, free_node=free_node,
