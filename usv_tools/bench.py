@@ -2,13 +2,23 @@
 
     usv_bench --scenario config/workspace1.yaml \\
         --algorithms aco,acols_out_teta,acols_curve_path,acols_oc,pso \\
-        --iterations 10000 --seeds 0-9 --out DIR [--backend numba|python] [--no-vessels]
+        --iterations 10000 --seeds 0-9 --out DIR [--backend numba|python] [--no-vessels] \\
+        [--workers 2] [--scheduler local|serial|ADDRESS] [--retries 1]
 
 Prints the table (median and spread over seeds of objective, energy, travel time,
 Sigma P_i C_i, DeltaTeta, distance, run time; feasible share; distance / lower bound, where
 the lower bound is the exact shortest 16-connected grid path among the static obstacles)
 and writes ``DIR/results.json``, ``DIR/table.md``, ``DIR/paths.png`` and
-``DIR/convergence.png``. Exit code 0, or 2 for bad arguments or a bad scenario.
+``DIR/convergence.png``. Exit code 0; 1 when a run still failed after its retries (the
+others are printed and saved; the failed ones are listed, and in results.json's
+``failures``); 2 for bad arguments or a bad scenario.
+
+The runs (one per algorithm and seed) go to a dask LocalCluster of ``--workers`` processes by
+default, to a running dask scheduler with ``--scheduler ADDRESS``, or are run one after the
+other in this process with ``--scheduler serial`` (``usv_tools.batch``); the results are the
+same and in the same order. Each worker loads the JIT kernels once per algorithm, untimed,
+before its first run; "Run time" is each run's own wall time, so runs sharing the cores
+with others time slower (``--workers 1`` or ``serial`` for timing).
 """
 
 from __future__ import annotations
@@ -17,7 +27,7 @@ import argparse
 import json
 import math
 import sys
-import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -28,6 +38,7 @@ from usv_sim.manoeuvring import check_grid_suits_vessel
 from usv_planner.optimizers import ALGORITHMS, BACKENDS, LABELS, plan
 from usv_planner.problem import PlanningError, build_problem
 
+from . import batch
 from .figures import plot_convergence, plot_paths
 
 METRICS = (
@@ -93,8 +104,10 @@ def _spread(values: list[float], fmt: str, scale: float) -> str:
     return f'{fmt.format(med)} [{fmt.format(float(v.min()))}–{fmt.format(float(v.max()))}]'
 
 
-def make_table(runs: list[dict], algorithms: list[str], lower_bound: float) -> str:
-    """Markdown table: one column per algorithm, median [min–max] over seeds."""
+def make_table(runs: list[dict], algorithms: list[str], lower_bound: float,
+               failed: dict[str, int] | None = None) -> str:
+    """Markdown table: one column per algorithm, median [min–max] over seeds; with
+    ``failed`` (runs per algorithm that failed after their retries) a 'Failed runs' row."""
     head = '| metric | ' + ' | '.join(LABELS[a] for a in algorithms) + ' |'
     sep = '|---|' + '---|' * len(algorithms)
     lines = [head, sep]
@@ -110,61 +123,112 @@ def make_table(runs: list[dict], algorithms: list[str], lower_bound: float) -> s
         rs = by_alg[a]
         cells.append(f'{sum(r["feasible"] for r in rs)}/{len(rs)}')
     lines.append('| Feasible runs | ' + ' | '.join(cells) + ' |')
+    if failed:
+        cells = [f'{failed.get(a, 0)}/{failed.get(a, 0) + len(by_alg[a])}' for a in algorithms]
+        lines.append('| Failed runs (not in the rows above) | ' + ' | '.join(cells) + ' |')
     cells = [_spread([r['distance_m'] / lower_bound for r in by_alg[a] if r['feasible']],
                      '{:.3f}', 1.0) for a in algorithms]
     lines.append('| Distance ÷ lower bound | ' + ' | '.join(cells) + ' |')
     return '\n'.join(lines)
 
 
-def _fmt_eta(seconds: float) -> str:
-    m, s = divmod(int(seconds + 0.5), 60)
-    return f'{m}m{s:02d}s' if m else f'{s}s'
+@dataclass(frozen=True)
+class PlanJob:
+    """One run of the benchmark: what :func:`plan_job` needs, small enough to ship."""
+
+    scenario_file: str   # absolute: a worker's working directory may differ
+    no_vessels: bool
+    algorithm: str
+    seed: int
+    iterations: int
+    backend: str
+
+    def label(self) -> str:
+        return f'{LABELS[self.algorithm]:<17} seed {self.seed:>3}'
+
+
+_PROBLEMS: dict[tuple[str, bool], object] = {}   # per process: scenario -> Problem
+_WARM: set[tuple[str, bool, str, str]] = set()   # per process: JIT loaded for these
+
+
+def _problem(scenario_file: str, no_vessels: bool):
+    key = (scenario_file, no_vessels)
+    if key not in _PROBLEMS:
+        scenario = load_scenario(scenario_file)
+        _PROBLEMS[key] = build_problem(scenario.without_vessels() if no_vessels else scenario)
+    return _PROBLEMS[key]
+
+
+def plan_job(job: PlanJob) -> tuple[dict, np.ndarray]:
+    """One run: its results.json entry and its convergence curve. In a worker process the
+    problem is built once and each algorithm's JIT kernels are loaded (compiled) once, by an
+    untimed one-iteration plan, as the serial bench always did."""
+    problem = _problem(job.scenario_file, job.no_vessels)
+    warm = (job.scenario_file, job.no_vessels, job.algorithm, job.backend)
+    if warm not in _WARM:
+        plan(problem, job.algorithm, iterations=1, seed=0, backend=job.backend)
+        _WARM.add(warm)
+    res = plan(problem, job.algorithm, iterations=job.iterations, seed=job.seed,
+               backend=job.backend)
+    run = {
+        'algorithm': job.algorithm, 'seed': job.seed, 'iterations': job.iterations,
+        'backend': job.backend,
+        'objective': res.objective, 'energy_J': res.energy_J,
+        'travel_time_s': res.travel_time_s, 'sum_PiCi': res.sum_PiCi,
+        'delta_teta': res.delta_teta, 'distance_m': res.distance_m,
+        'stop_time_s': res.stop_time_s, 'runtime_s': res.runtime_s,
+        'feasible': res.feasible, 'ants': res.ants,
+        'infeasible_ants': res.infeasible_ants,
+        'best_objective_at': {str(c): float(res.convergence[c - 1])
+                              for c in CHECKPOINTS if c <= job.iterations},
+        'path': res.path.tolist(),
+    }
+    return run, res.convergence
+
+
+def _status(result: tuple[dict, np.ndarray]) -> str:
+    run = result[0]
+    status = (f'OF={run["objective"]:.4f} dist={run["distance_m"]:.0f} m' if run['feasible']
+              else 'no feasible path found')
+    return f'{status}, {run["runtime_s"]:.2f} s'
 
 
 def run_benchmark(scenario_path: str, algorithms: list[str], iterations: int, seeds: list[int],
                   out: Path, backend: str = 'numba', no_vessels: bool = False,
-                  progress=sys.stderr) -> dict:
+                  progress=sys.stderr, scheduler: str | None = None, workers: int = 2,
+                  retries: int = 1) -> dict:
+    """The benchmark's runs on ``scheduler`` (:func:`usv_tools.batch.run_jobs`: None for a
+    LocalCluster of ``workers`` processes, 'serial', or a dask scheduler's address); writes
+    the outputs and returns results.json's content plus 'table', 'convergence_table' and
+    'failed' (the :class:`usv_tools.batch.JobFailure` list)."""
     scenario = load_scenario(scenario_path)
     if no_vessels:
         scenario = scenario.without_vessels()
     problem = build_problem(scenario)
     out.mkdir(parents=True, exist_ok=True)
+    file = str(Path(scenario_path).resolve())
+    _PROBLEMS.setdefault((file, no_vessels), problem)  # a serial run plans on this one
+    jobs = [PlanJob(file, no_vessels, alg, seed, iterations, backend)
+            for alg in algorithms for seed in seeds]
+    batch_result = batch.run_jobs(plan_job, jobs, scheduler=scheduler, workers=workers,
+                                  retries=retries, progress=progress, label=PlanJob.label,
+                                  describe=_status)
     runs = []
     curves: dict[str, list[np.ndarray]] = {a: [] for a in algorithms}
-    total = len(algorithms) * len(seeds)
-    t0 = time.perf_counter()
-    done = 0
-    for alg in algorithms:
-        plan(problem, alg, iterations=1, seed=0, backend=backend)  # JIT load/compile, untimed
-        for seed in seeds:
-            res = plan(problem, alg, iterations=iterations, seed=seed, backend=backend)
-            done += 1
-            elapsed = time.perf_counter() - t0
-            eta = elapsed / done * (total - done)
-            status = (f'OF={res.objective:.4f} dist={res.distance_m:.0f} m' if res.feasible
-                      else 'no feasible path found')
-            print(f'[{done}/{total}] {LABELS[alg]:<17} seed {seed:>3}: {status}, '
-                  f'{res.runtime_s:.2f} s (ETA {_fmt_eta(eta)})', file=progress, flush=True)
-            runs.append({
-                'algorithm': alg, 'seed': seed, 'iterations': iterations, 'backend': backend,
-                'objective': res.objective, 'energy_J': res.energy_J,
-                'travel_time_s': res.travel_time_s, 'sum_PiCi': res.sum_PiCi,
-                'delta_teta': res.delta_teta, 'distance_m': res.distance_m,
-                'stop_time_s': res.stop_time_s, 'runtime_s': res.runtime_s,
-                'feasible': res.feasible, 'ants': res.ants,
-                'infeasible_ants': res.infeasible_ants,
-                'best_objective_at': {str(c): float(res.convergence[c - 1])
-                                      for c in CHECKPOINTS if c <= iterations},
-                'path': res.path.tolist(),
-            })
-            curves[alg].append(res.convergence)
+    for _, (run, curve) in batch_result.succeeded():
+        runs.append(run)
+        curves[run['algorithm']].append(curve)
+    failures = [{'algorithm': f.job.algorithm, 'seed': f.job.seed, 'error': f.error,
+                 'attempts': f.attempts} for f in batch_result.failures]
     result = {'scenario': scenario.name, 'scenario_file': str(scenario_path),
               'no_vessels': no_vessels, 'lower_bound_m': problem.lower_bound_m,
               'iterations': iterations, 'seeds': seeds, 'backend': backend,
               'normalisation': {'E_ref_J': problem.e_ref, 'T_ref_s': problem.t_ref},
-              'runs': runs}
+              'runs': runs, 'failures': failures}
     (out / 'results.json').write_text(json.dumps(_json_safe(result), indent=1))
-    table = make_table(runs, algorithms, problem.lower_bound_m)
+    table = make_table(runs, algorithms, problem.lower_bound_m,
+                       failed={a: sum(f['algorithm'] == a for f in failures)
+                               for a in algorithms} if failures else None)
     (out / 'table.md').write_text(table + '\n')
     best = {}
     for alg in algorithms:
@@ -179,6 +243,7 @@ def run_benchmark(scenario_path: str, algorithms: list[str], iterations: int, se
                      f'{len(seeds)} seeds, band = min..max)')
     result['table'] = table
     result['convergence_table'] = make_convergence_table(runs, algorithms, iterations)
+    result['failed'] = batch_result.failures
     (out / 'table.md').write_text(table + '\n\n' + result['convergence_table'] + '\n')
     return result
 
@@ -220,8 +285,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--backend', default='numba', choices=BACKENDS)
     ap.add_argument('--no-vessels', action='store_true',
                     help='remove the moving vessels (the lower-bound quality check)')
+    batch.add_arguments(ap)
     args = ap.parse_args(argv)
     try:
+        why = batch.check_arguments(args)
+        if why:
+            raise UsageError(why)
         algorithms = parse_algorithms(args.algorithms)
         seeds = parse_seeds(args.seeds)
         scenario = load_scenario(args.scenario)
@@ -234,8 +303,10 @@ def main(argv: list[str] | None = None) -> int:
         if why:  # the offline bench does not fly its plans: say so and run (SPEC §6)
             print(f'usv_bench: warning: {why} (plans are scored, not flown)', file=sys.stderr)
         result = run_benchmark(args.scenario, algorithms, iterations, seeds, Path(args.out),
-                               backend=args.backend, no_vessels=args.no_vessels)
-    except (UsageError, ScenarioError, PlanningError) as exc:
+                               backend=args.backend, no_vessels=args.no_vessels,
+                               scheduler=args.scheduler, workers=args.workers,
+                               retries=args.retries)
+    except (UsageError, ScenarioError, PlanningError, batch.BatchError) as exc:
         print(f'usv_bench: error: {exc}', file=sys.stderr)
         return 2
     print(f'\n{result["scenario"]}: {iterations} iterations, seeds {args.seeds}, '
@@ -245,6 +316,12 @@ def main(argv: list[str] | None = None) -> int:
     print()
     print(result['convergence_table'])
     print(f'\nwrote {args.out}/results.json, table.md, paths.png, convergence.png')
+    if result['failed']:
+        print(f'\n{len(result["failed"])} run(s) FAILED after {args.retries + 1} attempt(s), '
+              'left out of the tables and figures:')
+        for f in result['failed']:
+            print(f'- {LABELS[f.job.algorithm]} seed {f.job.seed}: {f.error}')
+        return 1
     return 0
 
 
