@@ -3,6 +3,7 @@ scenarios and seeds, with the safe-arrival table.
 
 Run: .venv/bin/python bench/bench_closed_loop.py [--scenario FILE|GLOB ...] [--seeds 0-15]
      [--iterations 50] [--replan-period 20] [--commit-horizon 40] [--margin M] ...
+     [--workers 2] [--scheduler local|serial|ADDRESS] [--retries 1] [--json FILE]
 
 What ``usv_demo`` does with two node processes, minus DDS: every ``--replan-period`` s of
 sim time the FlightPlanner replans from where the USV will be a commit horizon ahead on the
@@ -13,19 +14,26 @@ time (no latency) and the tracks are exact. Defaults are the planner node's. A r
 when the simulator judges it so on the hulls (SPEC §7): goal reached within one hull length,
 no collision, no grounding, no margin intrusion, no red-zone entry. Prints one row per run
 and one per scenario (safe arrivals, the worst of each count, the closest hull-to-hull
-approach, replan latency median and p95 [wall s]). Runs use ``--workers`` processes; seeds
-make every run reproducible (the seed is the planner's; the world is deterministic).
+approach, replan latency median and p95 [wall s]). Seeds make every run reproducible (the
+seed is the planner's; the world is deterministic).
+
+The runs go through ``usv_tools.batch.run_jobs``: a dask LocalCluster of ``--workers``
+processes by default, ``--scheduler ADDRESS`` for a running dask scheduler (its workers need
+this package and the scenario files), ``--scheduler serial`` for this process alone; the
+tables are the same (in job order) whichever runs them. A run that raises or whose worker dies
+is reported and retried ``--retries`` times; one that still fails is listed after the tables
+and the exit code is 1.
 """
 
 from __future__ import annotations
 
 import argparse
 import glob
+import json
 import math
 import statistics
 import sys
 import time
-from multiprocessing import Pool
 from pathlib import Path
 
 import numpy as np
@@ -39,6 +47,7 @@ from usv_planner.flight import (TIME_MARGIN_S, TRACKING_ALLOWANCE_M, FlightParam
                                 FlightPlanner, vessel_defaults)
 from usv_planner.replanner import Replanner  # noqa: E402
 from usv_sim.simulation import Simulation  # noqa: E402
+from usv_tools import batch  # noqa: E402
 
 COUNTS = ('collisions', 'groundings', 'margin_intrusions', 'red_zone_entries')
 
@@ -110,13 +119,50 @@ def parse_seeds(text: list[str]) -> list[int]:
     return out
 
 
-def progress_line(i: int, n: int, s: dict) -> str:
-    """``[i/n] scenario seed k: SAFE (reached; 7 s wall)`` for run summary ``s``."""
+def job_label(job: tuple) -> str:
+    """``scenario seed k`` for a job ``(path, seed, opts)``."""
+    return f'{Path(job[0]).stem} seed {job[1]}'
+
+
+def run_status(s: dict) -> str:
+    """``SAFE (reached; 7 s wall)`` for run summary ``s``."""
     bad = ', '.join(f'{s[c]} {c}' for c in COUNTS if s[c])
-    return (f'[{i}/{n}] {s["scenario"]} seed {s["seed"]}: '
-            f'{"SAFE" if s["safe"] else "unsafe"} ('
+    return (f'{"SAFE" if s["safe"] else "unsafe"} ('
             f'{"reached" if s["reached_goal"] else "NOT reached"}'
             f'{", " + bad if bad else ""}; {s["wall_s"]:.0f} s wall)')
+
+
+def run_batch(job_fn, jobs: list, a, **kw) -> tuple[list[dict], list]:
+    """``job_fn`` over ``jobs`` with the batch options of ``a``: the summaries of the runs
+    that succeeded (job order) and the failures. With ``a.json`` each summary is written
+    there as a JSON line as its run ends; the file is rewritten in job order at the end."""
+    jf = open(a.json, 'w') if a.json else None
+
+    def save(_, s):
+        jf.write(json.dumps(s) + '\n')
+        jf.flush()
+
+    try:
+        res = batch.run_jobs(job_fn, jobs, scheduler=a.scheduler, workers=a.workers,
+                             retries=a.retries, label=job_label, describe=run_status,
+                             on_result=save if jf else None, **kw)
+    finally:
+        if jf:
+            jf.close()
+    results = [s for _, s in res.succeeded()]
+    if a.json:
+        Path(a.json).write_text(''.join(json.dumps(s) + '\n' for s in results))
+    return results, res.failures
+
+
+def print_failures(failures: list, retries: int) -> None:
+    """The runs that failed after their retries, after the tables (stdout)."""
+    if not failures:
+        return
+    print(f'\n**{len(failures)} run(s) FAILED** after {retries + 1} attempt(s), left out of '
+          'the tables:')
+    for f in failures:
+        print(f'- {job_label(f.job)}: {f.error}')
 
 
 def _closest_hull(s: dict) -> float:
@@ -124,7 +170,7 @@ def _closest_hull(s: dict) -> float:
     return min(vals) if vals else math.inf
 
 
-def main(argv=None) -> None:
+def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     ap.add_argument('--scenario', nargs='+',
                     default=['config/workspace1.yaml', 'config/workspace2.yaml'],
@@ -150,8 +196,12 @@ def main(argv=None) -> None:
                     metavar=('SIGMA_POS_M', 'SIGMA_VEL_MS'),
                     help='Gaussian noise on the tracks the planner sees (1 sigma; the seed seeds '
                          'it too); the simulator judges the true vessels')
-    ap.add_argument('--workers', type=int, default=2)
+    batch.add_arguments(ap)
+    ap.add_argument('--json', default=None, help='write every run summary here (JSON lines: '
+                    'as the runs end, then rewritten in job order)')
     a = ap.parse_args(argv)
+    if why := batch.check_arguments(a):
+        ap.error(why)
     paths = []
     for p in a.scenario:
         hits = sorted(glob.glob(str(ROOT / p) if not Path(p).is_absolute() else p))
@@ -165,13 +215,13 @@ def main(argv=None) -> None:
                 escape_scale=a.escape_scale, time_limit=a.time_limit,
                 tracker_noise=tuple(a.tracker_noise), time_margin=a.time_margin)
     jobs = [(p, seed, opts) for p in paths for seed in seeds]
-    print(f'{len(jobs)} runs ({len(paths)} scenarios x {len(seeds)} seeds), {a.workers} '
-          f'workers; {opts}', file=sys.stderr)
-    results = []
-    with Pool(a.workers) as pool:
-        for i, s in enumerate(pool.imap(_job, jobs), 1):
-            results.append(s)
-            print(progress_line(i, len(jobs), s), file=sys.stderr, flush=True)
+    print(f'{len(jobs)} runs ({len(paths)} scenarios x {len(seeds)} seeds); {opts}',
+          file=sys.stderr)
+    try:
+        results, failures = run_batch(_job, jobs, a)
+    except batch.BatchError as exc:
+        print(f'bench_closed_loop: error: {exc}', file=sys.stderr)
+        return 2
     print('| scenario | seed | safe | reached | time [s] | collisions | groundings | '
           'margin intrusions | red-zone entries | closest hull [m] | replans | kept | '
           'no plan |')
@@ -197,8 +247,11 @@ def main(argv=None) -> None:
         print(f'| {name} | {safe}/{len(rs)} | {sum(s["reached_goal"] for s in rs)}/{len(rs)} | '
               f'{worst} | {min(_closest_hull(s) for s in rs):.0f} | '
               f'{lat_med:.3f} / {lat_p95:.3f} |')
-    print(f'\n{safe_total}/{total} safe arrivals', file=sys.stderr)
+    print_failures(failures, a.retries)
+    print(f'\n{safe_total}/{total} safe arrivals'
+          f'{f"; {len(failures)} run(s) FAILED" if failures else ""}', file=sys.stderr)
+    return 1 if failures else 0
 
 
 if __name__ == '__main__':
-    main()
+    sys.exit(main())

@@ -1,14 +1,15 @@
 """Benchmark: the closed loop on random worlds nobody tuned for (SPEC §6 envelope).
 
 Run: .venv/bin/python bench/bench_untuned.py [--world-seeds 0-39] [--out out/untuned]
-     [--run] [--seeds 0-1] [--workers 2]
+     [--run] [--seeds 0-1] [--workers 2] [--scheduler local|serial|ADDRESS] [--retries 1]
 
 Writes one scenario file per world seed to ``--out`` (``untuned_NNNN.yaml``; each is read back
 with ``usv_interfaces_py.scenario.load_scenario``), and with ``--run`` flies the closed loop
 over them with :func:`bench_closed_loop.closed_loop` (the planner node's defaults; ``--seeds``
 are the planner's seeds) and prints the safe-arrival table, a per-category count and one line
 per unsafe run with the simulator's events (kind, time, USV position, vessel id or island
-index).
+index). The runs go through ``usv_tools.batch`` as bench_closed_loop's do (a dask
+LocalCluster by default; a run that still fails after its retries is listed, exit code 1).
 
 The envelope (everything drawn from ``numpy.random.default_rng(world_seed)``):
 
@@ -52,7 +53,6 @@ import statistics
 import sys
 import time
 from collections import Counter
-from multiprocessing import Pool
 from pathlib import Path
 
 import numpy as np
@@ -62,11 +62,13 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / 'bench'))
 
-from bench_closed_loop import (COUNTS, closed_loop, parse_seeds, progress_line,  # noqa: E402
-                               _closest_hull)
+import bench_closed_loop  # noqa: E402
+from bench_closed_loop import (COUNTS, closed_loop, parse_seeds, print_failures,  # noqa: E402
+                               run_batch, _closest_hull)
 from usv_interfaces_py.domain import ship_domain_axes  # noqa: E402
 from usv_interfaces_py.scenario import load_scenario  # noqa: E402
 from usv_planner.flight import TIME_MARGIN_S, TRACKING_ALLOWANCE_M  # noqa: E402
+from usv_tools import batch  # noqa: E402
 
 RES = 100.0
 SIDE_KM = (6.0, 14.0)
@@ -363,7 +365,7 @@ def categories(s: dict) -> list[str]:
     return out
 
 
-def main(argv=None) -> None:
+def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     ap.add_argument('--world-seeds', nargs='+', default=['0-39'], help='e.g. 0-39 or 3,7')
     ap.add_argument('--out', default='out/untuned')
@@ -374,9 +376,12 @@ def main(argv=None) -> None:
                     'limit (2 D / 2.5 m/s)')
     ap.add_argument('--time-margin', type=float, default=TIME_MARGIN_S,
                     help='[s] the planner\'s schedule-slip margin (Replanner time_margin_s)')
-    ap.add_argument('--workers', type=int, default=2)
-    ap.add_argument('--json', default=None, help='write every run summary here (JSON lines)')
+    batch.add_arguments(ap)
+    ap.add_argument('--json', default=None, help='write every run summary here (JSON lines: '
+                    'as the runs end, then rewritten in job order)')
     a = ap.parse_args(argv)
+    if why := batch.check_arguments(a):
+        ap.error(why)
     out = Path(a.out) if Path(a.out).is_absolute() else ROOT / a.out
     wseeds = parse_seeds(a.world_seeds)
     paths = write_worlds(wseeds, out)
@@ -391,22 +396,19 @@ def main(argv=None) -> None:
               f'({", ".join(f"{k} {n}" for k, n in sorted(kinds.items()))}) |')
     print()
     if not a.run:
-        return
+        return 0
     seeds = parse_seeds(a.seeds)
     jobs = [(str(p), seed, default_opts(time_limit_for(p, a.time_limit), a.time_margin))
             for p in paths for seed in seeds]
-    print(f'{len(jobs)} runs ({len(paths)} worlds x {len(seeds)} planner seeds), {a.workers} '
-          f'workers; {default_opts(a.time_limit)}', file=sys.stderr)
-    results = []
+    print(f'{len(jobs)} runs ({len(paths)} worlds x {len(seeds)} planner seeds); '
+          f'{default_opts(a.time_limit)}', file=sys.stderr)
     t0 = time.perf_counter()
-    jf = open(a.json, 'w') if a.json else None
-    with Pool(a.workers) as pool:
-        for i, s in enumerate(pool.imap(_job, jobs), 1):
-            results.append(s)
-            if jf:
-                jf.write(json.dumps(s) + '\n')
-                jf.flush()
-            print(progress_line(i, len(jobs), s), file=sys.stderr, flush=True)
+    try:
+        # a remote worker cannot import bench_closed_loop (bench/ is no package): ship it
+        results, failures = run_batch(_job, jobs, a, by_value=[bench_closed_loop])
+    except batch.BatchError as exc:
+        print(f'bench_untuned: error: {exc}', file=sys.stderr)
+        return 2
     wall = time.perf_counter() - t0
     print('| world | seed | safe | reached | time [s] | collisions | groundings | '
           'margin intrusions | red-zone entries | closest hull [m] | replans | kept | '
@@ -431,8 +433,9 @@ def main(argv=None) -> None:
     print(f'| goal not reached (time limit) | {sum(1 for s in results if not s["reached_goal"])}'
           f' | - |')
     lats = [s['latency_median_s'] for s in results]
-    print(f'\nreplan latency median of medians {statistics.median(lats):.3f} s, worst p95 '
-          f'{max(s["latency_p95_s"] for s in results):.3f} s')
+    if lats:
+        print(f'\nreplan latency median of medians {statistics.median(lats):.3f} s, worst p95 '
+              f'{max(s["latency_p95_s"] for s in results):.3f} s')
     print('\nUnsafe runs (world, planner seed, what, events: kind @ t [s] (x, y) id):')
     for s in results:
         if s['safe']:
@@ -445,9 +448,9 @@ def main(argv=None) -> None:
         print(f'- {s["scenario"]} seed {s["seed"]}: {", ".join(categories(s))}; '
               f'{"reached at " + format(s["travel_time_s"], ".0f") + " s" if s["reached_goal"] else "not reached by " + format(s["time_limit_s"], ".0f") + " s"}'
               f'; events: {ev or "none"}; hull CPA: {cpa or "-"}')
-    if jf:
-        jf.close()
+    print_failures(failures, a.retries)
+    return 1 if failures else 0
 
 
 if __name__ == '__main__':
-    main()
+    sys.exit(main())

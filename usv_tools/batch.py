@@ -23,7 +23,7 @@ dead worker costs exactly the job it was running one attempt; an external schedu
 its own ``distributed.scheduler.allowed-failures`` first.
 
 Progress (``progress``, a text stream; ``None`` for silence) is one line per completed job,
-retry or failure: ``[done/total] label: status (elapsed, ETA, failures)``.
+retry or failure: ``[done/total] label: status | elapsed, ETA, failures``.
 
 ``fn`` and the jobs must pickle. A function of an importable module is pickled by reference
 (the workers import it); one defined in ``__main__`` (a script) is pickled by value by
@@ -114,8 +114,10 @@ def error_line(exc: BaseException) -> str:
 
 class _Progress:
     def __init__(self, total: int, stream: TextIO | None, label: Callable[[Any], str],
-                 describe: Callable[[Any], str] | None):
+                 describe: Callable[[Any], str] | None,
+                 on_result: Callable[[int, Any], None] | None = None):
         self.total, self.stream, self.label, self.describe = total, stream, label, describe
+        self.on_result = on_result
         self.done = self.failed = 0
         self.t0 = time.perf_counter()
 
@@ -136,9 +138,11 @@ class _Progress:
         self._print(f'batch: {self.total} jobs, {where}')
 
     def ok(self, index: int, job: Any, result: Any) -> None:
+        if self.on_result is not None:
+            self.on_result(index, result)
         self.done += 1
         status = self.describe(result) if self.describe else 'done'
-        self._print(f'[{self.done}/{self.total}] {self.label(job)}: {status} ({self._clock()})')
+        self._print(f'[{self.done}/{self.total}] {self.label(job)}: {status} | {self._clock()}')
 
     def retry(self, index: int, job: Any, attempt: int, attempts: int, error: str) -> None:
         self._print(f'[{self.done}/{self.total}] job {index} ({self.label(job)}) failed on '
@@ -148,8 +152,8 @@ class _Progress:
         self.done += 1
         self.failed += 1
         self._print(f'[{self.done}/{self.total}] job {index} ({self.label(job)}) FAILED after '
-                    f'{attempts} attempt{"s" if attempts > 1 else ""}: {error} '
-                    f'({self._clock()})')
+                    f'{attempts} attempt{"s" if attempts > 1 else ""}: {error} | '
+                    f'{self._clock()}')
 
     def end(self, wall: float) -> None:
         ok = self.total - self.failed
@@ -284,17 +288,20 @@ def dask_client(scheduler: str | None, workers: int, n_jobs: int):
 def run_jobs(fn: Callable[[Any], Any], jobs: Sequence, *, scheduler: str | None = None,
              workers: int = 2, retries: int = 1, progress: TextIO | None = sys.stderr,
              label: Callable[[Any], str] = repr, describe: Callable[[Any], str] | None = None,
+             on_result: Callable[[int, Any], None] | None = None,
              by_value: Iterable[ModuleType] = ()) -> BatchResult:
     """``fn(job)`` for every job, on ``scheduler`` (see the module doc); results in job order.
 
-    ``label(job)`` names a job in progress lines, ``describe(result)`` says how it went.
+    ``label(job)`` names a job in progress lines, ``describe(result)`` says how it went;
+    ``on_result(index, result)`` is called as each job succeeds, in completion order (to save
+    results as they come).
     """
     jobs = list(jobs)
     if workers < 1:
         raise ValueError(f'workers {workers}: must be >= 1')
     if retries < 0:
         raise ValueError(f'retries {retries}: must be >= 0')
-    prog = _Progress(len(jobs), progress, label, describe)
+    prog = _Progress(len(jobs), progress, label, describe, on_result)
     t0 = time.perf_counter()
     if scheduler == SERIAL or not jobs:
         where = 'serial'
