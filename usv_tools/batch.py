@@ -252,29 +252,37 @@ def _quiet_local_log():
             lg.setLevel(level)
 
 
+def local_cluster(workers: int = 2):
+    """The LocalCluster that :func:`run_jobs` starts: ``workers`` processes with one thread
+    each, on 127.0.0.1, random scheduler port, no dashboard; a task is given up at the first
+    worker that dies running it and a worker holds only the task it runs. Use it as a context
+    manager; ``.scheduler_address`` is what ``scheduler=`` takes (to share one cluster
+    between batches)."""
+    import dask
+    from distributed import LocalCluster
+
+    # worker-saturation 1.0: one task per worker thread (the default 1.1 lets a second task
+    # wait on a worker and share its fate when that worker dies)
+    with dask.config.set({'distributed.scheduler.worker-saturation': 1.0}):
+        return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                            host='127.0.0.1', scheduler_port=0, dashboard_address=None,
+                            silence_logs=logging.WARNING,
+                            scheduler_kwargs={'allowed_failures': 0})
+
+
 @contextlib.contextmanager
 def dask_client(scheduler: str | None, workers: int, n_jobs: int):
     """A ``distributed.Client``: on a new LocalCluster (``scheduler`` None or 'local') or on the
     scheduler at the address ``scheduler``; closed (and the cluster shut down) at exit."""
-    import dask
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     if scheduler in (None, LOCAL):
         n = max(1, min(workers, n_jobs))
-        # one task per worker thread (the default 1.1 lets a second task wait on a worker and
-        # share its fate when that worker dies)
-        with dask.config.set({'distributed.scheduler.worker-saturation': 1.0}):
-            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                   host='127.0.0.1', scheduler_port=0, dashboard_address=None,
-                                   silence_logs=logging.WARNING,
-                                   scheduler_kwargs={'allowed_failures': 0})
-        try:
-            with _quiet_local_log(), Client(cluster, set_as_default=False) as client:
-                client.register_plugin(_quiet_worker_plugin(), name='usv-batch-quiet')
-                yield client, f'LocalCluster({n} worker process{"es" if n > 1 else ""}, ' \
-                              '1 thread each)'
-        finally:
-            cluster.close()
+        with local_cluster(n) as cluster, _quiet_local_log(), \
+                Client(cluster, set_as_default=False) as client:
+            client.register_plugin(_quiet_worker_plugin(), name='usv-batch-quiet')
+            yield client, f'LocalCluster({n} worker process{"es" if n > 1 else ""}, ' \
+                          '1 thread each)'
     else:
         try:
             client = Client(scheduler, set_as_default=False)
