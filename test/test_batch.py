@@ -39,6 +39,59 @@ def _without_runtime(run: dict) -> dict:
     return {k: v for k, v in run.items() if k != 'runtime_s'}  # wall time, not a result
 
 
+def _square_and_pid(x):
+    return x * x, os.getpid()
+
+
+# Tests run in file order; the two below start their own workers before the module's
+# cluster fixture exists, so that no more than two worker processes run at a time.
+
+def test_by_value_ships_a_function_a_worker_cannot_import(tmp_path):
+    """A worker started elsewhere (``dask worker``, without test/ on its path) cannot import
+    this module: with by_value a job of it runs there; without, it fails (dask's worker
+    cannot unpickle the task and quits, so that batch goes last)."""
+    with batch.local_cluster(0) as c:
+        env = dict(os.environ, PYTHONPATH=str(ROOT))
+        worker = subprocess.Popen(
+            [sys.executable, '-m', 'distributed.cli.dask_worker', c.scheduler_address,
+             '--nworkers', '1', '--nthreads', '1', '--no-dashboard'],
+            cwd=tmp_path, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        try:
+            from distributed import Client
+            with Client(c, set_as_default=False) as client:
+                client.wait_for_workers(1, timeout=120)
+            out = io.StringIO()
+            shipped = batch.run_jobs(_square_and_pid, [3, 4], scheduler=c.scheduler_address,
+                                     retries=0, progress=out, by_value=[THIS])
+            assert shipped.ok, shipped.failures   # else the worker is gone: no second batch
+            plain = batch.run_jobs(_square_and_pid, [3], scheduler=c.scheduler_address,
+                                   retries=0, progress=None)
+        finally:
+            worker.terminate()
+            worker.wait(timeout=60)
+    assert [r[0] for r in shipped.results] == [9, 16]
+    assert os.getpid() not in {r[1] for r in shipped.results}
+    assert '(1 workers, 1 threads)' in out.getvalue()
+    assert plain.results == [None]
+    assert plain.failures[0].error.startswith('KilledWorker'), plain.failures
+
+
+def test_two_local_clusters_do_not_race_for_a_port():
+    """No dashboard, and the scheduler's HTTP routes on a random loopback port: two clusters
+    at once give no 'Port 8787 is already in use' warning, and nothing listens beyond
+    127.0.0.1."""
+    import psutil
+    import warnings
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter('always')
+        with batch.local_cluster(0) as a, batch.local_cluster(0) as b:
+            assert a.scheduler_address != b.scheduler_address
+            listening = [conn.laddr for conn in psutil.Process().net_connections('tcp')
+                         if conn.status == psutil.CONN_LISTEN]
+    assert not [str(w.message) for w in caught if 'already in use' in str(w.message)]
+    assert listening and all(addr.ip == '127.0.0.1' for addr in listening), listening
+
+
 def test_plan_jobs_on_a_local_cluster_equal_serial():
     file = str(ROOT / 'config' / 'workspace1.yaml')
     jobs = [PlanJob(file, False, alg, seed, 15, 'numba')

@@ -28,7 +28,8 @@ retry or failure: ``[done/total] label: status | elapsed, ETA, failures``.
 ``fn`` and the jobs must pickle. A function of an importable module is pickled by reference
 (the workers import it); one defined in ``__main__`` (a script) is pickled by value by
 cloudpickle; ``by_value`` names further modules to ship by value (a bench script's helper
-module that a remote worker could not import).
+module that a remote worker could not import): ``fn`` is then pickled once, with those
+modules by value, and every task carries those bytes (a few kB).
 
 Nothing below ``usv_tools`` imports dask (SPEC §3); this module imports it only when a dask
 scheduler is asked for.
@@ -38,6 +39,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import functools
 import logging
 import sys
 import time
@@ -182,13 +184,13 @@ def _run_serial(fn, jobs, retries, prog) -> tuple[list, list[JobFailure]]:
     return results, failures
 
 
-def _run_dask(client, fn, jobs, retries, prog) -> tuple[list, list[JobFailure]]:
+def _run_dask(client, fn, jobs, retries, prog, name: str) -> tuple[list, list[JobFailure]]:
     from distributed import as_completed
 
     results: list = [None] * len(jobs)
     failures = []
     token = uuid.uuid4().hex[:8]
-    name = getattr(fn, '__name__', 'job').strip('<>') or 'job'
+    name = name.strip('<>') or 'job'
     meta = {}
     pending = as_completed(loop=client.loop)
 
@@ -262,12 +264,16 @@ def local_cluster(workers: int = 2):
     from distributed import LocalCluster
 
     # worker-saturation 1.0: one task per worker thread (the default 1.1 lets a second task
-    # wait on a worker and share its fate when that worker dies)
+    # wait on a worker and share its fate when that worker dies). dashboard_address=None
+    # turns the dashboard off, but the scheduler still serves its HTTP routes (health,
+    # metrics) on the config's :8787, on every interface: a random localhost port instead,
+    # so two batches never race for 8787.
     with dask.config.set({'distributed.scheduler.worker-saturation': 1.0}):
         return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                             host='127.0.0.1', scheduler_port=0, dashboard_address=None,
                             silence_logs=logging.WARNING,
-                            scheduler_kwargs={'allowed_failures': 0})
+                            scheduler_kwargs={'allowed_failures': 0,
+                                              'dashboard_address': '127.0.0.1:0'})
 
 
 @contextlib.contextmanager
@@ -290,7 +296,37 @@ def dask_client(scheduler: str | None, workers: int, n_jobs: int):
             raise BatchError(f'--scheduler {scheduler}: cannot connect ({error_line(exc)})') \
                 from exc
         with client:
-            yield client, f'scheduler {scheduler}'
+            info = client.scheduler_info(n_workers=-1).get('workers', {})
+            threads = sum(w.get('nthreads', 0) for w in info.values())
+            yield client, (f'scheduler {scheduler} ({len(info)} workers, {threads} threads)'
+                           if info else f'scheduler {scheduler} (no workers yet: the jobs '
+                           'wait for one)')
+
+
+def _pickle_by_value(fn: Callable, modules: list[ModuleType]) -> bytes:
+    """``fn`` pickled by cloudpickle with ``modules`` by value. (dask pickles a task by
+    reference whenever plain pickle can, so registering the modules alone is not enough.)"""
+    import cloudpickle
+
+    for m in modules:
+        cloudpickle.register_pickle_by_value(m)
+    try:
+        return cloudpickle.dumps(fn)
+    finally:
+        for m in modules:
+            cloudpickle.unregister_pickle_by_value(m)
+
+
+@functools.lru_cache(maxsize=4)
+def _load_shipped(blob: bytes) -> Callable:
+    import cloudpickle
+
+    return cloudpickle.loads(blob)
+
+
+def _call_shipped(blob: bytes, job: Any) -> Any:
+    """In a worker: the function :func:`_pickle_by_value` shipped, called on ``job``."""
+    return _load_shipped(blob)(job)
 
 
 def run_jobs(fn: Callable[[Any], Any], jobs: Sequence, *, scheduler: str | None = None,
@@ -316,18 +352,14 @@ def run_jobs(fn: Callable[[Any], Any], jobs: Sequence, *, scheduler: str | None 
         prog.start('serially in this process')
         results, failures = _run_serial(fn, jobs, retries, prog)
     else:
-        import cloudpickle
-
-        shipped = [m for m in by_value if m.__name__ != '__main__']
-        for m in shipped:
-            cloudpickle.register_pickle_by_value(m)
-        try:
-            with dask_client(scheduler, workers, len(jobs)) as (client, where):
-                prog.start(f'on a {where}' if where.startswith('Local') else f'on {where}')
-                results, failures = _run_dask(client, fn, jobs, retries, prog)
-        finally:
-            for m in shipped:
-                cloudpickle.unregister_pickle_by_value(m)
+        task = fn
+        modules = [m for m in by_value if m.__name__ != '__main__']
+        if modules:
+            task = functools.partial(_call_shipped, _pickle_by_value(fn, modules))
+        with dask_client(scheduler, workers, len(jobs)) as (client, where):
+            prog.start(f'on a {where}' if where.startswith('Local') else f'on {where}')
+            results, failures = _run_dask(client, task, jobs, retries, prog,
+                                          name=getattr(fn, '__name__', 'job'))
     wall = time.perf_counter() - t0
     prog.end(wall)
     return BatchResult(results, failures, wall, where)
