@@ -23,8 +23,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from usv_interfaces_py.scenario import ScenarioError, load_scenario
 from usv_tools import batch
-from usv_tools.bench import PlanJob, plan_job
+from usv_tools.bench import PlanJob, plan_job, scenario_fingerprint
 
 ROOT = Path(__file__).resolve().parent.parent
 THIS = sys.modules[__name__]   # shipped to the workers by value (they cannot import test/)
@@ -92,9 +93,13 @@ def test_two_local_clusters_do_not_race_for_a_port():
     assert listening and all(addr.ip == '127.0.0.1' for addr in listening), listening
 
 
+def _fingerprinted(path: Path) -> tuple[str, str]:
+    return str(path), scenario_fingerprint(load_scenario(path))
+
+
 def test_plan_jobs_on_a_local_cluster_equal_serial():
-    file = str(ROOT / 'config' / 'workspace1.yaml')
-    jobs = [PlanJob(file, False, alg, seed, 15, 'numba')
+    file, fp = _fingerprinted(ROOT / 'config' / 'workspace1.yaml')
+    jobs = [PlanJob(file, fp, False, alg, seed, 15, 'numba')
             for alg in ('aco', 'acols_oc') for seed in (0, 3)]
     serial = [plan_job(job) for job in jobs]
     out = io.StringIO()
@@ -113,6 +118,23 @@ def test_plan_jobs_on_a_local_cluster_equal_serial():
     assert sum(line.startswith('[') for line in lines) == len(jobs)   # one per finished job
     assert lines[-1].startswith('batch: 4/4 jobs succeeded')
     assert all('elapsed' in line for line in lines if line.startswith('['))
+
+
+def test_a_plan_job_refuses_a_scenario_file_that_changed(tmp_path):
+    """A worker that reads other bytes than the client did (an edited file, another copy)
+    fails the job instead of planning on another problem."""
+    path = tmp_path / 'ws.yaml'
+    path.write_text((ROOT / 'config' / 'workspace1.yaml').read_text())
+    (tmp_path / 'cybership2.yaml').write_text((ROOT / 'config' / 'cybership2.yaml').read_text())
+    file, fp = _fingerprinted(path)       # what the client read
+    text = path.read_text()
+    path.write_text(text.replace('[3000.0, 4200.0, 400.0]', '[3000.0, 4200.0, 410.0]'))
+    assert path.read_text() != text
+    with pytest.raises(ScenarioError, match='other bytes'):
+        plan_job(PlanJob(file, fp, False, 'aco', 0, 2, 'numba'))
+    file, fp2 = _fingerprinted(path)
+    assert fp2 != fp
+    assert plan_job(PlanJob(file, fp2, False, 'aco', 0, 2, 'numba'))[0]['iterations'] == 2
 
 
 @pytest.fixture(scope='module')

@@ -19,8 +19,9 @@ the error) and resubmitted, up to ``retries`` more times; the other jobs' result
 A job that still fails is a :class:`JobFailure` in ``BatchResult.failures`` and ``None`` in
 ``results``. On a LocalCluster the scheduler is told to give up on a task at the first dead
 worker (``allowed_failures=0``) and to hand a worker only as many tasks as it has threads, so a
-dead worker costs exactly the job it was running one attempt; an external scheduler applies
-its own ``distributed.scheduler.allowed-failures`` first.
+dead worker costs the job it was running one attempt (and, rarely, a job that finished on it
+milliseconds before, whose result had not reached the client yet); an external scheduler
+applies its own ``distributed.scheduler.allowed-failures`` (default 3 silent reruns) first.
 
 Progress (``progress``, a text stream; ``None`` for silence) is one line per completed job,
 retry or failure: ``[done/total] label: status | elapsed, ETA, failures``.
@@ -68,19 +69,13 @@ class JobFailure:
     attempts: int
     traceback: str = ''     #: the last attempt's traceback, as text
 
-    def as_dict(self, label: Callable[[Any], str] | None = None) -> dict:
-        out = {'index': self.index, 'error': self.error, 'attempts': self.attempts}
-        if label is not None:
-            out['job'] = label(self.job)
-        return out
-
 
 @dataclass
 class BatchResult:
     results: list                                     #: fn(jobs[i]) or None, in job order
     failures: list[JobFailure] = field(default_factory=list)  #: sorted by job index
     wall_s: float = 0.0
-    where: str = ''                                   #: 'serial', 'LocalCluster(2)', address
+    where: str = ''           #: 'serial', 'LocalCluster(2 worker processes, ...)', 'scheduler ...'
 
     @property
     def ok(self) -> bool:
@@ -131,7 +126,8 @@ class _Progress:
         elapsed = time.perf_counter() - self.t0
         parts = [f'{fmt_duration(elapsed)} elapsed']
         if self.done < self.total:
-            parts.append(f'ETA {fmt_duration(elapsed / max(self.done, 1) * (self.total - self.done))}')
+            eta = elapsed / max(self.done, 1) * (self.total - self.done)
+            parts.append(f'ETA {fmt_duration(eta)}')
         if self.failed:
             parts.append(f'{self.failed} failed')
         return ', '.join(parts)
@@ -267,8 +263,10 @@ def local_cluster(workers: int = 2):
     # wait on a worker and share its fate when that worker dies). dashboard_address=None
     # turns the dashboard off, but the scheduler still serves its HTTP routes (health,
     # metrics) on the config's :8787, on every interface: a random localhost port instead,
-    # so two batches never race for 8787.
-    with dask.config.set({'distributed.scheduler.worker-saturation': 1.0}):
+    # so two batches never race for 8787. The workers' statistical profiler (a stack sample
+    # every 10 ms, for the dashboard) is off: it costs CPU and nothing here reads it.
+    with dask.config.set({'distributed.scheduler.worker-saturation': 1.0,
+                          'distributed.worker.profile.enabled': False}):
         return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                             host='127.0.0.1', scheduler_port=0, dashboard_address=None,
                             silence_logs=logging.WARNING,
@@ -280,7 +278,11 @@ def local_cluster(workers: int = 2):
 def dask_client(scheduler: str | None, workers: int, n_jobs: int):
     """A ``distributed.Client``: on a new LocalCluster (``scheduler`` None or 'local') or on the
     scheduler at the address ``scheduler``; closed (and the cluster shut down) at exit."""
-    from distributed import Client
+    try:
+        from distributed import Client
+    except ImportError as exc:
+        raise BatchError(f'dask.distributed is not installed ({exc}): pip install -r '
+                         'requirements.txt, or run with --scheduler serial') from exc
 
     if scheduler in (None, LOCAL):
         n = max(1, min(workers, n_jobs))

@@ -24,6 +24,7 @@ with others time slower (``--workers 1`` or ``serial`` for timing).
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import math
 import sys
@@ -137,6 +138,7 @@ class PlanJob:
     """One run of the benchmark: what :func:`plan_job` needs, small enough to ship."""
 
     scenario_file: str   # absolute: a worker's working directory may differ
+    fingerprint: str     # of the scenario and vessel-parameter files the client read
     no_vessels: bool
     algorithm: str
     seed: int
@@ -147,15 +149,29 @@ class PlanJob:
         return f'{LABELS[self.algorithm]:<17} seed {self.seed:>3}'
 
 
-_PROBLEMS: dict[tuple[str, bool], object] = {}   # per process: scenario -> Problem
-_WARM: set[tuple[str, bool, str, str]] = set()   # per process: JIT loaded for these
+# per process (a worker serves many jobs, and an external cluster's workers many batches):
+_PROBLEMS: dict[tuple[str, str, bool], object] = {}   # (file, fingerprint, no_vessels) -> Problem
+_WARM: set[tuple] = set()                               # JIT loaded for (..., algorithm, backend)
 
 
-def _problem(scenario_file: str, no_vessels: bool):
-    key = (scenario_file, no_vessels)
+def scenario_fingerprint(scenario) -> str:
+    """sha256 of the scenario's file and of its vessel-parameter file (what build_problem
+    reads): a worker that reads other bytes, or a file edited since, is caught."""
+    h = hashlib.sha256(Path(scenario.source).read_bytes())
+    h.update(vessel_params_path(scenario).read_bytes())
+    return h.hexdigest()
+
+
+def _problem(job: PlanJob):
+    key = (job.scenario_file, job.fingerprint, job.no_vessels)
     if key not in _PROBLEMS:
-        scenario = load_scenario(scenario_file)
-        _PROBLEMS[key] = build_problem(scenario.without_vessels() if no_vessels else scenario)
+        scenario = load_scenario(job.scenario_file)
+        if scenario_fingerprint(scenario) != job.fingerprint:
+            raise ScenarioError('scenario', job.scenario_file, 'this process reads other '
+                                'bytes (scenario or vessel-parameter file) than usv_bench did: '
+                                'edited since, or another copy on this worker')
+        _PROBLEMS[key] = build_problem(scenario.without_vessels() if job.no_vessels
+                                       else scenario)
     return _PROBLEMS[key]
 
 
@@ -163,8 +179,8 @@ def plan_job(job: PlanJob) -> tuple[dict, np.ndarray]:
     """One run: its results.json entry and its convergence curve. In a worker process the
     problem is built once and each algorithm's JIT kernels are loaded (compiled) once, by an
     untimed one-iteration plan, as the serial bench always did."""
-    problem = _problem(job.scenario_file, job.no_vessels)
-    warm = (job.scenario_file, job.no_vessels, job.algorithm, job.backend)
+    problem = _problem(job)
+    warm = (job.scenario_file, job.fingerprint, job.no_vessels, job.algorithm, job.backend)
     if warm not in _WARM:
         plan(problem, job.algorithm, iterations=1, seed=0, backend=job.backend)
         _WARM.add(warm)
@@ -207,8 +223,9 @@ def run_benchmark(scenario_path: str, algorithms: list[str], iterations: int, se
     problem = build_problem(scenario)
     out.mkdir(parents=True, exist_ok=True)
     file = str(Path(scenario_path).resolve())
-    _PROBLEMS.setdefault((file, no_vessels), problem)  # a serial run plans on this one
-    jobs = [PlanJob(file, no_vessels, alg, seed, iterations, backend)
+    fingerprint = scenario_fingerprint(scenario)
+    _PROBLEMS.setdefault((file, fingerprint, no_vessels), problem)  # a serial run plans on it
+    jobs = [PlanJob(file, fingerprint, no_vessels, alg, seed, iterations, backend)
             for alg in algorithms for seed in seeds]
     batch_result = batch.run_jobs(plan_job, jobs, scheduler=scheduler, workers=workers,
                                   retries=retries, progress=progress, label=PlanJob.label,
