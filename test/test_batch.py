@@ -1,7 +1,10 @@
 """usv_tools.batch on real dask.distributed clusters (two worker processes, no mocks).
 
+* by_value ships a job function to a ``dask worker`` that cannot import its module;
+* two LocalClusters at once do not race for a port and listen on loopback only;
 * usv_bench's plan jobs on a LocalCluster give exactly the serial results, in job order, and
-  really ran in the two worker processes;
+  really ran in the two worker processes; a plan job refuses a scenario file whose bytes
+  differ from the client's;
 * a job that raises once, and one whose worker process dies once, are reported and retried,
   and every result is kept;
 * a job that always raises ends as a failure after its retries while the others' results are
