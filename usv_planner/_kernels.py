@@ -231,9 +231,9 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
     stop_eta_b = stop_eta ** beta
     stop_eta_bls = stop_eta ** beta_ls
 
-    cand_node = np.empty(10, dtype=np.int64)
-    cand_dir = np.empty(10, dtype=np.int64)
-    cand_mode = np.empty(10, dtype=np.int64)
+    # Candidate c of a step, in a fixed layout: for c < 9 the move (c // 3 - 1) directions
+    # round from the heading at speed mode c % 3 + 1, c = 9 the stop; w[c] is its weight, 0
+    # when it is not allowed (the roulette then draws what it would among the allowed ones).
     w = np.empty(10)
 
     for j in range(k0 + 1):
@@ -270,16 +270,13 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
         cm = modes[k]
         cx = px[cur]
         cy = py[cur]
-        m = 0
         for dd in range(-1, 2):
             d = (d0 + dd) & 15
-            if not free_edge[cur, d]:
-                continue
-            if dd != 0 and k + 1 - last_turn < spacing:
-                continue
-            nxt = cur + offs[d]
-            if visited[nxt] == vstamp or not viable[nxt * 16 + d]:
-                continue
+            # without branches (they mispredict): a move not allowed gets weight 0
+            fe = free_edge[cur, d]
+            nxt = cur + offs[d] if fe else cur
+            ok = fe & ((dd == 0) | (k + 1 - last_turn >= spacing)) & (visited[nxt] != vstamp) \
+                & viable[nxt * 16 + d]
             if rule == RULE_ACO:
                 tn = tau[nxt]
                 if progress:
@@ -296,11 +293,7 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
             lc = _DIR_CLASS[d]
             for mo in range(1, 4):
                 tv = tau_v[cur, mo]
-                cand_node[m] = nxt
-                cand_dir[m] = d
-                cand_mode[m] = mo
-                w[m] = base * tv * sp_pow[cm, mo, lc]
-                m += 1
+                w[3 * dd + 2 + mo] = base * tv * sp_pow[cm, mo, lc] if ok else 0.0
         if stops < max_stops:
             if rule == RULE_ACO:
                 tn = tau[cur]
@@ -316,29 +309,31 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
             else:
                 base = tau[cur] * (math.hypot(cx - tx, cy - ty) + res) ** -beta
             tv = tau_v[cur, 0]
-            cand_node[m] = cur
-            cand_dir[m] = d0
-            cand_mode[m] = 0
-            w[m] = base * tv * sp_pow[cm, 0, 0]
-            m += 1
+            w[9] = base * tv * sp_pow[cm, 0, 0]
+        else:
+            w[9] = 0.0
         while True:
-            c = roulette(w, m, state)
+            c = roulette(w, 10, state)
             if c < 0:
                 return -1
-            mo = cand_mode[c]
-            if mo == 0:
+            if c == 9:
+                mo = 0
+                d = d0
+                nn = cur
                 dt = stop_dt
             else:
-                dt = _DIR_LEN[cand_dir[c]] * res / speeds[mo]
-            x1 = px[cand_node[c]]
-            y1 = py[cand_node[c]]
+                mo = c % 3 + 1
+                d = (d0 + c // 3 - 1) & 15
+                nn = cur + offs[d]
+                dt = _DIR_LEN[d] * res / speeds[mo]
+            x1 = px[nn]
+            y1 = py[nn]
             red, pc = step_zone(cx, cy, x1, y1, times[k], dt, substeps, vessels, zone_p,
                                 blue2, green2)
             if red:
                 w[c] = 0.0
                 continue
             break
-        d = cand_dir[c]
         e += power_W[mo] * dt + accel_J[cm, mo]
         pici += pc
         dteta += _TURN_DEG[d0, d]
@@ -349,7 +344,7 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
             dist += _DIR_LEN[d] * res
             stops = 0
         k += 1
-        node[k] = cand_node[c]
+        node[k] = nn
         dirs[k] = d
         modes[k] = mo
         times[k] = times[k - 1] + dt
