@@ -233,8 +233,9 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
 
     # Candidate c of a step, in a fixed layout: for c < 9 the move (c // 3 - 1) directions
     # round from the heading at speed mode c % 3 + 1, c = 9 the stop; w[c] is its weight, 0
-    # when it is not allowed (the roulette then draws what it would among the allowed ones).
-    w = np.empty(10)
+    # when it is not allowed (the roulette then draws what it would among the allowed ones);
+    # w[10 + c] is the running sum of w[:c + 1], accumulated in the order roulette() adds.
+    w = np.empty(20)
 
     for j in range(k0 + 1):
         visited[node[j]] = vstamp
@@ -270,6 +271,7 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
         cm = modes[k]
         cx = px[cur]
         cy = py[cur]
+        total = 0.0
         for dd in range(-1, 2):
             d = (d0 + dd) & 15
             # without branches (they mispredict): a move not allowed gets weight 0
@@ -293,7 +295,10 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
             lc = _DIR_CLASS[d]
             for mo in range(1, 4):
                 tv = tau_v[cur, mo]
-                w[3 * dd + 2 + mo] = base * tv * sp_pow[cm, mo, lc] if ok else 0.0
+                wc = base * tv * sp_pow[cm, mo, lc] if ok else 0.0
+                w[3 * dd + 2 + mo] = wc
+                total += wc
+                w[3 * dd + 12 + mo] = total
         if stops < max_stops:
             if rule == RULE_ACO:
                 tn = tau[cur]
@@ -312,10 +317,23 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
             w[9] = base * tv * sp_pow[cm, 0, 0]
         else:
             w[9] = 0.0
+        w[19] = total + w[9]
         while True:
-            c = roulette(w, 10, state)
-            if c < 0:
+            # roulette(w, 10, state), written out here: a call that takes arrays costs atomic
+            # reference counts; with the running sums, the draw is counted without branches
+            total = w[19]
+            if not total > 0.0:
                 return -1
+            r = rng_uniform(state) * total
+            if r < total:
+                c = 0
+                for i in range(10):
+                    c += w[10 + i] <= r
+            else:  # rounded up to the total: roulette returns the last positive weight
+                c = -1
+                for i in range(10):
+                    if w[i] > 0.0:
+                        c = i
             if c == 9:
                 mo = 0
                 d = d0
@@ -332,6 +350,10 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
                                 blue2, green2)
             if red:
                 w[c] = 0.0
+                total = 0.0
+                for i in range(10):
+                    total += w[i]
+                    w[10 + i] = total
                 continue
             break
         e += power_W[mo] * dt + accel_J[cm, mo]
