@@ -50,6 +50,9 @@ _DIR_CLASS = np.array([0 if d % 4 == 0 else (1 if d % 2 == 0 else 2) for d in ra
 #: |heading change| [deg] from direction d0 to d1, wrapped to [0, 180]: ``_TURN_DEG[d0, d1]``.
 _TURN_DEG = np.array([[abs((math.degrees(DIR_ANGLE[j] - DIR_ANGLE[i]) + 180.0) % 360.0 - 180.0)
                        for j in range(16)] for i in range(16)])
+#: One direction of each step-length class (every direction of a class has its _DIR_LEN).
+_CLASS_DIR = np.array([0, 2, 1], dtype=np.int64)
+assert all(_DIR_LEN[d] == _DIR_LEN[_CLASS_DIR[_DIR_CLASS[d]]] for d in range(16))
 _TURN_SMALL = float(_TURN_DEG[1, 2])  # 18.43 degrees
 _TURN_LARGE = float(_TURN_DEG[0, 1])  # 26.57 degrees
 _U64_MASK_SHIFT_A = np.uint64(12)
@@ -234,8 +237,12 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
     # Candidate c of a step, in a fixed layout: for c < 9 the move (c // 3 - 1) directions
     # round from the heading at speed mode c % 3 + 1, c = 9 the stop; w[c] is its weight, 0
     # when it is not allowed (the roulette then draws what it would among the allowed ones);
-    # w[10 + c] is the running sum of w[:c + 1], accumulated in the order roulette() adds.
-    w = np.empty(20)
+    # w[10 + c] is the running sum of w[:c + 1], accumulated in the order roulette() adds;
+    # w[20 + 3 * lc + mo - 1] the duration of a move of step-length class lc at speed mode mo.
+    w = np.empty(29)
+    for lc in range(3):
+        for mo in range(1, 4):
+            w[20 + 3 * lc + mo - 1] = _DIR_LEN[_CLASS_DIR[lc]] * res / speeds[mo]
 
     for j in range(k0 + 1):
         visited[node[j]] = vstamp
@@ -343,7 +350,7 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
                 mo = c % 3 + 1
                 d = (d0 + c // 3 - 1) & 15
                 nn = cur + offs[d]
-                dt = _DIR_LEN[d] * res / speeds[mo]
+                dt = w[20 + 3 * _DIR_CLASS[d] + mo - 1]
             x1 = px[nn]
             y1 = py[nn]
             red, pc = step_zone(cx, cy, x1, y1, times[k], dt, substeps, vessels, zone_p,
