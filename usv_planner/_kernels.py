@@ -112,6 +112,29 @@ def eta_pow_at(node, eta_pow, eta_stamp, log_eta, beta, it):
 
 
 @njit
+def move_values(log_move, index, values, cap):
+    """The distinct values of ``log_move`` (a move's log eta, ``progress`` heuristic):
+    ``values[:n]``, and ``index[s]`` such that ``values[index[s]] == log_move[s]``; returns
+    n, or 0 (``index`` all -1) when there are more than ``cap``. There are few (about 1,300
+    among 160,000 moves on workspace 1), so eta**beta of every move takes a few exp() per
+    iteration instead of one per candidate."""
+    order = np.argsort(log_move)
+    n = 0
+    prev = 0.0
+    for i in range(order.shape[0]):
+        v = log_move[order[i]]
+        if n == 0 or not v == prev:  # each NaN its own value; 0.0 and -0.0 have one exp()
+            if n == cap:
+                index[:] = -1
+                return 0
+            values[n] = v
+            n += 1
+            prev = v
+        index[order[i]] = n - 1
+    return n
+
+
+@njit
 def speed_eta_pow(P, beta, sp_pow):
     """Speed heuristic ``prior[mo] * (1 / c)**beta`` for every (current mode, next mode, step
     length class), where ``c`` is what the step adds to the objective: energy (the mode's
@@ -212,6 +235,10 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
     step is drawn with it, weighted by the speed pheromone at the node and by ``sp_pow``, the
     speed heuristic (:func:`speed_eta_pow`).
 
+    With the ``progress`` heuristic, when ``eta_stamp`` maps every move to an index (see
+    :func:`run_colony`; otherwise it is all -1), ``eta_pow[2 * index]`` holds the move's eta**beta
+    for this iteration and ``eta_pow[2 * index + 1]`` its eta**beta_LS.
+
     Returns the last row index, or -1 when the ant dead-ends or reaches row ``limit`` first.
     When ``k0 == 0`` and the goal is reached, ``cost`` receives the path's objective,
     accumulated exactly as :func:`evaluate` does; otherwise ``cost[C_FEASIBLE]`` is -1.
@@ -233,6 +260,7 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
     stop_eta = 1.0 / (stop_dt * speeds[2] + 0.5 * res)
     stop_eta_b = stop_eta ** beta
     stop_eta_bls = stop_eta ** beta_ls
+    table = progress and eta_stamp[eta_stamp.shape[0] - 1] >= 0
 
     # Candidate c of a step, in a fixed layout: for c < 9 the move (c // 3 - 1) directions
     # round from the heading at speed mode c % 3 + 1, c = 9 the stop; w[c] is its weight, 0
@@ -288,14 +316,19 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
                 & viable[nxt * 16 + d]
             if rule == RULE_ACO:
                 tn = tau[nxt]
-                if progress:
+                if table:
+                    eb = eta_pow[2 * eta_stamp[cur * 16 + d]]
+                elif progress:
                     eb = math.exp(beta * log_move[cur * 16 + d])
                 else:
                     eb = eta_pow_at(nxt, eta_pow, eta_stamp, log_eta, beta, it)
                 base = tn * eb
             elif rule == RULE_OUT_TETA:
                 dn = clear[nxt]
-                eb = math.exp(beta_ls * log_move[cur * 16 + d]) if progress else eta_ls[nxt]
+                if table:
+                    eb = eta_pow[2 * eta_stamp[cur * 16 + d] + 1]
+                else:
+                    eb = math.exp(beta_ls * log_move[cur * 16 + d]) if progress else eta_ls[nxt]
                 base = dn * eb
             else:
                 base = tau[nxt] * (math.hypot(px[nxt] - tx, py[nxt] - ty) + res) ** -beta
@@ -645,9 +678,21 @@ def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, 
     else:
         tau_a = tau ** alpha
         tau_va = tau_v ** alpha
+    # progress heuristic, a long run: a table of eta**beta of the moves' distinct log eta values,
+    # refreshed every iteration (construct's eta_pow/eta_stamp; the same exp() of the same
+    # product, so the same results), when it pays for its sort
+    n_val = 0
+    values = np.empty(0)
+    if ip[I_HEUR] == 1 and iterations * pop * 4 >= n_nodes * 16:
+        values = np.empty(n_nodes * 16)
+        n_val = move_values(P[A_LOG_MOVE], eta_stamp, values, 8192)
+        for j in range(n_val):
+            eta_pow[2 * j + 1] = math.exp(fp[F_BETA_LS] * values[j])
     for it in range(iterations):
         beta = beta0 + (beta1 - beta0) * it / max(1, iterations - 1)
         speed_eta_pow(P, beta, sp_pow)
+        for j in range(n_val):
+            eta_pow[2 * j] = math.exp(beta * values[j])
         for a in range(pop):
             start_row(P, pn[a], pd[a], pm[a], pt[a])
         for a in range(pop):
