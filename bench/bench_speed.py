@@ -6,8 +6,9 @@
 1. Each algorithm on workspace 1 at the paper's setting (30 ants, ``--iterations``), today's
    kernels ("after") and the frozen copy of the kernels before the speed work of issue #11
    ("before", ``bench/_kernels_baseline.py``), run side by side in one process, interleaved,
-   ``--repeats`` times: median wall times, after ÷ before, each one's ratio to its ACO, and
-   whether both gave the same result (best objective and convergence, bit for bit).
+   ``--repeats`` times: median wall and CPU times (this thread's; less disturbed by other
+   processes on a shared machine), after ÷ before, each one's ratio to its ACO, and whether
+   both gave the same result (best objective and convergence, bit for bit).
 2. numba kernels (before and after) vs the pure-Python reference at equal iterations
    (``--python-iterations``), interleaved: median time per iteration and the ratios.
 3. Start-up of a second process that reuses the JIT cache: wall time from interpreter start
@@ -52,7 +53,7 @@ print(time.perf_counter() - t0)
 
 def run_kernel(mod, problem, algorithm: str, iterations: int, seed: int):
     """One plan through kernel module ``mod`` (what ``optimizers.plan`` does, minus the result
-    object): returns (wall time [s], best objective, convergence)."""
+    object): returns (wall time [s], CPU time [s], best objective, convergence)."""
     P = problem.kernel_args()[:mod.N_ARGS]
     S = problem.max_steps
     best = (np.zeros(S + 1, dtype=np.int64), np.zeros(S + 1, dtype=np.int64),
@@ -61,15 +62,15 @@ def run_kernel(mod, problem, algorithm: str, iterations: int, seed: int):
     stats = np.zeros(4, dtype=np.int64)
     state = seed_state(seed)
     if algorithm == 'pso':
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.thread_time()
         mod.run_pso(P, iterations, state, *best, conv, stats)
     else:
         w = fresh_pheromone(problem)
         init = (best[0][:1], best[1][:1], best[2][:1], 0)
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.thread_time()
         mod.run_colony(P, _VARIANT[algorithm], iterations, state, w.tau, w.tau_v, *init, *best,
                        conv, stats)
-    return time.perf_counter() - t, float(best[4][0]), conv
+    return time.perf_counter() - t, time.thread_time() - c, float(best[4][0]), conv
 
 
 def main() -> None:
@@ -87,48 +88,55 @@ def main() -> None:
         for mod in versions.values():
             run_kernel(mod, problem, alg, 2, 0)  # compile or load the cache
     times = {(v, a): [] for v in versions for a in algs}
+    cpus = {(v, a): [] for v in versions for a in algs}
     same = {a: True for a in algs}
     for rep in range(args.repeats):
         for alg in algs:
             order = list(versions) if rep % 2 == 0 else list(versions)[::-1]
             out = {}
             for v in order:
-                dt, of, conv = run_kernel(versions[v], problem, alg, args.iterations, rep)
+                dt, dc, of, conv = run_kernel(versions[v], problem, alg, args.iterations, rep)
                 times[v, alg].append(dt)
+                cpus[v, alg].append(dc)
                 out[v] = (of, conv)
-                print(f'  repeat {rep + 1}/{args.repeats} {LABELS[alg]} {v}: {dt:.2f} s',
-                      file=sys.stderr, flush=True)
+                print(f'  repeat {rep + 1}/{args.repeats} {LABELS[alg]} {v}: {dt:.2f} s '
+                      f'(CPU {dc:.2f} s)', file=sys.stderr, flush=True)
             same[alg] &= (out['before'][0] == out['after'][0]
                           and np.array_equal(out['before'][1], out['after'][1]))
-    med = {k: statistics.median(v) for k, v in times.items()}
     print(f'\n1. workspace 1, population {problem.scenario.optimizer.population}, '
           f'{args.iterations} iterations, median of {args.repeats}, before/after interleaved '
-          '(wall, one core):')
-    print('| algorithm | before [s] | after [s] | after ÷ before | before ÷ ACO | after ÷ ACO '
-          '| same result |')
-    print('|---|---|---|---|---|---|---|')
+          '(one core):')
+    print('| algorithm | clock | before [s] | after [s] | after ÷ before | before ÷ ACO '
+          '| after ÷ ACO | same result |')
+    print('|---|---|---|---|---|---|---|---|')
     for alg in algs:
-        rel = {v: (f'{med[v, alg] / med[v, "aco"]:.2f}' if 'aco' in algs else '-')
-               for v in versions}
-        print(f'| {LABELS[alg]} | {med["before", alg]:.2f} | {med["after", alg]:.2f} | '
-              f'{med["after", alg] / med["before", alg]:.2f} | {rel["before"]} | {rel["after"]} '
-              f'| {"yes" if same[alg] else "NO"} |')
+        for clock, data in (('wall', times), ('CPU', cpus)):
+            med = {k: statistics.median(v) for k, v in data.items()}
+            rel = {v: (f'{med[v, alg] / med[v, "aco"]:.2f}' if 'aco' in algs else '-')
+                   for v in versions}
+            print(f'| {LABELS[alg]} | {clock} | {med["before", alg]:.2f} | '
+                  f'{med["after", alg]:.2f} | {med["after", alg] / med["before", alg]:.2f} | '
+                  f'{rel["before"]} | {rel["after"]} | {"yes" if same[alg] else "NO"} |')
 
     n = args.python_iterations
     plan(problem, 'aco', iterations=n, seed=0, backend='python')  # import the reference
-    py, nb = [], {v: [] for v in versions}
+    py, nb = {'wall': [], 'CPU': []}, {(v, c): [] for v in versions for c in ('wall', 'CPU')}
     for rep in range(3):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.thread_time()
         plan(problem, 'aco', iterations=n, seed=rep, backend='python')
-        py.append((time.perf_counter() - t) / n)
+        py['wall'].append((time.perf_counter() - t) / n)
+        py['CPU'].append((time.thread_time() - c) / n)
         for v, mod in versions.items():
-            nb[v].append(run_kernel(mod, problem, 'aco', n, rep)[0] / n)
-    mpy = statistics.median(py)
-    mnb = {v: statistics.median(x) for v, x in nb.items()}
-    print(f'\n2. ACO, {n} iterations each, median of 3, interleaved: python {mpy * 1e3:.1f} '
-          f'ms/iteration; numba before {mnb["before"] * 1e3:.3f} ms/iteration '
-          f'(ratio {mpy / mnb["before"]:.0f}x), after {mnb["after"] * 1e3:.3f} ms/iteration '
-          f'(ratio {mpy / mnb["after"]:.0f}x)')
+            dt, dc = run_kernel(mod, problem, 'aco', n, rep)[:2]
+            nb[v, 'wall'].append(dt / n)
+            nb[v, 'CPU'].append(dc / n)
+    print(f'\n2. ACO, {n} iterations each, median of 3, interleaved:')
+    for clock in ('wall', 'CPU'):
+        mpy = statistics.median(py[clock])
+        mnb = {v: statistics.median(nb[v, clock]) for v in versions}
+        print(f'   {clock}: python {mpy * 1e3:.1f} ms/iteration; numba before '
+              f'{mnb["before"] * 1e3:.3f} ms/iteration (ratio {mpy / mnb["before"]:.0f}x), after '
+              f'{mnb["after"] * 1e3:.3f} ms/iteration (ratio {mpy / mnb["after"]:.0f}x)')
 
     if args.no_startup:
         return
