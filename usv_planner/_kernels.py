@@ -114,23 +114,34 @@ def eta_pow_at(node, eta_pow, eta_stamp, log_eta, beta, it):
 @njit
 def move_values(log_move, index, values, cap):
     """The distinct values of ``log_move`` (a move's log eta, ``progress`` heuristic):
-    ``values[:n]``, and ``index[s]`` such that ``values[index[s]] == log_move[s]``; returns
-    n, or 0 (``index`` all -1) when there are more than ``cap``. There are few (about 1,300
-    among 160,000 moves on workspace 1), so eta**beta of every move takes a few exp() per
-    iteration instead of one per candidate."""
-    order = np.argsort(log_move)
+    ``values[:n]``, and ``index[s]`` such that ``values[index[s]]`` has the bits of
+    ``log_move[s]``; returns n, or 0 (``index`` all -1) when there are more than ``cap``.
+    There are few (about 1,300 among 160,000 moves on workspace 1), so eta**beta of every
+    move takes a few exp() per iteration instead of one per candidate. One pass, hashing the
+    bits (open addressing in a table of at least 2 * cap slots).
+    """
+    bits = log_move.view(np.int64)
+    size = 16
+    while size < 2 * cap:
+        size *= 2
+    mask = size - 1
+    keys = np.empty(size, dtype=np.int64)
+    slot = np.full(size, -1, dtype=np.int64)
     n = 0
-    prev = 0.0
-    for i in range(order.shape[0]):
-        v = log_move[order[i]]
-        if n == 0 or not v == prev:  # each NaN its own value; 0.0 and -0.0 have one exp()
+    for s in range(bits.shape[0]):
+        b = bits[s]
+        h = (b ^ (b >> 21) ^ (b >> 42)) & mask
+        while slot[h] >= 0 and keys[h] != b:
+            h = (h + 1) & mask
+        if slot[h] < 0:
             if n == cap:
                 index[:] = -1
                 return 0
-            values[n] = v
+            slot[h] = n
+            keys[h] = b
+            values[n] = log_move[s]
             n += 1
-            prev = v
-        index[order[i]] = n - 1
+        index[s] = slot[h]
     return n
 
 
@@ -678,12 +689,12 @@ def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, 
     else:
         tau_a = tau ** alpha
         tau_va = tau_v ** alpha
-    # progress heuristic, a long run: a table of eta**beta of the moves' distinct log eta values,
-    # refreshed every iteration (construct's eta_pow/eta_stamp; the same exp() of the same
-    # product, so the same results), when it pays for its sort
+    # progress heuristic: a table of eta**beta of the moves' distinct log eta values, refreshed
+    # every iteration (construct's eta_pow/eta_stamp; the same exp() of the same product, so the
+    # same results), unless the run is too short to pay for making it (~3 ns a move)
     n_val = 0
     values = np.empty(0)
-    if ip[I_HEUR] == 1 and iterations * pop * 4 >= n_nodes * 16:
+    if ip[I_HEUR] == 1 and iterations * pop * 256 >= n_nodes * 16:
         values = np.empty(n_nodes * 16)
         n_val = move_values(P[A_LOG_MOVE], eta_stamp, values, 8192)
         for j in range(n_val):
