@@ -659,8 +659,11 @@ def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, 
     pcost = np.zeros((pop, N_COST))
     plen = np.zeros(pop, dtype=np.int64)
     eta_pow = np.zeros(n_nodes * 16)
-    eta_stamp = np.full(n_nodes * 16, -1, dtype=np.int64)
-    visited = np.zeros(n_nodes, dtype=np.int64)
+    # narrow integers, for the cache: a table index (< 2**15) or an iteration stamp (from
+    # 32,768 iterations on, a stamp never matches: recomputed, same results), and ant stamps
+    # (visited is reset before they reach 2**30)
+    eta_stamp = np.full(n_nodes * 16, -1, dtype=np.int16)
+    visited = np.zeros(n_nodes, dtype=np.int32)
     sn = np.zeros(S + 1, dtype=np.int64)
     sd = np.zeros(S + 1, dtype=np.int64)
     sm = np.zeros(S + 1, dtype=np.int64)
@@ -700,6 +703,9 @@ def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, 
         for j in range(n_val):
             eta_pow[2 * j + 1] = math.exp(fp[F_BETA_LS] * values[j])
     for it in range(iterations):
+        if vstamp >= 1 << 30:
+            visited[:] = 0
+            vstamp = 0
         beta = beta0 + (beta1 - beta0) * it / max(1, iterations - 1)
         speed_eta_pow(P, beta, sp_pow)
         for j in range(n_val):
