@@ -39,13 +39,37 @@ def test_tabulated_run_matches_reference(problem, algorithm, seed):
     assert_same_result(a, b)
 
 
-def test_move_values():
-    lm = np.array([-1.5, -np.inf, 0.0, -1.5, np.nan, -0.0, 2.0, np.nan, -np.inf, 2.0])
-    index = np.zeros(lm.size, dtype=np.int64)
+def test_move_codes(problem):
+    fe, offs, viable, lm = problem.free_edge, problem.offsets, problem.viable, problem.log_move
+    n_slots = lm.size
+    codes = np.zeros(n_slots, dtype=np.int16)
+    values = np.zeros(n_slots)
+    n = K.move_codes(fe, offs, viable, lm, codes, values, 8192)
+    s = np.arange(n_slots)
+    node, d = s // 16, s % 16
+    nxt = np.clip(node + offs[d], 0, problem.nx * problem.ny - 1)
+    allowed = fe[node, d] & viable[nxt * 16 + d]
+    assert allowed.any() and not allowed.all()
+    np.testing.assert_array_equal(codes > 0, allowed)
+    np.testing.assert_array_equal(values[codes[allowed] - 1].view(np.int64),
+                                  lm[allowed].view(np.int64))
+    assert set(codes[allowed].tolist()) == set(range(1, n + 1))
+    assert n == len(set(lm[allowed].view(np.int64).tolist()))
+    assert K.move_codes(fe, offs, viable, lm, codes, values, n - 1) == 0
+    assert (codes == -1).all()
+
+
+def test_move_codes_hash_bits():
+    """Distinct bits, distinct values (0.0 and -0.0, NaNs), and collisions in a small table."""
+    lm = np.array([-1.5, -np.inf, 0.0, -1.5, np.nan, -0.0, 2.0, np.nan, -np.inf, 2.0,
+                   *np.linspace(-9.0, -1.0, 40)])
+    n_nodes = -(-lm.size // 16)
+    lm = np.concatenate([lm, np.zeros(n_nodes * 16 - lm.size)])
+    fe = np.ones((n_nodes, 16), dtype=np.bool_)
+    offs = np.zeros(16, dtype=np.int64)  # every move stays put: in range, viable
+    viable = np.ones(n_nodes * 16, dtype=np.bool_)
+    codes = np.zeros(lm.size, dtype=np.int16)
     values = np.zeros(lm.size)
-    n = K.move_values(lm, index, values, 100)
-    np.testing.assert_array_equal(values[index].view(np.int64), lm.view(np.int64))
-    assert n == len(set(lm.view(np.int64).tolist())) == 6
-    assert set(index.tolist()) == set(range(n))
-    assert K.move_values(lm, index, values, 5) == 0
-    assert (index == -1).all()
+    n = K.move_codes(fe, offs, viable, lm, codes, values, 64)
+    np.testing.assert_array_equal(values[codes - 1].view(np.int64), lm.view(np.int64))
+    assert n == len(set(lm.view(np.int64).tolist()))

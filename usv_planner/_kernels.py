@@ -112,13 +112,17 @@ def eta_pow_at(node, eta_pow, eta_stamp, log_eta, beta, it):
 
 
 @njit
-def move_values(log_move, index, values, cap):
-    """The distinct values of ``log_move`` (a move's log eta, ``progress`` heuristic):
-    ``values[:n]``, and ``index[s]`` such that ``values[index[s]]`` has the bits of
-    ``log_move[s]``; returns n, or 0 (``index`` all -1) when there are more than ``cap``.
-    There are few (about 1,300 among 160,000 moves on workspace 1), so eta**beta of every
-    move takes a few exp() per iteration instead of one per candidate. One pass, hashing the
-    bits (open addressing in a table of at least 2 * cap slots).
+def move_codes(free_edge, offs, viable, log_move, codes, values, cap):
+    """A code for every move ``s = node * 16 + d`` (``progress`` heuristic): ``codes[s]`` is 0
+    when the edge is not free or leads to a state that cannot reach the goal
+    (:func:`viable_states`), else 1 + the index in ``values`` of its log eta, ``log_move[s]``,
+    among the distinct values of the moves (bit for bit). Returns their number, or 0
+    (``codes`` all -1) when there are more than ``cap``.
+
+    There are few (about 1,300 among 150,000 moves on workspace 1), so eta**beta of every move
+    takes a few exp() per iteration instead of one per candidate, and one small code tells
+    construct what free_edge and viable would. One pass, hashing the bits (open addressing
+    in a table of at least 2 * cap slots): about 0.5 ms on workspace 1.
     """
     bits = log_move.view(np.int64)
     size = 16
@@ -127,21 +131,27 @@ def move_values(log_move, index, values, cap):
     mask = size - 1
     keys = np.empty(size, dtype=np.int64)
     slot = np.full(size, -1, dtype=np.int64)
+    n_nodes = free_edge.shape[0]
     n = 0
     for s in range(bits.shape[0]):
+        node = s // 16
+        d = s % 16
+        if not (free_edge[node, d] and viable[(node + offs[d]) * 16 + d]):
+            codes[s] = 0
+            continue
         b = bits[s]
         h = (b ^ (b >> 21) ^ (b >> 42)) & mask
         while slot[h] >= 0 and keys[h] != b:
             h = (h + 1) & mask
         if slot[h] < 0:
             if n == cap:
-                index[:] = -1
+                codes[:] = -1
                 return 0
             slot[h] = n
             keys[h] = b
             values[n] = log_move[s]
             n += 1
-        index[s] = slot[h]
+        codes[s] = slot[h] + 1
     return n
 
 
@@ -246,9 +256,9 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
     step is drawn with it, weighted by the speed pheromone at the node and by ``sp_pow``, the
     speed heuristic (:func:`speed_eta_pow`).
 
-    With the ``progress`` heuristic, when ``eta_stamp`` maps every move to an index (see
-    :func:`run_colony`; otherwise it is all -1), ``eta_pow[2 * index]`` holds the move's eta**beta
-    for this iteration and ``eta_pow[2 * index + 1]`` its eta**beta_LS.
+    With the ``progress`` heuristic, when ``eta_stamp`` holds the moves' codes (see
+    :func:`move_codes` and :func:`run_colony`; otherwise it is all -1), ``eta_pow[2 * code]``
+    holds the move's eta**beta for this iteration and ``eta_pow[2 * code + 1]`` its eta**beta_LS.
 
     Returns the last row index, or -1 when the ant dead-ends or reaches row ``limit`` first.
     When ``k0 == 0`` and the goal is reached, ``cost`` receives the path's objective,
@@ -272,6 +282,7 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
     stop_eta_b = stop_eta ** beta
     stop_eta_bls = stop_eta ** beta_ls
     table = progress and eta_stamp[eta_stamp.shape[0] - 1] >= 0
+    n_last = px.shape[0] - 1
 
     # Candidate c of a step, in a fixed layout: for c < 9 the move (c // 3 - 1) directions
     # round from the heading at speed mode c % 3 + 1, c = 9 the stop; w[c] is its weight, 0
@@ -321,14 +332,21 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
         for dd in range(-1, 2):
             d = (d0 + dd) & 15
             # without branches (they mispredict): a move not allowed gets weight 0
-            fe = free_edge[cur, d]
-            nxt = cur + offs[d] if fe else cur
-            ok = fe & ((dd == 0) | (k + 1 - last_turn >= spacing)) & (visited[nxt] != vstamp) \
-                & viable[nxt * 16 + d]
+            if table:  # the move's code: is the edge free, into a viable state?
+                code = eta_stamp[cur * 16 + d]
+                nxt = min(max(cur + offs[d], 0), n_last)
+                ok = (code > 0) & ((dd == 0) | (k + 1 - last_turn >= spacing)) \
+                    & (visited[nxt] != vstamp)
+            else:
+                code = 0
+                fe = free_edge[cur, d]
+                nxt = cur + offs[d] if fe else cur
+                ok = fe & ((dd == 0) | (k + 1 - last_turn >= spacing)) & (visited[nxt] != vstamp) \
+                    & viable[nxt * 16 + d]
             if rule == RULE_ACO:
                 tn = tau[nxt]
                 if table:
-                    eb = eta_pow[2 * eta_stamp[cur * 16 + d]]
+                    eb = eta_pow[2 * code]
                 elif progress:
                     eb = math.exp(beta * log_move[cur * 16 + d])
                 else:
@@ -337,7 +355,7 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
             elif rule == RULE_OUT_TETA:
                 dn = clear[nxt]
                 if table:
-                    eb = eta_pow[2 * eta_stamp[cur * 16 + d] + 1]
+                    eb = eta_pow[2 * code + 1]
                 else:
                     eb = math.exp(beta_ls * log_move[cur * 16 + d]) if progress else eta_ls[nxt]
                 base = dn * eb
@@ -692,16 +710,20 @@ def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, 
     else:
         tau_a = tau ** alpha
         tau_va = tau_v ** alpha
-    # progress heuristic: a table of eta**beta of the moves' distinct log eta values, refreshed
-    # every iteration (construct's eta_pow/eta_stamp; the same exp() of the same product, so the
-    # same results), unless the run is too short to pay for making it (~3 ns a move)
+    # progress heuristic: the moves coded (construct's eta_stamp, see move_codes) and eta**beta
+    # of their distinct log eta values tabulated in eta_pow, refreshed every iteration (the same
+    # exp() of the same product, so the same results), unless the run is too short to pay for
+    # making it (~3 ns a move)
     n_val = 0
     values = np.empty(0)
     if ip[I_HEUR] == 1 and iterations * pop * 256 >= n_nodes * 16:
         values = np.empty(n_nodes * 16)
-        n_val = move_values(P[A_LOG_MOVE], eta_stamp, values, 8192)
+        n_val = move_codes(P[A_FREE_EDGE], P[A_OFFSETS], P[A_VIABLE], P[A_LOG_MOVE], eta_stamp,
+                           values, 8192)
+        eta_pow[0] = 0.0  # code 0, not a move
+        eta_pow[1] = 0.0
         for j in range(n_val):
-            eta_pow[2 * j + 1] = math.exp(fp[F_BETA_LS] * values[j])
+            eta_pow[2 * j + 3] = math.exp(fp[F_BETA_LS] * values[j])
     for it in range(iterations):
         if vstamp >= 1 << 30:
             visited[:] = 0
@@ -709,7 +731,7 @@ def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, 
         beta = beta0 + (beta1 - beta0) * it / max(1, iterations - 1)
         speed_eta_pow(P, beta, sp_pow)
         for j in range(n_val):
-            eta_pow[2 * j] = math.exp(beta * values[j])
+            eta_pow[2 * j + 2] = math.exp(beta * values[j])
         for a in range(pop):
             start_row(P, pn[a], pd[a], pm[a], pt[a])
         for a in range(pop):
