@@ -772,7 +772,7 @@ def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, 
                                                pd[a], pm[a], pt[a], visited, vstamp, state,
                                                sp_pow, cost)
                             if variant == OC and n >= 0:
-                                evaluate(P, pn[a], pd[a], pm[a], n, pt[a], cost)
+                                # (construct has set the times evaluate() would: the same sums)
                                 copy_rows(pn[a], pd[a], pm[a], pt[a], sn, sd, sm, st, n)
                                 vstamp += 1
                                 n2 = local_curve(P, tau_a, tau_va, eta_pow, eta_stamp, it, beta,
