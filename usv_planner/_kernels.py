@@ -53,6 +53,9 @@ _DIR_CLASS = np.array([0 if d % 4 == 0 else (1 if d % 2 == 0 else 2) for d in ra
 #: |heading change| [deg] from direction d0 to d1, wrapped to [0, 180]: ``_TURN_DEG[d0, d1]``.
 _TURN_DEG = np.array([[abs((math.degrees(DIR_ANGLE[j] - DIR_ANGLE[i]) + 180.0) % 360.0 - 180.0)
                        for j in range(16)] for i in range(16)])
+#: One direction of each step-length class (every direction of a class has its _DIR_LEN).
+_CLASS_DIR = np.array([0, 2, 1], dtype=np.int64)
+assert all(_DIR_LEN[d] == _DIR_LEN[_CLASS_DIR[_DIR_CLASS[d]]] for d in range(16))
 _TURN_SMALL = float(_TURN_DEG[1, 2])  # 18.43 degrees
 _TURN_LARGE = float(_TURN_DEG[0, 1])  # 26.57 degrees
 _U64_MASK_SHIFT_A = np.uint64(12)
@@ -166,6 +169,50 @@ def step_leaves_red(x0, y0, x1, y1, t0, dt, substeps, vessels):
 
 
 @njit
+def move_codes(free_edge, offs, viable, log_move, codes, values, cap):
+    """A code for every move ``s = node * 16 + d`` (``progress`` heuristic): ``codes[s]`` is 0
+    when the edge is not free or leads to a state that cannot reach the goal
+    (:func:`viable_states`), else 1 + the index in ``values`` of its log eta, ``log_move[s]``,
+    among the distinct values of the moves (bit for bit). Returns their number, or 0
+    (``codes`` all -1) when there are more than ``cap``.
+
+    There are few (about 1,300 among 150,000 moves on workspace 1), so eta**beta of every move
+    takes a few exp() per iteration instead of one per candidate, and one small code tells
+    construct what free_edge and viable would. One pass, hashing the bits (open addressing
+    in a table of at least 2 * cap slots): about 0.5 ms on workspace 1.
+    """
+    bits = log_move.view(np.int64)
+    size = 16
+    while size < 2 * cap:
+        size *= 2
+    mask = size - 1
+    keys = np.empty(size, dtype=np.int64)
+    slot = np.full(size, -1, dtype=np.int64)
+    n_nodes = free_edge.shape[0]
+    n = 0
+    for s in range(bits.shape[0]):
+        node = s // 16
+        d = s % 16
+        if not (free_edge[node, d] and viable[(node + offs[d]) * 16 + d]):
+            codes[s] = 0
+            continue
+        b = bits[s]
+        h = (b ^ (b >> 21) ^ (b >> 42)) & mask
+        while slot[h] >= 0 and keys[h] != b:
+            h = (h + 1) & mask
+        if slot[h] < 0:
+            if n == cap:
+                codes[:] = -1
+                return 0
+            slot[h] = n
+            keys[h] = b
+            values[n] = log_move[s]
+            n += 1
+        codes[s] = slot[h] + 1
+    return n
+
+
+@njit
 def speed_eta_pow(P, beta, sp_pow):
     """Speed heuristic ``prior[mo] * (1 / c)**beta`` for every (current mode, next mode, step
     length class), where ``c`` is what the step adds to the objective: energy (the mode's
@@ -266,6 +313,10 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
     step is drawn with it, weighted by the speed pheromone at the node and by ``sp_pow``, the
     speed heuristic (:func:`speed_eta_pow`).
 
+    With the ``progress`` heuristic, when ``eta_stamp`` holds the moves' codes (see
+    :func:`move_codes` and :func:`run_colony`; otherwise it is all -1), ``eta_pow[2 * code]``
+    holds the move's eta**beta for this iteration and ``eta_pow[2 * code + 1]`` its eta**beta_LS.
+
     Returns the last row index, or -1 when the ant dead-ends or reaches row ``limit`` first.
     When ``k0 == 0`` and the goal is reached, ``cost`` receives the path's objective,
     accumulated exactly as :func:`evaluate` does; otherwise ``cost[C_FEASIBLE]`` is -1.
@@ -291,11 +342,18 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
     stop_eta = 1.0 / (stop_dt * speeds[2] + 0.5 * res)
     stop_eta_b = stop_eta ** beta
     stop_eta_bls = stop_eta ** beta_ls
+    table = progress and eta_stamp[eta_stamp.shape[0] - 1] >= 0
+    n_last = px.shape[0] - 1
 
-    cand_node = np.empty(10, dtype=np.int64)
-    cand_dir = np.empty(10, dtype=np.int64)
-    cand_mode = np.empty(10, dtype=np.int64)
-    w = np.empty(10)
+    # Candidate c of a step, in a fixed layout: for c < 9 the move (c // 3 - 1) directions
+    # round from the heading at speed mode c % 3 + 1, c = 9 the stop; w[c] is its weight, 0
+    # when it is not allowed (the roulette then draws what it would among the allowed ones);
+    # w[10 + c] is the running sum of w[:c + 1], accumulated in the order roulette() adds;
+    # w[20 + 3 * lc + mo - 1] the duration of a move of step-length class lc at speed mode mo.
+    w = np.empty(29)
+    for lc in range(3):
+        for mo in range(1, 4):
+            w[20 + 3 * lc + mo - 1] = _DIR_LEN[_CLASS_DIR[lc]] * res / speeds[mo]
 
     for j in range(k0 + 1):
         visited[node[j]] = vstamp
@@ -331,19 +389,26 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
         cm = modes[k]
         cx = px[cur]
         cy = py[cur]
-        m = 0
+        total = 0.0
         for dd in range(-1, 2):
             d = (d0 + dd) & 15
-            if not free_edge[cur, d]:
-                continue
-            if dd != 0 and k + 1 - last_turn < spacing:
-                continue
-            nxt = cur + offs[d]
-            if visited[nxt] == vstamp or not viable[nxt * 16 + d]:
-                continue
+            # without branches (they mispredict): a move not allowed gets weight 0
+            if table:  # the move's code: is the edge free, into a viable state?
+                code = eta_stamp[cur * 16 + d]
+                nxt = min(max(cur + offs[d], 0), n_last)
+                ok = (code > 0) & ((dd == 0) | (k + 1 - last_turn >= spacing)) \
+                    & (visited[nxt] != vstamp)
+            else:
+                code = 0
+                fe = free_edge[cur, d]
+                nxt = cur + offs[d] if fe else cur
+                ok = fe & ((dd == 0) | (k + 1 - last_turn >= spacing)) & (visited[nxt] != vstamp) \
+                    & viable[nxt * 16 + d]
             if rule == RULE_ACO:
                 tn = tau[nxt]
-                if progress:
+                if table:
+                    eb = eta_pow[2 * code]
+                elif progress:
                     eb = math.exp(beta * log_move[cur * 16 + d])
                 else:
                     eb = eta_pow_at(nxt, eta_pow, eta_stamp, log_eta, beta, it)
@@ -356,18 +421,20 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
                     dv = dv if alpha_ls == 1.0 else dv ** alpha_ls
                     if dv < dn:
                         dn = dv
-                eb = math.exp(beta_ls * log_move[cur * 16 + d]) if progress else eta_ls[nxt]
+                if table:
+                    eb = eta_pow[2 * code + 1]
+                else:
+                    eb = math.exp(beta_ls * log_move[cur * 16 + d]) if progress else eta_ls[nxt]
                 base = dn * eb
             else:
                 base = tau[nxt] * (math.hypot(px[nxt] - tx, py[nxt] - ty) + res) ** -beta
             lc = _DIR_CLASS[d]
             for mo in range(1, 4):
                 tv = tau_v[cur, mo]
-                cand_node[m] = nxt
-                cand_dir[m] = d
-                cand_mode[m] = mo
-                w[m] = base * tv * sp_pow[cm, mo, lc]
-                m += 1
+                wc = base * tv * sp_pow[cm, mo, lc] if ok else 0.0
+                w[3 * dd + 2 + mo] = wc
+                total += wc
+                w[3 * dd + 12 + mo] = total
         if stops < max_stops:
             if rule == RULE_ACO:
                 tn = tau[cur]
@@ -388,30 +455,49 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
             else:
                 base = tau[cur] * (math.hypot(cx - tx, cy - ty) + res) ** -beta
             tv = tau_v[cur, 0]
-            cand_node[m] = cur
-            cand_dir[m] = d0
-            cand_mode[m] = 0
-            w[m] = base * tv * sp_pow[cm, 0, 0]
-            m += 1
+            w[9] = base * tv * sp_pow[cm, 0, 0]
+        else:
+            w[9] = 0.0
+        w[19] = total + w[9]
         while True:
-            c = roulette(w, m, state)
-            if c < 0:
+            # roulette(w, 10, state), written out here: a call that takes arrays costs atomic
+            # reference counts; with the running sums, the draw is counted without branches
+            total = w[19]
+            if not total > 0.0:
                 return -1
-            mo = cand_mode[c]
-            if mo == 0:
+            r = rng_uniform(state) * total
+            if r < total:
+                c = 0
+                for i in range(10):
+                    c += w[10 + i] <= r
+            else:  # rounded up to the total: roulette returns the last positive weight
+                c = -1
+                for i in range(10):
+                    if w[i] > 0.0:
+                        c = i
+            if c == 9:
+                mo = 0
+                d = d0
+                nn = cur
                 dt = stop_dt
             else:
-                dt = _DIR_LEN[cand_dir[c]] * res / speeds[mo]
-            x1 = px[cand_node[c]]
-            y1 = py[cand_node[c]]
+                mo = c % 3 + 1
+                d = (d0 + c // 3 - 1) & 15
+                nn = cur + offs[d]
+                dt = w[20 + 3 * _DIR_CLASS[d] + mo - 1]
+            x1 = px[nn]
+            y1 = py[nn]
             red, pc = step_zone(cx, cy, x1, y1, times[k], dt, substeps, vessels, zone_p,
                                 blue2, green2)
             if red and not (escape_out and step_leaves_red(cx, cy, x1, y1, times[k], dt,
                                                            substeps, vessels)):
                 w[c] = 0.0
+                total = 0.0
+                for i in range(10):
+                    total += w[i]
+                    w[10 + i] = total
                 continue
             break
-        d = cand_dir[c]
         e += power_W[mo] * dt + accel_J[cm, mo]
         e += turn_J[mo] * _TURN_DEG[d0, d]
         pici += pc
@@ -424,7 +510,7 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
             dist += _DIR_LEN[d] * res
             stops = 0
         k += 1
-        node[k] = cand_node[c]
+        node[k] = nn
         dirs[k] = d
         modes[k] = mo
         times[k] = times[k - 1] + dt
@@ -688,8 +774,11 @@ def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, 
     pcost = np.zeros((pop, N_COST))
     plen = np.zeros(pop, dtype=np.int64)
     eta_pow = np.zeros(n_nodes * 16)
-    eta_stamp = np.full(n_nodes * 16, -1, dtype=np.int64)
-    visited = np.zeros(n_nodes, dtype=np.int64)
+    # narrow integers, for the cache: a table index (< 2**15) or an iteration stamp (from
+    # 32,768 iterations on, a stamp never matches: recomputed, same results), and ant stamps
+    # (visited is reset before they reach 2**30)
+    eta_stamp = np.full(n_nodes * 16, -1, dtype=np.int16)
+    visited = np.zeros(n_nodes, dtype=np.int32)
     sn = np.zeros(S + 1, dtype=np.int64)
     sd = np.zeros(S + 1, dtype=np.int64)
     sm = np.zeros(S + 1, dtype=np.int64)
@@ -721,9 +810,28 @@ def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, 
     else:
         tau_a = tau ** alpha
         tau_va = tau_v ** alpha
+    # progress heuristic: the moves coded (construct's eta_stamp, see move_codes) and eta**beta
+    # of their distinct log eta values tabulated in eta_pow, refreshed every iteration (the same
+    # exp() of the same product, so the same results), unless the run is too short to pay for
+    # making it (~3 ns a move)
+    n_val = 0
+    values = np.empty(0)
+    if ip[I_HEUR] == 1 and iterations * pop * 256 >= n_nodes * 16:
+        values = np.empty(n_nodes * 16)
+        n_val = move_codes(P[A_FREE_EDGE], P[A_OFFSETS], P[A_VIABLE], P[A_LOG_MOVE], eta_stamp,
+                           values, 8192)
+        eta_pow[0] = 0.0  # code 0, not a move
+        eta_pow[1] = 0.0
+        for j in range(n_val):
+            eta_pow[2 * j + 3] = math.exp(fp[F_BETA_LS] * values[j])
     for it in range(iterations):
+        if vstamp >= 1 << 30:
+            visited[:] = 0
+            vstamp = 0
         beta = beta0 + (beta1 - beta0) * it / max(1, iterations - 1)
         speed_eta_pow(P, beta, sp_pow)
+        for j in range(n_val):
+            eta_pow[2 * j + 2] = math.exp(beta * values[j])
         for a in range(pop):
             start_row(P, pn[a], pd[a], pm[a], pt[a])
         for a in range(pop):
@@ -764,7 +872,7 @@ def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, 
                                                pd[a], pm[a], pt[a], visited, vstamp, state,
                                                sp_pow, cost)
                             if variant == OC and n >= 0:
-                                evaluate(P, pn[a], pd[a], pm[a], n, pt[a], cost)
+                                # (construct has set the times evaluate() would: the same sums)
                                 copy_rows(pn[a], pd[a], pm[a], pt[a], sn, sd, sm, st, n)
                                 vstamp += 1
                                 n2 = local_curve(P, tau_a, tau_va, eta_pow, eta_stamp, it, beta,
