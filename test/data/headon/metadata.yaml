@@ -2,7 +2,7 @@ rosbag2_bagfile_information:
   compression_format: ''
   compression_mode: ''
   custom_data:
-    usv_planner.code_fingerprint: b23e6950fb6bf8df
+    usv_planner.code_fingerprint: 4f4e9291ce970fc9
     usv_planner.config: '{"scenario": "test/data/headon.yaml", "algorithm": "acols_oc",
       "iterations": 30, "time_budget": 0.0, "replan_period": 5.0, "commit_horizon":
       40.0, "replace_margin": 0.0, "deviation_limit": 75.0, "tracking_allowance":
@@ -39,11 +39,11 @@ rosbag2_bagfile_information:
   files:
   - duration:
       nanoseconds: 120000000000
-    message_count: 2443
+    message_count: 2446
     path: headon.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 2443
+  message_count: 2446
   relative_file_paths:
   - headon.mcap
   ros_distro: rosbags
@@ -51,7 +51,7 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 1201
+  - message_count: 1202
     topic_metadata:
       name: /clock
       offered_qos_profiles:
@@ -74,7 +74,7 @@ rosbag2_bagfile_information:
       type: rosgraph_msgs/msg/Clock
       type_description_hash: 
         RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
-  - message_count: 605
+  - message_count: 606
     topic_metadata:
       name: /usv/odom
       offered_qos_profiles:
@@ -97,7 +97,7 @@ rosbag2_bagfile_information:
       type: nav_msgs/msg/Odometry
       type_description_hash: 
         RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
-  - message_count: 605
+  - message_count: 606
     topic_metadata:
       name: /obstacles/tracks
       offered_qos_profiles:
