@@ -217,7 +217,8 @@ def test_thread_safe_writes(tmp_path):
 
 # --- killed by a signal ----------------------------------------------------------------
 CHILD = textwrap.dedent('''
-    import sys, time
+    import faulthandler, signal, sys, time
+    faulthandler.register(signal.SIGUSR1, all_threads=True)  # a hang can be diagnosed
     from rosgraph_msgs.msg import Clock
     from usv_interfaces_py import convert as cv
     from usv_interfaces_py.recording import BagRecorder, install_shutdown_handlers
@@ -254,7 +255,14 @@ def test_bag_complete_after_signal(tmp_path, ros_env, sig, expected_rc):
         assert proc.stdout.readline().strip() == 'READY'
         time.sleep(0.3)  # keep writing for a while
         proc.send_signal(sig)
-        out, err = proc.communicate(timeout=30)
+        try:
+            out, err = proc.communicate(timeout=30)
+        except subprocess.TimeoutExpired:
+            proc.send_signal(signal.SIGUSR1)  # every thread's stack to stderr, then fail
+            time.sleep(1.0)
+            proc.kill()
+            out, err = proc.communicate(timeout=10)
+            pytest.fail(f'the child did not exit within 30 s of {sig.name}; its threads:\n{err}')
     finally:
         if proc.poll() is None:
             proc.kill()
