@@ -219,6 +219,10 @@ def test_thread_safe_writes(tmp_path):
 CHILD = textwrap.dedent('''
     import faulthandler, signal, sys, time
     faulthandler.register(signal.SIGUSR1, all_threads=True)  # a hang can be diagnosed
+    # A child started from a background job inherits SIGINT ignored (Python then keeps
+    # SIG_IGN, and install_shutdown_handlers rightly respects it); this test is about a
+    # process that Ctrl-C would stop, so give it Python's default SIGINT handler.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     from rosgraph_msgs.msg import Clock
     from usv_interfaces_py import convert as cv
     from usv_interfaces_py.recording import BagRecorder, install_shutdown_handlers
