@@ -41,8 +41,10 @@ N_FP = 22
 
 # Optimizer variants of run_colony.
 ACO, OUT_TETA, CURVE_PATH, OC = 0, 1, 2, 3
-# Transition rules of construct.
-RULE_ACO, RULE_OUT_TETA, RULE_CURVE = 0, 1, 2
+# Transition rules of construct. A Python int passed as a constant makes numba compile the
+# callee for that value: construct is compiled for RULE_ACO (the colony's hot path) and once
+# for both local-search rules (numpy ints are typed int64, not as their value).
+RULE_ACO, RULE_OUT_TETA, RULE_CURVE = 0, np.int64(1), np.int64(2)
 
 _DIRS = DIRS.copy()
 _DIR_ANGLE = DIR_ANGLE.copy()
@@ -664,7 +666,7 @@ def local_out_teta(P, tau, tau_v, eta_pow, eta_stamp, it, beta, s_node, s_dirs, 
     p1 = out_teta_p1(s_dirs, n, state)
     copy_rows(s_node, s_dirs, s_modes, s_times, node, dirs, modes, times, p1)
     limit = min(P[A_IP][I_MAX_STEPS], n + 10)
-    return construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, RULE_OUT_TETA, -1, p1,
+    return construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, RULE_OUT_TETA, np.int64(-1), p1,
                      limit, node, dirs, modes, times, visited, vstamp, state,
                      sp_pow, scratch_cost)
 
