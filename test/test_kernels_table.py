@@ -3,7 +3,7 @@
 ``run_colony`` tabulates eta**beta of the moves' distinct log-eta values (``progress``
 heuristic, :func:`usv_planner._kernels.move_values`) unless a run is too short to pay for it;
 the 2-4 iteration runs of ``test_kernels_vs_reference.py`` are. Same seed, same result, bit
-for bit.
+for bit. Also the kernels' own stable argsort, ``rank``.
 """
 
 from __future__ import annotations
@@ -73,3 +73,13 @@ def test_move_codes_hash_bits():
     n = K.move_codes(fe, offs, viable, lm, codes, values, 64)
     np.testing.assert_array_equal(values[codes - 1].view(np.int64), lm.view(np.int64))
     assert n == len(set(lm.view(np.int64).tolist()))
+
+
+def test_rank_is_a_stable_argsort():
+    rng = np.random.default_rng(5)
+    for n in (0, 1, 2, 7, 30):
+        pcost = np.zeros((n + 3, K.N_COST))
+        pcost[:, K.C_OF] = rng.choice([0.5, 0.25, np.inf, np.nan, -1.0, 0.5], size=n + 3)
+        order = np.full(n + 3, -7, dtype=np.int64)
+        K.rank(pcost, n, order)
+        np.testing.assert_array_equal(order[:n], np.argsort(pcost[:n, K.C_OF], kind='mergesort'))

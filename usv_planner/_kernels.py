@@ -715,6 +715,23 @@ def start_row(P, node, dirs, modes, times):
 
 
 @njit
+def rank(pcost, n, order):
+    """``order[:n] = np.argsort(pcost[:n, C_OF], kind='mergesort')``: stable, NaN last, by
+    insertion (n is a population: tens); compiles in a fraction of numpy's sort."""
+    for i in range(n):
+        x = pcost[i, C_OF]
+        j = i
+        while j > 0:
+            y = pcost[order[j - 1], C_OF]
+            if x < y or (y != y and x == x):
+                order[j] = order[j - 1]
+                j -= 1
+            else:
+                break
+        order[j] = i
+
+
+@njit
 def evaporate(tau, keep, tau_min):
     """Eq. 1's evaporation tau <- (1 - lambda) tau, floored at tau_min, in one flat loop
     (which LLVM vectorises)."""
@@ -792,6 +809,7 @@ def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, 
     dep_rows = ip[I_DEP_ROWS] == 1
     dstamp = np.zeros(n_nodes * 5, dtype=np.int64)  # node, then node * 4 + mode, per deposit
     dcount = 0
+    order = np.zeros(pop, dtype=np.int64)
     vstamp = 0
     best_n = -1
     best_cost[C_OF] = np.inf
@@ -849,7 +867,7 @@ def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, 
                 pcost[a, C_FEASIBLE] = 0.0
                 stats[1] += 1
         if nls > 0:
-            order = np.argsort(pcost[:ng, C_OF], kind='mergesort')
+            rank(pcost, ng, order)
             for qi in range(n_q):
                 src = -1
                 if qi < ng and pcost[order[qi], C_FEASIBLE] > 0.0:
@@ -902,7 +920,7 @@ def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, 
                         pcost[a, C_OF] = np.inf
                         pcost[a, C_FEASIBLE] = 0.0
                         stats[1] += 1
-        order = np.argsort(pcost[:, C_OF], kind='mergesort')
+        rank(pcost, pop, order)
         if nls > 0 and order[0] >= ng and pcost[order[0], C_FEASIBLE] > 0.0:
             stats[3] += 1
         evaporate(tau, keep, tau_min)
