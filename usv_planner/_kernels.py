@@ -588,6 +588,14 @@ def evaluate(P, node, dirs, modes, n, times, cost):
 
 
 @njit
+def copy_vec(src, dst):
+    """``dst[:] = src`` as a loop (a slice assignment compiles numba's shape-mismatch error,
+    string formatting included)."""
+    for i in range(src.shape[0]):
+        dst[i] = src[i]
+
+
+@njit
 def copy_rows(src_node, src_dirs, src_modes, src_times, dst_node, dst_dirs, dst_modes,
               dst_times, n):
     for j in range(n + 1):
@@ -818,7 +826,7 @@ def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, 
         if cost[C_FEASIBLE] > 0.0:
             copy_rows(init_node, init_dirs, init_modes, st, best_node, best_dirs, best_modes,
                       best_times, init_n)
-            best_cost[:] = cost
+            copy_vec(cost, best_cost)
             best_n = init_n
     nls = n_q * n_best if variant != ACO else 0
     ng = pop - nls
@@ -946,7 +954,7 @@ def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, 
             best_n = plen[a]
             copy_rows(pn[a], pd[a], pm[a], pt[a], best_node, best_dirs, best_modes, best_times,
                       best_n)
-            best_cost[:] = pcost[a]
+            copy_vec(pcost[a], best_cost)
         conv[it] = best_cost[C_OF]
     return best_n
 
@@ -1123,15 +1131,15 @@ def run_pso(P, iterations, state, best_node, best_dirs, best_modes, best_times, 
                     best_n = n
                     copy_rows(node, dirs, modes, times, best_node, best_dirs, best_modes,
                               best_times, n)
-                    best_cost[:] = cost
+                    copy_vec(cost, best_cost)
             else:
                 stats[1] += 1
                 fit = cost[C_OF] + 1000.0 * cost[C_VIOL]
             if fit < pbest_f[p]:
                 pbest_f[p] = fit
-                pbest[p, :] = pos[p]
+                copy_vec(pos[p], pbest[p])
             if fit < gbest_f:
                 gbest_f = fit
-                gbest[:] = pos[p]
+                copy_vec(pos[p], gbest)
         conv[it] = best_cost[C_OF]
     return best_n
