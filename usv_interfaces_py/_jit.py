@@ -16,3 +16,9 @@ def njit(func):
     """``numba.njit`` with the project's flags."""
     return numba.njit(**JIT_OPTIONS)(func)
 
+
+def njit_inner(func):
+    """:func:`njit` for a kernel that only other kernels call: no CPython wrapper is compiled
+    for it (calling it from Python raises), which shortens the cold start."""
+    return numba.njit(no_cpython_wrapper=True, **JIT_OPTIONS)(func)
+

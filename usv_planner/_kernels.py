@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from usv_interfaces_py._jit import njit
+from usv_interfaces_py._jit import njit, njit_inner
 from .cost import (C_DIST, C_DTETA, C_ENERGY, C_FEASIBLE, C_OF, C_PICI, C_STOP, C_TIME,
                    C_VIOL, N_COST, step_zone)
 from usv_interfaces_py.domain import V_A, V_B, V_C, V_COS, V_SIN, V_VX, V_VY, V_X, V_Y
@@ -107,7 +107,7 @@ def roulette(w, m, state):
     return last
 
 
-@njit
+@njit_inner
 def eta_pow_at(node, eta_pow, eta_stamp, log_eta, beta, it):
     """eta(node)**beta for this iteration, computed once per node and iteration (eq. 3)."""
     if eta_stamp[node] != it:
@@ -296,7 +296,7 @@ def finish_cost(obj_w, e, t, pici, dteta_deg, stop, dist, viol, cost):
     cost[C_VIOL] = viol
 
 
-@njit
+@njit_inner
 def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, limit, node, dirs,
               modes, times, visited, vstamp, state, sp_pow, cost):
     """Build an ant's path from row ``k0`` (rows 0..k0 are given) to the goal or ``target``.
@@ -587,7 +587,7 @@ def evaluate(P, node, dirs, modes, n, times, cost):
     finish_cost(obj_w, e, times[n], pici, dteta, stop, dist, viol, cost)
 
 
-@njit
+@njit_inner
 def copy_vec(src, dst):
     """``dst[:] = src`` as a loop (a slice assignment compiles numba's shape-mismatch error,
     string formatting included)."""
@@ -595,7 +595,7 @@ def copy_vec(src, dst):
         dst[i] = src[i]
 
 
-@njit
+@njit_inner
 def copy_rows(src_node, src_dirs, src_modes, src_times, dst_node, dst_dirs, dst_modes,
               dst_times, n):
     for j in range(n + 1):
@@ -605,7 +605,7 @@ def copy_rows(src_node, src_dirs, src_modes, src_times, dst_node, dst_dirs, dst_
         dst_times[j] = src_times[j]
 
 
-@njit
+@njit_inner
 def out_teta_p1(dirs, n, state):
     """p1 of Out Teta (§5.1): start of the random-length window (``width`` steps, 2 to n/2)
     with the largest total heading change along the path; the first such window on ties.
@@ -636,7 +636,7 @@ def out_teta_p1(dirs, n, state):
     return p1
 
 
-@njit
+@njit_inner
 def curve_runs(dirs, n, run_start, run_end):
     """Runs of convex/concave points (eq. 22-23): |mean(theta over the next 3 steps) -
     mean(theta over the previous 3)| >= 22.5 degrees. Returns the number of runs."""
@@ -713,7 +713,7 @@ def local_curve(P, tau, tau_v, eta_pow, eta_stamp, it, beta, s_node, s_dirs, s_m
     return k
 
 
-@njit
+@njit_inner
 def start_row(P, node, dirs, modes, times):
     ip = P[A_IP]
     node[0] = ip[I_START]
@@ -739,7 +739,7 @@ def rank(pcost, n, order):
         order[j] = i
 
 
-@njit
+@njit_inner
 def evaporate(tau, keep, tau_min):
     """Eq. 1's evaporation tau <- (1 - lambda) tau, floored at tau_min, in one flat loop
     (which LLVM vectorises)."""
@@ -959,7 +959,7 @@ def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, 
     return best_n
 
 
-@njit
+@njit_inner
 def trace_waypoints(P, wp, seg_modes, node, dirs, modes, limit):
     """Follow a polyline (PSO's waypoints, then the goal) on the grid with the turn limit.
 
@@ -1027,7 +1027,7 @@ def trace_waypoints(P, wp, seg_modes, node, dirs, modes, limit):
     return k
 
 
-@njit
+@njit_inner
 def _pso_decode(P, x, wp, seg_modes):
     k = wp.shape[0]
     for i in range(k):
