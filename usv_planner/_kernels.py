@@ -190,7 +190,6 @@ def move_codes(free_edge, offs, viable, log_move, codes, values, cap):
     mask = size - 1
     keys = np.empty(size, dtype=np.int64)
     slot = np.full(size, -1, dtype=np.int64)
-    n_nodes = free_edge.shape[0]
     n = 0
     for s in range(bits.shape[0]):
         node = s // 16
