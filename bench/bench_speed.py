@@ -7,8 +7,9 @@
    kernels ("after") and the frozen copy of the kernels before the speed work of issue #11
    ("before", ``bench/_kernels_baseline.py``), run side by side in one process, interleaved,
    ``--repeats`` times: median wall and CPU times (this thread's; less disturbed by other
-   processes on a shared machine), after ÷ before, each one's ratio to its ACO, and whether
-   both gave the same result (best objective and convergence, bit for bit).
+   processes on a shared machine), after ÷ before (of the medians, and the median of the
+   repeats' ratios: both ran the same seed), each one's ratio to its ACO, and whether both
+   gave the same result (best objective and convergence, bit for bit).
 2. numba kernels (before and after) vs the pure-Python reference at equal iterations
    (``--python-iterations``), interleaved: median time per iteration and the ratios.
 3. Start-up of a second process that reuses the JIT cache: wall time from interpreter start
@@ -106,17 +107,20 @@ def main() -> None:
     print(f'\n1. workspace 1, population {problem.scenario.optimizer.population}, '
           f'{args.iterations} iterations, median of {args.repeats}, before/after interleaved '
           '(one core):')
-    print('| algorithm | clock | before [s] | after [s] | after ÷ before | before ÷ ACO '
+    print('| algorithm | clock | before [s] | after [s] | after ÷ before | paired | before ÷ ACO '
           '| after ÷ ACO | same result |')
-    print('|---|---|---|---|---|---|---|---|')
+    print('|---|---|---|---|---|---|---|---|---|')
     for alg in algs:
         for clock, data in (('wall', times), ('CPU', cpus)):
             med = {k: statistics.median(v) for k, v in data.items()}
             rel = {v: (f'{med[v, alg] / med[v, "aco"]:.2f}' if 'aco' in algs else '-')
                    for v in versions}
+            paired = statistics.median(a / b for a, b in zip(data['after', alg],
+                                                             data['before', alg]))
             print(f'| {LABELS[alg]} | {clock} | {med["before", alg]:.2f} | '
                   f'{med["after", alg]:.2f} | {med["after", alg] / med["before", alg]:.2f} | '
-                  f'{rel["before"]} | {rel["after"]} | {"yes" if same[alg] else "NO"} |')
+                  f'{paired:.2f} | {rel["before"]} | {rel["after"]} | '
+                  f'{"yes" if same[alg] else "NO"} |')
 
     n = args.python_iterations
     plan(problem, 'aco', iterations=n, seed=0, backend='python')  # import the reference
