@@ -40,3 +40,10 @@ simulator_node:
     # that far in the past, is refused [s sim]; so are plans off the map by more than two USV
     # lengths and plans faster than the top speed (the last good plan stays).
     plan_max_age: 60.0
+    # Lockstep with the planner: its replan_period [s sim]. The clock holds at each replan
+    # until the planner has reported it on /diagnostics (and its plan has arrived), so plans
+    # take effect when they were planned for however long they took; 0 = off (usv_demo sets
+    # it to its --replan-period).
+    lockstep_period: 0.0
+    # Longest hold for one replan [s wall]; then the clock goes on with a warning.
+    lockstep_timeout: 10.0

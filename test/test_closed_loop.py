@@ -46,6 +46,22 @@ def read_mcap(bag: Path) -> tuple[Counter, dict[str, list]]:
     return counts, msgs
 
 
+def plan_receipt_delays(bag: Path) -> list[float]:
+    """For every /plan in a bag: its log time (the recorder's receive time) minus its header
+    stamp [s], read with the mcap library."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    out = []
+    for f in sorted(bag.glob('*.mcap')):
+        with open(f, 'rb') as fh:
+            reader = make_reader(fh, decoder_factories=[DecoderFactory()])
+            for _, _, message, msg in reader.iter_decoded_messages(topics=['/plan']):
+                stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+                out.append(message.log_time * 1e-9 - stamp)
+    return out
+
+
 def planner(tmp_path: Path, name: str, env: dict) -> subprocess.Popen:
     cmd = [sys.executable, '-m', 'usv_planner.node'] + ros_args({
         'scenario': str(SCENARIO), 'use_sim_time': True, 'algorithm': 'acols_oc',
@@ -170,3 +186,13 @@ def test_demo_on_workspace_1_is_a_safe_arrival(tmp_path, ros_env):
     # the ship held at the start until the first plan: the first plan starts at t < 1 s
     first = sim_msgs['/plan'][0].poses[0].header.stamp
     assert first.sec + 1e-9 * first.nanosec < 1.0
+    # lockstep (usv_demo's default): the simulator's clock held at each replan until the
+    # planner had reported it, so every plan took effect at the sim time it was planned for
+    # (its receipt time in the simulator's bag, which is sim time, within a publish period or
+    # two of its header stamp), not the replan's wall time x 100 later
+    delays = plan_receipt_delays(out / 'simulator')
+    assert len(delays) == sim_counts['/plan']
+    assert max(delays) < 0.25, sorted(delays)[-5:]
+    lock = summary['lockstep']
+    assert lock['period_s'] == 20.0 and lock['timeouts'] == 0
+    assert lock['holds'] >= summary['replans'] - 1, (lock, summary['replans'])

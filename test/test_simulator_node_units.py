@@ -175,3 +175,29 @@ def test_a_flyable_plan_passes_and_a_refused_one_keeps_the_last_good_plan():
     with pytest.raises(PlanError):
         sim.set_plan(_plan((x0, y0, 0.0), (x0 + 1.0e3, y0, 0.1)))
     np.testing.assert_array_equal(sim.plan, good)
+
+
+def test_replan_report_reads_the_planner_status_as_the_planner_writes_it():
+    """Lockstep reads (replan index, published, plan start) from the planner's /diagnostics
+    status, formatted by the same helper the planner node uses; a status without them (an
+    older or foreign planner) gives None, so the holds time out instead of misreading."""
+    from usv_interfaces_py.diagnostics import make_diagnostic_status
+    from usv_sim.node import _replan_report
+
+    for published in (True, False):
+        status = make_diagnostic_status(
+            name='usv_planner: planner', level='OK', message='plan published',
+            values={'replan_index': 7, 'replan_time_s': 140.0, 'plan_start_s': 139.95,
+                    'published': published})
+        assert _replan_report(status) == (7, published, 139.95)
+    bare = make_diagnostic_status(name='usv_planner: planner', level='OK', message='x',
+                                  values={'plan_start_s': 1.0})
+    assert _replan_report(bare) is None
+
+
+def test_lockstep_parameters_are_validated():
+    assert SimulatorConfig.defaults().lockstep_period == 0.0
+    with pytest.raises(ConfigError, match='lockstep_period'):
+        SimulatorConfig.from_values({'lockstep_period': -1.0})
+    with pytest.raises(ConfigError, match='lockstep_timeout'):
+        SimulatorConfig.from_values({'lockstep_timeout': -5.0})

@@ -568,6 +568,9 @@ class PlannerNode:
         values: dict[str, object] = {
             'algorithm': self.config.algorithm, 'replan_index': k, 'replan_time_s': inp['t_k'],
             'plan_start_s': inp['now_s'], 'seed': self.config.seed + k,
+            # whether this replan published /plan (stamped plan_start_s): a simulator in
+            # lockstep holds its clock until that plan has arrived
+            'published': flight is not None and flight.ok and not flight.kept,
         }
         if result is not None:
             values.update({

@@ -34,6 +34,15 @@ seconds), so a cold JIT compile in the planner changes no outcome; after that th
 frozen at its start state (:meth:`Simulation.hold`) until the first plan, the clock and the
 traffic running.
 
+Lockstep (``lockstep_period`` > 0, the planner's ``replan_period``; ``usv_demo`` sets it):
+after publishing the inputs of replan k (the first state stamped after ``k * period``) the
+clock holds until the planner reports replan k on /diagnostics (``replan_index``, and
+``published``/``plan_start_s``: then until that plan has arrived), for at most
+``lockstep_timeout`` wall seconds. A plan then takes effect at the sim time it was planned
+for, however long the replan took in wall time or however loaded the machine is, as in
+``bench/bench_closed_loop.py``; without it a plan arrives the replan's wall time x
+``real_time_factor`` late. The summary gets ``lockstep``: holds, their wall time, timeouts.
+
 Recording: with ``record`` set, every message published and every ``/plan`` received (its
 raw CDR bytes) goes to an MCAP rosbag2 bag, closed on SIGINT/SIGTERM and at the finish.
 At the finish (goal reached or ``time_limit``) the summary JSON is written (the Simulation's
@@ -176,6 +185,16 @@ class SimulatorNode(Node):
         self._plan_sub = self.create_subscription(PathMsg, tp.PLAN, self._on_plan,
                                                   self._qos[tp.PLAN], raw=True)
         self._planner_reported = threading.Event()
+        # lockstep (lockstep_period > 0): the planner's latest report (replan index, whether
+        # it published a plan, that plan's start stamp), the stamp of the latest /plan
+        # received, the next replan to hold for, and what the holds cost
+        self._report: tuple[int, bool, float] = (-1, False, 0.0)
+        self._last_plan_stamp = -math.inf
+        self._replan_event = threading.Event()
+        self._lock_k: int | None = None
+        self.lockstep_holds = 0
+        self.lockstep_hold_wall_s = 0.0
+        self.lockstep_timeouts = 0
         self._diag_sub = self.create_subscription(DiagnosticArray, tp.DIAGNOSTICS,
                                                   self._on_diagnostics, 10)
         self._thread = threading.Thread(target=self._run_guarded, name='simulation',
@@ -189,6 +208,9 @@ class SimulatorNode(Node):
         self._plans_received += 1
         try:
             msg = deserialize_message(data, self._path_cls)
+            with self._lock:
+                self._last_plan_stamp = cv.stamp_to_sec(msg.header.stamp)
+            self._replan_event.set()
             rows = plan_rows_from_path(msg)
             self.sim.check_flyable(rows, stamp_s=cv.stamp_to_sec(msg.header.stamp),
                                    max_age_s=self.config.plan_max_age)
@@ -202,8 +224,16 @@ class SimulatorNode(Node):
             self._pending_plan = rows
 
     def _on_diagnostics(self, msg) -> None:
-        if any(status.name == tp.PLANNER_STATUS for status in msg.status):
+        for status in msg.status:
+            if status.name != tp.PLANNER_STATUS:
+                continue
             self._planner_reported.set()
+            report = _replan_report(status)
+            if report is not None:
+                with self._lock:
+                    if report[0] >= self._report[0]:
+                        self._report = report
+                self._replan_event.set()
 
     def _take_plan(self) -> None:
         with self._lock:
@@ -358,6 +388,8 @@ class SimulatorNode(Node):
             if k > last_pub:
                 last_pub = k
                 self._publish_state(holding)
+                if cfg.lockstep_period > 0 and self._have_plan and self.finish_reason is None:
+                    self._lockstep(t)
             k = math.floor(t * DIAGNOSTIC_RATE + 1e-9)
             if k > last_diag:
                 last_diag = k
@@ -418,6 +450,41 @@ class SimulatorNode(Node):
                 self._publish_diagnostics(holding=True)
             time.sleep(0.01)
 
+    def _lockstep(self, t: float) -> None:
+        """Lockstep with the planner (``lockstep_period``): once the inputs of replan k (the
+        first state stamped after ``t_k = k * lockstep_period``) are out, hold the clock until
+        the planner reports replan k (or a later one) on /diagnostics and the plan it says it
+        published has arrived, for at most ``lockstep_timeout`` wall seconds."""
+        cfg = self.config
+        period = cfg.lockstep_period
+        if self._lock_k is None:  # the first replan after the first plan
+            self._lock_k = math.floor(t / period + 1e-9) + 1
+        if not t > self._lock_k * period + 1e-9:
+            return
+        k = self._lock_k
+        self._lock_k = math.floor(t / period + 1e-9) + 1
+        wall0 = time.monotonic()
+        deadline = wall0 + cfg.lockstep_timeout
+        while not self._stop.is_set() and self.context.ok():
+            with self._lock:
+                index, published, start = self._report
+                arrived = self._last_plan_stamp >= start - 1e-6
+            if index >= k and (not published or arrived):
+                break
+            now = time.monotonic()
+            if now >= deadline:
+                self.lockstep_timeouts += 1
+                self.get_logger().warning(
+                    f'lockstep: no report of replan {k} (t = {k * period:g} s) within '
+                    f'lockstep_timeout = {cfg.lockstep_timeout:g} s wall '
+                    f'(latest: replan {index}); the clock goes on',
+                    throttle_duration_sec=WARN_THROTTLE_S)
+                break
+            self._replan_event.wait(min(0.05, deadline - now))
+            self._replan_event.clear()
+        self.lockstep_holds += 1
+        self.lockstep_hold_wall_s += time.monotonic() - wall0
+
     def _finish(self, reason: str) -> None:
         self.finish_reason = reason
         self._wall_end = time.monotonic()
@@ -441,12 +508,28 @@ class SimulatorNode(Node):
         data['end_reason'] = reason or self.finish_reason or 'interrupted'
         data['sim_time_s'] = float(self.sim.time)
         data['first_plan_s'] = self.first_plan_s
+        if self.config.lockstep_period > 0:
+            data['lockstep'] = {'period_s': self.config.lockstep_period,
+                                'holds': self.lockstep_holds,
+                                'hold_wall_s': self.lockstep_hold_wall_s,
+                                'timeouts': self.lockstep_timeouts}
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_name(path.name + '.tmp')
         tmp.write_text(json.dumps(data, indent=2) + '\n')
         tmp.replace(path)
         self.summary_written = True
         return path
+
+
+def _replan_report(status) -> tuple[int, bool, float] | None:
+    """(replan index, plan published, plan start [s]) of a planner status, None when it does
+    not carry them (e.g. a planner without lockstep support: the holds then time out)."""
+    values = {kv.key: kv.value for kv in status.values}
+    try:
+        return (int(values['replan_index']), values.get('published') == 'True',
+                float(values.get('plan_start_s', 'nan')))
+    except (KeyError, ValueError):
+        return None
 
 
 # --- startup -----------------------------------------------------------------------------

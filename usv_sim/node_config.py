@@ -59,6 +59,16 @@ PARAMETERS: tuple[Param, ...] = (
     Param('plan_max_age', 60.0,
           'a /plan stamped (header) more than this before the sim time, or whose poses all '
           'lie that far in the past, is refused [s of sim time]', 0.0, 1.0e7),
+    Param('lockstep_period', 0.0,
+          'lockstep with the planner: the planner\'s replan_period [s of sim time]. After '
+          'publishing the inputs of each replan (the first state stamped after a multiple of '
+          'it) the clock holds until the planner reports that replan on /diagnostics and its '
+          'plan, if it published one, has arrived, so that a plan takes effect when it was '
+          'planned for however long it took in wall time (as in bench_closed_loop); 0 = off '
+          '(plans take effect when they arrive)', 0.0, 1.0e7),
+    Param('lockstep_timeout', 10.0,
+          'longest hold for one replan in lockstep [s wall]; then the clock goes on with a '
+          'warning', 0.0, 1.0e6),
 )
 
 @dataclass(frozen=True)
@@ -80,6 +90,8 @@ class SimulatorConfig:
     wait_for_plan: float
     goal_tolerance: float
     plan_max_age: float
+    lockstep_period: float
+    lockstep_timeout: float
 
     @property
     def as_fast_as_possible(self) -> bool:

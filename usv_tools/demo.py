@@ -2,11 +2,14 @@
 
     usv_demo --scenario config/workspace1.yaml --out DIR [--algorithm acols_oc]
              [--real-time-factor 100] [--time-limit 0] [--iterations 50] [--seed 0]
+             [--no-lockstep]
 
 Starts ``simulator_node`` and ``planner_node`` (as ``python -m usv_sim.node`` and
 ``python -m usv_planner.node`` with ``--ros-args``), both recording MCAP bags under
 ``DIR/simulator`` and ``DIR/planner``; runs the encounter until the simulator reports the goal
-reached or its time limit; then stops the planner with SIGINT, prints a summary table and
+reached or its time limit (in lockstep: the simulator's clock holds at each replan until the
+planner has reported it, so a plan takes effect at the sim time it was planned for however
+long it took, as in ``bench/bench_closed_loop.py``; ``--no-lockstep`` turns that off); then stops the planner with SIGINT, prints a summary table and
 writes ``DIR/summary.json`` (the simulator's summary plus ``replans``,
 ``replan_time_median_s``, ``replan_time_p95_s``, ``wall_time_s`` and
 ``planner_rss_max_MB``; ``safe`` is the simulator's hull-based judgement, SPEC §7) and
@@ -156,6 +159,18 @@ def replan_stats(planner_bag: Path) -> dict:
             'replan_time_p95_s': float(np.percentile(arr, 95)) if len(arr) else None}
 
 
+def plan_delays(sim_bag: Path) -> dict:
+    """How late the plans took effect: for every /plan the simulator received, its receipt
+    time in the simulator's bag (sim time) minus the plan's header stamp (the sim time it was
+    planned from) [s of sim time]. In lockstep about one publish period; without it the
+    replan's wall time x the real-time factor."""
+    delays = [t_ns * 1e-9 - stamp_to_sec(msg.header.stamp)
+              for _, _, t_ns, msg in read_messages(sim_bag, topics=['/plan'])]
+    arr = np.array(delays)
+    return {'plan_delay_median_s': float(np.median(arr)) if len(arr) else None,
+            'plan_delay_max_s': float(np.max(arr)) if len(arr) else None}
+
+
 def read_run(sim_bag: Path, planner_bag: Path):
     """Flown trajectory (t, x, y, yaw), vessel tracks {id: (t, x, y, vx, vy)} and plans."""
     flown, tracks = [], {}
@@ -259,6 +274,13 @@ def format_summary(s: dict) -> str:
     med, p95 = s.get('replan_time_median_s'), s.get('replan_time_p95_s')
     rows.append(('replan time median / p95',
                  f'{med:.3f} s / {p95:.3f} s' if med is not None else '—'))
+    if s.get('plan_delay_median_s') is not None:
+        rows.append(('plans took effect after (median / max)',
+                     f'{s["plan_delay_median_s"]:.2f} s / {s["plan_delay_max_s"]:.2f} s of sim time'))
+    lock = s.get('lockstep')
+    if lock:
+        rows.append(('lockstep holds', f'{lock["holds"]} ({lock["hold_wall_s"]:.1f} s wall, '
+                                       f'{lock["timeouts"]} timed out)'))
     if s.get('planner_rss_max_MB'):
         rows.append(('planner resident memory (max)', f'{s["planner_rss_max_MB"]:.0f} MB'))
     w = max(len(r[0]) for r in rows)
@@ -286,6 +308,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--replan-period', type=float, default=20.0, help='[s of sim time]')
     ap.add_argument('--seed', type=int, default=0)
     ap.add_argument('--wall-timeout', type=float, default=900.0, help='[s of wall time]')
+    ap.add_argument('--no-lockstep', action='store_true',
+                    help='let the simulator run on while the planner plans (plans then take '
+                    'effect when they arrive, real-time factor x the replan time later); by '
+                    'default the simulator holds its clock at each replan until the planner '
+                    'has reported it (its lockstep_period = --replan-period)')
     args = ap.parse_args(argv)
     try:
         scenario = load_scenario(args.scenario)
@@ -324,7 +351,8 @@ def main(argv: list[str] | None = None) -> int:
         'scenario': scenario_path, 'real_time_factor': args.real_time_factor,
         'time_limit': args.time_limit, 'exit_on_finish': True, 'record': str(sim_bag),
         'summary_path': str(out / 'simulator_summary.json'), 'seed': args.seed,
-        'wait_for_plan': 600.0})
+        'wait_for_plan': 600.0,
+        'lockstep_period': 0.0 if args.no_lockstep else args.replan_period})
     logs = {name: open(out / f'{name}.log', 'w') for name in ('planner', 'simulator')}
     print(f'usv_demo: {scenario.name}, {args.algorithm}, real-time factor '
           f'{args.real_time_factor:g}; logs in {out}/*.log', file=sys.stderr)
@@ -367,6 +395,7 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     summary = json.loads(summary_file.read_text())
     summary.update(replan_stats(planner_bag))
+    summary.update(plan_delays(sim_bag))
     summary['wall_time_s'] = wall
     summary['planner_rss_max_MB'] = planner_rss
     summary['safe'] = bool(summary.get('safe'))  # the simulator's judgement, on the hulls
