@@ -196,3 +196,17 @@ def test_demo_on_workspace_1_is_a_safe_arrival(tmp_path, ros_env):
     lock = summary['lockstep']
     assert lock['period_s'] == 20.0 and lock['timeouts'] == 0
     assert lock['holds'] >= summary['replans'] - 1, (lock, summary['replans'])
+
+
+def test_demo_nodes_get_a_domain_of_their_own_unless_one_is_set():
+    """Two usv_demo runs on one machine must not hear each other (found when two ran at once:
+    one simulator refused the other planner's plans, 200 m off its map)."""
+    from usv_tools.demo import node_env
+
+    a = node_env({'PATH': '/bin'}, pid=4242)
+    b = node_env({'PATH': '/bin', 'ROS_DOMAIN_ID': ''}, pid=4243)
+    assert a['ROS_DOMAIN_ID'] != b['ROS_DOMAIN_ID']
+    assert all(1 <= int(e['ROS_DOMAIN_ID']) <= 100 for e in (a, b))
+    assert a['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
+    assert a['RMW_IMPLEMENTATION'] == 'rmw_fastrtps_cpp'
+    assert node_env({'ROS_DOMAIN_ID': '7'}, pid=4242)['ROS_DOMAIN_ID'] == '7'

@@ -89,6 +89,8 @@ class Progress:
         try:
             os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE',
                                   env.get('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST'))
+            if env.get('ROS_DOMAIN_ID'):
+                os.environ.setdefault('ROS_DOMAIN_ID', env['ROS_DOMAIN_ID'])
             self._ctx = rclpy.Context()
             rclpy.init(context=self._ctx)
             self._node = rclpy.create_node('usv_demo_progress', context=self._ctx)
@@ -287,6 +289,19 @@ def format_summary(s: dict) -> str:
     return '\n'.join(f'  {k:<{w}}  {v}' for k, v in rows)
 
 
+def node_env(environ, pid: int) -> dict:
+    """The nodes' environment: ``environ`` plus localhost discovery and the Fast DDS RMW
+    unless set, and, when ``ROS_DOMAIN_ID`` is unset or empty, a domain of the run's own
+    (1-100 from ``pid``): two runs on one machine, or a test suite beside one, would otherwise
+    hear each other's /plan and /usv/odom."""
+    env = dict(environ)
+    env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    env.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
+    if not env.get('ROS_DOMAIN_ID'):
+        env['ROS_DOMAIN_ID'] = str(1 + pid % 100)
+    return env
+
+
 def auto_time_limit(scenario) -> float:
     """The default time limit [s sim]: twice the straight start-goal line at the slowest
     cruise speed (the planner often cruises at 2.5 m/s, the energy-optimal mode), at least
@@ -339,9 +354,10 @@ def main(argv: list[str] | None = None) -> int:
             return 2
     out.mkdir(parents=True, exist_ok=True)
     scenario_path = str(Path(args.scenario).resolve())
-    env = dict(os.environ)
-    env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
-    env.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
+    env = node_env(os.environ, os.getpid())
+    if not os.environ.get('ROS_DOMAIN_ID'):
+        print(f'usv_demo: ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]} (its own; set ROS_DOMAIN_ID to '
+              'choose one, e.g. to watch with ros2 topic echo)', file=sys.stderr)
     gx, gy = scenario.goal
     planner_cmd = [sys.executable, '-m', 'usv_planner.node'] + ros_args({
         'scenario': scenario_path, 'use_sim_time': True, 'algorithm': args.algorithm,
