@@ -459,7 +459,10 @@ class SimulatorNode(Node):
         period = cfg.lockstep_period
         if self._lock_k is None:  # the first replan after the first plan
             self._lock_k = math.floor(t / period + 1e-9) + 1
-        if not t > self._lock_k * period + 1e-9:
+        # clearly after t_k: the planner's schedule wants a stamp > t_k + 1e-9 after rounding
+        # to ns, and the step sum drifts by ~1e-9 s (a state stamped t_k + 1e-9 read as 'after'
+        # here and 'not after' there held every replan to its timeout)
+        if not t > self._lock_k * period + 1e-6:
             return
         k = self._lock_k
         self._lock_k = math.floor(t / period + 1e-9) + 1
