@@ -459,10 +459,7 @@ class SimulatorNode(Node):
         period = cfg.lockstep_period
         if self._lock_k is None:  # the first replan after the first plan
             self._lock_k = math.floor(t / period + 1e-9) + 1
-        # clearly after t_k: the planner's schedule wants a stamp > t_k + 1e-9 after rounding
-        # to ns, and the step sum drifts by ~1e-9 s (a state stamped t_k + 1e-9 read as 'after'
-        # here and 'not after' there held every replan to its timeout)
-        if not t > self._lock_k * period + 1e-6:
+        if not lockstep_due(t, self._lock_k * period):
             return
         k = self._lock_k
         self._lock_k = math.floor(t / period + 1e-9) + 1
@@ -522,6 +519,15 @@ class SimulatorNode(Node):
         tmp.replace(path)
         self.summary_written = True
         return path
+
+
+def lockstep_due(t: float, t_k: float) -> bool:
+    """Whether a state published at sim time ``t`` carries replan ``t_k``'s inputs, so that
+    the lockstep may hold for it: clearly after ``t_k``, since the planner's schedule wants a
+    stamp > t_k + 1e-9 after rounding to ns and the step sum drifts by ~1e-9 s (a state at
+    t_k + 1e-9 counted as after t_k here and not there, and every replan held to its
+    timeout)."""
+    return t > t_k + 1e-6
 
 
 def _replan_report(status) -> tuple[int, bool, float] | None:
