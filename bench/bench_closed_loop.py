@@ -46,7 +46,9 @@ from usv_interfaces_py.vessel import load_vessel_params  # noqa: E402
 from usv_planner.flight import (TIME_MARGIN_S, TRACKING_ALLOWANCE_M, FlightParams,  # noqa: E402
                                 FlightPlanner, vessel_defaults)
 from usv_planner.replanner import Replanner  # noqa: E402
-from usv_sim.simulation import Simulation  # noqa: E402
+from usv_interfaces_py.convert import array_to_path, sec_to_stamp  # noqa: E402
+from usv_sim.node import plan_rows_from_path  # noqa: E402
+from usv_sim.simulation import PlanError, Simulation  # noqa: E402
 from usv_tools import batch  # noqa: E402
 
 COUNTS = ('collisions', 'groundings', 'margin_intrusions', 'red_zone_entries')
@@ -70,7 +72,7 @@ def closed_loop(path: str, seed: int, opts: dict) -> dict:
                                         deviation_m=opts['deviation'], turn_radius_m=radius))
     fp.warmup()
     steps = int(round(opts['period'] / sim.dt))
-    n = dict(replans=0, no_plan=0, escapes=0, kept=0, committed=0, corners_kept=0)
+    n = dict(replans=0, no_plan=0, escapes=0, kept=0, committed=0, corners_kept=0, refused=0)
     latency = []
     k = 0
     while sim.time < opts['time_limit'] and not sim.encounters.reached_goal:
@@ -86,7 +88,13 @@ def closed_loop(path: str, seed: int, opts: dict) -> dict:
             n['escapes'] += fl.result.escape and not fl.kept
             if not fl.kept:
                 n['corners_kept'] += fl.corners_kept
-                sim.set_plan(fl.path)
+                # through the wire and the simulator node's check, as over DDS: a plan the
+                # node would refuse is refused here too (the last good plan stays)
+                try:
+                    sim.set_plan(plan_rows_from_path(array_to_path(fl.path, stamp=sec_to_stamp(
+                        sim.time))))
+                except PlanError:
+                    n['refused'] += 1
         else:
             n['no_plan'] += 1
         for _ in range(steps):
@@ -247,6 +255,7 @@ def main(argv=None) -> int:
         print(f'| {name} | {safe}/{len(rs)} | {sum(s["reached_goal"] for s in rs)}/{len(rs)} | '
               f'{worst} | {min(_closest_hull(s) for s in rs):.0f} | '
               f'{lat_med:.3f} / {lat_p95:.3f} |')
+    print(f'\nplans the simulator node would refuse: {sum(s["refused"] for s in results)}')
     print_failures(failures, a.retries)
     print(f'\n{safe_total}/{total} safe arrivals'
           f'{f"; {len(failures)} run(s) FAILED" if failures else ""}', file=sys.stderr)

@@ -436,6 +436,7 @@ def main(argv=None) -> int:
     if lats:
         print(f'\nreplan latency median of medians {statistics.median(lats):.3f} s, worst p95 '
               f'{max(s["latency_p95_s"] for s in results):.3f} s')
+    print(f'plans the simulator node would refuse: {sum(s.get("refused", 0) for s in results)}')
     print('\nUnsafe runs (world, planner seed, what, events: kind @ t [s] (x, y) id):')
     for s in results:
         if s['safe']:

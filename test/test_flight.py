@@ -147,6 +147,98 @@ def test_final_leg_to_an_off_grid_goal_is_curvature_bounded(headon_v5, defaults,
         f'turn radii at the end {turn_radii(fl.path)[-3:]}, fillet radius {radius}')
 
 
+def _last_straight_m(path: np.ndarray) -> float:
+    """Length of the path's last straight piece: back from the goal over the rows that keep
+    the last segment's heading (1e-6 rad)."""
+    head = np.arctan2(np.diff(path[:, 2]), np.diff(path[:, 1]))
+    i = len(head) - 1
+    while i > 0 and abs((head[i - 1] - head[-1] + math.pi) % (2 * math.pi) - math.pi) < 1e-6:
+        i -= 1
+    return float(math.hypot(path[-1, 1] - path[i, 1], path[-1, 2] - path[i, 2]))
+
+
+@pytest.mark.parametrize('goal', [(5450.0, 2040.0), (5530.0, 1960.0)])
+def test_final_approach_is_straight_for_more_than_a_fillet_radius(headon_v5, defaults, goal):
+    """The grid rows near an off-grid goal give way to one straight leg from farther than
+    two fillet radii out, so the ship is on the line when it gets there; with
+    final_leg_factor 0 (only the last grid point joins the goal) the straight is shorter."""
+    sc = headon_v5
+    _, radius = defaults
+    fl = planner(sc, defaults).replan(0.0, start_state(sc), tracks_of(sc), None, goal, index=0)
+    assert fl.ok, fl.error
+    assert math.hypot(fl.path[-1, 1] - goal[0], fl.path[-1, 2] - goal[1]) <= 1e-6
+    assert _last_straight_m(fl.path) >= radius, _last_straight_m(fl.path)
+    old = planner(sc, defaults, final_leg_factor=0.0).replan(
+        0.0, start_state(sc), tracks_of(sc), None, goal, index=0)
+    assert _last_straight_m(old.path) < _last_straight_m(fl.path)
+
+
+def _straight_rows(n: int, res: float = 100.0) -> np.ndarray:
+    """n + 1 grid rows east along y = 0 at 5 m/s from t = 0."""
+    x = res * np.arange(n + 1, dtype=float)
+    return np.column_stack([x / 5.0, x, np.zeros(n + 1), np.zeros(n + 1), np.full(n + 1, 5.0)])
+
+
+def test_final_approach_never_drops_the_committed_rows_and_falls_back_when_blocked(headon_v5):
+    from dataclasses import replace as dc_replace
+
+    from usv_planner.flight import _Clearance, _to_goal
+
+    path, goal = _straight_rows(10), (1050.0, 80.0)
+    free = _Clearance.of_scenario(dc_replace(headon_v5, vessels=(),
+                                             static_obstacles=np.zeros((0, 3))), 0.0)
+    out = _to_goal(path, goal, free, final_leg_m=424.0)
+    # the rows past the last one farther than 424 m (x = 600) are replaced by one leg
+    np.testing.assert_array_equal(out[:-1], path[:7])
+    assert out[-1, 1:3].tolist() == list(goal)
+    assert out[-1, 0] == pytest.approx(path[6, 0] + math.hypot(450.0, 80.0) / 5.0)
+    # committed rows (0..keep) stay, however near the goal
+    out = _to_goal(path, goal, free, final_leg_m=424.0, keep=8)
+    np.testing.assert_array_equal(out[:-1], path[:9])
+    # final_leg_m = 0: only the last grid point joins the goal (the behaviour before)
+    np.testing.assert_array_equal(_to_goal(path, goal, free)[:-1], path)
+    # an island across the long leg: the next row whose leg keeps clear is taken
+    island = np.array([[800.0, 50.0, 30.0]])
+    blocked = _Clearance.of_scenario(dc_replace(headon_v5, vessels=(), static_obstacles=island),
+                                     0.0)
+    out = _to_goal(path, goal, blocked, final_leg_m=424.0)
+    assert blocked.clear(out[-2:]) and len(out) > 8
+
+
+def test_repeated_rows_are_dropped_but_stops_stay():
+    from usv_planner.flight import _drop_repeats
+
+    p = np.array([[0.0, 0.0, 0.0, 0.0, 5.0],
+                  [0.0, 0.0, 0.0, 0.1, 5.0],       # repeats the start: dropped
+                  [20.0, 100.0, 0.0, 0.0, 5.0],
+                  [20.0, 100.0, 0.0, 1.5, 5.0],    # repeat: the later row (heading) stays
+                  [40.0, 100.0, 0.0, 1.5, 0.0],    # a stop: same place, later stamp
+                  [60.0, 100.0, 100.0, 1.5, 5.0],
+                  [60.0, 100.0, 100.0, 1.5, 5.0]])  # the goal, repeated: one stays
+    out = _drop_repeats(p)
+    np.testing.assert_array_equal(out, p[[0, 3, 4, 6]])
+
+
+def test_a_repeat_a_few_mm_off_is_refused_by_the_simulator_node_and_dropped_by_flight():
+    """Found over DDS: on untuned world 115 the first two plans had two poses 0.00 m apart
+    (printed to cm) at one stamp and the simulator node refused them, so the USV waited at
+    its start for 47 s; the in-process bench, which skipped the wire, did not see it (it now
+    sends plans through the same conversion and check)."""
+    from usv_interfaces_py.convert import array_to_path, sec_to_stamp
+    from usv_planner.flight import _drop_repeats
+    from usv_sim.node import plan_rows_from_path
+    from usv_sim.simulation import PlanError
+
+    p = np.array([[0.0, 0.0, 0.0, 0.0, 5.0],
+                  [20.0, 100.0, 0.0, 0.0, 5.0],
+                  [20.0, 100.004, 0.0, 1.5, 5.0],
+                  [40.0, 100.0, 100.0, 1.5, 5.0]])
+    with pytest.raises(PlanError, match='same stamp'):
+        plan_rows_from_path(array_to_path(p, stamp=sec_to_stamp(0.0)))
+    rows = plan_rows_from_path(array_to_path(_drop_repeats(p), stamp=sec_to_stamp(0.0)))
+    assert len(rows) == 3
+
+
 # --- 2. commitment ---------------------------------------------------------------------------
 def test_commitment_keeps_the_committed_part(headon_v5, defaults):
     sc = headon_v5
@@ -332,7 +424,7 @@ def test_turn_radius_zero_publishes_the_grid_path(headon_v5, defaults, goal, ext
 
 # --- 8. parameters ---------------------------------------------------------------------------
 @pytest.mark.parametrize('name', ['commit_horizon_s', 'replace_margin', 'deviation_m',
-                                  'turn_radius_m', 'spacing_m'])
+                                  'turn_radius_m', 'spacing_m', 'final_leg_factor'])
 @pytest.mark.parametrize('value', [-1.0, math.nan, math.inf])
 def test_flight_params_reject_bad_values(name, value):
     with pytest.raises(ReplannerError, match=name):

@@ -19,7 +19,12 @@ plans on the grid with the planner's margins) and adds what flying a plan needs:
   ``turn_radius_m`` (:func:`usv_planner.smoothing.flyable_path`), re-stamped from its
   speeds and clearance-checked against the planning margins (islands and the predicted
   vessels' red zones); where a fillet would break clearance the grid corner stays. The path
-  ends at the goal itself (the optimizer's ends at a grid point of the goal region).
+  ends at the goal itself (the optimizer's ends at a grid point of the goal region) on a
+  **straight final approach**: the grid rows within ``final_leg_factor`` x ``turn_radius_m``
+  of the goal (never the committed part) give way to one straight leg to it, when that leg
+  keeps clear, so that the last fillet has room and the ship is on the line when it gets
+  there (a kinked last 100-200 m let a ship pass the goal 91 m off, outside the one hull
+  length that counts as arrived, and then loop for the rest of the run).
 
 The objective (what the paper's tables score) is the optimizer's grid path's; the flyable
 path is what ``/plan`` carries and the ship follows.
@@ -73,7 +78,9 @@ class FlightParams:
     the plan's position now, the USV is off its plan and the next replan starts from its
     state (default the tracking allowance: beyond it the plan's margins no longer hold).
     ``turn_radius_m``: fillet radius of the flyable path (0 = publish the grid path).
-    ``spacing_m``: arc sampling of the fillets.
+    ``spacing_m``: arc sampling of the fillets. ``final_leg_factor``: the straight final
+    approach to the goal replaces the grid rows within this many ``turn_radius_m`` of it
+    (0 = only the last grid point joins the goal).
     """
 
     commit_horizon_s: float = 40.0
@@ -81,9 +88,11 @@ class FlightParams:
     deviation_m: float = TRACKING_ALLOWANCE_M
     turn_radius_m: float = 0.0
     spacing_m: float = 10.0
+    final_leg_factor: float = 2.0
 
     def __post_init__(self) -> None:
-        for name in ('commit_horizon_s', 'replace_margin', 'deviation_m', 'turn_radius_m'):
+        for name in ('commit_horizon_s', 'replace_margin', 'deviation_m', 'turn_radius_m',
+                     'final_leg_factor'):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
                 raise ReplannerError(f'{name} = {v!r}: must be a finite number >= 0')
@@ -202,8 +211,9 @@ class FlightPlanner:
             if res.ok and res.escape and old_ok:
                 return self._keep(cur, res, dev)
             if res.ok and not res.escape:
-                grid = np.vstack([cur.grid[_row_at(cur.grid, now_s):commit], res.path])
-                return self._fly(res, grid, committed=True, dev=dev)
+                first = _row_at(cur.grid, now_s)
+                grid = np.vstack([cur.grid[first:commit], res.path])
+                return self._fly(res, grid, committed=True, dev=dev, keep=commit - first)
             if old_ok:  # no new plan, and the one in force is still clear
                 return self._keep(cur, res, dev)
             # the plan in force broke and nothing was found from its commit point (or only an
@@ -248,18 +258,22 @@ class FlightPlanner:
         return flight
 
     def _fly(self, res: ReplanResult, grid: np.ndarray, *, committed: bool,
-             dev: float) -> Flight:
+             dev: float, keep: int = 0) -> Flight:
+        """Publishable flight of ``grid`` (its first ``keep`` rows are the committed part,
+        then the replan's start row)."""
         P = self.params
         c = _Clearance.of(res)
         corners = 0
         # the leg to the goal itself joins the grid rows before smoothing, so that the corner
         # where it starts gets its fillet like any other
-        legs = _to_goal(np.array(grid, dtype=np.float64), res.scenario.goal, c)
+        legs = _to_goal(np.array(grid, dtype=np.float64), res.scenario.goal, c,
+                        final_leg_m=P.final_leg_factor * P.turn_radius_m, keep=keep)
         if P.turn_radius_m > 0 and len(legs) > 2:
             path, corners = flyable_path(legs, P.turn_radius_m, *c.args,
                                          spacing_m=P.spacing_m, t0=c.t0)
         else:
             path = legs
+        path = _drop_repeats(path)
         flight = Flight(result=res, path=path, grid=np.array(grid, dtype=np.float64),
                         committed=committed, corners_kept=int(corners), deviation_m=dev)
         self._current = flight
@@ -291,26 +305,65 @@ class _Clearance(NamedTuple):
         return bool(clearance_ok(rows, *self.args, t_offset=self.t0).all())
 
 
+def _drop_repeats(path: np.ndarray) -> np.ndarray:
+    """``path`` without rows that repeat the row before (within 1 cm and 1 us; the later one
+    stays, except after the start row):
+    the smoothing can emit a fillet's end and the next leg's start as two such rows, and a
+    /plan with two poses at one stamp is refused by the simulator (each pose needs its
+    arrival time); a stop (same place, later stamp) stays."""
+    if len(path) < 2:
+        return path
+    keep = np.ones(len(path), dtype=bool)
+    prev = 0
+    for i in range(1, len(path)):
+        if (path[i, 0] - path[prev, 0] < 1e-6
+                and math.hypot(path[i, 1] - path[prev, 1], path[i, 2] - path[prev, 2]) < 0.01):
+            if prev == 0:  # the start row stays (the plan starts where the USV is)
+                keep[i] = False
+                continue
+            keep[prev] = False  # the later row stays: its heading, and the goal at the end
+        prev = i
+    return path[keep]
+
+
 def _row_at(rows: np.ndarray, t: float) -> int:
     """Index of the last row stamped at or before ``t`` (0 before the first)."""
     return max(0, int(np.searchsorted(rows[:, 0], t, side='right')) - 1)
 
 
-def _to_goal(path: np.ndarray, goal, clearance: _Clearance) -> np.ndarray:
-    """``path`` with a last leg from its grid point to the goal itself, when that leg keeps
-    clear (the optimizer stops at a grid point of the goal region, which is the goal itself
-    only when the goal lies on the grid)."""
+def _to_goal(path: np.ndarray, goal, clearance: _Clearance, *, final_leg_m: float = 0.0,
+             keep: int = 0) -> np.ndarray:
+    """``path`` ending at the goal itself on a straight final approach (the optimizer stops
+    at a grid point of the goal region, which is the goal itself only when the goal lies on
+    the grid).
+
+    The rows after the last one farther than ``final_leg_m`` from the goal (never rows
+    ``0..keep``: the committed part and the replan's start) are replaced by one straight leg
+    from that row to the goal, flown at the speed of the first row it replaces; when that leg
+    does not keep clear, the next row is tried, down to the last grid point (the leg from it
+    alone is what ``final_leg_m = 0`` gives); when none keeps clear, ``path`` as it is.
+    """
     gx, gy = goal
-    x, y = path[-1, 1], path[-1, 2]
-    dist = math.hypot(gx - x, gy - y)
-    if dist < 1.0:
+    if math.hypot(gx - path[-1, 1], gy - path[-1, 2]) < 1.0:
         return path
+    n = len(path)
+    keep = min(max(int(keep), 0), n - 1)
+    d = np.hypot(path[:, 1] - gx, path[:, 2] - gy)
+    far = np.flatnonzero(d[keep:] > final_leg_m) if final_leg_m > 0 else np.zeros(0, int)
+    first = keep + int(far[-1]) if far.size else (keep if final_leg_m > 0 else n - 1)
     moving = path[1:, 4][path[1:, 4] > 0]
-    speed = float(moving[-1]) if moving.size else SPEED_MODES[1]
-    row = np.array([[path[-1, 0] + dist / speed, gx, gy, math.atan2(gy - y, gx - x), speed]])
-    if not clearance.clear(np.vstack([path[-1:], row])):
-        return path
-    return np.vstack([path, row])
+    fallback = float(moving[-1]) if moving.size else SPEED_MODES[1]
+    for j in range(first, n):
+        x, y = path[j, 1], path[j, 2]
+        dist = math.hypot(gx - x, gy - y)
+        if dist < 1.0:
+            return path[:j + 1]
+        speed = float(path[j + 1, 4]) if j + 1 < n and path[j + 1, 4] > 0 else fallback
+        row = np.array([[path[j, 0] + dist / speed, gx, gy, math.atan2(gy - y, gx - x),
+                         speed]])
+        if clearance.clear(np.vstack([path[j:j + 1], row])):
+            return np.vstack([path[:j + 1], row])
+    return path
 
 
 def vessel_defaults(params, *, tracking_allowance_m: float = TRACKING_ALLOWANCE_M
