@@ -89,6 +89,15 @@ from usv_interfaces_py.vessel import load_vessel_params  # noqa: E402
 from usv_planner import grid as G  # noqa: E402
 from usv_planner import problem as PR  # noqa: E402
 from usv_planner._kernels import evaporate, viable_states  # noqa: E402
+from usv_interfaces_py._jit import njit  # noqa: E402
+
+
+@njit
+def _evaporate(tau, keep, tau_min):
+    """``_kernels.evaporate`` (compiled without a CPython wrapper: only kernels may call it;
+    from Python it crashes the interpreter)."""
+    evaporate(tau, keep, tau_min)
+
 from usv_planner.cost import step_zone  # noqa: E402
 from usv_planner.optimizers import LABELS, plan  # noqa: E402
 from usv_planner.problem import build_problem  # noqa: E402
@@ -252,12 +261,12 @@ def time_evaporation(n_nodes: int, calls: int = 50) -> float:
     """CPU ms of one iteration's evaporation (``run_colony`` evaporates tau, n nodes, and
     tau_v, 4 n), the part of an iteration that grows with the grid, not with the path."""
     tau, tau_v = np.full(n_nodes, 0.5), np.full(4 * n_nodes, 0.5)
-    evaporate(tau, 0.5, 0.05)
+    _evaporate(tau, 0.5, 0.05)
     ts = []
     for _ in range(calls):
         t = cpu()
-        evaporate(tau, 0.5, 0.05)
-        evaporate(tau_v, 0.5, 0.05)
+        _evaporate(tau, 0.5, 0.05)
+        _evaporate(tau_v, 0.5, 0.05)
         ts.append(cpu() - t)
     return statistics.median(ts) * 1e3
 

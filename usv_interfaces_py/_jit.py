@@ -19,6 +19,7 @@ def njit(func):
 
 def njit_inner(func):
     """:func:`njit` for a kernel that only other kernels call: no CPython wrapper is compiled
-    for it (calling it from Python raises), which shortens the cold start."""
+    for it, which shortens the cold start. Never call one from Python: there is no wrapper
+    to check the arguments, and the interpreter crashes (SIGSEGV; bench_scaling did)."""
     return numba.njit(no_cpython_wrapper=True, **JIT_OPTIONS)(func)
 
