@@ -455,7 +455,22 @@ def test_recorded_bag_read_back_with_mcap_ros2(session):
                   '/goal_pose', '/plan', '/plan/markers', '/diagnostics'):
         assert counts.get(topic, 0) > 0, (topic, counts)
     assert counts['/goal_pose'] == 4
-    assert sorted(round(t, 6) for t in plan_stamps) == sorted(_plans_by_stamp(session))
+    # the bag holds every plan the planner published: each replan whose diagnostics say
+    # published (read from the bag, so none is lost to DDS); a subscriber of the latched
+    # /plan (KEEP_LAST 1) is owed the latest plan, not every one (under load two plans in
+    # quick succession can reach it as one), so what it got is a subset ending on the last
+    bagged = sorted(round(t, 6) for t in plan_stamps)
+    published = []
+    with files[0].open('rb') as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        for _, _, _, msg in reader.iter_decoded_messages(topics=['/diagnostics']):
+            for st in msg.status:
+                kv = {v.key: v.value for v in st.values}
+                if kv.get('published') == 'True':
+                    published.append(round(float(kv['plan_start_s']), 6))
+    assert bagged == sorted(published)
+    received = sorted(_plans_by_stamp(session))
+    assert set(received) <= set(bagged) and received[-1] == bagged[-1], (received, bagged)
 
 
 def test_bad_parameter_exits_2_with_one_line(ros_env, tmp_path):
