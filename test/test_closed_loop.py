@@ -200,13 +200,20 @@ def test_demo_on_workspace_1_is_a_safe_arrival(tmp_path, ros_env):
 
 def test_demo_nodes_get_a_domain_of_their_own_unless_one_is_set():
     """Two usv_demo runs on one machine must not hear each other (found when two ran at once:
-    one simulator refused the other planner's plans, 200 m off its map)."""
-    from usv_tools.demo import node_env
+    one simulator refused the other planner's plans, 200 m off its map): without
+    ROS_DOMAIN_ID, a run reserves a domain with domain_coordinator, which then hands that
+    domain to no one else (the test suite's own included) while it is held."""
+    import contextlib
 
-    a = node_env({'PATH': '/bin'}, pid=4242)
-    b = node_env({'PATH': '/bin', 'ROS_DOMAIN_ID': ''}, pid=4243)
-    assert a['ROS_DOMAIN_ID'] != b['ROS_DOMAIN_ID']
-    assert all(1 <= int(e['ROS_DOMAIN_ID']) <= 100 for e in (a, b))
-    assert a['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
-    assert a['RMW_IMPLEMENTATION'] == 'rmw_fastrtps_cpp'
-    assert node_env({'ROS_DOMAIN_ID': '7'}, pid=4242)['ROS_DOMAIN_ID'] == '7'
+    from domain_coordinator import domain_id
+    from usv_tools.demo import node_env, reserve_domain
+
+    with contextlib.ExitStack() as stack:
+        mine = reserve_domain(stack)
+        with domain_id() as other:
+            assert other != mine and 1 <= mine <= 100
+        env = node_env({'PATH': '/bin', 'ROS_DOMAIN_ID': ''}, mine)
+        assert env['ROS_DOMAIN_ID'] == str(mine)
+        assert env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
+        assert env['RMW_IMPLEMENTATION'] == 'rmw_fastrtps_cpp'
+    assert node_env({'ROS_DOMAIN_ID': '7'}, 12)['ROS_DOMAIN_ID'] == '7'

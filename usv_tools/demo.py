@@ -23,6 +23,7 @@ collision, grounding, margin intrusion or red-zone entry), 1 otherwise, 2 for ba
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import os
@@ -289,17 +290,25 @@ def format_summary(s: dict) -> str:
     return '\n'.join(f'  {k:<{w}}  {v}' for k, v in rows)
 
 
-def node_env(environ, pid: int) -> dict:
+def node_env(environ, domain: int | None) -> dict:
     """The nodes' environment: ``environ`` plus localhost discovery and the Fast DDS RMW
-    unless set, and, when ``ROS_DOMAIN_ID`` is unset or empty, a domain of the run's own
-    (1-100 from ``pid``): two runs on one machine, or a test suite beside one, would otherwise
-    hear each other's /plan and /usv/odom."""
+    unless set, and ``domain`` as ``ROS_DOMAIN_ID`` when that is unset or empty."""
     env = dict(environ)
     env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     env.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
-    if not env.get('ROS_DOMAIN_ID'):
-        env['ROS_DOMAIN_ID'] = str(1 + pid % 100)
+    if not env.get('ROS_DOMAIN_ID') and domain is not None:
+        env['ROS_DOMAIN_ID'] = str(domain)
     return env
+
+
+def reserve_domain(stack: contextlib.ExitStack) -> int:
+    """A ROS domain (1-100) of this run's own, reserved with ``domain_coordinator`` (as the
+    test suite reserves its own) until ``stack`` closes or the process ends: two runs on one
+    machine, or a test suite beside one, would otherwise hear each other's /plan and
+    /usv/odom (two runs at once did: a simulator refused the other planner's plans)."""
+    from domain_coordinator import domain_id
+
+    return stack.enter_context(domain_id())
 
 
 def auto_time_limit(scenario) -> float:
@@ -354,7 +363,9 @@ def main(argv: list[str] | None = None) -> int:
             return 2
     out.mkdir(parents=True, exist_ok=True)
     scenario_path = str(Path(args.scenario).resolve())
-    env = node_env(os.environ, os.getpid())
+    reservation = contextlib.ExitStack()  # held until the process ends
+    env = node_env(os.environ, None if os.environ.get('ROS_DOMAIN_ID')
+                   else reserve_domain(reservation))
     if not os.environ.get('ROS_DOMAIN_ID'):
         print(f'usv_demo: ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]} (its own; set ROS_DOMAIN_ID to '
               'choose one, e.g. to watch with ros2 topic echo)', file=sys.stderr)
