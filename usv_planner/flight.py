@@ -349,8 +349,8 @@ def _to_goal(path: np.ndarray, goal, clearance: _Clearance, *, final_leg_m: floa
     n = len(path)
     keep = min(max(int(keep), 0), n - 1)
     d = np.hypot(path[:, 1] - gx, path[:, 2] - gy)
-    far = np.flatnonzero(d[keep:] > final_leg_m) if final_leg_m > 0 else np.zeros(0, int)
-    first = keep + int(far[-1]) if far.size else (keep if final_leg_m > 0 else n - 1)
+    far = np.flatnonzero(d[keep:] > final_leg_m)  # with 0: every row (the last is > 1 m off)
+    first = keep + int(far[-1]) if far.size else keep
     moving = path[1:, 4][path[1:, 4] > 0]
     fallback = float(moving[-1]) if moving.size else SPEED_MODES[1]
     for j in range(first, n):

@@ -208,12 +208,12 @@ class SimulatorNode(Node):
         self._plans_received += 1
         try:
             msg = deserialize_message(data, self._path_cls)
+            stamp_s = cv.stamp_to_sec(msg.header.stamp)
             with self._lock:
-                self._last_plan_stamp = cv.stamp_to_sec(msg.header.stamp)
+                self._last_plan_stamp = stamp_s
             self._replan_event.set()
             rows = plan_rows_from_path(msg)
-            self.sim.check_flyable(rows, stamp_s=cv.stamp_to_sec(msg.header.stamp),
-                                   max_age_s=self.config.plan_max_age)
+            self.sim.check_flyable(rows, stamp_s=stamp_s, max_age_s=self.config.plan_max_age)
         except PlanError as exc:
             self._plans_rejected += 1
             self._last_rejection = str(exc)
@@ -457,12 +457,12 @@ class SimulatorNode(Node):
         published has arrived, for at most ``lockstep_timeout`` wall seconds."""
         cfg = self.config
         period = cfg.lockstep_period
+        next_k = math.floor(t / period + 1e-9) + 1  # the first replan after t
         if self._lock_k is None:  # the first replan after the first plan
-            self._lock_k = math.floor(t / period + 1e-9) + 1
+            self._lock_k = next_k
         if not lockstep_due(t, self._lock_k * period):
             return
-        k = self._lock_k
-        self._lock_k = math.floor(t / period + 1e-9) + 1
+        k, self._lock_k = self._lock_k, next_k
         wall0 = time.monotonic()
         deadline = wall0 + cfg.lockstep_timeout
         while not self._stop.is_set() and self.context.ok():
