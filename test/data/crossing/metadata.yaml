@@ -2,7 +2,7 @@ rosbag2_bagfile_information:
   compression_format: ''
   compression_mode: ''
   custom_data:
-    usv_planner.code_fingerprint: 19e0e2615ad4851c
+    usv_planner.code_fingerprint: 7be9574b8386bf74
     usv_planner.config: '{"scenario": "test/data/crossing.yaml", "algorithm": "acols_oc",
       "iterations": 30, "time_budget": 0.0, "replan_period": 5.0, "commit_horizon":
       40.0, "replace_margin": 0.0, "deviation_limit": 75.0, "tracking_allowance":
