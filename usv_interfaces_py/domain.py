@@ -17,6 +17,7 @@ import math
 import numpy as np
 
 from ._jit import njit
+from .colregs import role_axes
 
 __all__ = ['V_X', 'V_Y', 'V_VX', 'V_VY', 'V_COS', 'V_SIN', 'V_A', 'V_C', 'V_B', 'V_REACH2',
            'V_REACH', 'V_SPEED', 'N_VESSEL_COLS', 'ship_domain_axes', 'ellipse_of',
@@ -73,17 +74,29 @@ def pack_vessels(vessels, domain, *, margin_m: float = 0.0) -> np.ndarray:
     Columns ``V_*``: position, velocity, heading cos/sin, the ellipse (a, c, b) of
     :func:`ellipse_of`, and the radius (and its square) beyond which the green zone cannot
     reach. Vessels move at constant velocity (the planner's prediction). ``margin_m`` [m] is
-    added to every domain axis (:func:`domain_axes`).
+    added to every domain axis (:func:`domain_axes`). A ``Vessel`` with a COLREG ``role``
+    (the planner's; rows have none) gets its planning domain
+    (:func:`usv_interfaces_py.colregs.role_axes`): its ellipse moves to the vessel's
+    starboard by packing the position that far to starboard, so that the kernels, the
+    reference and every check see it without knowing of roles.
     """
     out = np.zeros((len(vessels), N_VESSEL_COLS))
     for i, v in enumerate(vessels):
+        role = ''
         if hasattr(v, 'heading'):
             x, y, hdg, spd, length, beam = v.x, v.y, v.heading, v.speed, v.length, v.beam
+            role = getattr(v, 'role', '')
         else:
             x, y, hdg, spd, length, beam = (float(q) for q in v[:6])
-        a, c, b = ellipse_of(*domain_axes(spd, length, beam, domain, margin_m=margin_m))
+        axes = domain_axes(spd, length, beam, domain, margin_m=margin_m)
+        shift = 0.0
+        if role:
+            *axes, shift = role_axes(*axes, role, speed=spd, length=length, beam=beam,
+                                     hull_sd=domain.usv_safety_distance + margin_m)
+        a, c, b = ellipse_of(*axes)
         reach = domain.green_scale * max(a, b) + abs(c)
-        out[i] = (x, y, spd * math.cos(hdg), spd * math.sin(hdg), math.cos(hdg), math.sin(hdg),
+        ch, sh = math.cos(hdg), math.sin(hdg)
+        out[i] = (x + shift * sh, y - shift * ch, spd * ch, spd * sh, ch, sh,
                   a, c, b, reach * reach, reach, abs(spd))
     return out
 

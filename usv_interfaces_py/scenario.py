@@ -159,6 +159,12 @@ class Vessel:
     length: float
     beam: float
     route: tuple[tuple[float, float], ...] = ()
+    #: how the simulator moves it: '' (along ``route``, or straight on without one) or
+    #: 'colregs' (gives way by the rules, SPEC §8; see usv_sim.traffic)
+    behaviour: str = ''
+    #: the planner's COLREG role for this vessel (usv_interfaces_py.colregs; '' = none):
+    #: shapes its planning domain only, never read from a scenario file
+    role: str = ''
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,173 @@
+"""COLREG geometry shared by the planner and the judge (SPEC §8): encounter classification,
+closest point of approach, the stage ranges and the role-dependent planning domains.
+
+Frames: ENU ``map`` [m], yaw [rad] counter-clockwise from +x. Bearings are nautical:
+*relative bearing* ``beta`` of a target from an observer is measured clockwise from the
+observer's bow in [0, 360) degrees, so 90 deg is abeam to starboard and 270 deg abeam to port.
+
+**Classification** (:func:`classify`), from the observer's view, in this order:
+
+* ``overtaking``: the observer is more than 22.5 deg abaft the target's beam (the target sees
+  it at a relative bearing in [112.5, 247.5] deg, Rule 13(b)) and closes on it;
+* ``overtaken``: the target is in that sector of the observer (it comes up from astern);
+* ``head_on``: each sees the other within :data:`HEAD_ON_DEG` of its bow (reciprocal or nearly
+  reciprocal courses, Rule 14; the field's head-on windows range from 13 to 30 deg, SPEC §8);
+* ``crossing_give_way``: otherwise, the target on the observer's starboard side (beta in
+  (0, 180)), Rule 15: the observer keeps out of the way and avoids crossing ahead;
+* ``crossing_stand_on``: the target on the port side, Rule 17.
+
+**Stages** (:class:`ColregParams`): NTNU's evaluator settings (``config/evaluator.yaml`` of
+the SFI-AutoShip COLAV simulator: stage ranges 2500 / 1100 / 200 m, passing distances 190 /
+100 / 50 / 30 m) scaled by :data:`RANGE_SCALE` = 2 for our ship: CyberShip II at 1:70 is an
+88 m ship whose judged ship domains reach 300-450 m (SPEC §6), twice the NTNU evaluator's
+minimum passing distance and more; the encounter suite starts its vessels 4-5 km off, inside
+stage 1, so every encounter is classified at t = 0 or when it comes within range.
+
+**Planning domains** (:func:`role_axes`): the planner gives each vessel's ship domain the
+rules, as geometry the paper's objective already prices (the kernels see only a domain):
+a give-way crossing vessel's domain reaches :data:`BOW_EXTENSION_S` seconds of its run
+further ahead of its bow (crossing ahead of it costs a long detour, passing astern does not);
+a head-on vessel's domain grows on its starboard side by :data:`HEAD_ON_STARBOARD_FACTOR`
+times its side extent (starboard-to-starboard is the expensive side, port-to-port the cheap
+one); a vessel the USV stands on for, while it is expected to keep out of the way, is planned
+with its hull and the safety distance only (:data:`ROLE_HOLD`), so the plan keeps course and
+speed. Each planning domain contains the symmetric one, so planning with the rules never
+lets the USV closer than the judged domain.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+__all__ = ['HEAD_ON', 'GIVE_WAY', 'STAND_ON', 'OVERTAKING', 'OVERTAKEN', 'KINDS',
+           'GIVE_WAY_KINDS', 'STAND_ON_KINDS', 'ROLE_HOLD', 'HEAD_ON_DEG',
+           'OVERTAKE_SECTOR_DEG', 'RANGE_SCALE', 'BOW_EXTENSION_S', 'HEAD_ON_STARBOARD_FACTOR',
+           'ColregParams', 'relative_bearing', 'classify', 'cpa', 'role_axes', 'wrap_pi']
+
+HEAD_ON = 'head_on'
+GIVE_WAY = 'crossing_give_way'
+STAND_ON = 'crossing_stand_on'
+OVERTAKING = 'overtaking'
+OVERTAKEN = 'overtaken'
+KINDS = (HEAD_ON, GIVE_WAY, STAND_ON, OVERTAKING, OVERTAKEN)
+#: the observer keeps out of the way (Rules 13, 14, 15, 16)
+GIVE_WAY_KINDS = (HEAD_ON, GIVE_WAY, OVERTAKING)
+#: the observer keeps course and speed (Rule 17)
+STAND_ON_KINDS = (STAND_ON, OVERTAKEN)
+#: planner-only role: a stand-on encounter while the give-way vessel is expected to act
+ROLE_HOLD = 'stand_on_hold'
+
+#: [deg] half-width of the head-on window on each side of the bow (13-30 deg in the field)
+HEAD_ON_DEG = 22.5
+#: [deg] the overtaking sector: more than 22.5 deg abaft the beam (Rule 13(b))
+OVERTAKE_SECTOR_DEG = (112.5, 247.5)
+#: NTNU's evaluator ranges x this for our ship (module docstring)
+RANGE_SCALE = 2.0
+#: [s] a give-way crossing vessel's planning domain reaches its speed x this further ahead
+BOW_EXTENSION_S = 300.0
+#: a head-on vessel's planning domain grows on its starboard side by this x its side extent
+HEAD_ON_STARBOARD_FACTOR = 2.0
+
+
+@dataclass(frozen=True)
+class ColregParams:
+    """Ranges [m], times [s], angles [deg] and speed fractions of the COLREG judging and of
+    the planner's roles (module docstring: NTNU's settings x :data:`RANGE_SCALE`).
+
+    ``stage1_m``: an encounter starts when the range falls below it (or at t = 0 inside it);
+    ``stage2_m``: the close stage: the give-way vessel should have acted before it, the
+    stand-on vessel may act from it on if the give-way vessel has not (Rule 17(a)(ii));
+    ``stage3_m``: in extremis. ``risk_cpa_m``: a predicted (constant-velocity) or actual
+    closest approach below it is a risk of collision. ``preferred_m`` / ``minimum_m`` /
+    ``near_miss_m`` / ``collision_m``: passing distances (hull to hull) of the range score.
+    ``apparent_deg`` / ``detectable_deg``: a course change readily apparent (Rule 8) /
+    detectable; ``apparent_speed`` / ``detectable_speed``: the same as fractions of the
+    speed. ``stand_on_port_deg``: a stand-on port alteration counted as a hard violation.
+    ``act_tcpa_s``: the planner's stand-on acts once the time to CPA falls below it, too.
+    ``release_m``: the planner drops a role once past CPA and this far apart.
+    """
+
+    stage1_m: float = 2500.0 * RANGE_SCALE
+    stage2_m: float = 1100.0 * RANGE_SCALE
+    stage3_m: float = 200.0 * RANGE_SCALE
+    risk_cpa_m: float = 1000.0
+    preferred_m: float = 190.0 * RANGE_SCALE
+    minimum_m: float = 100.0 * RANGE_SCALE
+    near_miss_m: float = 50.0 * RANGE_SCALE
+    collision_m: float = 30.0 * RANGE_SCALE
+    apparent_deg: float = 30.0
+    detectable_deg: float = 10.0
+    apparent_speed: float = 0.5
+    detectable_speed: float = 0.2
+    stand_on_port_deg: float = 15.0
+    act_tcpa_s: float = 300.0
+    release_m: float = 800.0
+
+
+def wrap_pi(a: float) -> float:
+    """``a`` [rad] wrapped to [-pi, pi)."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def relative_bearing(x: float, y: float, yaw: float, tx: float, ty: float) -> float:
+    """Relative bearing [deg, clockwise from the bow, in [0, 360)] of the point (tx, ty) [m]
+    from an observer at (x, y) [m] with yaw [rad, ENU]."""
+    return math.degrees(-wrap_pi(math.atan2(ty - y, tx - x) - yaw)) % 360.0
+
+
+def _in_sector(beta: float, lo: float, hi: float) -> bool:
+    return lo <= beta <= hi
+
+
+def classify(x: float, y: float, yaw: float, speed: float,
+             tx: float, ty: float, tyaw: float, tspeed: float) -> str:
+    """Encounter kind (one of :data:`KINDS`) from the view of the observer at (x, y) [m],
+    yaw [rad], speed [m/s] towards the target at (tx, ty), tyaw, tspeed (module docstring)."""
+    beta = relative_bearing(x, y, yaw, tx, ty)  # target seen from the observer
+    beta_t = relative_bearing(tx, ty, tyaw, x, y)  # observer seen from the target
+    lo, hi = OVERTAKE_SECTOR_DEG
+    own_astern = _in_sector(beta_t, lo, hi)  # the observer is abaft the target's beam
+    target_astern = _in_sector(beta, lo, hi)
+    if own_astern and not target_astern:
+        return OVERTAKING
+    if target_astern and not own_astern:
+        return OVERTAKEN
+    if (beta <= HEAD_ON_DEG or beta >= 360.0 - HEAD_ON_DEG) and \
+            (beta_t <= HEAD_ON_DEG or beta_t >= 360.0 - HEAD_ON_DEG):
+        return HEAD_ON
+    return GIVE_WAY if beta < 180.0 else STAND_ON
+
+
+def cpa(x: float, y: float, vx: float, vy: float,
+        tx: float, ty: float, tvx: float, tvy: float) -> tuple[float, float]:
+    """(time to CPA [s], distance at CPA [m]) of two points at constant velocity; a time
+    below 0 means the CPA is past (the distance is then the one now)."""
+    rx, ry = tx - x, ty - y
+    wx, wy = tvx - vx, tvy - vy
+    w2 = wx * wx + wy * wy
+    if w2 < 1e-12:
+        return math.inf, math.hypot(rx, ry)
+    t = -(rx * wx + ry * wy) / w2
+    if t <= 0.0:
+        return t, math.hypot(rx, ry)
+    return t, math.hypot(rx + wx * t, ry + wy * t)
+
+
+def role_axes(fore: float, stern: float, side: float, role: str, *, speed: float,
+              length: float, beam: float, hull_sd: float) -> tuple[float, float, float, float]:
+    """The planning domain of a vessel in the encounter ``role`` (the USV's view: one of
+    :data:`KINDS`, :data:`ROLE_HOLD` or ``''`` for none), from its symmetric domain extents
+    ``fore``, ``stern``, ``side`` [m] (margins included): ``(fore, stern, side,
+    starboard_shift)`` [m], where the ellipse's centre moves ``starboard_shift`` to the
+    vessel's starboard. ``speed`` [m/s], ``length``, ``beam`` [m] of the vessel; ``hull_sd``
+    [m] what the domain adds to its hull (the USV's safety distance and the planner's
+    margin), all a held vessel keeps."""
+    if role == GIVE_WAY:
+        return fore + abs(speed) * BOW_EXTENSION_S, stern, side, 0.0
+    if role == HEAD_ON:
+        extra = HEAD_ON_STARBOARD_FACTOR * side
+        return fore, stern, side + 0.5 * extra, 0.5 * extra
+    if role == ROLE_HOLD:
+        return 0.5 * length + hull_sd, 0.5 * length + hull_sd, 0.5 * beam + hull_sd, 0.0
+    return fore, stern, side, 0.0
