@@ -69,7 +69,8 @@ def closed_loop(path: str, seed: int, opts: dict) -> dict:
                    time_margin_s=opts.get('time_margin', TIME_MARGIN_S))
     fp = FlightPlanner(rp, FlightParams(commit_horizon_s=opts['commit_horizon'],
                                         replace_margin=opts['replace_margin'],
-                                        deviation_m=opts['deviation'], turn_radius_m=radius))
+                                        deviation_m=opts['deviation'], turn_radius_m=radius,
+                                        colregs=opts.get('colregs', True)))
     fp.warmup()
     steps = int(round(opts['period'] / sim.dt))
     n = dict(replans=0, no_plan=0, escapes=0, kept=0, committed=0, corners_kept=0, refused=0)
@@ -173,9 +174,45 @@ def print_failures(failures: list, retries: int) -> None:
         print(f'- {job_label(f.job)}: {f.error}')
 
 
+def _violations(s: dict) -> str:
+    """``0`` or ``2 (V1 sts, port_first; V3 ahead)``: a run's hard COLREG violations."""
+    bad = [e for e in s.get('colregs', []) if e['violations']]
+    if not bad:
+        return '0'
+    return f'{len(bad)} (' + '; '.join(f'V{e["vessel"]} {", ".join(e["violations"])}'
+                                       for e in bad) + ')'
+
+
 def _closest_hull(s: dict) -> float:
     vals = [c['hull_m'] for c in s.get('cpa', {}).values()]
     return min(vals) if vals else math.inf
+
+
+def print_colregs_table(results: list[dict]) -> None:
+    """The COLREG table (usv_sim.colregs_judge): per encounter kind, the encounters with a
+    risk of collision, those with a hard violation (by code) and the rule score (mean, min)."""
+    from usv_sim.colregs_judge import VIOLATIONS
+    from usv_interfaces_py.colregs import KINDS
+    enc = [e for s in results for e in s.get('colregs', []) if e['risk']]
+    print('| encounter (risk of collision) | encounters | with a hard violation | '
+          + ' | '.join(VIOLATIONS) + ' | rule score mean / min | closest hull [m] |')
+    print('|---|---|---|' + '---|' * len(VIOLATIONS) + '---|---|')
+    for kind in KINDS + ('all',):
+        es = enc if kind == 'all' else [e for e in enc if e['kind'] == kind]
+        if not es:
+            continue
+        bad = sum(1 for e in es if e['violations'])
+        counts = ' | '.join(str(sum(v in e['violations'] for e in es)) for v in VIOLATIONS)
+        sc = [e['score'] for e in es if e['score'] is not None]
+        print(f'| {kind} | {len(es)} | {bad} ({100.0 * bad / len(es):.1f} %) | {counts} | '
+              f'{statistics.mean(sc):.2f} / {min(sc):.2f} | '
+              f'{min(e["cpa_hull_m"] for e in es):.0f} |')
+    if results:
+        tt = [s['travel_time_s'] for s in results if s['reached_goal']]
+        en = [s['energy_J'] for s in results if s['reached_goal']]
+        if tt:
+            print(f'\ntravel time mean {statistics.mean(tt):.0f} s, energy mean '
+                  f'{statistics.mean(en) / 1e6:.1f} MJ over {len(tt)} arrivals')
 
 
 def main(argv=None) -> int:
@@ -197,6 +234,9 @@ def main(argv=None) -> int:
                     help='[m] fillet radius (default: 2 x the turning radius at 5 m/s; 0 = no '
                          'smoothing)')
     ap.add_argument('--escape-scale', type=float, default=0.25)
+    ap.add_argument('--colregs', choices=('on', 'off'), default='on',
+                    help='plan with COLREG roles (on, the planner node\'s default) or the '
+                         'paper\'s symmetric domains (off)')
     ap.add_argument('--time-margin', type=float, default=TIME_MARGIN_S,
                     help='[s] schedule-slip margin: domains grow fore and aft by V x this')
     ap.add_argument('--time-limit', type=float, default=4000.0, help='[s of sim time]')
@@ -221,7 +261,8 @@ def main(argv=None) -> int:
                 commit_horizon=a.commit_horizon, replace_margin=a.replace_margin,
                 deviation=a.deviation, margin=a.margin, turn_radius=a.turn_radius,
                 escape_scale=a.escape_scale, time_limit=a.time_limit,
-                tracker_noise=tuple(a.tracker_noise), time_margin=a.time_margin)
+                tracker_noise=tuple(a.tracker_noise), time_margin=a.time_margin,
+                colregs=a.colregs == 'on')
     jobs = [(p, seed, opts) for p in paths for seed in seeds]
     print(f'{len(jobs)} runs ({len(paths)} scenarios x {len(seeds)} seeds); {opts}',
           file=sys.stderr)
@@ -232,13 +273,14 @@ def main(argv=None) -> int:
         return 2
     print('| scenario | seed | safe | reached | time [s] | collisions | groundings | '
           'margin intrusions | red-zone entries | closest hull [m] | replans | kept | '
-          'no plan |')
-    print('|---|---|---|---|---|---|---|---|---|---|---|---|---|')
+          'no plan | COLREG violations |')
+    print('|---|---|---|---|---|---|---|---|---|---|---|---|---|---|')
     for s in results:
         print(f'| {s["scenario"]} | {s["seed"]} | {"yes" if s["safe"] else "no"} | '
               f'{"yes" if s["reached_goal"] else "no"} | {s["travel_time_s"]:.0f} | '
               + ' | '.join(str(s[c]) for c in COUNTS)
-              + f' | {_closest_hull(s):.0f} | {s["replans"]} | {s["kept"]} | {s["no_plan"]} |')
+              + f' | {_closest_hull(s):.0f} | {s["replans"]} | {s["kept"]} | {s["no_plan"]} | '
+              f'{_violations(s)} |')
     print()
     print('| scenario | safe arrivals | reached | worst collisions / groundings / intrusions / '
           'red-zone entries | closest hull [m] | replan latency median / p95 [s] |')
@@ -255,6 +297,8 @@ def main(argv=None) -> int:
         print(f'| {name} | {safe}/{len(rs)} | {sum(s["reached_goal"] for s in rs)}/{len(rs)} | '
               f'{worst} | {min(_closest_hull(s) for s in rs):.0f} | '
               f'{lat_med:.3f} / {lat_p95:.3f} |')
+    print()
+    print_colregs_table(results)
     print(f'\nplans the simulator node would refuse: {sum(s["refused"] for s in results)}')
     print_failures(failures, a.retries)
     print(f'\n{safe_total}/{total} safe arrivals'

@@ -28,5 +28,6 @@ planner_node:
     w_delta_teta: -1.0
     use_scenario_obstacles: true  # the scenario's static obstacles until /obstacles/static arrives
     escape_scale: 0.25            # inside a margin/red zone/just outside: plan the way out, domains x this (0 = off)
+    colregs: true                 # plan domains by COLREG role (give-way astern, head-on port to port, stand-on holds); false = symmetric
     drop_late_replans: false      # true: skip to the newest replan time when behind (not reproducible)
     record: ''                    # bag directory (MCAP) to record all topics to; '' = off

@@ -25,14 +25,17 @@ stage 1, so every encounter is classified at t = 0 or when it comes within range
 
 **Planning domains** (:func:`role_axes`): the planner gives each vessel's ship domain the
 rules, as geometry the paper's objective already prices (the kernels see only a domain):
-a give-way crossing vessel's domain reaches :data:`BOW_EXTENSION_S` seconds of its run
-further ahead of its bow (crossing ahead of it costs a long detour, passing astern does not);
+a give-way crossing vessel's domain reaches :data:`BOW_EXTENSION` x ``t_sample`` seconds of
+its run further ahead of its bow (crossing ahead of it costs a long detour, passing astern does not);
 a head-on vessel's domain grows on its starboard side by :data:`HEAD_ON_STARBOARD_FACTOR`
 times its side extent (starboard-to-starboard is the expensive side, port-to-port the cheap
 one); a vessel the USV stands on for, while it is expected to keep out of the way, is planned
 with its hull and the safety distance only (:data:`ROLE_HOLD`), so the plan keeps course and
-speed. Each planning domain contains the symmetric one, so planning with the rules never
-lets the USV closer than the judged domain.
+speed; once the USV acts on a vessel crossing from port (:data:`ROLE_STAND_ON_ACT`), that
+vessel's domain reaches as far astern as a give-way vessel's reaches ahead, so the plan does
+not turn to port to pass astern of it (Rule 17(c)). Each extension is a second ellipse
+beside the symmetric domain (the union of the two is the planning domain), so planning with
+the rules never lets the USV closer than the judged domain.
 """
 
 from __future__ import annotations
@@ -41,8 +44,8 @@ import math
 from dataclasses import dataclass
 
 __all__ = ['HEAD_ON', 'GIVE_WAY', 'STAND_ON', 'OVERTAKING', 'OVERTAKEN', 'KINDS',
-           'GIVE_WAY_KINDS', 'STAND_ON_KINDS', 'ROLE_HOLD', 'HEAD_ON_DEG',
-           'OVERTAKE_SECTOR_DEG', 'RANGE_SCALE', 'BOW_EXTENSION_S', 'HEAD_ON_STARBOARD_FACTOR',
+           'GIVE_WAY_KINDS', 'STAND_ON_KINDS', 'ROLE_HOLD', 'ROLE_STAND_ON_ACT', 'HEAD_ON_DEG',
+           'OVERTAKE_SECTOR_DEG', 'RANGE_SCALE', 'BOW_EXTENSION', 'HEAD_ON_STARBOARD_FACTOR',
            'ColregParams', 'relative_bearing', 'classify', 'cpa', 'role_axes', 'wrap_pi']
 
 HEAD_ON = 'head_on'
@@ -57,6 +60,8 @@ GIVE_WAY_KINDS = (HEAD_ON, GIVE_WAY, OVERTAKING)
 STAND_ON_KINDS = (STAND_ON, OVERTAKEN)
 #: planner-only role: a stand-on encounter while the give-way vessel is expected to act
 ROLE_HOLD = 'stand_on_hold'
+#: planner-only role: a crossing stand-on encounter once the USV acts (Rule 17(a)(ii))
+ROLE_STAND_ON_ACT = 'stand_on_act'
 
 #: [deg] half-width of the head-on window on each side of the bow (13-30 deg in the field)
 HEAD_ON_DEG = 22.5
@@ -64,8 +69,9 @@ HEAD_ON_DEG = 22.5
 OVERTAKE_SECTOR_DEG = (112.5, 247.5)
 #: NTNU's evaluator ranges x this for our ship (module docstring)
 RANGE_SCALE = 2.0
-#: [s] a give-way crossing vessel's planning domain reaches its speed x this further ahead
-BOW_EXTENSION_S = 300.0
+#: a give-way crossing vessel's planning domain reaches its speed x this x the domain's
+#: ``t_sample`` further ahead (5 x 60 s = 300 s of its run for the ship-scale domains)
+BOW_EXTENSION = 5.0
 #: a head-on vessel's planning domain grows on its starboard side by this x its side extent
 HEAD_ON_STARBOARD_FACTOR = 2.0
 
@@ -155,19 +161,28 @@ def cpa(x: float, y: float, vx: float, vy: float,
 
 
 def role_axes(fore: float, stern: float, side: float, role: str, *, speed: float,
-              length: float, beam: float, hull_sd: float) -> tuple[float, float, float, float]:
+              length: float, beam: float, hull_sd: float, t_sample: float):
     """The planning domain of a vessel in the encounter ``role`` (the USV's view: one of
-    :data:`KINDS`, :data:`ROLE_HOLD` or ``''`` for none), from its symmetric domain extents
-    ``fore``, ``stern``, ``side`` [m] (margins included): ``(fore, stern, side,
-    starboard_shift)`` [m], where the ellipse's centre moves ``starboard_shift`` to the
-    vessel's starboard. ``speed`` [m/s], ``length``, ``beam`` [m] of the vessel; ``hull_sd``
-    [m] what the domain adds to its hull (the USV's safety distance and the planner's
-    margin), all a held vessel keeps."""
-    if role == GIVE_WAY:
-        return fore + abs(speed) * BOW_EXTENSION_S, stern, side, 0.0
-    if role == HEAD_ON:
+    :data:`KINDS`, :data:`ROLE_HOLD`, :data:`ROLE_STAND_ON_ACT` or ``''`` for none), from its
+    symmetric domain extents ``fore``, ``stern``, ``side`` [m] (margins included).
+
+    Returns ``(axes, extension)``: ``axes`` the (fore, stern, side) of its own domain (the
+    symmetric one, or the hull-only one of a held vessel), ``extension`` None or a second
+    ellipse ``(fore, stern, side, starboard_shift)`` [m] that moves with the vessel, its
+    centre ``starboard_shift`` to the vessel's starboard: the domain is the union of the two,
+    so it always contains the symmetric one. The extensions scale with the domain's
+    ``t_sample`` [s] (escape and least-risk plans shrink them with it); ``speed`` [m/s],
+    ``length``, ``beam`` [m] of the vessel; ``hull_sd`` [m] what the domain adds to its hull
+    (the USV's safety distance and the planner's margin), all a held vessel keeps."""
+    axes = (fore, stern, side)
+    reach = abs(speed) * BOW_EXTENSION * t_sample
+    if role == GIVE_WAY:  # from its centre to ``reach`` beyond its fore extent
+        return axes, (fore + reach, 0.0, side, 0.0)
+    if role == ROLE_STAND_ON_ACT:  # from its centre to ``reach`` beyond its stern extent
+        return axes, (0.0, stern + reach, side, 0.0)
+    if role == HEAD_ON:  # its domain widened to starboard, centred off to that side
         extra = HEAD_ON_STARBOARD_FACTOR * side
-        return fore, stern, side + 0.5 * extra, 0.5 * extra
+        return axes, (fore, stern, side + 0.5 * extra, 0.5 * extra)
     if role == ROLE_HOLD:
-        return 0.5 * length + hull_sd, 0.5 * length + hull_sd, 0.5 * beam + hull_sd, 0.0
-    return fore, stern, side, 0.0
+        return (0.5 * length + hull_sd, 0.5 * length + hull_sd, 0.5 * beam + hull_sd), None
+    return axes, None

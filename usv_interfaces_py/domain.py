@@ -74,14 +74,15 @@ def pack_vessels(vessels, domain, *, margin_m: float = 0.0) -> np.ndarray:
     Columns ``V_*``: position, velocity, heading cos/sin, the ellipse (a, c, b) of
     :func:`ellipse_of`, and the radius (and its square) beyond which the green zone cannot
     reach. Vessels move at constant velocity (the planner's prediction). ``margin_m`` [m] is
-    added to every domain axis (:func:`domain_axes`). A ``Vessel`` with a COLREG ``role``
-    (the planner's; rows have none) gets its planning domain
-    (:func:`usv_interfaces_py.colregs.role_axes`): its ellipse moves to the vessel's
-    starboard by packing the position that far to starboard, so that the kernels, the
-    reference and every check see it without knowing of roles.
+    added to every domain axis (:func:`domain_axes`). Row ``i`` is vessel ``i``. A ``Vessel``
+    with a COLREG ``role`` (the planner's; rows have none) gets its planning domain
+    (:func:`usv_interfaces_py.colregs.role_axes`): a held vessel's own row shrinks, and a
+    role's extension is one more row after the vessels' rows, an ellipse moving with the
+    vessel (off to its starboard by packing its position there), so that the kernels, the
+    reference and every check see the union without knowing of roles.
     """
-    out = np.zeros((len(vessels), N_VESSEL_COLS))
-    for i, v in enumerate(vessels):
+    rows, extra = [], []
+    for v in vessels:
         role = ''
         if hasattr(v, 'heading'):
             x, y, hdg, spd, length, beam = v.x, v.y, v.heading, v.speed, v.length, v.beam
@@ -89,16 +90,25 @@ def pack_vessels(vessels, domain, *, margin_m: float = 0.0) -> np.ndarray:
         else:
             x, y, hdg, spd, length, beam = (float(q) for q in v[:6])
         axes = domain_axes(spd, length, beam, domain, margin_m=margin_m)
-        shift = 0.0
         if role:
-            *axes, shift = role_axes(*axes, role, speed=spd, length=length, beam=beam,
-                                     hull_sd=domain.usv_safety_distance + margin_m)
-        a, c, b = ellipse_of(*axes)
-        reach = domain.green_scale * max(a, b) + abs(c)
-        ch, sh = math.cos(hdg), math.sin(hdg)
-        out[i] = (x + shift * sh, y - shift * ch, spd * ch, spd * sh, ch, sh,
-                  a, c, b, reach * reach, reach, abs(spd))
+            axes, ext = role_axes(*axes, role, speed=spd, length=length, beam=beam,
+                                  hull_sd=domain.usv_safety_distance + margin_m,
+                                  t_sample=domain.t_sample)
+            if ext is not None:
+                extra.append(_packed_row(x, y, hdg, spd, ext[:3], domain, ext[3]))
+        rows.append(_packed_row(x, y, hdg, spd, axes, domain, 0.0))
+    out = np.zeros((len(rows) + len(extra), N_VESSEL_COLS))
+    for i, r in enumerate(rows + extra):
+        out[i] = r
     return out
+
+
+def _packed_row(x, y, hdg, spd, axes, domain, starboard_shift: float) -> tuple:
+    a, c, b = ellipse_of(*axes)
+    reach = domain.green_scale * max(a, b) + abs(c)
+    ch, sh = math.cos(hdg), math.sin(hdg)
+    return (x + starboard_shift * sh, y - starboard_shift * ch, spd * ch, spd * sh, ch, sh,
+            a, c, b, reach * reach, reach, abs(spd))
 
 
 @njit

@@ -55,10 +55,10 @@ def red_vessels(scenario: Scenario, x: float, y: float) -> list[int]:
     if not scenario.vessels:
         return []
     d = scenario.ship_domain
-    packed = pack_vessels(scenario.vessels, d)
     tags = np.array([1.0, 0.0, 0.0])
-    return [int(v.id) for i, v in enumerate(scenario.vessels)
-            if zone_at(float(x), float(y), 0.0, packed[i:i + 1], tags, d.blue_scale ** 2,
+    # one vessel at a time: its planning domain may be more than one row (a COLREG role)
+    return [int(v.id) for v in scenario.vessels
+            if zone_at(float(x), float(y), 0.0, pack_vessels([v], d), tags, d.blue_scale ** 2,
                        d.green_scale ** 2)[0]]
 
 

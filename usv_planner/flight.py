@@ -42,6 +42,7 @@ from usv_interfaces_py.domain import pack_vessels
 from usv_interfaces_py.scenario import SPEED_MODES
 from usv_sim.manoeuvring import steady_turn_radius
 
+from .colregs import RoleKeeper
 from .errors import ReplannerError
 from .replanner import Replanner, ReplanResult
 from .smoothing import clearance_ok, flyable_path
@@ -80,7 +81,8 @@ class FlightParams:
     ``turn_radius_m``: fillet radius of the flyable path (0 = publish the grid path).
     ``spacing_m``: arc sampling of the fillets. ``final_leg_factor``: the straight final
     approach to the goal replaces the grid rows within this many ``turn_radius_m`` of it
-    (0 = only the last grid point joins the goal).
+    (0 = only the last grid point joins the goal). ``colregs``: plan each vessel's domain
+    by its COLREG role (:mod:`usv_planner.colregs`; False = the paper's symmetric domains).
     """
 
     commit_horizon_s: float = 40.0
@@ -89,6 +91,7 @@ class FlightParams:
     turn_radius_m: float = 0.0
     spacing_m: float = 10.0
     final_leg_factor: float = 2.0
+    colregs: bool = True
 
     def __post_init__(self) -> None:
         for name in ('commit_horizon_s', 'replace_margin', 'deviation_m', 'turn_radius_m',
@@ -110,6 +113,7 @@ class Flight:
     ``committed``: planned from the commit point; ``kept``: the plan in force stayed;
     ``corners_kept``: grid corners the smoothing left sharp (clearance);
     ``deviation_m``: distance from the USV to where the plan in force put it now.
+    ``roles``: the COLREG planning role of each vessel id in this replan.
     """
 
     result: ReplanResult
@@ -119,6 +123,7 @@ class Flight:
     kept: bool = False
     corners_kept: int = 0
     deviation_m: float = math.nan
+    roles: dict = field(default_factory=dict)
 
     @property
     def ok(self) -> bool:
@@ -154,6 +159,9 @@ class FlightPlanner:
         self.params = params
         self._current: Flight | None = None
         self._goal: tuple[float, float] | None = None
+        self.role_keeper = (RoleKeeper(replanner.base.ship_domain, margin_m=replanner.margin_m)
+                            if params.colregs else None)
+        self._roles: dict[int, str] = {}
 
     @property
     def current(self) -> Flight | None:
@@ -168,6 +176,9 @@ class FlightPlanner:
         """One replan at sim time ``now_s`` [s]; arguments as :meth:`Replanner.replan`."""
         rp, P = self.replanner, self.params
         stamp = now_s if tracks_stamp_s is None else tracks_stamp_s
+        if self.role_keeper is not None:
+            self._roles = self.role_keeper.update(now_s, state, tracks, tracks_stamp_s)
+        roles = self._roles or None
         goal_t = None if goal is None else (float(goal[0]), float(goal[1]))
         cur = self._current if goal_t == self._goal else None
         st = np.asarray(state, dtype=np.float64).reshape(-1)
@@ -187,7 +198,7 @@ class FlightPlanner:
                     # less than the horizon left: fly the rest while it stays clear on the
                     # latest inputs, else plan anew from the USV itself
                     res = rp.replan(now_s, state, tracks, static, goal,
-                                    tracks_stamp_s=tracks_stamp_s, index=index)
+                                    tracks_stamp_s=tracks_stamp_s, index=index, roles=roles)
                     if not res.ok or self._still_clear(cur, res, now_s):
                         return self._keep(cur, replace(res, error=res.error or
                                                        'less than the commit horizon left: '
@@ -197,7 +208,7 @@ class FlightPlanner:
         if commit is not None:
             row = cur.grid[commit]
             res = rp.replan(float(row[0]), [row[1], row[2], row[3], row[4], 0.0, 0.0], tracks,
-                            static, goal, tracks_stamp_s=stamp, index=index)
+                            static, goal, tracks_stamp_s=stamp, index=index, roles=roles)
             if not self._committed_clear(cur, res, now_s, float(row[0])):
                 # the latest tracks put a red zone on the part to be flown before the
                 # commit point (a vessel turned): no part of this plan is kept
@@ -220,9 +231,9 @@ class FlightPlanner:
             # escape plan: the commit point itself fell in a margin or a domain, e.g. by
             # tracker noise): plan from the USV itself, where escape plans belong
         res = rp.replan(now_s, state, tracks, static, goal, tracks_stamp_s=tracks_stamp_s,
-                        index=index)
+                        index=index, roles=roles)
         if not res.ok:
-            return Flight(result=res, deviation_m=dev)
+            return Flight(result=res, deviation_m=dev, roles=dict(self._roles))
         self._goal = goal_t
         return self._fly(res, res.path, committed=False, dev=dev)
 
@@ -246,13 +257,14 @@ class FlightPlanner:
         rows = cur.path[_row_at(cur.path, now_s):_row_at(cur.path, commit_s) + 2]
         if len(rows) < 2:
             return True
-        sc = self.replanner.planning_view(res.inputs_scenario)
+        sc = self.replanner.planning_view(res.inputs_scenario, self._roles)
         t0 = res.start_s if math.isfinite(res.start_s) else res.now_s
         return _Clearance.of_scenario(sc, t0).clear(rows)
 
     def _keep(self, cur: Flight, res: ReplanResult, dev: float) -> Flight:
         flight = Flight(result=res, path=cur.path, grid=cur.grid, committed=cur.committed,
-                        kept=True, corners_kept=cur.corners_kept, deviation_m=dev)
+                        kept=True, corners_kept=cur.corners_kept, deviation_m=dev,
+                        roles=dict(self._roles))
         self._current = flight
         self.replanner.seed_with(cur.grid)
         return flight
@@ -275,7 +287,8 @@ class FlightPlanner:
             path = legs
         path = _drop_repeats(path)
         flight = Flight(result=res, path=path, grid=np.array(grid, dtype=np.float64),
-                        committed=committed, corners_kept=int(corners), deviation_m=dev)
+                        committed=committed, corners_kept=int(corners), deviation_m=dev,
+                        roles=dict(self._roles))
         self._current = flight
         self.replanner.seed_with(flight.grid)
         return flight

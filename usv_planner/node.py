@@ -144,6 +144,9 @@ PARAMETERS: tuple[Param, ...] = (
           'island shrinks), a vessel\'s red zone (domains sized at this fraction) or just '
           'outside the bounds, plan the way out (diagnostics WARN); 0 = off (no plan then)',
           0.0, 1.0),
+    Param('colregs', True, 'plan each vessel\'s ship domain by its COLREG role (give-way: '
+          'astern of its bow, head-on: port to port, stand-on: hold course until it is seen '
+          'not to act; usv_planner.colregs); false = the paper\'s symmetric domains'),
     Param('drop_late_replans', False, 'when planning falls behind, skip to the newest replan '
           'time (not reproducible)'),
     Param('record', '', 'bag directory to record every input and output topic to (MCAP); '
@@ -181,6 +184,7 @@ class PlannerConfig:
     w_delta_teta: float
     use_scenario_obstacles: bool
     escape_scale: float
+    colregs: bool
     drop_late_replans: bool
     record: str
 
@@ -255,7 +259,7 @@ class PlannerConfig:
                                   replace_margin=self.replace_margin,
                                   deviation_m=self.deviation_limit,
                                   turn_radius_m=radius if self.turn_radius < 0
-                                  else self.turn_radius)
+                                  else self.turn_radius, colregs=self.colregs)
         except ReplannerError as exc:
             raise ConfigError('planner', None, str(exc)) from None
         return FlightPlanner(replanner, flight)
@@ -587,7 +591,10 @@ class PlannerNode:
             values.update({'kept': flight.kept, 'committed': flight.committed,
                            'corners_kept': flight.corners_kept,
                            'deviation_m': flight.deviation_m,
-                           'published_poses': len(flight.path)})
+                           'published_poses': len(flight.path),
+                           # the COLREG role of each vessel in this replan: "1:head_on 3:..."
+                           'colreg_roles': ' '.join(f'{vid}:{role}' for vid, role in
+                                                    sorted(flight.roles.items()))})
             if result.error:
                 values['error'] = result.error
         msg = make_diagnostic_array(name=DIAG_NAME, level=level, message=message, values=values,

@@ -62,7 +62,7 @@ _NAN = float('nan')
 #: its moves and sizes its fillets. Paths relative to the directory that holds the packages.
 PLAN_MODULES = (
     'usv_interfaces_py/_jit.py', 'usv_interfaces_py/domain.py', 'usv_interfaces_py/scenario.py',
-    'usv_interfaces_py/vessel.py',
+    'usv_interfaces_py/vessel.py', 'usv_interfaces_py/colregs.py', 'usv_planner/colregs.py',
     'usv_sim/cybership2.py', 'usv_sim/energy.py', 'usv_sim/manoeuvring.py', 'usv_sim/motor.py',
     'usv_planner/_kernels.py', 'usv_planner/cost.py', 'usv_planner/grid.py',
     'usv_planner/optimizers.py', 'usv_planner/problem.py', 'usv_planner/replanner.py',
@@ -308,7 +308,7 @@ class Replanner:
         return scenario, None, warnings, dropped
 
     def _planned_scenario(self, state, tracks, static, goal, now_s: float,
-                          tracks_stamp_s: float | None) -> _Planned:
+                          tracks_stamp_s: float | None, roles=None) -> _Planned:
         """The scenario a replan plans on (:class:`_Planned`). Outside the bounds the plan
         starts at the grid point inside, with the vessels predicted for when the USV gets
         there; escape margins replace what blocks the start (the note says which)."""
@@ -327,7 +327,7 @@ class Replanner:
             scenario, lead_in, start_s, warning = escape.lead_in(scenario, outside, now_s)
             warnings.append(warning)
         inputs = scenario
-        scenario = self.planning_view(scenario)
+        scenario = self.planning_view(scenario, roles)
         scenario, note = escape.escape_for(scenario, self.escape_scale)
         return _Planned(scenario, None, warnings, dropped, lead_in, note, inputs, start_s)
 
@@ -346,8 +346,13 @@ class Replanner:
         self._prev_steps = Steps(ix * ny + iy, dirs, modes)
         self._prev_times = rows[:, 0].copy()
 
-    def planning_view(self, scenario: Scenario) -> Scenario:
-        """``scenario`` as the optimizer sees it: the safety distance grown by ``margin_m``."""
+    def planning_view(self, scenario: Scenario, roles=None) -> Scenario:
+        """``scenario`` as the optimizer sees it: the safety distance grown by ``margin_m``,
+        and each vessel with its COLREG role from ``roles`` (``{id: role}``, see
+        :mod:`usv_planner.colregs`; others get none)."""
+        if roles:
+            scenario = replace(scenario, vessels=tuple(
+                replace(v, role=roles.get(v.id, '')) for v in scenario.vessels))
         if self.margin_m <= 0 and self.time_margin_s <= 0:
             return scenario
         d = scenario.ship_domain
@@ -369,13 +374,14 @@ class Replanner:
         return float(cost[C_OF]), bool(cost[C_FEASIBLE] > 0)
 
     def problem_for(self, state, tracks, static, goal, *, now_s: float = 0.0,
-                    tracks_stamp_s: float | None = None) -> Problem:
+                    tracks_stamp_s: float | None = None, roles=None) -> Problem:
         """The :class:`Problem` a replan with these inputs plans on (for re-scoring paths),
         escape margins and a start moved inside the bounds included.
 
         Raises ReplannerError with the reason when the inputs cannot be planned on.
         """
-        planned = self._planned_scenario(state, tracks, static, goal, now_s, tracks_stamp_s)
+        planned = self._planned_scenario(state, tracks, static, goal, now_s, tracks_stamp_s,
+                                         roles)
         scenario = planned.scenario
         if scenario is None:
             raise ReplannerError(planned.error)
@@ -400,7 +406,8 @@ class Replanner:
         return float(cost[C_OF])
 
     def replan(self, now_s: float, state, tracks=None, static=None, goal=None, *,
-               tracks_stamp_s: float | None = None, index: int | None = None) -> ReplanResult:
+               tracks_stamp_s: float | None = None, index: int | None = None,
+               roles=None) -> ReplanResult:
         """Plan from ``state`` at sim time ``now_s`` [s].
 
         Args:
@@ -413,6 +420,8 @@ class Replanner:
             tracks_stamp_s: time of the tracks [s] (default ``now_s``); vessels are moved
                 at constant velocity to ``now_s``.
             index: replan number used for the seed (``seed + index``); default: a counter.
+            roles: ``{vessel id: COLREG role}`` (:class:`usv_planner.colregs.RoleKeeper`)
+                for the planning domains; None = the paper's symmetric domains.
         """
         k = self._count if index is None else int(index)
         self._count = k + 1
@@ -422,7 +431,7 @@ class Replanner:
         if not math.isfinite(now_s):
             return self._finish(ReplanResult(**base, path=np.zeros((0, 5)), feasible=False,
                                              error=f'replan time {now_s!r} is not finite'))
-        p = self._planned_scenario(state, tracks, static, goal, now_s, tracks_stamp_s)
+        p = self._planned_scenario(state, tracks, static, goal, now_s, tracks_stamp_s, roles)
         n_tracks = 0 if tracks is None else len(np.asarray(tracks).reshape(-1, 7))
         warnings = p.warnings + ([p.note] if p.note else [])
         common = dict(warnings=tuple(warnings), n_tracks=n_tracks, n_dropped_tracks=p.dropped)

@@ -13,6 +13,7 @@ import math
 import numpy as np
 
 from .cybership2 import _T as _TIME, ActuatorCommand, CyberShip2
+from .colregs_judge import ColregJudge, count_violations
 from .encounter import EncounterLog
 from .energy import steady_propeller_speed, top_speed
 from .guidance import GuidanceGains, LOSGuidance
@@ -104,6 +105,8 @@ class Simulation:
                                        goal_tolerance_m=tol, start_xy=(x, y), start_yaw=yaw,
                                        usv_length=params.length * params.scale_lambda,
                                        usv_beam=params.beam * params.scale_lambda)
+        self.colregs = ColregJudge(params.length * params.scale_lambda,
+                                   params.beam * params.scale_lambda)
         self.plan: np.ndarray | None = None
         self.command = ActuatorCommand()
 
@@ -201,8 +204,10 @@ class Simulation:
         ship.step(self.dt, self.command)
         eta, nu = ship.eta, ship.nu
         sog = math.hypot(nu[0], nu[1])
-        self.encounters.update(self.dt, self.time, eta[0], eta[1], eta[2], sog,
-                               self.traffic.states(self.time), self.energy_J)
+        states = self.traffic.states(self.time)
+        self.encounters.update(self.dt, self.time, eta[0], eta[1], eta[2], sog, states,
+                               self.energy_J)
+        self._judge_colregs(eta, nu, states)
 
     def hold(self) -> None:
         """Advance one dt with the USV frozen in its state (pose, velocity, actuators): time
@@ -212,9 +217,15 @@ class Simulation:
         ship.state[_TIME] += self.dt
         self.command = ActuatorCommand()
         eta, nu = ship.eta, ship.nu
+        states = self.traffic.states(self.time)
         self.encounters.update(self.dt, self.time, eta[0], eta[1], eta[2],
-                               math.hypot(nu[0], nu[1]), self.traffic.states(self.time),
-                               self.energy_J)
+                               math.hypot(nu[0], nu[1]), states, self.energy_J)
+        self._judge_colregs(eta, nu, states)
+
+    def _judge_colregs(self, eta, nu, states) -> None:
+        c, s = math.cos(eta[2]), math.sin(eta[2])
+        self.colregs.update(self.time, eta[0], eta[1], eta[2], nu[0] * c - nu[1] * s,
+                            nu[0] * s + nu[1] * c, states)
 
     def run(self, duration_s: float, *, stop_at_goal: bool = True) -> None:
         """Step for ``duration_s`` [s], or until the goal is reached."""
@@ -227,5 +238,11 @@ class Simulation:
         """Run figures: reached_goal, travel_time_s, distance_m, energy_J, sum_PiCi,
         delta_teta, stop_time_s, red_zone_entries, static_contacts, min_distance_m, and the
         hull judging of :class:`usv_sim.encounter.EncounterLog` (collisions, groundings,
-        margin_intrusions with their times, red_zone_time_s, cpa, events, safe)."""
-        return self.encounters.summary()
+        margin_intrusions with their times, red_zone_time_s, cpa, events, safe), and the
+        COLREG judging of :class:`usv_sim.colregs_judge.ColregJudge`: ``colregs`` (one entry
+        per encounter) and ``colreg_violations`` (encounters with a hard violation)."""
+        out = self.encounters.summary()
+        enc = self.colregs.evaluate()
+        out['colregs'] = enc
+        out['colreg_violations'] = count_violations(enc)
+        return out

@@ -198,10 +198,14 @@ EVENT_STYLE = {'collision': ('X', '#d62728', 'collision'),
                'red_zone': ('o', '#e377c2', 'red-zone entry')}
 
 
-def plot_trajectory(scenario, flown, tracks, plans, out: Path, events=()) -> Path:
+def plot_trajectory(scenario, flown, tracks, plans, out: Path, events=(), colregs=()) -> Path:
     """The flown trajectory over the workspace, the plans, each vessel's track and its
     domains at closest approach, and every judged event (collision, grounding, margin
-    intrusion, red-zone entry) marked where it happened."""
+    intrusion, red-zone entry) marked where it happened; each vessel labelled with its
+    COLREG encounter (``colregs``: the summary's entries; a hard violation in red)."""
+    roles = {}
+    for e in colregs:
+        roles.setdefault(int(e['vessel']), e)
     plt = _plt()
     fig, ax = plt.subplots(figsize=(9, 8.5))
     x_min, x_max, y_min, y_max = scenario.bounds
@@ -233,7 +237,13 @@ def plot_trajectory(scenario, flown, tracks, plans, out: Path, events=()) -> Pat
             ax.fill(px, py, color=color, alpha=0.10 if name != 'red' else 0.25, lw=0)
             ax.plot(px, py, color=color, lw=0.7)
         ax.plot([ux[k], x], [uy[k], y], 'k-', lw=0.5)
-        label_inside(ax, x, y, f'V{vid} t={t:.0f}s', fontsize=7)
+        e = roles.get(int(vid))
+        role = ''
+        if e is not None:
+            role = ' ' + e['kind'].replace('_', ' ') + (
+                ' (' + ', '.join(e['violations']) + ')' if e['violations'] else '')
+        label_inside(ax, x, y, f'V{vid}{role} t={t:.0f}s', fontsize=7,
+                     color='#d62728' if e is not None and e['violations'] else 'k')
     seen = set()
     for ev in events:
         marker, color, label = EVENT_STYLE.get(ev.get('kind'), ('*', 'k', ev.get('kind')))
@@ -273,6 +283,19 @@ def format_summary(s: dict) -> str:
         rows.append((f'closest approach V{vid}',
                      f'{c["hull_m"]:.1f} m hull to hull at t = {c["hull_t_s"]:.0f} s, '
                      f'{c["centre_m"]:.1f} m centre to centre'))
+    for e in s.get('colregs') or ():
+        if not e['risk']:
+            rows.append((f'COLREG V{e["vessel"]}', f'{e["kind"]}, no risk of collision '
+                                                    f'(CPA {e["cpa_m"]:.0f} m)'))
+            continue
+        turn = e['first_alteration'] or 'no alteration'
+        rows.append((f'COLREG V{e["vessel"]}',
+                     f'{e["kind"]}: passed {e["passed"]} side, first alteration {turn}'
+                     + (f', crossed {e["crossed"]} of its bow' if e['crossed'] else '')
+                     + f'; score {e["score"]:.2f}; violations: '
+                     + (', '.join(e['violations']) or 'none')))
+    if 'colreg_violations' in s:
+        rows.append(('COLREG hard violations', f'{s["colreg_violations"]} encounter(s)'))
     rows.append(('replans', str(s.get('replans'))))
     med, p95 = s.get('replan_time_median_s'), s.get('replan_time_p95_s')
     rows.append(('replan time median / p95',
@@ -331,6 +354,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--iterations', type=int, default=50, help='per replan')
     ap.add_argument('--replan-period', type=float, default=20.0, help='[s of sim time]')
     ap.add_argument('--seed', type=int, default=0)
+    ap.add_argument('--colregs', choices=('on', 'off'), default='on',
+                    help='plan with COLREG roles (default on) or the paper\'s symmetric '
+                    'ship domains (off); the run is judged by the rules either way')
     ap.add_argument('--wall-timeout', type=float, default=900.0, help='[s of wall time]')
     ap.add_argument('--no-lockstep', action='store_true',
                     help='let the simulator run on while the planner plans (plans then take '
@@ -373,7 +399,8 @@ def main(argv: list[str] | None = None) -> int:
     planner_cmd = [sys.executable, '-m', 'usv_planner.node'] + ros_args({
         'scenario': scenario_path, 'use_sim_time': True, 'algorithm': args.algorithm,
         'iterations': args.iterations, 'replan_period': args.replan_period,
-        'seed': args.seed, 'goal_x': gx, 'goal_y': gy, 'record': str(planner_bag)})
+        'seed': args.seed, 'goal_x': gx, 'goal_y': gy, 'record': str(planner_bag),
+        'colregs': args.colregs == 'on'})
     sim_cmd = [sys.executable, '-m', 'usv_sim.node'] + ros_args({
         'scenario': scenario_path, 'real_time_factor': args.real_time_factor,
         'time_limit': args.time_limit, 'exit_on_finish': True, 'record': str(sim_bag),
@@ -429,7 +456,7 @@ def main(argv: list[str] | None = None) -> int:
     (out / 'summary.json').write_text(json.dumps(summary, indent=1))
     flown, tracks, plans = read_run(sim_bag, planner_bag)
     plot_trajectory(scenario, flown, tracks, plans, out / 'trajectory.png',
-                    events=summary.get('events') or ())
+                    events=summary.get('events') or (), colregs=summary.get('colregs') or ())
     print(f'\n{scenario.name}: closed loop with {args.algorithm} ({wall:.0f} s wall)\n')
     print(format_summary(summary))
     print(f'\nwrote {out}/summary.json, {out}/trajectory.png, bags {sim_bag} and {planner_bag}')

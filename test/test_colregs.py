@@ -1,0 +1,219 @@
+"""COLREGs: the shared classification geometry, the role-dependent planning domains, the
+judge on hand-built tracks (violations that must and must not be flagged) and the planner's
+stable roles (SPEC §8)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from usv_interfaces_py import colregs as C
+from usv_interfaces_py.domain import pack_vessels, zone_at
+from usv_interfaces_py.scenario import ShipDomain, Vessel
+from usv_planner.colregs import RoleKeeper
+from usv_sim.colregs_judge import ColregJudge, count_violations, range_score
+
+DOMAIN = ShipDomain(t_sample=60.0, r_min=150.0, dislimit=500.0, usv_safety_distance=50.0,
+                    side_ratio=0.5)
+TAGS = np.array([1.0, 0.0, 0.0])
+
+
+# --- classification ------------------------------------------------------------------------
+@pytest.mark.parametrize('target, kind', [
+    ((3000.0, 0.0, math.pi, 5.0), C.HEAD_ON),                 # dead ahead, reciprocal
+    ((3000.0, 300.0, math.pi - 0.05, 5.0), C.HEAD_ON),       # nearly so
+    ((2000.0, -2000.0, math.pi / 2, 4.5), C.GIVE_WAY),       # from starboard, heading north
+    ((2000.0, 2000.0, -math.pi / 2, 4.5), C.STAND_ON),       # from port, heading south
+    ((1000.0, 0.0, 0.0, 1.0), C.OVERTAKING),                 # slower, ahead, same course
+    ((-1000.0, 0.0, 0.0, 6.0), C.OVERTAKEN),                 # faster, astern
+    ((-1000.0, -300.0, 0.2, 6.0), C.OVERTAKEN),              # astern on the starboard quarter
+    ((3000.0, 0.0, math.radians(140.0), 5.0), C.GIVE_WAY),   # ahead but not reciprocal
+])
+def test_classify(target, kind):
+    assert C.classify(0.0, 0.0, 0.0, 2.5, *target) == kind
+
+
+def test_relative_bearing_is_clockwise_from_the_bow():
+    assert C.relative_bearing(0, 0, 0.0, 0, -1) == pytest.approx(90.0)   # starboard
+    assert C.relative_bearing(0, 0, 0.0, 0, 1) == pytest.approx(270.0)   # port
+    assert C.relative_bearing(0, 0, math.pi / 2, 1, 0) == pytest.approx(90.0)
+
+
+def test_cpa():
+    t, d = C.cpa(0, 0, 2.5, 0, 3000, 300, -5, 0)
+    assert t == pytest.approx(400.0)
+    assert d == pytest.approx(300.0)
+    t, d = C.cpa(0, 0, 2.5, 0, -3000, 0, -5, 0)  # opening: past
+    assert t < 0 and d == pytest.approx(3000.0)
+
+
+# --- planning domains ----------------------------------------------------------------------
+def _red(v, x, y):
+    return zone_at(x, y, 0.0, pack_vessels([v], DOMAIN), TAGS, 2.25, 4.0)[0]
+
+
+def _vessel(role):
+    # heading north at (0, 0): starboard is +x, ahead is +y
+    return Vessel(1, 0.0, 0.0, math.pi / 2, 5.0, 200.0, 33.0, role=role)
+
+
+def test_head_on_domain_grows_to_starboard_only():
+    from usv_interfaces_py.domain import domain_axes
+    fore, stern, side = domain_axes(5.0, 200.0, 33.0, DOMAIN)
+    sym, ho = _vessel(''), _vessel(C.HEAD_ON)
+    # abeam to starboard, beyond the symmetric side extent: red only with the role
+    assert not _red(sym, side + 50.0, 0.0) and _red(ho, side + 50.0, 0.0)
+    assert _red(ho, side + C.HEAD_ON_STARBOARD_FACTOR * side - 20.0, 0.0)
+    # abeam to port: the edge stays where it was
+    assert _red(ho, -(side - 5.0), 0.0) and not _red(ho, -(side + 5.0), 0.0)
+
+
+def test_give_way_domain_reaches_ahead_not_astern():
+    from usv_interfaces_py.domain import domain_axes
+    fore, stern, side = domain_axes(5.0, 200.0, 33.0, DOMAIN)
+    sym, gw = _vessel(''), _vessel(C.GIVE_WAY)
+    ahead = fore + 0.8 * 5.0 * C.BOW_EXTENSION * 60.0
+    assert not _red(sym, 0.0, ahead) and _red(gw, 0.0, ahead)
+    assert _red(gw, 0.0, -(stern - 5.0)) and not _red(gw, 0.0, -(stern + 5.0))
+
+
+def test_stand_on_act_domain_reaches_astern():
+    from usv_interfaces_py.domain import domain_axes
+    fore, stern, side = domain_axes(5.0, 200.0, 33.0, DOMAIN)
+    act = _vessel(C.ROLE_STAND_ON_ACT)
+    assert _red(act, 0.0, -(stern + 0.8 * 5.0 * C.BOW_EXTENSION * 60.0))
+    assert not _red(act, 0.0, fore + 5.0)
+
+
+def test_hold_domain_is_the_hull_and_safety_distance():
+    hold = _vessel(C.ROLE_HOLD)
+    assert _red(hold, 0.0, 100.0 + 45.0) and not _red(hold, 0.0, 100.0 + 55.0)
+    assert not _red(hold, 16.5 + 60.0, 0.0)
+
+
+@pytest.mark.parametrize('role', [C.HEAD_ON, C.GIVE_WAY, C.ROLE_STAND_ON_ACT, C.OVERTAKING])
+def test_planning_domains_contain_the_symmetric_one(role):
+    from usv_interfaces_py.domain import domain_outline, domain_axes
+    axes = domain_axes(5.0, 200.0, 33.0, DOMAIN)
+    outline = domain_outline(0.0, 0.0, math.pi / 2, axes, 0.98)
+    v = _vessel(role)
+    assert all(_red(v, x, y) for x, y in outline)
+
+
+# --- the judge on hand-built tracks --------------------------------------------------------
+def _fly(judge, own_turns, target, *, t_end=1400.0, speed=2.5):
+    """USV from (0, 0) heading east at ``speed``; ``own_turns``: [(t_from, yaw)] (yaw held
+    from t_from on); ``target``: (x, y, heading, speed) at t = 0, straight on."""
+    x = y = 0.0
+    yaw = 0.0
+    tx, ty, th, ts = target
+    for k in range(int(t_end) + 1):
+        t = float(k)
+        for t0, y0 in own_turns:
+            if t >= t0:
+                yaw = y0
+        vx, vy = speed * math.cos(yaw), speed * math.sin(yaw)
+        px, py = tx + ts * math.cos(th) * t, ty + ts * math.sin(th) * t
+        row = [[1, px, py, ts * math.cos(th), ts * math.sin(th), th, ts, 200.0, 33.0]]
+        judge.update(t, x, y, yaw, vx, vy, np.array(row))
+        x += vx
+        y += vy
+    return judge.evaluate()
+
+
+def _judge():
+    return ColregJudge(88.0, 20.0)
+
+
+HEAD_ON_TARGET = (4500.0, 0.0, math.pi, 5.0)
+
+
+def test_head_on_port_to_port_is_clean():
+    (e,) = _fly(_judge(), [(60.0, math.radians(-35.0)), (400.0, 0.0)], HEAD_ON_TARGET)
+    assert e['kind'] == C.HEAD_ON and e['risk']
+    assert e['passed'] == 'port' and e['first_alteration'] == 'starboard'
+    assert e['violations'] == [] and e['score'] > 0.8
+
+
+def test_head_on_to_port_is_starboard_to_starboard():
+    (e,) = _fly(_judge(), [(60.0, math.radians(35.0)), (400.0, 0.0)], HEAD_ON_TARGET)
+    assert e['violations'] == ['sts', 'port_first'] and e['score'] < 0.5
+
+
+def test_give_way_crossing_ahead_is_flagged_and_astern_is_not():
+    target = (2000.0, -2000.0, math.pi / 2, 4.5)  # crosses at (2000, 0) at t = 444 s
+    (ahead,) = _fly(_judge(), [], target, speed=5.0)  # at 5 m/s the USV is there at 400 s
+    assert ahead['kind'] == C.GIVE_WAY and ahead['risk']
+    assert 'ahead' in ahead['violations'] and ahead['crossed'] == 'ahead'
+    (astern,) = _fly(_judge(), [(30.0, math.radians(-45.0)), (420.0, math.radians(20.0))],
+                     target)
+    assert astern['crossed'] == 'astern' and astern['violations'] == []
+
+
+def test_stand_on_port_turn_is_flagged_keeping_course_is_not():
+    target = (2000.0, 2000.0, -math.pi / 2, 4.5)
+    (keep,) = _fly(_judge(), [], target, speed=5.0)
+    assert keep['kind'] == C.STAND_ON and keep['violations'] == []
+    assert keep['scores']['P_hold'] == 0.0
+    (port,) = _fly(_judge(), [(250.0, math.radians(40.0))], target, speed=5.0)
+    assert port['violations'] == ['stand_on_port'] and port['score'] == 0.0
+
+
+def test_no_risk_no_violation():
+    # head-on but 3 km abeam: the same port turn is no violation
+    (e,) = _fly(_judge(), [(60.0, math.radians(35.0))], (4500.0, -3000.0, math.pi, 5.0))
+    assert not e['risk'] and e['violations'] == [] and e['score'] is None
+    assert count_violations([e]) == 0
+
+
+def test_range_score_points():
+    p = C.ColregParams()
+    assert range_score(p.preferred_m + 1, p) == 1.0
+    assert range_score(p.minimum_m, p) == pytest.approx(0.8)
+    assert range_score(p.collision_m, p) == 0.0
+
+
+# --- the planner's roles -------------------------------------------------------------------
+def _track(x, y, heading, speed, vid=1):
+    return np.array([[x, y, speed * math.cos(heading), speed * math.sin(heading), 200.0, 33.0,
+                      vid]])
+
+
+def test_roles_are_stable_and_released_after_cpa():
+    keeper = RoleKeeper(DOMAIN, margin_m=119.0)
+    state = [0.0, 0.0, 0.0, 2.5, 0.0, 0.0]
+    assert keeper.update(0.0, state, _track(4500.0, 0.0, math.pi, 5.0)) == {1: C.HEAD_ON}
+    # the USV has turned 40 deg to starboard: the geometry alone no longer says head-on
+    turned = [500.0, -300.0, math.radians(-40.0), 2.5, 0.0, 0.0]
+    assert C.classify(500.0, -300.0, math.radians(-40.0), 2.5, 2500.0, 0.0, math.pi, 5.0) \
+        != C.HEAD_ON
+    assert keeper.update(200.0, turned, _track(2500.0, 0.0, math.pi, 5.0)) == {1: C.HEAD_ON}
+    # past CPA and 1 km apart: released
+    assert keeper.update(800.0, [1500.0, -300.0, 0.0, 2.5, 0.0, 0.0],
+                         _track(500.0, 0.0, math.pi, 5.0)) == {}
+
+
+def test_no_role_without_risk():
+    keeper = RoleKeeper(DOMAIN)
+    assert keeper.update(0.0, [0, 0, 0, 2.5, 0, 0], _track(4500.0, -2500.0, math.pi, 5.0)) == {}
+
+
+def test_stand_on_holds_then_acts_when_the_give_way_vessel_does_not():
+    keeper = RoleKeeper(DOMAIN, margin_m=119.0)
+    state = [0.0, 0.0, 0.0, 2.5, 0.0, 0.0]
+    far = _track(2000.0, 3500.0, -math.pi / 2, 4.5)  # from port, on a collision course
+    assert keeper.update(0.0, state, far) == {1: C.ROLE_HOLD}
+    # 2 km off and still on a collision course: act
+    near = [[1000.0, 0.0, 0.0, 2.5, 0.0, 0.0], _track(2000.0, 1500.0, -math.pi / 2, 4.5)]
+    assert keeper.update(400.0, *near) == {1: C.ROLE_STAND_ON_ACT}
+
+
+def test_stand_on_keeps_holding_when_the_give_way_vessel_acts():
+    keeper = RoleKeeper(DOMAIN, margin_m=119.0)
+    state = [0.0, 0.0, 0.0, 2.5, 0.0, 0.0]
+    keeper.update(0.0, state, _track(2000.0, 3500.0, -math.pi / 2, 4.5))
+    # it altered 40 deg to starboard (heading south-west): the CPA opens past its domain
+    gave_way = _track(2000.0, 1500.0, -math.pi / 2 - math.radians(40.0), 4.5)
+    assert keeper.update(400.0, [1000.0, 0.0, 0.0, 2.5, 0.0, 0.0], gave_way) == {1: C.ROLE_HOLD}

@@ -1,0 +1,124 @@
+"""The planner's COLREG roles (SPEC §8): each vessel's encounter decided once, kept stable
+across replans until it is over, and handed to the optimizers as domain geometry only
+(:func:`usv_interfaces_py.colregs.role_axes` through ``Vessel.role``).
+
+ROS-free. :class:`RoleKeeper` is fed the USV's state and the tracks at every replan:
+
+* a vessel gets its role (:func:`usv_interfaces_py.colregs.classify`, the USV's view) the
+  first time it is within ``stage1_m`` with a risk of collision (constant-velocity CPA
+  closer than ``risk_cpa_m``, ahead in time); the role then stays, whatever the geometry
+  does, until the encounter is over: past CPA and ``release_m`` apart, or beyond
+  ``stage1_m`` again; a vessel no longer tracked is forgotten;
+* give-way roles (head-on, crossing give-way, overtaking) plan with their role's domain at
+  once: the earlier the avoidance, the more apparent (Rule 8);
+* a stand-on role (crossing stand-on, overtaken) first *holds*: the vessel is planned with
+  its hull and the safety distance only (:data:`usv_interfaces_py.colregs.ROLE_HOLD`), so
+  the plan keeps course and speed (Rule 17(a)(i)). It *acts* (the full domain; for a
+  crossing from port with its stern reach extended, so the plan does not turn to port to
+  pass astern of it, Rule 17(c)) once the range is within ``stage2_m`` or the time to CPA
+  below ``act_tcpa_s`` while the vessel is seen not to keep out of the way: its predicted
+  CPA still inside the reach of its domain. Acting, once begun, stays until the end.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from usv_interfaces_py.colregs import (OVERTAKEN, ROLE_HOLD, ROLE_STAND_ON_ACT, STAND_ON,
+                                       STAND_ON_KINDS, ColregParams, classify, cpa)
+from usv_interfaces_py.domain import domain_axes
+
+__all__ = ['RoleKeeper', 'Encounter']
+
+
+@dataclass
+class Encounter:
+    """One vessel's encounter as the planner keeps it: ``kind`` (the USV's view), since
+    ``start_s`` [s], and whether the USV acts on it (stand-on kinds)."""
+
+    kind: str
+    start_s: float
+    acting: bool = False
+
+
+class RoleKeeper:
+    """The planner's encounter roles, stable across replans (module docstring)."""
+
+    def __init__(self, domain, *, params: ColregParams = ColregParams(),
+                 margin_m: float = 0.0) -> None:
+        self.domain = domain
+        self.params = params
+        self.margin_m = float(margin_m)
+        self.encounters: dict[int, Encounter] = {}
+
+    def update(self, now_s: float, state, tracks, tracks_stamp_s: float | None = None
+               ) -> dict[int, str]:
+        """Roles for this replan: ``{vessel id: planning role}`` from the USV ``state``
+        ``[x, y, yaw, u, v, ...]`` (body velocity) and ``tracks`` ``(n, 7)`` ``[x, y, vx,
+        vy, length, beam, id]`` stamped ``tracks_stamp_s`` (default ``now_s``). Rows with
+        non-finite values are left out (the replanner drops them too)."""
+        st = np.asarray(state, dtype=np.float64).reshape(-1)
+        if tracks is None or st.size < 3 or not np.all(np.isfinite(st[:3])):
+            return self.roles()
+        arr = np.asarray(tracks, dtype=np.float64)
+        if arr.size == 0:
+            self.encounters.clear()
+            return {}
+        arr = arr.reshape(-1, 7)
+        x, y, yaw = float(st[0]), float(st[1]), float(st[2])
+        u = float(st[3]) if st.size >= 5 and math.isfinite(st[3]) else 0.0
+        v = float(st[4]) if st.size >= 5 and math.isfinite(st[4]) else 0.0
+        c, s = math.cos(yaw), math.sin(yaw)
+        vx, vy = u * c - v * s, u * s + v * c
+        dt = 0.0 if tracks_stamp_s is None else float(now_s) - float(tracks_stamp_s)
+        p = self.params
+        seen = set()
+        for tx, ty, tvx, tvy, length, beam, vid in arr:
+            if not np.all(np.isfinite((tx, ty, tvx, tvy, length, beam, vid))):
+                continue
+            vid = int(vid)
+            seen.add(vid)
+            tx, ty = tx + tvx * dt, ty + tvy * dt
+            rng = math.hypot(tx - x, ty - y)
+            tcpa, dcpa = cpa(x, y, vx, vy, tx, ty, tvx, tvy)
+            enc = self.encounters.get(vid)
+            if enc is not None:
+                over = (tcpa <= 0.0 and rng > p.release_m) or rng > p.stage1_m
+                if over:
+                    del self.encounters[vid]
+                    enc = None
+                    continue
+            if enc is None:
+                if rng <= p.stage1_m and 0.0 < tcpa < math.inf and dcpa < p.risk_cpa_m:
+                    kind = classify(x, y, yaw, math.hypot(vx, vy), tx, ty,
+                                    math.atan2(tvy, tvx), math.hypot(tvx, tvy))
+                    enc = self.encounters[vid] = Encounter(kind, float(now_s))
+                else:
+                    continue
+            if enc.kind in STAND_ON_KINDS and not enc.acting:
+                speed = math.hypot(tvx, tvy)
+                fore, stern, side = domain_axes(speed, length, beam, self.domain,
+                                                margin_m=self.margin_m)
+                reach = max(fore, stern, side)
+                close = rng <= p.stage2_m or (0.0 < tcpa < p.act_tcpa_s)
+                enc.acting = close and 0.0 < tcpa and dcpa < reach
+        for vid in list(self.encounters):
+            if vid not in seen:
+                del self.encounters[vid]
+        return self.roles()
+
+    def roles(self) -> dict[int, str]:
+        """``{vessel id: planning role}`` of the encounters in force."""
+        out = {}
+        for vid, enc in self.encounters.items():
+            if enc.kind in STAND_ON_KINDS:
+                if not enc.acting:
+                    out[vid] = ROLE_HOLD
+                else:
+                    out[vid] = ROLE_STAND_ON_ACT if enc.kind == STAND_ON else OVERTAKEN
+            else:
+                out[vid] = enc.kind
+        return out
