@@ -334,12 +334,13 @@ def write_worlds(seeds, out_dir: Path) -> list[Path]:
     return paths
 
 
-def default_opts(time_limit: float, time_margin: float = TIME_MARGIN_S) -> dict:
+def default_opts(time_limit: float, time_margin: float = TIME_MARGIN_S,
+                 colregs: bool = True) -> dict:
     """bench_closed_loop's defaults (the planner node's)."""
     return dict(algorithm='acols_oc', iterations=50, period=20.0, commit_horizon=40.0,
                 replace_margin=0.02, deviation=TRACKING_ALLOWANCE_M, margin=None,
                 turn_radius=None, escape_scale=0.25, time_limit=time_limit,
-                tracker_noise=(0.0, 0.0), time_margin=time_margin)
+                tracker_noise=(0.0, 0.0), time_margin=time_margin, colregs=colregs)
 
 
 def time_limit_for(path: Path, base: float) -> float:
@@ -376,6 +377,9 @@ def main(argv=None) -> int:
                     'limit (2 D / 2.5 m/s)')
     ap.add_argument('--time-margin', type=float, default=TIME_MARGIN_S,
                     help='[s] the planner\'s schedule-slip margin (Replanner time_margin_s)')
+    ap.add_argument('--colregs', choices=('on', 'off'), default='on',
+                    help='plan with COLREG roles (on, the planner node\'s default) or the '
+                         'paper\'s symmetric domains (off)')
     batch.add_arguments(ap)
     ap.add_argument('--json', default=None, help='write every run summary here (JSON lines: '
                     'as the runs end, then rewritten in job order)')
@@ -398,7 +402,8 @@ def main(argv=None) -> int:
     if not a.run:
         return 0
     seeds = parse_seeds(a.seeds)
-    jobs = [(str(p), seed, default_opts(time_limit_for(p, a.time_limit), a.time_margin))
+    jobs = [(str(p), seed, default_opts(time_limit_for(p, a.time_limit), a.time_margin,
+                                        a.colregs == 'on'))
             for p in paths for seed in seeds]
     print(f'{len(jobs)} runs ({len(paths)} worlds x {len(seeds)} planner seeds); '
           f'{default_opts(a.time_limit)}', file=sys.stderr)
@@ -437,6 +442,8 @@ def main(argv=None) -> int:
         print(f'\nreplan latency median of medians {statistics.median(lats):.3f} s, worst p95 '
               f'{max(s["latency_p95_s"] for s in results):.3f} s')
     print(f'plans the simulator node would refuse: {sum(s.get("refused", 0) for s in results)}')
+    print()
+    bench_closed_loop.print_colregs_table(results)
     print('\nUnsafe runs (world, planner seed, what, events: kind @ t [s] (x, y) id):')
     for s in results:
         if s['safe']:

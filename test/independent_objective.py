@@ -81,14 +81,42 @@ def vessel_domain_extents(speed: float, length: float, beam: float, domain
             side + beam / 2.0 + sd)
 
 
-def _vessel_zone(px, py, t, vessel, extents, domain, counter):
-    """P of one vessel's zone at point (px, py) [m] and time t [s]; counts the zone met."""
+def role_ellipses(vessel, extents, domain):
+    """The planning domain of a vessel with a COLREG ``role`` as ellipses ``(fore, stern,
+    side, starboard_shift)`` [m], re-derived from SPEC §8 and the docstring of
+    ``usv_interfaces_py/colregs.py`` (not its code): no role, the symmetric domain; a held
+    stand-on vessel, its hull plus the safety distance (and margin) only; otherwise the
+    symmetric domain and one more ellipse moving with the vessel -- give-way crossing: from
+    its centre to 5 x t_sample x its speed beyond its fore extent; stand-on acting: the same
+    astern; head-on: the symmetric ellipse widened by its side extent (twice the side, half
+    on each side of a centre moved one side extent to starboard)."""
     fore, stern, side = extents
+    role = getattr(vessel, 'role', '')
+    if role == 'stand_on_hold':
+        sd = domain.usv_safety_distance
+        return [(vessel.length / 2.0 + sd, vessel.length / 2.0 + sd, vessel.beam / 2.0 + sd,
+                 0.0)]
+    out = [(fore, stern, side, 0.0)]
+    reach = vessel.speed * 5.0 * domain.t_sample
+    if role == 'crossing_give_way':
+        out.append((fore + reach, 0.0, side, 0.0))
+    elif role == 'stand_on_act':
+        out.append((0.0, stern + reach, side, 0.0))
+    elif role == 'head_on':
+        out.append((fore, stern, 2.0 * side, side))
+    return out
+
+
+def _vessel_zone(px, py, t, vessel, extents, domain, counter):
+    """P of one vessel's zone at point (px, py) [m] and time t [s]; counts the zone met.
+    ``extents`` (fore, stern, side[, starboard_shift]) [m]."""
+    fore, stern, side = extents[:3]
+    shift = extents[3] if len(extents) > 3 else 0.0
     ch, sh = math.cos(vessel.heading), math.sin(vessel.heading)
     vx, vy = vessel.x + vessel.speed * ch * t, vessel.y + vessel.speed * sh * t
     rel_x, rel_y = px - vx, py - vy
     along = rel_x * ch + rel_y * sh  # [m] ahead of the vessel's centre
-    across = -rel_x * sh + rel_y * ch  # [m] to its port side
+    across = -rel_x * sh + rel_y * ch + shift  # [m] to the port side of the ellipse's centre
     centre = (fore - stern) / 2.0  # the ellipse's centre, ahead of the vessel
     half_len = (fore + stern) / 2.0  # semi-axis along track
     for zone, scale, p in (('red', 1.0, domain.p_red), ('blue', domain.blue_scale, domain.p_blue),
@@ -163,7 +191,8 @@ def objective_from_equations(scenario, rows, power_W, accel_J) -> dict:
     islands = [tuple(float(q) for q in o) for o in np.asarray(scenario.static_obstacles)
                .reshape(-1, 3)] if opt.island_zones else []
     vessels = list(scenario.vessels)
-    extents = [vessel_domain_extents(v.speed, v.length, v.beam, dom) for v in vessels]
+    extents = [role_ellipses(v, vessel_domain_extents(v.speed, v.length, v.beam, dom), dom)
+               for v in vessels]
     counter = {'vessel_red': 0, 'vessel_blue': 0, 'vessel_green': 0, 'island_blue': 0,
                'island_green': 0, 'island_overlap': 0, 'vessel_overlap': 0,
                'near_boundary': 0, 'min_island_clearance_m': math.inf}
@@ -200,10 +229,11 @@ def objective_from_equations(scenario, rows, power_W, accel_J) -> dict:
             f = j / substeps
             sx, sy, st = x0 + f * (x1 - x0), y0 + f * (y1 - y0), t + f * dt
             met = 0
-            for i, (vessel, ext) in enumerate(zip(vessels, extents)):
-                p = _vessel_zone(sx, sy, st, vessel, ext, dom, counter)
-                pc_vessel[i] += p * dt / substeps  # vessels' probabilities add up
-                met += p > 0.0
+            for i, (vessel, ellipses) in enumerate(zip(vessels, extents)):
+                for ext in ellipses:  # a role's extension prices its zones too
+                    p = _vessel_zone(sx, sy, st, vessel, ext, dom, counter)
+                    pc_vessel[i] += p * dt / substeps  # vessels' probabilities add up
+                    met += p > 0.0
             if met > 1:
                 counter['vessel_overlap'] += 1
         # eq. 18: islands' rings

@@ -217,3 +217,33 @@ def test_demo_nodes_get_a_domain_of_their_own_unless_one_is_set():
         assert env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
         assert env['RMW_IMPLEMENTATION'] == 'rmw_fastrtps_cpp'
     assert node_env({'ROS_DOMAIN_ID': '7'}, 12)['ROS_DOMAIN_ID'] == '7'
+
+
+@pytest.mark.parametrize('case, passed', [('headon_v2p5', 'port'),
+                                          ('crossing_starboard_v2p5', 'port')])
+def test_demo_keeps_the_colregs(tmp_path, ros_env, case, passed):
+    """usv_demo over DDS on a head-on and on a crossing from starboard (the USV gives way):
+    a safe arrival with no hard COLREG violation -- head-on passed port to port after a
+    first alteration to starboard; the crossing passed astern of the vessel -- and the
+    planner's /diagnostics (read back from its bag by mcap-ros2) gave the vessel that role."""
+    out = tmp_path / 'demo'
+    proc = subprocess.run([sys.executable, '-m', 'usv_tools.demo', '--scenario',
+                           str(ROOT / 'config' / 'encounters' / f'{case}.yaml'), '--out',
+                           str(out)], env=ros_env, capture_output=True, text=True, timeout=900)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    summary = json.loads((out / 'summary.json').read_text())
+    assert summary['safe'] is True
+    (enc,) = [e for e in summary['colregs'] if e['risk']]
+    kind = 'head_on' if case.startswith('headon') else 'crossing_give_way'
+    assert enc['kind'] == kind
+    assert enc['violations'] == [] and summary['colreg_violations'] == 0, enc
+    assert enc['passed'] == passed and enc['first_alteration'] == 'starboard', enc
+    if kind == 'crossing_give_way':
+        assert enc['crossed'] == 'astern', enc
+    assert 'COLREG V1' in proc.stdout
+    _, msgs = read_mcap(out / 'planner')
+    roles = set()
+    for m in msgs['/diagnostics']:
+        for st in m.status:
+            roles.update(kv.value for kv in st.values if kv.key == 'colreg_roles')
+    assert any(f'1:{kind}' in r for r in roles), roles

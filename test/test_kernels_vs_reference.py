@@ -406,3 +406,20 @@ def test_escape_outward_numba_equals_python_from_inside_a_red_zone(algorithm):
     for seed in (0, 1):
         assert_same_result(plan(problem, algorithm, iterations=3, seed=seed),
                            plan(problem, algorithm, iterations=3, seed=seed, backend='python'))
+
+
+@pytest.mark.parametrize('algorithm', ALGORITHMS)
+def test_colreg_roles_numba_equals_python(algorithm):
+    """Vessels with COLREG roles (extension ellipses packed after the vessels' rows, a held
+    vessel's hull-only row): the kernels and the reference plan alike."""
+    from dataclasses import replace
+    from pathlib import Path
+
+    from usv_interfaces_py.scenario import load_scenario
+
+    sc = load_scenario(Path(__file__).resolve().parent.parent / 'config' / 'workspace1.yaml')
+    roles = ('head_on', 'crossing_give_way', 'stand_on_act', 'stand_on_hold')
+    sc = replace(sc, vessels=tuple(replace(v, role=r) for v, r in zip(sc.vessels, roles)))
+    problem = build_problem(sc)
+    assert_same_result(plan(problem, algorithm, iterations=2, seed=5),
+                       plan(problem, algorithm, iterations=2, seed=5, backend='python'))

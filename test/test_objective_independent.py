@@ -214,3 +214,28 @@ def test_the_comparison_has_teeth(hand):
         other = replace(scenario, ship_domain=replace(scenario.ship_domain, **change))
         pici = objective_from_equations(other, rows, power_W, accel_J)['sum_PiCi']
         assert not float(cost[C_PICI]) == pytest.approx(pici, rel=1e-9, abs=1e-15), change
+
+
+# ------------------------------------------------------------ COLREG roles (SPEC §8)
+
+ROLES = ('head_on', 'crossing_give_way', 'stand_on_act', 'stand_on_hold')
+
+
+@pytest.mark.parametrize('algorithm', ['aco', 'acols_oc'])
+def test_best_path_with_colreg_roles_agrees(algorithm):
+    """Workspace 1 with a COLREG role on each of its four vessels (their planning domains:
+    extension ellipses and a held vessel's hull-only domain) scores the same by the
+    equations as by the kernels."""
+    from dataclasses import replace
+
+    scenario = load_scenario(CONFIG / 'workspace1.yaml')
+    scenario = replace(scenario, vessels=tuple(
+        replace(v, role=role) for v, role in zip(scenario.vessels, ROLES)))
+    problem = build_problem(scenario)
+    assert len(problem.vessels) == len(scenario.vessels) + 3  # three extension rows
+    power_W, accel_J = vessel_energy(scenario)
+    result = plan(problem, algorithm, iterations=300, seed=2)
+    assert result.feasible
+    mine = objective_from_equations(scenario, result.path, power_W, accel_J)
+    assert_terms_agree(result.terms(), mine, f'workspace1 with roles {algorithm}')
+    assert not mine['red']

@@ -33,7 +33,10 @@ one); a vessel the USV stands on for, while it is expected to keep out of the wa
 with its hull and the safety distance only (:data:`ROLE_HOLD`), so the plan keeps course and
 speed; once the USV acts on a vessel crossing from port (:data:`ROLE_STAND_ON_ACT`), that
 vessel's domain reaches as far astern as a give-way vessel's reaches ahead, so the plan does
-not turn to port to pass astern of it (Rule 17(c)). Each extension is a second ellipse
+not turn to port to pass astern of it (Rule 17(c)); and while the USV gives way (head-on or
+crossing) and has not altered course yet, a still *port guard* (:data:`ROLE_PORT_GUARD`)
+lies along its course on the port side, so that its first alteration is to starboard (the
+field prices a port turn as give-way more than a starboard one, SPEC §8). Each extension is a second ellipse
 beside the symmetric domain (the union of the two is the planning domain), so planning with
 the rules never lets the USV closer than the judged domain.
 """
@@ -44,7 +47,7 @@ import math
 from dataclasses import dataclass
 
 __all__ = ['HEAD_ON', 'GIVE_WAY', 'STAND_ON', 'OVERTAKING', 'OVERTAKEN', 'KINDS',
-           'GIVE_WAY_KINDS', 'STAND_ON_KINDS', 'ROLE_HOLD', 'ROLE_STAND_ON_ACT', 'HEAD_ON_DEG',
+           'GIVE_WAY_KINDS', 'STAND_ON_KINDS', 'ROLE_HOLD', 'ROLE_STAND_ON_ACT', 'ROLE_PORT_GUARD', 'HEAD_ON_DEG',
            'OVERTAKE_SECTOR_DEG', 'RANGE_SCALE', 'BOW_EXTENSION', 'HEAD_ON_STARBOARD_FACTOR',
            'ColregParams', 'relative_bearing', 'classify', 'cpa', 'role_axes', 'wrap_pi']
 
@@ -62,6 +65,10 @@ STAND_ON_KINDS = (STAND_ON, OVERTAKEN)
 ROLE_HOLD = 'stand_on_hold'
 #: planner-only role: a crossing stand-on encounter once the USV acts (Rule 17(a)(ii))
 ROLE_STAND_ON_ACT = 'stand_on_act'
+#: planner-only pseudo-vessel: a still area to port of the USV's course, kept while it gives
+#: way and has not altered yet, so that its first alteration is not to port (its domain is
+#: its hull: ``length`` along, ``beam`` across)
+ROLE_PORT_GUARD = 'port_guard'
 
 #: [deg] half-width of the head-on window on each side of the bow (13-30 deg in the field)
 HEAD_ON_DEG = 22.5
@@ -183,6 +190,8 @@ def role_axes(fore: float, stern: float, side: float, role: str, *, speed: float
     if role == HEAD_ON:  # its domain widened to starboard, centred off to that side
         extra = HEAD_ON_STARBOARD_FACTOR * side
         return axes, (fore, stern, side + 0.5 * extra, 0.5 * extra)
+    if role == ROLE_PORT_GUARD:
+        return (0.5 * length, 0.5 * length, 0.5 * beam), None
     if role == ROLE_HOLD:
         return (0.5 * length + hull_sd, 0.5 * length + hull_sd, 0.5 * beam + hull_sd), None
     return axes, None

@@ -10,7 +10,9 @@ ROS-free. :class:`RoleKeeper` is fed the USV's state and the tracks at every rep
   does, until the encounter is over: past CPA and ``release_m`` apart, or beyond
   ``stage1_m`` again; a vessel no longer tracked is forgotten;
 * give-way roles (head-on, crossing give-way, overtaking) plan with their role's domain at
-  once: the earlier the avoidance, the more apparent (Rule 8);
+  once: the earlier the avoidance, the more apparent (Rule 8); head-on and crossing give-way
+  also get a :class:`PortGuard` to port of the course the USV had then, until it has altered
+  course (a first alteration to port is a violation, SPEC §8);
 * a stand-on role (crossing stand-on, overtaken) first *holds*: the vessel is planned with
   its hull and the safety distance only (:data:`usv_interfaces_py.colregs.ROLE_HOLD`), so
   the plan keeps course and speed (Rule 17(a)(i)). It *acts* (the full domain; for a
@@ -27,11 +29,64 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from usv_interfaces_py.colregs import (OVERTAKEN, ROLE_HOLD, ROLE_STAND_ON_ACT, STAND_ON,
-                                       STAND_ON_KINDS, ColregParams, classify, cpa)
+from usv_interfaces_py.colregs import (GIVE_WAY, HEAD_ON, OVERTAKEN, ROLE_HOLD,
+                                       ROLE_PORT_GUARD, ROLE_STAND_ON_ACT, STAND_ON,
+                                       STAND_ON_KINDS, ColregParams, classify, cpa, wrap_pi)
 from usv_interfaces_py.domain import domain_axes
+from usv_interfaces_py.scenario import Vessel
 
-__all__ = ['RoleKeeper', 'Encounter']
+__all__ = ['RoleKeeper', 'Roles', 'Encounter', 'PortGuard', 'GUARD_OFFSET_CELLS', 'GUARD_WIDTH_CELLS']
+
+#: the port guard's starboard edge lies this many grid cells to port of the USV's course
+GUARD_OFFSET_CELLS = 0.75
+#: the port guard's width [grid cells]
+GUARD_WIDTH_CELLS = 4.0
+#: [m] the port guard reaches at least this far ahead, and to the predicted CPA and as far again
+GUARD_MIN_LENGTH_M = 1000.0
+
+
+@dataclass(frozen=True)
+class Roles:
+    """What one replan plans with: ``by_id`` the planning role of each vessel id, ``extra``
+    the planner's pseudo-vessels (port guards)."""
+
+    by_id: dict
+    extra: tuple = ()
+
+    def describe(self) -> str:
+        """``1:head_on 3:stand_on_hold +1 guard`` for /diagnostics."""
+        text = ' '.join(f'{vid}:{role}' for vid, role in sorted(self.by_id.items()))
+        if self.extra:
+            text += f' +{len(self.extra)} port guard' + ('s' if len(self.extra) > 1 else '')
+        return text
+
+
+@dataclass(frozen=True)
+class PortGuard:
+    """A still strip to port of the course the USV had when it became the give-way vessel:
+    from (x, y) [m] along ``course`` [rad] for ``length`` [m], its starboard edge ``offset``
+    [m] to port of that line, ``width`` [m] wide. It lasts until the USV has altered course
+    by ``detectable_deg`` (to either side) or the encounter is over."""
+
+    x: float
+    y: float
+    course: float
+    length: float
+    offset: float
+    width: float
+
+    def vessel(self, vid: int) -> Vessel:
+        """As the pseudo-vessel the planner plans around (id ``vid`` < 0, still)."""
+        c, s = math.cos(self.course), math.sin(self.course)
+        lat = self.offset + 0.5 * self.width  # to port: (-s, c)
+        cx = self.x + 0.5 * self.length * c - lat * s
+        cy = self.y + 0.5 * self.length * s + lat * c
+        return Vessel(id=vid, x=cx, y=cy, heading=self.course, speed=0.0, length=self.length,
+                      beam=self.width, role=ROLE_PORT_GUARD)
+
+    def lateral(self, x: float, y: float) -> float:
+        """Distance [m] of (x, y) to port of the guard's course line (negative: starboard)."""
+        return -(x - self.x) * math.sin(self.course) + (y - self.y) * math.cos(self.course)
 
 
 @dataclass
@@ -42,16 +97,18 @@ class Encounter:
     kind: str
     start_s: float
     acting: bool = False
+    guard: PortGuard | None = None
 
 
 class RoleKeeper:
     """The planner's encounter roles, stable across replans (module docstring)."""
 
     def __init__(self, domain, *, params: ColregParams = ColregParams(),
-                 margin_m: float = 0.0) -> None:
+                 margin_m: float = 0.0, grid_resolution: float = 100.0) -> None:
         self.domain = domain
         self.params = params
         self.margin_m = float(margin_m)
+        self.grid_resolution = float(grid_resolution)
         self.encounters: dict[int, Encounter] = {}
 
     def update(self, now_s: float, state, tracks, tracks_stamp_s: float | None = None
@@ -96,8 +153,20 @@ class RoleKeeper:
                     kind = classify(x, y, yaw, math.hypot(vx, vy), tx, ty,
                                     math.atan2(tvy, tvx), math.hypot(tvx, tvy))
                     enc = self.encounters[vid] = Encounter(kind, float(now_s))
+                    if kind in (HEAD_ON, GIVE_WAY):
+                        res = self.grid_resolution
+                        ahead = math.hypot(vx, vy) * tcpa
+                        enc.guard = PortGuard(
+                            x, y, yaw, max(GUARD_MIN_LENGTH_M, 2.0 * ahead),
+                            GUARD_OFFSET_CELLS * res, GUARD_WIDTH_CELLS * res)
                 else:
                     continue
+            g = enc.guard
+            if g is not None:
+                altered = abs(math.degrees(wrap_pi(yaw - g.course))) >= p.detectable_deg
+                along = (x - g.x) * math.cos(g.course) + (y - g.y) * math.sin(g.course)
+                if altered or along > g.length or g.lateral(x, y) > 0.5 * g.offset:
+                    enc.guard = None
             if enc.kind in STAND_ON_KINDS and not enc.acting:
                 speed = math.hypot(tvx, tvy)
                 fore, stern, side = domain_axes(speed, length, beam, self.domain,
@@ -109,6 +178,16 @@ class RoleKeeper:
             if vid not in seen:
                 del self.encounters[vid]
         return self.roles()
+
+    def guards(self) -> list[Vessel]:
+        """The port guards in force, as pseudo-vessels (ids -1, -2, ...) for the planning
+        scenario."""
+        out = []
+        for vid in sorted(self.encounters):
+            g = self.encounters[vid].guard
+            if g is not None:
+                out.append(g.vessel(-1 - len(out)))
+        return out
 
     def roles(self) -> dict[int, str]:
         """``{vessel id: planning role}`` of the encounters in force."""

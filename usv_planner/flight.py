@@ -42,7 +42,7 @@ from usv_interfaces_py.domain import pack_vessels
 from usv_interfaces_py.scenario import SPEED_MODES
 from usv_sim.manoeuvring import steady_turn_radius
 
-from .colregs import RoleKeeper
+from .colregs import RoleKeeper, Roles
 from .errors import ReplannerError
 from .replanner import Replanner, ReplanResult
 from .smoothing import clearance_ok, flyable_path
@@ -113,7 +113,7 @@ class Flight:
     ``committed``: planned from the commit point; ``kept``: the plan in force stayed;
     ``corners_kept``: grid corners the smoothing left sharp (clearance);
     ``deviation_m``: distance from the USV to where the plan in force put it now.
-    ``roles``: the COLREG planning role of each vessel id in this replan.
+    ``roles``: the COLREG roles this replan planned with (None: colregs off).
     """
 
     result: ReplanResult
@@ -123,7 +123,7 @@ class Flight:
     kept: bool = False
     corners_kept: int = 0
     deviation_m: float = math.nan
-    roles: dict = field(default_factory=dict)
+    roles: Roles | None = None
 
     @property
     def ok(self) -> bool:
@@ -159,9 +159,10 @@ class FlightPlanner:
         self.params = params
         self._current: Flight | None = None
         self._goal: tuple[float, float] | None = None
-        self.role_keeper = (RoleKeeper(replanner.base.ship_domain, margin_m=replanner.margin_m)
+        self.role_keeper = (RoleKeeper(replanner.base.ship_domain, margin_m=replanner.margin_m,
+                                       grid_resolution=replanner.base.grid_resolution)
                             if params.colregs else None)
-        self._roles: dict[int, str] = {}
+        self._roles: Roles | None = None
 
     @property
     def current(self) -> Flight | None:
@@ -177,8 +178,9 @@ class FlightPlanner:
         rp, P = self.replanner, self.params
         stamp = now_s if tracks_stamp_s is None else tracks_stamp_s
         if self.role_keeper is not None:
-            self._roles = self.role_keeper.update(now_s, state, tracks, tracks_stamp_s)
-        roles = self._roles or None
+            by_id = self.role_keeper.update(now_s, state, tracks, tracks_stamp_s)
+            self._roles = Roles(by_id, tuple(self.role_keeper.guards()))
+        roles = self._roles
         goal_t = None if goal is None else (float(goal[0]), float(goal[1]))
         cur = self._current if goal_t == self._goal else None
         st = np.asarray(state, dtype=np.float64).reshape(-1)
@@ -233,7 +235,7 @@ class FlightPlanner:
         res = rp.replan(now_s, state, tracks, static, goal, tracks_stamp_s=tracks_stamp_s,
                         index=index, roles=roles)
         if not res.ok:
-            return Flight(result=res, deviation_m=dev, roles=dict(self._roles))
+            return Flight(result=res, deviation_m=dev, roles=self._roles)
         self._goal = goal_t
         return self._fly(res, res.path, committed=False, dev=dev)
 
@@ -264,7 +266,7 @@ class FlightPlanner:
     def _keep(self, cur: Flight, res: ReplanResult, dev: float) -> Flight:
         flight = Flight(result=res, path=cur.path, grid=cur.grid, committed=cur.committed,
                         kept=True, corners_kept=cur.corners_kept, deviation_m=dev,
-                        roles=dict(self._roles))
+                        roles=self._roles)
         self._current = flight
         self.replanner.seed_with(cur.grid)
         return flight
@@ -288,7 +290,7 @@ class FlightPlanner:
         path = _drop_repeats(path)
         flight = Flight(result=res, path=path, grid=np.array(grid, dtype=np.float64),
                         committed=committed, corners_kept=int(corners), deviation_m=dev,
-                        roles=dict(self._roles))
+                        roles=self._roles)
         self._current = flight
         self.replanner.seed_with(flight.grid)
         return flight

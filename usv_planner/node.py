@@ -593,8 +593,8 @@ class PlannerNode:
                            'deviation_m': flight.deviation_m,
                            'published_poses': len(flight.path),
                            # the COLREG role of each vessel in this replan: "1:head_on 3:..."
-                           'colreg_roles': ' '.join(f'{vid}:{role}' for vid, role in
-                                                    sorted(flight.roles.items()))})
+                           'colreg_roles': (flight.roles.describe() if flight.roles
+                                            else '')})
             if result.error:
                 values['error'] = result.error
         msg = make_diagnostic_array(name=DIAG_NAME, level=level, message=message, values=values,

@@ -348,11 +348,12 @@ class Replanner:
 
     def planning_view(self, scenario: Scenario, roles=None) -> Scenario:
         """``scenario`` as the optimizer sees it: the safety distance grown by ``margin_m``,
-        and each vessel with its COLREG role from ``roles`` (``{id: role}``, see
-        :mod:`usv_planner.colregs`; others get none)."""
-        if roles:
+        and the COLREG roles ``roles`` (:class:`usv_planner.colregs.Roles`, or None): each
+        vessel with its role, and the planner's pseudo-vessels (port guards) added."""
+        if roles is not None and (roles.by_id or roles.extra):
             scenario = replace(scenario, vessels=tuple(
-                replace(v, role=roles.get(v.id, '')) for v in scenario.vessels))
+                replace(v, role=roles.by_id.get(v.id, '')) for v in scenario.vessels)
+                + tuple(roles.extra))
         if self.margin_m <= 0 and self.time_margin_s <= 0:
             return scenario
         d = scenario.ship_domain
@@ -420,8 +421,8 @@ class Replanner:
             tracks_stamp_s: time of the tracks [s] (default ``now_s``); vessels are moved
                 at constant velocity to ``now_s``.
             index: replan number used for the seed (``seed + index``); default: a counter.
-            roles: ``{vessel id: COLREG role}`` (:class:`usv_planner.colregs.RoleKeeper`)
-                for the planning domains; None = the paper's symmetric domains.
+            roles: the COLREG roles (:class:`usv_planner.colregs.Roles`) for the planning
+                domains; None = the paper's symmetric domains.
         """
         k = self._count if index is None else int(index)
         self._count = k + 1
