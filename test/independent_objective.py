@@ -88,8 +88,9 @@ def role_ellipses(vessel, extents, domain):
     stand-on vessel, its hull plus the safety distance (and margin) only; otherwise the
     symmetric domain and one more ellipse moving with the vessel -- give-way crossing: from
     its centre to 5 x t_sample x its speed beyond its fore extent; stand-on acting: the same
-    astern; head-on: the symmetric ellipse widened by its side extent (twice the side, half
-    on each side of a centre moved one side extent to starboard)."""
+    astern; head-on: the symmetric ellipse widened by half its side extent, its centre moved
+    half a side extent to starboard (its port edge stays, its starboard edge moves out by one
+    side extent)."""
     fore, stern, side = extents
     role = getattr(vessel, 'role', '')
     if role == 'stand_on_hold':
@@ -103,7 +104,7 @@ def role_ellipses(vessel, extents, domain):
     elif role == 'stand_on_act':
         out.append((0.0, stern + reach, side, 0.0))
     elif role == 'head_on':
-        out.append((fore, stern, 2.0 * side, side))
+        out.append((fore, stern, 1.5 * side, 0.5 * side))
     return out
 
 

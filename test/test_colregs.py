@@ -217,3 +217,30 @@ def test_stand_on_keeps_holding_when_the_give_way_vessel_acts():
     # it altered 40 deg to starboard (heading south-west): the CPA opens past its domain
     gave_way = _track(2000.0, 1500.0, -math.pi / 2 - math.radians(40.0), 4.5)
     assert keeper.update(400.0, [1000.0, 0.0, 0.0, 2.5, 0.0, 0.0], gave_way) == {1: C.ROLE_HOLD}
+
+
+def test_one_meeting_one_role():
+    """Once an encounter is over, the vessel gets no second role until it has been beyond
+    stage 1 (a USV manoeuvring past it can see the CPA pass and come back)."""
+    keeper = RoleKeeper(DOMAIN, margin_m=119.0)
+    assert keeper.update(0.0, [0, 0, 0, 2.5, 0, 0], _track(4500.0, 0.0, math.pi, 5.0)) \
+        == {1: C.HEAD_ON}
+    # opening, 1 km apart: over
+    assert keeper.update(600.0, [1000.0, -400.0, 0.0, 2.5, 0, 0],
+                         _track(0.0, 0.0, math.pi, 5.0)) == {}
+    # the USV turns back towards it: closing again, but the same meeting
+    assert keeper.update(620.0, [1000.0, -400.0, math.pi, 2.5, 0, 0],
+                         _track(-100.0, 0.0, 0.0, 5.0)) == {}
+    # beyond stage 1, then a new approach: a new encounter
+    keeper.update(2000.0, [0, 0, 0, 2.5, 0, 0], _track(-6000.0, 0.0, math.pi, 5.0))
+    assert keeper.update(2100.0, [0, 0, 0, 2.5, 0, 0], _track(4500.0, 0.0, math.pi, 5.0)) \
+        == {1: C.HEAD_ON}
+
+
+def test_stand_on_returning_to_course_is_no_port_turn():
+    """A stand-on USV that turned to starboard (e.g. for another vessel) and comes back to
+    its course in the close stage has not altered to port for the vessel on its port side."""
+    target = (2000.0, 2000.0, -math.pi / 2, 4.5)
+    (back,) = _fly(_judge(), [(30.0, math.radians(-30.0)), (250.0, math.radians(0.0))],
+                   target, speed=5.0)
+    assert back['kind'] == C.STAND_ON and 'stand_on_port' not in back['violations']

@@ -80,7 +80,7 @@ RANGE_SCALE = 2.0
 #: ``t_sample`` further ahead (5 x 60 s = 300 s of its run for the ship-scale domains)
 BOW_EXTENSION = 5.0
 #: a head-on vessel's planning domain grows on its starboard side by this x its side extent
-HEAD_ON_STARBOARD_FACTOR = 2.0
+HEAD_ON_STARBOARD_FACTOR = 1.0
 
 
 @dataclass(frozen=True)
@@ -98,6 +98,8 @@ class ColregParams:
     detectable; ``apparent_speed`` / ``detectable_speed``: the same as fractions of the
     speed. ``stand_on_port_deg``: a stand-on port alteration counted as a hard violation.
     ``act_tcpa_s``: the planner's stand-on acts once the time to CPA falls below it, too.
+    ``react_s``: an encounter that begins inside the close stage may be acted on this long
+    after it began without counting as late (three of the planner's 20 s replans).
     ``release_m``: the planner drops a role once past CPA and this far apart.
     """
 
@@ -115,6 +117,7 @@ class ColregParams:
     detectable_speed: float = 0.2
     stand_on_port_deg: float = 15.0
     act_tcpa_s: float = 300.0
+    react_s: float = 60.0
     release_m: float = 800.0
 
 

@@ -8,7 +8,8 @@ ROS-free. :class:`RoleKeeper` is fed the USV's state and the tracks at every rep
   first time it is within ``stage1_m`` with a risk of collision (constant-velocity CPA
   closer than ``risk_cpa_m``, ahead in time); the role then stays, whatever the geometry
   does, until the encounter is over: past CPA and ``release_m`` apart, or beyond
-  ``stage1_m`` again; a vessel no longer tracked is forgotten;
+  ``stage1_m`` again; a vessel no longer tracked is forgotten; a vessel whose encounter is
+  over gets no new role until it has been beyond ``stage1_m`` (one meeting, one role);
 * give-way roles (head-on, crossing give-way, overtaking) plan with their role's domain at
   once: the earlier the avoidance, the more apparent (Rule 8); head-on and crossing give-way
   also get a :class:`PortGuard` to port of the course the USV had then, until it has altered
@@ -110,6 +111,9 @@ class RoleKeeper:
         self.margin_m = float(margin_m)
         self.grid_resolution = float(grid_resolution)
         self.encounters: dict[int, Encounter] = {}
+        #: vessels whose encounter is over, until they are beyond stage1_m (no second role
+        #: for one meeting: a USV manoeuvring past a vessel can see the CPA pass and return)
+        self.done: set[int] = set()
 
     def update(self, now_s: float, state, tracks, tracks_stamp_s: float | None = None
                ) -> dict[int, str]:
@@ -146,8 +150,12 @@ class RoleKeeper:
                 over = (tcpa <= 0.0 and rng > p.release_m) or rng > p.stage1_m
                 if over:
                     del self.encounters[vid]
-                    enc = None
+                    self.done.add(vid)
                     continue
+            if vid in self.done:
+                if rng > p.stage1_m:
+                    self.done.discard(vid)
+                continue
             if enc is None:
                 if rng <= p.stage1_m and 0.0 < tcpa < math.inf and dcpa < p.risk_cpa_m:
                     kind = classify(x, y, yaw, math.hypot(vx, vy), tx, ty,
@@ -177,6 +185,7 @@ class RoleKeeper:
         for vid in list(self.encounters):
             if vid not in seen:
                 del self.encounters[vid]
+        self.done &= seen
         return self.roles()
 
     def guards(self) -> list[Vessel]:

@@ -14,7 +14,8 @@ plans on the grid with the planner's margins) and adds what flying a plan needs:
 * **Hysteresis.** The new plan replaces the plan in force only when the plan in force has
   become infeasible on the latest inputs (the optimizer's own check: islands + margins, red
   zones of the predicted vessels) or the new one's objective is lower by ``replace_margin``
-  of it; otherwise the plan in force stays (``kept``).
+  of it; otherwise the plan in force stays (``kept``). A plan in force made under other
+  COLREG roles (an encounter began or ended since) is replaced by any better one.
 * **Flyable output.** The grid plan is turned into a curvature-bounded path of fillets of
   ``turn_radius_m`` (:func:`usv_planner.smoothing.flyable_path`), re-stamped from its
   speeds and clearance-checked against the planning margins (islands and the predicted
@@ -218,8 +219,10 @@ class FlightPlanner:
         if commit is not None:
             old_obj, old_ok = (rp.evaluate(res.scenario, cur.grid[commit:])
                                if res.scenario is not None else (math.nan, False))
-            if res.ok and old_ok and not (
-                    res.objective < old_obj - P.replace_margin * abs(old_obj)):
+            # a plan made under other COLREG roles (an encounter began or ended since) has
+            # no claim to hysteresis: any better plan replaces it
+            margin = P.replace_margin if _same_roles(cur.roles, roles) else 0.0
+            if res.ok and old_ok and not (res.objective < old_obj - margin * abs(old_obj)):
                 return self._keep(cur, res, dev)
             if res.ok and res.escape and old_ok:
                 return self._keep(cur, res, dev)
@@ -318,6 +321,13 @@ class _Clearance(NamedTuple):
 
     def clear(self, rows: np.ndarray) -> bool:
         return bool(clearance_ok(rows, *self.args, t_offset=self.t0).all())
+
+
+def _same_roles(a: Roles | None, b: Roles | None) -> bool:
+    """Whether two replans planned with the same COLREG roles (ids, roles, port guards)."""
+    if a is None or b is None:
+        return a is b
+    return a.by_id == b.by_id and len(a.extra) == len(b.extra)
 
 
 def _drop_repeats(path: np.ndarray) -> np.ndarray:

@@ -29,8 +29,9 @@ evaluates each encounter once (:meth:`ColregJudge.evaluate`):
   P_course P_speed`` (course *or* speed suffices, Rule 8(b)), ``P_course`` = 1 below
   ``detectable_deg`` of course change before CPA, 0 from ``apparent_deg`` (1 - x^2 between),
   ``P_speed`` the same for the relative speed reduction, and ``P_delay`` = 0 when the first
-  detectable manoeuvre came before the close stage (range >= ``stage2_m``), rising linearly
-  to 1 at ``stage3_m`` (1 with no manoeuvre). ``S16 = S S_apparent (1 - P_delay)``;
+  detectable manoeuvre came before the close stage (range >= ``stage2_m``), or within
+  ``react_s`` of the start of an encounter that began inside it, rising linearly to 1 at
+  ``stage3_m`` (1 with no manoeuvre). ``S16 = S S_apparent (1 - P_delay)``;
   head-on ``S14 = (1 - 0.4 P_nsb - 0.6 P_sts)(1 - P_course)(1 - P_delay)`` (``P_nsb`` = the
   starboard part of the course change not apparent, ``P_sts`` = 1 for starboard to
   starboard); crossing ``S15 = S16 - 0.5 P_ahead``; overtaking ``S13 = S16 - 0.3 P_ahead``
@@ -217,6 +218,7 @@ class ColregJudge:
             first = 'starboard' if stbd[i] > 0 else 'port'
             first_range = float(rng[s + i])
         manoeuvre_range = float(rng[s + int(moved[0])]) if moved.size else -math.inf
+        manoeuvre_after = float(t[s + int(moved[0])] - t[s]) if moved.size else math.inf
         max_change = float(np.max(np.abs(stbd))) if stbd.size else 0.0
         stbd_change = max(0.0, float(np.max(stbd))) if stbd.size else 0.0
         reduction = max(0.0, float(np.max(osog - speeds)) / v0) if speeds.size else 0.0
@@ -238,7 +240,7 @@ class ColregJudge:
             if kind == GIVE_WAY and crossed == 'ahead':
                 violations.append('ahead')
             if kind == STAND_ON and c0 is not None:
-                port = np.degrees(np.angle(np.exp(1j * (own[c0:k + 1, 2] - own[c0, 2]))))
+                port = -stbd[c0 - s:]  # to port of the course at the start
                 if port.size and float(np.max(port)) >= p.stand_on_port_deg:
                     violations.append('stand_on_port')
         # scores
@@ -248,7 +250,8 @@ class ColregJudge:
         p_course = _non_apparent(max_change, p.detectable_deg, p.apparent_deg)
         p_speed = _non_apparent(reduction, p.detectable_speed, p.apparent_speed)
         apparent = _unit(1.0 - p_course * p_speed)
-        if manoeuvre_range >= p.stage2_m:
+        if manoeuvre_range >= p.stage2_m or (rng[s] < p.stage2_m
+                                             and manoeuvre_after <= p.react_s):
             p_delay = 0.0
         elif manoeuvre_range <= p.stage3_m:
             p_delay = 1.0
