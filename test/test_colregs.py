@@ -244,3 +244,20 @@ def test_stand_on_returning_to_course_is_no_port_turn():
     (back,) = _fly(_judge(), [(30.0, math.radians(-30.0)), (250.0, math.radians(0.0))],
                    target, speed=5.0)
     assert back['kind'] == C.STAND_ON and 'stand_on_port' not in back['violations']
+
+
+def test_stand_on_acts_while_giving_way_to_another():
+    keeper = RoleKeeper(DOMAIN, margin_m=119.0)
+    tracks = np.vstack([_track(2000.0, 3500.0, -math.pi / 2, 4.5, vid=1),   # from port
+                        _track(4500.0, 0.0, math.pi, 5.0, vid=2)])         # head-on
+    assert keeper.update(0.0, [0, 0, 0, 2.5, 0, 0], tracks) == {1: C.ROLE_STAND_ON_ACT,
+                                                                  2: C.HEAD_ON}
+
+
+def test_stand_on_turn_behind_a_vessel_already_to_starboard_is_no_port_turn():
+    """Once the crossing vessel has passed ahead to the USV's starboard side, a port turn
+    behind it is not "for a vessel on her own port side"."""
+    target = (2000.0, 2000.0, -math.pi / 2, 4.5)  # crosses y = 0 at t = 444 s
+    (e,) = _fly(_judge(), [(470.0, math.radians(40.0))], target, speed=3.0)
+    assert e['kind'] == C.STAND_ON and e['risk']
+    assert 'stand_on_port' not in e['violations'], e

@@ -20,7 +20,9 @@ ROS-free. :class:`RoleKeeper` is fed the USV's state and the tracks at every rep
   crossing from port with its stern reach extended, so the plan does not turn to port to
   pass astern of it, Rule 17(c)) once the range is within ``stage2_m`` or the time to CPA
   below ``act_tcpa_s`` while the vessel is seen not to keep out of the way: its predicted
-  CPA still inside the reach of its domain. Acting, once begun, stays until the end.
+  CPA still inside the reach of its domain. Acting, once begun, stays until the end. While
+  the USV gives way to another vessel it acts on its stand-on encounters too: it is
+  manoeuvring anyway, and must not turn to port behind a vessel on its port side.
 """
 
 from __future__ import annotations
@@ -201,9 +203,12 @@ class RoleKeeper:
     def roles(self) -> dict[int, str]:
         """``{vessel id: planning role}`` of the encounters in force."""
         out = {}
+        # a USV that already gives way to one vessel cannot keep course and speed for
+        # another: it keeps clear of that one too (acting), never behind it by a port turn
+        busy = any(e.kind not in STAND_ON_KINDS for e in self.encounters.values())
         for vid, enc in self.encounters.items():
             if enc.kind in STAND_ON_KINDS:
-                if not enc.acting:
+                if not (enc.acting or busy):
                     out[vid] = ROLE_HOLD
                 else:
                     out[vid] = ROLE_STAND_ON_ACT if enc.kind == STAND_ON else OVERTAKEN

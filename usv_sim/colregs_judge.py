@@ -241,7 +241,11 @@ class ColregJudge:
                 violations.append('ahead')
             if kind == STAND_ON and c0 is not None:
                 port = -stbd[c0 - s:]  # to port of the course at the start
-                if port.size and float(np.max(port)) >= p.stand_on_port_deg:
+                # ... while the vessel is still on the USV's port side
+                on_port = np.array([relative_bearing(*own[i, :3], ves[i, 1], ves[i, 2]) > 180.0
+                                    for i in range(c0, k + 1)], dtype=bool)
+                if port.size and on_port.any() and \
+                        float(np.max(port[on_port])) >= p.stand_on_port_deg:
                     violations.append('stand_on_port')
         # scores
         s_r = range_score(cpa_hull, p)
