@@ -3,7 +3,8 @@ scenarios and seeds, with the safe-arrival table.
 
 Run: .venv/bin/python bench/bench_closed_loop.py [--scenario FILE|GLOB ...] [--seeds 0-15]
      [--iterations 50] [--replan-period 20] [--commit-horizon 40] [--margin M] ...
-     [--workers 2] [--scheduler local|serial|ADDRESS] [--retries 1] [--json FILE]
+     [--traffic passive|compliant|mixed] [--workers 2] [--scheduler local|serial|ADDRESS]
+     [--retries 1] [--json FILE]
 
 What ``usv_demo`` does with two node processes, minus DDS: every ``--replan-period`` s of
 sim time the FlightPlanner replans from where the USV will be a commit horizon ahead on the
@@ -15,7 +16,11 @@ when the simulator judges it so on the hulls (SPEC §7): goal reached within one
 no collision, no grounding, no margin intrusion, no red-zone entry. Prints one row per run
 and one per scenario (safe arrivals, the worst of each count, the closest hull-to-hull
 approach, replan latency median and p95 [wall s]). Seeds make every run reproducible (the
-seed is the planner's; the world is deterministic).
+seed is the planner's; the world is deterministic). ``--traffic`` sets the vessels'
+behaviours before each run (``usv_sim.traffic.with_traffic``: ``passive`` as in the files,
+``compliant`` every vessel gives way by the rules, ``mixed`` odd ids do and even ids do not);
+the give-way alterations of reacting vessels are listed after the tables and kept in the
+summaries (``traffic_events``).
 
 The runs go through ``usv_tools.batch.run_jobs``: a dask LocalCluster of ``--workers``
 processes by default, ``--scheduler ADDRESS`` for a running dask scheduler (its workers need
@@ -49,6 +54,7 @@ from usv_planner.replanner import Replanner  # noqa: E402
 from usv_interfaces_py.convert import array_to_path, sec_to_stamp  # noqa: E402
 from usv_sim.node import plan_rows_from_path  # noqa: E402
 from usv_sim.simulation import PlanError, Simulation  # noqa: E402
+from usv_sim.traffic import TRAFFIC_MODES, with_traffic  # noqa: E402
 from usv_tools import batch  # noqa: E402
 
 COUNTS = ('collisions', 'groundings', 'margin_intrusions', 'red_zone_entries')
@@ -56,7 +62,7 @@ COUNTS = ('collisions', 'groundings', 'margin_intrusions', 'red_zone_entries')
 
 def closed_loop(path: str, seed: int, opts: dict) -> dict:
     """One run; the simulator's summary plus replan figures."""
-    sc = load_scenario(path)
+    sc = with_traffic(load_scenario(path), opts.get('traffic', 'passive'))
     params = load_vessel_params(vessel_params_path(sc))
     noise_pos, noise_vel = opts['tracker_noise']
     sim = Simulation(sc, params, rng=np.random.default_rng(seed), sigma_pos=noise_pos,
@@ -102,7 +108,8 @@ def closed_loop(path: str, seed: int, opts: dict) -> dict:
             if sim.encounters.reached_goal:
                 break
     s = sim.summary()
-    s.update(n, scenario=Path(path).stem, seed=seed,
+    s.update(n, scenario=Path(path).stem, seed=seed, traffic=opts.get('traffic', 'passive'),
+             traffic_events=sim.traffic.events(),
              latency_median_s=float(np.median(latency)) if latency else math.nan,
              latency_p95_s=float(np.percentile(latency, 95)) if latency else math.nan)
     return s
@@ -204,6 +211,9 @@ def main(argv=None) -> int:
                     metavar=('SIGMA_POS_M', 'SIGMA_VEL_MS'),
                     help='Gaussian noise on the tracks the planner sees (1 sigma; the seed seeds '
                          'it too); the simulator judges the true vessels')
+    ap.add_argument('--traffic', default='passive', choices=TRAFFIC_MODES,
+                    help='vessel behaviours: as in the files (passive), all give way by the '
+                         'rules (compliant), odd ids do and even ids do not (mixed)')
     batch.add_arguments(ap)
     ap.add_argument('--json', default=None, help='write every run summary here (JSON lines: '
                     'as the runs end, then rewritten in job order)')
@@ -221,7 +231,8 @@ def main(argv=None) -> int:
                 commit_horizon=a.commit_horizon, replace_margin=a.replace_margin,
                 deviation=a.deviation, margin=a.margin, turn_radius=a.turn_radius,
                 escape_scale=a.escape_scale, time_limit=a.time_limit,
-                tracker_noise=tuple(a.tracker_noise), time_margin=a.time_margin)
+                tracker_noise=tuple(a.tracker_noise), time_margin=a.time_margin,
+                traffic=a.traffic)
     jobs = [(p, seed, opts) for p in paths for seed in seeds]
     print(f'{len(jobs)} runs ({len(paths)} scenarios x {len(seeds)} seeds); {opts}',
           file=sys.stderr)
@@ -256,6 +267,16 @@ def main(argv=None) -> int:
               f'{worst} | {min(_closest_hull(s) for s in rs):.0f} | '
               f'{lat_med:.3f} / {lat_p95:.3f} |')
     print(f'\nplans the simulator node would refuse: {sum(s["refused"] for s in results)}')
+    events = [(s, e) for s in results for e in s.get('traffic_events', ())]
+    if events:
+        print(f'\nvessel alterations (--traffic {a.traffic}):\n')
+        print('| scenario | seed | t [s] | vessel | event | kind | range [m] | tcpa [s] | '
+              'CPA [m] | course [deg] |')
+        print('|---|---|---|---|---|---|---|---|---|---|')
+        for s, e in events:
+            print(f'| {s["scenario"]} | {s["seed"]} | {e["t"]:.1f} | {e["id"]} | {e["event"]} | '
+                  f'{e["kind"] or "-"} | {e["range_m"]:.0f} | {e["tcpa_s"]:.0f} | '
+                  f'{e["cpa_m"]:.0f} | {e["course_deg"]:.0f} |')
     print_failures(failures, a.retries)
     print(f'\n{safe_total}/{total} safe arrivals'
           f'{f"; {len(failures)} run(s) FAILED" if failures else ""}', file=sys.stderr)

@@ -47,3 +47,7 @@ simulator_node:
     lockstep_period: 0.0
     # Longest hold for one replan [s wall]; then the clock goes on with a warning.
     lockstep_timeout: 10.0
+    # Vessel behaviours: passive = as in the scenario file; compliant = every vessel gives
+    # way to the USV by the rules (alters 35 deg to starboard, usv_sim/traffic.py); mixed =
+    # vessels with odd ids do, even ids do not.
+    traffic: passive

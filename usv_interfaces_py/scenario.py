@@ -15,7 +15,7 @@ goal: {x: 950, y: 500}
 static_obstacles: [[x, y, radius], ...]                      # [m]
 vessels:
   - {id: 1, x: .., y: .., heading_deg: .., speed: .., length: .., beam: ..,
-     route: [[x, y], ...]}                                   # route optional
+     route: [[x, y], ...], behaviour: colregs}              # route, behaviour optional
 ship_domain: {...}    # eq. 10-15, see ShipDomain
 weights: {...}        # eq. 17, 20, see Weights
 optimizer: {...}      # §4.1, §5, §6.1, see OptimizerParams
@@ -159,8 +159,10 @@ class Vessel:
     length: float
     beam: float
     route: tuple[tuple[float, float], ...] = ()
-    #: how the simulator moves it: '' (along ``route``, or straight on without one) or
-    #: 'colregs' (gives way by the rules, SPEC §8; see usv_sim.traffic)
+    #: how the simulator moves it (one of :data:`BEHAVIOURS`): '' (along ``route``, or
+    #: straight on without one), 'straight' (straight on, any route ignored), 'route' (along
+    #: ``route``, which it must have) or 'colregs' (along its route or straight on, and gives
+    #: way to the USV by the rules, SPEC §8; see usv_sim.traffic)
     behaviour: str = ''
     #: the planner's COLREG role for this vessel (usv_interfaces_py.colregs; '' = none):
     #: shapes its planning domain only, never read from a scenario file
@@ -191,7 +193,9 @@ class Scenario:
 
 _TOP_KEYS = {'name', 'bounds', 'grid_resolution', 'start', 'goal', 'static_obstacles',
              'vessels', 'ship_domain', 'weights', 'optimizer', 'vessel_params'}
-_VESSEL_KEYS = {'id', 'x', 'y', 'heading_deg', 'speed', 'length', 'beam', 'route'}
+_VESSEL_KEYS = {'id', 'x', 'y', 'heading_deg', 'speed', 'length', 'beam', 'route', 'behaviour'}
+#: the values of a vessel's ``behaviour:`` key (absent = '' = along its route, else straight)
+BEHAVIOURS = ('straight', 'route', 'colregs')
 
 
 def _num(value: Any, name: str, src: str | None, *, positive: bool = False,
@@ -370,13 +374,20 @@ def scenario_from_dict(data: Any, source: str | None = None) -> Scenario:
         ids.add(vid)
         route = tuple(_point(p, f'{name}.route[{j}]', src) for j, p in
                       enumerate(v.get('route') or []))
+        behaviour = v.get('behaviour', '')
+        if 'behaviour' in v and behaviour not in BEHAVIOURS:
+            raise ScenarioError(f'{name}.behaviour', behaviour,
+                                f'must be one of {", ".join(BEHAVIOURS)}', src)
+        if behaviour == 'route' and not route:
+            raise ScenarioError(f'{name}.behaviour', behaviour,
+                                'needs a route (give the vessel route: [[x, y], ...])', src)
         vessels.append(Vessel(
             id=vid, x=_num(v['x'], f'{name}.x', src), y=_num(v['y'], f'{name}.y', src),
             heading=math.radians(_num(v['heading_deg'], f'{name}.heading_deg', src)),
             speed=_num(v['speed'], f'{name}.speed', src, non_negative=True),
             length=_num(v['length'], f'{name}.length', src, positive=True),
             beam=_num(v['beam'], f'{name}.beam', src, positive=True),
-            route=route))
+            route=route, behaviour=behaviour))
     vp = data.get('vessel_params', 'cybership2.yaml')
     if not isinstance(vp, str):
         raise ScenarioError('vessel_params', vp, 'must be a file name', src)

@@ -91,6 +91,7 @@ from usv_interfaces_py.vessel import load_vessel_params
 from .manoeuvring import check_grid_suits_vessel
 from .node_config import PARAMETERS, SimulatorConfig
 from .simulation import PlanError, Simulation, validate_plan
+from .traffic import with_traffic
 
 __all__ = ['SimulatorNode', 'main', 'plan_rows_from_path', 'ZONE_NAMES']
 
@@ -562,7 +563,8 @@ def build_simulation(config: SimulatorConfig) -> Simulation:
         StartupError: a one-line reason (the file and the field).
     """
     try:
-        scenario = load_scenario(resolve_config_file(config.scenario))
+        scenario = with_traffic(load_scenario(resolve_config_file(config.scenario)),
+                                config.traffic)
         vp = (resolve_config_file(config.vessel_params) if config.vessel_params
               else vessel_params_path(scenario))
         params = load_vessel_params(vp)
@@ -616,7 +618,8 @@ def main(argv: list[str] | None = None) -> int:
     code = 0
     try:
         node.get_logger().info(
-            f'scenario {sim.scenario.name} ({config.scenario}), dt {config.dt} s, '
+            f'scenario {sim.scenario.name} ({config.scenario}), traffic {config.traffic}, '
+            f'dt {config.dt} s, '
             + (f'{config.real_time_factor:g}x real time' if config.real_time_factor > 0
                else 'as fast as possible')
             + (f', recording to {config.record}' if config.record else ''))

@@ -16,6 +16,9 @@ from typing import Any
 
 from usv_interfaces_py.params import ConfigError, Param, resolve_config_file, validate_values
 
+#: the traffic modes of usv_sim.traffic (not imported from there: this module stays light)
+TRAFFIC_MODES = ('passive', 'compliant', 'mixed')
+
 __all__ = ['PARAMETERS', 'SimulatorConfig']
 
 #: Default scenario: looked up in the config directories when not a path (see
@@ -69,6 +72,10 @@ PARAMETERS: tuple[Param, ...] = (
     Param('lockstep_timeout', 10.0,
           'longest hold for one replan in lockstep [s wall]; then the clock goes on with a '
           'warning', 0.0, 1.0e6),
+    Param('traffic', 'passive',
+          'vessel behaviours (usv_sim.traffic.with_traffic): passive = as in the scenario '
+          'file, compliant = every vessel gives way to the USV by the rules, mixed = vessels '
+          'with odd ids do, even ids do not'),
 )
 
 @dataclass(frozen=True)
@@ -92,6 +99,7 @@ class SimulatorConfig:
     plan_max_age: float
     lockstep_period: float
     lockstep_timeout: float
+    traffic: str
 
     @property
     def as_fast_as_possible(self) -> bool:
@@ -133,6 +141,9 @@ class SimulatorConfig:
                               f'{out["dt"]:g} s): messages are published between steps')
         if not out['scenario']:
             raise ConfigError('scenario', out['scenario'], 'must name a scenario YAML file')
+        if out['traffic'] not in TRAFFIC_MODES:
+            raise ConfigError('traffic', out['traffic'],
+                              f'must be one of {", ".join(TRAFFIC_MODES)}')
         if out['record'] and Path(out['record']).exists():
             raise ConfigError('record', out['record'],
                               'already exists: the bag directory must be new')

@@ -200,6 +200,7 @@ class Simulation:
         self.command = self.guidance.command(self.time, eta, nu, self.dt)
         ship.step(self.dt, self.command)
         eta, nu = ship.eta, ship.nu
+        self.traffic.advance(self.time, eta, nu)  # colregs vessels react (others: no-op)
         sog = math.hypot(nu[0], nu[1])
         self.encounters.update(self.dt, self.time, eta[0], eta[1], eta[2], sog,
                                self.traffic.states(self.time), self.energy_J)
@@ -212,6 +213,7 @@ class Simulation:
         ship.state[_TIME] += self.dt
         self.command = ActuatorCommand()
         eta, nu = ship.eta, ship.nu
+        self.traffic.advance(self.time, eta, nu)
         self.encounters.update(self.dt, self.time, eta[0], eta[1], eta[2],
                                math.hypot(nu[0], nu[1]), self.traffic.states(self.time),
                                self.energy_J)

@@ -1,23 +1,104 @@
-"""The scenario's moving vessels: constant velocity or along a route, with tracker noise.
+"""The scenario's moving vessels: constant velocity, along a route, or giving way by the rules.
 
-Each vessel starts at (x, y) [m] with heading [rad, ENU] and speed [m/s]. Without a route it
-keeps its velocity; with a route it sails at its speed through the route's waypoints in
-order and then keeps the last leg's velocity. :meth:`Traffic.tracks` returns what a tracker
-would publish: positions and velocities with optional Gaussian noise (sigma_pos [m],
-sigma_vel [m/s]) from a seeded :class:`numpy.random.Generator` passed in.
+Each vessel starts at (x, y) [m] with heading [rad, ENU] and speed [m/s]. Its ``behaviour``
+(``usv_interfaces_py.scenario.Vessel.behaviour``) says how it moves:
+
+* ``''`` (the default): along its route if it has one, else straight on;
+* ``'straight'``: keeps its velocity (any route ignored);
+* ``'route'``: sails at its speed through the route's waypoints in order, then keeps the last
+  leg's velocity;
+* ``'colregs'``: as ``''``, and it gives way to the USV by the rules (SPEC §8, the
+  "compliant" level of reactive traffic). See :class:`_ColregsVessel`.
+
+``straight`` and ``route`` vessels (and ``''``) are analytic in t: :meth:`Traffic.states`
+gives the same numbers for any t, whatever was advanced. A ``colregs`` vessel is stateful: the
+simulator calls :meth:`Traffic.advance` with the USV's state every step (a scenario without
+``colregs`` vessels makes that a no-op, so its results are bit-identical to analytic traffic).
+
+**A colregs vessel** sails its route (analytically, exactly as a ``route`` vessel would) until
+it is the give-way vessel with a risk of collision. Each step it judges the USV from its own
+view with :func:`usv_interfaces_py.colregs.classify` (observer = the vessel, target = the USV,
+on the USV's heading) and :func:`usv_interfaces_py.colregs.cpa` (both at constant velocity,
+the USV on its velocity over ground): when the range is below ``ColregParams().stage1_m``,
+the predicted CPA is closer than ``ColregParams().risk_cpa_m`` with the CPA ahead (tcpa > 0)
+and the kind is one of :data:`usv_interfaces_py.colregs.GIVE_WAY_KINDS` (head-on, crossing
+give-way, overtaking), it alters course to starboard by :data:`ALTERATION_DEG` from its route
+course (the course of the route leg it is on), turning at most :data:`TURN_RATE_DEG_S`, and
+holds that course until past CPA: the range opening (tcpa <= 0) and resuming not a new risk
+(steering back, the predicted CPA is past or at least ``risk_cpa_m`` off). Then it steers back
+to its route by line of sight (:data:`LOOKAHEAD_M` ahead of its closest point on the route
+polyline, extended along the last leg; a vessel without a route returns to its original track
+line) at the same turn-rate limit, and may give way again. Stand-on kinds keep course and
+speed. Speed never changes. From its first alteration on, the vessel is integrated in substeps
+of at most :data:`MAX_STEP_S`; :meth:`Traffic.states` at a time other than the last advanced one
+dead-reckons it from there at constant velocity. :meth:`Traffic.events` lists every
+alteration and resumption (time, vessel, kind, range, tcpa, CPA, course).
+
+:meth:`Traffic.tracks` returns what a tracker would publish: positions and velocities with
+optional Gaussian noise (sigma_pos [m], sigma_vel [m/s]) from a seeded
+:class:`numpy.random.Generator` passed in, for every behaviour.
+
+:func:`with_traffic` sets the behaviours of a scenario's vessels by a traffic mode
+(:data:`TRAFFIC_MODES`) for the benches and the simulator node.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import Sequence
 
 import numpy as np
 
-__all__ = ['Traffic', 'TRACK_COLUMNS']
+from usv_interfaces_py.colregs import GIVE_WAY_KINDS, ColregParams, classify, cpa, wrap_pi
+
+__all__ = ['Traffic', 'TRACK_COLUMNS', 'TRAFFIC_MODES', 'with_traffic', 'ALTERATION_DEG',
+           'TURN_RATE_DEG_S', 'LOOKAHEAD_M', 'MAX_STEP_S']
 
 #: Columns of :meth:`Traffic.states` and :meth:`Traffic.tracks`.
 TRACK_COLUMNS = ('id', 'x', 'y', 'vx', 'vy', 'heading', 'speed', 'length', 'beam')
+
+#: [deg] a give-way colregs vessel's alteration to starboard from its route course: readily
+#: apparent (Rule 8; >= 30 deg, SPEC §8), between VesselNav-Bench's "partial" 20 deg and its
+#: "compliant" 45 deg
+ALTERATION_DEG = 35.0
+#: [deg/s] a colregs vessel's turn-rate limit (a ship of 60-300 m turns at 0.5-3 deg/s; the
+#: 35 deg alteration then takes 35 s)
+TURN_RATE_DEG_S = 1.0
+#: [m] line-of-sight lookahead of a colregs vessel returning to its route: it rejoins at
+#: atan(cross-track / lookahead), 45 deg from 500 m off
+LOOKAHEAD_M = 500.0
+#: [s] longest integration substep (and decision period) of a colregs vessel
+MAX_STEP_S = 1.0
+#: [m] how far a route's polyline is extended along its last leg for line of sight
+_FAR_M = 1.0e7
+
+#: ``passive``: behaviours as in the scenario file; ``compliant``: every vessel ``colregs``;
+#: ``mixed``: vessels with odd ids ``colregs``, even ids "rogue" (as in the file, but a
+#: ``colregs`` one becomes ``''``: it never gives way)
+TRAFFIC_MODES = ('passive', 'compliant', 'mixed')
+COLREGS = 'colregs'
+
+
+def with_traffic(scenario, mode: str):
+    """``scenario`` with its vessels' behaviours set by the traffic ``mode`` (one of
+    :data:`TRAFFIC_MODES`; ``passive`` returns it unchanged).
+
+    Raises:
+        ValueError: an unknown mode (the message names it and the modes).
+    """
+    if mode not in TRAFFIC_MODES:
+        raise ValueError(f'traffic mode {mode!r}: must be one of {", ".join(TRAFFIC_MODES)}')
+    if mode == 'passive':
+        return scenario
+    vessels = []
+    for v in scenario.vessels:
+        if mode == 'compliant' or v.id % 2 == 1:
+            b = COLREGS
+        else:
+            b = '' if v.behaviour == COLREGS else v.behaviour
+        vessels.append(replace(v, behaviour=b))
+    return replace(scenario, vessels=tuple(vessels))
 
 
 class _Route:
@@ -57,11 +138,117 @@ class _Route:
         return p[0], p[1], float(self.headings[k])
 
 
+class _ColregsVessel:
+    """A ``colregs`` vessel's state (module docstring): analytic along its route until its
+    first alteration, then integrated (constant speed, turn-rate limited course)."""
+
+    FOLLOW, GIVE_WAY = 'follow', 'give_way'
+
+    def __init__(self, vessel, route: _Route, params: ColregParams):
+        self.v = vessel
+        self.route = route
+        self.params = params
+        self.line = np.vstack([route.pts, route.pts[-1] + route.last_dir * _FAR_M])
+        seg = np.diff(self.line, axis=0)
+        self.seg_len = np.hypot(seg[:, 0], seg[:, 1])
+        self.seg_dir = seg / self.seg_len[:, None]
+        self.cum = np.concatenate([[0.0], np.cumsum(self.seg_len)])
+        self.t = 0.0  # [s] advanced to
+        self.analytic = True
+        self.x = self.y = self.h = math.nan  # integrated pose (not analytic)
+        self.mode = self.FOLLOW
+        self.hold_course = math.nan  # [rad] while giving way
+        self.k = 0  # route segment reached (line of sight never goes back)
+        self.events: list[dict] = []
+
+    def pose(self, t: float) -> tuple[float, float, float]:
+        if self.analytic:
+            return self.route.at(t)
+        d = self.v.speed * (t - self.t)  # dead reckoning off the last advanced time
+        return self.x + d * math.cos(self.h), self.y + d * math.sin(self.h), self.h
+
+    def _project(self, x: float, y: float) -> tuple[float, int]:
+        """(arc length [m] of the closest point on the route line, its segment) from the
+        segment reached on."""
+        best_d, best_j, best_s = math.inf, self.k, 0.0
+        for j in range(self.k, len(self.seg_len)):
+            ax, ay = self.line[j]
+            dx, dy = self.seg_dir[j]
+            f = min(max((x - ax) * dx + (y - ay) * dy, 0.0), self.seg_len[j])
+            d = math.hypot(x - ax - f * dx, y - ay - f * dy)
+            if d < best_d - 1e-9:
+                best_d, best_j, best_s = d, j, self.cum[j] + f
+        self.k = best_j
+        return best_s, best_j
+
+    def _los(self, x: float, y: float) -> tuple[float, float]:
+        """(line-of-sight course [rad] back to / along the route, the route leg's course)."""
+        s, j = self._project(x, y)
+        s += LOOKAHEAD_M
+        i = min(int(np.searchsorted(self.cum, s, side='right') - 1), len(self.seg_len) - 1)
+        tx, ty = self.line[i] + self.seg_dir[i] * (s - self.cum[i])
+        return (math.atan2(ty - y, tx - x),
+                math.atan2(self.seg_dir[j][1], self.seg_dir[j][0]))
+
+    def _decide(self, t: float, x: float, y: float, h: float, usv: tuple) -> None:
+        ux, uy, uyaw, usog, uvx, uvy = usv
+        p = self.params
+        rng = math.hypot(ux - x, uy - y)
+        if self.mode == self.FOLLOW and rng >= p.stage1_m:
+            return
+        V = self.v.speed
+        tcpa, dcpa = cpa(x, y, V * math.cos(h), V * math.sin(h), ux, uy, uvx, uvy)
+        if self.mode == self.FOLLOW:
+            if not (0.0 < tcpa < math.inf and dcpa < p.risk_cpa_m):
+                return
+            kind = classify(x, y, h, V, ux, uy, uyaw, usog)
+            if kind not in GIVE_WAY_KINDS:
+                return
+            course = h if self.analytic else self._los(x, y)[1]
+            if self.analytic:  # from now on integrated, from the analytic pose
+                self.analytic = False
+                self.x, self.y, self.h = x, y, h
+            self.mode = self.GIVE_WAY
+            self.hold_course = wrap_pi(course - math.radians(ALTERATION_DEG))
+            self._event(t, 'give_way', kind, rng, tcpa, dcpa, self.hold_course)
+        elif tcpa <= 0.0 or tcpa == math.inf:  # past CPA: resume unless that is a new risk
+            back = self._los(x, y)[0]
+            tb, db = cpa(x, y, V * math.cos(back), V * math.sin(back), ux, uy, uvx, uvy)
+            if tb <= 0.0 or db >= p.risk_cpa_m:
+                self.mode = self.FOLLOW
+                self._event(t, 'resume', '', rng, tcpa, dcpa, back)
+
+    def _event(self, t, what, kind, rng, tcpa, dcpa, course) -> None:
+        self.events.append(dict(t=float(t), id=int(self.v.id), event=what, kind=kind,
+                                range_m=float(rng), tcpa_s=float(tcpa), cpa_m=float(dcpa),
+                                course_deg=float(math.degrees(course))))
+
+    def advance(self, t: float, usv: tuple) -> None:
+        while self.t < t:
+            t0 = self.t
+            t1 = t if t - t0 <= MAX_STEP_S else t0 + MAX_STEP_S
+            x, y, h = self.route.at(t0) if self.analytic else (self.x, self.y, self.h)
+            self._decide(t0, x, y, h, usv)
+            if not self.analytic:
+                want = self.hold_course if self.mode == self.GIVE_WAY else self._los(x, y)[0]
+                step = t1 - t0
+                lim = math.radians(TURN_RATE_DEG_S) * step
+                dpsi = min(max(wrap_pi(want - h), -lim), lim)
+                mid = h + 0.5 * dpsi
+                d = self.v.speed * step
+                self.x, self.y, self.h = x + d * math.cos(mid), y + d * math.sin(mid), \
+                    wrap_pi(h + dpsi)
+            self.t = t1
+
+
 class Traffic:
-    """Moving vessels of a scenario (``scenario.vessels``), evaluated at any time t [s]."""
+    """Moving vessels of a scenario (``scenario.vessels``), evaluated at any time t [s];
+    ``colregs`` vessels move by :meth:`advance` (module docstring). ``colregs``: the ranges
+    of their rules."""
 
     def __init__(self, vessels: Sequence, *, sigma_pos: float = 0.0, sigma_vel: float = 0.0,
-                 rng: np.random.Generator | None = None):
+                 rng: np.random.Generator | None = None,
+                 colregs: ColregParams = ColregParams()):
         if not (math.isfinite(sigma_pos) and sigma_pos >= 0):
             raise ValueError(f'sigma_pos = {sigma_pos!r}: must be a finite number >= 0 [m]')
         if not (math.isfinite(sigma_vel) and sigma_vel >= 0):
@@ -69,20 +256,56 @@ class Traffic:
         if (sigma_pos > 0 or sigma_vel > 0) and rng is None:
             raise ValueError('tracker noise needs a seeded numpy Generator: pass rng=')
         self.vessels = tuple(vessels)
+        for v in self.vessels:
+            b = getattr(v, 'behaviour', '')
+            if b not in ('', 'straight', 'route', COLREGS):
+                raise ValueError(f'vessel {v.id} behaviour = {b!r}: must be \'\', straight, '
+                                 f'route or {COLREGS}')
         self.sigma_pos = float(sigma_pos)
         self.sigma_vel = float(sigma_vel)
         self.rng = rng
-        self._routes = [_Route(v.x, v.y, v.heading, v.speed, v.route) for v in self.vessels]
+        self._routes = [_Route(v.x, v.y, v.heading, v.speed,
+                               () if getattr(v, 'behaviour', '') == 'straight' else v.route)
+                        for v in self.vessels]
+        self._colregs = {i: _ColregsVessel(v, r, colregs)
+                         for i, (v, r) in enumerate(zip(self.vessels, self._routes))
+                         if getattr(v, 'behaviour', '') == COLREGS}
         self.ids = np.array([v.id for v in self.vessels], dtype=np.int64)
 
     def __len__(self) -> int:
         return len(self.vessels)
 
+    @property
+    def reactive(self) -> bool:
+        """Whether any vessel reacts to the USV (``colregs``): :meth:`advance` matters."""
+        return bool(self._colregs)
+
+    def advance(self, t: float, eta, nu) -> None:
+        """Move the ``colregs`` vessels on to t [s] (from the last t advanced to; an earlier t
+        does nothing) with the USV at ``eta`` = (x [m], y [m], yaw [rad]) and body velocity
+        ``nu`` = (u [m/s], v [m/s], ...) held over the interval. A no-op without them."""
+        if not self._colregs:
+            return
+        x, y, yaw = float(eta[0]), float(eta[1]), float(eta[2])
+        u, w = float(nu[0]), float(nu[1])
+        c, s = math.cos(yaw), math.sin(yaw)
+        usv = (x, y, yaw, math.hypot(u, w), u * c - w * s, u * s + w * c)
+        for cv in self._colregs.values():
+            cv.advance(float(t), usv)
+
+    def events(self) -> list[dict]:
+        """Every alteration (``give_way``, with the kind) and resumption (``resume``) of the
+        ``colregs`` vessels, in time order: t [s], id, event, kind, range_m, tcpa_s, cpa_m
+        (at that moment, as the vessel saw it), course_deg (the course it steers then)."""
+        return sorted((e for cv in self._colregs.values() for e in cv.events),
+                      key=lambda e: (e['t'], e['id']))
+
     def states(self, t: float) -> np.ndarray:
         """True states at t [s], shape (n, 9), columns :data:`TRACK_COLUMNS`."""
         out = np.empty((len(self.vessels), len(TRACK_COLUMNS)))
+        reactive = self._colregs
         for i, (v, route) in enumerate(zip(self.vessels, self._routes)):
-            x, y, hdg = route.at(t)
+            x, y, hdg = route.at(t) if i not in reactive else reactive[i].pose(t)
             out[i] = (v.id, x, y, v.speed * math.cos(hdg), v.speed * math.sin(hdg), hdg,
                       v.speed, v.length, v.beam)
         return out

@@ -2,7 +2,7 @@
 
     usv_demo --scenario config/workspace1.yaml --out DIR [--algorithm acols_oc]
              [--real-time-factor 100] [--time-limit 0] [--iterations 50] [--seed 0]
-             [--no-lockstep]
+             [--no-lockstep] [--traffic passive|compliant|mixed]
 
 Starts ``simulator_node`` and ``planner_node`` (as ``python -m usv_sim.node`` and
 ``python -m usv_planner.node`` with ``--ros-args``), both recording MCAP bags under
@@ -331,6 +331,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--iterations', type=int, default=50, help='per replan')
     ap.add_argument('--replan-period', type=float, default=20.0, help='[s of sim time]')
     ap.add_argument('--seed', type=int, default=0)
+    ap.add_argument('--traffic', default='passive', choices=('passive', 'compliant', 'mixed'),
+                    help='vessel behaviours (the simulator node\'s traffic parameter): as in '
+                         'the scenario (passive), all give way to the USV by the rules '
+                         '(compliant), odd ids do and even ids do not (mixed)')
     ap.add_argument('--wall-timeout', type=float, default=900.0, help='[s of wall time]')
     ap.add_argument('--no-lockstep', action='store_true',
                     help='let the simulator run on while the planner plans (plans then take '
@@ -378,7 +382,7 @@ def main(argv: list[str] | None = None) -> int:
         'scenario': scenario_path, 'real_time_factor': args.real_time_factor,
         'time_limit': args.time_limit, 'exit_on_finish': True, 'record': str(sim_bag),
         'summary_path': str(out / 'simulator_summary.json'), 'seed': args.seed,
-        'wait_for_plan': 600.0,
+        'wait_for_plan': 600.0, 'traffic': args.traffic,
         'lockstep_period': 0.0 if args.no_lockstep else args.replan_period})
     logs = {name: open(out / f'{name}.log', 'w') for name in ('planner', 'simulator')}
     print(f'usv_demo: {scenario.name}, {args.algorithm}, real-time factor '
