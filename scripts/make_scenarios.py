@@ -12,6 +12,19 @@ centres are < 1 m apart at t_m. It also asserts the layout rules of the brief: i
 passage widths (edge to edge, between islands and between an island and the bounds), start and
 goal clearance from islands, and that each vessel's approach (t in [0, t_m]) keeps its hull at
 least ``TRACK_CLEARANCE`` m off every island edge.
+
+Routes round islands (SPEC §8: a vessel sailing through an island is a scenario bug): a vessel
+whose straight track, over the whole run (t in [0, ``T_RUN``], inside the bounds), would come
+within ``TRACK_CLEARANCE`` of an island (hull half-length included) gets a route that leaves
+its line *after* the meeting point (at least ``AFTER_MEET_M`` past it), goes round the island
+on the side away from the island's centre (45 deg off the line, parallel to it abeam of the
+island at ``TRACK_CLEARANCE + ROUTE_SLACK`` off its edge, 45 deg back) and rejoins the line,
+once per island in the way. The meeting point and its time are unchanged (the route is the
+straight line up to there; the script asserts the vessel is still < 1 m from the USV at t_m).
+Then it asserts (:func:`check_track_clear`) that every vessel's track (the route polyline,
+extended along its last leg, as far as it sails in ``T_RUN`` and while inside the bounds) keeps
+its hull ``TRACK_CLEARANCE`` off every island edge. The test data (``test/data``, the recorded
+bags' scenarios) are exempt and unchanged: their tracks are only reported.
 """
 
 from __future__ import annotations
@@ -26,7 +39,11 @@ ROOT = Path(__file__).resolve().parent.parent
 RES = 100.0                      # [m per cell]
 START_SPEED = 5.0                # [m/s]
 PLANNER_MARGIN = 100.0           # [m] what the planner adds (half hull + tracking allowance)
-TRACK_CLEARANCE = 100.0          # [m] vessel hull to island edge on its approach
+TRACK_CLEARANCE = 100.0          # [m] vessel hull to island edge, over the whole run
+T_RUN = 4000.0                   # [s] how long a vessel's track is checked (bench time limit)
+ROUTE_SLACK = 50.0               # [m] a route round an island passes this beyond the clearance
+REJOIN_LEG_M = 200.0             # [m] a route's last leg: along the line after rejoining it
+AFTER_MEET_M = 100.0             # [m] a route leaves the vessel's line at least this past M
 MIN_PASSAGE = 600.0              # [m] edge to edge, workspaces
 SHIP_DOMAIN = [('t_sample', '60.0', '[s] eq. 13-14'),
                ('r_min', '150.0', '[m]'),
@@ -62,6 +79,8 @@ class Ship:
     t_meet: float = 0.0
     x: float = 0.0
     y: float = 0.0
+    route: list[tuple[float, float]] = field(default_factory=list)  # waypoints [m]
+    route_note: str = ''
 
 
 @dataclass
@@ -83,6 +102,7 @@ class World:
     start_clearance: float = 800.0
     edge_margin: float = 500.0  # start and goal at least this far inside the bounds [m]
     strait: tuple[int, int] | None = None  # islands that form a strait >= MIN_PASSAGE wide
+    route_rule: bool = True   # routes round islands and the whole-run track check
     notes: list[str] = field(default_factory=list)
 
 
@@ -112,10 +132,153 @@ def place(w: World) -> None:
         h = math.radians(s.heading_deg)
         s.x = round(mx - s.speed * s.t_meet * math.cos(h), 1)
         s.y = round(my - s.speed * s.t_meet * math.sin(h), 1)
+        if w.route_rule:
+            route_round_islands(w, s)
         ux, uy = usv_at(w, s.t_meet)
-        vx, vy = ship_at(s, s.t_meet)
+        vx, vy = route_at(s, s.t_meet)
         miss = math.hypot(ux - vx, uy - vy)
         assert miss < 1.0, (w.name, s.id, f'misses by {miss:.2f} m')
+
+
+def _line_frame(s: Ship):
+    """The vessel's straight line: start, unit direction, unit left normal."""
+    h = math.radians(s.heading_deg)
+    return (s.x, s.y), (math.cos(h), math.sin(h)), (-math.sin(h), math.cos(h))
+
+
+def route_round_islands(w: World, s: Ship) -> None:
+    """Give ``s`` a route round every island its straight line (past the meeting point, as
+    far as it sails in ``T_RUN``) passes within the clearance of (module docstring)."""
+    (px, py), (dx, dy), (nx, ny) = _line_frame(s)
+    s_meet = s.speed * s.t_meet
+    s_end = s.speed * T_RUN
+    need = s.length / 2 + TRACK_CLEARANCE + ROUTE_SLACK  # centre line to island edge
+    detours = []
+    for i, (cx, cy, r) in enumerate(w.islands):
+        a = (cx - px) * dx + (cy - py) * dy  # along the line
+        c = (cx - px) * nx + (cy - py) * ny  # left of it
+        R = r + need
+        hit = r + need - ROUTE_SLACK  # the line comes within TRACK_CLEARANCE
+        if abs(c) >= hit:
+            continue
+        half = math.sqrt(hit * hit - c * c)
+        if a + half < s_meet or a - half > s_end:
+            continue  # wholly before the meeting (the approach check covers it) or beyond the run
+        detours.append((a, c, R, i))
+    route = []
+    notes = []
+    last_end = -math.inf
+    for a, c, R, i in sorted(detours):
+        o = R - abs(c)  # lateral offset that passes R from the centre
+        side = -1.0 if c >= 0 else 1.0  # away from the centre (on the line: to starboard)
+        lat = side * o
+        wps = [(a - R - o, 0.0), (a - R, lat), (a + R, lat), (a + R + o, 0.0)]
+        if route and wps[0][0] < last_end:
+            # it would leave the line before the previous detour rejoins it: go from the
+            # previous one's abeam leg straight to this one's (both islands stay R away, as
+            # long as the abeam legs do not overlap along the line)
+            assert wps[1][0] >= route[-2][0], (w.name, s.id, f'island {i}: too close to the '
+                                               'previous island for a route round both')
+            route = route[:-1]
+            wps = wps[1:]
+        assert wps[0][0] >= s_meet + AFTER_MEET_M, (
+            w.name, s.id, f'island {i}: its detour would leave the line '
+            f'{s_meet + AFTER_MEET_M - wps[0][0]:.0f} m before {AFTER_MEET_M:g} m past the '
+            'meeting point')
+        last_end = wps[-1][0]
+        route += wps
+        notes.append(f'island {i} ({abs(lat):.0f} m to {"port" if lat > 0 else "starboard"} '
+                     'of its line)')
+    if route:  # a last leg along the line: the route goes on along it (usv_sim.traffic)
+        route.append((route[-1][0] + REJOIN_LEG_M, 0.0))
+    s.route = [(round(px + al * dx + la * nx, 1), round(py + al * dy + la * ny, 1))
+               for al, la in route]
+    if notes:
+        s.route_note = ('route: leaves its line after the meeting to go round ' +
+                        ', '.join(notes) + ', then rejoins it')
+
+
+def polyline(s: Ship) -> list[tuple[float, float]]:
+    """Start, route waypoints and a point far along the last leg (as usv_sim.traffic)."""
+    pts = [(s.x, s.y)] + [p for p in s.route]
+    if len(pts) >= 2:
+        (ax, ay), (bx, by) = pts[-2], pts[-1]
+        L = math.hypot(bx - ax, by - ay)
+        d = ((bx - ax) / L, (by - ay) / L)
+    else:
+        h = math.radians(s.heading_deg)
+        d = (math.cos(h), math.sin(h))
+    far = 1.0e6
+    return pts + [(pts[-1][0] + d[0] * far, pts[-1][1] + d[1] * far)]
+
+
+def truncate(pts, length: float) -> list[tuple[float, float]]:
+    """The polyline ``pts`` cut at arc length ``length`` [m]."""
+    out = [pts[0]]
+    left = length
+    for a, b in zip(pts, pts[1:]):
+        L = math.hypot(b[0] - a[0], b[1] - a[1])
+        if L >= left:
+            f = left / L if L > 0 else 0.0
+            out.append((a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])))
+            return out
+        out.append(b)
+        left -= L
+    return out
+
+
+def route_at(s: Ship, t: float) -> tuple[float, float]:
+    """Where the vessel is at t [s] on its route (at its speed)."""
+    return truncate(polyline(s), s.speed * t)[-1]
+
+
+def clip_segment(a, b, bounds):
+    """The part of segment a-b inside ``bounds`` (x0, x1, y0, y1), or None (Liang-Barsky)."""
+    x0, x1, y0, y1 = bounds
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    lo, hi = 0.0, 1.0
+    for p, q in ((-dx, a[0] - x0), (dx, x1 - a[0]), (-dy, a[1] - y0), (dy, y1 - a[1])):
+        if p == 0:
+            if q < 0:
+                return None
+            continue
+        t = q / p
+        if p < 0:
+            lo = max(lo, t)
+        else:
+            hi = min(hi, t)
+        if lo > hi:
+            return None
+    return (a[0] + lo * dx, a[1] + lo * dy), (a[0] + hi * dx, a[1] + hi * dy)
+
+
+def track_clearance(pts, length: float, islands, bounds) -> tuple[float, int | None]:
+    """(smallest hull-to-island-edge distance [m], that island) along the polyline ``pts``
+    while inside ``bounds``, for a hull ``length`` [m] long (its half-length counts)."""
+    best, which = math.inf, None
+    for a, b in zip(pts, pts[1:]):
+        seg = clip_segment(a, b, bounds)
+        if seg is None:
+            continue
+        for i, isl in enumerate(islands):
+            d = segment_edge_distance(seg[0], seg[1], isl) - length / 2
+            if d < best:
+                best, which = d, i
+    return best, which
+
+
+def check_track_clear(name: str, vid: int, pts, length: float, islands, bounds) -> float:
+    """Assert the track ``pts`` keeps the hull ``TRACK_CLEARANCE`` off every island edge
+    (inside ``bounds``); return the clearance [m]."""
+    clear, i = track_clearance(pts, length, islands, bounds)
+    assert clear >= TRACK_CLEARANCE, (name, vid, f'track comes within {clear:.0f} m of island '
+                                      f'{i} (hull to edge; need {TRACK_CLEARANCE:g} m)')
+    return clear
+
+
+def run_track(s: Ship) -> list[tuple[float, float]]:
+    """The vessel's track over the run: its route polyline as far as it sails in T_RUN."""
+    return truncate(polyline(s), s.speed * T_RUN)
 
 
 def edge_distance(p: tuple[float, float], isl: tuple[float, float, float]) -> float:
@@ -171,22 +334,24 @@ def check(w: World) -> list[str]:
         assert width >= MIN_PASSAGE, (w.name, 'strait', width)
         info.append(f'strait {width:.0f} m wide')
     for s in w.ships:
-        if s.t_meet < 0:
+        if s.t_meet < 0:  # test data: reported only
+            if w.islands:
+                info.append(f'vessel {s.id}: over {T_RUN:g} s its track clears islands by '
+                            f'{track_clearance(run_track(s), s.length, w.islands, w.bounds)[0]:.0f}'
+                            ' m (hull; test data, not checked)')
             continue
         clear = min((segment_edge_distance((s.x, s.y), s.meet, isl) - s.length / 2
                      for isl in w.islands), default=math.inf)
         assert clear >= TRACK_CLEARANCE, (w.name, s.id, 'approach too close to an island',
                                           round(clear))
-        # when (after the meeting) the hull first reaches an island, if before the USV would
-        # reach the goal at cruise speed + 30 %
-        t_goal = math.hypot(w.goal[0] - w.start[0], w.goal[1] - w.start[1]) / w.usv_speed
-        hit = None
-        for k in range(int(1.3 * t_goal) + 1):
-            p = ship_at(s, float(k))
-            if any(edge_distance(p, isl) < s.length / 2 for isl in w.islands):
-                hit = k
-                break
-        s_note = f'; its track reaches an island at t = {hit} s' if hit is not None else ''
+        # the whole run (t in [0, T_RUN], inside the bounds), along its route
+        if w.route_rule:
+            run_clear = check_track_clear(w.name, s.id, run_track(s), s.length, w.islands,
+                                          w.bounds)
+        else:
+            run_clear = track_clearance(run_track(s), s.length, w.islands, w.bounds)[0]
+        s_note = (f'; over {T_RUN:g} s by {run_clear:.0f} m'
+                  + (f' ({len(s.route)} route waypoints)' if s.route else ''))
         if w.islands:
             info.append(f'vessel {s.id}: approach clears islands by {clear:.0f} m (hull)'
                         f'{s_note}')
@@ -226,6 +391,8 @@ def render(w: World) -> str:
         out.append(f'#   vessel {s.id}: {s.kind};')
         out.append(f'#     {s.length:g} m, {s.speed:g} m/s, heading {s.heading_deg:g} deg, meets '
                    f'the USV at ({s.meet[0]:g}, {s.meet[1]:g}) at t_m = {s.t_meet:.1f} s')
+        if s.route_note:
+            out.append(f'#     {s.route_note}')
     for n in w.notes:
         out.append(f'# {n}')
     out.append(f'name: {w.name}')
@@ -247,7 +414,9 @@ def render(w: World) -> str:
     for s in w.ships:
         out.append(f'  - {{id: {s.id}, x: {fmt(s.x)}, y: {fmt(s.y)}, heading_deg: '
                    f'{fmt(s.heading_deg)}, speed: {fmt(s.speed)}, length: {fmt(s.length)}, '
-                   f'beam: {fmt(s.beam)}}}   # {s.kind}')
+                   f'beam: {fmt(s.beam)}' + (', route: [' + ', '.join(
+                       f'[{fmt(x)}, {fmt(y)}]' for x, y in s.route) + ']' if s.route else '')
+                   + f'}}   # {s.kind}')
     out.append('ship_domain:                 # eq. 12-15 and §4.4, sized for ships (SPEC §6)')
     for k, v, c in SHIP_DOMAIN:
         pad = ' ' * max(1, 27 - len(f'  {k}: {v}'))
@@ -426,7 +595,8 @@ def _testdata(name: str, header: list[str], bounds, start, goal, islands, ships,
     w = World(name=name, path=f'test/data/{name}.yaml', header=header, bounds=bounds,
               start=start, goal=goal, islands=islands, ships=ships, optimizer=opt,
               vessel_params_comment='   # found in the package config/',
-              passage_rule=False, radius_rule=None, start_clearance=0.0, edge_margin=0.0)
+              passage_rule=False, radius_rule=None, start_clearance=0.0, edge_margin=0.0,
+              route_rule=False)
     for s in ships:
         s.t_meet = -1.0
     return w
