@@ -25,10 +25,13 @@ and the kind is one of :data:`usv_interfaces_py.colregs.GIVE_WAY_KINDS` (head-on
 give-way, overtaking), it alters course to starboard by :data:`ALTERATION_DEG` from its route
 course (the course of the route leg it is on), turning at most :data:`TURN_RATE_DEG_S`, and
 holds that course until past CPA: the range opening (tcpa <= 0) and resuming not a new risk
-(steering back, the predicted CPA is past or at least ``risk_cpa_m`` off). Then it steers back
+(steering back to its route, predicted over :data:`RESUME_HORIZON_S` with the USV at constant
+velocity, it would stay at least ``risk_cpa_m`` off, or no closer than now if it is already
+inside that; checked every :data:`RESUME_CHECK_S`). Then it steers back
 to its route by line of sight (:data:`LOOKAHEAD_M` ahead of its closest point on the route
 polyline, extended along the last leg; a vessel without a route returns to its original track
-line) at the same turn-rate limit, and may give way again. Stand-on kinds keep course and
+line) at the same turn-rate limit, and may give way again once the range has opened beyond
+``risk_cpa_m`` (the encounter it resumed from is then over). Stand-on kinds keep course and
 speed. Speed never changes. From its first alteration on, the vessel is integrated in substeps
 of at most :data:`MAX_STEP_S`; :meth:`Traffic.states` at a time other than the last advanced one
 dead-reckons it from there at constant velocity. :meth:`Traffic.events` lists every
@@ -70,6 +73,12 @@ TURN_RATE_DEG_S = 1.0
 LOOKAHEAD_M = 500.0
 #: [s] longest integration substep (and decision period) of a colregs vessel
 MAX_STEP_S = 1.0
+#: [s] a give-way colregs vessel past CPA checks this often whether it may resume, by
+#: steering back to its route in a prediction over RESUME_HORIZON_S in steps of RESUME_STEP_S
+#: (the USV at constant velocity)
+RESUME_CHECK_S = 5.0
+RESUME_HORIZON_S = 900.0
+RESUME_STEP_S = 5.0
 #: [m] how far a route's polyline is extended along its last leg for line of sight
 _FAR_M = 1.0e7
 
@@ -159,6 +168,8 @@ class _ColregsVessel:
         self.mode = self.FOLLOW
         self.hold_course = math.nan  # [rad] while giving way
         self.k = 0  # route segment reached (line of sight never goes back)
+        self.next_check = 0.0  # [s] of the next resumption check
+        self.armed = True  # may give way (after a resumption: once the range opens)
         self.events: list[dict] = []
 
     def pose(self, t: float) -> tuple[float, float, float]:
@@ -167,35 +178,60 @@ class _ColregsVessel:
         d = self.v.speed * (t - self.t)  # dead reckoning off the last advanced time
         return self.x + d * math.cos(self.h), self.y + d * math.sin(self.h), self.h
 
-    def _project(self, x: float, y: float) -> tuple[float, int]:
-        """(arc length [m] of the closest point on the route line, its segment) from the
-        segment reached on."""
-        best_d, best_j, best_s = math.inf, self.k, 0.0
-        for j in range(self.k, len(self.seg_len)):
+    def _project(self, x: float, y: float, k: int) -> tuple[float, int]:
+        """(arc length [m] of the closest point on the route line, its segment), searching
+        from segment ``k`` on (line of sight never goes back along the route)."""
+        best_d, best_j, best_s = math.inf, k, 0.0
+        for j in range(k, len(self.seg_len)):
             ax, ay = self.line[j]
             dx, dy = self.seg_dir[j]
             f = min(max((x - ax) * dx + (y - ay) * dy, 0.0), self.seg_len[j])
             d = math.hypot(x - ax - f * dx, y - ay - f * dy)
             if d < best_d - 1e-9:
                 best_d, best_j, best_s = d, j, self.cum[j] + f
-        self.k = best_j
         return best_s, best_j
 
-    def _los(self, x: float, y: float) -> tuple[float, float]:
-        """(line-of-sight course [rad] back to / along the route, the route leg's course)."""
-        s, j = self._project(x, y)
+    def _los(self, x: float, y: float, k: int | None = None) -> tuple[float, float, int]:
+        """(line-of-sight course [rad] back to / along the route, the route leg's course, the
+        leg) from segment ``k`` on (None: the vessel's own, which this moves on)."""
+        s, j = self._project(x, y, self.k if k is None else k)
+        if k is None:
+            self.k = j
         s += LOOKAHEAD_M
         i = min(int(np.searchsorted(self.cum, s, side='right') - 1), len(self.seg_len) - 1)
         tx, ty = self.line[i] + self.seg_dir[i] * (s - self.cum[i])
         return (math.atan2(ty - y, tx - x),
-                math.atan2(self.seg_dir[j][1], self.seg_dir[j][0]))
+                math.atan2(self.seg_dir[j][1], self.seg_dir[j][0]), j)
+
+    def _return_min_range(self, x: float, y: float, h: float, usv: tuple) -> float:
+        """Closest range [m] to the USV (at constant velocity) if the vessel steered back to
+        its route from now on, over :data:`RESUME_HORIZON_S` (time 0 excluded)."""
+        ux, uy, _, _, uvx, uvy = usv
+        V = self.v.speed
+        k = self.k
+        lim = math.radians(TURN_RATE_DEG_S) * RESUME_STEP_S
+        d = V * RESUME_STEP_S
+        best = math.inf
+        for n in range(1, int(RESUME_HORIZON_S / RESUME_STEP_S) + 1):
+            want, _, k = self._los(x, y, k)
+            dpsi = min(max(wrap_pi(want - h), -lim), lim)
+            mid = h + 0.5 * dpsi
+            x, y, h = x + d * math.cos(mid), y + d * math.sin(mid), h + dpsi
+            tt = n * RESUME_STEP_S
+            best = min(best, math.hypot(ux + uvx * tt - x, uy + uvy * tt - y))
+        return best
 
     def _decide(self, t: float, x: float, y: float, h: float, usv: tuple) -> None:
         ux, uy, uyaw, usog, uvx, uvy = usv
         p = self.params
         rng = math.hypot(ux - x, uy - y)
-        if self.mode == self.FOLLOW and rng >= p.stage1_m:
-            return
+        if self.mode == self.FOLLOW:
+            if not self.armed:  # the encounter it resumed from is over once this far apart
+                self.armed = rng > p.risk_cpa_m
+                if not self.armed:
+                    return
+            if rng >= p.stage1_m:
+                return
         V = self.v.speed
         tcpa, dcpa = cpa(x, y, V * math.cos(h), V * math.sin(h), ux, uy, uvx, uvy)
         if self.mode == self.FOLLOW:
@@ -205,18 +241,21 @@ class _ColregsVessel:
             if kind not in GIVE_WAY_KINDS:
                 return
             course = h if self.analytic else self._los(x, y)[1]
+            self.next_check = t + RESUME_CHECK_S
             if self.analytic:  # from now on integrated, from the analytic pose
                 self.analytic = False
                 self.x, self.y, self.h = x, y, h
             self.mode = self.GIVE_WAY
             self.hold_course = wrap_pi(course - math.radians(ALTERATION_DEG))
             self._event(t, 'give_way', kind, rng, tcpa, dcpa, self.hold_course)
-        elif tcpa <= 0.0 or tcpa == math.inf:  # past CPA: resume unless that is a new risk
-            back = self._los(x, y)[0]
-            tb, db = cpa(x, y, V * math.cos(back), V * math.sin(back), ux, uy, uvx, uvy)
-            if tb <= 0.0 or db >= p.risk_cpa_m:
+        elif (tcpa <= 0.0 or tcpa == math.inf) and t >= self.next_check:
+            # past CPA: resume unless steering back would bring it closer than the risk
+            # range (or than now, when already inside it)
+            self.next_check = t + RESUME_CHECK_S
+            if self._return_min_range(x, y, h, usv) >= min(p.risk_cpa_m, rng):
                 self.mode = self.FOLLOW
-                self._event(t, 'resume', '', rng, tcpa, dcpa, back)
+                self.armed = False
+                self._event(t, 'resume', '', rng, tcpa, dcpa, self._los(x, y)[0])
 
     def _event(self, t, what, kind, rng, tcpa, dcpa, course) -> None:
         self.events.append(dict(t=float(t), id=int(self.v.id), event=what, kind=kind,
