@@ -14,14 +14,14 @@
 # sin h); the script asserts the centres are < 1 m apart at t_m.
 #   vessel 1: head-on, from the goal side, beyond the blocking island;
 #     250 m, 2.5 m/s, heading 180 deg, meets the USV at (7600, 5000) at t_m = 1420.0 s
-#     route: leaves its line after the meeting to go round island 4 (525 m to port of its line), island 0 (75 m to port of its line), then rejoins it
+#     route: leaves its line after the meeting to go round island 4 (825 m to starboard of its line), island 0 (75 m to port of its line), then rejoins it
 #   vessel 2: crossing from starboard (from the south, heading north);
 #     120 m, 4.5 m/s, heading 90 deg, meets the USV at (3800, 5000) at t_m = 660.0 s
 #   vessel 3: crossing from port (from the north, heading south);
 #     150 m, 3.5 m/s, heading -90 deg, meets the USV at (5000, 5000) at t_m = 900.0 s
 #   vessel 4: slower vessel ahead on the line, to overtake;
 #     60 m, 2 m/s, heading 0 deg, meets the USV at (2700, 5000) at t_m = 440.0 s
-#     route: leaves its line after the meeting to go round island 4 (430 m to starboard of its line), then rejoins it
+#     route: leaves its line after the meeting to go round island 4 (730 m to port of its line), then rejoins it
 name: workspace1
 bounds: {x_min: 0.0, x_max: 10000.0, y_min: 0.0, y_max: 10000.0}   # [m], ENU map frame
 grid_resolution: 100.0                                   # [m per cell]
@@ -39,10 +39,10 @@ static_obstacles:            # [x, y, radius] in metres
   - [8300.0, 4100.0, 400.0]
   - [8800.0, 6000.0, 300.0]
 vessels:                     # x, y [m], heading [deg], speed [m/s], length, beam [m]
-  - {id: 1, x: 11150.0, y: 5000.0, heading_deg: 180.0, speed: 2.5, length: 250.0, beam: 42.0, route: [[7200.0, 5000.0], [6675.0, 4475.0], [5325.0, 4475.0], [4800.0, 5000.0], [2750.0, 5000.0], [2675.0, 4925.0], [1325.0, 4925.0], [1250.0, 5000.0], [1050.0, 5000.0]]}   # head-on, from the goal side, beyond the blocking island
+  - {id: 1, x: 11150.0, y: 5000.0, heading_deg: 180.0, speed: 2.5, length: 250.0, beam: 42.0, route: [[7500.0, 5000.0], [6675.0, 5825.0], [5325.0, 5825.0], [4500.0, 5000.0], [2750.0, 5000.0], [2675.0, 4925.0], [1325.0, 4925.0], [1250.0, 5000.0], [1050.0, 5000.0]]}   # head-on, from the goal side, beyond the blocking island
   - {id: 2, x: 3800.0, y: 2030.0, heading_deg: 90.0, speed: 4.5, length: 120.0, beam: 20.0}   # crossing from starboard (from the south, heading north)
   - {id: 3, x: 5000.0, y: 8150.0, heading_deg: -90.0, speed: 3.5, length: 150.0, beam: 25.0}   # crossing from port (from the north, heading south)
-  - {id: 4, x: 1820.0, y: 5000.0, heading_deg: 0.0, speed: 2.0, length: 60.0, beam: 10.0, route: [[4990.0, 5000.0], [5420.0, 4570.0], [6580.0, 4570.0], [7010.0, 5000.0], [7210.0, 5000.0]]}   # slower vessel ahead on the line, to overtake
+  - {id: 4, x: 1820.0, y: 5000.0, heading_deg: 0.0, speed: 2.0, length: 60.0, beam: 10.0, route: [[4690.0, 5000.0], [5420.0, 5730.0], [6580.0, 5730.0], [7310.0, 5000.0], [7510.0, 5000.0]]}   # slower vessel ahead on the line, to overtake
 ship_domain:                 # eq. 12-15 and §4.4, sized for ships (SPEC §6)
   t_sample: 60.0           # [s] eq. 13-14
   r_min: 150.0             # [m]

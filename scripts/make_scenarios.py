@@ -79,6 +79,9 @@ class Ship:
     t_meet: float = 0.0
     x: float = 0.0
     y: float = 0.0
+    # island index -> 'port' or 'starboard': which way the route goes round it after M
+    # (default: away from the island's centre)
+    round_sides: dict[int, str] = field(default_factory=dict)
     route: list[tuple[float, float]] = field(default_factory=list)  # waypoints [m]
     route_note: str = ''
 
@@ -169,9 +172,12 @@ def route_round_islands(w: World, s: Ship) -> None:
     notes = []
     last_end = -math.inf
     for a, c, R, i in sorted(detours):
-        o = R - abs(c)  # lateral offset that passes R from the centre
-        side = -1.0 if c >= 0 else 1.0  # away from the centre (on the line: to starboard)
-        lat = side * o
+        # the side it deviates to: away from the centre (on the line: starboard) unless the
+        # ship says which (to keep the route out of the USV's way round the island)
+        side = {'port': 1.0, 'starboard': -1.0}.get(s.round_sides.get(i, ''),
+                                                    -1.0 if c >= 0 else 1.0)
+        lat = c + side * R  # passes R from the centre
+        o = abs(lat)
         wps = [(a - R - o, 0.0), (a - R, lat), (a + R, lat), (a + R + o, 0.0)]
         if route and wps[0][0] < last_end:
             # it would leave the line before the previous detour rejoins it: go from the
@@ -472,14 +478,15 @@ def workspace1() -> World:
                  (4400.0, 3600.0, 300.0), (6000.0, 5150.0, 400.0), (6800.0, 3000.0, 400.0),
                  (7200.0, 6800.0, 400.0), (8300.0, 4100.0, 400.0), (8800.0, 6000.0, 300.0)],
         ships=[
+            # V1 and V4 go round island 4 on its north side: the USV's way round it is south
             Ship(1, 'head-on, from the goal side, beyond the blocking island',
-                 (7600.0, 5000.0), 180.0, 2.5, 250.0, 42.0),
+                 (7600.0, 5000.0), 180.0, 2.5, 250.0, 42.0, round_sides={4: 'starboard'}),
             Ship(2, 'crossing from starboard (from the south, heading north)',
                  (3800.0, 5000.0), 90.0, 4.5, 120.0, 20.0),
             Ship(3, 'crossing from port (from the north, heading south)',
                  (5000.0, 5000.0), -90.0, 3.5, 150.0, 25.0),
             Ship(4, 'slower vessel ahead on the line, to overtake',
-                 (2700.0, 5000.0), 0.0, 2.0, 60.0, 10.0),
+                 (2700.0, 5000.0), 0.0, 2.0, 60.0, 10.0, round_sides={4: 'port'}),
         ],
         optimizer=paper_optimizer(30))
     return w
