@@ -28,7 +28,7 @@
 #     150 m, 3 m/s, heading 135 deg, meets the USV at (6900, 5000) at t_m = 1280.0 s
 #   vessel 6: nearly head-on, 25 deg off reciprocal (on the starboard bow);
 #     120 m, 2.5 m/s, heading 155 deg, meets the USV at (4200, 5000) at t_m = 740.0 s
-#     route: leaves its line after the meeting to go round island 1 (422 m to port of its line), then rejoins it
+#     route: leaves its line after the meeting to go round island 1 (798 m to starboard of its line), then rejoins it
 #   vessel 7: crossing from port (from the north-west);
 #     90 m, 3.5 m/s, heading -45 deg, meets the USV at (4600, 5000) at t_m = 820.0 s
 name: workspace2
@@ -59,7 +59,7 @@ vessels:                     # x, y [m], heading [deg], speed [m/s], length, bea
   - {id: 3, x: 6764.1, y: 9333.2, heading_deg: -100.0, speed: 4.0, length: 180.0, beam: 30.0, route: [[5775.7, 3728.0], [5080.9, 3241.4], [4858.6, 1980.9], [5345.2, 1286.0], [5310.4, 1089.0]]}   # crossing from port (from the north-north-east)
   - {id: 4, x: 1520.0, y: 5000.0, heading_deg: 0.0, speed: 2.0, length: 70.0, beam: 12.0, route: [[2730.0, 5000.0], [2815.0, 5085.0], [3785.0, 5085.0], [3870.0, 5000.0], [4230.0, 5000.0], [4615.0, 4615.0], [5785.0, 4615.0], [6170.0, 5000.0], [6370.0, 5000.0]]}   # slower vessel ahead on the line, to overtake
   - {id: 5, x: 9615.3, y: 2284.7, heading_deg: 135.0, speed: 3.0, length: 150.0, beam: 25.0}   # crossing from starboard (from the south-east)
-  - {id: 6, x: 5876.7, y: 4218.2, heading_deg: 155.0, speed: 2.5, length: 120.0, beam: 20.0, route: [[3356.1, 5393.6], [2795.1, 5189.4], [1689.4, 5704.9], [1485.1, 6266.0], [1303.9, 6350.5]]}   # nearly head-on, 25 deg off reciprocal (on the starboard bow)
+  - {id: 6, x: 5876.7, y: 4218.2, heading_deg: 155.0, speed: 2.5, length: 120.0, beam: 20.0, route: [[3696.5, 5234.8], [3310.6, 6295.1], [2204.9, 6810.6], [1144.7, 6424.8], [963.5, 6509.3]]}   # nearly head-on, 25 deg off reciprocal (on the starboard bow)
   - {id: 7, x: 2570.6, y: 7029.4, heading_deg: -45.0, speed: 3.5, length: 90.0, beam: 15.0}   # crossing from port (from the north-west)
 ship_domain:                 # eq. 12-15 and §4.4, sized for ships (SPEC §6)
   t_sample: 60.0           # [s] eq. 13-14

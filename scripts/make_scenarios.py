@@ -517,8 +517,10 @@ def workspace2() -> World:
                  (2200.0, 5000.0), 0.0, 2.0, 70.0, 12.0),
             Ship(5, 'crossing from starboard (from the south-east)',
                  (6900.0, 5000.0), 135.0, 3.0, 150.0, 25.0),
+            # V6 goes round island 1 on its north side: round the south side its route turned
+            # back across the USV's way a few hundred seconds after the meeting
             Ship(6, 'nearly head-on, 25 deg off reciprocal (on the starboard bow)',
-                 (4200.0, 5000.0), 155.0, 2.5, 120.0, 20.0),
+                 (4200.0, 5000.0), 155.0, 2.5, 120.0, 20.0, round_sides={1: 'starboard'}),
             Ship(7, 'crossing from port (from the north-west)',
                  (4600.0, 5000.0), -45.0, 3.5, 90.0, 15.0),
         ],
