@@ -342,9 +342,9 @@ def check(w: World) -> list[str]:
     for s in w.ships:
         if s.t_meet < 0:  # test data: reported only
             if w.islands:
+                run_clear = track_clearance(run_track(s), s.length, w.islands, w.bounds)[0]
                 info.append(f'vessel {s.id}: over {T_RUN:g} s its track clears islands by '
-                            f'{track_clearance(run_track(s), s.length, w.islands, w.bounds)[0]:.0f}'
-                            ' m (hull; test data, not checked)')
+                            f'{run_clear:.0f} m (hull; test data, not checked)')
             continue
         clear = min((segment_edge_distance((s.x, s.y), s.meet, isl) - s.length / 2
                      for isl in w.islands), default=math.inf)

@@ -341,7 +341,8 @@ def test_simulation_plumbs_the_usv_into_compliant_traffic(params):
     for _ in range(int(120 / sim.dt)):
         sim.hold()
     ev = sim.traffic.events()
-    assert ev and ev[0]['kind'] == 'head_on' and ev[0]['t'] < 1.0
+    # (it starts 5000 m off, at the edge of stage 1: it acts at its next decision, 1 s on)
+    assert ev and ev[0]['kind'] == 'head_on' and ev[0]['t'] < 1.0 + 2 * sim.dt
     v = sim.vessels()[0]
     assert math.degrees(wrap_pi(v[5] - math.pi)) == pytest.approx(-ALTERATION_DEG)
     assert v[2] > 2000.0 + 200.0  # turned to its starboard (north, for a vessel heading west)

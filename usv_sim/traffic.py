@@ -32,9 +32,10 @@ to its route by line of sight (:data:`LOOKAHEAD_M` ahead of its closest point on
 polyline, extended along the last leg; a vessel without a route returns to its original track
 line) at the same turn-rate limit, and may give way again once the range has opened beyond
 ``risk_cpa_m`` (the encounter it resumed from is then over). Stand-on kinds keep course and
-speed. Speed never changes. From its first alteration on, the vessel is integrated in substeps
-of at most :data:`MAX_STEP_S`; :meth:`Traffic.states` at a time other than the last advanced one
-dead-reckons it from there at constant velocity. :meth:`Traffic.events` lists every
+speed. Speed never changes. It decides every :data:`DECISION_PERIOD_S`; from its first
+alteration on, it is integrated in substeps of at most :data:`MAX_STEP_S`;
+:meth:`Traffic.states` at a time other than the last advanced one dead-reckons it from there
+at constant velocity. :meth:`Traffic.events` lists every
 alteration and resumption (time, vessel, kind, range, tcpa, CPA, course).
 
 :meth:`Traffic.tracks` returns what a tracker would publish: positions and velocities with
@@ -56,7 +57,7 @@ import numpy as np
 from usv_interfaces_py.colregs import GIVE_WAY_KINDS, ColregParams, classify, cpa, wrap_pi
 
 __all__ = ['Traffic', 'TRACK_COLUMNS', 'TRAFFIC_MODES', 'with_traffic', 'ALTERATION_DEG',
-           'TURN_RATE_DEG_S', 'LOOKAHEAD_M', 'MAX_STEP_S']
+           'TURN_RATE_DEG_S', 'LOOKAHEAD_M', 'MAX_STEP_S', 'DECISION_PERIOD_S']
 
 #: Columns of :meth:`Traffic.states` and :meth:`Traffic.tracks`.
 TRACK_COLUMNS = ('id', 'x', 'y', 'vx', 'vy', 'heading', 'speed', 'length', 'beam')
@@ -71,8 +72,11 @@ TURN_RATE_DEG_S = 1.0
 #: [m] line-of-sight lookahead of a colregs vessel returning to its route: it rejoins at
 #: atan(cross-track / lookahead), 45 deg from 500 m off
 LOOKAHEAD_M = 500.0
-#: [s] longest integration substep (and decision period) of a colregs vessel
+#: [s] longest integration substep of a colregs vessel
 MAX_STEP_S = 1.0
+#: [s] how often a colregs vessel judges the USV and sets the course it steers (at the first
+#: advanced time at or after each period)
+DECISION_PERIOD_S = 1.0
 #: [s] a give-way colregs vessel past CPA checks this often whether it may resume, by
 #: steering back to its route in a prediction over RESUME_HORIZON_S in steps of RESUME_STEP_S
 #: (the USV at constant velocity)
@@ -170,6 +174,8 @@ class _ColregsVessel:
         self.k = 0  # route segment reached (line of sight never goes back)
         self.next_check = 0.0  # [s] of the next resumption check
         self.armed = True  # may give way (after a resumption: once the range opens)
+        self.next_decision = 0.0  # [s]
+        self.want = math.nan  # [rad] the course it steers (integrated)
         self.events: list[dict] = []
 
     def pose(self, t: float) -> tuple[float, float, float]:
@@ -266,13 +272,18 @@ class _ColregsVessel:
         while self.t < t:
             t0 = self.t
             t1 = t if t - t0 <= MAX_STEP_S else t0 + MAX_STEP_S
-            x, y, h = self.route.at(t0) if self.analytic else (self.x, self.y, self.h)
-            self._decide(t0, x, y, h, usv)
+            if t0 >= self.next_decision:  # judge the USV and set the course to steer
+                self.next_decision = t0 + DECISION_PERIOD_S
+                x, y, h = self.route.at(t0) if self.analytic else (self.x, self.y, self.h)
+                self._decide(t0, x, y, h, usv)
+                if not self.analytic:
+                    self.want = (self.hold_course if self.mode == self.GIVE_WAY
+                                 else self._los(x, y)[0])
             if not self.analytic:
-                want = self.hold_course if self.mode == self.GIVE_WAY else self._los(x, y)[0]
+                x, y, h = self.x, self.y, self.h
                 step = t1 - t0
                 lim = math.radians(TURN_RATE_DEG_S) * step
-                dpsi = min(max(wrap_pi(want - h), -lim), lim)
+                dpsi = min(max(wrap_pi(self.want - h), -lim), lim)
                 mid = h + 0.5 * dpsi
                 d = self.v.speed * step
                 self.x, self.y, self.h = x + d * math.cos(mid), y + d * math.sin(mid), \
