@@ -17,9 +17,11 @@ Routes round islands (SPEC §8: a vessel sailing through an island is a scenario
 whose straight track, over the whole run (t in [0, ``T_RUN``], inside the bounds), would come
 within ``TRACK_CLEARANCE`` of an island (hull half-length included) gets a route that leaves
 its line *after* the meeting point (at least ``AFTER_MEET_M`` past it), goes round the island
-on the side away from the island's centre (45 deg off the line, parallel to it abeam of the
-island at ``TRACK_CLEARANCE + ROUTE_SLACK`` off its edge, 45 deg back) and rejoins the line,
-once per island in the way. The meeting point and its time are unchanged (the route is the
+on the side away from the island's centre, or the side the ship names (``round_sides``, to keep
+out of the USV's own way round it) (45 deg off the line, parallel to it abeam of the island at
+``TRACK_CLEARANCE + ROUTE_SLACK`` off its edge, 45 deg back) and rejoins the line, once per
+island in the way (two detours that would overlap are joined abeam to abeam), then goes on
+along the line (a last leg of ``REJOIN_LEG_M``). The meeting point and its time are unchanged (the route is the
 straight line up to there; the script asserts the vessel is still < 1 m from the USV at t_m).
 Then it asserts (:func:`check_track_clear`) that every vessel's track (the route polyline,
 extended along its last leg, as far as it sails in ``T_RUN`` and while inside the bounds) keeps
