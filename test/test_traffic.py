@@ -328,6 +328,16 @@ def test_simulator_node_traffic_parameter():
     assert 'traffic' in str(err.value) and "'rogue'" in str(err.value)
 
 
+def test_simulator_node_builds_its_simulation_with_the_traffic_mode():
+    from usv_sim.node import build_simulation
+    path = str(ROOT / 'config' / 'encounters' / 'three_ships_v5.yaml')
+    for mode, want in (('passive', ['', '', '']), ('compliant', ['colregs'] * 3),
+                       ('mixed', ['colregs', '', 'colregs'])):
+        sim = build_simulation(SimulatorConfig.from_values({'scenario': path, 'traffic': mode}))
+        assert [v.behaviour for v in sim.scenario.vessels] == want
+        assert sim.traffic.reactive == (mode != 'passive')
+
+
 @pytest.fixture(scope='module')
 def params():
     return load_vessel_params(ROOT / 'config' / 'cybership2.yaml')
