@@ -25,7 +25,8 @@ from usv_interfaces_py.vessel import load_vessel_params
 from usv_sim import node_config
 from usv_sim.node_config import SimulatorConfig
 from usv_sim.simulation import Simulation
-from usv_sim.traffic import (ALTERATION_DEG, TRAFFIC_MODES, Traffic, with_traffic)
+from usv_sim.traffic import (ALTERATION_DEG, LAND_CLEARANCE_M, TRAFFIC_MODES, Traffic,
+                             with_traffic)
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -283,6 +284,38 @@ def test_stand_on_vessel_keeps_course_and_speed():
     assert rng.min() < 50.0  # the risk was there all along
     for t, _, _, s in rows[::50]:
         assert np.array_equal(s[0], np.array(_analytic(replace(v, behaviour=''), t)))
+
+
+def _island_clearance(tr, sc, usv_speed, t_end=4000.0, dt=0.5):
+    """Smallest hull-to-island-edge distance [m] of vessel 0 inside the bounds, the USV on
+    its straight line."""
+    x0, y0, _, _ = sc.start
+    worst = math.inf
+    for k in range(1, int(t_end / dt) + 1):
+        t = k * dt
+        tr.advance(t, (x0 + usv_speed * t, y0, 0.0), (usv_speed, 0.0, 0.0))
+        s = tr.states(t)[0]
+        b = sc.bounds
+        if b[0] <= s[1] <= b[1] and b[2] <= s[2] <= b[3]:
+            for ox, oy, r in sc.static_obstacles:
+                worst = min(worst, math.hypot(s[1] - ox, s[2] - oy) - r - s[7] / 2)
+    return worst
+
+
+@pytest.mark.parametrize('name, usv_speed', [('strait_v2p5', 2.5), ('strait_v5', 5.0)])
+def test_colregs_vessel_never_alters_into_land(name, usv_speed):
+    sc = with_traffic(load_scenario(ROOT / 'config' / 'encounters' / f'{name}.yaml'),
+                      'compliant')
+    # told nothing of the islands, the 35 deg alteration and the way back run aground
+    blind = Traffic(sc.vessels)
+    assert _island_clearance(blind, sc, usv_speed) < 0
+    tr = Traffic(sc.vessels, islands=sc.static_obstacles)
+    assert _island_clearance(tr, sc, usv_speed) >= LAND_CLEARANCE_M - 5.0
+    ev = tr.events()
+    gw = [e for e in ev if e['event'] == 'give_way']
+    assert gw and gw[0]['kind'] == 'head_on'  # it still gives way, by as much as there is room
+    assert math.degrees(wrap_pi(gw[0]['course_deg'] * math.pi / 180 - sc.vessels[0].heading)) \
+        <= -10.0 + 1e-9
 
 
 def test_tracks_noise_works_for_colregs_vessels():

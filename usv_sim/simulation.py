@@ -95,7 +95,7 @@ class Simulation:
         self.ship.set_state((x, y, yaw), (u0, 0.0, 0.0), (n0, n0, 0.0, 0.0, 0.0))
         self.guidance = LOSGuidance(params, gains=gains)
         self.traffic = Traffic(scenario.vessels, sigma_pos=sigma_pos, sigma_vel=sigma_vel,
-                               rng=rng)
+                               rng=rng, islands=scenario.static_obstacles)
         tol = (default_goal_tolerance(params) if goal_tolerance_m is None
                else float(goal_tolerance_m))
         self.encounters = EncounterLog(domain=scenario.ship_domain,

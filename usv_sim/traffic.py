@@ -32,7 +32,14 @@ to its route by line of sight (:data:`LOOKAHEAD_M` ahead of its closest point on
 polyline, extended along the last leg; a vessel without a route returns to its original track
 line) at the same turn-rate limit, and may give way again once the range has opened beyond
 ``risk_cpa_m`` (the encounter it resumed from is then over). Stand-on kinds keep course and
-speed. Speed never changes. It decides every :data:`DECISION_PERIOD_S`; from its first
+speed. It never alters into land: it takes the largest of :data:`ALTERATIONS_DEG` (35 deg
+first) whose predicted manoeuvre (turn, hold until the CPA, steer back) keeps it
+:data:`LAND_CLEARANCE_M` off the islands, none if none is (it keeps its route: event
+``no_room``), and while holding it looks
+:data:`LAND_HORIZON_S` ahead and takes a smaller alteration, or resumes, before land (the
+line-of-sight course back is replaced by the clear course nearest to it when land is within
+:data:`LAND_HORIZON_S` on it).
+Speed never changes. It decides every :data:`DECISION_PERIOD_S`; from its first
 alteration on, it is integrated in substeps of at most :data:`MAX_STEP_S`;
 :meth:`Traffic.states` at a time other than the last advanced one dead-reckons it from there
 at constant velocity. :meth:`Traffic.events` lists every
@@ -83,6 +90,18 @@ DECISION_PERIOD_S = 1.0
 RESUME_CHECK_S = 5.0
 RESUME_HORIZON_S = 900.0
 RESUME_STEP_S = 5.0
+#: [deg] the alterations a give-way colregs vessel tries, largest first: the largest whose
+#: predicted manoeuvre (turn, hold until the CPA predicted at constant velocity, steer back to
+#: the route for RESUME_HORIZON_S) keeps it LAND_CLEARANCE_M off every island (hull to edge)
+#: is taken; with none, it keeps its route (no room to give way: event ``no_room``)
+ALTERATIONS_DEG = (35.0, 30.0, 25.0, 20.0, 15.0, 10.0)
+#: [m] hull-to-island-edge clearance a colregs vessel keeps when it alters
+LAND_CLEARANCE_M = 100.0
+#: [s] while holding an alteration it looks this far ahead on its course; land within the
+#: clearance there and it takes the next smaller alteration that is clear, else it resumes
+LAND_HORIZON_S = 120.0
+#: [deg] offsets from the line-of-sight course tried, nearest first, when land is in the way
+_SCAN_DEG = (0.0,) + tuple(x for d in range(10, 181, 10) for x in (d, -d))
 #: [m] how far a route's polyline is extended along its last leg for line of sight
 _FAR_M = 1.0e7
 
@@ -157,10 +176,12 @@ class _ColregsVessel:
 
     FOLLOW, GIVE_WAY = 'follow', 'give_way'
 
-    def __init__(self, vessel, route: _Route, params: ColregParams):
+    def __init__(self, vessel, route: _Route, params: ColregParams, islands: np.ndarray):
         self.v = vessel
         self.route = route
         self.params = params
+        self.islands = islands  # (n, 3) x, y, radius [m]
+        self.no_room = False  # a no_room event is logged once per encounter
         self.line = np.vstack([route.pts, route.pts[-1] + route.last_dir * _FAR_M])
         seg = np.diff(self.line, axis=0)
         self.seg_len = np.hypot(seg[:, 0], seg[:, 1])
@@ -171,6 +192,7 @@ class _ColregsVessel:
         self.x = self.y = self.h = math.nan  # integrated pose (not analytic)
         self.mode = self.FOLLOW
         self.hold_course = math.nan  # [rad] while giving way
+        self.route_course = math.nan  # [rad] the route course it altered from
         self.k = 0  # route segment reached (line of sight never goes back)
         self.next_check = 0.0  # [s] of the next resumption check
         self.armed = True  # may give way (after a resumption: once the range opens)
@@ -203,11 +225,20 @@ class _ColregsVessel:
         s, j = self._project(x, y, self.k if k is None else k)
         if k is None:
             self.k = j
-        s += LOOKAHEAD_M
-        i = min(int(np.searchsorted(self.cum, s, side='right') - 1), len(self.seg_len) - 1)
-        tx, ty = self.line[i] + self.seg_dir[i] * (s - self.cum[i])
-        return (math.atan2(ty - y, tx - x),
-                math.atan2(self.seg_dir[j][1], self.seg_dir[j][0]), j)
+        leg = math.atan2(self.seg_dir[j][1], self.seg_dir[j][0])
+        sa = s + LOOKAHEAD_M
+        i = min(int(np.searchsorted(self.cum, sa, side='right') - 1), len(self.seg_len) - 1)
+        tx, ty = self.line[i] + self.seg_dir[i] * (sa - self.cum[i])
+        course = math.atan2(ty - y, tx - x)
+        if not len(self.islands):
+            return course, leg, j
+        # land in the way (within the look-ahead): the clear course nearest to it
+        reach = min(math.hypot(tx - x, ty - y), self.v.speed * LAND_HORIZON_S)
+        for off in _SCAN_DEG:
+            c = wrap_pi(course + math.radians(off))
+            if self._clear(x, y, c, reach):
+                return c, leg, j
+        return course, leg, j
 
     def _return_min_range(self, x: float, y: float, h: float, usv: tuple) -> float:
         """Closest range [m] to the USV (at constant velocity) if the vessel steered back to
@@ -227,6 +258,52 @@ class _ColregsVessel:
             best = min(best, math.hypot(ux + uvx * tt - x, uy + uvy * tt - y))
         return best
 
+    def _clear(self, x: float, y: float, course: float, dist: float) -> bool:
+        """Whether ``dist`` [m] on ``course`` from (x, y) keeps the hull LAND_CLEARANCE_M off
+        every island edge."""
+        if not len(self.islands):
+            return True
+        dx, dy = math.cos(course), math.sin(course)
+        keep = LAND_CLEARANCE_M + 0.5 * self.v.length
+        for ox, oy, r in self.islands:
+            f = min(max((ox - x) * dx + (oy - y) * dy, 0.0), dist)
+            if math.hypot(x + f * dx - ox, y + f * dy - oy) < r + keep:
+                return False
+        return True
+
+    def _manoeuvre_clear(self, x: float, y: float, h: float, hold: float,
+                         hold_s: float) -> bool:
+        """Whether the whole manoeuvre keeps the hull LAND_CLEARANCE_M off the islands: turn
+        (rate-limited) to ``hold`` [rad] and hold it for ``hold_s`` [s] from (x, y, h), then
+        steer back to the route for RESUME_HORIZON_S (predicted in RESUME_STEP_S steps)."""
+        if not len(self.islands):
+            return True
+        lim = math.radians(TURN_RATE_DEG_S) * RESUME_STEP_S
+        d = self.v.speed * RESUME_STEP_S
+        k = self.k
+        n_hold = int(math.ceil(max(hold_s, 0.0) / RESUME_STEP_S))
+        for n in range(n_hold + int(RESUME_HORIZON_S / RESUME_STEP_S)):
+            want = hold if n < n_hold else self._los(x, y, k)[0]
+            if n >= n_hold:
+                k = self._los(x, y, k)[2]
+            dpsi = min(max(wrap_pi(want - h), -lim), lim)
+            mid = h + 0.5 * dpsi
+            if not self._clear(x, y, mid, d):
+                return False
+            x, y, h = x + d * math.cos(mid), y + d * math.sin(mid), h + dpsi
+        return True
+
+    def _alteration(self, x: float, y: float, h: float, course: float, hold_s: float,
+                    below: float = math.inf) -> float | None:
+        """The course [rad] of the largest alteration (below ``below`` deg) from ``course``
+        whose manoeuvre (held ``hold_s`` [s]) is clear of land, or None."""
+        for a in ALTERATIONS_DEG:
+            if a < below:
+                c = wrap_pi(course - math.radians(a))
+                if self._manoeuvre_clear(x, y, h, c, hold_s):
+                    return c
+        return None
+
     def _decide(self, t: float, x: float, y: float, h: float, usv: tuple) -> None:
         ux, uy, uyaw, usog, uvx, uvy = usv
         p = self.params
@@ -236,6 +313,8 @@ class _ColregsVessel:
                 self.armed = rng > p.risk_cpa_m
                 if not self.armed:
                     return
+            if self.no_room and rng > p.risk_cpa_m and rng >= p.stage1_m:
+                self.no_room = False  # out of stage 1: a new encounter may log it again
             if rng >= p.stage1_m:
                 return
         V = self.v.speed
@@ -247,13 +326,31 @@ class _ColregsVessel:
             if kind not in GIVE_WAY_KINDS:
                 return
             course = h if self.analytic else self._los(x, y)[1]
+            hold = self._alteration(x, y, h, course, tcpa)
+            if hold is None:  # no room to give way: it keeps its route
+                if not self.no_room:
+                    self.no_room = True
+                    self._event(t, 'no_room', kind, rng, tcpa, dcpa, course)
+                return
+            self.route_course = course
             self.next_check = t + RESUME_CHECK_S
             if self.analytic:  # from now on integrated, from the analytic pose
                 self.analytic = False
                 self.x, self.y, self.h = x, y, h
             self.mode = self.GIVE_WAY
-            self.hold_course = wrap_pi(course - math.radians(ALTERATION_DEG))
+            self.hold_course = hold
             self._event(t, 'give_way', kind, rng, tcpa, dcpa, self.hold_course)
+        elif not self._clear(x, y, self.hold_course, V * LAND_HORIZON_S):
+            # land ahead on the held course: a smaller alteration, else back to the route
+            now = math.degrees(wrap_pi(self.route_course - self.hold_course))
+            hold = self._alteration(x, y, h, self.route_course, LAND_HORIZON_S, below=now)
+            if hold is None:
+                self.mode = self.FOLLOW
+                self.armed = False
+                self._event(t, 'resume', 'land', rng, tcpa, dcpa, self._los(x, y)[0])
+            else:
+                self.hold_course = hold
+                self._event(t, 'give_way', 'land', rng, tcpa, dcpa, hold)
         elif (tcpa <= 0.0 or tcpa == math.inf) and t >= self.next_check:
             # past CPA: resume unless steering back would bring it closer than the risk
             # range (or than now, when already inside it)
@@ -294,11 +391,12 @@ class _ColregsVessel:
 class Traffic:
     """Moving vessels of a scenario (``scenario.vessels``), evaluated at any time t [s];
     ``colregs`` vessels move by :meth:`advance` (module docstring). ``colregs``: the ranges
-    of their rules."""
+    of their rules; ``islands``: (n, 3) x, y, radius [m] they keep clear of when they alter
+    (``scenario.static_obstacles``; None = open water)."""
 
     def __init__(self, vessels: Sequence, *, sigma_pos: float = 0.0, sigma_vel: float = 0.0,
                  rng: np.random.Generator | None = None,
-                 colregs: ColregParams = ColregParams()):
+                 colregs: ColregParams = ColregParams(), islands=None):
         if not (math.isfinite(sigma_pos) and sigma_pos >= 0):
             raise ValueError(f'sigma_pos = {sigma_pos!r}: must be a finite number >= 0 [m]')
         if not (math.isfinite(sigma_vel) and sigma_vel >= 0):
@@ -317,7 +415,8 @@ class Traffic:
         self._routes = [_Route(v.x, v.y, v.heading, v.speed,
                                () if getattr(v, 'behaviour', '') == 'straight' else v.route)
                         for v in self.vessels]
-        self._colregs = {i: _ColregsVessel(v, r, colregs)
+        isl = np.zeros((0, 3)) if islands is None else np.asarray(islands, float).reshape(-1, 3)
+        self._colregs = {i: _ColregsVessel(v, r, colregs, isl)
                          for i, (v, r) in enumerate(zip(self.vessels, self._routes))
                          if getattr(v, 'behaviour', '') == COLREGS}
         self.ids = np.array([v.id for v in self.vessels], dtype=np.int64)
