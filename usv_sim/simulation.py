@@ -96,7 +96,7 @@ class Simulation:
         self.ship.set_state((x, y, yaw), (u0, 0.0, 0.0), (n0, n0, 0.0, 0.0, 0.0))
         self.guidance = LOSGuidance(params, gains=gains)
         self.traffic = Traffic(scenario.vessels, sigma_pos=sigma_pos, sigma_vel=sigma_vel,
-                               rng=rng)
+                               rng=rng, islands=scenario.static_obstacles)
         tol = (default_goal_tolerance(params) if goal_tolerance_m is None
                else float(goal_tolerance_m))
         self.encounters = EncounterLog(domain=scenario.ship_domain,
@@ -203,6 +203,7 @@ class Simulation:
         self.command = self.guidance.command(self.time, eta, nu, self.dt)
         ship.step(self.dt, self.command)
         eta, nu = ship.eta, ship.nu
+        self.traffic.advance(self.time, eta, nu)  # colregs vessels react (others: no-op)
         sog = math.hypot(nu[0], nu[1])
         states = self.traffic.states(self.time)
         self.encounters.update(self.dt, self.time, eta[0], eta[1], eta[2], sog, states,
@@ -217,6 +218,7 @@ class Simulation:
         ship.state[_TIME] += self.dt
         self.command = ActuatorCommand()
         eta, nu = ship.eta, ship.nu
+        self.traffic.advance(self.time, eta, nu)
         states = self.traffic.states(self.time)
         self.encounters.update(self.dt, self.time, eta[0], eta[1], eta[2],
                                math.hypot(nu[0], nu[1]), states, self.energy_J)
