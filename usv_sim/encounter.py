@@ -28,6 +28,8 @@ import numpy as np
 from usv_interfaces_py import domain as _domain
 from usv_interfaces_py.domain import pack_vessels, zone_at
 
+from . import _judge as _j
+
 __all__ = ['WHITE', 'GREEN', 'BLUE', 'RED', 'domain_axes', 'zone_of', 'footprint',
            'rect_corners', 'rects_overlap', 'segment_distance', 'rect_edge_distance',
            'rect_rect_distance', 'rect_circle_distance', 'EncounterLog']
@@ -224,6 +226,16 @@ def _rect_circle_distance_1(x, y, c, s, half_length, half_beam, cx, cy, radius) 
     d = math.hypot(ex if ex > 0.0 else 0.0, ey if ey > 0.0 else 0.0) - radius
     return d if d > 0.0 else 0.0
 
+def _state_property(index: int, kind, doc: str):
+    def get(self):
+        return kind(self._S[index])
+
+    def set_(self, value):
+        self._S[index] = float(value)
+
+    return property(get, set_, doc=doc)
+
+
 class EncounterLog:
     """Per-step accounting of one run.
 
@@ -240,7 +252,14 @@ class EncounterLog:
     tests are skipped only where they cannot change a figure: an island farther than the
     USV's half-diagonal + radius + safety distance; a vessel whose hull distance is bounded
     below (centre distance minus both half-diagonals, or the last exact distance minus the
-    relative motion since) above 0 and above its closest hull distance so far.
+    relative motion since) above 0 and above its closest hull distance so far
+    (:attr:`exact_hull_tests` counts the exact tests made).
+
+    A step is one compiled call (:func:`usv_sim._judge.judge_step`, a few microseconds for a
+    handful of vessels); its arithmetic is the former pure-Python update's, operation for
+    operation, so the figures are bit-identical to it. The state lives in float64 arrays;
+    the figures (``zone``, ``cpa``, ``min_distance_m``, the counts and times) are properties
+    reading them.
     """
 
     def __init__(self, *, domain, static_obstacles: np.ndarray, goal: Sequence[float],
@@ -248,9 +267,8 @@ class EncounterLog:
                  start_yaw: float | None = None, usv_length: float = 0.0,
                  usv_beam: float = 0.0):
         self.domain = domain
-        self.static = np.asarray(static_obstacles, dtype=float).reshape(-1, 3)
-        self.goal = (float(goal[0]), float(goal[1]))
-        self.goal_tolerance_m = float(goal_tolerance_m)
+        self.static = np.ascontiguousarray(np.asarray(static_obstacles, dtype=float)
+                                           .reshape(-1, 3))
         self.usv_length = float(usv_length)
         self.usv_beam = float(usv_beam)
         if not (self.usv_length >= 0 and self.usv_beam >= 0):
@@ -260,39 +278,106 @@ class EncounterLog:
         self.p_zone = {WHITE: 0.0, GREEN: domain.p_green, BLUE: domain.p_blue,
                        RED: domain.p_red}
         self.ids = [int(i) for i in vessel_ids]
-        self.zone = {i: WHITE for i in self.ids}
-        self.zone_time_s = {i: np.zeros(4) for i in self.ids}
-        self.min_distance_m = {i: math.inf for i in self.ids}
-        self.red_zone_entries = 0
-        self.red_zone_time_s = 0.0
-        self.static_contacts = 0
-        self._in_contact = np.zeros(len(self.static), dtype=bool)
-        # hull judging
-        self.collisions = 0
-        self.collision_time_s = 0.0
-        self._colliding = {i: False for i in self.ids}
-        # last exact hull distance per vessel and the relative pose it was taken at, for
-        # skipping exact tests that cannot change an outcome (see _vessels)
-        self._hull_ref: dict[int, tuple[float, ...]] = {}
-        self.groundings = 0
-        self.grounding_time_s = 0.0
-        self._grounded: set[int] = set()
-        self.margin_intrusions = 0
-        self.margin_time_s = 0.0
-        self._in_margin: set[int] = set()
-        self.cpa = {i: {'centre_m': math.inf, 'centre_t_s': None, 'hull_m': math.inf,
-                        'hull_t_s': None} for i in self.ids}
+        self._ids = np.array(self.ids, dtype=np.float64)
+        P = np.zeros(_j.N_P)
+        P[_j.P_T_SAMPLE] = domain.t_sample
+        P[_j.P_R_MIN] = domain.r_min
+        P[_j.P_DISLIMIT] = domain.dislimit
+        P[_j.P_USV_SD] = domain.usv_safety_distance
+        P[_j.P_SIDE_RATIO] = getattr(domain, 'side_ratio', 1.0)
+        P[_j.P_TIME_MARGIN] = getattr(domain, 'time_margin_s', 0.0)
+        P[_j.P_BLUE2] = domain.blue_scale ** 2
+        P[_j.P_GREEN2] = domain.green_scale ** 2
+        P[_j.P_GREEN_SCALE] = domain.green_scale
+        P[_j.P_PZ0:_j.P_PZ0 + 4] = [self.p_zone[z] for z in (WHITE, GREEN, BLUE, RED)]
+        P[_j.P_USV_L] = self.usv_length
+        P[_j.P_USV_B] = self.usv_beam
+        P[_j.P_HALF_DIAG] = self._usv_half_diag
+        P[_j.P_STOP_SPEED] = STOP_SPEED
+        self._P = P
+        self.goal = goal
+        self.goal_tolerance_m = goal_tolerance_m
+        n = len(self.ids)
+        V = np.zeros((n, _j.N_V))
+        V[:, [_j.V_MIN_D, _j.V_CENTRE_M, _j.V_HULL_M]] = math.inf
+        V[:, [_j.V_CENTRE_T, _j.V_HULL_T]] = math.nan  # None: no sample yet
+        self._V = V
+        self._I = np.zeros((len(self.static), _j.N_I))
+        self._vflags = np.zeros(n, dtype=np.int64)
+        self._iflags = np.zeros(len(self.static), dtype=np.int64)
+        S = np.zeros(_j.N_S)
+        if start_xy is not None:
+            S[_j.S_HAS_XY], S[_j.S_PX], S[_j.S_PY] = 1.0, float(start_xy[0]), float(start_xy[1])
+        if start_yaw is not None:
+            S[_j.S_HAS_YAW], S[_j.S_PYAW] = 1.0, float(start_yaw)
+        self._S = S
         self.events: list[dict] = []
-        self.sum_PiCi = 0.0
-        self.stop_time_s = 0.0
-        self.abs_dyaw_deg = 0.0
-        self.distance_m = 0.0
-        self.time_s = 0.0
-        self.energy_J = 0.0
-        self.reached_goal = False
-        self.travel_time_s: float | None = None
-        self._xy = None if start_xy is None else (float(start_xy[0]), float(start_xy[1]))
-        self._yaw = start_yaw
+
+    time_s = _state_property(_j.S_TIME, float, 'Sim time of the last update [s].')
+    energy_J = _state_property(_j.S_ENERGY, float, 'Electrical energy at the last update [J].')
+    distance_m = _state_property(_j.S_DISTANCE, float, 'Distance sailed [m].')
+    abs_dyaw_deg = _state_property(_j.S_ABS_DYAW, float, 'Sum of |heading change| [deg].')
+    stop_time_s = _state_property(_j.S_STOP, float, 'Time below STOP_SPEED [s].')
+    sum_PiCi = _state_property(_j.S_SUM_PICI, float, 'eq. 18: Sum P_i C_i [s].')
+    red_zone_entries = _state_property(_j.S_RED_ENTRIES, int, 'Red-zone entries.')
+    red_zone_time_s = _state_property(_j.S_RED_TIME, float, 'Time in a red zone [s].')
+    collisions = _state_property(_j.S_COLLISIONS, int, 'Collisions (hull overlaps).')
+    collision_time_s = _state_property(_j.S_COLLISION_TIME, float, 'Time colliding [s].')
+    static_contacts = _state_property(_j.S_STATIC_CONTACTS, int, 'eq. 11 point contacts.')
+    groundings = _state_property(_j.S_GROUNDINGS, int, 'Groundings.')
+    grounding_time_s = _state_property(_j.S_GROUNDING_TIME, float, 'Time aground [s].')
+    margin_intrusions = _state_property(_j.S_MARGINS, int, 'Margin intrusions.')
+    margin_time_s = _state_property(_j.S_MARGIN_TIME, float, 'Time inside a margin [s].')
+    reached_goal = _state_property(_j.S_REACHED, bool, 'The goal was reached.')
+    exact_hull_tests = _state_property(_j.S_EXACT_TESTS, int,
+                                       'Exact USV-vessel hull distances computed.')
+
+    @property
+    def goal(self) -> tuple[float, float]:
+        return (float(self._P[_j.P_GOAL_X]), float(self._P[_j.P_GOAL_Y]))
+
+    @goal.setter
+    def goal(self, value) -> None:
+        self._P[_j.P_GOAL_X], self._P[_j.P_GOAL_Y] = float(value[0]), float(value[1])
+
+    @property
+    def goal_tolerance_m(self) -> float:
+        return float(self._P[_j.P_GOAL_TOL])
+
+    @goal_tolerance_m.setter
+    def goal_tolerance_m(self, value) -> None:
+        self._P[_j.P_GOAL_TOL] = float(value)
+
+    @property
+    def travel_time_s(self) -> float | None:
+        return float(self._S[_j.S_TRAVEL_TIME]) if self.reached_goal else None
+
+    @property
+    def zone(self) -> dict[int, int]:
+        """Zone of the USV relative to each vessel at the last update (0 white .. 3 red)."""
+        return {i: int(z) for i, z in zip(self.ids, self._V[:, _j.V_ZONE].tolist())}
+
+    @property
+    def zone_time_s(self) -> dict[int, np.ndarray]:
+        """Time [s] in each zone (white, green, blue, red) per vessel (views of the state)."""
+        return {i: self._V[k, _j.V_ZT0:_j.V_ZT3 + 1] for k, i in enumerate(self.ids)}
+
+    @property
+    def min_distance_m(self) -> dict[int, float]:
+        """Closest centre-to-centre distance [m] per vessel."""
+        return {i: d for i, d in zip(self.ids, self._V[:, _j.V_MIN_D].tolist())}
+
+    @property
+    def cpa(self) -> dict[int, dict]:
+        """Per vessel: closest centre and hull distances [m] and their times [s] (None
+        before the first update)."""
+        out = {}
+        for i, row in zip(self.ids, self._V.tolist()):
+            ct, ht = row[_j.V_CENTRE_T], row[_j.V_HULL_T]
+            out[i] = {'centre_m': row[_j.V_CENTRE_M],
+                      'centre_t_s': None if math.isnan(ct) else ct,
+                      'hull_m': row[_j.V_HULL_M], 'hull_t_s': None if math.isnan(ht) else ht}
+        return out
 
     @property
     def delta_teta(self) -> float:
@@ -315,120 +400,42 @@ class EncounterLog:
             self.events.append({'kind': kind, 't_s': float(t), 'x': float(x), 'y': float(y),
                                 'id': int(ident)})
 
-    def _vessels(self, dt: float, t: float, x: float, y: float, yaw: float,
-                 rows: np.ndarray) -> None:
-        """Zones, Sum P_i C_i, red-zone entries and time; centre and hull CPA per vessel;
-        collisions (hull overlap) and their entries and time.
-
-        The exact hull distance is skipped when a lower bound of it is above 0 (no overlap)
-        and not below the closest hull distance so far (no new CPA). The bound is the larger
-        of the centre distance minus both half-diagonals and the last exact distance minus
-        how far any point of either hull can have moved relative to the other since
-        (relative centre displacement plus each half-diagonal times its heading change), so
-        a receding or distant vessel costs no exact test and the figures stay exact."""
-        hd_usv = self._usv_half_diag
-        in_red = colliding = False
-        for vid, vx, vy, _, _, vh, vs, vl, vb in rows.tolist():
-            vid = int(vid)
-            dx, dy = x - vx, y - vy
-            d = math.hypot(dx, dy)
-            if d < self.min_distance_m[vid]:
-                self.min_distance_m[vid] = d
-            zone = zone_of(dx, dy, vh, vs, vl, vb, self.domain)
-            if zone == RED:
-                in_red = True
-                if self.zone[vid] != RED:
-                    self.red_zone_entries += 1
-                    self._event('red_zone', t, x, y, vid)
-            self.zone[vid] = zone
-            self.zone_time_s[vid][zone] += dt
-            self.sum_PiCi += self.p_zone[zone] * dt  # eq. 18: P_i C_i
-            cpa = self.cpa[vid]
-            if d < cpa['centre_m']:
-                cpa['centre_m'], cpa['centre_t_s'] = d, float(t)
-            hd_v = 0.5 * math.hypot(vl, vb)
-            lower = d - hd_usv - hd_v
-            ref = self._hull_ref.get(vid)
-            if ref is not None and ref[5] == vl and ref[6] == vb:  # same hull
-                h0, rdx, rdy, ryaw, rvh = ref[:5]
-                moved = (math.hypot(dx - rdx, dy - rdy)
-                         + hd_usv * abs(math.remainder(yaw - ryaw, math.tau))
-                         + hd_v * abs(math.remainder(vh - rvh, math.tau)))
-                lower = max(lower, h0 - moved)
-            hit = False
-            if lower <= 0.0 or lower < cpa['hull_m']:
-                h = _rect_rect_distance_1(x, y, yaw, self.usv_length, self.usv_beam,
-                                          vx, vy, vh, vl, vb)
-                self._hull_ref[vid] = (h, dx, dy, yaw, vh, vl, vb)
-                if h < cpa['hull_m']:
-                    cpa['hull_m'], cpa['hull_t_s'] = h, float(t)
-                hit = h <= 0.0
-            if hit:
-                colliding = True
-                if not self._colliding[vid]:
-                    self.collisions += 1
-                    self._event('collision', t, x, y, vid)
-            self._colliding[vid] = hit
-        if in_red:
-            self.red_zone_time_s += dt
-        if colliding:
-            self.collision_time_s += dt
-
-    def _islands(self, dt: float, t: float, x: float, y: float, yaw: float) -> None:
-        """eq. 11 point contacts, and the hull's groundings and margin intrusions; the exact
-        clearance only for islands within the USV's half-diagonal + radius + SD."""
-        st, sd = self.static, self.domain.usv_safety_distance
-        d = np.hypot(st[:, 0] - x, st[:, 1] - y)
-        inside = d <= st[:, 2] + sd  # eq. 11
-        self.static_contacts += int(np.count_nonzero(inside & ~self._in_contact))
-        self._in_contact = inside
-        grounded, in_margin = set(), set()
-        near = np.flatnonzero(d - st[:, 2] < self._usv_half_diag + sd)  # else clearance >= SD
-        if len(near):
-            c, s = math.cos(yaw), math.sin(yaw)
-            hl, hb = 0.5 * self.usv_length, 0.5 * self.usv_beam
-            for j in near.tolist():
-                clear = _rect_circle_distance_1(x, y, c, s, hl, hb, *st[j].tolist())
-                if clear < sd:
-                    in_margin.add(j)
-                    if clear <= 0.0:
-                        grounded.add(j)
-        for j in sorted(in_margin - self._in_margin):
-            self.margin_intrusions += 1
-            self._event('margin', t, x, y, j)
-        for j in sorted(grounded - self._grounded):
-            self.groundings += 1
-            self._event('grounding', t, x, y, j)
-        self._grounded, self._in_margin = grounded, in_margin
-        if grounded:
-            self.grounding_time_s += dt
-        if in_margin:
-            self.margin_time_s += dt
-
     def update(self, dt: float, t: float, x: float, y: float, yaw: float, speed: float,
                vessels: np.ndarray, energy_J: float) -> None:
-        if self.reached_goal:
+        if self._S[_j.S_REACHED]:
             return
-        x, y, yaw = float(x), float(y), float(yaw)
-        self.time_s = float(t)
-        self.energy_J = float(energy_J)
-        if self._xy is not None:
-            self.distance_m += math.hypot(x - self._xy[0], y - self._xy[1])
-        self._xy = (x, y)
-        if self._yaw is not None:
-            d = math.atan2(math.sin(yaw - self._yaw), math.cos(yaw - self._yaw))
-            self.abs_dyaw_deg += abs(math.degrees(d))
-        self._yaw = yaw
-        if speed < STOP_SPEED:
-            self.stop_time_s += dt
-        rows = np.asarray(vessels, dtype=float)
-        if rows.size:
-            self._vessels(dt, t, x, y, yaw, rows.reshape(-1, 9))
-        if len(self.static):
-            self._islands(dt, t, x, y, yaw)
-        if math.hypot(x - self.goal[0], y - self.goal[1]) <= self.goal_tolerance_m:
-            self.reached_goal = True
-            self.travel_time_s = float(t)
+        rows = vessels
+        if not (type(rows) is np.ndarray and rows.dtype == np.float64 and rows.ndim == 2
+                and rows.shape[1] == 9 and rows.flags.c_contiguous):
+            rows = np.ascontiguousarray(np.asarray(vessels, dtype=float).reshape(-1, 9))
+        if len(rows) > len(self._vflags):
+            self._vflags = np.zeros(len(rows), dtype=np.int64)
+        x, y, yaw, t = float(x), float(y), float(yaw), float(t)
+        n = _j.judge_step(float(dt), t, x, y, yaw, float(speed), float(energy_J), rows,
+                          self._ids, self._S, self._V, self.static, self._I, self._P,
+                          self._vflags, self._iflags)
+        if n == 0:
+            return
+        if n < 0:
+            raise KeyError(int(rows[-1 - n, 0]))
+        self._record_events(t, x, y, rows)
+
+    def _record_events(self, t: float, x: float, y: float, rows: np.ndarray) -> None:
+        """Event records of the flags of the last step, in the order the pure-Python update
+        made them: per vessel (row order) red-zone entry then collision; then the islands'
+        margin intrusions, then their groundings (island index order)."""
+        for r, f in enumerate(self._vflags[:len(rows)].tolist()):
+            if f & _j.EV_RED:
+                self._event('red_zone', t, x, y, int(rows[r, 0]))
+            if f & _j.EV_COLLISION:
+                self._event('collision', t, x, y, int(rows[r, 0]))
+        flags = self._iflags.tolist()
+        for j, f in enumerate(flags):
+            if f & _j.EV_MARGIN:
+                self._event('margin', t, x, y, j)
+        for j, f in enumerate(flags):
+            if f & _j.EV_GROUNDING:
+                self._event('grounding', t, x, y, j)
 
     def summary(self) -> dict:
         """The run's figures (see the keys); distances [m], times [s], energy [J]. ``cpa``
