@@ -401,13 +401,9 @@ def test_simulation_judges_the_full_scale_hull(scenario):
         assert key in s, key
 
 
-def test_hull_figures_match_an_exact_test_every_step(monkeypatch):
+def test_hull_figures_match_an_exact_test_every_step():
     """The skipped exact tests change no figure: cpa and collisions against a brute-force
     vectorised rect_rect_distance at every step, with turning, crossing traffic."""
-    exact = usv_sim.encounter._rect_rect_distance_1
-    calls = []
-    monkeypatch.setattr(usv_sim.encounter, '_rect_rect_distance_1',
-                        lambda *a: calls.append(1) or exact(*a))
     rng = np.random.default_rng(11)
     n, dt = 6, 0.5
     p0 = rng.uniform(-400, 400, (n, 2))
@@ -436,5 +432,22 @@ def test_hull_figures_match_an_exact_test_every_step(monkeypatch):
     assert [s['cpa'][str(i + 1)]['hull_m'] for i in range(n)] == pytest.approx(best, abs=1e-9)
     assert [s['cpa'][str(i + 1)]['hull_t_s'] for i in range(n)] == pytest.approx(best_t)
     assert s['collisions'] == entries and entries > 0
-    print(f'{len(calls)} exact hull tests in {399 * n} vessel-steps')
-    assert len(calls) < 0.8 * 399 * n  # the skips happen
+    calls = log.exact_hull_tests  # counted by the compiled judging
+    print(f'{calls} exact hull tests in {399 * n} vessel-steps')
+    assert 0 < calls < 0.8 * 399 * n  # the skips happen
+
+
+def test_compiled_hypot_and_remainder_are_cpythons():
+    """The compiled judging's hypot is CPython's math.hypot bit for bit (the C library's,
+    which numba and numpy call, differs in the last bit for ~0.5 % of arguments), and its
+    remainder is math.remainder: the figures are the pure-Python update's."""
+    from usv_sim import _judge
+    rng = np.random.default_rng(5)
+    a = rng.normal(0.0, 300.0, 20000) * rng.choice([1.0, 1e-3, 1e-9], 20000)
+    b = rng.normal(0.0, 300.0, 20000)
+    assert [_judge.py_hypot(x, y) for x, y in zip(a.tolist(), b.tolist())] == \
+        [math.hypot(x, y) for x, y in zip(a.tolist(), b.tolist())]
+    for x in (0.0, -0.0, math.pi, -math.pi, 3 * math.pi, 1e-300, 7.5, -12.0, math.tau):
+        assert _judge.py_remainder(x, math.tau) == math.remainder(x, math.tau)
+    assert _judge.py_hypot(0.0, 0.0) == 0.0 and _judge.py_hypot(5e-320, 3e-320) == \
+        math.hypot(5e-320, 3e-320)

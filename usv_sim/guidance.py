@@ -79,6 +79,7 @@ class LOSGuidance:
         self._i_psi = 0.0
         self._i_u = 0.0
         self._ff_cache: dict[float, float] = {}
+        self._ff_exact: dict[float, float] = {}
 
     # ------------------------------------------------------------------------------------
     def set_path(self, rows: np.ndarray, position: tuple[float, float] | None = None) -> None:
@@ -99,11 +100,17 @@ class LOSGuidance:
         return self.segment >= self.rows.shape[0] - 1
 
     def _feedforward(self, u_ref: float) -> float:
+        # a first cache by the exact u_ref spares round(u_ref, 6) (slow) on every step; it
+        # holds what the rounded-key cache gave, so the values are the same
+        ff = self._ff_exact.get(u_ref)
+        if ff is not None:
+            return ff
         key = round(u_ref, 6)
         if key not in self._ff_cache:
             self._ff_cache[key] = steady_propeller_speed(self.params, min(u_ref, self._u_top),
                                                          self.scale)
-        return self._ff_cache[key]
+        ff = self._ff_exact[u_ref] = self._ff_cache[key]
+        return ff
 
     def command(self, t: float, eta: np.ndarray, nu: np.ndarray, dt: float) -> ActuatorCommand:
         """Actuator command at time t [s] for ENU pose ``eta`` and body velocity ``nu``;

@@ -22,6 +22,9 @@ from .traffic import Traffic
 __all__ = ['Simulation', 'PlanError', 'validate_plan', 'default_goal_tolerance']
 
 
+_NO_COMMAND = ActuatorCommand()  # frozen: one instance serves every hold
+
+
 class PlanError(ValueError):
     """A plan was refused; the message says what is wrong (the last good plan is kept)."""
 
@@ -193,28 +196,42 @@ class Simulation:
 
     # -- stepping ---------------------------------------------------------------------------
     def step(self) -> None:
-        """Advance one dt: guidance (or hold still with no plan), dynamics, accounting."""
-        ship = self.ship
-        eta, nu = ship.eta, ship.nu
+        """Advance one dt: guidance (or hold still with no plan), dynamics, traffic, judging."""
+        ship, dt = self.ship, self.dt
+        x, y, yaw, u, v, r = ship.pose_velocity()
         # with no plan (or past its end) the guidance asks for zero speed: the USV holds still
-        self.command = self.guidance.command(self.time, eta, nu, self.dt)
-        ship.step(self.dt, self.command)
-        eta, nu = ship.eta, ship.nu
-        sog = math.hypot(nu[0], nu[1])
-        self.encounters.update(self.dt, self.time, eta[0], eta[1], eta[2], sog,
-                               self.traffic.states(self.time), self.energy_J)
+        self.command = self.guidance.command(ship.time, (x, y, yaw), (u, v, r), dt)
+        ship.step(dt, self.command)
+        self._account()
 
     def hold(self) -> None:
         """Advance one dt with the USV frozen in its state (pose, velocity, actuators): time
         passes and the traffic moves, no energy is used; accounting runs. For waiting for the
         first plan at the start pose."""
+        self.ship.state[_TIME] += self.dt
+        self.command = _NO_COMMAND
+        self._account()
+
+    def _account(self) -> None:
+        """After the USV's step: the traffic at the new time, then the judging."""
         ship = self.ship
-        ship.state[_TIME] += self.dt
-        self.command = ActuatorCommand()
-        eta, nu = ship.eta, ship.nu
-        self.encounters.update(self.dt, self.time, eta[0], eta[1], eta[2],
-                               math.hypot(nu[0], nu[1]), self.traffic.states(self.time),
-                               self.energy_J)
+        t = ship.time
+        x, y, yaw, u, v, _ = ship.pose_velocity()
+        vessels = self.traffic.states(t)
+        self.encounters.update(self.dt, t, x, y, yaw, math.hypot(u, v), vessels,
+                               float(ship.state[11]))
+
+    def advance(self, n_steps: int, *, hold: bool = False, stop_at_goal: bool = True) -> int:
+        """Up to ``n_steps`` :meth:`step` s (:meth:`hold` s with ``hold``) in one call, e.g.
+        the steps between two publish times; stops after the step that reaches the goal
+        when ``stop_at_goal``. Returns the number of steps done."""
+        one = self.hold if hold else self.step
+        enc = self.encounters
+        for k in range(int(n_steps)):
+            one()
+            if stop_at_goal and enc.reached_goal:
+                return k + 1
+        return max(0, int(n_steps))
 
     def run(self, duration_s: float, *, stop_at_goal: bool = True) -> None:
         """Step for ``duration_s`` [s], or until the goal is reached."""

@@ -9,6 +9,7 @@ sigma_vel [m/s]) from a seeded :class:`numpy.random.Generator` passed in.
 
 from __future__ import annotations
 
+import bisect
 import math
 from typing import Sequence
 
@@ -40,21 +41,30 @@ class _Route:
             self.headings = np.zeros(0)
         self.last_dir = last
         self.heading0 = heading
+        self._pts = [tuple(p) for p in self.pts.tolist()]
+        self._seg_len = self.seg_len.tolist()
+        self._cum = self.cum.tolist()
+        self._headings = self.headings.tolist()
+        self._last_dir = tuple(np.asarray(last, dtype=float).tolist())
 
     def at(self, t: float) -> tuple[float, float, float]:
         """(x [m], y [m], heading [rad]) at time t [s]."""
+        # plain floats (the same arithmetic as numpy's on these arrays, without its
+        # per-call cost): Simulation.step asks for every vessel at every step
         s = self.speed * max(t, 0.0)
-        if len(self.seg_len) == 0:
-            d = self.last_dir
-            return self.pts[0, 0] + d[0] * s, self.pts[0, 1] + d[1] * s, self.heading0
-        if s >= self.cum[-1]:
-            extra = s - self.cum[-1]
-            p = self.pts[-1] + self.last_dir * extra
-            return p[0], p[1], float(self.headings[-1])
-        k = int(np.searchsorted(self.cum, s, side='right') - 1)
-        f = (s - self.cum[k]) / self.seg_len[k]
-        p = self.pts[k] + f * (self.pts[k + 1] - self.pts[k])
-        return p[0], p[1], float(self.headings[k])
+        pts = self._pts
+        if not self._seg_len:
+            dx, dy = self._last_dir
+            return pts[0][0] + dx * s, pts[0][1] + dy * s, self.heading0
+        cum = self._cum
+        if s >= cum[-1]:
+            extra = s - cum[-1]
+            dx, dy = self._last_dir
+            return pts[-1][0] + dx * extra, pts[-1][1] + dy * extra, self._headings[-1]
+        k = bisect.bisect_right(cum, s) - 1
+        f = (s - cum[k]) / self._seg_len[k]
+        (x0, y0), (x1, y1) = pts[k], pts[k + 1]
+        return x0 + f * (x1 - x0), y0 + f * (y1 - y0), self._headings[k]
 
 
 class Traffic:
@@ -80,12 +90,12 @@ class Traffic:
 
     def states(self, t: float) -> np.ndarray:
         """True states at t [s], shape (n, 9), columns :data:`TRACK_COLUMNS`."""
-        out = np.empty((len(self.vessels), len(TRACK_COLUMNS)))
-        for i, (v, route) in enumerate(zip(self.vessels, self._routes)):
+        rows = []
+        for v, route in zip(self.vessels, self._routes):
             x, y, hdg = route.at(t)
-            out[i] = (v.id, x, y, v.speed * math.cos(hdg), v.speed * math.sin(hdg), hdg,
-                      v.speed, v.length, v.beam)
-        return out
+            rows.append((v.id, x, y, v.speed * math.cos(hdg), v.speed * math.sin(hdg), hdg,
+                         v.speed, v.length, v.beam))
+        return np.array(rows, dtype=float).reshape(-1, len(TRACK_COLUMNS))
 
     def tracks(self, t: float) -> np.ndarray:
         """What a tracker publishes at t [s]: :meth:`states` with Gaussian noise on x, y
