@@ -1,7 +1,18 @@
 #!/usr/bin/env bash
 # The README's test command: set up .venv (idempotent) and run the whole pytest suite.
+#   scripts/test.sh          everything (what .ci/run calls)
+#   scripts/test.sh --fast   no DDS and no long closed loop: pytest -m "not dds and not slow"
+# Other arguments go to pytest.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$here"
+args=()
+for a in "$@"; do
+    if [[ "$a" == --fast ]]; then
+        args+=(-m "not dds and not slow")
+    else
+        args+=("$a")
+    fi
+done
 bash scripts/setup.sh
-exec .venv/bin/python -m pytest -q -p no:cacheprovider "$@"
+exec .venv/bin/python -m pytest -q -p no:cacheprovider ${args[@]+"${args[@]}"}

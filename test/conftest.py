@@ -54,6 +54,16 @@ def pytest_configure(config: pytest.Config) -> None:
     config.stash[_DOMAIN_KEY] = reserved
 
 
+#: fixtures that mean a test talks over DDS: it gets the ``dds`` marker without being told
+DDS_FIXTURES = frozenset({'ros_env', 'rclpy_context', 'ros_domain_id'})
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list) -> None:
+    for item in items:
+        if DDS_FIXTURES.intersection(getattr(item, 'fixturenames', ())):
+            item.add_marker(pytest.mark.dds)
+
+
 def pytest_unconfigure(config: pytest.Config) -> None:
     _domain_stack.close()
 

@@ -11,6 +11,10 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
+pytestmark = pytest.mark.slow  # runs bench_scaling.py --quick
+
 ROOT = Path(__file__).resolve().parent.parent
 SLOPE = re.compile(r'^slope\[(?P<name>[^\]]+)\] = (?P<value>\S+)$')
 ABOVE_ZERO = re.compile(r'^above-0 slope\[(?P<name>[^\]]+)\] = (?P<value>\S+)$')

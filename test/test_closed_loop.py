@@ -133,6 +133,8 @@ def run(tmp_path, ros_env, rclpy_context):
             'killed_at': killed_at, 'restarted_at': restarted_at}
 
 
+@pytest.mark.slow
+@pytest.mark.dds
 def test_closed_loop_with_a_planner_restart(run):
     s = run['summary']
     assert run['sim_rc'] == 0
@@ -167,6 +169,8 @@ def test_closed_loop_with_a_planner_restart(run):
         'the start'
 
 
+@pytest.mark.slow
+@pytest.mark.dds
 def test_demo_on_workspace_1_is_a_safe_arrival(tmp_path, ros_env):
     """The README's main job over DDS (usv_demo: both nodes as processes, both recording) on
     workspace 1: exit 0 only for a safe arrival, judged on the hulls (SPEC §7)."""
@@ -217,3 +221,29 @@ def test_demo_nodes_get_a_domain_of_their_own_unless_one_is_set():
         assert env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
         assert env['RMW_IMPLEMENTATION'] == 'rmw_fastrtps_cpp'
     assert node_env({'ROS_DOMAIN_ID': '7'}, 12)['ROS_DOMAIN_ID'] == '7'
+
+
+@pytest.mark.slow
+@pytest.mark.dds
+def test_demo_outcome_is_the_same_as_fast_as_possible_and_at_100x(tmp_path, ros_env):
+    """usv_demo's default pace (as fast as the loop goes) and --real-time-factor 100 give the
+    same run: in lockstep each plan takes effect at the sim time it was planned for, so the
+    pace changes nothing but the wall time (same travel time, same events and figures)."""
+    runs = {}
+    for name, extra in (('fast', []), ('100x', ['--real-time-factor', '100'])):
+        out = tmp_path / name
+        proc = subprocess.run([sys.executable, '-m', 'usv_tools.demo', '--scenario',
+                               str(SCENARIO), '--out', str(out), '--time-limit', '400',
+                               '--iterations', '20', *extra],
+                              env=ros_env, capture_output=True, text=True, timeout=600)
+        assert (out / 'summary.json').exists(), proc.stderr[-3000:]
+        runs[name] = json.loads((out / 'summary.json').read_text())
+    fast, paced = runs['fast'], runs['100x']
+    assert fast['reached_goal'] and fast['lockstep']['timeouts'] == 0, fast
+    assert paced['lockstep']['timeouts'] == 0, paced
+    for key in ('reached_goal', 'travel_time_s', 'events', 'collisions', 'groundings',
+                'margin_intrusions', 'red_zone_entries', 'distance_m', 'energy_J',
+                'sum_PiCi', 'cpa', 'replans', 'first_plan_s', 'safe'):
+        assert fast[key] == paced[key], (key, fast[key], paced[key])
+    # the sim time the pace would take at 100x is a floor for that run, not for the fast one
+    assert paced['wall_time_s'] > fast['travel_time_s'] / 100.0

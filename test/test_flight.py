@@ -451,6 +451,7 @@ def test_vessel_defaults(headon_v5, defaults):
 
 
 # --- 9. closed loop --------------------------------------------------------------------------
+@pytest.mark.slow  # a 2500 s closed loop in-process
 def test_closed_loop_headon_v5_is_safe(headon_v5, defaults):
     from usv_sim.simulation import Simulation
 

@@ -26,6 +26,8 @@ from usv_interfaces_py import bag, topics
 from usv_interfaces_py import convert as cv
 from usv_interfaces_py.recording import BagRecorder, record_subscription
 
+pytestmark = pytest.mark.dds  # rclpy nodes over DDS
+
 TIMEOUT_S = 20.0
 ODOM_CDR_PADDING = {34, 35}
 

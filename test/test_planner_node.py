@@ -19,6 +19,8 @@ import pytest
 from usv_planner.grid import are_neighbours, nearest_direction
 from usv_interfaces_py.scenario import SPEED_MODES, load_scenario
 
+pytestmark = pytest.mark.dds  # rclpy nodes over DDS
+
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = ROOT / 'test' / 'data' / 'headon.yaml'
 START = [200.0, 1500.0, 0.0, 5.0, 0.0, 0.0]  # headon.yaml's start, held by the script

@@ -25,6 +25,8 @@ from usv_interfaces_py import convert as cv
 from usv_interfaces_py import topics
 from usv_interfaces_py.scenario import load_scenario
 
+pytestmark = pytest.mark.dds  # the node as a process, over DDS
+
 ROOT = Path(__file__).resolve().parent.parent
 WS1 = ROOT / 'config' / 'workspace1.yaml'
 VESSEL_PARAMS = ROOT / 'config' / 'cybership2.yaml'
@@ -412,7 +414,11 @@ def test_record_is_complete_after_signal(start_sim, listener, tmp_path, sig):
     assert set(msgs) == PUBLISHED | {topics.PLAN}
     assert len(msgs[topics.STATIC]) == 1 and len(msgs[topics.PLAN]) == 1
     clock = [cv.stamp_to_sec(m.clock) for _, m in msgs[topics.CLOCK]]
-    assert len(clock) > 40 and clock == sorted(clock)
+    # /clock goes out at the publish rate, not every 0.05 s step: > 3 s of running clock
+    # at 10 Hz, and no gap wider than one publish period once it runs
+    assert len(clock) > 30 and clock == sorted(clock)
+    running = np.diff([c for c in clock if c > HOLD_T + 1e-9])
+    assert len(running) > 25 and running.max() <= 1.0 / PUBLISH_RATE + 1e-6, running.max()
     # the plan came in while the clock stood at one publish period (the hold)
     assert msgs[topics.PLAN][0][0] == round(HOLD_T * 1e9)
     # bag log times are sim time: each odom's log time is its stamp

@@ -6,14 +6,18 @@ frozen :class:`usv_sim.node_config.SimulatorConfig`, messages become arrays in
 executor serves the ``/plan`` subscription.
 
 Time. The node is the clock source: it does not use ``use_sim_time`` and publishes
-``/clock`` (best effort, depth 1) after every step, paced at ``real_time_factor`` sim seconds
-per wall second (<= 0: as fast as possible). Up to 0.25 s of wall-time lag is caught up
+``/clock`` (best effort, depth 1) at the publish rate, not after every step: the steps between
+two publish times (``publish_rate``, the 1 Hz diagnostics, the goal, the time limit) run in one
+:meth:`Simulation.advance` call, and ``/clock`` then jumps by their sum (its resolution is
+one publish period, 0.1 s at 10 Hz; a node with ``use_sim_time`` is woken that often, not
+20 times per sim second). Paced at ``real_time_factor`` sim seconds per wall second (0,
+negative or inf: as fast as possible), one publish period at a time. Up to 0.25 s of wall-time lag is caught up
 by stepping without sleeping; after a longer stall the pace resumes from there (no burst).
 Every stamp it publishes, and every bag timestamp it writes, is sim time.
 
 Topics (SPEC §4; QoS from :func:`usv_interfaces_py.topics.qos_for`):
 
-* publishes ``/clock`` (every step), ``/usv/odom`` (map -> base_link, body velocities),
+* publishes ``/clock`` (at each publish time), ``/usv/odom`` (map -> base_link, body velocities),
   ``/obstacles/tracks`` (one point per vessel, with the tracker noise) and ``/usv/power``
   (``[power_W, energy_J]``) at ``publish_rate`` [Hz sim], ``/obstacles/static`` once at start
   (transient local), ``/diagnostics`` at 1 Hz sim;
@@ -349,7 +353,6 @@ class SimulatorNode(Node):
     def _run(self) -> None:
         cfg, sim = self.config, self.sim
         rtf = cfg.real_time_factor
-        step = 0
         self._sim_ns = round(sim.time * 1e9)
         self._publish_clock()
         self._publish_static()
@@ -363,10 +366,14 @@ class SimulatorNode(Node):
         self._wall_start = wall0 = time.monotonic()
         sim0 = sim.time
         ok = self.context.ok
+        paced = 0 < rtf < math.inf
         while not self._stop.is_set() and ok():
-            if rtf > 0:
+            # the steps up to the next publish (or diagnostics, or time-limit) time run in one
+            # Simulation.advance call; /clock and the state go out at its end
+            n = self._steps_to_next_publish(last_pub, last_diag)
+            if paced:
                 now = time.monotonic()
-                ahead = (sim.time + cfg.dt - sim0) / rtf - (now - wall0)
+                ahead = (sim.time + n * cfg.dt - sim0) / rtf - (now - wall0)
                 if ahead > 0:
                     time.sleep(min(ahead, _MAX_SLEEP_S))
                     continue
@@ -376,11 +383,7 @@ class SimulatorNode(Node):
             # until the first plan the USV stays frozen at its start (the planner reported
             # but had nothing to fly yet, e.g. no goal): the clock and the traffic run
             holding = cfg.wait_for_plan > 0 and not self._have_plan
-            if holding:
-                sim.hold()
-            else:
-                sim.step()
-            step += 1
+            sim.advance(n, hold=holding, stop_at_goal=self.finish_reason is None)
             t = sim.time
             self._sim_ns = round(t * 1e9)
             self._publish_clock()
@@ -402,6 +405,21 @@ class SimulatorNode(Node):
                 if self.finish_reason is not None and cfg.exit_on_finish:
                     break
         self._wall_end = time.monotonic()
+
+    def _steps_to_next_publish(self, last_pub: int, last_diag: int) -> int:
+        """Steps until the first one after which the state (``publish_rate``) or the
+        diagnostics (1 Hz) are due, or the time limit is reached: the sim time is summed
+        here as the dynamics sum it (``t += dt``), so the batch ends on the step that
+        publishing each step found."""
+        cfg = self.config
+        t, dt, rate, limit = self.sim.time, cfg.dt, cfg.publish_rate, cfg.time_limit - 1e-9
+        n = 0
+        while True:
+            t += dt
+            n += 1
+            if (math.floor(t * rate + 1e-9) > last_pub
+                    or math.floor(t * DIAGNOSTIC_RATE + 1e-9) > last_diag or t >= limit):
+                return n
 
     def _hold_for_first_plan(self) -> None:
         """Readiness (SPEC §7): hold the clock, the traffic and the USV until the first plan
@@ -617,8 +635,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         node.get_logger().info(
             f'scenario {sim.scenario.name} ({config.scenario}), dt {config.dt} s, '
-            + (f'{config.real_time_factor:g}x real time' if config.real_time_factor > 0
-               else 'as fast as possible')
+            + (f'{config.real_time_factor:g}x real time'
+               if 0 < config.real_time_factor < math.inf else 'as fast as possible')
             + (f', recording to {config.record}' if config.record else ''))
         node.start()
         spin_until_shutdown(node, done=node.done)

@@ -1,8 +1,12 @@
 """``usv_demo``: the closed loop, end to end — simulator and planner as real node processes.
 
     usv_demo --scenario config/workspace1.yaml --out DIR [--algorithm acols_oc]
-             [--real-time-factor 100] [--time-limit 0] [--iterations 50] [--seed 0]
+             [--real-time-factor 0] [--time-limit 0] [--iterations 50] [--seed 0]
              [--no-lockstep]
+
+By default the simulator runs as fast as the loop goes (``--real-time-factor 0``, or
+``inf``): in lockstep the outcome does not depend on the pace, so there is nothing to wait
+for; ``--real-time-factor N`` (> 0) paces it at N sim seconds per wall second, to watch.
 
 Starts ``simulator_node`` and ``planner_node`` (as ``python -m usv_sim.node`` and
 ``python -m usv_planner.node`` with ``--ros-args``), both recording MCAP bags under
@@ -324,7 +328,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--scenario', default='config/workspace1.yaml')
     ap.add_argument('--out', default='out/demo')
     ap.add_argument('--algorithm', default='acols_oc', choices=ALGORITHMS)
-    ap.add_argument('--real-time-factor', type=float, default=100.0)
+    ap.add_argument('--real-time-factor', type=float, default=0.0,
+                    help='sim seconds per wall second; 0 or inf (the default 0) = as fast as '
+                    'the loop goes (in lockstep the outcome is the same at any pace)')
     ap.add_argument('--time-limit', type=float, default=0.0,
                     help='[s of sim time]; 0 = auto: twice the straight start-goal line at the '
                     'slowest cruise speed (2.5 m/s), at least 5000 s')
@@ -348,10 +354,12 @@ def main(argv: list[str] | None = None) -> int:
     if why:
         print(f'usv_demo: error: --scenario {args.scenario}: {why}', file=sys.stderr)
         return 2
-    if args.real_time_factor <= 0 or args.iterations < 1 or args.time_limit < 0:
-        print('usv_demo: error: --real-time-factor and --iterations must be > 0, --time-limit '
-              '>= 0', file=sys.stderr)
+    if not args.real_time_factor >= 0 or args.iterations < 1 or args.time_limit < 0:
+        print('usv_demo: error: --real-time-factor must be >= 0 (0 or inf: as fast as '
+              'possible), --iterations > 0, --time-limit >= 0', file=sys.stderr)
         return 2
+    if math.isinf(args.real_time_factor):
+        args.real_time_factor = 0.0  # the simulator node's "as fast as possible"
     if args.time_limit == 0:
         args.time_limit = auto_time_limit(scenario)
     out = Path(args.out)
@@ -381,8 +389,10 @@ def main(argv: list[str] | None = None) -> int:
         'wait_for_plan': 600.0,
         'lockstep_period': 0.0 if args.no_lockstep else args.replan_period})
     logs = {name: open(out / f'{name}.log', 'w') for name in ('planner', 'simulator')}
-    print(f'usv_demo: {scenario.name}, {args.algorithm}, real-time factor '
-          f'{args.real_time_factor:g}; logs in {out}/*.log', file=sys.stderr)
+    pace = (f'real-time factor {args.real_time_factor:g}' if args.real_time_factor > 0
+            else 'as fast as possible')
+    print(f'usv_demo: {scenario.name}, {args.algorithm}, {pace}; logs in {out}/*.log',
+          file=sys.stderr)
     t0 = time.monotonic()
     planner = subprocess.Popen(planner_cmd, env=env, stdout=logs['planner'],
                                stderr=subprocess.STDOUT)
