@@ -233,7 +233,7 @@ def test_demo_outcome_is_the_same_as_fast_as_possible_and_at_100x(tmp_path, ros_
     for name, extra in (('fast', []), ('100x', ['--real-time-factor', '100'])):
         out = tmp_path / name
         proc = subprocess.run([sys.executable, '-m', 'usv_tools.demo', '--scenario',
-                               str(SCENARIO), '--out', str(out), '--time-limit', '400',
+                               str(SCENARIO), '--out', str(out),
                                '--iterations', '20', *extra],
                               env=ros_env, capture_output=True, text=True, timeout=600)
         assert (out / 'summary.json').exists(), proc.stderr[-3000:]
