@@ -129,14 +129,15 @@ def main(argv=None) -> int:
     print(f'steps/s, median of {a.repeats} x {a.steps} steps (process CPU time), '
           f'{Path(a.scenario).name}, dt 0.05 s')
     print('| tree | vessels | Simulation.step | Simulation.advance | CyberShip2.step | '
-          'CyberShip2.run | step / CyberShip2.step | CyberShip2.step / step |')
-    print('|---|---|---|---|---|---|---|---|')
+          'CyberShip2.run | step / CyberShip2.step | CyberShip2.step / step | '
+          'CyberShip2.run / step |')
+    print('|---|---|---|---|---|---|---|---|---|')
     for name, r in results.items():
         for n in (4, 10):
             st, adv = r[f'step_{n}'], r.get(f'advance_{n}')
             print(f'| {name} | {n} | {st:,.0f} | {f"{adv:,.0f}" if adv else "-"} | '
                   f'{r["dyn_step"]:,.0f} | {r["dyn_run"]:,.0f} | {st / r["dyn_step"]:.3f} | '
-                  f'{r["dyn_step"] / st:.1f}x slower |')
+                  f'{r["dyn_step"] / st:.1f}x slower | {r["dyn_run"] / st:.0f}x slower |')
     this = results['this tree']
     for name, r in results.items():
         if name == 'this tree':
