@@ -338,7 +338,6 @@ class CyberShip2:
         self._log_on = log_capacity > 0
         self._n_log = 0
         self._out = np.empty(15)
-        self._cmd1 = np.zeros(5)
 
     # -- state ------------------------------------------------------------------------------
     def set_state(self, eta, nu, actuators=None) -> None:
@@ -362,13 +361,6 @@ class CyberShip2:
     def eta(self) -> np.ndarray:
         """ENU pose (x [m], y [m], yaw [rad] in (-pi, pi])."""
         return ned_to_enu(self.state[0:3], self.state[3:6])[0]
-
-    def pose_velocity(self) -> tuple[float, float, float, float, float, float]:
-        """(x, y, yaw, u, v, r) as floats: :attr:`eta` and :attr:`nu` without the arrays
-        (the same numbers; the simulation's per-step path)."""
-        n, e, psi, u, v, r = self.state[:6].tolist()
-        a = 0.5 * math.pi - psi
-        return e, n, math.atan2(math.sin(a), math.cos(a)), u, -v, -r
 
     @property
     def nu(self) -> np.ndarray:
@@ -433,17 +425,6 @@ class CyberShip2:
 
     def step(self, dt: float, command) -> None:
         """Advance dt [s] with ``command`` held."""
-        if type(command) is ActuatorCommand and not self._log_on:
-            # the per-step fast path (no log): :meth:`run`'s checks on plain floats
-            vals = (command.n_port, command.n_stbd, command.delta_port, command.delta_stbd,
-                    command.n_bow)
-            isfinite = math.isfinite
-            if (isfinite(dt) and dt > 0 and isfinite(vals[0]) and isfinite(vals[1])
-                    and isfinite(vals[2]) and isfinite(vals[3]) and isfinite(vals[4])):
-                cmd = self._cmd1
-                cmd[0], cmd[1], cmd[2], cmd[3], cmd[4] = vals
-                _run_const(self.coeffs, self.state, cmd, float(dt), 1)
-                return
         self.run(1, dt, command)
 
     def run(self, n_steps: int, dt: float, command) -> None:

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from .cybership2 import _T as _TIME, ActuatorCommand, CyberShip2
+from .cybership2 import _T as _TIME, ActuatorCommand, CyberShip2, _run_const
 from .encounter import EncounterLog
 from .energy import steady_propeller_speed, top_speed
 from .guidance import GuidanceGains, LOSGuidance
@@ -23,6 +23,32 @@ __all__ = ['Simulation', 'PlanError', 'validate_plan', 'default_goal_tolerance']
 
 
 _NO_COMMAND = ActuatorCommand()  # frozen: one instance serves every hold
+_HALF_PI = 0.5 * math.pi
+
+
+def _pose_velocity(state: np.ndarray) -> tuple[float, float, float, float, float, float]:
+    """(x, y, yaw, u, v, r) of a CyberShip II state as floats: ``CyberShip2.eta`` and
+    ``.nu`` without their arrays (the same numbers; the per-step path)."""
+    n, e, psi, u, v, r = state[:6].tolist()
+    a = _HALF_PI - psi
+    return e, n, math.atan2(math.sin(a), math.cos(a)), u, -v, -r
+
+
+def _ship_step(ship: CyberShip2, dt: float, command: ActuatorCommand, buf: np.ndarray) -> None:
+    """``ship.step(dt, command)``: without a log, the dynamics kernel called directly after
+    ``CyberShip2.run``'s checks done on plain floats (it costs several times the step)."""
+    if ship._log_on or type(command) is not ActuatorCommand:
+        ship.step(dt, command)
+        return
+    vals = (command.n_port, command.n_stbd, command.delta_port, command.delta_stbd,
+            command.n_bow)
+    isfinite = math.isfinite
+    if not (isfinite(vals[0]) and isfinite(vals[1]) and isfinite(vals[2])
+            and isfinite(vals[3]) and isfinite(vals[4])):
+        ship.step(dt, command)  # raises, naming the command
+        return
+    buf[0], buf[1], buf[2], buf[3], buf[4] = vals
+    _run_const(ship.coeffs, ship.state, buf, dt, 1)
 
 
 class PlanError(ValueError):
@@ -109,6 +135,7 @@ class Simulation:
                                        usv_beam=params.beam * params.scale_lambda)
         self.plan: np.ndarray | None = None
         self.command = ActuatorCommand()
+        self._cmd = np.zeros(5)  # the command as the dynamics kernel takes it
 
     # -- plan -------------------------------------------------------------------------------
     def set_plan(self, rows) -> None:
@@ -198,10 +225,10 @@ class Simulation:
     def step(self) -> None:
         """Advance one dt: guidance (or hold still with no plan), dynamics, traffic, judging."""
         ship, dt = self.ship, self.dt
-        x, y, yaw, u, v, r = ship.pose_velocity()
+        x, y, yaw, u, v, r = _pose_velocity(ship.state)
         # with no plan (or past its end) the guidance asks for zero speed: the USV holds still
         self.command = self.guidance.command(ship.time, (x, y, yaw), (u, v, r), dt)
-        ship.step(dt, self.command)
+        _ship_step(ship, dt, self.command, self._cmd)  # dynamics
         self._account()
 
     def hold(self) -> None:
@@ -216,7 +243,7 @@ class Simulation:
         """After the USV's step: the traffic at the new time, then the judging."""
         ship = self.ship
         t = ship.time
-        x, y, yaw, u, v, _ = ship.pose_velocity()
+        x, y, yaw, u, v, _ = _pose_velocity(ship.state)
         vessels = self.traffic.states(t)
         self.encounters.update(self.dt, t, x, y, yaw, math.hypot(u, v), vessels,
                                float(ship.state[11]))
