@@ -121,7 +121,8 @@ class ColregJudge:
         self.sample_s = float(sample_s)
         self.usv_length = float(usv_length)
         self.usv_beam = float(usv_beam)
-        self._next = -math.inf
+        #: [s] the sim time from which the next offered state is kept
+        self.next_s = -math.inf
         self._t: list[float] = []
         self._own: list[tuple] = []  # x, y, yaw, sog, vx, vy
         self._ves: list[np.ndarray] = []  # rows id, x, y, vx, vy, heading, speed, length, beam
@@ -131,9 +132,9 @@ class ColregJudge:
         """Offer the state at sim time ``t`` [s]: USV position [m], yaw [rad], velocity over
         ground (vx, vy) [m/s, ENU]; ``vessels`` rows as ``Traffic.states``. Kept when
         ``sample_s`` has passed since the last sample kept."""
-        if t < self._next - 1e-9:
+        if t < self.next_s:
             return
-        self._next = t + self.sample_s
+        self.next_s = t + self.sample_s - 1e-9
         self._t.append(float(t))
         self._own.append((float(x), float(y), float(yaw), math.hypot(vx, vy), float(vx),
                           float(vy)))

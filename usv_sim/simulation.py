@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from .cybership2 import _T as _TIME, ActuatorCommand, CyberShip2
+from .cybership2 import _T as _TIME, ActuatorCommand, CyberShip2, _run_const
 from .colregs_judge import ColregJudge, count_violations
 from .encounter import EncounterLog
 from .energy import steady_propeller_speed, top_speed
@@ -21,6 +21,35 @@ from usv_interfaces_py.vessel import VesselParams
 from .traffic import Traffic
 
 __all__ = ['Simulation', 'PlanError', 'validate_plan', 'default_goal_tolerance']
+
+
+_NO_COMMAND = ActuatorCommand()  # frozen: one instance serves every hold
+_HALF_PI = 0.5 * math.pi
+
+
+def _pose_velocity(state: np.ndarray) -> tuple[float, float, float, float, float, float]:
+    """(x, y, yaw, u, v, r) of a CyberShip II state as floats: ``CyberShip2.eta`` and
+    ``.nu`` without their arrays (the same numbers; the per-step path)."""
+    n, e, psi, u, v, r = state[:6].tolist()
+    a = _HALF_PI - psi
+    return e, n, math.atan2(math.sin(a), math.cos(a)), u, -v, -r
+
+
+def _ship_step(ship: CyberShip2, dt: float, command: ActuatorCommand, buf: np.ndarray) -> None:
+    """``ship.step(dt, command)``: without a log, the dynamics kernel called directly after
+    ``CyberShip2.run``'s checks done on plain floats (it costs several times the step)."""
+    if ship._log_on or type(command) is not ActuatorCommand:
+        ship.step(dt, command)
+        return
+    vals = (command.n_port, command.n_stbd, command.delta_port, command.delta_stbd,
+            command.n_bow)
+    isfinite = math.isfinite
+    if not (isfinite(vals[0]) and isfinite(vals[1]) and isfinite(vals[2])
+            and isfinite(vals[3]) and isfinite(vals[4])):
+        ship.step(dt, command)  # raises, naming the command
+        return
+    buf[0], buf[1], buf[2], buf[3], buf[4] = vals
+    _run_const(ship.coeffs, ship.state, buf, dt, 1)
 
 
 class PlanError(ValueError):
@@ -109,6 +138,7 @@ class Simulation:
                                    params.beam * params.scale_lambda)
         self.plan: np.ndarray | None = None
         self.command = ActuatorCommand()
+        self._cmd = np.zeros(5)  # the command as the dynamics kernel takes it
 
     # -- plan -------------------------------------------------------------------------------
     def set_plan(self, rows) -> None:
@@ -196,38 +226,47 @@ class Simulation:
 
     # -- stepping ---------------------------------------------------------------------------
     def step(self) -> None:
-        """Advance one dt: guidance (or hold still with no plan), dynamics, accounting."""
-        ship = self.ship
-        eta, nu = ship.eta, ship.nu
+        """Advance one dt: guidance (or hold still with no plan), dynamics, traffic, judging."""
+        ship, dt = self.ship, self.dt
+        x, y, yaw, u, v, r = _pose_velocity(ship.state)
         # with no plan (or past its end) the guidance asks for zero speed: the USV holds still
-        self.command = self.guidance.command(self.time, eta, nu, self.dt)
-        ship.step(self.dt, self.command)
-        eta, nu = ship.eta, ship.nu
-        self.traffic.advance(self.time, eta, nu)  # colregs vessels react (others: no-op)
-        sog = math.hypot(nu[0], nu[1])
-        states = self.traffic.states(self.time)
-        self.encounters.update(self.dt, self.time, eta[0], eta[1], eta[2], sog, states,
-                               self.energy_J)
-        self._judge_colregs(eta, nu, states)
+        self.command = self.guidance.command(ship.time, (x, y, yaw), (u, v, r), dt)
+        _ship_step(ship, dt, self.command, self._cmd)  # dynamics
+        self._account()
 
     def hold(self) -> None:
         """Advance one dt with the USV frozen in its state (pose, velocity, actuators): time
         passes and the traffic moves, no energy is used; accounting runs. For waiting for the
         first plan at the start pose."""
-        ship = self.ship
-        ship.state[_TIME] += self.dt
-        self.command = ActuatorCommand()
-        eta, nu = ship.eta, ship.nu
-        self.traffic.advance(self.time, eta, nu)
-        states = self.traffic.states(self.time)
-        self.encounters.update(self.dt, self.time, eta[0], eta[1], eta[2],
-                               math.hypot(nu[0], nu[1]), states, self.energy_J)
-        self._judge_colregs(eta, nu, states)
+        self.ship.state[_TIME] += self.dt
+        self.command = _NO_COMMAND
+        self._account()
 
-    def _judge_colregs(self, eta, nu, states) -> None:
-        c, s = math.cos(eta[2]), math.sin(eta[2])
-        self.colregs.update(self.time, eta[0], eta[1], eta[2], nu[0] * c - nu[1] * s,
-                            nu[0] * s + nu[1] * c, states)
+    def _account(self) -> None:
+        """After the USV's step: the traffic at the new time, then the judging."""
+        ship = self.ship
+        t = ship.time
+        x, y, yaw, u, v, _ = _pose_velocity(ship.state)
+        self.traffic.advance(t, (x, y, yaw), (u, v))  # colregs vessels react (others: no-op)
+        vessels = self.traffic.states(t)
+        self.encounters.update(self.dt, t, x, y, yaw, math.hypot(u, v), vessels,
+                               float(ship.state[11]))
+        judge = self.colregs
+        if t >= judge.next_s:  # COLREG judging samples at 1 Hz
+            c, s = math.cos(yaw), math.sin(yaw)
+            judge.update(t, x, y, yaw, u * c - v * s, u * s + v * c, vessels)
+
+    def advance(self, n_steps: int, *, hold: bool = False, stop_at_goal: bool = True) -> int:
+        """Up to ``n_steps`` :meth:`step` s (:meth:`hold` s with ``hold``) in one call, e.g.
+        the steps between two publish times; stops after the step that reaches the goal
+        when ``stop_at_goal``. Returns the number of steps done."""
+        one = self.hold if hold else self.step
+        enc = self.encounters
+        for k in range(int(n_steps)):
+            one()
+            if stop_at_goal and enc.reached_goal:
+                return k + 1
+        return max(0, int(n_steps))
 
     def run(self, duration_s: float, *, stop_at_goal: bool = True) -> None:
         """Step for ``duration_s`` [s], or until the goal is reached."""
