@@ -74,7 +74,7 @@ def test_give_way_domain_reaches_ahead_not_astern():
     from usv_interfaces_py.domain import domain_axes
     fore, stern, side = domain_axes(5.0, 200.0, 33.0, DOMAIN)
     sym, gw = _vessel(''), _vessel(C.GIVE_WAY)
-    ahead = fore + 0.8 * 5.0 * C.BOW_EXTENSION * 60.0
+    ahead = fore + 0.8 * C.BOW_EXTENSION_SPEED * C.BOW_EXTENSION * 60.0
     assert not _red(sym, 0.0, ahead) and _red(gw, 0.0, ahead)
     assert _red(gw, 0.0, -(stern - 5.0)) and not _red(gw, 0.0, -(stern + 5.0))
 
@@ -83,7 +83,7 @@ def test_stand_on_act_domain_reaches_astern():
     from usv_interfaces_py.domain import domain_axes
     fore, stern, side = domain_axes(5.0, 200.0, 33.0, DOMAIN)
     act = _vessel(C.ROLE_STAND_ON_ACT)
-    assert _red(act, 0.0, -(stern + 0.8 * 5.0 * C.BOW_EXTENSION * 60.0))
+    assert _red(act, 0.0, -(stern + 0.8 * C.BOW_EXTENSION_SPEED * C.BOW_EXTENSION * 60.0))
     assert not _red(act, 0.0, fore + 5.0)
 
 

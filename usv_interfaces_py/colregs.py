@@ -48,7 +48,7 @@ from dataclasses import dataclass
 
 __all__ = ['HEAD_ON', 'GIVE_WAY', 'STAND_ON', 'OVERTAKING', 'OVERTAKEN', 'KINDS',
            'GIVE_WAY_KINDS', 'STAND_ON_KINDS', 'ROLE_HOLD', 'ROLE_STAND_ON_ACT', 'ROLE_PORT_GUARD', 'HEAD_ON_DEG',
-           'OVERTAKE_SECTOR_DEG', 'RANGE_SCALE', 'BOW_EXTENSION', 'HEAD_ON_STARBOARD_FACTOR',
+           'OVERTAKE_SECTOR_DEG', 'RANGE_SCALE', 'BOW_EXTENSION', 'BOW_EXTENSION_SPEED', 'HEAD_ON_STARBOARD_FACTOR',
            'ColregParams', 'relative_bearing', 'classify', 'cpa', 'role_axes', 'wrap_pi']
 
 HEAD_ON = 'head_on'
@@ -76,9 +76,13 @@ HEAD_ON_DEG = 22.5
 OVERTAKE_SECTOR_DEG = (112.5, 247.5)
 #: NTNU's evaluator ranges x this for our ship (module docstring)
 RANGE_SCALE = 2.0
-#: a give-way crossing vessel's planning domain reaches its speed x this x the domain's
-#: ``t_sample`` further ahead (5 x 60 s = 300 s of its run for the ship-scale domains)
+#: a give-way crossing vessel's planning domain reaches its speed (at most
+#: :data:`BOW_EXTENSION_SPEED`) x this x the domain's ``t_sample`` further ahead (5 x 60 s =
+#: 300 s of its run for the ship-scale domains, at most 1,050 m)
 BOW_EXTENSION = 5.0
+#: [m/s] the speed the bow extension is capped at: a fast crosser's 300 s reached 2.4 km,
+#: and the USV waited that far off its track (fast_crosser_v2p5: +71 % travel time)
+BOW_EXTENSION_SPEED = 3.5
 #: a head-on vessel's planning domain grows on its starboard side by this x its side extent
 HEAD_ON_STARBOARD_FACTOR = 1.0
 
@@ -185,7 +189,7 @@ def role_axes(fore: float, stern: float, side: float, role: str, *, speed: float
     ``length``, ``beam`` [m] of the vessel; ``hull_sd`` [m] what the domain adds to its hull
     (the USV's safety distance and the planner's margin), all a held vessel keeps."""
     axes = (fore, stern, side)
-    reach = abs(speed) * BOW_EXTENSION * t_sample
+    reach = min(abs(speed), BOW_EXTENSION_SPEED) * BOW_EXTENSION * t_sample
     if role == GIVE_WAY:  # from its centre to ``reach`` beyond its fore extent
         return axes, (fore + reach, 0.0, side, 0.0)
     if role == ROLE_STAND_ON_ACT:  # from its centre to ``reach`` beyond its stern extent
