@@ -22,10 +22,7 @@ ROS-free. :class:`RoleKeeper` is fed the USV's state and the tracks at every rep
   below ``act_tcpa_s`` while the vessel is seen not to keep out of the way: its predicted
   CPA still inside the reach of its domain. Acting, once begun, stays until the end. While
   the USV gives way to another vessel it acts on its stand-on encounters too: it is
-  manoeuvring anyway, and must not turn to port behind a vessel on its port side. A
-  crossing stand-on encounter gets a sticky :class:`PortGuard` along the course the USV had
-  when it began, kept while the vessel is on the USV's port side: whatever it does for
-  others, the USV does not go to port of that course for it (Rule 17(c)).
+  manoeuvring anyway, and must not turn to port behind a vessel on its port side.
 """
 
 from __future__ import annotations
@@ -37,8 +34,7 @@ import numpy as np
 
 from usv_interfaces_py.colregs import (GIVE_WAY, HEAD_ON, OVERTAKEN, ROLE_HOLD,
                                        ROLE_PORT_GUARD, ROLE_STAND_ON_ACT, STAND_ON,
-                                       STAND_ON_KINDS, ColregParams, classify, cpa,
-                                       relative_bearing, wrap_pi)
+                                       STAND_ON_KINDS, ColregParams, classify, cpa, wrap_pi)
 from usv_interfaces_py.domain import domain_axes
 from usv_interfaces_py.scenario import Vessel
 
@@ -81,9 +77,6 @@ class PortGuard:
     length: float
     offset: float
     width: float
-    #: kept after the USV alters course (a stand-on guard: until the vessel is no longer on
-    #: the USV's port side), not only until its first alteration (a give-way guard)
-    sticky: bool = False
 
     def vessel(self, vid: int) -> Vessel:
         """As the pseudo-vessel the planner plans around (id ``vid`` < 0, still)."""
@@ -170,23 +163,19 @@ class RoleKeeper:
                     kind = classify(x, y, yaw, math.hypot(vx, vy), tx, ty,
                                     math.atan2(tvy, tvx), math.hypot(tvx, tvy))
                     enc = self.encounters[vid] = Encounter(kind, float(now_s))
-                    if kind in (HEAD_ON, GIVE_WAY, STAND_ON):
+                    if kind in (HEAD_ON, GIVE_WAY):
                         res = self.grid_resolution
                         ahead = math.hypot(vx, vy) * tcpa
                         enc.guard = PortGuard(
                             x, y, yaw, max(GUARD_MIN_LENGTH_M, 2.0 * ahead),
-                            GUARD_OFFSET_CELLS * res, GUARD_WIDTH_CELLS * res,
-                            sticky=kind == STAND_ON)
+                            GUARD_OFFSET_CELLS * res, GUARD_WIDTH_CELLS * res)
                 else:
                     continue
             g = enc.guard
             if g is not None:
-                if g.sticky:  # until the vessel is no longer on the USV's port side
-                    done = relative_bearing(x, y, yaw, tx, ty) < 180.0
-                else:  # until the USV's first alteration
-                    done = abs(math.degrees(wrap_pi(yaw - g.course))) >= p.detectable_deg
+                altered = abs(math.degrees(wrap_pi(yaw - g.course))) >= p.detectable_deg
                 along = (x - g.x) * math.cos(g.course) + (y - g.y) * math.sin(g.course)
-                if done or along > g.length or g.lateral(x, y) > 0.5 * g.offset:
+                if altered or along > g.length or g.lateral(x, y) > 0.5 * g.offset:
                     enc.guard = None
             if enc.kind in STAND_ON_KINDS and not enc.acting:
                 speed = math.hypot(tvx, tvy)
