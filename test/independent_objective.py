@@ -87,8 +87,8 @@ def role_ellipses(vessel, extents, domain):
     ``usv_interfaces_py/colregs.py`` (not its code): no role, the symmetric domain; a held
     stand-on vessel, its hull plus the safety distance (and margin) only; otherwise the
     symmetric domain and one more ellipse moving with the vessel -- give-way crossing: from
-    its centre to 5 x t_sample x its speed (at most 3.5 m/s) beyond its fore extent; stand-on acting: the same
-    astern; head-on: the symmetric ellipse widened by half its side extent, its centre moved
+    its centre to 5 x t_sample x its speed (at most 3.5 m/s) beyond its fore extent; stand-on acting: 5 x
+    t_sample x its speed (not capped) astern; head-on: the symmetric ellipse widened by half its side extent, its centre moved
     half a side extent to starboard (its port edge stays, its starboard edge moves out by one
     side extent)."""
     fore, stern, side = extents
@@ -98,11 +98,10 @@ def role_ellipses(vessel, extents, domain):
         return [(vessel.length / 2.0 + sd, vessel.length / 2.0 + sd, vessel.beam / 2.0 + sd,
                  0.0)]
     out = [(fore, stern, side, 0.0)]
-    reach = min(vessel.speed, 3.5) * 5.0 * domain.t_sample  # capped at 3.5 m/s
-    if role == 'crossing_give_way':
-        out.append((fore + reach, 0.0, side, 0.0))
-    elif role == 'stand_on_act':
-        out.append((0.0, stern + reach, side, 0.0))
+    if role == 'crossing_give_way':  # the speed capped at 3.5 m/s
+        out.append((fore + min(vessel.speed, 3.5) * 5.0 * domain.t_sample, 0.0, side, 0.0))
+    elif role == 'stand_on_act':  # not capped
+        out.append((0.0, stern + vessel.speed * 5.0 * domain.t_sample, side, 0.0))
     elif role == 'head_on':
         out.append((fore, stern, 1.5 * side, 0.5 * side))
     return out

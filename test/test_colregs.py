@@ -83,7 +83,7 @@ def test_stand_on_act_domain_reaches_astern():
     from usv_interfaces_py.domain import domain_axes
     fore, stern, side = domain_axes(5.0, 200.0, 33.0, DOMAIN)
     act = _vessel(C.ROLE_STAND_ON_ACT)
-    assert _red(act, 0.0, -(stern + 0.8 * C.BOW_EXTENSION_SPEED * C.BOW_EXTENSION * 60.0))
+    assert _red(act, 0.0, -(stern + 0.8 * 5.0 * C.BOW_EXTENSION * 60.0))
     assert not _red(act, 0.0, fore + 5.0)
 
 

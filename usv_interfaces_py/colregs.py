@@ -189,11 +189,12 @@ def role_axes(fore: float, stern: float, side: float, role: str, *, speed: float
     ``length``, ``beam`` [m] of the vessel; ``hull_sd`` [m] what the domain adds to its hull
     (the USV's safety distance and the planner's margin), all a held vessel keeps."""
     axes = (fore, stern, side)
-    reach = min(abs(speed), BOW_EXTENSION_SPEED) * BOW_EXTENSION * t_sample
+    run = abs(speed) * BOW_EXTENSION * t_sample
     if role == GIVE_WAY:  # from its centre to ``reach`` beyond its fore extent
+        reach = min(abs(speed), BOW_EXTENSION_SPEED) * BOW_EXTENSION * t_sample
         return axes, (fore + reach, 0.0, side, 0.0)
-    if role == ROLE_STAND_ON_ACT:  # from its centre to ``reach`` beyond its stern extent
-        return axes, (0.0, stern + reach, side, 0.0)
+    if role == ROLE_STAND_ON_ACT:  # from its centre to its whole run beyond its stern extent
+        return axes, (0.0, stern + run, side, 0.0)
     if role == HEAD_ON:  # its domain widened to starboard, centred off to that side
         extra = HEAD_ON_STARBOARD_FACTOR * side
         return axes, (fore, stern, side + 0.5 * extra, 0.5 * extra)
