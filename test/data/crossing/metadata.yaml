@@ -2,7 +2,7 @@ rosbag2_bagfile_information:
   compression_format: ''
   compression_mode: ''
   custom_data:
-    usv_planner.code_fingerprint: 7be9574b8386bf74
+    usv_planner.code_fingerprint: cf7ad5bd7badf96d
     usv_planner.config: '{"scenario": "test/data/crossing.yaml", "algorithm": "acols_oc",
       "iterations": 30, "time_budget": 0.0, "replan_period": 5.0, "commit_horizon":
       40.0, "replace_margin": 0.0, "deviation_limit": 75.0, "tracking_allowance":
@@ -10,7 +10,7 @@ rosbag2_bagfile_information:
       60.0, "max_input_age": 10.0, "goal_tolerance": 0.0, "seed": 7, "goal_x": NaN,
       "goal_y": NaN, "grid_resolution": 0.0, "w_energy": -1.0, "w_time": -1.0, "w_collision":
       -1.0, "w_delta_teta": -1.0, "use_scenario_obstacles": true, "escape_scale":
-      0.25, "drop_late_replans": false, "record": "test/data/crossing"}'
+      0.25, "colregs": true, "drop_late_replans": false, "record": "test/data/crossing"}'
     usv_planner.scenario_yaml: "# Test encounter (crossing) for the planner's recorded-bag
       regression tests (test/test_replay.py).\n# Crossing: a vessel crosses the start-goal
       line from starboard when the USV gets there.\n# 3 km x 3 km (31 x 31 points),
@@ -40,11 +40,11 @@ rosbag2_bagfile_information:
   files:
   - duration:
       nanoseconds: 120000000000
-    message_count: 2443
+    message_count: 1821
     path: crossing.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 2443
+  message_count: 1821
   relative_file_paths:
   - crossing.mcap
   ros_distro: rosbags
@@ -52,6 +52,29 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
+  - message_count: 579
+    topic_metadata:
+      name: /clock
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 0
+          sec: 0
+        depth: 1
+        durability: volatile
+        history: keep_last
+        lifespan:
+          nsec: 0
+          sec: 0
+        liveliness: system_default
+        liveliness_lease_duration:
+          nsec: 0
+          sec: 0
+        reliability: best_effort
+      serialization_format: cdr
+      type: rosgraph_msgs/msg/Clock
+      type_description_hash: 
+        RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
   - message_count: 606
     topic_metadata:
       name: /usv/odom
@@ -121,29 +144,6 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/PointCloud2
       type_description_hash: 
         RIHS01_9198cabf7da3796ae6fe19c4cb3bdd3525492988c70522628af5daa124bae2b5
-  - message_count: 1203
-    topic_metadata:
-      name: /clock
-      offered_qos_profiles:
-      - avoid_ros_namespace_conventions: false
-        deadline:
-          nsec: 0
-          sec: 0
-        depth: 1
-        durability: volatile
-        history: keep_last
-        lifespan:
-          nsec: 0
-          sec: 0
-        liveliness: system_default
-        liveliness_lease_duration:
-          nsec: 0
-          sec: 0
-        reliability: best_effort
-      serialization_format: cdr
-      type: rosgraph_msgs/msg/Clock
-      type_description_hash: 
-        RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
   - message_count: 24
     topic_metadata:
       name: /diagnostics
@@ -190,7 +190,7 @@ rosbag2_bagfile_information:
       type: geometry_msgs/msg/PoseStamped
       type_description_hash: 
         RIHS01_10f3786d7d40fd2b54367835614bff85d4ad3b5dab62bf8bca0cc232d73b4cd8
-  - message_count: 1
+  - message_count: 2
     topic_metadata:
       name: /plan
       offered_qos_profiles:
@@ -213,7 +213,7 @@ rosbag2_bagfile_information:
       type: nav_msgs/msg/Path
       type_description_hash: 
         RIHS01_1957a5bb3cee5da65c4e52e52b65a93df227efce4c20f8458b36e73066ca334b
-  - message_count: 1
+  - message_count: 2
     topic_metadata:
       name: /plan/markers
       offered_qos_profiles:
