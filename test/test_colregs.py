@@ -261,3 +261,10 @@ def test_stand_on_turn_behind_a_vessel_already_to_starboard_is_no_port_turn():
     (e,) = _fly(_judge(), [(470.0, math.radians(40.0))], target, speed=3.0)
     assert e['kind'] == C.STAND_ON and e['risk']
     assert 'stand_on_port' not in e['violations'], e
+
+
+def test_an_encounter_that_begins_close_keeps_the_symmetric_domain():
+    keeper = RoleKeeper(DOMAIN, margin_m=119.0)
+    near = _track(1200.0, -1200.0, math.pi / 2, 4.5)  # from starboard, 1.7 km off
+    assert keeper.update(0.0, [0, 0, 0, 2.5, 0, 0], near) == {}
+    assert keeper.encounters[1].kind == C.GIVE_WAY and keeper.guards() == []

@@ -10,6 +10,9 @@ ROS-free. :class:`RoleKeeper` is fed the USV's state and the tracks at every rep
   does, until the encounter is over: past CPA and ``release_m`` apart, or beyond
   ``stage1_m`` again; a vessel no longer tracked is forgotten; a vessel whose encounter is
   over gets no new role until it has been beyond ``stage1_m`` (one meeting, one role);
+* an encounter that begins inside the close stage (``stage2_m``) keeps the symmetric domain
+  and no guard: from there the rules' wider berths cost more room than there is (on random
+  worlds vessels within 1.2 km at t = 0 ran the USV into red zones it missed without them);
 * give-way roles (head-on, crossing give-way, overtaking) plan with their role's domain at
   once: the earlier the avoidance, the more apparent (Rule 8); head-on and crossing give-way
   also get a :class:`PortGuard` to port of the course the USV had then, until it has altered
@@ -101,6 +104,8 @@ class Encounter:
     start_s: float
     acting: bool = False
     guard: PortGuard | None = None
+    #: it began inside the close stage (stage2_m): planned with the symmetric domain
+    close: bool = False
 
 
 class RoleKeeper:
@@ -162,8 +167,9 @@ class RoleKeeper:
                 if rng <= p.stage1_m and 0.0 < tcpa < math.inf and dcpa < p.risk_cpa_m:
                     kind = classify(x, y, yaw, math.hypot(vx, vy), tx, ty,
                                     math.atan2(tvy, tvx), math.hypot(tvx, tvy))
-                    enc = self.encounters[vid] = Encounter(kind, float(now_s))
-                    if kind in (HEAD_ON, GIVE_WAY):
+                    enc = self.encounters[vid] = Encounter(kind, float(now_s),
+                                                           close=rng <= p.stage2_m)
+                    if kind in (HEAD_ON, GIVE_WAY) and not enc.close:
                         res = self.grid_resolution
                         ahead = math.hypot(vx, vy) * tcpa
                         enc.guard = PortGuard(
@@ -207,6 +213,8 @@ class RoleKeeper:
         # another: it keeps clear of that one too (acting), never behind it by a port turn
         busy = any(e.kind not in STAND_ON_KINDS for e in self.encounters.values())
         for vid, enc in self.encounters.items():
+            if enc.close:  # no room for the rules' geometry: avoid it as the paper does
+                continue
             if enc.kind in STAND_ON_KINDS:
                 if not (enc.acting or busy):
                     out[vid] = ROLE_HOLD
