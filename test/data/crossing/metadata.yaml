@@ -2,7 +2,7 @@ rosbag2_bagfile_information:
   compression_format: ''
   compression_mode: ''
   custom_data:
-    usv_planner.code_fingerprint: cf7ad5bd7badf96d
+    usv_planner.code_fingerprint: d1d8a75dc4d33ab2
     usv_planner.config: '{"scenario": "test/data/crossing.yaml", "algorithm": "acols_oc",
       "iterations": 30, "time_budget": 0.0, "replan_period": 5.0, "commit_horizon":
       40.0, "replace_margin": 0.0, "deviation_limit": 75.0, "tracking_allowance":
@@ -40,11 +40,11 @@ rosbag2_bagfile_information:
   files:
   - duration:
       nanoseconds: 120000000000
-    message_count: 1821
+    message_count: 1844
     path: crossing.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 1821
+  message_count: 1844
   relative_file_paths:
   - crossing.mcap
   ros_distro: rosbags
@@ -52,7 +52,7 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 579
+  - message_count: 604
     topic_metadata:
       name: /clock
       offered_qos_profiles:
@@ -190,7 +190,7 @@ rosbag2_bagfile_information:
       type: geometry_msgs/msg/PoseStamped
       type_description_hash: 
         RIHS01_10f3786d7d40fd2b54367835614bff85d4ad3b5dab62bf8bca0cc232d73b4cd8
-  - message_count: 2
+  - message_count: 1
     topic_metadata:
       name: /plan
       offered_qos_profiles:
@@ -213,7 +213,7 @@ rosbag2_bagfile_information:
       type: nav_msgs/msg/Path
       type_description_hash: 
         RIHS01_1957a5bb3cee5da65c4e52e52b65a93df227efce4c20f8458b36e73066ca334b
-  - message_count: 2
+  - message_count: 1
     topic_metadata:
       name: /plan/markers
       offered_qos_profiles:

@@ -2,7 +2,7 @@ rosbag2_bagfile_information:
   compression_format: ''
   compression_mode: ''
   custom_data:
-    usv_planner.code_fingerprint: cf7ad5bd7badf96d
+    usv_planner.code_fingerprint: d1d8a75dc4d33ab2
     usv_planner.config: '{"scenario": "test/data/headon.yaml", "algorithm": "acols_oc",
       "iterations": 30, "time_budget": 0.0, "replan_period": 5.0, "commit_horizon":
       40.0, "replace_margin": 0.0, "deviation_limit": 75.0, "tracking_allowance":
@@ -39,11 +39,11 @@ rosbag2_bagfile_information:
   files:
   - duration:
       nanoseconds: 120000000000
-    message_count: 1843
+    message_count: 1846
     path: headon.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 1843
+  message_count: 1846
   relative_file_paths:
   - headon.mcap
   ros_distro: rosbags
@@ -51,7 +51,7 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 601
+  - message_count: 604
     topic_metadata:
       name: /clock
       offered_qos_profiles:
