@@ -54,7 +54,7 @@ def goal_tol(scenario) -> float:
 
 
 def test_feasible_plan_in_absolute_time(replanner, scenario):
-    r = replanner.replan(10.0, START, tracks_of(scenario, 10.0), None, scenario.goal)
+    r = replanner.plan(10.0, START, tracks_of(scenario, 10.0), None, scenario.goal)
     assert r.ok, r.error
     assert r.path[0, 0] == pytest.approx(10.0)
     assert np.all(np.diff(r.path[:, 0]) > 0)
@@ -65,7 +65,7 @@ def test_feasible_plan_in_absolute_time(replanner, scenario):
 
 
 def test_turn_limit_and_speed_modes(replanner, scenario):
-    r = replanner.replan(0.0, START, tracks_of(scenario), None, scenario.goal)
+    r = replanner.plan(0.0, START, tracks_of(scenario), None, scenario.goal)
     assert r.ok
     dirs = [nearest_direction(h) for h in r.path[:, 3]]
     assert all(are_neighbours(a, b) for a, b in zip(dirs, dirs[1:]))
@@ -79,13 +79,14 @@ def test_warm_start_needs_fewer_iterations(scenario):
     """What warm start is for: a replan a few steps on reaches, in one iteration, an
     objective that a cold start of the same problem does not reach in one iteration."""
     rp = Replanner(scenario, iterations_per_replan=40, seed=11)
-    first = rp.replan(0.0, START, tracks_of(scenario), None, scenario.goal)
+    first = rp.plan(0.0, START, tracks_of(scenario), None, scenario.goal)
     assert first.ok
     row = first.path[3]
     state = [row[1], row[2], row[3], row[4], 0.0, 0.0]
     rp.iterations = 1
-    warm = rp.replan(row[0], state, tracks_of(scenario, row[0]), None, scenario.goal)
-    cold = [Replanner(scenario, iterations_per_replan=1, seed=s).replan(
+    warm = rp.plan(row[0], state, tracks_of(scenario, row[0]), None, scenario.goal,
+                   memory=first.memory)
+    cold = [Replanner(scenario, iterations_per_replan=1, seed=s).plan(
         row[0], state, tracks_of(scenario, row[0]), None, scenario.goal) for s in range(5)]
     assert warm.ok and warm.warm_path and warm.warm_path_feasible
     best_cold = min(c.objective for c in cold if c.ok) if any(c.ok for c in cold) else math.inf
@@ -93,31 +94,53 @@ def test_warm_start_needs_fewer_iterations(scenario):
 
 
 def test_warm_path_suffix_from_current_node(replanner, scenario):
-    first = replanner.replan(0.0, START, tracks_of(scenario), None, scenario.goal)
+    first = replanner.plan(0.0, START, tracks_of(scenario), None, scenario.goal)
     row = first.path[3]
     state = [row[1], row[2], row[3], row[4], 0.0, 0.0]
-    second = replanner.replan(row[0], state, tracks_of(scenario, row[0]), None, scenario.goal)
+    second = replanner.plan(row[0], state, tracks_of(scenario, row[0]), None, scenario.goal,
+                            index=1, memory=first.memory)
     assert second.ok and second.warm_path
     assert second.path[0, 1:3].tolist() == row[1:3].tolist()
+    # without the first replan's memory it is a cold start
+    cold = replanner.plan(row[0], state, tracks_of(scenario, row[0]), None, scenario.goal,
+                          index=1)
+    assert not cold.warm_path
+
+
+def test_plan_is_pure(replanner, scenario):
+    """The replanner keeps nothing between calls: the same inputs and memory give the same
+    plan, whatever was planned in between."""
+    first = replanner.plan(0.0, START, tracks_of(scenario), None, scenario.goal)
+    row = first.path[3]
+    state = [row[1], row[2], row[3], row[4], 0.0, 0.0]
+    args = (row[0], state, tracks_of(scenario, row[0]), None, scenario.goal)
+    a = replanner.plan(*args, index=1, memory=first.memory)
+    replanner.plan(0.0, START, tracks_of(scenario), None, (2800.0, 2500.0), index=7)
+    b = replanner.plan(*args, index=1, memory=first.memory)
+    assert np.array_equal(a.path, b.path) and a.objective == b.objective
+    assert a.warm_path and a.memory.steps is not None
+    # the memory handed on is the new run's (its pheromone), not the one it was given
+    assert not np.array_equal(a.memory.tau, first.memory.tau)
 
 
 def test_deterministic_with_seed(scenario):
     def run():
         rp = Replanner(scenario, iterations_per_replan=15, seed=5)
-        out = [rp.replan(0.0, START, tracks_of(scenario), None, scenario.goal)]
+        out = [rp.plan(0.0, START, tracks_of(scenario), None, scenario.goal)]
         row = out[0].path[2]
-        out.append(rp.replan(row[0], [row[1], row[2], row[3], row[4], 0, 0],
-                             tracks_of(scenario, row[0]), None, scenario.goal))
+        out.append(rp.plan(row[0], [row[1], row[2], row[3], row[4], 0, 0],
+                           tracks_of(scenario, row[0]), None, scenario.goal, index=1,
+                           memory=out[0].memory))
         return out
 
     a, b = run(), run()
     for ra, rb in zip(a, b):
         assert np.array_equal(ra.path, rb.path) and ra.objective == rb.objective
     # and the seed matters: other seeds give other runs (few iterations, so not all converge)
-    others = [Replanner(scenario, iterations_per_replan=2, seed=s).replan(
+    others = [Replanner(scenario, iterations_per_replan=2, seed=s).plan(
         0.0, START, tracks_of(scenario), None, scenario.goal) for s in range(6, 11)]
     assert [o.seed for o in others] == list(range(6, 11))
-    few = Replanner(scenario, iterations_per_replan=2, seed=5).replan(
+    few = Replanner(scenario, iterations_per_replan=2, seed=5).plan(
         0.0, START, tracks_of(scenario), None, scenario.goal)
     assert any(o.objective != few.objective or not np.array_equal(o.path, few.path)
                for o in others)
@@ -131,7 +154,7 @@ def test_deterministic_with_seed(scenario):
     ([1100.0, 2000.0, 0.0, 5.0, 0.0, 0.0], 'inside static obstacle'),
 ])
 def test_bad_odometry_rejected(replanner, scenario, state, needle):
-    r = replanner.replan(0.0, state, tracks_of(scenario), None, scenario.goal)
+    r = replanner.plan(0.0, state, tracks_of(scenario), None, scenario.goal)
     assert not r.ok and len(r.path) == 0
     assert needle in r.error
 
@@ -143,7 +166,7 @@ def test_bad_odometry_rejected(replanner, scenario, state, needle):
     (None, 'no goal'),
 ])
 def test_bad_goal_rejected(replanner, scenario, goal, needle):
-    r = replanner.replan(0.0, START, tracks_of(scenario), None, goal)
+    r = replanner.plan(0.0, START, tracks_of(scenario), None, goal)
     assert not r.ok and len(r.path) == 0 and needle in r.error
 
 
@@ -153,25 +176,27 @@ def test_escape_from_a_safety_margin(scenario):
     warned about, with only that island shrunk; with escape off it gets none."""
     state = [1380.0, 2000.0, 0.0, 5.0, 0.0, 0.0]
     off = Replanner(scenario, iterations_per_replan=20, seed=3, escape_scale=0.0)
-    r = off.replan(0.0, state, tracks_of(scenario), None, scenario.goal)
+    r = off.plan(0.0, state, tracks_of(scenario), None, scenario.goal)
     assert not r.ok and 'inside static obstacle 0' in r.error and not r.escape
     on = Replanner(scenario, iterations_per_replan=20, seed=3)
-    r = on.replan(0.0, state, tracks_of(scenario), None, scenario.goal)
+    r = on.plan(0.0, state, tracks_of(scenario), None, scenario.goal)
     assert r.ok and r.escape
     assert 'escape plan (USV position (1380.0, 2000.0) is inside static obstacle 0' in \
         r.warnings[-1]
     radii = r.scenario.static_obstacles[:, 2]
     assert radii[0] < 250.0 and radii[1] == 250.0
     assert np.array_equal(r.inputs_scenario.static_obstacles, scenario.static_obstacles)
-    assert r.scenario.ship_domain == scenario.ship_domain
+    # the domains are the planning ones (the schedule-slip margin), not shrunk by the escape
+    assert r.scenario.ship_domain == replace(scenario.ship_domain,
+                                             time_margin_s=on.time_margin_s)
     assert np.all(np.hypot(r.path[:, 1] - 1100.0, r.path[:, 2] - 2000.0) > 250.0)
     assert math.hypot(r.path[-1, 1] - 2800.0, r.path[-1, 2] - 1500.0) <= goal_tol(scenario) + 1e-9
-    again = Replanner(scenario, iterations_per_replan=20, seed=3).replan(
+    again = Replanner(scenario, iterations_per_replan=20, seed=3).plan(
         0.0, state, tracks_of(scenario), None, scenario.goal)
     assert np.array_equal(again.path, r.path)  # same seed, same escape plan
     problem = on.problem_for(state, tracks_of(scenario), None, scenario.goal)
     assert on.score(problem, r.path) == pytest.approx(r.objective, rel=1e-12)
-    normal = on.replan(1.0, START, tracks_of(scenario, 1.0), None, scenario.goal)
+    normal = on.plan(1.0, START, tracks_of(scenario, 1.0), None, scenario.goal)
     assert normal.ok and not normal.escape
     assert np.array_equal(normal.scenario.static_obstacles, scenario.static_obstacles)
 
@@ -188,10 +213,10 @@ def test_escape_from_a_vessel_domain(scenario):
                                                     dislimit=0.25 * d.dislimit))[2]
     assert quarter < 150.0 < side  # the premise: inside the domain, outside a quarter of it
     off = Replanner(scenario, iterations_per_replan=20, seed=3, escape_scale=0.0)
-    r = off.replan(0.0, START, tracks, None, scenario.goal)
+    r = off.plan(0.0, START, tracks, None, scenario.goal)
     assert not r.ok and 'red zone) of vessel 7' in r.error
     rp = Replanner(scenario, iterations_per_replan=20, seed=3)
-    r = rp.replan(0.0, START, tracks, None, scenario.goal)
+    r = rp.plan(0.0, START, tracks, None, scenario.goal)
     assert r.ok and r.escape and 'red zone) of vessel 7: domains sized at 0.25' in r.warnings[-1]
     assert r.scenario.ship_domain.t_sample == pytest.approx(0.25 * scenario.ship_domain.t_sample)
     assert r.scenario.ship_domain.usv_safety_distance == scenario.ship_domain.usv_safety_distance
@@ -204,7 +229,7 @@ def test_no_escape_when_the_way_is_blocked(scenario):
     goal: an error, not an escape plan through a gap."""
     wall = np.array([[1500.0, y, 250.0] for y in range(0, 3001, 550)])
     rp = Replanner(scenario, iterations_per_replan=20, seed=3)
-    r = rp.replan(0.0, START, None, wall, scenario.goal)
+    r = rp.plan(0.0, START, None, wall, scenario.goal)
     assert not r.ok and not r.escape and 'cannot be reached' in r.error
 
 
@@ -216,7 +241,7 @@ def test_plan_from_just_outside_the_bounds(scenario):
     rp = Replanner(scenario, iterations_per_replan=20, seed=3)
     tracks = tracks_of(scenario, 50.0)
     state = [1500.0, -400.0, -math.pi / 2, 0.0, 0.0, 0.0]
-    r = rp.replan(50.0, state, tracks, None, scenario.goal)
+    r = rp.plan(50.0, state, tracks, None, scenario.goal)
     assert r.ok and r.escape and 'outside the planning bounds' in r.warnings[-1]
     assert r.path[0, :3].tolist() == [50.0, 1500.0, -400.0]
     assert r.path[1, 1:3].tolist() == [1500.0, 0.0]
@@ -228,16 +253,16 @@ def test_plan_from_just_outside_the_bounds(scenario):
     assert np.all(np.diff(r.path[:, 0]) > 0) and len(r.path) > 5
     problem = rp.problem_for(state, tracks, None, scenario.goal, now_s=50.0)
     assert rp.score(problem, r.path) == pytest.approx(r.objective, rel=1e-12)
-    far = rp.replan(51.0, [1500.0, -3000.0, math.pi / 2, 5.0, 0.0, 0.0], None, None,
+    far = rp.plan(51.0, [1500.0, -3000.0, math.pi / 2, 5.0, 0.0, 0.0], None, None,
                     scenario.goal)
     assert not far.ok and 'outside the planning bounds' in far.error
     off = Replanner(scenario, iterations_per_replan=20, seed=3, escape_scale=0.0)
-    assert not off.replan(50.0, state, None, None, scenario.goal).ok
+    assert not off.plan(50.0, state, None, None, scenario.goal).ok
 
 
 def test_no_escape_from_bad_input(scenario):
     rp = Replanner(scenario, iterations_per_replan=20, seed=3)
-    r = rp.replan(0.0, [math.nan, 1500.0, 0.0, 5.0, 0.0, 0.0], None, None, scenario.goal)
+    r = rp.plan(0.0, [math.nan, 1500.0, 0.0, 5.0, 0.0, 0.0], None, None, scenario.goal)
     assert not r.ok and not r.escape and 'odometry is not finite' in r.error
     with pytest.raises(ReplannerError, match='escape_scale'):
         Replanner(scenario, escape_scale=1.5)
@@ -245,13 +270,13 @@ def test_no_escape_from_bad_input(scenario):
 
 def test_nan_tracks_dropped_and_reported(replanner, scenario):
     tracks = np.vstack([tracks_of(scenario), [np.nan, 1, 0, 0, 10, 3, 9]])
-    r = replanner.replan(0.0, START, tracks, None, scenario.goal)
+    r = replanner.plan(0.0, START, tracks, None, scenario.goal)
     assert r.ok and r.n_dropped_tracks == 1 and 'dropped 1 track' in r.warnings[0]
     assert len(r.scenario.vessels) == 1
 
 
 def test_empty_tracks_and_static_override(replanner, scenario):
-    r = replanner.replan(0.0, START, np.zeros((0, 7)), np.array([[1500.0, 1500.0, 200.0]]),
+    r = replanner.plan(0.0, START, np.zeros((0, 7)), np.array([[1500.0, 1500.0, 200.0]]),
                          scenario.goal)
     assert r.ok and r.scenario.vessels == ()
     sd = scenario.ship_domain.usv_safety_distance
@@ -259,7 +284,7 @@ def test_empty_tracks_and_static_override(replanner, scenario):
 
 
 def test_tracks_moved_to_the_replan_time(replanner, scenario):
-    r = replanner.replan(5.0, START, tracks_of(scenario, 3.0), None, scenario.goal,
+    r = replanner.plan(5.0, START, tracks_of(scenario, 3.0), None, scenario.goal,
                          tracks_stamp_s=3.0)
     v = r.scenario.vessels[0]
     # headon.yaml's vessel: x 2900 at t = 0, 3 m/s due west; tracks of t = 3 moved to t = 5
@@ -267,7 +292,7 @@ def test_tracks_moved_to_the_replan_time(replanner, scenario):
 
 
 def test_score_reproduces_the_objective(replanner, scenario):
-    r = replanner.replan(0.0, START, tracks_of(scenario), None, scenario.goal)
+    r = replanner.plan(0.0, START, tracks_of(scenario), None, scenario.goal)
     problem = replanner.problem_for(START, tracks_of(scenario), None, scenario.goal)
     assert replanner.score(problem, r.path) == pytest.approx(r.objective, rel=1e-12)
     steps = rows_to_steps(problem, r.path)
@@ -276,7 +301,7 @@ def test_score_reproduces_the_objective(replanner, scenario):
 
 def test_time_budget_runs_chunks(scenario):
     rp = Replanner(scenario, time_budget_s=0.3, seed=1)
-    r = rp.replan(0.0, START, tracks_of(scenario), None, scenario.goal)
+    r = rp.plan(0.0, START, tracks_of(scenario), None, scenario.goal)
     # the first chunk is 5 iterations: more means the budget chained further chunks
     assert r.ok and r.iterations > 5
 

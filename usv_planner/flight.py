@@ -45,28 +45,19 @@ from usv_sim.manoeuvring import steady_turn_radius
 
 from .colregs import RoleKeeper, Roles
 from .errors import ReplannerError
-from .replanner import Replanner, ReplanResult
+from .parameters import TIME_MARGIN_S, TRACKING_ALLOWANCE_M, TURN_RADIUS_FACTOR, default
+from .replanner import ESCAPE as FALLBACK_ESCAPE
+from .replanner import LEAST_RISK as FALLBACK_LEAST_RISK
+from .replanner import NO_FALLBACK, Memory, Replanner, ReplanResult
 from .smoothing import clearance_ok, flyable_path
 
 __all__ = ['FlightParams', 'Flight', 'FlightPlanner', 'plan_position', 'vessel_defaults',
+           'OUTCOMES', 'NOMINAL', 'COMMITTED', 'KEPT', 'ESCAPE', 'LEAST_RISK', 'NO_PLAN',
            'TRACKING_ALLOWANCE_M', 'TURN_RADIUS_FACTOR',
            'TIME_MARGIN_S']
 
 _EMPTY = np.zeros((0, 5))
 
-#: [m] how far the ship strays from a flyable plan, beyond its hull (SPEC §7): measured by
-#: ``bench/bench_tracking.py`` section 6 for the default vessel (CyberShip II at 1:70) flying
-#: the planner's own fillet paths of grid turn sequences at 2.5, 5 and 7.5 m/s: single turns
-#: 38-45 m, S-turns 60-73 m (max 73.3 m); rounded up
-TRACKING_ALLOWANCE_M = 75.0
-#: [s] the schedule-slip margin (Replanner ``time_margin_s``): how far off its plan's schedule
-#: the ship may run, in time -- it needs 24-29 s to change speed by a mode (SPEC §6). On the
-#: random worlds of bench/bench_untuned.py (seeds 0-59 x 2): 113/120 safe with 20 s; 0 s gave
-#: 110/120 (with a shorter time limit), 10 s 9 unsafe runs in the first 92 (README)
-TIME_MARGIN_S = 20.0
-#: fillet radius of the flyable path in units of the vessel's steady turning radius at cruise
-#: (5 m/s, full rudder): twice it leaves the autopilot rudder to spare (SPEC §6)
-TURN_RADIUS_FACTOR = 2.0
 CRUISE_SPEED = SPEED_MODES[2]
 
 
@@ -86,13 +77,13 @@ class FlightParams:
     by its COLREG role (:mod:`usv_planner.colregs`; False = the paper's symmetric domains).
     """
 
-    commit_horizon_s: float = 40.0
-    replace_margin: float = 0.02
-    deviation_m: float = TRACKING_ALLOWANCE_M
+    commit_horizon_s: float = default('commit_horizon')
+    replace_margin: float = default('replace_margin')
+    deviation_m: float = default('deviation_limit')
     turn_radius_m: float = 0.0
     spacing_m: float = 10.0
     final_leg_factor: float = 2.0
-    colregs: bool = True
+    colregs: bool = default('colregs')
 
     def __post_init__(self) -> None:
         for name in ('commit_horizon_s', 'replace_margin', 'deviation_m', 'turn_radius_m',
@@ -102,6 +93,19 @@ class FlightParams:
                 raise ReplannerError(f'{name} = {v!r}: must be a finite number >= 0')
         if not (math.isfinite(self.spacing_m) and self.spacing_m > 0):
             raise ReplannerError(f'spacing_m = {self.spacing_m!r}: must be > 0 [m]')
+
+
+#: The outcomes of one replan (``Flight.outcome``, ``outcome`` in ``/diagnostics``):
+#: planned from the USV's own state; from the commit point of the plan in force, whose
+#: committed part stays; the plan in force kept; an escape plan (the USV inside an island's
+#: margin or a red zone, or outside the bounds); a least-risk plan (no path keeps out of the
+#: full ship domains); no plan (nothing published; the plan in force, if any, stays)
+NOMINAL, COMMITTED, KEPT, ESCAPE, LEAST_RISK, NO_PLAN = (
+    'nominal', 'committed', 'kept', 'escape', 'least_risk', 'no_plan')
+OUTCOMES = (NOMINAL, COMMITTED, KEPT, ESCAPE, LEAST_RISK, NO_PLAN)
+_OUTCOME_OF_FALLBACK = {NO_FALLBACK: NOMINAL, FALLBACK_ESCAPE: ESCAPE,
+                        FALLBACK_LEAST_RISK: LEAST_RISK}
+_REST = -1  # _where_on: less than the commit horizon is left of the plan in force
 
 
 @dataclass(frozen=True)
@@ -115,6 +119,7 @@ class Flight:
     ``corners_kept``: grid corners the smoothing left sharp (clearance);
     ``deviation_m``: distance from the USV to where the plan in force put it now.
     ``roles``: the COLREG roles this replan planned with (None: colregs off).
+    ``outcome``: which of :data:`OUTCOMES` this replan took.
     """
 
     result: ReplanResult
@@ -125,6 +130,7 @@ class Flight:
     corners_kept: int = 0
     deviation_m: float = math.nan
     roles: Roles | None = None
+    outcome: str = NO_PLAN
 
     @property
     def ok(self) -> bool:
@@ -153,13 +159,21 @@ def plan_position(rows: np.ndarray, t: float) -> tuple[float, float]:
 
 
 class FlightPlanner:
-    """Commitment, hysteresis and flyable output around a :class:`Replanner`."""
+    """The closed loop's planner: owns the plan in force, and picks one named outcome per
+    replan (:data:`OUTCOMES`) -- the policy reads top to bottom in :meth:`replan`.
+
+    The :class:`Replanner` it wraps is pure (one optimizer run on the inputs it is given); the
+    plan in force, the warm start handed from one replan to the next
+    (:class:`usv_planner.replanner.Memory`), the replan counter and the COLREG roles live here.
+    """
 
     def __init__(self, replanner: Replanner, params: FlightParams = FlightParams()) -> None:
         self.replanner = replanner
         self.params = params
         self._current: Flight | None = None
         self._goal: tuple[float, float] | None = None
+        self._memory = Memory()
+        self._count = 0
         self.role_keeper = (RoleKeeper(replanner.base.ship_domain, margin_m=replanner.margin_m,
                                        grid_resolution=replanner.base.grid_resolution)
                             if params.colregs else None)
@@ -175,74 +189,111 @@ class FlightPlanner:
 
     def replan(self, now_s: float, state, tracks=None, static=None, goal=None, *,
                tracks_stamp_s: float | None = None, index: int | None = None) -> Flight:
-        """One replan at sim time ``now_s`` [s]; arguments as :meth:`Replanner.replan`."""
-        rp, P = self.replanner, self.params
-        stamp = now_s if tracks_stamp_s is None else tracks_stamp_s
+        """One replan at sim time ``now_s`` [s] (arguments as :meth:`Replanner.plan`;
+        ``index`` defaults to a counter). Which outcome, in order:
+
+        1. the plan in force still applies (same goal, the USV on it, not yet flown) and more
+           than ``commit_horizon_s`` of it is left: plan from its commit point
+           (:meth:`_from_commit_point`: ``kept`` or ``committed``, or nothing when the part
+           before the commit point is no longer clear or nothing better was found);
+        2. less than the horizon is left of it: ``kept`` while the rest stays clear
+           (:meth:`_rest_of_plan`), else a plan from the USV's state;
+        3. otherwise, or when 1 gave nothing: a plan from the USV's state
+           (:meth:`_from_state`): ``nominal``, ``escape``, ``least_risk`` or ``no_plan``.
+        """
+        k = self._count if index is None else int(index)
+        self._count = k + 1
         if self.role_keeper is not None:
             by_id = self.role_keeper.update(now_s, state, tracks, tracks_stamp_s)
             self._roles = Roles(by_id, tuple(self.role_keeper.guards()))
-        roles = self._roles
+        stamp = now_s if tracks_stamp_s is None else tracks_stamp_s
+
+        def ask(t: float, start) -> ReplanResult:
+            res = self.replanner.plan(t, start, tracks, static, goal, tracks_stamp_s=stamp,
+                                      index=k, roles=self._roles, memory=self._memory)
+            self._memory = res.memory
+            return res
+
         goal_t = None if goal is None else (float(goal[0]), float(goal[1]))
         cur = self._current if goal_t == self._goal else None
+        dev, commit = self._where_on(cur, now_s, state, goal_t)
+        flight = None
+        if commit == _REST:
+            flight = self._rest_of_plan(cur, ask(now_s, state), now_s, dev)
+        elif commit is not None:
+            flight = self._from_commit_point(cur, commit, ask, now_s, dev)
+        if flight is None:
+            flight = self._from_state(ask(now_s, state), goal_t, dev)
+        return flight
+
+    # --- the outcomes -----------------------------------------------------------------
+    def _where_on(self, cur: Flight | None, now_s: float, state, goal_t
+                  ) -> tuple[float, int | None]:
+        """(deviation [m] from the plan in force, its commit row): the index of the first
+        grid row at or after ``now + commit_horizon_s``, :data:`_REST` when less than the
+        horizon is left of a plan that ends at the goal, None to plan anew (no plan in force,
+        commitment off, the USV off its plan, the plan flown, or it ends short of the goal)."""
         st = np.asarray(state, dtype=np.float64).reshape(-1)
-        commit, dev = None, math.nan
-        if cur is not None and P.commit_horizon_s > 0 and st.size >= 2 \
-                and np.all(np.isfinite(st[:2])):
-            px, py = plan_position(cur.path, now_s)
-            dev = math.hypot(float(st[0]) - px, float(st[1]) - py)
-            at_goal = goal_t is not None and math.hypot(
-                cur.path[-1, 1] - goal_t[0], cur.path[-1, 2] - goal_t[1]) < 1.0
-            if dev <= P.deviation_m and now_s < cur.path[-1, 0]:  # on a plan not yet flown
-                ts = cur.grid[:, 0]
-                later = np.flatnonzero(ts >= now_s + P.commit_horizon_s)
-                if (later.size == 0 or later[0] >= len(ts) - 1) and not at_goal:
-                    later = np.zeros(0, dtype=np.int64)  # ends short of the goal: plan anew
-                elif later.size == 0 or later[0] >= len(ts) - 1:
-                    # less than the horizon left: fly the rest while it stays clear on the
-                    # latest inputs, else plan anew from the USV itself
-                    res = rp.replan(now_s, state, tracks, static, goal,
-                                    tracks_stamp_s=tracks_stamp_s, index=index, roles=roles)
-                    if not res.ok or self._still_clear(cur, res, now_s):
-                        return self._keep(cur, replace(res, error=res.error or
-                                                       'less than the commit horizon left: '
-                                                       'plan kept'), dev)
-                    return self._fly(res, res.path, committed=False, dev=dev)
-                commit = int(later[0]) if later.size else None
-        if commit is not None:
-            row = cur.grid[commit]
-            res = rp.replan(float(row[0]), [row[1], row[2], row[3], row[4], 0.0, 0.0], tracks,
-                            static, goal, tracks_stamp_s=stamp, index=index, roles=roles)
-            if not self._committed_clear(cur, res, now_s, float(row[0])):
-                # the latest tracks put a red zone on the part to be flown before the
-                # commit point (a vessel turned): no part of this plan is kept
-                commit = None
-        if commit is not None:
-            old_obj, old_ok = (rp.evaluate(res.scenario, cur.grid[commit:])
-                               if res.scenario is not None else (math.nan, False))
-            # a plan made under other COLREG roles (an encounter began or ended since) has
-            # no claim to hysteresis: any better plan replaces it
-            margin = P.replace_margin if _same_roles(cur.roles, roles) else 0.0
-            if res.ok and old_ok and not (res.objective < old_obj - margin * abs(old_obj)):
-                return self._keep(cur, res, dev)
-            if res.ok and res.escape and old_ok:
-                return self._keep(cur, res, dev)
-            if res.ok and not res.escape:
-                first = _row_at(cur.grid, now_s)
-                grid = np.vstack([cur.grid[first:commit], res.path])
-                return self._fly(res, grid, committed=True, dev=dev, keep=commit - first)
-            if old_ok:  # no new plan, and the one in force is still clear
-                return self._keep(cur, res, dev)
-            # the plan in force broke and nothing was found from its commit point (or only an
-            # escape plan: the commit point itself fell in a margin or a domain, e.g. by
-            # tracker noise): plan from the USV itself, where escape plans belong
-        res = rp.replan(now_s, state, tracks, static, goal, tracks_stamp_s=tracks_stamp_s,
-                        index=index, roles=roles)
+        if cur is None or self.params.commit_horizon_s <= 0 or st.size < 2 \
+                or not np.all(np.isfinite(st[:2])):
+            return math.nan, None
+        px, py = plan_position(cur.path, now_s)
+        dev = math.hypot(float(st[0]) - px, float(st[1]) - py)
+        if dev > self.params.deviation_m or now_s >= cur.path[-1, 0]:
+            return dev, None
+        ts = cur.grid[:, 0]
+        later = np.flatnonzero(ts >= now_s + self.params.commit_horizon_s)
+        if later.size and later[0] < len(ts) - 1:
+            return dev, int(later[0])
+        at_goal = goal_t is not None and math.hypot(
+            cur.path[-1, 1] - goal_t[0], cur.path[-1, 2] - goal_t[1]) < 1.0
+        return dev, (_REST if at_goal else None)
+
+    def _rest_of_plan(self, cur: Flight, res: ReplanResult, now_s: float,
+                      dev: float) -> Flight:
+        """Less than the horizon left: fly the rest while it stays clear on the latest inputs
+        (``kept``), else the plan from the USV itself (``res``)."""
+        if not res.ok or self._still_clear(cur, res, now_s):
+            return self._keep(cur, replace(res, error=res.error or 'less than the commit '
+                                           'horizon left: plan kept'), dev)
+        return self._fly(res, res.path, committed=False, dev=dev)
+
+    def _from_commit_point(self, cur: Flight, commit: int, ask, now_s: float,
+                           dev: float) -> Flight | None:
+        """Plan from the commit row of the plan in force. ``kept`` while the plan in force is
+        clear and the new plan is not better by ``replace_margin`` of its objective (or is an
+        escape or least-risk plan, or there is none); ``committed`` (the plan in force up to
+        the commit row, then the new plan) when the new plan is better or the plan in force
+        broke; None (plan from the USV's state) when the latest tracks put a red zone on the
+        part before the commit point (a vessel turned), or the plan in force broke and
+        nothing but an escape plan was found from its commit point."""
+        row = cur.grid[commit]
+        res = ask(float(row[0]), [row[1], row[2], row[3], row[4], 0.0, 0.0])
+        if not self._committed_clear(cur, res, now_s, float(row[0])):
+            return None
+        old_obj, old_ok = (self.replanner.evaluate(res.scenario, cur.grid[commit:])
+                           if res.scenario is not None else (math.nan, False))
+        # a plan made under other COLREG roles (an encounter began or ended since) has no
+        # claim to hysteresis: any better plan replaces it
+        margin = self.params.replace_margin if _same_roles(cur.roles, self._roles) else 0.0
+        improves = not old_ok or res.objective < old_obj - margin * abs(old_obj)
+        if res.ok and not res.escape and improves:
+            first = _row_at(cur.grid, now_s)
+            grid = np.vstack([cur.grid[first:commit], res.path])
+            return self._fly(res, grid, committed=True, dev=dev, keep=commit - first)
+        if old_ok:
+            return self._keep(cur, res, dev)
+        return None
+
+    def _from_state(self, res: ReplanResult, goal_t, dev: float) -> Flight:
+        """The plan from the USV's own state: flown when there is one (``nominal``,
+        ``escape`` or ``least_risk`` by how it was planned); else ``no_plan`` and the plan in
+        force, if any, stays in force."""
         if not res.ok:
-            return Flight(result=res, deviation_m=dev, roles=self._roles)
+            return Flight(result=res, deviation_m=dev, roles=self._roles, outcome=NO_PLAN)
         self._goal = goal_t
         return self._fly(res, res.path, committed=False, dev=dev)
 
-    # --- internals --------------------------------------------------------------------
     @staticmethod
     def _still_clear(cur: Flight, res: ReplanResult, now_s: float) -> bool:
         """Whether the rest of the flight in force keeps clear of the islands + margins and
@@ -269,9 +320,9 @@ class FlightPlanner:
     def _keep(self, cur: Flight, res: ReplanResult, dev: float) -> Flight:
         flight = Flight(result=res, path=cur.path, grid=cur.grid, committed=cur.committed,
                         kept=True, corners_kept=cur.corners_kept, deviation_m=dev,
-                        roles=self._roles)
+                        roles=self._roles, outcome=KEPT)
         self._current = flight
-        self.replanner.seed_with(cur.grid)
+        self._memory = self.replanner.seeded(self._memory, cur.grid)
         return flight
 
     def _fly(self, res: ReplanResult, grid: np.ndarray, *, committed: bool,
@@ -291,11 +342,12 @@ class FlightPlanner:
         else:
             path = legs
         path = _drop_repeats(path)
+        outcome = COMMITTED if committed else _OUTCOME_OF_FALLBACK[res.fallback]
         flight = Flight(result=res, path=path, grid=np.array(grid, dtype=np.float64),
                         committed=committed, corners_kept=int(corners), deviation_m=dev,
-                        roles=self._roles)
+                        roles=self._roles, outcome=outcome)
         self._current = flight
-        self.replanner.seed_with(flight.grid)
+        self._memory = self.replanner.seeded(self._memory, flight.grid)
         return flight
 
 

@@ -1,4 +1,4 @@
-"""``planner_node``: the ROS 2 adapter around :class:`usv_planner.replanner.Replanner`.
+"""``planner_node``: the ROS 2 adapter around :class:`usv_planner.flight.FlightPlanner`.
 
 Run::
 
@@ -35,20 +35,17 @@ first plan.
 
 from __future__ import annotations
 
-import difflib
 import functools
 import json
 import math
 import sys
 import threading
 import time
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import rclpy
-import yaml
 from rclpy.serialization import deserialize_message
 from visualization_msgs.msg import MarkerArray
 
@@ -60,238 +57,26 @@ from usv_interfaces_py.convert import (array_to_path, cloud_to_static, cloud_to_
                                        static_obstacle_markers, track_markers)
 from usv_interfaces_py.domain import domain_axes
 from usv_interfaces_py.errors import ConversionError, RecorderError
-from usv_interfaces_py.params import (ConfigError, Param, declare_parameters, init_rclpy,
-                                      validate_values)
+from usv_interfaces_py.params import ConfigError, declare_parameters, init_rclpy
 from usv_interfaces_py.recording import BagRecorder
-from usv_interfaces_py.scenario import (ScenarioError, load_scenario, scenario_from_dict,
-                                        vessel_params_path)
 from usv_interfaces_py.spin import spin_until_shutdown
 from usv_interfaces_py.topics import DIAGNOSTICS, MARKERS, PLAN, TOPIC_TYPES, qos_for
-from usv_interfaces_py.vessel import load_vessel_params
-from usv_sim.manoeuvring import check_grid_suits_vessel
-from usv_sim.simulation import default_goal_tolerance
 
-from .optimizers import ALGORITHMS
-from .flight import (TIME_MARGIN_S, TRACKING_ALLOWANCE_M, TURN_RADIUS_FACTOR, Flight,
-                     FlightParams, FlightPlanner, vessel_defaults)
-from .replanner import ReplanResult, Replanner, ReplannerError, code_fingerprint
+from .config import PlannerConfig, resolve_scenario_path
+from .flight import Flight, FlightPlanner
+from .parameters import PARAMETERS
+from .replanner import ReplanResult, code_fingerprint
 from .schedule import ReplanSchedule
 
-__all__ = ['PlannerConfig', 'PlannerNode', 'ConfigError', 'main', 'PARAMETERS']
+__all__ = ['PlannerConfig', 'PlannerNode', 'ConfigError', 'main', 'PARAMETERS', 'feed',
+           'resolve_scenario_path']
 
-_PKG_CONFIG = Path(__file__).resolve().parent.parent / 'config'
 NODE_NAME = 'planner_node'
 DIAG_NAME = T.PLANNER_STATUS
 _NAN = float('nan')
 INPUT_DEPTH = 200  # subscription depth of /usv/odom and /obstacles/tracks
 REFUSAL_REPORT_S = 1.0  # [s wall] at most one log line and ERROR status per topic per second
 T_ODOM, T_TRACKS = '/usv/odom', '/obstacles/tracks'
-
-
-#: The node's ROS parameters, declared once (:mod:`usv_interfaces_py.params`).
-PARAMETERS: tuple[Param, ...] = (
-    Param('scenario', str(_PKG_CONFIG / 'workspace1.yaml'),
-          'base scenario file: bounds, grid resolution, ship domain, weights and optimizer '
-          'parameters (its start/vessels are replaced by odometry/tracks)'),
-    Param('algorithm', 'acols_oc', 'optimizer: ' + ', '.join(ALGORITHMS)),
-    Param('iterations', 50, 'optimizer iterations per replan', 1, 1_000_000),
-    Param('time_budget', 0.0, 'wall-clock budget per replan [s]; 0 = use iterations '
-          '(> 0 is not reproducible)', 0.0, 3600.0),
-    Param('replan_period', 20.0, 'sim time between replans [s]; replan k is at k * period '
-          '(one 100 m grid step at 5 m/s)', 0.01, 3600.0),
-    Param('commit_horizon', 40.0, 'replans start where the USV will be this far ahead on the '
-          'plan in force [s sim]; 0 = always from the odometry', 0.0, 3600.0),
-    Param('replace_margin', 0.02, 'a new plan replaces the one in force only when it lowers '
-          'the objective by this fraction (or the one in force became infeasible)', 0.0, 1.0),
-    Param('deviation_limit', TRACKING_ALLOWANCE_M, 'farther than this from where the plan puts '
-          'it now, the USV is off its plan and the next replan starts from the odometry [m] '
-          '(default: the tracking allowance)', 0.0, 1.0e5),
-    Param('tracking_allowance', TRACKING_ALLOWANCE_M, 'how far the ship strays from a plan '
-          'beyond its hull [m] (bench/bench_tracking.py); the planning margin is half the hull '
-          'length plus this, added to the safety distance for planning only', 0.0, 1.0e4),
-    Param('time_margin', TIME_MARGIN_S, 'schedule-slip margin [s]: for planning, each vessel\'s '
-          'domain grows fore and aft by its speed times this, so that a USV some seconds off '
-          'its plan\'s schedule still clears the domains it was planned to pass',
-          0.0, 600.0),
-    Param('turn_radius', -1.0, 'fillet radius of the published path [m]; -1 = '
-          f'{TURN_RADIUS_FACTOR:g} x the vessel\'s turning radius at 5 m/s, 0 = publish the '
-          'grid path', -1.0, 1.0e5),
-    Param('input_timeout', 1.0, 'until a first /obstacles/tracks arrives, plan without vessels '
-          'once odometry is this far past the replan time [s sim]', 0.0, 3600.0),
-    Param('max_stamp_jump', 60.0, 'inputs stamped more than this after the last accepted '
-          'odometry are from the future and refused [s sim]', 0.001, 1.0e6),
-    Param('max_input_age', 10.0, 'a replan whose last valid tracks are older than this reports '
-          'them stale (ERROR; it still plans on them, moved at their velocity) [s sim]',
-          0.0, 1.0e6),
-    Param('goal_tolerance', 0.0, 'within this of the goal the planner reports "goal reached" '
-          'and stops replanning until a new goal [m]; 0 = one USV length (as the simulator)',
-          0.0, 1.0e5),
-    Param('seed', 0, 'random seed; replan k uses seed + k', 0, 2**31 - 1),
-    Param('goal_x', _NAN, 'goal x [m] in map; NaN = wait for /goal_pose (which always '
-          'overrides)'),
-    Param('goal_y', _NAN, 'goal y [m] in map; NaN = wait for /goal_pose'),
-    Param('grid_resolution', 0.0, 'grid resolution override [m per cell]; 0 = the '
-          'scenario\'s', 0.0, 1000.0),
-    Param('w_energy', -1.0, 'objective weight W1 (energy); -1 = the scenario\'s', -1.0, 1.0e6),
-    Param('w_time', -1.0, 'objective weight W2 (time); -1 = the scenario\'s', -1.0, 1.0e6),
-    Param('w_collision', -1.0, 'objective weight W3 (Sigma P_i C_i); -1 = the scenario\'s',
-          -1.0, 1.0e6),
-    Param('w_delta_teta', -1.0, 'objective weight W4 (DeltaTeta); -1 = the scenario\'s',
-          -1.0, 1.0e6),
-    Param('use_scenario_obstacles', True, 'plan around the scenario file\'s static obstacles '
-          'until a /obstacles/static message arrives'),
-    Param('escape_scale', 0.25, 'when the USV is already inside an island\'s margin (that '
-          'island shrinks), a vessel\'s red zone (domains sized at this fraction) or just '
-          'outside the bounds, plan the way out (diagnostics WARN); 0 = off (no plan then)',
-          0.0, 1.0),
-    Param('colregs', True, 'plan each vessel\'s ship domain by its COLREG role (give-way: '
-          'astern of its bow, head-on: port to port, stand-on: hold course until it is seen '
-          'not to act; usv_planner.colregs); false = the paper\'s symmetric domains'),
-    Param('drop_late_replans', False, 'when planning falls behind, skip to the newest replan '
-          'time (not reproducible)'),
-    Param('record', '', 'bag directory to record every input and output topic to (MCAP); '
-          '\'\' = off'),
-)
-
-
-@dataclass(frozen=True)
-class PlannerConfig:
-    """The planner node's parameters, validated (see :data:`PARAMETERS`, which holds their
-    defaults, units and ranges); build with :meth:`from_values`."""
-
-    scenario: str
-    algorithm: str
-    iterations: int
-    time_budget: float
-    replan_period: float
-    commit_horizon: float
-    replace_margin: float
-    deviation_limit: float
-    tracking_allowance: float
-    time_margin: float
-    turn_radius: float
-    input_timeout: float
-    max_stamp_jump: float
-    max_input_age: float
-    goal_tolerance: float
-    seed: int
-    goal_x: float
-    goal_y: float
-    grid_resolution: float
-    w_energy: float
-    w_time: float
-    w_collision: float
-    w_delta_teta: float
-    use_scenario_obstacles: bool
-    escape_scale: float
-    colregs: bool
-    drop_late_replans: bool
-    record: str
-
-    @property
-    def goal(self) -> tuple[float, float] | None:
-        if math.isfinite(self.goal_x) and math.isfinite(self.goal_y):
-            return (self.goal_x, self.goal_y)
-        return None
-
-    @classmethod
-    def from_values(cls, values: dict[str, Any]) -> PlannerConfig:
-        """Validate ``{name: value}`` (missing names take their defaults); raises ConfigError
-        naming the first bad parameter."""
-        config = cls(**validate_values(PARAMETERS, values))
-        config.validate()
-        return config
-
-    def validate(self) -> None:
-        """Raise ConfigError naming the first bad parameter (the checks beyond the table)."""
-        if self.algorithm not in ALGORITHMS:
-            raise ConfigError('algorithm', self.algorithm,
-                              f'must be one of {", ".join(ALGORITHMS)}')
-        for name in ('w_energy', 'w_time', 'w_collision', 'w_delta_teta'):
-            v = getattr(self, name)
-            if v != -1.0 and not v >= 0.0:
-                raise ConfigError(name, v, 'must be >= 0 (or -1 for the scenario\'s weight)')
-        if math.isfinite(self.goal_x) != math.isfinite(self.goal_y):
-            name = 'goal_y' if math.isfinite(self.goal_x) else 'goal_x'
-            raise ConfigError(name, getattr(self, name),
-                              'set both goal_x and goal_y, or neither (NaN)')
-        if self.record and Path(self.record).exists():
-            raise ConfigError('record', self.record, 'exists; choose a new bag directory')
-        if self.turn_radius != -1.0 and self.turn_radius < 0:
-            raise ConfigError('turn_radius', self.turn_radius, 'must be >= 0 (or -1 for the '
-                              'default)')
-
-    def vessel(self, base):
-        """The vessel parameters the base scenario names (raises ConfigError)."""
-        try:
-            return load_vessel_params(vessel_params_path(base))
-        except (FileNotFoundError, ValueError, ScenarioError) as exc:
-            raise ConfigError('scenario', self.scenario, f'vessel parameters: {exc}') from None
-
-    def goal_tolerance_m(self, base) -> float:
-        """The goal tolerance [m]: the parameter, or one hull length (as the simulator)."""
-        if self.goal_tolerance > 0:
-            return self.goal_tolerance
-        return default_goal_tolerance(self.vessel(base))
-
-    def schedule(self, base) -> ReplanSchedule:
-        """The replan schedule these parameters describe (goals checked against ``base``)."""
-        return ReplanSchedule(self.replan_period, input_timeout_s=self.input_timeout,
-                              goal=self.goal, drop_late=self.drop_late_replans,
-                              max_stamp_jump_s=self.max_stamp_jump, bounds=base.bounds)
-
-    def flight_planner(self, base) -> FlightPlanner:
-        """The FlightPlanner these parameters describe, on the base scenario ``base``
-        (raises ConfigError; a grid the vessel cannot fly is refused here, SPEC §6)."""
-        params = self.vessel(base)
-        why = check_grid_suits_vessel(base.grid_resolution, params)
-        if why:
-            raise ConfigError('scenario', self.scenario, why)
-        margin, radius = vessel_defaults(params, tracking_allowance_m=self.tracking_allowance)
-        try:
-            replanner = Replanner(base, algorithm=self.algorithm,
-                                  iterations_per_replan=self.iterations,
-                                  time_budget_s=self.time_budget, seed=self.seed,
-                                  use_scenario_obstacles=self.use_scenario_obstacles,
-                                  escape_scale=self.escape_scale, margin_m=margin,
-                                  time_margin_s=self.time_margin)
-            flight = FlightParams(commit_horizon_s=self.commit_horizon,
-                                  replace_margin=self.replace_margin,
-                                  deviation_m=self.deviation_limit,
-                                  turn_radius_m=radius if self.turn_radius < 0
-                                  else self.turn_radius, colregs=self.colregs)
-        except ReplannerError as exc:
-            raise ConfigError('planner', None, str(exc)) from None
-        return FlightPlanner(replanner, flight)
-
-    def load_scenario(self):
-        """The base scenario with the overrides applied (raises ConfigError)."""
-        try:
-            base = load_scenario(self.scenario)
-        except ScenarioError as exc:
-            detail = exc.reason if exc.field == 'scenario' else str(exc)
-            raise ConfigError('scenario', self.scenario, detail) from None
-        weights = base.weights
-        for name, field_name in (('w_energy', 'energy'), ('w_time', 'time'),
-                                 ('w_collision', 'collision'),
-                                 ('w_delta_teta', 'delta_teta')):
-            v = getattr(self, name)
-            if v >= 0.0:
-                weights = replace(weights, **{field_name: v})
-        base = replace(base, weights=weights)
-        if self.grid_resolution > 0:
-            data = yaml.safe_load(Path(self.scenario).read_text())
-            data['grid_resolution'] = self.grid_resolution
-            try:
-                base = replace(scenario_from_dict(data, source=self.scenario), weights=weights)
-            except ScenarioError as exc:
-                raise ConfigError('grid_resolution', self.grid_resolution, str(exc)) from None
-        if self.goal is not None:
-            x0, x1, y0, y1 = base.bounds
-            if not (x0 <= self.goal_x <= x1 and y0 <= self.goal_y <= y1):
-                raise ConfigError('goal_x/goal_y', (self.goal_x, self.goal_y),
-                                  f'outside the scenario bounds {list(base.bounds)}')
-        return base
 
 
 def _stamp_s(stamp) -> float:
@@ -588,7 +373,8 @@ class PlannerNode:
                 'warm_path_feasible': result.warm_path_feasible, 'escape': result.escape,
             })
         if flight is not None:
-            values.update({'kept': flight.kept, 'committed': flight.committed,
+            values.update({'outcome': flight.outcome, 'kept': flight.kept,
+                           'committed': flight.committed,
                            'corners_kept': flight.corners_kept,
                            'deviation_m': flight.deviation_m,
                            'published_poses': len(flight.path),
@@ -602,18 +388,6 @@ class PlannerNode:
                                     hardware_id=self.node.get_fully_qualified_name())
         self.pub_diag.publish(msg)
         self._write(DIAGNOSTICS, msg)
-
-
-def resolve_scenario_path(path: str) -> str:
-    """``path`` as given if it exists, else relative to this package's ``config/`` parent
-    (so ``config/workspace1.yaml`` works from any directory), else unchanged."""
-    p = Path(path)
-    if p.is_absolute() or p.exists():
-        return str(p)
-    for base in (_PKG_CONFIG.parent, _PKG_CONFIG):
-        if (base / p).exists():
-            return str(base / p)
-    return path
 
 
 def declare_config(node) -> PlannerConfig:

@@ -1,7 +1,8 @@
 """Receding-horizon replanning: one optimizer run per replan, warm-started from the last one.
 
 ROS-free (no rclpy): the planner node turns messages into arrays and calls
-:meth:`Replanner.replan`; tests and the replay tool call it directly.
+:meth:`usv_planner.flight.FlightPlanner.replan`, which calls :meth:`Replanner.plan`; tests and
+the replay tool call it directly.
 
 Each replan builds a per-replan scenario from the base scenario (bounds, grid resolution,
 ship domain, weights, optimizer parameters) with ``dataclasses.replace``:
@@ -14,12 +15,16 @@ ship domain, weights, optimizer parameters) with ``dataclasses.replace``:
 * static obstacles <- ``/obstacles/static`` rows ``[x, y, radius]`` (or the scenario's),
 * goal <- ``(x, y)``.
 
-Warm start: the pheromone (``tau``, ``tau_v``) of the previous replan is carried over while
-the goal, the static obstacles and the grid stay the same, and the previous best path's
-suffix from the grid node of the current position is offered as a seed path (row 0 gets the
-current heading and speed mode; if that breaks the turn limit the kernel rejects it as
-infeasible). Seeds: replan ``k`` runs with ``seed + k``, so a run is reproducible; with a wall
-``time_budget_s`` the iteration count depends on the machine and it is not.
+Pure: :meth:`Replanner.plan` keeps nothing between calls. What one replan hands to the next
+-- its warm start, a :class:`Memory` -- comes back in the result (``result.memory``) and the
+caller passes it to the next call (:class:`usv_planner.flight.FlightPlanner` owns it, with the
+plan in force). Warm start: the pheromone (``tau``, ``tau_v``) of the previous optimizer run is
+carried over while the goal, the static obstacles and the grid stay the same, and the seed
+path's suffix (the plan in force, or the last feasible run) from the grid node of the current
+position is offered as a seed path (row 0 gets the current heading and speed mode; if that
+breaks the turn limit the kernel rejects it as infeasible). Seeds: replan ``k`` runs with
+``seed + k``, so a run is reproducible; with a wall ``time_budget_s`` the iteration count
+depends on the machine and it is not.
 
 Escape (``escape_scale`` > 0, :mod:`usv_planner.escape`): a USV already inside an island's
 safety margin, a vessel's red zone or just outside the bounds gets a plan out of it; and when
@@ -48,10 +53,12 @@ from .cost import C_FEASIBLE, C_OF
 from .errors import ReplannerError
 from .grid import are_neighbours, grid_size, nearest_direction
 from .optimizers import ALGORITHMS, PlanResult, Steps, WarmStart, evaluate_steps, plan
+from .parameters import default
 from .problem import PlanningError, Problem, build_problem, energy_table
 
-__all__ = ['code_fingerprint', 'PLAN_MODULES', 'ReplanResult', 'Replanner', 'ReplannerError',
-           'path_heading_ok', 'rows_to_steps']
+__all__ = ['code_fingerprint', 'PLAN_MODULES', 'Memory', 'ReplanResult', 'Replanner',
+           'ReplannerError', 'path_heading_ok', 'rows_to_steps', 'NO_FALLBACK', 'ESCAPE',
+           'LEAST_RISK']
 
 _NAN = float('nan')
 
@@ -96,6 +103,29 @@ class _Planned(NamedTuple):
     start_s: float  # time of the scenario's start [s] (later than now with a lead-in)
 
 
+#: what a replan fell back to (``ReplanResult.fallback``): nothing, the escape margins (the
+#: USV inside an island's margin or a red zone, or outside the bounds), or the least-risk
+#: plan (no path keeps out of the full ship domains)
+NO_FALLBACK, ESCAPE, LEAST_RISK = '', 'escape', 'least_risk'
+
+
+@dataclass(frozen=True)
+class Memory:
+    """What one replan hands to the next (its warm start); the caller keeps it.
+
+    ``tau``, ``tau_v``: the pheromone of the last optimizer run, for the problem ``key``
+    (bounds, grid, goal, static obstacles: a new key starts afresh). ``steps``, ``times``:
+    the seed path -- grid steps and their absolute times [s] -- of the plan in force (see
+    :meth:`Replanner.seeded`) or of the last feasible optimizer run; None before any plan.
+    """
+
+    tau: np.ndarray | None = field(default=None, repr=False)
+    tau_v: np.ndarray | None = field(default=None, repr=False)
+    key: bytes | None = field(default=None, repr=False)
+    steps: Steps | None = field(default=None, repr=False)
+    times: np.ndarray | None = field(default=None, repr=False)
+
+
 @dataclass(frozen=True)
 class ReplanResult:
     """Outcome of one replan.
@@ -123,6 +153,7 @@ class ReplanResult:
     warm_path: bool = False  # a suffix of the previous path was offered as a seed path
     warm_path_feasible: bool = False  # ... and it was feasible in the new problem
     escape: bool = False  # planned with the escape margins (see Replanner's escape_scale)
+    fallback: str = NO_FALLBACK  # NO_FALLBACK, ESCAPE or LEAST_RISK (``escape`` for either)
     #: time of the optimizer's start [s] (``now_s``, later with a lead-in row): the time the
     #: planned scenario's vessel positions refer to
     start_s: float = _NAN
@@ -130,6 +161,8 @@ class ReplanResult:
     #: ``scenario`` is what the optimizer planned on
     inputs_scenario: Scenario | None = field(default=None, repr=False)
     scenario: Scenario | None = field(default=None, repr=False)
+    #: the warm start for the next replan (pass it to :meth:`Replanner.plan`)
+    memory: Memory = field(default_factory=Memory, repr=False)
 
     @property
     def ok(self) -> bool:
@@ -151,13 +184,15 @@ def rows_to_steps(problem: Problem, rows: np.ndarray) -> Steps:
 
 
 class Replanner:
-    """Plans from the current state every time :meth:`replan` is called.
+    """Plans from the current state every time :meth:`plan` is called; keeps no state of its
+    own between calls (the warm start travels in :class:`Memory`).
 
     Args:
         base_scenario: bounds, grid resolution, ship domain, weights and optimizer
             parameters (its start, goal and vessels are replaced at every replan).
         algorithm: one of :data:`usv_planner.optimizers.ALGORITHMS`.
-        iterations_per_replan: optimizer iterations per replan (default: the scenario's).
+        iterations_per_replan: optimizer iterations per replan; None = the scenario's (the
+            paper's offline budget, far more than a replan needs).
         time_budget_s: wall-clock budget per replan [s]; when > 0 it replaces
             ``iterations_per_replan`` (runs in chunks until the budget is spent; not
             reproducible across machines).
@@ -178,13 +213,18 @@ class Replanner:
             ``margin_m``: each vessel's domain grows fore and aft by its speed times this, so
             that a USV some seconds off its plan's schedule still clears a domain the plan
             crossed ahead of or behind (the ship needs 24-29 s to change speed, SPEC §6).
+
+    The defaults are ``planner_node``'s (:mod:`usv_planner.parameters`), except ``margin_m``,
+    which depends on the vessel: :func:`usv_planner.config.planner_for` builds the whole
+    planner the node runs.
     """
 
-    def __init__(self, base_scenario: Scenario, *, algorithm: str = 'acols_oc',
-                 iterations_per_replan: int | None = None, time_budget_s: float = 0.0,
-                 seed: int = 0, use_scenario_obstacles: bool = True,
-                 backend: str = 'numba', escape_scale: float = 0.25,
-                 margin_m: float = 0.0, time_margin_s: float = 0.0) -> None:
+    def __init__(self, base_scenario: Scenario, *, algorithm: str = default('algorithm'),
+                 iterations_per_replan: int | None = default('iterations'),
+                 time_budget_s: float = default('time_budget'), seed: int = default('seed'),
+                 use_scenario_obstacles: bool = default('use_scenario_obstacles'),
+                 backend: str = 'numba', escape_scale: float = default('escape_scale'),
+                 margin_m: float = 0.0, time_margin_s: float = default('time_margin')) -> None:
         if algorithm not in ALGORITHMS:
             raise ReplannerError(f'algorithm = {algorithm!r}: must be one of '
                                  f'{", ".join(ALGORITHMS)}')
@@ -211,21 +251,9 @@ class Replanner:
         self.seed = int(seed)
         self.use_scenario_obstacles = use_scenario_obstacles
         self.backend = backend
-        self._energy = energy_table(base_scenario)
-        self._count = 0
-        self._warm: WarmStart | None = None
-        self._warm_key: bytes | None = None
-        self._prev: ReplanResult | None = None
-        self._last_plan: ReplanResult | None = None  # last feasible replan
-        self._prev_steps: Steps | None = None
-        self._prev_times: np.ndarray | None = None  # t of _prev_steps' rows [s]
+        self._energy = energy_table(base_scenario)  # a table of the vessel: never changes
 
     # --- public -----------------------------------------------------------------------
-    @property
-    def previous(self) -> ReplanResult | None:
-        """The last replan's result."""
-        return self._prev
-
     def warmup(self) -> float:
         """Plan a tiny problem once so numba compiles (or loads its cache); returns [s]."""
         t0 = time.perf_counter()
@@ -331,9 +359,9 @@ class Replanner:
         scenario, note = escape.escape_for(scenario, self.escape_scale)
         return _Planned(scenario, None, warnings, dropped, lead_in, note, inputs, start_s)
 
-    def seed_with(self, rows: np.ndarray) -> None:
-        """Offer grid rows ``(t [s] absolute, x, y, heading, speed)`` (a plan in force) as
-        the next replans' seed path instead of the last optimizer result."""
+    def seeded(self, memory: Memory, rows: np.ndarray) -> Memory:
+        """``memory`` with grid rows ``(t [s] absolute, x, y, heading, speed)`` (a plan in
+        force) as the seed path of the next replans instead of the last optimizer result."""
         rows = np.asarray(rows, dtype=np.float64)
         x_min, _, y_min, _ = self.base.bounds
         res = self.base.grid_resolution
@@ -343,8 +371,7 @@ class Replanner:
         dirs = np.array([nearest_direction(h) for h in rows[:, 3]], dtype=np.int64)
         modes = np.argmin(np.abs(rows[:, 4:5] - np.asarray(SPEED_MODES)[None, :]),
                           axis=1).astype(np.int64)
-        self._prev_steps = Steps(ix * ny + iy, dirs, modes)
-        self._prev_times = rows[:, 0].copy()
+        return replace(memory, steps=Steps(ix * ny + iy, dirs, modes), times=rows[:, 0].copy())
 
     def planning_view(self, scenario: Scenario, roles=None) -> Scenario:
         """``scenario`` as the optimizer sees it: the safety distance grown by ``margin_m``,
@@ -406,10 +433,11 @@ class Replanner:
         cost, _ = evaluate_steps(problem, rows_to_steps(problem, rows))
         return float(cost[C_OF])
 
-    def replan(self, now_s: float, state, tracks=None, static=None, goal=None, *,
-               tracks_stamp_s: float | None = None, index: int | None = None,
-               roles=None) -> ReplanResult:
-        """Plan from ``state`` at sim time ``now_s`` [s].
+    def plan(self, now_s: float, state, tracks=None, static=None, goal=None, *,
+             tracks_stamp_s: float | None = None, index: int = 0, roles=None,
+             memory: Memory | None = None) -> ReplanResult:
+        """Plan from ``state`` at sim time ``now_s`` [s]; the next call's warm start is
+        ``result.memory``.
 
         Args:
             now_s: time of ``state`` [s]; the path's ``t`` column is ``now_s`` + planned time.
@@ -420,34 +448,36 @@ class Replanner:
             goal: ``(x, y)`` [m] or None (-> error).
             tracks_stamp_s: time of the tracks [s] (default ``now_s``); vessels are moved
                 at constant velocity to ``now_s``.
-            index: replan number used for the seed (``seed + index``); default: a counter.
+            index: replan number used for the seed (``seed + index``).
             roles: the COLREG roles (:class:`usv_planner.colregs.Roles`) for the planning
                 domains; None = the paper's symmetric domains.
+            memory: the previous replan's ``result.memory`` (None: a cold start).
         """
-        k = self._count if index is None else int(index)
-        self._count = k + 1
+        k = int(index)
+        memory = Memory() if memory is None else memory
         seed = self.seed + k
         base = dict(index=k, now_s=float(now_s), seed=seed, algorithm=self.algorithm,
                     iterations=0)
         if not math.isfinite(now_s):
-            return self._finish(ReplanResult(**base, path=np.zeros((0, 5)), feasible=False,
-                                             error=f'replan time {now_s!r} is not finite'))
+            return ReplanResult(**base, path=np.zeros((0, 5)), feasible=False,
+                                error=f'replan time {now_s!r} is not finite', memory=memory)
         p = self._planned_scenario(state, tracks, static, goal, now_s, tracks_stamp_s, roles)
         n_tracks = 0 if tracks is None else len(np.asarray(tracks).reshape(-1, 7))
         warnings = p.warnings + ([p.note] if p.note else [])
         common = dict(warnings=tuple(warnings), n_tracks=n_tracks, n_dropped_tracks=p.dropped)
         if p.scenario is None:
-            return self._finish(ReplanResult(**base, path=np.zeros((0, 5)), feasible=False,
-                                             error=p.error, **common))
-        result = self._plan_on(p.scenario, base, common, p.start_s)
+            return ReplanResult(**base, path=np.zeros((0, 5)), feasible=False, error=p.error,
+                                memory=memory, **common)
+        result = self._plan_on(p.scenario, base, common, p.start_s, memory)
         fell_back = False
         if not result.ok and result.scenario is not None and p.scenario.vessels:
             result, fell_back = self._least_risk(result, p.scenario, base, common, p.start_s)
         if p.lead_in is not None and result.ok:
             result = replace(result, path=np.vstack([p.lead_in, result.path]))
-        return self._finish(replace(result, escape=(p.note is not None or p.lead_in is not None
-                                                    or fell_back),
-                                    inputs_scenario=p.inputs, start_s=p.start_s))
+        fallback = (LEAST_RISK if fell_back else
+                    ESCAPE if p.note is not None or p.lead_in is not None else NO_FALLBACK)
+        return replace(result, escape=fallback != NO_FALLBACK, fallback=fallback,
+                       inputs_scenario=p.inputs, start_s=p.start_s)
 
     def _least_risk(self, failed: ReplanResult, scenario: Scenario, base: dict, common: dict,
                     start_s: float) -> tuple[ReplanResult, bool]:
@@ -463,51 +493,50 @@ class Replanner:
             note = (f'least-risk plan ({failed.error}; planned with the ship domains at '
                     f'{scale:g} of t_sample/r_min/dislimit)')
             result = self._plan_on(smaller, base, {**common, 'warnings': (*common['warnings'],
-                                                                           note)}, start_s)
+                                                                           note)}, start_s,
+                                   failed.memory)
             if result.ok:
                 return result, True
+            failed = replace(failed, memory=result.memory)
         return failed, False
 
-    def _plan_on(self, scenario: Scenario, base: dict, common: dict,
-                 now_s: float) -> ReplanResult:
-        """One optimizer run on the per-replan ``scenario`` (no bookkeeping of the result)."""
+    def _plan_on(self, scenario: Scenario, base: dict, common: dict, now_s: float,
+                 memory: Memory) -> ReplanResult:
+        """One optimizer run on the per-replan ``scenario``, warm-started from ``memory``;
+        the result's ``memory`` is what it leaves for the next run."""
         conflict = escape.start_conflict(scenario)
         if conflict:
             return ReplanResult(**base, path=np.zeros((0, 5)), feasible=False, error=conflict,
-                                scenario=scenario, **common)
+                                scenario=scenario, memory=memory, **common)
         try:
             problem = build_problem(scenario, energy=self._energy)
         except (ScenarioError, PlanningError) as exc:
             return ReplanResult(**base, path=np.zeros((0, 5)), feasible=False,
-                                error=str(exc), scenario=scenario, **common)
+                                error=str(exc), scenario=scenario, memory=memory, **common)
 
-        warm, warm_path, warm_ok = self._warm_start(problem, scenario, now_s)
+        warm, warm_path, warm_ok, memory = self._warm_start(problem, scenario, now_s, memory)
         t0 = time.perf_counter()
         result, iters = self._run(problem, base['seed'], warm)
         runtime = time.perf_counter() - t0
         if result.warm is not None:
-            self._warm = WarmStart(result.warm.tau, result.warm.tau_v)
-        self._warm_key = self._key(scenario)
+            memory = replace(memory, tau=result.warm.tau, tau_v=result.warm.tau_v)
+        memory = replace(memory, key=self._key(scenario))
         if not result.feasible:
             return ReplanResult(
                 **{**base, 'iterations': iters}, path=np.zeros((0, 5)), feasible=False,
                 runtime_s=runtime, error=self._why_infeasible(problem, iters),
-                warm_path=warm_path, warm_path_feasible=warm_ok, scenario=scenario, **common)
-        self._prev_steps = result.steps
+                warm_path=warm_path, warm_path_feasible=warm_ok, scenario=scenario,
+                memory=memory, **common)
         path = result.path.copy()
         path[:, 0] += now_s
-        self._prev_times = path[:, 0].copy()
+        memory = replace(memory, steps=result.steps, times=path[:, 0].copy())
         return ReplanResult(
             **{**base, 'iterations': iters}, path=path, feasible=True,
             objective=result.objective, terms=result.terms(), runtime_s=runtime,
-            warm_path=warm_path, warm_path_feasible=warm_ok, scenario=scenario, **common)
+            warm_path=warm_path, warm_path_feasible=warm_ok, scenario=scenario,
+            memory=memory, **common)
 
     # --- internals --------------------------------------------------------------------
-    def _finish(self, result: ReplanResult) -> ReplanResult:
-        self._prev = result
-        if result.ok:
-            self._last_plan = result
-        return result
 
     @classmethod
     def _why_infeasible(cls, problem: Problem, iters: int) -> str:
@@ -542,23 +571,24 @@ class Replanner:
                                   beam=float(beam)))
         return tuple(vessels), int((~good).sum())
 
-    def _warm_start(self, problem: Problem, scenario: Scenario,
-                    now_s: float) -> tuple[WarmStart | None, bool, bool]:
-        if self._warm is None or self._warm_key != self._key(scenario) \
-                or self._warm.tau.shape != (problem.nx * problem.ny,):
-            self._prev_steps = None
-            return None, False, False
-        warm = WarmStart(self._warm.tau, self._warm.tau_v)
-        prev, steps = self._last_plan, self._prev_steps
-        if steps is None or prev is None or not prev.feasible or prev.scenario is None:
-            return warm, False, False
+    def _warm_start(self, problem: Problem, scenario: Scenario, now_s: float, memory: Memory
+                    ) -> tuple[WarmStart | None, bool, bool, Memory]:
+        """(warm start, seed path offered, seed path feasible, memory): a new problem key
+        drops the pheromone and the seed path."""
+        if memory.tau is None or memory.key != self._key(scenario) \
+                or memory.tau.shape != (problem.nx * problem.ny,):
+            return None, False, False, replace(memory, steps=None, times=None)
+        warm = WarmStart(memory.tau, memory.tau_v)
+        steps = memory.steps
+        if steps is None:
+            return warm, False, False, memory
         start = int(problem.ip[I_START])
         hits = np.flatnonzero(steps.node == start)
         if hits.size == 0:
-            return warm, False, False
-        i = int(hits[np.argmin(np.abs(self._prev_times[hits] - now_s))])
+            return warm, False, False, memory
+        i = int(hits[np.argmin(np.abs(memory.times[hits] - now_s))])
         if i >= steps.n:
-            return warm, False, False
+            return warm, False, False, memory
         sx, sy, sh, sv = scenario.start
         node = steps.node[i:].copy()
         dirs = steps.dirs[i:].copy()
@@ -567,10 +597,10 @@ class Replanner:
         modes[0] = int(np.argmin(np.abs(np.asarray(SPEED_MODES) - sv)))
         suffix = Steps(node, dirs, modes)
         if suffix.n > problem.max_steps:
-            return warm, False, False
+            return warm, False, False, memory
         warm.steps = suffix
         cost, _ = evaluate_steps(problem, suffix)
-        return warm, True, bool(cost[C_FEASIBLE] > 0)
+        return warm, True, bool(cost[C_FEASIBLE] > 0), memory
 
     def _run(self, problem: Problem, seed: int, warm: WarmStart | None) -> tuple[PlanResult, int]:
         if self.time_budget_s <= 0:
