@@ -48,8 +48,9 @@ sys.path.insert(0, str(ROOT))
 
 from usv_interfaces_py.scenario import load_scenario, vessel_params_path  # noqa: E402
 from usv_interfaces_py.vessel import load_vessel_params  # noqa: E402
-from usv_planner.flight import (TIME_MARGIN_S, TRACKING_ALLOWANCE_M, FlightParams,  # noqa: E402
+from usv_planner.flight import (ESCAPE, LEAST_RISK, OUTCOMES, FlightParams,  # noqa: E402
                                 FlightPlanner, vessel_defaults)
+from usv_planner.parameters import default  # noqa: E402
 from usv_planner.replanner import Replanner  # noqa: E402
 from usv_interfaces_py.convert import array_to_path, sec_to_stamp  # noqa: E402
 from usv_sim.node import plan_rows_from_path  # noqa: E402
@@ -72,7 +73,7 @@ def closed_loop(path: str, seed: int, opts: dict) -> dict:
     radius = radius if opts['turn_radius'] is None else opts['turn_radius']
     rp = Replanner(sc, algorithm=opts['algorithm'], iterations_per_replan=opts['iterations'],
                    seed=seed, escape_scale=opts['escape_scale'], margin_m=margin,
-                   time_margin_s=opts.get('time_margin', TIME_MARGIN_S))
+                   time_margin_s=opts.get('time_margin', default('time_margin')))
     fp = FlightPlanner(rp, FlightParams(commit_horizon_s=opts['commit_horizon'],
                                         replace_margin=opts['replace_margin'],
                                         deviation_m=opts['deviation'], turn_radius_m=radius,
@@ -80,6 +81,7 @@ def closed_loop(path: str, seed: int, opts: dict) -> dict:
     fp.warmup()
     steps = int(round(opts['period'] / sim.dt))
     n = dict(replans=0, no_plan=0, escapes=0, kept=0, committed=0, corners_kept=0, refused=0)
+    outcomes = dict.fromkeys(OUTCOMES, 0)  # how many replans took each named outcome
     latency = []
     k = 0
     while sim.time < opts['time_limit'] and not sim.encounters.reached_goal:
@@ -89,10 +91,11 @@ def closed_loop(path: str, seed: int, opts: dict) -> dict:
         latency.append(time.perf_counter() - t0)
         k += 1
         n['replans'] += 1
+        outcomes[fl.outcome] += 1
         if fl.ok:
             n['kept'] += fl.kept
             n['committed'] += fl.committed and not fl.kept
-            n['escapes'] += fl.result.escape and not fl.kept
+            n['escapes'] += fl.outcome in (ESCAPE, LEAST_RISK)
             if not fl.kept:
                 n['corners_kept'] += fl.corners_kept
                 # through the wire and the simulator node's check, as over DDS: a plan the
@@ -109,7 +112,7 @@ def closed_loop(path: str, seed: int, opts: dict) -> dict:
             if sim.encounters.reached_goal:
                 break
     s = sim.summary()
-    s.update(n, scenario=Path(path).stem, seed=seed, traffic=opts.get('traffic', 'passive'),
+    s.update(n, outcomes=outcomes, scenario=Path(path).stem, seed=seed, traffic=opts.get('traffic', 'passive'),
              traffic_events=sim.traffic.events(),
              latency_median_s=float(np.median(latency)) if latency else math.nan,
              latency_p95_s=float(np.percentile(latency, 95)) if latency else math.nan)
@@ -228,23 +231,26 @@ def main(argv=None) -> int:
                     default=['config/workspace1.yaml', 'config/workspace2.yaml'],
                     help='scenario files or globs (e.g. "config/encounters/*.yaml")')
     ap.add_argument('--seeds', nargs='+', default=['0-3'], help='e.g. 0-15 or 0,3,5')
-    ap.add_argument('--algorithm', default='acols_oc')
-    ap.add_argument('--iterations', type=int, default=50, help='per replan')
-    ap.add_argument('--replan-period', type=float, default=20.0, help='[s of sim time]')
-    ap.add_argument('--commit-horizon', type=float, default=40.0, help='[s of sim time]')
-    ap.add_argument('--replace-margin', type=float, default=0.02)
-    ap.add_argument('--deviation', type=float, default=TRACKING_ALLOWANCE_M,
+    # the planner node's defaults (usv_planner.parameters)
+    ap.add_argument('--algorithm', default=default('algorithm'))
+    ap.add_argument('--iterations', type=int, default=default('iterations'), help='per replan')
+    ap.add_argument('--replan-period', type=float, default=default('replan_period'),
+                    help='[s of sim time]')
+    ap.add_argument('--commit-horizon', type=float, default=default('commit_horizon'),
+                    help='[s of sim time]')
+    ap.add_argument('--replace-margin', type=float, default=default('replace_margin'))
+    ap.add_argument('--deviation', type=float, default=default('deviation_limit'),
                     help='[m] off-plan distance that replans from the state')
     ap.add_argument('--margin', type=float, default=None,
                     help='[m] planning margin (default: half the hull + the tracking allowance)')
     ap.add_argument('--turn-radius', type=float, default=None,
                     help='[m] fillet radius (default: 2 x the turning radius at 5 m/s; 0 = no '
                          'smoothing)')
-    ap.add_argument('--escape-scale', type=float, default=0.25)
+    ap.add_argument('--escape-scale', type=float, default=default('escape_scale'))
     ap.add_argument('--colregs', choices=('on', 'off'), default='on',
                     help='plan with COLREG roles (on, the planner node\'s default) or the '
                          'paper\'s symmetric domains (off)')
-    ap.add_argument('--time-margin', type=float, default=TIME_MARGIN_S,
+    ap.add_argument('--time-margin', type=float, default=default('time_margin'),
                     help='[s] schedule-slip margin: domains grow fore and aft by V x this')
     ap.add_argument('--time-limit', type=float, default=4000.0, help='[s of sim time]')
     ap.add_argument('--tracker-noise', type=float, nargs=2, default=(0.0, 0.0),

@@ -67,7 +67,7 @@ from bench_closed_loop import (COUNTS, closed_loop, parse_seeds, print_failures,
                                run_batch, _closest_hull)
 from usv_interfaces_py.domain import ship_domain_axes  # noqa: E402
 from usv_interfaces_py.scenario import load_scenario  # noqa: E402
-from usv_planner.flight import TIME_MARGIN_S, TRACKING_ALLOWANCE_M  # noqa: E402
+from usv_planner.parameters import default  # noqa: E402
 from usv_tools import batch  # noqa: E402
 
 RES = 100.0
@@ -334,13 +334,15 @@ def write_worlds(seeds, out_dir: Path) -> list[Path]:
     return paths
 
 
-def default_opts(time_limit: float, time_margin: float = TIME_MARGIN_S,
-                 colregs: bool = True) -> dict:
-    """bench_closed_loop's defaults (the planner node's)."""
-    return dict(algorithm='acols_oc', iterations=50, period=20.0, commit_horizon=40.0,
-                replace_margin=0.02, deviation=TRACKING_ALLOWANCE_M, margin=None,
-                turn_radius=None, escape_scale=0.25, time_limit=time_limit,
-                tracker_noise=(0.0, 0.0), time_margin=time_margin, colregs=colregs)
+def default_opts(time_limit: float, time_margin: float = default('time_margin'),
+                 colregs: bool = default('colregs')) -> dict:
+    """bench_closed_loop's defaults (the planner node's: usv_planner.parameters)."""
+    return dict(algorithm=default('algorithm'), iterations=default('iterations'),
+                period=default('replan_period'), commit_horizon=default('commit_horizon'),
+                replace_margin=default('replace_margin'), deviation=default('deviation_limit'),
+                margin=None, turn_radius=None, escape_scale=default('escape_scale'),
+                time_limit=time_limit, tracker_noise=(0.0, 0.0), time_margin=time_margin,
+                colregs=colregs)
 
 
 def time_limit_for(path: Path, base: float) -> float:
@@ -375,7 +377,7 @@ def main(argv=None) -> int:
     ap.add_argument('--time-limit', type=float, default=4000.0,
                     help='[s of sim time] at least; longer trips get usv_demo\'s automatic '
                     'limit (2 D / 2.5 m/s)')
-    ap.add_argument('--time-margin', type=float, default=TIME_MARGIN_S,
+    ap.add_argument('--time-margin', type=float, default=default('time_margin'),
                     help='[s] the planner\'s schedule-slip margin (Replanner time_margin_s)')
     ap.add_argument('--colregs', choices=('on', 'off'), default='on',
                     help='plan with COLREG roles (on, the planner node\'s default) or the '

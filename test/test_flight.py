@@ -101,7 +101,7 @@ def test_first_replan_plans_from_state_and_is_flyable(which, now, request, defau
     state = start_state(sc)
     fl = fp.replan(now, state, tracks_of(sc, now), None, sc.goal, index=0)
     assert fl.ok, fl.error
-    assert fl.result.ok and not fl.committed and not fl.kept
+    assert fl.result.ok and not fl.committed and not fl.kept and fl.outcome == 'nominal'
     assert fl.result.now_s == now
     np.testing.assert_array_equal(fl.grid, fl.result.path)  # nothing committed before it
     assert fl.path[0, 0] == pytest.approx(now, abs=1e-9)
@@ -283,7 +283,7 @@ def test_less_than_the_horizon_left_keeps_the_plan(headon_v5, defaults):
     now = min(now, float(fl.path[-1, 0]) - 1.0)
     fl2 = fp.replan(now, on_plan_state(fl.path, now), tracks_of(sc, now), None, sc.goal,
                     index=1)
-    assert fl2.kept and fl2.ok
+    assert fl2.kept and fl2.ok and fl2.outcome == 'kept'
     assert fl2.path is fl.path
     assert 'commit horizon' in (fl2.result.error or '')
 
@@ -297,7 +297,7 @@ def test_hysteresis_keeps_the_plan_in_force(headon_v5, defaults):
         now = 20.0 * k
         fl2 = fp.replan(now, on_plan_state(fl.path, now), tracks_of(sc, now), None, sc.goal,
                         index=k)
-        assert fl2.kept, fl2.result.error
+        assert fl2.kept and fl2.outcome == 'kept', fl2.result.error
         assert fl2.result.ok  # a new plan was found, and still not taken
         np.testing.assert_array_equal(fl2.path, fl.path)
         np.testing.assert_array_equal(fl2.grid, fl.grid)
@@ -320,7 +320,7 @@ def test_infeasible_plan_in_force_is_replaced(headon_v5, defaults, replace_margi
     tracks = np.vstack([tracks_of(sc, now), blocker])
     fl2 = fp.replan(now, on_plan_state(fl.path, now), tracks, None, sc.goal, index=1)
     assert fl2.ok, fl2.error
-    assert fl2.committed and not fl2.kept
+    assert fl2.committed and not fl2.kept and fl2.outcome == 'committed'
     res = fl2.result
     c = int(np.flatnonzero(fl.grid[:, 0] >= now + horizon)[0])
     assert res.now_s == fl.grid[c, 0]
@@ -476,3 +476,15 @@ def test_closed_loop_headon_v5_is_safe(headon_v5, defaults):
     assert s['safe'], {c: s[c] for c in ('collisions', 'groundings', 'margin_intrusions',
                                          'red_zone_entries')}
     assert replaced >= 1 and k > replaced  # plans were published, and some kept
+
+
+def test_no_plan_keeps_the_plan_in_force_and_says_so(headon_v5, defaults):
+    """A replan that finds nothing (here: no goal) is the outcome no_plan; the plan in force
+    stays in force, and the next good replan goes on from it."""
+    sc = headon_v5
+    fp = planner(sc, defaults)
+    fl = fp.replan(0.0, start_state(sc), tracks_of(sc), None, sc.goal, index=0)
+    assert fl.ok and fl.outcome == 'nominal'
+    none = fp.replan(20.0, on_plan_state(fl.path, 20.0), tracks_of(sc, 20.0), None, None,
+                     index=1)
+    assert not none.ok and none.outcome == 'no_plan' and fp.current is fl
