@@ -15,8 +15,12 @@ planner_node:
     time_margin: 20.0             # [s] domains grow fore and aft by V x this, for planning (schedule slip)
     turn_radius: -1.0             # [m] fillets of the published path; -1 = 2 x the turning radius at 5 m/s; 0 = grid path
     input_timeout: 1.0            # [s sim] until a first tracks message: plan without vessels this far past
-    max_stamp_jump: 60.0          # [s sim] inputs stamped this far after the last odometry are refused (future)
+    max_stamp_jump: 60.0          # [s sim] inputs stamped this far after the node's clock or the last odometry are refused (future)
     max_input_age: 10.0           # [s sim] last valid tracks older than this at a replan: ERROR (stale)
+    track_expiry: 60.0            # [s sim] last valid tracks older than this: not planned on (ERROR, aged out)
+    max_tracks: 50                # most vessels per replan: the nearest by time to CPA (WARN when more)
+    max_odom_speed: 30.0          # [m/s] odometry jumps beyond this x dt + 50 m are refused; 0 = off
+    odom_reanchor: 10.0           # [s sim] refused jumped odometry that agrees with itself this long is taken
     goal_tolerance: 0.0           # [m] "goal reached" within this (no more replans); 0 = one USV length
     seed: 0                       # replan k uses seed + k
     goal_x: .nan                  # [m]; NaN = wait for /goal_pose (a /goal_pose always overrides)

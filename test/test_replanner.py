@@ -243,11 +243,17 @@ def test_no_escape_from_bad_input(scenario):
         Replanner(scenario, escape_scale=1.5)
 
 
-def test_nan_tracks_dropped_and_reported(replanner, scenario):
+def test_a_nan_track_refuses_the_set_fail_closed(replanner, scenario):
+    """One input policy (usv_planner.inputs): a set with one bad row is refused whole, never
+    planned on in part (the replanner once dropped the row and planned on the rest)."""
     tracks = np.vstack([tracks_of(scenario), [np.nan, 1, 0, 0, 10, 3, 9]])
     r = replanner.replan(0.0, START, tracks, None, scenario.goal)
-    assert r.ok and r.n_dropped_tracks == 1 and 'dropped 1 track' in r.warnings[0]
-    assert len(r.scenario.vessels) == 1
+    assert not r.ok and r.n_dropped_tracks == 0 and r.path.shape == (0, 5)
+    assert r.error == 'tracks refused: row 1 x = nan: must be finite'
+    sc, error, _, _ = replanner.scenario_for(START, None, [[1500.0, 1500.0, -1.0]],
+                                             scenario.goal)
+    assert sc is None and 'static obstacles refused: row 0 radius = -1' in error
+    assert replanner.replan(0.0, START, tracks[:1], None, scenario.goal).ok
 
 
 def test_empty_tracks_and_static_override(replanner, scenario):

@@ -15,7 +15,8 @@ import numpy as np
 
 from usv_interfaces_py.topics import MAP_FRAME
 
-__all__ = ['MAX_SPEED_MPS', 'MAX_YAW_RATE_RPS', 'MAX_LENGTH_M', 'MAX_BEAM_M', 'MAX_RADIUS_M',
+__all__ = ['MAX_SPEED_MPS', 'MAX_YAW_RATE_RPS', 'MAX_LENGTH_M', 'MAX_BEAM_M', 'MIN_LENGTH_M',
+           'MIN_BEAM_M', 'MAX_TRACK_ID', 'MAX_RADIUS_M',
            'MAX_COORD_M', 'check_odom', 'check_tracks', 'check_static', 'check_goal']
 
 #: fastest a surface vessel can go [m/s] (58 kn; the fastest ferries make 40 kn)
@@ -25,6 +26,13 @@ MAX_YAW_RATE_RPS = 2.0
 #: longest ship afloat is 458 m; beam at most 100 m
 MAX_LENGTH_M = 500.0
 MAX_BEAM_M = 100.0
+#: smallest hull a tracker reports [m] (a kayak is 3 m long, 0.6 m wide); below it a length
+#: is not a hull but bytes read in the wrong order (a flipped ``is_bigendian`` turns 88.0
+#: into 6e-41)
+MIN_LENGTH_M = 1.0
+MIN_BEAM_M = 0.3
+#: track ids are whole numbers a FLOAT32 holds exactly
+MAX_TRACK_ID = 2 ** 24
 #: largest island one obstacle point may stand for [m]
 MAX_RADIUS_M = 50_000.0
 #: farthest a coordinate in ``map`` may be from its origin [m] (a local ENU frame)
@@ -83,14 +91,25 @@ def _check_rows(rows: np.ndarray, cols: tuple[str, ...]) -> str | None:
 
 
 def check_tracks(tracks: np.ndarray) -> str | None:
-    """Tracks ``(n, 7)`` ``[x, y, vx, vy, length, beam, id]``: every row finite and real."""
+    """Tracks ``(n, 7)`` ``[x, y, vx, vy, length, beam, id]``: every row finite and real (a
+    hull of a real size, a whole-number id)."""
     if len(tracks) == 0:
         return None
     speed = np.hypot(tracks[:, 2], tracks[:, 3])
     return (_check_rows(tracks, _TRACK_COLS)
             or _first_beyond(speed, 0.0, MAX_SPEED_MPS, 'speed', 'm/s')
-            or _first_beyond(tracks[:, 4], 0.0, MAX_LENGTH_M, 'length', 'm', lo_open=True)
-            or _first_beyond(tracks[:, 5], 0.0, MAX_BEAM_M, 'beam', 'm', lo_open=True))
+            or _first_beyond(tracks[:, 4], MIN_LENGTH_M, MAX_LENGTH_M, 'length', 'm')
+            or _first_beyond(tracks[:, 5], MIN_BEAM_M, MAX_BEAM_M, 'beam', 'm')
+            or _first_bad_id(tracks[:, 6]))
+
+
+def _first_bad_id(ids: np.ndarray) -> str | None:
+    bad = np.nonzero((ids != np.round(ids)) | (ids < 0) | (ids > MAX_TRACK_ID))[0]
+    if not len(bad):
+        return None
+    i = int(bad[0])
+    return f'row {i} id = {ids[i]:.6g}: must be a whole number in [0, {MAX_TRACK_ID}]'
+
 
 
 def check_static(static: np.ndarray) -> str | None:

@@ -62,6 +62,7 @@ from usv_interfaces_py.domain import domain_axes
 from usv_interfaces_py.errors import ConversionError, RecorderError
 from usv_interfaces_py.params import (ConfigError, Param, declare_parameters, init_rclpy,
                                       validate_values)
+from usv_interfaces_py.plausibility import check_frame, goal_in_island, nearest_tracks
 from usv_interfaces_py.recording import BagRecorder
 from usv_interfaces_py.scenario import (ScenarioError, load_scenario, scenario_from_dict,
                                         vessel_params_path)
@@ -123,6 +124,16 @@ PARAMETERS: tuple[Param, ...] = (
     Param('max_input_age', 10.0, 'a replan whose last valid tracks are older than this reports '
           'them stale (ERROR; it still plans on them, moved at their velocity) [s sim]',
           0.0, 1.0e6),
+    Param('track_expiry', 60.0, 'tracks older than this at a replan have aged out: the replan '
+          'plans without them and reports it (ERROR) [s sim]', 0.0, 1.0e6),
+    Param('max_tracks', 50, 'most vessels one replan plans on: the nearest by time to CPA '
+          '(usv_interfaces_py.plausibility.nearest_tracks); the rest are left out and counted '
+          'in /diagnostics (WARN)', 1, 100_000),
+    Param('max_odom_speed', 30.0, 'odometry farther from the last accepted than this speed x '
+          'the time between their stamps + 50 m is a jump the ship cannot make and refused '
+          '(until the new positions agree for odom_reanchor) [m/s]; 0 = off', 0.0, 1.0e4),
+    Param('odom_reanchor', 10.0, 'refused jumped odometry that agrees with itself this long is '
+          'taken as the new position (a position reset) [s sim]', 0.0, 1.0e6),
     Param('goal_tolerance', 0.0, 'within this of the goal the planner reports "goal reached" '
           'and stops replanning until a new goal [m]; 0 = one USV length (as the simulator)',
           0.0, 1.0e5),
@@ -173,6 +184,10 @@ class PlannerConfig:
     input_timeout: float
     max_stamp_jump: float
     max_input_age: float
+    track_expiry: float
+    max_tracks: int
+    max_odom_speed: float
+    odom_reanchor: float
     goal_tolerance: float
     seed: int
     goal_x: float
@@ -238,7 +253,12 @@ class PlannerConfig:
         """The replan schedule these parameters describe (goals checked against ``base``)."""
         return ReplanSchedule(self.replan_period, input_timeout_s=self.input_timeout,
                               goal=self.goal, drop_late=self.drop_late_replans,
-                              max_stamp_jump_s=self.max_stamp_jump, bounds=base.bounds)
+                              max_stamp_jump_s=self.max_stamp_jump, bounds=base.bounds,
+                              chart=(base.static_obstacles if self.use_scenario_obstacles
+                                     else None),
+                              safety_distance_m=base.ship_domain.usv_safety_distance,
+                              max_jump_speed_mps=self.max_odom_speed,
+                              reanchor_s=self.odom_reanchor)
 
     def flight_planner(self, base) -> FlightPlanner:
         """The FlightPlanner these parameters describe, on the base scenario ``base``
@@ -291,6 +311,10 @@ class PlannerConfig:
             if not (x0 <= self.goal_x <= x1 and y0 <= self.goal_y <= y1):
                 raise ConfigError('goal_x/goal_y', (self.goal_x, self.goal_y),
                                   f'outside the scenario bounds {list(base.bounds)}')
+            why = goal_in_island(self.goal, base.static_obstacles,
+                                 base.ship_domain.usv_safety_distance)
+            if why is not None:
+                raise ConfigError('goal_x/goal_y', (self.goal_x, self.goal_y), why)
         return base
 
 
@@ -298,16 +322,21 @@ def _stamp_s(stamp) -> float:
     return int(stamp.sec) + int(stamp.nanosec) * 1e-9
 
 
-def feed(schedule: ReplanSchedule, topic: str, msg) -> str | None:
+def feed(schedule: ReplanSchedule, topic: str, msg, clock_s: float | None = None) -> str | None:
     """Give one input message to the schedule, as the node does (replay does the same, so
-    that it refuses what the node refused); returns why it was refused whole, or None."""
+    that it refuses what the node refused); ``clock_s`` is the receiver's clock [s] (None:
+    none to judge stamps by). Returns why it was refused whole, or None."""
     try:
         stamp = _stamp_s(msg.header.stamp)
-        if topic == T.ODOM:
-            return schedule.add_odom(stamp, odom_to_array(msg))
+        frame = msg.header.frame_id
         if topic == T.GOAL:
-            return schedule.add_goal(stamp, pose_stamped_to_goal(msg),
-                                     frame_id=msg.header.frame_id)
+            return schedule.add_goal(stamp, pose_stamped_to_goal(msg), frame_id=frame,
+                                     clock_s=clock_s)
+        why = check_frame(topic, frame)
+        if why is not None:
+            return why
+        if topic == T.ODOM:
+            return schedule.add_odom(stamp, odom_to_array(msg), clock_s=clock_s)
     except ConversionError as exc:
         return str(exc)
     add, read = ((schedule.add_tracks, cloud_to_tracks) if topic == T.TRACKS
@@ -316,7 +345,7 @@ def feed(schedule: ReplanSchedule, topic: str, msg) -> str | None:
         rows, error = read(msg), None
     except ConversionError as exc:
         rows, error = None, str(exc)
-    return add(stamp, rows, error=error)
+    return add(stamp, rows, error=error, clock_s=clock_s)
 
 
 class PlannerNode:
@@ -350,6 +379,7 @@ class PlannerNode:
         self.last_refusal: dict[str, str] = {}
         self._refusal_said: dict[str, float] = {}
         self.reached_goal: tuple[float, float] | None = None
+        self._tracked = 0  # vessels in the last non-empty tracks planned on
         handlers = {topic: functools.partial(self._on_input, topic)
                     for topic in (T.ODOM, T.TRACKS, T.STATIC, T.GOAL)}
         if recorder is not None:
@@ -393,8 +423,9 @@ class PlannerNode:
 
     # --- input callbacks --------------------------------------------------------------
     def _on_input(self, topic: str, msg) -> None:
+        clock_s = self.node.get_clock().now().nanoseconds * 1e-9
         with self.cond:
-            why = feed(self.schedule, topic, msg)
+            why = feed(self.schedule, topic, msg, clock_s)
             self.cond.notify_all()
         if why is None:
             if topic == T.GOAL:
@@ -492,7 +523,9 @@ class PlannerNode:
                                          throttle_duration_sec=5.0)
             self._publish_diag(None, k, inp, level='ERROR', message=message)
             return
-        flight = self.planner.replan(inp['now_s'], inp['state'], inp['tracks'], inp['static'],
+        tracks, notes = self._tracks_for(inp)
+        inp['tracks_planned'] = 0 if tracks is None else len(tracks)
+        flight = self.planner.replan(inp['now_s'], inp['state'], tracks, inp['static'],
                                      inp['goal'], tracks_stamp_s=inp['tracks_stamp_s'], index=k)
         result = flight.result
         self.results.append(result)
@@ -512,10 +545,35 @@ class PlannerNode:
                 message += ' (' + '; '.join(result.warnings) + ')'
             self.node.get_logger().error(f'replan {k} at {inp["now_s"]:.2f} s: {message}',
                                          throttle_duration_sec=5.0)
+        if notes:
+            if level == 'OK':
+                level = 'WARN'
+            message += ' (' + '; '.join(notes) + ')'
         if faults:
             level = 'ERROR'
             message += ' (' + '; '.join(faults) + ')'
         self._publish_diag(result, k, inp, level=level, message=message, flight=flight)
+
+    def _tracks_for(self, inp: dict) -> tuple[np.ndarray | None, list[str]]:
+        """The tracks a replan plans on and what it says about them (WARN): an empty set
+        after vessels were tracked; the vessels beyond ``max_tracks`` left out (the nearest by
+        time to CPA stay). Tracks past ``track_expiry`` are not planned on (a fault of
+        :meth:`_input_faults`)."""
+        tracks, notes = inp['tracks'], []
+        stamp = inp['tracks_stamp_s']
+        if tracks is not None and stamp is not None and \
+                inp['now_s'] - stamp > self.config.track_expiry:
+            return None, notes
+        if tracks is not None and len(tracks) == 0 and self._tracked:
+            notes.append(f'{T.TRACKS} is empty after {self._tracked} vessel(s) were tracked')
+        elif tracks is not None and len(tracks):
+            self._tracked = len(tracks)
+        if tracks is not None and len(tracks) > self.config.max_tracks:
+            n = len(tracks)
+            tracks = nearest_tracks(tracks, inp['state'], self.config.max_tracks)
+            notes.append(f'planned on the {len(tracks)} of {n} vessels nearest by time to CPA '
+                         f'(max_tracks {self.config.max_tracks})')
+        return tracks, notes
 
     def _input_faults(self, inp: dict) -> list[str]:
         """What is wrong with the inputs a replan runs on (each makes its status ERROR)."""
@@ -528,7 +586,11 @@ class PlannerNode:
                               + ('none valid before it' if inp[key] is None else
                                  f'planning on the last valid {what}'))
         stamp = inp['tracks_stamp_s']
-        if stamp is not None and inp['now_s'] - stamp > self.config.max_input_age:
+        if stamp is not None and inp['now_s'] - stamp > self.config.track_expiry:
+            faults.append(f'tracks expired: the last valid set is {inp["now_s"] - stamp:.1f} s '
+                          f'old (track_expiry {self.config.track_expiry:g} s); planned without '
+                          'vessels')
+        elif stamp is not None and inp['now_s'] - stamp > self.config.max_input_age:
             faults.append(f'tracks stale: the last valid set is {inp["now_s"] - stamp:.1f} s '
                           f'old (max_input_age {self.config.max_input_age:g} s)')
         return faults
@@ -584,6 +646,7 @@ class PlannerNode:
                    ('energy_J', 'travel_time_s', 'sum_PiCi', 'delta_teta', 'distance_m',
                     'stop_time_s')},
                 'poses': len(result.path), 'tracks': result.n_tracks,
+                'tracks_received': (0 if inp['tracks'] is None else len(inp['tracks'])),
                 'dropped_tracks': result.n_dropped_tracks, 'warm_path': result.warm_path,
                 'warm_path_feasible': result.warm_path_feasible, 'escape': result.escape,
             })

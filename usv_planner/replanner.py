@@ -47,6 +47,7 @@ from ._kernels import I_START
 from .cost import C_FEASIBLE, C_OF
 from .errors import ReplannerError
 from .grid import are_neighbours, grid_size, nearest_direction
+from .inputs import check_odom, check_static, check_tracks
 from .optimizers import ALGORITHMS, PlanResult, Steps, WarmStart, evaluate_steps, plan
 from .problem import PlanningError, Problem, build_problem, energy_table
 
@@ -102,8 +103,8 @@ class ReplanResult:
 
     ``path`` rows are ``[t, x, y, heading, speed]`` with ``t`` ABSOLUTE [s] (``now_s`` +
     the plan's own time); empty when there is no plan. ``error`` says why there is no plan
-    (bad input, unreachable goal, no feasible path); ``warnings`` list what was repaired
-    (dropped NaN tracks ...).
+    (bad input, unreachable goal, no feasible path); ``warnings`` list what the plan had to
+    give way on (escape margins, a lead-in from outside the bounds, a least-risk plan).
     """
 
     index: int
@@ -251,9 +252,12 @@ class Replanner:
     def scenario_for(self, state, tracks, static, goal, *, now_s: float = 0.0,
                      tracks_stamp_s: float | None = None, check_start: bool = True
                      ) -> tuple[Scenario | None, str | None, list[str], int]:
-        """The per-replan scenario, or ``(None, error, warnings, n_dropped)``.
+        """The per-replan scenario, or ``(None, error, warnings, 0)``.
 
-        Returns ``(scenario, error, warnings, n_dropped_tracks)``. With ``check_start`` a USV
+        Returns ``(scenario, error, warnings, n_dropped_tracks)``. The inputs are checked by
+        the one input policy of :mod:`usv_planner.inputs` (the node's schedule has checked
+        them already): a set with one bad row is refused whole, an error, never planned on in
+        part, so ``n_dropped_tracks`` is always 0. With ``check_start`` a USV
         inside a static obstacle's safety margin is an error too
         (:func:`usv_planner.escape.start_conflict`).
         """
@@ -265,6 +269,10 @@ class Replanner:
             return None, f'odometry has {st.size} values; need at least [x, y, yaw]', warnings, 0
         if not np.all(np.isfinite(st[:5] if st.size >= 5 else st)):
             return None, f'odometry is not finite: {np.round(st, 3).tolist()}', warnings, 0
+        if st.size == 6:
+            why = check_odom(st)
+            if why is not None:
+                return None, f'odometry refused: {why}', warnings, 0
         x, y, yaw = float(st[0]), float(st[1]), float(st[2])
         speed = float(math.hypot(st[3], st[4])) if st.size >= 5 else SPEED_MODES[2]
         if not (x_min <= x <= x_max and y_min <= y <= y_max):
@@ -283,12 +291,13 @@ class Replanner:
             obstacles = b.static_obstacles if self.use_scenario_obstacles else np.zeros((0, 3))
         else:
             obstacles = np.asarray(static, dtype=np.float64).reshape(-1, 3)
-            good = np.all(np.isfinite(obstacles), axis=1) & (obstacles[:, 2] > 0) \
-                if len(obstacles) else np.zeros(0, dtype=bool)
-            if not np.all(good):
-                warnings.append(f'dropped {int((~good).sum())} static obstacle(s) with NaN or '
-                                'non-positive radius')
-                obstacles = obstacles[good]
+            why = check_static(obstacles)
+            if why is not None:  # fail closed (usv_planner.inputs): refused whole
+                return None, f'static obstacles refused: {why}', warnings, 0
+        if tracks is not None:
+            why = check_tracks(np.asarray(tracks, dtype=np.float64).reshape(-1, 7))
+            if why is not None:
+                return None, f'tracks refused: {why}', warnings, 0
         sd = b.ship_domain.usv_safety_distance
         for i, (ox, oy, r) in enumerate(obstacles):
             if math.hypot(gx - ox, gy - oy) <= r + sd:
@@ -297,8 +306,6 @@ class Replanner:
                               f'{sd:g} m)'), warnings, 0
 
         vessels, dropped = self._vessels(tracks, now_s, tracks_stamp_s)
-        if dropped:
-            warnings.append(f'dropped {dropped} track(s) with NaN/inf values')
         scenario = replace(b, start=(x, y, yaw, speed), goal=(gx, gy),
                            static_obstacles=np.ascontiguousarray(obstacles), vessels=vessels)
         if check_start:
@@ -414,8 +421,8 @@ class Replanner:
         Args:
             now_s: time of ``state`` [s]; the path's ``t`` column is ``now_s`` + planned time.
             state: ``[x, y, yaw, u, v, r]`` (``odom_to_array``); NaN -> error.
-            tracks: ``(n, 7)`` ``[x, y, vx, vy, length, beam, id]`` or None; NaN rows are
-                dropped (reported in ``warnings``).
+            tracks: ``(n, 7)`` ``[x, y, vx, vy, length, beam, id]`` or None; a set with a
+                bad row (:func:`usv_planner.inputs.check_tracks`) is refused whole (error).
             static: ``(n, 3)`` ``[x, y, radius]``, or None for the scenario's obstacles.
             goal: ``(x, y)`` [m] or None (-> error).
             tracks_stamp_s: time of the tracks [s] (default ``now_s``); vessels are moved
@@ -531,16 +538,15 @@ class Replanner:
         arr = np.asarray(tracks, dtype=np.float64)
         if arr.size == 0:
             return (), 0
-        arr = arr.reshape(-1, 7)
-        good = np.all(np.isfinite(arr), axis=1) & (arr[:, 4] > 0) & (arr[:, 5] > 0)
+        arr = arr.reshape(-1, 7)  # checked whole by scenario_for (usv_planner.inputs)
         dt = 0.0 if stamp_s is None else float(now_s) - float(stamp_s)
         vessels = []
-        for x, y, vx, vy, length, beam, vid in arr[good]:
+        for x, y, vx, vy, length, beam, vid in arr:
             vessels.append(Vessel(id=int(vid), x=float(x + vx * dt), y=float(y + vy * dt),
                                   heading=float(math.atan2(vy, vx)),
                                   speed=float(math.hypot(vx, vy)), length=float(length),
                                   beam=float(beam)))
-        return tuple(vessels), int((~good).sum())
+        return tuple(vessels), 0
 
     def _warm_start(self, problem: Problem, scenario: Scenario,
                     now_s: float) -> tuple[WarmStart | None, bool, bool]:
