@@ -176,8 +176,9 @@ def session(ros_env, tmp_path_factory):
          '-p', 'seed:=1', '-p', f'record:={bag}',
          # the script holds the odometry still: every replan from it, grid paths published
          # (commitment and fillets are tested in test_flight.py and over DDS in
-         # test_closed_loop.py)
-         '-p', 'commit_horizon:=0.0', '-p', 'turn_radius:=0.0'],
+         # test_closed_loop.py); the script teleports the odometry (into a margin, to the
+         # goal), which the jump rule would refuse: test_planner_hostile.py tests that rule
+         '-p', 'commit_horizon:=0.0', '-p', 'turn_radius:=0.0', '-p', 'max_odom_speed:=0.0'],
         env=ros_env, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     context = Context()
     rclpy.init(context=context)
@@ -202,7 +203,7 @@ def session(ros_env, tmp_path_factory):
         out['phases']['empty_tracks'] = s.run_until_replan(5, tracks=np.zeros((0, 7)))
         # phase 4: odometry inside island 0's safety margin -> an escape plan, WARN
         out['phases']['escape'] = s.run_until_replan(6, state=[*IN_MARGIN, 0.0, 5.0, 0.0, 0.0])
-        # phase 5: goal inside a static obstacle -> ERROR
+        # phase 5: goal inside a static obstacle -> refused, the previous goal stays
         s.publish_goal(*GOAL_IN_ISLAND)
         out['phases']['goal_in_obstacle'] = s.run_until_replan(7)
         _hostile_phases(s, out['phases'])
@@ -405,9 +406,10 @@ def test_at_the_goal_it_reports_goal_reached_and_stops_planning(session):
     assert session['phases']['plans_after_goal'] == 0
 
 
-def test_empty_tracks_still_plan(session):
+def test_empty_tracks_still_plan_and_say_the_vessels_vanished(session):
     status, values = session['phases']['empty_tracks']
-    assert status.level == bytes([0]), status.message
+    assert status.level == bytes([1]), status.message  # WARN: vessels were tracked before
+    assert '/obstacles/tracks is empty after 1 vessel(s) were tracked' in status.message
     assert values['tracks'] == '0'
     assert round(float(values['plan_start_s']), 6) in _plans_by_stamp(session)
 
@@ -423,14 +425,16 @@ def test_inside_a_margin_gets_an_escape_plan(session):
     assert math.hypot(path[-1, 1] - GOAL_XY[0], path[-1, 2] - GOAL_XY[1]) < 1e-6
 
 
-def test_goal_inside_obstacle_is_an_error_without_plan(session):
+def test_goal_inside_obstacle_is_refused_and_the_previous_goal_stays(session):
     status, values = session['phases']['goal_in_obstacle']
-    assert status.level == bytes([2])
-    assert 'inside static obstacle' in status.message
-    start = float(values['plan_start_s'])
-    for t, path in _plans_by_stamp(session).items():
-        assert t < start or math.hypot(path[-1, 1] - GOAL_IN_ISLAND[0],
-                                       path[-1, 2] - GOAL_IN_ISLAND[1]) > 250.0
+    refusals = session['session'].refusals('/goal_pose')
+    assert any('inside charted island 0' in r for r in refusals), refusals
+    assert status.level == bytes([0]) and values['published'] == 'True', status.message
+    path = _plans_by_stamp(session)[round(float(values['plan_start_s']), 6)]
+    assert math.hypot(path[-1, 1] - GOAL_XY[0], path[-1, 2] - GOAL_XY[1]) < 1e-6
+    for path in _plans_by_stamp(session).values():
+        assert math.hypot(path[-1, 1] - GOAL_IN_ISLAND[0],
+                          path[-1, 2] - GOAL_IN_ISLAND[1]) > 250.0
 
 
 def test_node_exits_cleanly_on_sigint(session):

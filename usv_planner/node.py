@@ -332,19 +332,20 @@ def feed(schedule: ReplanSchedule, topic: str, msg, clock_s: float | None = None
         if topic == T.GOAL:
             return schedule.add_goal(stamp, pose_stamped_to_goal(msg), frame_id=frame,
                                      clock_s=clock_s)
-        why = check_frame(topic, frame)
-        if why is not None:
-            return why
         if topic == T.ODOM:
-            return schedule.add_odom(stamp, odom_to_array(msg), clock_s=clock_s)
+            return check_frame(topic, frame) or schedule.add_odom(stamp, odom_to_array(msg),
+                                                                  clock_s=clock_s)
     except ConversionError as exc:
         return str(exc)
     add, read = ((schedule.add_tracks, cloud_to_tracks) if topic == T.TRACKS
                  else (schedule.add_static, cloud_to_static))
-    try:
-        rows, error = read(msg), None
-    except ConversionError as exc:
-        rows, error = None, str(exc)
+    # a cloud in another frame is refused whole like an unreadable one: the topic has spoken
+    rows, error = None, check_frame(topic, frame)
+    if error is None:
+        try:
+            rows = read(msg)
+        except ConversionError as exc:
+            error = str(exc)
     return add(stamp, rows, error=error, clock_s=clock_s)
 
 
