@@ -21,6 +21,7 @@ from typing import Any
 import yaml
 
 from usv_interfaces_py.params import ConfigError, validate_values
+from usv_interfaces_py.plausibility import goal_in_island
 from usv_interfaces_py.scenario import (ScenarioError, load_scenario, scenario_from_dict,
                                         vessel_params_path)
 from usv_interfaces_py.vessel import load_vessel_params
@@ -100,7 +101,12 @@ class PlannerConfig(_Fields):
         """The replan schedule these parameters describe (goals checked against ``base``)."""
         return ReplanSchedule(self.replan_period, input_timeout_s=self.input_timeout,
                               goal=self.goal, drop_late=self.drop_late_replans,
-                              max_stamp_jump_s=self.max_stamp_jump, bounds=base.bounds)
+                              max_stamp_jump_s=self.max_stamp_jump, bounds=base.bounds,
+                              chart=(base.static_obstacles if self.use_scenario_obstacles
+                                     else None),
+                              safety_distance_m=base.ship_domain.usv_safety_distance,
+                              max_jump_speed_mps=self.max_odom_speed,
+                              reanchor_s=self.odom_reanchor)
 
     def flight_planner(self, base) -> FlightPlanner:
         """The FlightPlanner these parameters describe, on the base scenario ``base``
@@ -153,6 +159,10 @@ class PlannerConfig(_Fields):
             if not (x0 <= self.goal_x <= x1 and y0 <= self.goal_y <= y1):
                 raise ConfigError('goal_x/goal_y', (self.goal_x, self.goal_y),
                                   f'outside the scenario bounds {list(base.bounds)}')
+            why = goal_in_island(self.goal, base.static_obstacles,
+                                 base.ship_domain.usv_safety_distance)
+            if why is not None:
+                raise ConfigError('goal_x/goal_y', (self.goal_x, self.goal_y), why)
         return base
 
 

@@ -58,6 +58,7 @@ from usv_interfaces_py.convert import (array_to_path, cloud_to_static, cloud_to_
 from usv_interfaces_py.domain import domain_axes
 from usv_interfaces_py.errors import ConversionError, RecorderError
 from usv_interfaces_py.params import ConfigError, declare_parameters, init_rclpy
+from usv_interfaces_py.plausibility import check_frame, nearest_tracks
 from usv_interfaces_py.recording import BagRecorder
 from usv_interfaces_py.spin import spin_until_shutdown
 from usv_interfaces_py.topics import DIAGNOSTICS, MARKERS, PLAN, TOPIC_TYPES, qos_for
@@ -83,25 +84,31 @@ def _stamp_s(stamp) -> float:
     return int(stamp.sec) + int(stamp.nanosec) * 1e-9
 
 
-def feed(schedule: ReplanSchedule, topic: str, msg) -> str | None:
+def feed(schedule: ReplanSchedule, topic: str, msg, clock_s: float | None = None) -> str | None:
     """Give one input message to the schedule, as the node does (replay does the same, so
-    that it refuses what the node refused); returns why it was refused whole, or None."""
+    that it refuses what the node refused); ``clock_s`` is the receiver's clock [s] (None:
+    none to judge stamps by). Returns why it was refused whole, or None."""
     try:
         stamp = _stamp_s(msg.header.stamp)
-        if topic == T.ODOM:
-            return schedule.add_odom(stamp, odom_to_array(msg))
+        frame = msg.header.frame_id
         if topic == T.GOAL:
-            return schedule.add_goal(stamp, pose_stamped_to_goal(msg),
-                                     frame_id=msg.header.frame_id)
+            return schedule.add_goal(stamp, pose_stamped_to_goal(msg), frame_id=frame,
+                                     clock_s=clock_s)
+        if topic == T.ODOM:
+            return check_frame(topic, frame) or schedule.add_odom(stamp, odom_to_array(msg),
+                                                                  clock_s=clock_s)
     except ConversionError as exc:
         return str(exc)
     add, read = ((schedule.add_tracks, cloud_to_tracks) if topic == T.TRACKS
                  else (schedule.add_static, cloud_to_static))
-    try:
-        rows, error = read(msg), None
-    except ConversionError as exc:
-        rows, error = None, str(exc)
-    return add(stamp, rows, error=error)
+    # a cloud in another frame is refused whole like an unreadable one: the topic has spoken
+    rows, error = None, check_frame(topic, frame)
+    if error is None:
+        try:
+            rows = read(msg)
+        except ConversionError as exc:
+            error = str(exc)
+    return add(stamp, rows, error=error, clock_s=clock_s)
 
 
 class PlannerNode:
@@ -135,6 +142,7 @@ class PlannerNode:
         self.last_refusal: dict[str, str] = {}
         self._refusal_said: dict[str, float] = {}
         self.reached_goal: tuple[float, float] | None = None
+        self._tracked = 0  # vessels in the last non-empty tracks planned on
         handlers = {topic: functools.partial(self._on_input, topic)
                     for topic in (T.ODOM, T.TRACKS, T.STATIC, T.GOAL)}
         if recorder is not None:
@@ -178,8 +186,9 @@ class PlannerNode:
 
     # --- input callbacks --------------------------------------------------------------
     def _on_input(self, topic: str, msg) -> None:
+        clock_s = self.node.get_clock().now().nanoseconds * 1e-9
         with self.cond:
-            why = feed(self.schedule, topic, msg)
+            why = feed(self.schedule, topic, msg, clock_s)
             self.cond.notify_all()
         if why is None:
             if topic == T.GOAL:
@@ -277,7 +286,9 @@ class PlannerNode:
                                          throttle_duration_sec=5.0)
             self._publish_diag(None, k, inp, level='ERROR', message=message)
             return
-        flight = self.planner.replan(inp['now_s'], inp['state'], inp['tracks'], inp['static'],
+        tracks, notes = self._tracks_for(inp)
+        inp['tracks_planned'] = 0 if tracks is None else len(tracks)
+        flight = self.planner.replan(inp['now_s'], inp['state'], tracks, inp['static'],
                                      inp['goal'], tracks_stamp_s=inp['tracks_stamp_s'], index=k)
         result = flight.result
         self.results.append(result)
@@ -297,10 +308,35 @@ class PlannerNode:
                 message += ' (' + '; '.join(result.warnings) + ')'
             self.node.get_logger().error(f'replan {k} at {inp["now_s"]:.2f} s: {message}',
                                          throttle_duration_sec=5.0)
+        if notes:
+            if level == 'OK':
+                level = 'WARN'
+            message += ' (' + '; '.join(notes) + ')'
         if faults:
             level = 'ERROR'
             message += ' (' + '; '.join(faults) + ')'
         self._publish_diag(result, k, inp, level=level, message=message, flight=flight)
+
+    def _tracks_for(self, inp: dict) -> tuple[np.ndarray | None, list[str]]:
+        """The tracks a replan plans on and what it says about them (WARN): an empty set
+        after vessels were tracked; the vessels beyond ``max_tracks`` left out (the nearest by
+        time to CPA stay). Tracks past ``track_expiry`` are not planned on (a fault of
+        :meth:`_input_faults`)."""
+        tracks, notes = inp['tracks'], []
+        stamp = inp['tracks_stamp_s']
+        if tracks is not None and stamp is not None and \
+                inp['now_s'] - stamp > self.config.track_expiry:
+            return None, notes
+        if tracks is not None and len(tracks) == 0 and self._tracked:
+            notes.append(f'{T.TRACKS} is empty after {self._tracked} vessel(s) were tracked')
+        elif tracks is not None and len(tracks):
+            self._tracked = len(tracks)
+        if tracks is not None and len(tracks) > self.config.max_tracks:
+            n = len(tracks)
+            tracks = nearest_tracks(tracks, inp['state'], self.config.max_tracks)
+            notes.append(f'planned on the {len(tracks)} of {n} vessels nearest by time to CPA '
+                         f'(max_tracks {self.config.max_tracks})')
+        return tracks, notes
 
     def _input_faults(self, inp: dict) -> list[str]:
         """What is wrong with the inputs a replan runs on (each makes its status ERROR)."""
@@ -313,7 +349,11 @@ class PlannerNode:
                               + ('none valid before it' if inp[key] is None else
                                  f'planning on the last valid {what}'))
         stamp = inp['tracks_stamp_s']
-        if stamp is not None and inp['now_s'] - stamp > self.config.max_input_age:
+        if stamp is not None and inp['now_s'] - stamp > self.config.track_expiry:
+            faults.append(f'tracks expired: the last valid set is {inp["now_s"] - stamp:.1f} s '
+                          f'old (track_expiry {self.config.track_expiry:g} s); planned without '
+                          'vessels')
+        elif stamp is not None and inp['now_s'] - stamp > self.config.max_input_age:
             faults.append(f'tracks stale: the last valid set is {inp["now_s"] - stamp:.1f} s '
                           f'old (max_input_age {self.config.max_input_age:g} s)')
         return faults
@@ -369,6 +409,7 @@ class PlannerNode:
                    ('energy_J', 'travel_time_s', 'sum_PiCi', 'delta_teta', 'distance_m',
                     'stop_time_s')},
                 'poses': len(result.path), 'tracks': result.n_tracks,
+                'tracks_received': (0 if inp['tracks'] is None else len(inp['tracks'])),
                 'dropped_tracks': result.n_dropped_tracks, 'warm_path': result.warm_path,
                 'warm_path_feasible': result.warm_path_feasible, 'escape': result.escape,
             })

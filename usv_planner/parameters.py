@@ -73,6 +73,16 @@ PARAMETERS: tuple[Param, ...] = (
     Param('max_input_age', 10.0, 'a replan whose last valid tracks are older than this reports '
           'them stale (ERROR; it still plans on them, moved at their velocity) [s sim]',
           0.0, 1.0e6),
+    Param('track_expiry', 60.0, 'tracks older than this at a replan have aged out: the replan '
+          'plans without them and reports it (ERROR) [s sim]', 0.0, 1.0e6),
+    Param('max_tracks', 50, 'most vessels one replan plans on: the nearest by time to CPA '
+          '(usv_interfaces_py.plausibility.nearest_tracks); the rest are left out and counted '
+          'in /diagnostics (WARN)', 1, 100_000),
+    Param('max_odom_speed', 30.0, 'odometry farther from the last accepted than this speed x '
+          'the time between their stamps + 50 m is a jump the ship cannot make and refused '
+          '(until the new positions agree for odom_reanchor) [m/s]; 0 = off', 0.0, 1.0e4),
+    Param('odom_reanchor', 10.0, 'refused jumped odometry that agrees with itself this long is '
+          'taken as the new position (a position reset) [s sim]', 0.0, 1.0e6),
     Param('goal_tolerance', 0.0, 'within this of the goal the planner reports "goal reached" '
           'and stops replanning until a new goal [m]; 0 = one USV length (as the simulator)',
           0.0, 1.0e5),
