@@ -126,7 +126,7 @@ def py_remainder(x, y):
 
 @njit
 def rect_rect_distance_1(ax, ay, ah, al, ab, bx, by, bh, bl, bb):
-    """``encounter._rect_rect_distance_1``, compiled (same operations)."""
+    """``hulls._rect_rect_distance_1``, compiled (same operations)."""
     dx, dy = bx - ax, by - ay
     ca, sa, cb, sb = math.cos(ah), math.sin(ah), math.cos(bh), math.sin(bh)
     la, ba, lb, bb = 0.5 * al, 0.5 * ab, 0.5 * bl, 0.5 * bb
