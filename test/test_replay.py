@@ -7,7 +7,9 @@ from pathlib import Path
 
 import pytest
 
-from usv_tools.replay import main, recorded_replans, replay_bag, _planner_config
+from usv_interfaces_py.replay import bag_custom_data
+from usv_tools.replay import (_planner_config, main, planner_fingerprint, recorded_replans,
+                              replay_bag)
 
 ROOT = Path(__file__).resolve().parent.parent
 BAGS = [ROOT / 'test' / 'data' / name for name in ('headon', 'crossing', 'overtaking')]
@@ -21,13 +23,31 @@ def test_bag_is_small_and_complete(bag):
     assert config['seed'] == 7 and scenario_yaml
 
 
+STALE = ('the planner plans differently from the one that recorded the bags in test/data '
+         '(output fingerprint, usv_planner.fingerprint): if that is intended, re-record them '
+         'with scripts/make_test_bags.py and commit them\n')
+
+
+def _fingerprints(bag):
+    config, _ = _planner_config(bag)
+    params = {**config, 'scenario': str(ROOT / config['scenario'])}
+    return bag_custom_data(bag).get('usv_planner.output_fingerprint'), planner_fingerprint(params)
+
+
+@pytest.mark.parametrize('bag', BAGS, ids=lambda p: p.name)
+def test_bag_was_recorded_by_this_planner(bag):
+    """The bag's output fingerprint is this planner's (no DDS: the fast tier catches a
+    changed planner before the replay does)."""
+    recorded, now = _fingerprints(bag)
+    assert recorded is not None and now == recorded, \
+        STALE + f'{bag.name}: recorded {recorded}, this planner {now}'
+
+
 @pytest.mark.parametrize('bag', BAGS, ids=lambda p: p.name)
 def test_replay_reproduces_recorded_plans(bag, ros_env):
     report = replay_bag(bag, rate=4.0, env=ros_env)
     assert report.comparisons, report.summary()
-    if not report.same_code:
-        pytest.skip('the planner code changed since the bag was recorded: re-record with '
-                    'scripts/make_test_bags.py\n' + report.summary())
+    assert report.same_planner, STALE + report.summary()
     assert report.ok, report.summary()
     assert report.identical == len(report.comparisons), report.summary()
     assert report.extra_plans == 0

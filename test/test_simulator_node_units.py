@@ -201,39 +201,3 @@ def test_lockstep_parameters_are_validated():
         SimulatorConfig.from_values({'lockstep_period': -1.0})
     with pytest.raises(ConfigError, match='lockstep_timeout'):
         SimulatorConfig.from_values({'lockstep_timeout': -5.0})
-
-
-def test_lockstep_holds_only_when_the_planner_schedule_can_run_the_replan():
-    """The simulator's clock sums dt = 0.05 s steps (drifting by ~1e-9 s) and publishes at
-    10 Hz; whenever lockstep_due says the state just published carries replan k's inputs,
-    the planner's ReplanSchedule, fed those stamps as the node feeds them (ns-rounded header
-    stamps), must be able to run replan k: else the hold waits for a report that cannot
-    come."""
-    from usv_planner.schedule import ReplanSchedule
-    from usv_sim.node import lockstep_due
-
-    period, dt, rate = 20.0, 0.05, 10.0
-    sched = ReplanSchedule(period, goal=(1.0, 1.0))
-    track = [[0.0, 0.0, 1.0, 0.0, 100.0, 20.0, 1.0]]
-    t, last_pub, k_next, holds = 0.0, -1, 1, 0
-    sched.add_odom(0.0, [0.0] * 6)
-    sched.add_tracks(0.0, track)
-    first = True
-    for _ in range(int(4000 / dt)):
-        t += dt
-        k = math.floor(t * rate + 1e-9)
-        if k <= last_pub:
-            continue
-        last_pub = k
-        stamp = cv.stamp_to_sec(cv.ns_to_stamp(round(t * 1e9)))
-        sched.add_odom(stamp, [0.0] * 6)
-        sched.add_tracks(stamp, track)
-        if first:  # replan 0 (the first plan, before the lockstep starts)
-            assert sched.next_job()[0] == 0
-            first = False
-        if lockstep_due(t, k_next * period):
-            job = sched.next_job()
-            assert job is not None and job[0] == k_next, (t, k_next)
-            k_next += 1
-            holds += 1
-    assert holds == int(4000 / period) - 1

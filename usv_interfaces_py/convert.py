@@ -90,12 +90,14 @@ __all__ = [
     'make_diagnostic_array',
     'make_diagnostic_status',
     'msg_to_power',
+    'ns_to_sec',
     'ns_to_stamp',
     'odom_to_array',
     'path_to_array',
     'pose_stamped_to_goal',
     'power_to_msg',
     'quaternion_to_yaw',
+    'sec_to_ns',
     'sec_to_stamp',
     'ship_domain_markers',
     'stamp_to_ns',
@@ -210,19 +212,31 @@ def stamp_to_sec(stamp: Time) -> float:
         raise ConversionError(msg) from None
 
 
-def sec_to_stamp(t: float) -> Time:
-    """Seconds [s] -> ``builtin_interfaces/Time``, rounded to the nearest nanosecond.
+def ns_to_sec(t_ns: int) -> float:
+    """Integer nanoseconds (a clock's or a bag's time) -> seconds [s], as
+    :func:`stamp_to_sec` reads the same time as a stamp."""
+    sec, nanosec = divmod(int(t_ns), _NS_PER_S)
+    return sec + nanosec / _NS_PER_S
 
-    ``stamp_to_sec(sec_to_stamp(t))`` returns ``t`` to within 0.5 ns (plus one
-    ulp), the wire's resolution. Whole and fractional parts are split before
-    scaling so large times keep their nanoseconds.
-    """
+
+def sec_to_ns(t: float) -> int:
+    """Seconds [s] -> integer nanoseconds, rounded to the nearest nanosecond (whole and
+    fractional parts split before scaling, so large times keep their nanoseconds)."""
     if not math.isfinite(t):
         msg = f'cannot stamp a non-finite time {t!r} s'
         raise ConversionError(msg)
     whole = math.floor(t)
-    nanosec = round((t - whole) * _NS_PER_S)
-    return ns_to_stamp(int(whole) * _NS_PER_S + int(nanosec))
+    return int(whole) * _NS_PER_S + int(round((t - whole) * _NS_PER_S))
+
+
+def sec_to_stamp(t: float) -> Time:
+    """Seconds [s] -> ``builtin_interfaces/Time``, rounded to the nearest nanosecond
+    (:func:`sec_to_ns`).
+
+    ``stamp_to_sec(sec_to_stamp(t))`` returns ``t`` to within 0.5 ns (plus one
+    ulp), the wire's resolution.
+    """
+    return ns_to_stamp(sec_to_ns(t))
 
 
 # --- orientation -----------------------------------------------------------------------

@@ -52,12 +52,13 @@ import yaml
 from rclpy.serialization import deserialize_message
 from visualization_msgs.msg import MarkerArray
 
+from usv_interfaces_py import lockstep as LS
 from usv_interfaces_py import topics as T
 from usv_interfaces_py.bag import message_class
 from usv_interfaces_py.convert import (array_to_path, cloud_to_static, cloud_to_tracks,
                                        delete_all_marker, make_diagnostic_array, odom_to_array,
                                        pose_stamped_to_goal, sec_to_stamp, ship_domain_markers,
-                                       static_obstacle_markers, track_markers)
+                                       stamp_to_sec, static_obstacle_markers, track_markers)
 from usv_interfaces_py.domain import domain_axes
 from usv_interfaces_py.errors import ConversionError, RecorderError
 from usv_interfaces_py.params import (ConfigError, Param, declare_parameters, init_rclpy,
@@ -74,7 +75,8 @@ from usv_sim.simulation import default_goal_tolerance
 from .optimizers import ALGORITHMS
 from .flight import (TIME_MARGIN_S, TRACKING_ALLOWANCE_M, TURN_RADIUS_FACTOR, Flight,
                      FlightParams, FlightPlanner, vessel_defaults)
-from .replanner import ReplanResult, Replanner, ReplannerError, code_fingerprint
+from .fingerprint import config_fingerprint
+from .replanner import ReplanResult, Replanner, ReplannerError
 from .schedule import ReplanSchedule
 
 __all__ = ['PlannerConfig', 'PlannerNode', 'ConfigError', 'main', 'PARAMETERS']
@@ -294,15 +296,11 @@ class PlannerConfig:
         return base
 
 
-def _stamp_s(stamp) -> float:
-    return int(stamp.sec) + int(stamp.nanosec) * 1e-9
-
-
 def feed(schedule: ReplanSchedule, topic: str, msg) -> str | None:
     """Give one input message to the schedule, as the node does (replay does the same, so
     that it refuses what the node refused); returns why it was refused whole, or None."""
     try:
-        stamp = _stamp_s(msg.header.stamp)
+        stamp = stamp_to_sec(msg.header.stamp)
         if topic == T.ODOM:
             return schedule.add_odom(stamp, odom_to_array(msg))
         if topic == T.GOAL:
@@ -368,7 +366,7 @@ class PlannerNode:
         if config.record:
             custom = {'usv_planner.config': json.dumps(asdict(config), allow_nan=True),
                       'usv_planner.scenario_yaml': Path(config.scenario).read_text(),
-                      'usv_planner.code_fingerprint': code_fingerprint()}
+                      'usv_planner.output_fingerprint': config_fingerprint(config, base)}
             try:
                 recorder = BagRecorder(config.record, custom_data=custom)
             except RecorderError as exc:
@@ -401,7 +399,7 @@ class PlannerNode:
                 goal = pose_stamped_to_goal(msg)
                 self.node.get_logger().info(f'goal ({goal[0]:.1f}, {goal[1]:.1f}) received')
             return
-        self._refuse(topic, _stamp_s(msg.header.stamp), why)
+        self._refuse(topic, stamp_to_sec(msg.header.stamp), why)
 
     def _refuse(self, topic: str, stamp_s: float, why: str) -> None:
         """Say (log and /diagnostics ERROR, at most once per second per topic) that a
@@ -570,11 +568,11 @@ class PlannerNode:
     def _publish_diag(self, result: ReplanResult | None, k: int, inp: dict, *, level: str,
                       message: str, flight: Flight | None = None) -> None:
         values: dict[str, object] = {
-            'algorithm': self.config.algorithm, 'replan_index': k, 'replan_time_s': inp['t_k'],
-            'plan_start_s': inp['now_s'], 'seed': self.config.seed + k,
+            'algorithm': self.config.algorithm, LS.REPLAN_INDEX: k, LS.REPLAN_TIME_S: inp['t_k'],
+            LS.PLAN_START_S: inp['now_s'], 'seed': self.config.seed + k,
             # whether this replan published /plan (stamped plan_start_s): a simulator in
             # lockstep holds its clock until that plan has arrived
-            'published': flight is not None and flight.ok and not flight.kept,
+            LS.PUBLISHED: flight is not None and flight.ok and not flight.kept,
         }
         if result is not None:
             values.update({

@@ -7,6 +7,8 @@ import math
 
 import numpy as np
 
+from usv_interfaces_py.lockstep import first_replan_not_before, is_after
+
 from .errors import ReplannerError
 from .inputs import check_goal, check_odom, check_static, check_tracks
 
@@ -141,7 +143,7 @@ class ReplanSchedule:
     def _latest(buf: list, t: float):
         out = None
         for item in buf:
-            if item[0] <= t + 1e-9:
+            if not is_after(item[0], t):
                 out = item
             else:
                 break
@@ -152,7 +154,7 @@ class ReplanSchedule:
         """The latest entry stamped ``<= t`` whose set was not refused (else ``before``)."""
         out = before
         for item in buf:
-            if item[0] > t + 1e-9:
+            if is_after(item[0], t):
                 break
             if item[1] is not None:
                 out = item
@@ -161,17 +163,17 @@ class ReplanSchedule:
     @staticmethod
     def _prune(buf: list, t: float) -> None:
         i = 0
-        while i + 1 < len(buf) and buf[i + 1][0] <= t + 1e-9:
+        while i + 1 < len(buf) and not is_after(buf[i + 1][0], t):
             i += 1
         del buf[:i]
 
     def _is_ready(self, t_k: float) -> bool:
         # Once tracks have been seen, always wait for them: a timeout here would make the
         # inputs depend on delivery order across topics (and so break replay).
-        if not self.odom_mark > t_k + 1e-9:
+        if not is_after(self.odom_mark, t_k):
             return False
         if math.isfinite(self.tracks_mark):
-            return self.tracks_mark > t_k + 1e-9
+            return is_after(self.tracks_mark, t_k)
         return self.odom_mark > t_k + self.input_timeout
 
     def waiting_for_tracks(self) -> bool:
@@ -179,7 +181,7 @@ class ReplanSchedule:
         if self.next_k is None or not math.isfinite(self.tracks_mark):
             return False
         t_k = self.next_k * self.period
-        return self.tracks_mark <= t_k + 1e-9 and self.odom_mark > t_k + self.input_timeout
+        return not is_after(self.tracks_mark, t_k) and self.odom_mark > t_k + self.input_timeout
 
     def next_job(self) -> tuple[int, dict] | None:
         """``(k, inputs)`` of the next replan whose inputs are complete, else None.
@@ -192,7 +194,7 @@ class ReplanSchedule:
         if not self.odom:
             return None
         if self.next_k is None:
-            self.next_k = math.ceil(self.odom[0][0] / self.period - 1e-9)
+            self.next_k = first_replan_not_before(self.odom[0][0], self.period)
         k = self.next_k
         if self.drop_late:
             while self._is_ready((k + 1) * self.period):

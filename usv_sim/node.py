@@ -83,6 +83,7 @@ from usv_interfaces_py import topics as tp
 from usv_interfaces_py.convert import ns_to_stamp, path_to_array
 from usv_interfaces_py.diagnostics import DiagnosticLevel
 from usv_interfaces_py.errors import RecorderError
+from usv_interfaces_py.lockstep import first_replan_after, is_after, replan_report
 from usv_interfaces_py.recording import BagRecorder, msg_type_name
 from usv_interfaces_py.spin import spin_until_shutdown
 from usv_interfaces_py.topics import (CLOCK, DIAGNOSTICS, MAP_FRAME, ODOM, PLAN, POWER, STATIC,
@@ -354,7 +355,7 @@ class SimulatorNode(Node):
     def _run(self) -> None:
         cfg, sim = self.config, self.sim
         rtf = cfg.real_time_factor
-        self._sim_ns = round(sim.time * 1e9)
+        self._sim_ns = cv.sec_to_ns(sim.time)
         self._publish_clock()
         self._publish_static()
         waiting = cfg.wait_for_plan > 0
@@ -386,7 +387,7 @@ class SimulatorNode(Node):
             holding = cfg.wait_for_plan > 0 and not self._have_plan
             sim.advance(n, hold=holding, stop_at_goal=self.finish_reason is None)
             t = sim.time
-            self._sim_ns = round(t * 1e9)
+            self._sim_ns = cv.sec_to_ns(t)
             self._publish_clock()
             k = math.floor(t * cfg.publish_rate + 1e-9)
             if k > last_pub:
@@ -449,7 +450,7 @@ class SimulatorNode(Node):
         self._publish_state(holding=True)
         for _ in range(max(1, round(1.0 / (cfg.publish_rate * cfg.dt)))):
             sim.hold()
-        self._sim_ns = round(sim.time * 1e9)
+        self._sim_ns = cv.sec_to_ns(sim.time)
         last = -math.inf
         while not self._stop.is_set() and self.context.ok():
             with self._lock:
@@ -476,10 +477,10 @@ class SimulatorNode(Node):
         published has arrived, for at most ``lockstep_timeout`` wall seconds."""
         cfg = self.config
         period = cfg.lockstep_period
-        next_k = math.floor(t / period + 1e-9) + 1  # the first replan after t
+        next_k = first_replan_after(t, period)
         if self._lock_k is None:  # the first replan after the first plan
             self._lock_k = next_k
-        if not lockstep_due(t, self._lock_k * period):
+        if not is_after(t, self._lock_k * period):  # not yet replan k's inputs
             return
         k, self._lock_k = self._lock_k, next_k
         wall0 = time.monotonic()
@@ -487,7 +488,7 @@ class SimulatorNode(Node):
         while not self._stop.is_set() and self.context.ok():
             with self._lock:
                 index, published, start = self._report
-                arrived = self._last_plan_stamp >= start - 1e-6
+                arrived = not is_after(start, self._last_plan_stamp)
             if index >= k and (not published or arrived):
                 break
             now = time.monotonic()
@@ -540,24 +541,9 @@ class SimulatorNode(Node):
         return path
 
 
-def lockstep_due(t: float, t_k: float) -> bool:
-    """Whether a state published at sim time ``t`` carries replan ``t_k``'s inputs, so that
-    the lockstep may hold for it: clearly after ``t_k``, since the planner's schedule wants a
-    stamp > t_k + 1e-9 after rounding to ns and the step sum drifts by ~1e-9 s (a state at
-    t_k + 1e-9 counted as after t_k here and not there, and every replan held to its
-    timeout)."""
-    return t > t_k + 1e-6
-
-
 def _replan_report(status) -> tuple[int, bool, float] | None:
-    """(replan index, plan published, plan start [s]) of a planner status, None when it does
-    not carry them (e.g. a planner without lockstep support: the holds then time out)."""
-    values = {kv.key: kv.value for kv in status.values}
-    try:
-        return (int(values['replan_index']), values.get('published') == 'True',
-                float(values.get('plan_start_s', 'nan')))
-    except (KeyError, ValueError):
-        return None
+    """:func:`usv_interfaces_py.lockstep.replan_report` of a planner ``DiagnosticStatus``."""
+    return replan_report({kv.key: kv.value for kv in status.values})
 
 
 # --- startup -----------------------------------------------------------------------------

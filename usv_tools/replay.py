@@ -44,7 +44,7 @@ import rclpy
 from rclpy.context import Context
 
 from usv_interfaces_py.bag import read_messages
-from usv_interfaces_py.convert import path_to_array
+from usv_interfaces_py.convert import path_to_array, stamp_to_sec
 from usv_interfaces_py.errors import BagError
 from usv_interfaces_py.replay import bag_custom_data, play_bag
 from usv_interfaces_py.scenario import ScenarioError, load_scenario
@@ -52,10 +52,12 @@ from usv_interfaces_py.topics import GOAL, ODOM, PLAN, STATIC, TRACKS
 from usv_interfaces_py.params import ConfigError
 from usv_planner.node import PlannerConfig, feed, resolve_scenario_path
 from usv_planner.optimizers import ALGORITHMS
-from usv_planner.replanner import ReplannerError, Replanner, code_fingerprint
+from usv_planner.fingerprint import config_fingerprint
+from usv_planner.replanner import ReplannerError, Replanner
 from usv_planner.schedule import ReplanSchedule
 
-__all__ = ['PlanComparison', 'ReplayReport', 'main', 'recorded_replans', 'replay_bag']
+__all__ = ['PlanComparison', 'ReplayReport', 'main', 'planner_fingerprint', 'recorded_replans',
+           'replay_bag']
 
 
 @dataclass(frozen=True)
@@ -91,9 +93,17 @@ class ReplayReport:
     extra_plans: int = 0  # replayed plans with no recorded counterpart
     published: dict[str, int] = field(default_factory=dict)
     planner_returncode: int | None = None
-    #: the planner's numeric code is the one that recorded the bag (code_fingerprint);
-    #: False: exact reproduction is not expected, re-record with scripts/make_test_bags.py
-    same_code: bool = True
+    #: the planner's output fingerprint (usv_planner.fingerprint) when the bag was recorded
+    #: and now (None: not in the bag / the bag's parameters are not this version's)
+    recorded_fingerprint: str | None = None
+    fingerprint: str | None = None
+
+    @property
+    def same_planner(self) -> bool:
+        """The replayed planner plans as the recording one did on the fingerprint's fixed
+        inputs; False: identical plans are not expected (re-record the bag; for test/data:
+        scripts/make_test_bags.py)."""
+        return self.fingerprint is not None and self.fingerprint == self.recorded_fingerprint
 
     @property
     def ok(self) -> bool:
@@ -108,9 +118,10 @@ class ReplayReport:
                  f'{sum(c.match for c in self.comparisons)} matching (tolerance '
                  f'{self.tolerance:g}), {self.extra_plans} extra replayed -> '
                  f'{"MATCH" if self.ok else "MISMATCH"}']
-        if not self.same_code:
-            lines.append('  note: the planner code changed since this bag was recorded '
-                         '(code_fingerprint); identical plans are not expected')
+        if not self.same_planner:
+            lines.append(f'  note: the planner plans differently from the one that recorded '
+                         f'this bag (output fingerprint {self.fingerprint} vs recorded '
+                         f'{self.recorded_fingerprint}); identical plans are not expected')
         for c in self.comparisons:
             if not c.identical:
                 lines.append(f'  t={c.start_s:8.2f} s  recorded {c.recorded_objective:.6g}  '
@@ -121,10 +132,6 @@ class ReplayReport:
 
 class ReplayError(ValueError):
     """Bad input to the replay (exit code 2)."""
-
-
-def _stamp_s(stamp) -> float:
-    return int(stamp.sec) + int(stamp.nanosec) * 1e-9
 
 
 def _planner_config(bag_dir: Path) -> tuple[dict, str | None]:
@@ -195,6 +202,16 @@ def _on_grid(replanner, rows: np.ndarray) -> bool:
     return bool(np.all(np.abs(f - np.round(f)) < 1e-6))
 
 
+def planner_fingerprint(params: dict) -> str | None:
+    """The output fingerprint (:mod:`usv_planner.fingerprint`) of the planner the recorded
+    parameters ``params`` describe (``scenario`` a path), with this version's code; None
+    when they are not this version's parameters."""
+    try:
+        return config_fingerprint(PlannerConfig.from_values({**params, 'record': ''}))
+    except (ConfigError, TypeError):
+        return None
+
+
 def _scorer(params: dict, base) -> Replanner:
     """A Replanner that scores plans on the problem the recorded planner planned on (its
     margins included); the scenario's plain problem for a bag whose config is not this
@@ -228,7 +245,7 @@ def compare_plans(recorded: list, replayed: list, *, replanner, jobs: dict[float
     def by_stamp(msgs):
         out = {}
         for m in msgs:
-            out[round(_stamp_s(m.header.stamp), 6)] = path_to_array(m)
+            out[round(stamp_to_sec(m.header.stamp), 6)] = path_to_array(m)
         return out
 
     rec, rep = by_stamp(recorded), by_stamp(replayed)
@@ -279,7 +296,7 @@ def replay_bag(bag_dir: str | Path, *, rate: float = 1.0, algorithm: str | None 
     if not rate >= 0:
         raise ReplayError(f'rate = {rate!r}: must be >= 0')
     config, scenario_yaml = _planner_config(bag)
-    recorded_fp = bag_custom_data(bag).get('usv_planner.code_fingerprint')
+    recorded_fp = bag_custom_data(bag).get('usv_planner.output_fingerprint')
     try:
         recorded = [m for _, _, _, m in read_messages(bag, (PLAN,))]
     except BagError as exc:
@@ -311,9 +328,10 @@ def replay_bag(bag_dir: str | Path, *, rate: float = 1.0, algorithm: str | None 
         if own_context:
             context = Context()
             rclpy.init(context=context, args=[])
-        n_expected = len({round(_stamp_s(m.header.stamp), 6) for m in recorded})
+        n_expected = len({round(stamp_to_sec(m.header.stamp), 6) for m in recorded})
         report = ReplayReport(bag=str(bag), rate=rate, tolerance=tolerance,
-                              same_code=recorded_fp == code_fingerprint())
+                              recorded_fingerprint=recorded_fp,
+                              fingerprint=planner_fingerprint(params))
         try:
             if proc is not None:
                 time.sleep(0.5)
@@ -323,7 +341,7 @@ def replay_bag(bag_dir: str | Path, *, rate: float = 1.0, algorithm: str | None 
             try:
                 playback = play_bag(
                     bag, context=context, rate=rate, collect=(PLAN,),
-                    settle=lambda c: len({_stamp_s(m.header.stamp) for _, m in c[PLAN]})
+                    settle=lambda c: len({stamp_to_sec(m.header.stamp) for _, m in c[PLAN]})
                     >= n_expected, settle_timeout_s=settle_timeout_s)
             except BagError as exc:
                 raise ReplayError(str(exc)) from None
@@ -380,6 +398,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         Path(args.json).write_text(json.dumps({
             'bag': report.bag, 'ok': report.ok, 'extra_plans': report.extra_plans,
+            'same_planner': report.same_planner, 'fingerprint': report.fingerprint,
+            'recorded_fingerprint': report.recorded_fingerprint,
             'plans': [{**c.__dict__, 'rel_diff': c.rel_diff} for c in report.comparisons]},
             indent=2, default=float))
     return 0 if report.ok else 1
