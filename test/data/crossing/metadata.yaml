@@ -2,7 +2,6 @@ rosbag2_bagfile_information:
   compression_format: ''
   compression_mode: ''
   custom_data:
-    usv_planner.code_fingerprint: d1d8a75dc4d33ab2
     usv_planner.config: '{"scenario": "test/data/crossing.yaml", "algorithm": "acols_oc",
       "iterations": 30, "time_budget": 0.0, "replan_period": 5.0, "commit_horizon":
       40.0, "replace_margin": 0.0, "deviation_limit": 75.0, "tracking_allowance":
@@ -11,6 +10,7 @@ rosbag2_bagfile_information:
       "goal_y": NaN, "grid_resolution": 0.0, "w_energy": -1.0, "w_time": -1.0, "w_collision":
       -1.0, "w_delta_teta": -1.0, "use_scenario_obstacles": true, "escape_scale":
       0.25, "colregs": true, "drop_late_replans": false, "record": "test/data/crossing"}'
+    usv_planner.output_fingerprint: 4bbec54486acebeb
     usv_planner.scenario_yaml: "# Test encounter (crossing) for the planner's recorded-bag
       regression tests (test/test_replay.py).\n# Crossing: a vessel crosses the start-goal
       line from starboard when the USV gets there.\n# 3 km x 3 km (31 x 31 points),
@@ -40,11 +40,11 @@ rosbag2_bagfile_information:
   files:
   - duration:
       nanoseconds: 120000000000
-    message_count: 1844
+    message_count: 1819
     path: crossing.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 1844
+  message_count: 1819
   relative_file_paths:
   - crossing.mcap
   ros_distro: rosbags
@@ -52,7 +52,7 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 604
+  - message_count: 579
     topic_metadata:
       name: /clock
       offered_qos_profiles:

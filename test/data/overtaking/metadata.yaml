@@ -2,7 +2,6 @@ rosbag2_bagfile_information:
   compression_format: ''
   compression_mode: ''
   custom_data:
-    usv_planner.code_fingerprint: d1d8a75dc4d33ab2
     usv_planner.config: '{"scenario": "test/data/overtaking.yaml", "algorithm": "acols_oc",
       "iterations": 30, "time_budget": 0.0, "replan_period": 5.0, "commit_horizon":
       40.0, "replace_margin": 0.0, "deviation_limit": 75.0, "tracking_allowance":
@@ -11,6 +10,7 @@ rosbag2_bagfile_information:
       "goal_y": NaN, "grid_resolution": 0.0, "w_energy": -1.0, "w_time": -1.0, "w_collision":
       -1.0, "w_delta_teta": -1.0, "use_scenario_obstacles": true, "escape_scale":
       0.25, "colregs": true, "drop_late_replans": false, "record": "test/data/overtaking"}'
+    usv_planner.output_fingerprint: 00ad31ae672a0e96
     usv_planner.scenario_yaml: "# Test encounter (overtaking) for the planner's recorded-bag
       regression tests (test/test_replay.py).\n# Overtaking: a slow vessel ahead on
       the start-goal line.\n# 3 km x 3 km (31 x 31 points), two islands, small optimizer
@@ -39,11 +39,11 @@ rosbag2_bagfile_information:
   files:
   - duration:
       nanoseconds: 120000000000
-    message_count: 1842
+    message_count: 1799
     path: overtaking.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 1842
+  message_count: 1799
   relative_file_paths:
   - overtaking.mcap
   ros_distro: rosbags
@@ -74,30 +74,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/PointCloud2
       type_description_hash: 
         RIHS01_9198cabf7da3796ae6fe19c4cb3bdd3525492988c70522628af5daa124bae2b5
-  - message_count: 605
-    topic_metadata:
-      name: /usv/odom
-      offered_qos_profiles:
-      - avoid_ros_namespace_conventions: false
-        deadline:
-          nsec: 0
-          sec: 0
-        depth: 200
-        durability: volatile
-        history: keep_last
-        lifespan:
-          nsec: 0
-          sec: 0
-        liveliness: system_default
-        liveliness_lease_duration:
-          nsec: 0
-          sec: 0
-        reliability: reliable
-      serialization_format: cdr
-      type: nav_msgs/msg/Odometry
-      type_description_hash: 
-        RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
-  - message_count: 604
+  - message_count: 559
     topic_metadata:
       name: /clock
       offered_qos_profiles:
@@ -120,7 +97,30 @@ rosbag2_bagfile_information:
       type: rosgraph_msgs/msg/Clock
       type_description_hash: 
         RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
-  - message_count: 605
+  - message_count: 606
+    topic_metadata:
+      name: /usv/odom
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 0
+          sec: 0
+        depth: 200
+        durability: volatile
+        history: keep_last
+        lifespan:
+          nsec: 0
+          sec: 0
+        liveliness: system_default
+        liveliness_lease_duration:
+          nsec: 0
+          sec: 0
+        reliability: reliable
+      serialization_format: cdr
+      type: nav_msgs/msg/Odometry
+      type_description_hash: 
+        RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
+  - message_count: 606
     topic_metadata:
       name: /obstacles/tracks
       offered_qos_profiles:
