@@ -69,6 +69,7 @@ from .markers import (
     track_markers,
 )
 from .topics import BASE_FRAME, MAP_FRAME, POWER_LAYOUT_LABEL
+from .tracks import TRACK_FIELDS
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
@@ -109,7 +110,6 @@ __all__ = [
     'yaw_to_quaternion',
 ]
 
-TRACK_FIELDS: tuple[str, ...] = ('x', 'y', 'vx', 'vy', 'length', 'beam', 'id')
 STATIC_FIELDS: tuple[str, ...] = ('x', 'y', 'radius')
 
 #: Most points (``height*width``) a cloud reader accepts; a larger cloud is refused.

@@ -16,6 +16,7 @@ import math
 import numpy as np
 
 from usv_interfaces_py._jit import njit
+from usv_interfaces_py.grid import nearest_mode
 from usv_interfaces_py.domain import (V_A, V_B, V_C, V_COS, V_REACH, V_SIN, V_SPEED, V_VX, V_VY,
                                       V_X, V_Y, pack_vessels, zone_at)
 
@@ -67,8 +68,7 @@ def step_zone(x0, y0, x1, y1, t0, dt, substeps, vessels, zone_p, blue2, green2):
 
 def speed_modes_of(rows: np.ndarray, speeds) -> np.ndarray:
     """Index of each row's speed among the speed modes."""
-    sp = np.asarray(speeds, dtype=np.float64)
-    return np.argmin(np.abs(rows[:, 4:5] - sp[None, :]), axis=1)
+    return nearest_mode(speeds, np.asarray(rows)[:, 4].reshape(-1))
 
 
 def energy_J(rows: np.ndarray, power_W, accel_J, speeds, turn_J=None) -> float:

@@ -16,9 +16,9 @@ from dataclasses import replace
 import numpy as np
 
 from usv_interfaces_py.domain import pack_vessels, zone_at
+from usv_interfaces_py.grid import Grid
 from usv_interfaces_py.scenario import SPEED_MODES, Scenario
 
-from .grid import grid_size
 
 __all__ = ['OUTSIDE_CELLS', 'start_conflict', 'start_blocked', 'red_vessels', 'grid_node',
            'escape_scenario', 'escape_for', 'into_bounds', 'lead_in']
@@ -42,12 +42,7 @@ def start_conflict(scenario: Scenario) -> str | None:
 
 def grid_node(scenario: Scenario, x: float, y: float) -> tuple[float, float]:
     """The grid node nearest (x, y) (as :meth:`Problem.node_of` picks it) [m]."""
-    x_min, _, y_min, _ = scenario.bounds
-    res = scenario.grid_resolution
-    nx, ny = grid_size(scenario.bounds, res)
-    gx = x_min + min(max(round((x - x_min) / res), 0), nx - 1) * res
-    gy = y_min + min(max(round((y - y_min) / res), 0), ny - 1) * res
-    return gx, gy
+    return Grid.of(scenario).snap(x, y)
 
 
 def red_vessels(scenario: Scenario, x: float, y: float) -> list[int]:

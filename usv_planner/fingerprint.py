@@ -26,6 +26,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from usv_interfaces_py.scenario import Scenario
+from usv_interfaces_py.tracks import Track
 
 __all__ = ['DECIMALS', 'DISPLACEMENT_CELLS', 'MAX_ITERATIONS', 'REPLANS', 'config_fingerprint',
            'fingerprint_inputs', 'output_fingerprint']
@@ -52,11 +53,12 @@ class _Planner(Protocol):
 def _tracks(base: Scenario, t: float) -> np.ndarray:
     """The scenario's vessels as tracks ``[x, y, vx, vy, length, beam, id]`` at ``t`` [s]
     (straight on at constant velocity)."""
-    rows = []
-    for v in base.vessels:
+    out = np.zeros((len(base.vessels), len(Track)))
+    for row, v in zip(out, base.vessels):
         vx, vy = v.speed * math.cos(v.heading), v.speed * math.sin(v.heading)
-        rows.append((v.x + vx * t, v.y + vy * t, vx, vy, v.length, v.beam, float(v.id)))
-    return np.asarray(rows, dtype=np.float64).reshape(-1, 7)
+        row[[Track.X, Track.Y, Track.VX, Track.VY]] = v.x + vx * t, v.y + vy * t, vx, vy
+        row[[Track.LENGTH, Track.BEAM, Track.ID]] = v.length, v.beam, v.id
+    return out
 
 
 def _on_path(path: np.ndarray, t: float) -> np.ndarray:

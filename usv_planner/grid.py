@@ -18,6 +18,8 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
+from usv_interfaces_py.grid import grid_size as grid_size  # re-exported
+
 #: (dx, dy) in cells, ordered by angle CCW from +x.
 DIRS = np.array([
     (1, 0), (2, 1), (1, 1), (1, 2), (0, 1), (-1, 2), (-1, 1), (-2, 1),
@@ -51,13 +53,6 @@ def clearance(x: np.ndarray, y: np.ndarray, obstacles: np.ndarray) -> np.ndarray
     for ox, oy, r in obstacles:
         out = np.minimum(out, np.hypot(x - ox, y - oy) - r)
     return out
-
-
-def grid_size(bounds, res: float) -> tuple[int, int]:
-    """Grid nodes (nx, ny) over ``bounds`` (x_min, x_max, y_min, y_max) [m] at ``res`` [m]."""
-    x_min, x_max, y_min, y_max = bounds
-    return (int(math.floor((x_max - x_min) / res + 1e-9)) + 1,
-            int(math.floor((y_max - y_min) / res + 1e-9)) + 1)
 
 
 def static_masks(bounds, res: float, obstacles: np.ndarray, safety: float):

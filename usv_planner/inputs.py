@@ -14,6 +14,7 @@ import math
 import numpy as np
 
 from usv_interfaces_py.topics import MAP_FRAME
+from usv_interfaces_py.tracks import TRACK_FIELDS, Track
 
 __all__ = ['MAX_SPEED_MPS', 'MAX_YAW_RATE_RPS', 'MAX_LENGTH_M', 'MAX_BEAM_M', 'MAX_RADIUS_M',
            'MAX_COORD_M', 'check_odom', 'check_tracks', 'check_static', 'check_goal']
@@ -30,7 +31,7 @@ MAX_RADIUS_M = 50_000.0
 #: farthest a coordinate in ``map`` may be from its origin [m] (a local ENU frame)
 MAX_COORD_M = 1.0e7
 
-_TRACK_COLS = ('x', 'y', 'vx', 'vy', 'length', 'beam', 'id')
+_TRACK_COLS = TRACK_FIELDS
 _STATIC_COLS = ('x', 'y', 'radius')
 
 
@@ -86,11 +87,11 @@ def check_tracks(tracks: np.ndarray) -> str | None:
     """Tracks ``(n, 7)`` ``[x, y, vx, vy, length, beam, id]``: every row finite and real."""
     if len(tracks) == 0:
         return None
-    speed = np.hypot(tracks[:, 2], tracks[:, 3])
+    speed = np.hypot(tracks[:, Track.VX], tracks[:, Track.VY])
     return (_check_rows(tracks, _TRACK_COLS)
             or _first_beyond(speed, 0.0, MAX_SPEED_MPS, 'speed', 'm/s')
-            or _first_beyond(tracks[:, 4], 0.0, MAX_LENGTH_M, 'length', 'm', lo_open=True)
-            or _first_beyond(tracks[:, 5], 0.0, MAX_BEAM_M, 'beam', 'm', lo_open=True))
+            or _first_beyond(tracks[:, Track.LENGTH], 0.0, MAX_LENGTH_M, 'length', 'm', lo_open=True)
+            or _first_beyond(tracks[:, Track.BEAM], 0.0, MAX_BEAM_M, 'beam', 'm', lo_open=True))
 
 
 def check_static(static: np.ndarray) -> str | None:

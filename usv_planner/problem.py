@@ -8,12 +8,14 @@ normalisation S1, S2 (eq. 17).
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from usv_interfaces_py.domain import pack_vessels
+from usv_interfaces_py.grid import Grid, nearest_mode
 from usv_interfaces_py.scenario import SPEED_MODES, Scenario, ScenarioError, vessel_params_path
 from usv_interfaces_py.vessel import load_vessel_params
 from usv_sim.energy import speed_mode_energy
@@ -218,18 +220,18 @@ class Problem:
                 self.ip, self.fp, self.eta_ls, self.hdist, self.px, self.py, self.offsets,
                 self.log_move, self.viable, self.turn_J, self.sz_edge, self.sz_node)
 
+    @functools.cached_property
+    def grid(self) -> Grid:
+        """The scenario's grid (nodes, points, nearest node)."""
+        return Grid.of(self.scenario)
+
     def node_xy(self, node) -> tuple[np.ndarray, np.ndarray]:
-        node = np.asarray(node)
-        res = self.scenario.grid_resolution
-        return (self.scenario.bounds[0] + (node // self.ny) * res,
-                self.scenario.bounds[2] + (node % self.ny) * res)
+        """Point [m] of grid node ``node`` (flat index, or an array of them)."""
+        return self.grid.point_of(node)
 
     def node_of(self, x: float, y: float) -> int:
         """Nearest grid node to (x, y) [m], clipped into the grid."""
-        res = self.scenario.grid_resolution
-        ix = int(np.clip(round((x - self.scenario.bounds[0]) / res), 0, self.nx - 1))
-        iy = int(np.clip(round((y - self.scenario.bounds[2]) / res), 0, self.ny - 1))
-        return ix * self.ny + iy
+        return self.grid.node_of(x, y)
 
 
 def build_problem(scenario: Scenario, *, energy: tuple[np.ndarray, np.ndarray] | None = None,
@@ -247,8 +249,7 @@ def build_problem(scenario: Scenario, *, energy: tuple[np.ndarray, np.ndarray] |
     x_min, _, y_min, _ = scenario.bounds
     gx, gy = scenario.goal
     sx, sy, sh, sv = scenario.start
-    start = int(np.clip(round((sx - x_min) / res), 0, nx - 1)) * ny + int(
-        np.clip(round((sy - y_min) / res), 0, ny - 1))
+    start = Grid.of(scenario).node_of(sx, sy)
     if not st.free_node[start]:
         raise ScenarioError('start', [sx, sy], 'its grid point is inside a static obstacle '
                             '(radius + safety distance)', scenario.source)
@@ -295,7 +296,7 @@ def build_problem(scenario: Scenario, *, energy: tuple[np.ndarray, np.ndarray] |
     ip[I_NX], ip[I_NY] = nx, ny
     ip[I_START] = start
     ip[I_START_DIR] = start_dir
-    ip[I_START_MODE] = int(np.argmin(np.abs(np.array(SPEED_MODES) - sv)))
+    ip[I_START_MODE] = nearest_mode(SPEED_MODES, sv)
     ip[I_MAX_STEPS] = max_steps
     ip[I_SUBSTEPS] = opt.substeps
     ip[I_MAX_STOPS] = opt.max_stop_steps

@@ -49,6 +49,7 @@ import numpy as np
 
 from usv_interfaces_py.colregs import (GIVE_WAY, GIVE_WAY_KINDS, HEAD_ON, OVERTAKEN, OVERTAKING,
                                        STAND_ON, ColregParams, classify, cpa, relative_bearing)
+from usv_interfaces_py.tracks import VesselState as S
 
 from .encounter import footprint, rect_rect_distance
 
@@ -153,12 +154,12 @@ class ColregJudge:
             return []
         t = np.asarray(self._t)
         own = np.asarray(self._own)
-        ids = sorted({int(i) for rows in self._ves for i in rows[:, 0]})
+        ids = sorted({int(i) for rows in self._ves for i in rows[:, S.ID]})
         out = []
         for vid in ids:
-            rows = np.full((len(t), 9), np.nan)
+            rows = np.full((len(t), len(S)), np.nan)
             for k, r in enumerate(self._ves):
-                hit = r[:, 0] == vid
+                hit = r[:, S.ID] == vid
                 if hit.any():
                     rows[k] = r[hit][0]
             out.extend(self._encounters(vid, t, own, rows))
@@ -167,8 +168,8 @@ class ColregJudge:
 
     def _encounters(self, vid: int, t, own, ves) -> list[dict]:
         p = self.params
-        present = np.isfinite(ves[:, 1])
-        rng = np.hypot(ves[:, 1] - own[:, 0], ves[:, 2] - own[:, 1])
+        present = np.isfinite(ves[:, S.X])
+        rng = np.hypot(ves[:, S.X] - own[:, 0], ves[:, S.Y] - own[:, 1])
         rng[~present] = np.inf
         found = []
         k = 0
@@ -200,7 +201,8 @@ class ColregJudge:
         win = slice(s, e + 1)
         k = s + int(np.argmin(rng[win]))
         own_fp = footprint(own[win, 0], own[win, 1], own[win, 2], self.usv_length, self.usv_beam)
-        ves_fp = footprint(ves[win, 1], ves[win, 2], ves[win, 5], ves[win, 7], ves[win, 8])
+        ves_fp = footprint(ves[win, S.X], ves[win, S.Y], ves[win, S.HEADING], ves[win, S.LENGTH],
+                           ves[win, S.BEAM])
         hull = np.maximum(rect_rect_distance(own_fp, ves_fp), 0.0)
         kh = s + int(np.argmin(hull))
         cpa_hull = float(hull[kh - s])
@@ -224,8 +226,9 @@ class ColregJudge:
         stbd_change = max(0.0, float(np.max(stbd))) if stbd.size else 0.0
         reduction = max(0.0, float(np.max(osog - speeds)) / v0) if speeds.size else 0.0
         # the side of the USV the vessel was on at CPA, and where the USV crossed its track
-        beta = relative_bearing(own[k, 0], own[k, 1], own[k, 2], ves[k, 1], ves[k, 2])
-        contact = relative_bearing(ves[k, 1], ves[k, 2], ves[k, 5], own[k, 0], own[k, 1])
+        beta = relative_bearing(own[k, 0], own[k, 1], own[k, 2], ves[k, S.X], ves[k, S.Y])
+        contact = relative_bearing(ves[k, S.X], ves[k, S.Y], ves[k, S.HEADING], own[k, 0],
+                                   own[k, 1])
         passed = 'starboard' if 0.0 < beta < 180.0 else 'port'
         crossed, crossed_m = self._crossing(own[win], ves[win])
         # the close stage: from the first sample at or inside stage2_m
@@ -243,8 +246,8 @@ class ColregJudge:
             if kind == STAND_ON and c0 is not None:
                 port = -stbd[c0 - s:]  # to port of the course at the start
                 # ... while the vessel is still on the USV's port side
-                on_port = np.array([relative_bearing(*own[i, :3], ves[i, 1], ves[i, 2]) > 180.0
-                                    for i in range(c0, k + 1)], dtype=bool)
+                on_port = np.array([relative_bearing(*own[i, :3], ves[i, S.X], ves[i, S.Y])
+                                    > 180.0 for i in range(c0, k + 1)], dtype=bool)
                 if port.size and on_port.any() and \
                         float(np.max(port[on_port])) >= p.stand_on_port_deg:
                     violations.append('stand_on_port')
@@ -310,9 +313,9 @@ class ColregJudge:
     def _crossing(own: np.ndarray, ves: np.ndarray) -> tuple[str | None, float | None]:
         """Where the USV first crossed the vessel's track line: ('ahead' | 'astern', the
         distance along its heading [m]) or (None, None)."""
-        dx = own[:, 0] - ves[:, 1]
-        dy = own[:, 1] - ves[:, 2]
-        ch, sh = np.cos(ves[:, 5]), np.sin(ves[:, 5])
+        dx = own[:, 0] - ves[:, S.X]
+        dy = own[:, 1] - ves[:, S.Y]
+        ch, sh = np.cos(ves[:, S.HEADING]), np.sin(ves[:, S.HEADING])
         along = dx * ch + dy * sh
         lateral = -dx * sh + dy * ch
         sign = np.sign(lateral)

@@ -17,6 +17,7 @@ from .colregs_judge import ColregJudge, count_violations
 from .encounter import EncounterLog
 from .energy import steady_propeller_speed, top_speed
 from .guidance import GuidanceGains, LOSGuidance
+from usv_interfaces_py.tracks import tracks_from_states
 from usv_interfaces_py.vessel import VesselParams
 from .traffic import Traffic
 
@@ -222,7 +223,7 @@ class Simulation:
     def planner_tracks(self) -> np.ndarray:
         """:meth:`tracks` in the columns of ``/obstacles/tracks`` and the planner:
         ``(n, 7)`` ``[x, y, vx, vy, length, beam, id]``."""
-        return self.tracks().reshape(-1, 9)[:, [1, 2, 3, 4, 7, 8, 0]]
+        return tracks_from_states(self.tracks())
 
     # -- stepping ---------------------------------------------------------------------------
     def step(self) -> None:

@@ -63,12 +63,15 @@ from typing import Sequence
 import numpy as np
 
 from usv_interfaces_py.colregs import GIVE_WAY_KINDS, ColregParams, classify, cpa, wrap_pi
+from usv_interfaces_py.tracks import VESSEL_STATE_FIELDS
+from usv_interfaces_py.tracks import VesselState as S
 
 __all__ = ['Traffic', 'TRACK_COLUMNS', 'TRAFFIC_MODES', 'with_traffic', 'ALTERATION_DEG',
            'TURN_RATE_DEG_S', 'LOOKAHEAD_M', 'MAX_STEP_S', 'DECISION_PERIOD_S']
 
 #: Columns of :meth:`Traffic.states` and :meth:`Traffic.tracks`.
-TRACK_COLUMNS = ('id', 'x', 'y', 'vx', 'vy', 'heading', 'speed', 'length', 'beam')
+#: the columns of :meth:`Traffic.states` and :meth:`Traffic.tracks` (the contract's vessel state)
+TRACK_COLUMNS = VESSEL_STATE_FIELDS
 
 #: [deg] a give-way colregs vessel's alteration to starboard from its route course: readily
 #: apparent (Rule 8; >= 30 deg, SPEC §8), between VesselNav-Bench's "partial" 20 deg and its
@@ -476,9 +479,9 @@ class Traffic:
         if self.rng is not None and len(out):
             n = len(out)
             if self.sigma_pos > 0:
-                out[:, 1:3] += self.rng.normal(0.0, self.sigma_pos, (n, 2))
+                out[:, [S.X, S.Y]] += self.rng.normal(0.0, self.sigma_pos, (n, 2))
             if self.sigma_vel > 0:
-                out[:, 3:5] += self.rng.normal(0.0, self.sigma_vel, (n, 2))
-                out[:, 5] = np.arctan2(out[:, 4], out[:, 3])
-                out[:, 6] = np.hypot(out[:, 3], out[:, 4])
+                out[:, [S.VX, S.VY]] += self.rng.normal(0.0, self.sigma_vel, (n, 2))
+                out[:, S.HEADING] = np.arctan2(out[:, S.VY], out[:, S.VX])
+                out[:, S.SPEED] = np.hypot(out[:, S.VX], out[:, S.VY])
         return out

@@ -44,9 +44,12 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.executors import SingleThreadedExecutor
 
 from usv_interfaces_py.bag import read_messages
-from usv_interfaces_py.convert import cloud_to_tracks, odom_to_array, path_to_array, stamp_to_sec
+from usv_interfaces_py.convert import (cloud_to_tracks, ns_to_sec, odom_to_array, path_to_array,
+                                       stamp_to_sec)
 from usv_interfaces_py.domain import domain_axes
+from usv_interfaces_py.lockstep import REPLAN_INDEX
 from usv_interfaces_py.process import ros_args
+from usv_interfaces_py.tracks import Track
 from usv_interfaces_py.scenario import SPEED_MODES, ScenarioError, load_scenario, vessel_params_path
 from usv_interfaces_py.vessel import load_vessel_params
 from usv_planner.optimizers import ALGORITHMS
@@ -157,8 +160,8 @@ def replan_stats(planner_bag: Path) -> dict:
     for _, _, _, msg in read_messages(planner_bag, topics=['/diagnostics']):
         for status in msg.status:
             kv = {v.key: v.value for v in status.values}
-            if 'runtime_s' in kv and 'replan_index' in kv and kv['replan_index'] not in seen:
-                seen.add(kv['replan_index'])
+            if 'runtime_s' in kv and REPLAN_INDEX in kv and kv[REPLAN_INDEX] not in seen:
+                seen.add(kv[REPLAN_INDEX])
                 runtimes.append(float(kv['runtime_s']))
     arr = np.array(runtimes)
     return {'replans': len(runtimes),
@@ -171,7 +174,7 @@ def plan_delays(sim_bag: Path) -> dict:
     time in the simulator's bag (sim time) minus the plan's header stamp (the sim time it was
     planned from) [s of sim time]. In lockstep about one publish period; without it the
     replan's wall time x the real-time factor."""
-    delays = [t_ns * 1e-9 - stamp_to_sec(msg.header.stamp)
+    delays = [ns_to_sec(t_ns) - stamp_to_sec(msg.header.stamp)
               for _, _, t_ns, msg in read_messages(sim_bag, topics=['/plan'])]
     arr = np.array(delays)
     return {'plan_delay_median_s': float(np.median(arr)) if len(arr) else None,
@@ -188,8 +191,7 @@ def read_run(sim_bag: Path, planner_bag: Path):
             flown.append((t, s[0], s[1], s[2]))
         else:
             for row in cloud_to_tracks(msg):
-                tracks.setdefault(int(row[6]), []).append((t, row[0], row[1], row[2], row[3],
-                                                           row[4], row[5]))
+                tracks.setdefault(int(row[Track.ID]), []).append((t, *row[:Track.ID]))
     plans = [path_to_array(msg) for _, _, _, msg in read_messages(planner_bag, topics=['/plan'])]
     return (np.array(flown).reshape(-1, 4), {k: np.array(v) for k, v in tracks.items()},
             [p for p in plans if len(p)])
