@@ -107,7 +107,10 @@ def main() -> None:
                     pc.append(c[C_PICI])
                     dist.append(r.distance_m)
                     gap.append(island_gap(r.path, np.asarray(base.static_obstacles)))
-                med = (lambda v: statistics.median(v) if v else float('nan'))
+
+                def med(v):
+                    return statistics.median(v) if v else float('nan')
+
                 print(f'| {label} | {med(of):.4f} | {med(en):.0f} | {med(pc):.2e} | '
                       f'{med(dist):.0f} | {med(gap):.0f} | {ok}/{len(seeds)} |', flush=True)
 

@@ -20,13 +20,9 @@ one machine.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
-import math
-import statistics
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -144,7 +140,8 @@ def main(argv=None) -> int:
             continue
         for n in (4, 10):
             best = max(this[f'step_{n}'], this.get(f'advance_{n}', 0.0))
-            print(f'{n} vessels: this tree Simulation.step {this[f"step_{n}"] / r[f"step_{n}"]:.1f}x'
+            step = this[f'step_{n}'] / r[f'step_{n}']
+            print(f'{n} vessels: this tree Simulation.step {step:.1f}x'
                   f' {name}, best of step/advance {best / r[f"step_{n}"]:.1f}x')
     return 0
 

@@ -56,7 +56,6 @@ from collections import Counter
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
@@ -181,7 +180,6 @@ def generate(world_seed: int) -> dict:
     """One random world (a dict with the scenario fields and a description per vessel)."""
     rng = np.random.default_rng(world_seed)
     side = round(rng.uniform(*SIDE_KM) * 10) * 100.0
-    b = (0.0, side, 0.0, side)
     lo, hi = EDGE_MARGIN, side - EDGE_MARGIN
     min_d = max(3000.0, 0.4 * side)
     while True:
@@ -208,7 +206,6 @@ def generate(world_seed: int) -> dict:
             break
     psi = math.atan2(goal[1] - start[1], goal[0] - start[0])
     u = (math.cos(psi), math.sin(psi))
-    t_goal = D / cruise
     vessels = []
     n_ves = int(rng.integers(VESSELS[0], VESSELS[1] + 1))
     names, probs = zip(*KINDS)
@@ -454,8 +451,9 @@ def main(argv=None) -> int:
         cpa = ', '.join(f'V{k} {c["hull_m"]:.0f} m @ {c["hull_t_s"] or 0:.0f} s'
                         for k, c in s['cpa'].items())
         print(f'- {s["scenario"]} seed {s["seed"]}: {", ".join(categories(s))}; '
-              f'{"reached at " + format(s["travel_time_s"], ".0f") + " s" if s["reached_goal"] else "not reached by " + format(s["time_limit_s"], ".0f") + " s"}'
-              f'; events: {ev or "none"}; hull CPA: {cpa or "-"}')
+              + (f'reached at {s["travel_time_s"]:.0f} s' if s['reached_goal']
+                 else f'not reached by {s["time_limit_s"]:.0f} s')
+              + f'; events: {ev or "none"}; hull CPA: {cpa or "-"}')
     print_failures(failures, a.retries)
     return 1 if failures else 0
 

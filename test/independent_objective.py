@@ -87,10 +87,10 @@ def role_ellipses(vessel, extents, domain):
     ``usv_interfaces_py/colregs.py`` (not its code): no role, the symmetric domain; a held
     stand-on vessel, its hull plus the safety distance (and margin) only; otherwise the
     symmetric domain and one more ellipse moving with the vessel -- give-way crossing: from
-    its centre to 5 x t_sample x its speed (at most 3.5 m/s) beyond its fore extent; stand-on acting: 5 x
-    t_sample x its speed (not capped) astern; head-on: the symmetric ellipse widened by half its side extent, its centre moved
-    half a side extent to starboard (its port edge stays, its starboard edge moves out by one
-    side extent)."""
+    its centre to 5 x t_sample x its speed (at most 3.5 m/s) beyond its fore extent; stand-on
+    acting: 5 x t_sample x its speed (not capped) astern; head-on: the symmetric ellipse
+    widened by half its side extent, its centre moved half a side extent to starboard (its
+    port edge stays, its starboard edge moves out by one side extent)."""
     fore, stern, side = extents
     role = getattr(vessel, 'role', '')
     if role == 'stand_on_hold':

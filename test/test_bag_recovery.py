@@ -260,11 +260,11 @@ def test_cli_recovers_a_cut_file(tmp_path, capsys, metadata):
     (mcap_path,) = bag_dir.glob('*.mcap')
     for i in range(10):
         rec.write_msg(topics.POWER, cv.power_to_msg(float(i), 0.0), i)
-    rec._flush_locked()  # noqa: SLF001 -- one chunk with 10 messages
+    rec._flush_locked()  # one chunk with 10 messages
     size_1 = mcap_path.stat().st_size
     for i in range(10, 20):
         rec.write_msg(topics.POWER, cv.power_to_msg(float(i), 0.0), i)
-    rec._flush_locked()  # noqa: SLF001 -- and one with the next 10
+    rec._flush_locked()  # and one with the next 10
     data = mcap_path.read_bytes()[:(size_1 + mcap_path.stat().st_size) // 2]
     provisional = (bag_dir / 'metadata.yaml').read_text()
     rec.close()
@@ -322,7 +322,7 @@ def test_metadata_at_open_and_quiet_topic_flushed(tmp_path):
                 for r in StreamReader(f).records:
                     if type(r).__name__ == 'Message':
                         found.append(r)
-        except Exception:  # noqa: BLE001, S110 -- the open file has no footer yet
+        except Exception:  # the open file has no footer yet
             pass
     assert len(found) == 1 and found[0].log_time == 7
     rec.close()

@@ -30,7 +30,8 @@ def test_parse_seeds():
 @pytest.fixture(scope='module')
 def bench_run(tmp_path_factory):
     out = tmp_path_factory.mktemp('bench')
-    rc = main(['--scenario', str(ROOT / 'config/workspace1.yaml'), '--algorithms', 'aco,pso,acols_oc',
+    rc = main(['--scenario', str(ROOT / 'config/workspace1.yaml'),
+               '--algorithms', 'aco,pso,acols_oc',
                '--iterations', '20', '--seeds', '0-1', '--out', str(out)])
     return rc, out
 

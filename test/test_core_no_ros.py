@@ -42,7 +42,8 @@ SCRIPT = textwrap.dedent('''
         results[alg] = bool(r.feasible)
     r = optimizers.plan(pr, 'aco', iterations=1, seed=1, backend='python')
     results['python'] = bool(r.feasible)
-    ros = sorted(m for m in sys.modules if m == 'rclpy' or m.startswith(('rclpy.', 'rosidl', 'rmw')))
+    ros = sorted(m for m in sys.modules
+                 if m == 'rclpy' or m.startswith(('rclpy.', 'rosidl', 'rmw')))
     print(json.dumps({'results': results, 'ros_modules': ros}))
 ''')
 

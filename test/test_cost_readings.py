@@ -26,9 +26,13 @@ def _steps(problem, moves):
     node, dirs, modes = [int(problem.ip[K.I_START])], [int(problem.ip[K.I_START_DIR])], [2]
     for d, mo in moves:
         if mo == 0:
-            node.append(node[-1]); dirs.append(dirs[-1]); modes.append(0)
+            node.append(node[-1])
+            dirs.append(dirs[-1])
+            modes.append(0)
         else:
-            node.append(node[-1] + int(problem.offsets[d])); dirs.append(d); modes.append(mo)
+            node.append(node[-1] + int(problem.offsets[d]))
+            dirs.append(d)
+            modes.append(mo)
     assert ny > 0
     return Steps(np.array(node), np.array(dirs), np.array(modes))
 

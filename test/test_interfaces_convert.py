@@ -21,8 +21,8 @@ def cdr_round_trip(msg):
 
 
 # --- time ------------------------------------------------------------------------------
-@pytest.mark.parametrize('t', [0.0, 1e-9, 0.1, 1.5, 2.999999999, 12345.678901234, 1.7e9 + 0.123456789,
-                               -0.25, -3.0])
+@pytest.mark.parametrize('t', [0.0, 1e-9, 0.1, 1.5, 2.999999999, 12345.678901234,
+                               1.7e9 + 0.123456789, -0.25, -3.0])
 def test_sec_stamp_round_trip(t):
     stamp = cv.sec_to_stamp(t)
     assert 0 <= stamp.nanosec < 1_000_000_000

@@ -374,10 +374,14 @@ def test_evaluate_kernel_equals_cost_rows_with_zones_and_stops(problem):
     ix, iy = divmod(start, ny)
     node, dirs, modes = [start], [0], [2]
     for _ in range(4):  # wait 4 stops, then go east at mixed speeds
-        node.append(node[-1]); dirs.append(0); modes.append(0)
+        node.append(node[-1])
+        dirs.append(0)
+        modes.append(0)
     while ix < problem.nx - 1 and not problem.goal_mask[node[-1]]:
         ix += 1
-        node.append(ix * ny + iy); dirs.append(0); modes.append(1 + (ix % 3))
+        node.append(ix * ny + iy)
+        dirs.append(0)
+        modes.append(1 + (ix % 3))
     steps = Steps(np.array(node), np.array(dirs), np.array(modes))
     times = np.zeros(steps.n + 1)
     c = np.zeros(N_COST)

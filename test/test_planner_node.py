@@ -326,7 +326,8 @@ def test_plan_appears_after_goal(session):
         assert t in plans
         path = plans[t]
         assert path[0, 0] == pytest.approx(t)
-        assert math.hypot(path[-1, 1] - GOAL_XY[0], path[-1, 2] - GOAL_XY[1]) < 1e-6  # the goal itself
+        # the goal itself
+        assert math.hypot(path[-1, 1] - GOAL_XY[0], path[-1, 2] - GOAL_XY[1]) < 1e-6
 
 
 def test_plans_obey_turn_limit_and_speed_modes(session):

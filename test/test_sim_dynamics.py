@@ -34,8 +34,10 @@ def test_top_speed_model_and_full_scale():
     u_full = _settle(70.0, P.n_max / math.sqrt(70.0)).nu[0]
     # the model's top speed is the root of the surge balance at full propeller speed: two
     # propellers' thrust (SPEC §6) against the surge damping (SPEC §6 cites it as 1.009 m/s)
-    f = lambda u: 2 * (P.T_nn_fwd * P.n_max ** 2 - P.T_nu_fwd * P.n_max * u) - (
-        -P.X_u * u - P.X_uu * u * u - P.X_uuu * u ** 3)
+    def f(u):
+        return 2 * (P.T_nn_fwd * P.n_max ** 2 - P.T_nu_fwd * P.n_max * u) - (
+            -P.X_u * u - P.X_uu * u * u - P.X_uuu * u ** 3)
+
     assert u_model == pytest.approx(brentq(f, 0, 2), rel=1e-6)
     # Froude scaling (SPEC §6): speed x sqrt(lambda) at the prototype
     assert u_full == pytest.approx(u_model * math.sqrt(70.0), rel=1e-3)

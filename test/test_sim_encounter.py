@@ -10,7 +10,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import usv_sim.encounter
 from usv_interfaces_py.scenario import ShipDomain, Vessel, load_scenario
 from usv_interfaces_py.vessel import load_vessel_params
 from usv_sim.encounter import (BLUE, GREEN, RED, WHITE, EncounterLog, domain_axes, footprint,
@@ -41,7 +40,9 @@ def test_domain_axes_eq_12_14():
 
 def test_zones_along_the_axes():
     fore, _, side = domain_axes(4.0, 60.0, 12.0, D)
-    z = lambda dx, dy: zone_of(dx, dy, 0.0, 4.0, 60.0, 12.0, D)
+    def z(dx, dy):
+        return zone_of(dx, dy, 0.0, 4.0, 60.0, 12.0, D)
+
     assert z(0.9 * fore, 0) == RED
     assert z(1.2 * fore, 0) == BLUE
     assert z(1.8 * fore, 0) == GREEN

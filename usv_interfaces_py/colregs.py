@@ -26,7 +26,8 @@ stage 1, so every encounter is classified at t = 0 or when it comes within range
 **Planning domains** (:func:`role_axes`): the planner gives each vessel's ship domain the
 rules, as geometry the paper's objective already prices (the kernels see only a domain):
 a give-way crossing vessel's domain reaches :data:`BOW_EXTENSION` x ``t_sample`` seconds of
-its run further ahead of its bow (crossing ahead of it costs a long detour, passing astern does not);
+its run further ahead of its bow (crossing ahead of it costs a long detour, passing astern does
+not);
 a head-on vessel's domain grows on its starboard side by :data:`HEAD_ON_STARBOARD_FACTOR`
 times its side extent (starboard-to-starboard is the expensive side, port-to-port the cheap
 one); a vessel the USV stands on for, while it is expected to keep out of the way, is planned
@@ -36,9 +37,9 @@ vessel's domain reaches as far astern as a give-way vessel's reaches ahead, so t
 not turn to port to pass astern of it (Rule 17(c)); and while the USV gives way (head-on or
 crossing) and has not altered course yet, a still *port guard* (:data:`ROLE_PORT_GUARD`)
 lies along its course on the port side, so that its first alteration is to starboard (the
-field prices a port turn as give-way more than a starboard one, SPEC §8). Each extension is a second ellipse
-beside the symmetric domain (the union of the two is the planning domain), so planning with
-the rules never lets the USV closer than the judged domain.
+field prices a port turn as give-way more than a starboard one, SPEC §8). Each extension is a
+second ellipse beside the symmetric domain (the union of the two is the planning domain), so
+planning with the rules never lets the USV closer than the judged domain.
 """
 
 from __future__ import annotations
@@ -47,8 +48,9 @@ import math
 from dataclasses import dataclass
 
 __all__ = ['HEAD_ON', 'GIVE_WAY', 'STAND_ON', 'OVERTAKING', 'OVERTAKEN', 'KINDS',
-           'GIVE_WAY_KINDS', 'STAND_ON_KINDS', 'ROLE_HOLD', 'ROLE_STAND_ON_ACT', 'ROLE_PORT_GUARD', 'HEAD_ON_DEG',
-           'OVERTAKE_SECTOR_DEG', 'RANGE_SCALE', 'BOW_EXTENSION', 'BOW_EXTENSION_SPEED', 'HEAD_ON_STARBOARD_FACTOR',
+           'GIVE_WAY_KINDS', 'STAND_ON_KINDS', 'ROLE_HOLD', 'ROLE_STAND_ON_ACT', 'ROLE_PORT_GUARD',
+           'HEAD_ON_DEG', 'OVERTAKE_SECTOR_DEG', 'RANGE_SCALE', 'BOW_EXTENSION',
+           'BOW_EXTENSION_SPEED', 'HEAD_ON_STARBOARD_FACTOR',
            'ColregParams', 'relative_bearing', 'classify', 'cpa', 'role_axes', 'wrap_pi']
 
 HEAD_ON = 'head_on'

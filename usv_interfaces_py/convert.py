@@ -190,7 +190,8 @@ def stamp_to_ns(stamp: Time) -> int:
 
 
 def ns_to_stamp(t_ns: int) -> Time:
-    """Integer nanoseconds -> ``builtin_interfaces/Time`` (``sec`` floors, ``nanosec`` in [0, 1e9))."""
+    """Integer nanoseconds -> ``builtin_interfaces/Time`` (``sec`` floors, ``nanosec`` in
+    [0, 1e9))."""
     sec, nanosec = divmod(int(t_ns), _NS_PER_S)
     if not -(2**31) <= sec <= _INT32_MAX:
         msg = f'time {t_ns} ns does not fit builtin_interfaces/Time (int32 seconds)'

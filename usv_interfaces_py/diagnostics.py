@@ -42,7 +42,8 @@ def make_diagnostic_status(
         try:
             level = DiagnosticLevel[level.upper()]
         except KeyError:
-            msg = f'unknown diagnostic level {level!r}; use one of {[lv.name for lv in DiagnosticLevel]}'
+            names = [lv.name for lv in DiagnosticLevel]
+            msg = f'unknown diagnostic level {level!r}; use one of {names}'
             raise ValueError(msg) from None
     level = DiagnosticLevel(int(level))
     status = DiagnosticStatus()

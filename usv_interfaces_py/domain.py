@@ -126,7 +126,8 @@ def zone_at(x, y, t, vessels, zone_p, blue2, green2):
         dy = y - (vessels[i, V_Y] + vessels[i, V_VY] * t)
         if dx * dx + dy * dy > vessels[i, V_REACH2]:
             continue
-        along = (dx * vessels[i, V_COS] + dy * vessels[i, V_SIN] - vessels[i, V_C]) / vessels[i, V_A]
+        along = ((dx * vessels[i, V_COS] + dy * vessels[i, V_SIN] - vessels[i, V_C])
+                 / vessels[i, V_A])
         across = (-dx * vessels[i, V_SIN] + dy * vessels[i, V_COS]) / vessels[i, V_B]
         q = along * along + across * across
         if q <= 1.0:

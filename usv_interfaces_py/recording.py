@@ -454,8 +454,8 @@ def install_shutdown_handlers(
         raise SystemExit(128 + signum)
 
     def handler(signum: int, frame: FrameType | None) -> None:
-        if recorder._busy_on_this_thread():  # noqa: SLF001 -- cooperating class
-            recorder._defer_signal(signum, act)  # noqa: SLF001
+        if recorder._busy_on_this_thread():  # cooperating class
+            recorder._defer_signal(signum, act)
             return
         act(signum)
 

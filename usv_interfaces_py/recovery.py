@@ -136,7 +136,7 @@ class _Rewriter:
                 store = get_typestore(Stores.EMPTY)
                 store.register(get_types_from_msg(text, schema.name))
                 self.hashes[schema.name] = store.hash_rihs01(schema.name)
-            except Exception:  # noqa: BLE001 -- an unparsable definition: use Jazzy's hash
+            except Exception:  # an unparsable definition: use Jazzy's hash
                 self.hashes[schema.name] = self.jazzy.hash_rihs01(schema.name)
         return self.hashes[schema.name]
 

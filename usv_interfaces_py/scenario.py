@@ -423,5 +423,6 @@ def vessel_params_path(scenario: Scenario) -> Path:
         if c.exists():
             return c
     raise ScenarioError('vessel_params', scenario.vessel_params,
-                        f'file not found (looked in {", ".join(str(c.parent) for c in candidates)})',
+                        'file not found (looked in '
+                        f'{", ".join(str(c.parent) for c in candidates)})',
                         scenario.source)

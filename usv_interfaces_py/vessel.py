@@ -185,7 +185,7 @@ def default_vessel_params_path(name: str = 'cybership2.yaml') -> Path:
     try:  # installed with colcon/ament: <prefix>/share/usv_planner/config
         from ament_index_python.packages import get_package_share_directory
         candidates.append(Path(get_package_share_directory('usv_planner')) / 'config' / name)
-    except Exception:  # noqa: BLE001 - not installed, or ament_index_python absent
+    except Exception:  # not installed, or ament_index_python absent
         pass
     for c in candidates:
         if c.is_file():

@@ -41,7 +41,8 @@ from usv_interfaces_py.colregs import (GIVE_WAY, HEAD_ON, OVERTAKEN, ROLE_HOLD,
 from usv_interfaces_py.domain import domain_axes
 from usv_interfaces_py.scenario import Vessel
 
-__all__ = ['RoleKeeper', 'Roles', 'Encounter', 'PortGuard', 'GUARD_OFFSET_CELLS', 'GUARD_WIDTH_CELLS']
+__all__ = ['RoleKeeper', 'Roles', 'Encounter', 'PortGuard', 'GUARD_OFFSET_CELLS',
+           'GUARD_WIDTH_CELLS']
 
 #: the port guard's starboard edge lies this many grid cells to port of the USV's course
 GUARD_OFFSET_CELLS = 0.75

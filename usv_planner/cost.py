@@ -18,7 +18,7 @@ import numpy as np
 from usv_interfaces_py._jit import njit
 from usv_interfaces_py.grid import nearest_mode
 from usv_interfaces_py.domain import (V_A, V_B, V_C, V_COS, V_REACH, V_SIN, V_SPEED, V_VX, V_VY,
-                                      V_X, V_Y, pack_vessels, zone_at)
+                                      V_X, V_Y)
 
 # Cost vector layout returned by the kernels' evaluation.
 C_OF, C_ENERGY, C_TIME, C_PICI, C_DTETA, C_STOP, C_DIST, C_FEASIBLE, C_VIOL = range(9)

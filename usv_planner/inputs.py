@@ -90,7 +90,8 @@ def check_tracks(tracks: np.ndarray) -> str | None:
     speed = np.hypot(tracks[:, Track.VX], tracks[:, Track.VY])
     return (_check_rows(tracks, _TRACK_COLS)
             or _first_beyond(speed, 0.0, MAX_SPEED_MPS, 'speed', 'm/s')
-            or _first_beyond(tracks[:, Track.LENGTH], 0.0, MAX_LENGTH_M, 'length', 'm', lo_open=True)
+            or _first_beyond(tracks[:, Track.LENGTH], 0.0, MAX_LENGTH_M, 'length', 'm',
+                             lo_open=True)
             or _first_beyond(tracks[:, Track.BEAM], 0.0, MAX_BEAM_M, 'beam', 'm', lo_open=True))
 
 

@@ -47,7 +47,7 @@ import math
 
 import numpy as np
 
-from usv_interfaces_py.colregs import (GIVE_WAY, GIVE_WAY_KINDS, HEAD_ON, OVERTAKEN, OVERTAKING,
+from usv_interfaces_py.colregs import (GIVE_WAY, GIVE_WAY_KINDS, HEAD_ON, OVERTAKING,
                                        STAND_ON, ColregParams, classify, cpa, relative_bearing)
 from usv_interfaces_py.tracks import VesselState as S
 

@@ -11,9 +11,9 @@ two publish times (``publish_rate``, the 1 Hz diagnostics, the goal, the time li
 :meth:`Simulation.advance` call, and ``/clock`` then jumps by their sum (its resolution is
 one publish period, 0.1 s at 10 Hz; a node with ``use_sim_time`` is woken that often, not
 20 times per sim second). Paced at ``real_time_factor`` sim seconds per wall second (0,
-negative or inf: as fast as possible), one publish period at a time. Up to 0.25 s of wall-time lag is caught up
-by stepping without sleeping; after a longer stall the pace resumes from there (no burst).
-Every stamp it publishes, and every bag timestamp it writes, is sim time.
+negative or inf: as fast as possible), one publish period at a time. Up to 0.25 s of wall-time
+lag is caught up by stepping without sleeping; after a longer stall the pace resumes from
+there (no burst). Every stamp it publishes, and every bag timestamp it writes, is sim time.
 
 Topics (SPEC §4; QoS from :func:`usv_interfaces_py.topics.qos_for`):
 
@@ -345,7 +345,7 @@ class SimulatorNode(Node):
     def _run_guarded(self) -> None:
         try:
             self._run()
-        except BaseException as exc:  # noqa: BLE001 - reported by main, exit code 1
+        except BaseException as exc:  # reported by main, exit code 1
             if not self.context.ok() or self._stop.is_set():
                 return  # a signal shut the context down mid-publish: a normal stop
             self.error = exc

@@ -14,7 +14,7 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
-from usv_interfaces_py.params import ConfigError, Param, resolve_config_file, validate_values
+from usv_interfaces_py.params import ConfigError, Param, validate_values
 
 #: the traffic modes of usv_sim.traffic (not imported from there: this module stays light)
 TRAFFIC_MODES = ('passive', 'compliant', 'mixed')

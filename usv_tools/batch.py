@@ -167,7 +167,7 @@ def _run_serial(fn, jobs, retries, prog) -> tuple[list, list[JobFailure]]:
         for attempt in range(1, retries + 2):
             try:
                 results[i] = fn(job)
-            except Exception as exc:  # noqa: BLE001 - a job's failure is data here
+            except Exception as exc:  # a job's failure is data here
                 err = error_line(exc)
                 if attempt <= retries:
                     prog.retry(i, job, attempt, retries + 1, err)
@@ -201,7 +201,7 @@ def _run_dask(client, fn, jobs, retries, prog, name: str) -> tuple[list, list[Jo
         i, attempt = meta.pop(fut.key)
         try:
             results[i] = fut.result()
-        except (Exception, asyncio.CancelledError) as exc:  # noqa: BLE001
+        except (Exception, asyncio.CancelledError) as exc:
             err = error_line(exc)
             if attempt <= retries:
                 prog.retry(i, jobs[i], attempt, retries + 1, err)
@@ -294,7 +294,7 @@ def dask_client(scheduler: str | None, workers: int, n_jobs: int):
     else:
         try:
             client = Client(scheduler, set_as_default=False)
-        except Exception as exc:  # noqa: BLE001 - bad address, refused, timed out
+        except Exception as exc:  # bad address, refused, timed out
             raise BatchError(f'--scheduler {scheduler}: cannot connect ({error_line(exc)})') \
                 from exc
         with client:

@@ -13,12 +13,12 @@ Starts ``simulator_node`` and ``planner_node`` (as ``python -m usv_sim.node`` an
 ``DIR/simulator`` and ``DIR/planner``; runs the encounter until the simulator reports the goal
 reached or its time limit (in lockstep: the simulator's clock holds at each replan until the
 planner has reported it, so a plan takes effect at the sim time it was planned for however
-long it took, as in ``bench/bench_closed_loop.py``; ``--no-lockstep`` turns that off); then stops the planner with SIGINT, prints a summary table and
-writes ``DIR/summary.json`` (the simulator's summary plus ``replans``,
-``replan_time_median_s``, ``replan_time_p95_s``, ``wall_time_s`` and
-``planner_rss_max_MB``; ``safe`` is the simulator's hull-based judgement, SPEC §7) and
-``DIR/trajectory.png`` (collisions, groundings, margin intrusions and red-zone entries marked
-where they happened). While it runs, a progress bar in sim time (from the simulator's
+long it took, as in ``bench/bench_closed_loop.py``; ``--no-lockstep`` turns that off); then
+stops the planner with SIGINT, prints a summary table and writes ``DIR/summary.json`` (the
+simulator's summary plus ``replans``, ``replan_time_median_s``, ``replan_time_p95_s``,
+``wall_time_s`` and ``planner_rss_max_MB``; ``safe`` is the simulator's hull-based judgement,
+SPEC §7) and ``DIR/trajectory.png`` (collisions, groundings, margin intrusions and red-zone
+entries marked where they happened). While it runs, a progress bar in sim time (from the simulator's
 ``/diagnostics``). Exit code 0 for a safe arrival (goal reached within one hull length, no
 collision, grounding, margin intrusion or red-zone entry), 1 otherwise, 2 for bad arguments
 (including a scenario whose grid the vessel cannot fly).
@@ -107,7 +107,7 @@ class Progress:
             self._exec.add_node(self._node)
             self._thread = threading.Thread(target=self._spin, daemon=True)
             self._thread.start()
-        except Exception as exc:  # noqa: BLE001 - progress is a nicety, never fatal
+        except Exception as exc:  # progress is a nicety, never fatal
             print(f'usv_demo: no progress bar ({exc})', file=sys.stderr)
             self._ctx = None
 
@@ -115,7 +115,7 @@ class Progress:
         try:
             while self._ctx is not None and self._ctx.ok():
                 self._exec.spin_once(timeout_sec=0.1)
-        except Exception:  # noqa: BLE001 - shut down under us
+        except Exception:  # shut down under us
             pass
 
     def _on_diag(self, msg) -> None:
@@ -149,7 +149,7 @@ class Progress:
             try:
                 self._node.destroy_node()
                 ctx.try_shutdown()
-            except Exception:  # noqa: BLE001
+            except Exception:
                 pass
 
 
@@ -308,7 +308,8 @@ def format_summary(s: dict) -> str:
                  f'{med:.3f} s / {p95:.3f} s' if med is not None else '—'))
     if s.get('plan_delay_median_s') is not None:
         rows.append(('plans took effect after (median / max)',
-                     f'{s["plan_delay_median_s"]:.2f} s / {s["plan_delay_max_s"]:.2f} s of sim time'))
+                     f'{s["plan_delay_median_s"]:.2f} s / {s["plan_delay_max_s"]:.2f} s '
+                     'of sim time'))
     lock = s.get('lockstep')
     if lock:
         rows.append(('lockstep holds', f'{lock["holds"]} ({lock["hold_wall_s"]:.1f} s wall, '
