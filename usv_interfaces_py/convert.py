@@ -69,6 +69,7 @@ from .markers import (
     track_markers,
 )
 from .topics import BASE_FRAME, MAP_FRAME, POWER_LAYOUT_LABEL
+from .tracks import TRACK_FIELDS
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
@@ -90,12 +91,14 @@ __all__ = [
     'make_diagnostic_array',
     'make_diagnostic_status',
     'msg_to_power',
+    'ns_to_sec',
     'ns_to_stamp',
     'odom_to_array',
     'path_to_array',
     'pose_stamped_to_goal',
     'power_to_msg',
     'quaternion_to_yaw',
+    'sec_to_ns',
     'sec_to_stamp',
     'ship_domain_markers',
     'stamp_to_ns',
@@ -107,7 +110,6 @@ __all__ = [
     'yaw_to_quaternion',
 ]
 
-TRACK_FIELDS: tuple[str, ...] = ('x', 'y', 'vx', 'vy', 'length', 'beam', 'id')
 STATIC_FIELDS: tuple[str, ...] = ('x', 'y', 'radius')
 
 #: Most points (``height*width``) a cloud reader accepts; a larger cloud is refused.
@@ -188,7 +190,8 @@ def stamp_to_ns(stamp: Time) -> int:
 
 
 def ns_to_stamp(t_ns: int) -> Time:
-    """Integer nanoseconds -> ``builtin_interfaces/Time`` (``sec`` floors, ``nanosec`` in [0, 1e9))."""
+    """Integer nanoseconds -> ``builtin_interfaces/Time`` (``sec`` floors, ``nanosec`` in
+    [0, 1e9))."""
     sec, nanosec = divmod(int(t_ns), _NS_PER_S)
     if not -(2**31) <= sec <= _INT32_MAX:
         msg = f'time {t_ns} ns does not fit builtin_interfaces/Time (int32 seconds)'
@@ -210,19 +213,31 @@ def stamp_to_sec(stamp: Time) -> float:
         raise ConversionError(msg) from None
 
 
-def sec_to_stamp(t: float) -> Time:
-    """Seconds [s] -> ``builtin_interfaces/Time``, rounded to the nearest nanosecond.
+def ns_to_sec(t_ns: int) -> float:
+    """Integer nanoseconds (a clock's or a bag's time) -> seconds [s], as
+    :func:`stamp_to_sec` reads the same time as a stamp."""
+    sec, nanosec = divmod(int(t_ns), _NS_PER_S)
+    return sec + nanosec / _NS_PER_S
 
-    ``stamp_to_sec(sec_to_stamp(t))`` returns ``t`` to within 0.5 ns (plus one
-    ulp), the wire's resolution. Whole and fractional parts are split before
-    scaling so large times keep their nanoseconds.
-    """
+
+def sec_to_ns(t: float) -> int:
+    """Seconds [s] -> integer nanoseconds, rounded to the nearest nanosecond (whole and
+    fractional parts split before scaling, so large times keep their nanoseconds)."""
     if not math.isfinite(t):
         msg = f'cannot stamp a non-finite time {t!r} s'
         raise ConversionError(msg)
     whole = math.floor(t)
-    nanosec = round((t - whole) * _NS_PER_S)
-    return ns_to_stamp(int(whole) * _NS_PER_S + int(nanosec))
+    return int(whole) * _NS_PER_S + int(round((t - whole) * _NS_PER_S))
+
+
+def sec_to_stamp(t: float) -> Time:
+    """Seconds [s] -> ``builtin_interfaces/Time``, rounded to the nearest nanosecond
+    (:func:`sec_to_ns`).
+
+    ``stamp_to_sec(sec_to_stamp(t))`` returns ``t`` to within 0.5 ns (plus one
+    ulp), the wire's resolution.
+    """
+    return ns_to_stamp(sec_to_ns(t))
 
 
 # --- orientation -----------------------------------------------------------------------

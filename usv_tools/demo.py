@@ -13,12 +13,12 @@ Starts ``simulator_node`` and ``planner_node`` (as ``python -m usv_sim.node`` an
 ``DIR/simulator`` and ``DIR/planner``; runs the encounter until the simulator reports the goal
 reached or its time limit (in lockstep: the simulator's clock holds at each replan until the
 planner has reported it, so a plan takes effect at the sim time it was planned for however
-long it took, as in ``bench/bench_closed_loop.py``; ``--no-lockstep`` turns that off); then stops the planner with SIGINT, prints a summary table and
-writes ``DIR/summary.json`` (the simulator's summary plus ``replans``,
-``replan_time_median_s``, ``replan_time_p95_s``, ``wall_time_s`` and
-``planner_rss_max_MB``; ``safe`` is the simulator's hull-based judgement, SPEC §7) and
-``DIR/trajectory.png`` (collisions, groundings, margin intrusions and red-zone entries marked
-where they happened). While it runs, a progress bar in sim time (from the simulator's
+long it took, as in ``bench/bench_closed_loop.py``; ``--no-lockstep`` turns that off); then
+stops the planner with SIGINT, prints a summary table and writes ``DIR/summary.json`` (the
+simulator's summary plus ``replans``, ``replan_time_median_s``, ``replan_time_p95_s``,
+``wall_time_s`` and ``planner_rss_max_MB``; ``safe`` is the simulator's hull-based judgement,
+SPEC §7) and ``DIR/trajectory.png`` (collisions, groundings, margin intrusions and red-zone
+entries marked where they happened). While it runs, a progress bar in sim time (from the simulator's
 ``/diagnostics``). Exit code 0 for a safe arrival (goal reached within one hull length, no
 collision, grounding, margin intrusion or red-zone entry), 1 otherwise, 2 for bad arguments
 (including a scenario whose grid the vessel cannot fly).
@@ -44,9 +44,12 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.executors import SingleThreadedExecutor
 
 from usv_interfaces_py.bag import read_messages
-from usv_interfaces_py.convert import cloud_to_tracks, odom_to_array, path_to_array, stamp_to_sec
+from usv_interfaces_py.convert import (cloud_to_tracks, ns_to_sec, odom_to_array, path_to_array,
+                                       stamp_to_sec)
 from usv_interfaces_py.domain import domain_axes
+from usv_interfaces_py.lockstep import REPLAN_INDEX
 from usv_interfaces_py.process import ros_args
+from usv_interfaces_py.tracks import Track
 from usv_interfaces_py.scenario import SPEED_MODES, ScenarioError, load_scenario, vessel_params_path
 from usv_interfaces_py.vessel import load_vessel_params
 from usv_planner.optimizers import ALGORITHMS
@@ -104,7 +107,7 @@ class Progress:
             self._exec.add_node(self._node)
             self._thread = threading.Thread(target=self._spin, daemon=True)
             self._thread.start()
-        except Exception as exc:  # noqa: BLE001 - progress is a nicety, never fatal
+        except Exception as exc:  # progress is a nicety, never fatal
             print(f'usv_demo: no progress bar ({exc})', file=sys.stderr)
             self._ctx = None
 
@@ -112,7 +115,7 @@ class Progress:
         try:
             while self._ctx is not None and self._ctx.ok():
                 self._exec.spin_once(timeout_sec=0.1)
-        except Exception:  # noqa: BLE001 - shut down under us
+        except Exception:  # shut down under us
             pass
 
     def _on_diag(self, msg) -> None:
@@ -146,7 +149,7 @@ class Progress:
             try:
                 self._node.destroy_node()
                 ctx.try_shutdown()
-            except Exception:  # noqa: BLE001
+            except Exception:
                 pass
 
 
@@ -157,8 +160,8 @@ def replan_stats(planner_bag: Path) -> dict:
     for _, _, _, msg in read_messages(planner_bag, topics=['/diagnostics']):
         for status in msg.status:
             kv = {v.key: v.value for v in status.values}
-            if 'runtime_s' in kv and 'replan_index' in kv and kv['replan_index'] not in seen:
-                seen.add(kv['replan_index'])
+            if 'runtime_s' in kv and REPLAN_INDEX in kv and kv[REPLAN_INDEX] not in seen:
+                seen.add(kv[REPLAN_INDEX])
                 runtimes.append(float(kv['runtime_s']))
     arr = np.array(runtimes)
     return {'replans': len(runtimes),
@@ -171,7 +174,7 @@ def plan_delays(sim_bag: Path) -> dict:
     time in the simulator's bag (sim time) minus the plan's header stamp (the sim time it was
     planned from) [s of sim time]. In lockstep about one publish period; without it the
     replan's wall time x the real-time factor."""
-    delays = [t_ns * 1e-9 - stamp_to_sec(msg.header.stamp)
+    delays = [ns_to_sec(t_ns) - stamp_to_sec(msg.header.stamp)
               for _, _, t_ns, msg in read_messages(sim_bag, topics=['/plan'])]
     arr = np.array(delays)
     return {'plan_delay_median_s': float(np.median(arr)) if len(arr) else None,
@@ -188,8 +191,7 @@ def read_run(sim_bag: Path, planner_bag: Path):
             flown.append((t, s[0], s[1], s[2]))
         else:
             for row in cloud_to_tracks(msg):
-                tracks.setdefault(int(row[6]), []).append((t, row[0], row[1], row[2], row[3],
-                                                           row[4], row[5]))
+                tracks.setdefault(int(row[Track.ID]), []).append((t, *row[:Track.ID]))
     plans = [path_to_array(msg) for _, _, _, msg in read_messages(planner_bag, topics=['/plan'])]
     return (np.array(flown).reshape(-1, 4), {k: np.array(v) for k, v in tracks.items()},
             [p for p in plans if len(p)])
@@ -306,7 +308,8 @@ def format_summary(s: dict) -> str:
                  f'{med:.3f} s / {p95:.3f} s' if med is not None else '—'))
     if s.get('plan_delay_median_s') is not None:
         rows.append(('plans took effect after (median / max)',
-                     f'{s["plan_delay_median_s"]:.2f} s / {s["plan_delay_max_s"]:.2f} s of sim time'))
+                     f'{s["plan_delay_median_s"]:.2f} s / {s["plan_delay_max_s"]:.2f} s '
+                     'of sim time'))
     lock = s.get('lockstep')
     if lock:
         rows.append(('lockstep holds', f'{lock["holds"]} ({lock["hold_wall_s"]:.1f} s wall, '
