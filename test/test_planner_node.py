@@ -484,6 +484,10 @@ def test_bad_parameter_exits_2_with_one_line(ros_env, tmp_path):
     garbage.write_text('planner_node: [unclosed\n')
     unknown = tmp_path / 'unknown.yaml'
     unknown.write_text('planner_node:\n  ros__parameters:\n    algoritm: aco\n')
+    a_file = tmp_path / 'a_file'
+    a_file.write_text('x')
+    binary = tmp_path / 'binary.yaml'
+    binary.write_bytes(bytes(range(256)))
     no_vessel = tmp_path / 'no_vessel.yaml'
     no_vessel.write_text(SCENARIO.read_text().replace('vessel_params: cybership2.yaml',
                                                       'vessel_params: no_such_vessel.yaml'))
@@ -505,7 +509,15 @@ def test_bad_parameter_exits_2_with_one_line(ros_env, tmp_path):
                          (['--params-file', str(garbage)], 'is not YAML (line 2)'),
                          (['--params-file', str(unknown)], "parameter algoritm = 'aco': unknown "
                           "parameter of planner_node; did you mean 'algorithm'?"),
-                         (['-p', f'scenario:={no_vessel}'], 'no_such_vessel.yaml')):
+                         (['-p', f'scenario:={no_vessel}'], 'no_such_vessel.yaml'),
+                         # issue #20: outputs checked before the run, binary files, a goal
+                         # parameter inside an island (headon.yaml's island 0)
+                         (['-p', 'record:=/proc/usv_bag'], "parameter record = '/proc/usv_bag'"),
+                         (['-p', f'record:={a_file / "bag"}'], 'is a file, not a directory'),
+                         (['--params-file', str(binary)], 'is not a text (UTF-8) file'),
+                         (['-p', f'scenario:={binary}'], 'is not a text (UTF-8) file'),
+                         (['-p', f'scenario:={SCENARIO}', '-p', 'goal_x:=1100.0', '-p',
+                           'goal_y:=2000.0'], 'inside charted island 0')):
         proc = subprocess.run([sys.executable, '-m', 'usv_planner.node', '--ros-args', *args],
                               env=ros_env, cwd=ROOT, capture_output=True, text=True, timeout=60)
         assert proc.returncode == 2, (args, proc.stderr)

@@ -470,3 +470,30 @@ def test_without_exit_on_finish_writes_summary_and_keeps_running(start_sim, list
     assert sim.wait() == 0, sim.output()
     data = json.loads(summary.read_text())
     assert data['end_reason'] == 'time_limit' and data['sim_time_s'] == pytest.approx(5.0)
+
+
+def test_unwritable_outputs_and_binary_files_exit_2_before_the_run(start_sim, tmp_path,
+                                                                   ros_env):
+    """Issue #20: record/summary_path checked at start (not after the run), binary params
+    and scenario files: one line naming the parameter or file, exit 2."""
+    a_file = tmp_path / 'a_file'
+    a_file.write_text('x')
+    binary = tmp_path / 'binary.yaml'
+    binary.write_bytes(bytes(range(256)))
+    for params, words in (({'record': '/proc/usv_bag'}, ['record', '/proc/usv_bag']),
+                          ({'record': str(a_file / 'bag')}, ['record', 'is a file']),
+                          ({'summary_path': str(tmp_path)}, ['summary_path', 'is a directory']),
+                          ({'summary_path': '/proc/summary.json'}, ['summary_path',
+                                                                    'cannot be created']),
+                          ({'scenario': str(binary)}, [str(binary), 'not a text (UTF-8) file'])):
+        sim = start_sim(**params)
+        assert sim.wait() == 2, (params, sim.output())
+        lines = sim.output().strip().splitlines()
+        assert len(lines) == 1 and all(w in lines[0] for w in words), (params, lines)
+    proc = subprocess.run([sys.executable, '-m', 'usv_sim.node', '--ros-args', '--params-file',
+                           str(binary)], cwd=ROOT, env=ros_env, capture_output=True, text=True,
+                          timeout=TIMEOUT_S)
+    lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
+    assert proc.returncode == 2 and len(lines) == 1, proc.stderr
+    assert str(binary) in lines[0] and 'not a text (UTF-8) file' in lines[0], lines
+    assert not list(tmp_path.glob('*.tmp'))  # no stray file beside a summary path

@@ -163,6 +163,9 @@ def init_rclpy(args: Sequence[str] | None) -> None:
             data = yaml.safe_load(Path(path).read_text())
         except OSError as exc:
             raise ConfigError('--params-file', path, f'cannot be read: {exc.strerror}') from None
+        except UnicodeDecodeError as exc:
+            raise ConfigError('--params-file', path, f'is not a text (UTF-8) file: byte '
+                              f'{exc.start} is 0x{exc.object[exc.start]:02x}') from None
         except yaml.YAMLError as exc:
             where = getattr(exc, 'problem_mark', None)
             at = f' (line {where.line + 1})' if where is not None else ''
@@ -195,3 +198,38 @@ def resolve_config_file(name: str) -> Path:
     if p.is_file() or p.parent != Path('.'):
         return p  # a path: load_scenario reports a missing file with its name
     return default_vessel_params_path(name)  # the same lookup as the vessel params
+
+
+def check_output_path(name: str, path: str, *, directory: bool) -> None:
+    """Refuse, before a run starts, an output ``path`` (parameter ``name``) the run could not
+    write: a bag directory (``directory``) that exists, or a file that is a directory; a path
+    under a file; a place without write permission.
+
+    Raises:
+        ConfigError: naming the parameter, the path and what to fix.
+    """
+    import tempfile
+
+    p = Path(path).expanduser()
+    if directory and p.exists():
+        raise ConfigError(name, path, 'exists; choose a new bag directory')
+    if not directory and p.is_dir():
+        raise ConfigError(name, path, 'is a directory; name a file')
+    if not directory and p.exists():
+        try:
+            with p.open('a'):
+                pass
+        except OSError as exc:
+            raise ConfigError(name, path, f'is not writable ({exc.strerror})') from None
+        return
+    ancestor = p.absolute().parent
+    while not ancestor.exists():
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise ConfigError(name, path, f'{ancestor} is a file, not a directory')
+    try:  # what the run will do there: create an entry (permissions, read-only mounts, /proc)
+        with tempfile.TemporaryFile(dir=ancestor):
+            pass
+    except OSError as exc:
+        raise ConfigError(name, path, f'cannot be created in {ancestor} ({exc.strerror})') \
+            from None

@@ -405,6 +405,9 @@ def load_scenario(path: str | Path) -> Scenario:
         text = p.read_text()
     except OSError as exc:
         raise ScenarioError('scenario', str(p), f'cannot be read ({exc.strerror})') from None
+    except UnicodeDecodeError as exc:
+        raise ScenarioError('scenario', str(p), f'is not a text (UTF-8) file: byte {exc.start} '
+                            f'is 0x{exc.object[exc.start]:02x}') from None
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as exc:

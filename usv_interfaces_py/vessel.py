@@ -167,6 +167,9 @@ def load_vessel_params(path: str | Path | None = None) -> VesselParams:
         text = p.read_text()
     except OSError as exc:
         raise ValueError(f'{p}: cannot read vessel parameters ({exc.strerror})') from None
+    except UnicodeDecodeError as exc:
+        raise ValueError(f'{p}: vessel parameters are not a text (UTF-8) file (byte '
+                         f'{exc.start})') from None
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as exc:

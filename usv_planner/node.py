@@ -60,8 +60,8 @@ from usv_interfaces_py.convert import (array_to_path, cloud_to_static, cloud_to_
                                        static_obstacle_markers, track_markers)
 from usv_interfaces_py.domain import domain_axes
 from usv_interfaces_py.errors import ConversionError, RecorderError
-from usv_interfaces_py.params import (ConfigError, Param, declare_parameters, init_rclpy,
-                                      validate_values)
+from usv_interfaces_py.params import (ConfigError, Param, check_output_path,
+                                      declare_parameters, init_rclpy, validate_values)
 from usv_interfaces_py.plausibility import check_frame, goal_in_island, nearest_tracks
 from usv_interfaces_py.recording import BagRecorder
 from usv_interfaces_py.scenario import (ScenarioError, load_scenario, scenario_from_dict,
@@ -230,8 +230,8 @@ class PlannerConfig:
             name = 'goal_y' if math.isfinite(self.goal_x) else 'goal_x'
             raise ConfigError(name, getattr(self, name),
                               'set both goal_x and goal_y, or neither (NaN)')
-        if self.record and Path(self.record).exists():
-            raise ConfigError('record', self.record, 'exists; choose a new bag directory')
+        if self.record:
+            check_output_path('record', self.record, directory=True)
         if self.turn_radius != -1.0 and self.turn_radius < 0:
             raise ConfigError('turn_radius', self.turn_radius, 'must be >= 0 (or -1 for the '
                               'default)')

@@ -14,7 +14,8 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
-from usv_interfaces_py.params import ConfigError, Param, resolve_config_file, validate_values
+from usv_interfaces_py.params import (ConfigError, Param, check_output_path, resolve_config_file,
+                                      validate_values)
 
 #: the traffic modes of usv_sim.traffic (not imported from there: this module stays light)
 TRAFFIC_MODES = ('passive', 'compliant', 'mixed')
@@ -147,6 +148,10 @@ class SimulatorConfig:
         if out['record'] and Path(out['record']).exists():
             raise ConfigError('record', out['record'],
                               'already exists: the bag directory must be new')
+        if out['record']:
+            check_output_path('record', out['record'], directory=True)
+        if out['summary_path']:
+            check_output_path('summary_path', out['summary_path'], directory=False)
         return cls(**out)
 
     def to_values(self) -> dict[str, Any]:

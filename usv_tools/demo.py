@@ -66,6 +66,91 @@ def _stop(proc: subprocess.Popen, sig=signal.SIGINT, timeout: float = 20.0) -> i
     return proc.returncode
 
 
+#: the signals that stop a run: Ctrl-C, systemd/docker/CI timeouts, a closed terminal
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
+
+class Stopped(Exception):
+    """A stop signal arrived (:data:`STOP_SIGNALS`); ``signum`` says which."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+class NodeGroup:
+    """The run's node processes, stopped together and for certain.
+
+    Each node runs in its own session (a terminal's Ctrl-C reaches ``usv_demo`` only, which
+    passes one SIGINT on) and gets SIGTERM if ``usv_demo`` itself dies (``PR_SET_PDEATHSIG``).
+    While :meth:`watch` runs, SIGINT, SIGTERM and SIGHUP raise :class:`Stopped`;
+    :meth:`stop_all` then ignores repeats except to hurry: it sends each node SIGINT, a
+    repeated signal (or ``grace_s``) escalates to SIGTERM (both close the bags), and only a
+    node that outlives ``grace_s`` more is killed. The caller's domain reservation outlives
+    every node because :meth:`stop_all` returns only when they are gone.
+    """
+
+    def __init__(self) -> None:
+        self.procs: dict[str, subprocess.Popen] = {}
+        self._hurry = False
+        self._old: dict[int, object] = {}
+
+    def start(self, name: str, cmd: list[str], **kwargs) -> subprocess.Popen:
+        # no stop signal between the fork and the bookkeeping (the child unblocks them)
+        mask = signal.pthread_sigmask(signal.SIG_BLOCK, STOP_SIGNALS)
+        try:
+            proc = subprocess.Popen(cmd, start_new_session=True, preexec_fn=_die_with_parent,
+                                    **kwargs)
+            self.procs[name] = proc
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+        return proc
+
+    def watch(self) -> None:
+        """From now on a stop signal raises :class:`Stopped` in the main thread."""
+        def raise_stopped(signum, _frame):
+            raise Stopped(signum)
+        for sig in STOP_SIGNALS:
+            self._old[sig] = signal.signal(sig, raise_stopped)
+
+    def stop_all(self, grace_s: float = 20.0) -> dict[str, int | None]:
+        """Stop every node (SIGINT, then SIGTERM, then SIGKILL); returns their exit codes."""
+        def hurry(_signum, _frame):
+            self._hurry = True
+        for sig in STOP_SIGNALS:
+            signal.signal(sig, hurry)
+        try:
+            live = [p for p in self.procs.values() if p.poll() is None]
+            for p in live:
+                p.send_signal(signal.SIGINT)
+            for sig, wait_s in ((signal.SIGTERM, grace_s), (signal.SIGKILL, grace_s)):
+                deadline = time.monotonic() + wait_s
+                while any(p.poll() is None for p in live) and time.monotonic() < deadline \
+                        and not self._hurry:
+                    time.sleep(0.05)
+                self._hurry = False
+                for p in live:
+                    if p.poll() is None:
+                        p.send_signal(sig)
+            for p in live:
+                p.wait()
+        finally:
+            for sig in STOP_SIGNALS:
+                signal.signal(sig, self._old.get(sig, signal.SIG_DFL))
+        return {name: p.returncode for name, p in self.procs.items()}
+
+
+def _die_with_parent() -> None:  # pragma: no cover - runs in the child before exec
+    """SIGTERM this process when its parent dies (Linux ``PR_SET_PDEATHSIG``; else nothing);
+    the stop signals unblocked (:meth:`NodeGroup.start` blocks them around the fork)."""
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, STOP_SIGNALS)
+    try:
+        import ctypes
+        ctypes.CDLL('libc.so.6', use_errno=True).prctl(1, signal.SIGTERM)
+    except (OSError, AttributeError):
+        pass
+
+
 def rss_mb(pid: int) -> float:
     """Resident memory [MB] of a process (Linux /proc), 0 when unknown."""
     try:
@@ -425,13 +510,18 @@ def main(argv: list[str] | None = None) -> int:
     print(f'usv_demo: {scenario.name}, {args.algorithm}, {pace}; logs in {out}/*.log',
           file=sys.stderr)
     t0 = time.monotonic()
-    planner = subprocess.Popen(planner_cmd, env=env, stdout=logs['planner'],
-                               stderr=subprocess.STDOUT)
-    sim = subprocess.Popen(sim_cmd, env=env, stdout=logs['simulator'], stderr=subprocess.STDOUT)
+    nodes = NodeGroup()
+    nodes.watch()
+    stopped: Stopped | None = None
     rc_sim = None
     planner_rss = 0.0
-    progress = Progress(args.time_limit, env)
+    progress = None
     try:
+        planner = nodes.start('planner', planner_cmd, env=env, stdout=logs['planner'],
+                              stderr=subprocess.STDOUT)
+        sim = nodes.start('simulator', sim_cmd, env=env, stdout=logs['simulator'],
+                          stderr=subprocess.STDOUT)
+        progress = Progress(args.time_limit, env)
         while True:
             planner_rss = max(planner_rss, rss_mb(planner.pid))
             rc_sim = sim.poll()
@@ -447,14 +537,23 @@ def main(argv: list[str] | None = None) -> int:
                 break
             progress.show(elapsed)
             time.sleep(0.2)
-    except KeyboardInterrupt:
-        print('usv_demo: interrupted; closing the bags', file=sys.stderr)
+    except (Stopped, KeyboardInterrupt) as exc:
+        stopped = exc if isinstance(exc, Stopped) else Stopped(signal.SIGINT)
+        print(f'usv_demo: {stopped} received; stopping the nodes and closing the bags',
+              file=sys.stderr)
     finally:
-        progress.close(time.monotonic() - t0)
-        _stop(sim)
-        _stop(planner)
+        # the simulator first (it writes the summary), then the planner; repeats of a stop
+        # signal only hurry this, and it returns when both nodes are gone (the domain stays
+        # reserved until then)
+        nodes.stop_all()
+        if progress is not None:
+            progress.close(time.monotonic() - t0)
         for f in logs.values():
             f.close()
+    if stopped is not None and stopped.signum != signal.SIGINT:
+        return 128 + stopped.signum  # a supervisor's stop: down, nothing more
+    if stopped is not None:  # Ctrl-C: the summary of what was flown, a second one ends it
+        signal.signal(signal.SIGINT, lambda *_: sys.exit(130))
     wall = time.monotonic() - t0
     summary_file = out / 'simulator_summary.json'
     if not summary_file.exists():
@@ -480,6 +579,8 @@ def main(argv: list[str] | None = None) -> int:
               f'{summary.get("groundings")}, margin intrusions: '
               f'{summary.get("margin_intrusions")}, red-zone entries: '
               f'{summary.get("red_zone_entries")})', file=sys.stderr)
+    if stopped is not None:
+        return 130
     return 0 if summary['safe'] else 1
 
 
