@@ -42,6 +42,7 @@ import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.executors import SingleThreadedExecutor
+from rclpy.signals import SignalHandlerOptions
 
 from usv_interfaces_py.bag import read_messages
 from usv_interfaces_py.convert import cloud_to_tracks, odom_to_array, path_to_array, stamp_to_sec
@@ -182,7 +183,9 @@ class Progress:
             if env.get('ROS_DOMAIN_ID'):
                 os.environ.setdefault('ROS_DOMAIN_ID', env['ROS_DOMAIN_ID'])
             self._ctx = rclpy.Context()
-            rclpy.init(context=self._ctx)
+            # usv_demo's own handlers stop the run (NodeGroup); rclpy's must not shut this
+            # context down under the spinning thread
+            rclpy.init(context=self._ctx, signal_handler_options=SignalHandlerOptions.NO)
             self._node = rclpy.create_node('usv_demo_progress', context=self._ctx)
             self._node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag, 50)
             self._exec = SingleThreadedExecutor(context=self._ctx)
@@ -228,6 +231,7 @@ class Progress:
             print(file=sys.stderr)
         if self._ctx is not None:
             ctx, self._ctx = self._ctx, None
+            self._thread.join(timeout=5.0)  # it sees _ctx None within one spin_once
             try:
                 self._node.destroy_node()
                 ctx.try_shutdown()
