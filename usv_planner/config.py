@@ -20,7 +20,7 @@ from typing import Any
 
 import yaml
 
-from usv_interfaces_py.params import ConfigError, validate_values
+from usv_interfaces_py.params import ConfigError, check_output_path, validate_values
 from usv_interfaces_py.plausibility import goal_in_island
 from usv_interfaces_py.scenario import (ScenarioError, load_scenario, scenario_from_dict,
                                         vessel_params_path)
@@ -78,8 +78,8 @@ class PlannerConfig(_Fields):
             name = 'goal_y' if math.isfinite(self.goal_x) else 'goal_x'
             raise ConfigError(name, getattr(self, name),
                               'set both goal_x and goal_y, or neither (NaN)')
-        if self.record and Path(self.record).exists():
-            raise ConfigError('record', self.record, 'exists; choose a new bag directory')
+        if self.record:
+            check_output_path('record', self.record, directory=True)
         if self.turn_radius != -1.0 and self.turn_radius < 0:
             raise ConfigError('turn_radius', self.turn_radius, 'must be >= 0 (or -1 for the '
                               'default)')
