@@ -179,8 +179,14 @@ def _copy_records(src: Path, rewriter: _Rewriter) -> tuple[int, str]:
                 return good_end, f'corrupt: {exc}'
             except (struct.error, ValueError, UnicodeDecodeError, MemoryError) as exc:
                 return good_end, f'corrupt: {exc!r}'
-            for r in inner:
-                rewriter.record(r)
+            try:
+                for r in inner:
+                    rewriter.record(r)
+            except (struct.error, ValueError, UnicodeDecodeError, KeyError) as exc:
+                # a record that parsed but does not decode (flipped bytes in a schema or a
+                # channel outside any CRC-checked chunk): the damage starts here
+                return good_end, f'corrupt: a record after byte {good_end} does not decode ' \
+                    f'({type(exc).__name__})'
             good_end = f.tell()
             if isinstance(rec, Footer):
                 return good_end, 'footer'

@@ -373,9 +373,9 @@ def add_arguments(parser, workers: int = 2) -> None:
                         help="where the runs go: 'local' (default: a dask LocalCluster of "
                              "--workers processes), 'serial' (in this process, no dask) or a "
                              "running dask scheduler's address (tcp://host:8786)")
-    parser.add_argument('--workers', type=int, default=workers,
+    parser.add_argument('--workers', type=int, default=workers, metavar='N',
                         help=f'worker processes of the LocalCluster (default {workers})')
-    parser.add_argument('--retries', type=int, default=1,
+    parser.add_argument('--retries', type=int, default=1, metavar='N',
                         help='resubmissions of a run that raised or whose worker died '
                              '(default 1)')
 

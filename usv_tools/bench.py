@@ -23,7 +23,6 @@ with others time slower (``--workers 1`` or ``serial`` for timing).
 
 from __future__ import annotations
 
-import argparse
 import hashlib
 import json
 import math
@@ -40,6 +39,7 @@ from usv_planner.optimizers import ALGORITHMS, BACKENDS, LABELS, plan
 from usv_planner.problem import PlanningError, build_problem
 
 from . import batch
+from .cli import Parser, integer, writable_dir
 from .figures import plot_convergence, plot_paths
 
 METRICS = (
@@ -59,6 +59,10 @@ CHECKPOINTS = (10, 100, 1000, 10000, 100000)
 
 class UsageError(ValueError):
     pass
+
+
+#: the planner node's iterations range
+ITERATIONS_MAX = 1_000_000
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -291,25 +295,40 @@ def _json_safe(obj):
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog='usv_bench', description=__doc__.split('\n\n')[0])
-    ap.add_argument('--scenario', default='config/workspace1.yaml', help='scenario YAML file')
-    ap.add_argument('--algorithms', default=','.join(ALGORITHMS),
-                    help=f'comma list of {", ".join(ALGORITHMS)}')
-    ap.add_argument('--iterations', type=int, default=None,
-                    help="iterations per run (default: the scenario's)")
-    ap.add_argument('--seeds', default='0-4', help="seeds: 'N', 'N-M' or a comma list")
-    ap.add_argument('--out', default='out/bench', help='output directory')
-    ap.add_argument('--backend', default='numba', choices=BACKENDS)
+    ap = Parser(prog='usv_bench', description=__doc__.split('\n\n')[0],
+                epilog='Exit code 0: every run done; 1: some run failed (listed); 2: a bad\n'
+                'argument (one line naming it; nothing is started).')
+    ap.add_argument('--scenario', default='config/workspace1.yaml', metavar='FILE',
+                    help='scenario YAML file (default %(default)s)')
+    ap.add_argument('--algorithms', default=','.join(ALGORITHMS), metavar='LIST',
+                    help=f'comma list of {", ".join(ALGORITHMS)} (default: all)')
+    ap.add_argument('--iterations', type=integer(1, ITERATIONS_MAX), default=None, metavar='N',
+                    help=f"optimizer iterations per run, an integer in [1, {ITERATIONS_MAX}] "
+                    "(default: the scenario's optimizer.iterations)")
+    ap.add_argument('--seeds', default='0-4',
+                    help="seeds: 'N', 'N-M' or a comma list, each >= 0 (default %(default)s)")
+    ap.add_argument('--out', default='out/bench', type=writable_dir, metavar='DIR',
+                    help='output directory, created if missing (default %(default)s)')
+    ap.add_argument('--backend', default='numba', choices=BACKENDS,
+                    help='objective and ant kernels: numba or the pure-Python reference '
+                    '(default %(default)s)')
     ap.add_argument('--no-vessels', action='store_true',
-                    help='remove the moving vessels (the lower-bound quality check)')
+                    help='remove the moving vessels (the lower-bound quality check; default: '
+                    'keep them)')
     batch.add_arguments(ap)
-    args = ap.parse_args(argv)
     try:
+        args = ap.parse_args(argv)
         why = batch.check_arguments(args)
         if why:
-            raise UsageError(why)
-        algorithms = parse_algorithms(args.algorithms)
-        seeds = parse_seeds(args.seeds)
+            ap.fail(why)
+        try:
+            algorithms = parse_algorithms(args.algorithms)
+            seeds = parse_seeds(args.seeds)
+        except UsageError as exc:
+            ap.fail(str(exc))
+    except SystemExit as exc:  # --help, --version (0) or a bad argument (2, one line)
+        return int(exc.code or 0)
+    try:
         scenario = load_scenario(args.scenario)
         iterations = args.iterations if args.iterations is not None else \
             scenario.optimizer.iterations

@@ -3,6 +3,7 @@
     usv_demo --scenario config/workspace1.yaml --out DIR [--algorithm acols_oc]
              [--real-time-factor 0] [--time-limit 0] [--iterations 50] [--seed 0]
              [--no-lockstep] [--traffic passive|compliant|mixed] [--colregs on|off]
+             [--foxglove [PORT]] [--foxglove-host HOST]
 
 By default the simulator runs as fast as the loop goes (``--real-time-factor 0``, or
 ``inf``): in lockstep the outcome does not depend on the pace, so there is nothing to wait
@@ -49,10 +50,14 @@ from usv_interfaces_py.domain import domain_axes
 from usv_interfaces_py.process import ros_args
 from usv_interfaces_py.scenario import SPEED_MODES, ScenarioError, load_scenario, vessel_params_path
 from usv_interfaces_py.vessel import load_vessel_params
+from usv_planner.node import PARAMETERS as PLANNER_PARAMETERS
 from usv_planner.optimizers import ALGORITHMS
 from usv_sim.manoeuvring import check_grid_suits_vessel
+from usv_sim.node_config import PARAMETERS as SIMULATOR_PARAMETERS
 
-from .figures import ZONE_STYLE, _plt, domain_polygon, draw_workspace, label_inside
+from .cli import Parser, integer, number, port, writable_dir
+from .figures import (ZONE_STYLE, _plt, domain_polygon, draw_workspace, label_inside,
+                      place_labels)
 
 
 def _stop(proc: subprocess.Popen, sig=signal.SIGINT, timeout: float = 20.0) -> int:
@@ -202,11 +207,22 @@ EVENT_STYLE = {'collision': ('X', '#d62728', 'collision'),
                'red_zone': ('o', '#e377c2', 'red-zone entry')}
 
 
-def plot_trajectory(scenario, flown, tracks, plans, out: Path, events=(), colregs=()) -> Path:
-    """The flown trajectory over the workspace, the plans, each vessel's track and its
-    domains at closest approach, and every judged event (collision, grounding, margin
-    intrusion, red-zone entry) marked where it happened; each vessel labelled with its
-    COLREG encounter (``colregs``: the summary's entries; a hard violation in red)."""
+def _role_text(e: dict) -> str:
+    """A vessel's COLREG encounter as the legend says it ('crossing give-way: port_first')."""
+    text = e['kind'].replace('_', ' ')
+    if not e.get('risk', True):
+        text += ', no risk'
+    if e.get('violations'):
+        text += ': ' + ', '.join(e['violations'])
+    return text
+
+
+def trajectory_figure(scenario, flown, tracks, plans, events=(), colregs=()):
+    """The figure of :func:`plot_trajectory` (a matplotlib Figure, not saved)."""
+    from matplotlib import patheffects
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
     roles = {}
     for e in colregs:
         roles.setdefault(int(e['vessel']), e)
@@ -215,19 +231,28 @@ def plot_trajectory(scenario, flown, tracks, plans, out: Path, events=(), colreg
     x_min, x_max, y_min, y_max = scenario.bounds
     horizon = float(flown[-1, 0]) if len(flown) else 200.0
     draw_workspace(ax, scenario.without_vessels(), horizon)
+    # the plans under the flown track, thin and light: many replans overlap, and the track
+    # (with a white casing) stays visible over them
     for i, p in enumerate(plans):
-        ax.plot(p[:, 1], p[:, 2], color='#1f77b4', lw=0.7, alpha=0.25,
-                label='plans' if i == 0 else None, zorder=4)
+        ax.plot(p[:, 1], p[:, 2], color='#1f77b4', lw=0.5, alpha=0.18, zorder=4,
+                label=f'plans ({len(plans)} published)' if i == 0 else None)
     if len(flown):
-        ax.plot(flown[:, 1], flown[:, 2], color='k', lw=2.2, label='flown (CyberShip II)',
-                zorder=6)
+        ax.plot(flown[:, 1], flown[:, 2], color='k', lw=2.0, label='flown (CyberShip II)',
+                zorder=6, path_effects=[patheffects.withStroke(linewidth=4.0,
+                                                               foreground='white')])
     ax.set_xlim(x_min, x_max)
     ax.set_ylim(y_min, y_max)
     ax.set_aspect('equal')
     dom = scenario.ship_domain
+    handles = []
     for vid, tr in sorted(tracks.items()):
+        e = roles.get(int(vid))
+        hard = e is not None and bool(e.get('violations'))
         ax.plot(tr[:, 1], tr[:, 2], color='#444444', ls=':', lw=1.0, zorder=3)
-        label_inside(ax, tr[0, 1], tr[0, 2], f' V{vid}', fontsize=8, color='#444444')
+        label_inside(ax, tr[0, 1], tr[0, 2], f'V{vid}', fontsize=8, color='#444444')
+        handles.append(Line2D([], [], color='#d62728' if hard else '#444444', ls=':', lw=1.0,
+                              label=f'V{vid}: ' + (_role_text(e) if e is not None
+                                                   else 'no encounter judged')))
         if not len(flown):
             continue
         ux = np.interp(tr[:, 0], flown[:, 0], flown[:, 1])
@@ -241,30 +266,42 @@ def plot_trajectory(scenario, flown, tracks, plans, out: Path, events=(), colreg
             ax.fill(px, py, color=color, alpha=0.10 if name != 'red' else 0.25, lw=0)
             ax.plot(px, py, color=color, lw=0.7)
         ax.plot([ux[k], x], [uy[k], y], 'k-', lw=0.5)
-        e = roles.get(int(vid))
-        role = ''
-        if e is not None:
-            role = ' ' + e['kind'].replace('_', ' ') + (
-                ' (' + ', '.join(e['violations']) + ')' if e['violations'] else '')
-        label_inside(ax, x, y, f'V{vid}{role} t={t:.0f}s', fontsize=7,
-                     color='#d62728' if e is not None and e['violations'] else 'k')
+        label_inside(ax, x, y, f'V{vid} t={t:.0f} s', fontsize=7,
+                     color='#d62728' if hard else 'k')
     seen = set()
     for ev in events:
         marker, color, label = EVENT_STYLE.get(ev.get('kind'), ('*', 'k', ev.get('kind')))
         ax.plot(ev['x'], ev['y'], marker, color=color, ms=11, mec='k', zorder=9,
                 label=label if label not in seen else None)
         seen.add(label)
-        label_inside(ax, ev['x'], ev['y'], f" {label} t={ev['t_s']:.0f}s", fontsize=7,
-                      color=color)
+        label_inside(ax, ev['x'], ev['y'], f"{label} t={ev['t_s']:.0f} s", fontsize=7,
+                     color=color)
     ax.set_xlim(x_min, x_max)
     ax.set_ylim(y_min, y_max)
     ax.set_xlabel('x [m] (map, east)')
     ax.set_ylabel('y [m] (map, north)')
-    ax.legend(loc='upper left', fontsize=8)
+    if tracks:
+        handles += [Patch(color=c, alpha=0.25 if n == 'red' else 0.12,
+                          label=f'{n} zone' + (' (the domain)' if n == 'red' else ''))
+                    for n, c in reversed(ZONE_STYLE)]
+    own, own_labels = ax.get_legend_handles_labels()
+    ax.legend(own + handles, own_labels + [h.get_label() for h in handles], loc='upper left',
+              fontsize=7, framealpha=0.85)
     ax.set_title(f'{scenario.name}: closed loop (domains at closest approach)')
     fig.tight_layout()
+    place_labels(ax)
+    return fig
+
+
+def plot_trajectory(scenario, flown, tracks, plans, out: Path, events=(), colregs=()) -> Path:
+    """The flown trajectory over the workspace, the plans (thin, under the track), each
+    vessel's track and its domains at closest approach, and every judged event (collision,
+    grounding, margin intrusion, red-zone entry) marked where it happened; the legend names
+    each vessel's COLREG encounter (``colregs``: the summary's entries; a hard violation in
+    red) and the zones; no two labels overlap (:func:`usv_tools.figures.place_labels`)."""
+    fig = trajectory_figure(scenario, flown, tracks, plans, events=events, colregs=colregs)
     fig.savefig(out, dpi=110)
-    plt.close(fig)
+    _plt().close(fig)
     return out
 
 
@@ -346,50 +383,98 @@ def auto_time_limit(scenario) -> float:
     return max(5000.0, 2.0 * d / SPEED_MODES[1])
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog='usv_demo', description=__doc__.split('\n\n')[0])
-    ap.add_argument('--scenario', default='config/workspace1.yaml')
-    ap.add_argument('--out', default='out/demo')
-    ap.add_argument('--algorithm', default='acols_oc', choices=ALGORITHMS)
-    ap.add_argument('--real-time-factor', type=float, default=0.0,
-                    help='sim seconds per wall second; 0 or inf (the default 0) = as fast as '
-                    'the loop goes (in lockstep the outcome is the same at any pace)')
-    ap.add_argument('--time-limit', type=float, default=0.0,
-                    help='[s of sim time]; 0 = auto: twice the straight start-goal line at the '
-                    'slowest cruise speed (2.5 m/s), at least 5000 s')
-    ap.add_argument('--iterations', type=int, default=50, help='per replan')
-    ap.add_argument('--replan-period', type=float, default=20.0, help='[s of sim time]')
-    ap.add_argument('--seed', type=int, default=0)
+#: the simulator's time_limit range [s of sim time]
+TIME_LIMIT_MAX = next(p.max for p in SIMULATOR_PARAMETERS if p.name == 'time_limit')
+#: the Foxglove WebSocket protocol's usual port (the app's default connection)
+FOXGLOVE_PORT = 8765
+
+
+def build_parser() -> Parser:
+    """``usv_demo``'s arguments: every one with its unit, default and range; the numeric ranges
+    are the nodes' own parameter ranges (``usv_planner.node.PARAMETERS``,
+    ``usv_sim.node_config``), so a value the nodes would refuse is refused here, before
+    anything starts."""
+    plan = {p.name: p for p in PLANNER_PARAMETERS}
+    it, rp, sd = plan['iterations'], plan['replan_period'], plan['seed']
+    ap = Parser(prog='usv_demo', description=__doc__.split('\n\n')[0],
+                epilog='Exit code 0: a safe arrival; 1: an unsafe or failed run; 2: a bad\n'
+                'argument (one line naming it; nothing is started).')
+    ap.add_argument('--scenario', default='config/workspace1.yaml', metavar='FILE',
+                    help='scenario YAML: map, vessels, ship domain, weights (default '
+                    '%(default)s)')
+    ap.add_argument('--out', default='out/demo', type=writable_dir, metavar='DIR',
+                    help='output directory, created if missing; must not hold bags already '
+                    '(default %(default)s)')
+    ap.add_argument('--algorithm', default='acols_oc', choices=ALGORITHMS,
+                    help='optimizer (default %(default)s)')
+    ap.add_argument('--real-time-factor', type=number(0.0, None, allow_inf=True),
+                    default=0.0, metavar='N',
+                    help='[sim s per wall s] pace of the simulator, >= 0; 0 or inf = as fast '
+                    'as the loop goes (default %(default)s; in lockstep the outcome is the '
+                    'same at any pace)')
+    ap.add_argument('--time-limit', type=number(0.0, TIME_LIMIT_MAX), default=0.0,
+                    metavar='S',
+                    help=f'[s of sim time] end of the run, in [0, {TIME_LIMIT_MAX:.0f}]; 0 = '
+                    'auto: twice the straight start-goal line at the slowest cruise speed '
+                    '(2.5 m/s), at least 5000 s (default %(default)s)')
+    ap.add_argument('--iterations', type=integer(int(it.min), int(it.max)), default=it.default,
+                    metavar='N', help=f'optimizer iterations per replan, an integer in '
+                    f'[{int(it.min)}, {int(it.max)}] (default %(default)s)')
+    ap.add_argument('--replan-period', type=number(rp.min, rp.max), default=rp.default,
+                    metavar='S', help=f'[s of sim time] between replans, in [{rp.min:g}, '
+                    f'{rp.max:g}] (default %(default)s)')
+    ap.add_argument('--seed', type=integer(int(sd.min), int(sd.max)), default=sd.default,
+                    metavar='N', help=f'random seed of the planner (replan k uses seed + k) and '
+                    f'the tracker noise, in [0, {int(sd.max)}] (default %(default)s)')
     ap.add_argument('--colregs', choices=('on', 'off'), default='on',
-                    help='plan with COLREG roles (default on) or the paper\'s symmetric '
-                    'ship domains (off); the run is judged by the rules either way')
+                    help='plan with COLREG roles (on) or the paper\'s symmetric ship domains '
+                    '(off); the run is judged by the rules either way (default %(default)s)')
     ap.add_argument('--traffic', default='passive', choices=('passive', 'compliant', 'mixed'),
                     help='vessel behaviours (the simulator node\'s traffic parameter): as in '
-                         'the scenario (passive), all give way to the USV by the rules '
-                         '(compliant), odd ids do and even ids do not (mixed)')
-    ap.add_argument('--wall-timeout', type=float, default=900.0, help='[s of wall time]')
+                    'the scenario (passive), all give way to the USV by the rules '
+                    '(compliant), odd ids do and even ids do not (mixed) (default %(default)s)')
+    ap.add_argument('--wall-timeout', type=number(0.0, None, lo_open=True), default=900.0,
+                    metavar='S', help='[s of wall time] stop the run after this long, > 0 '
+                    '(default %(default)s)')
     ap.add_argument('--no-lockstep', action='store_true',
                     help='let the simulator run on while the planner plans (plans then take '
                     'effect when they arrive, real-time factor x the replan time later); by '
                     'default the simulator holds its clock at each replan until the planner '
                     'has reported it (its lockstep_period = --replan-period)')
-    args = ap.parse_args(argv)
+    ap.add_argument('--foxglove', nargs='?', const=FOXGLOVE_PORT, default=None, type=port,
+                    metavar='PORT',
+                    help='serve the run live on the Foxglove WebSocket protocol '
+                    f'(ws://HOST:PORT; PORT default {FOXGLOVE_PORT}, 0 = any free port); off '
+                    'unless given')
+    ap.add_argument('--foxglove-host', default='127.0.0.1', metavar='HOST',
+                    help='address the --foxglove server listens on (default %(default)s: this '
+                    'machine only; 0.0.0.0 = every interface, an explicit choice)')
+    return ap
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    """The arguments, checked (one line and exit 2 for a bad one)."""
+    args = build_parser().parse_args(argv)
+    if math.isinf(args.real_time_factor):
+        args.real_time_factor = 0.0  # the simulator node's "as fast as possible"
+    return args
+
+
+def main(argv: list[str] | None = None) -> int:
+    try:
+        args = parse_args(argv)
+    except SystemExit as exc:  # --help, --version (0) or a bad argument (2, one line)
+        return int(exc.code or 0)
     try:
         scenario = load_scenario(args.scenario)
         params = load_vessel_params(vessel_params_path(scenario))
     except (ScenarioError, FileNotFoundError, ValueError) as exc:
-        print(f'usv_demo: error: {exc}', file=sys.stderr)
+        print(f'usv_demo: error: --scenario {args.scenario}: {exc}', file=sys.stderr)
         return 2
     why = check_grid_suits_vessel(scenario.grid_resolution, params)
     if why:
         print(f'usv_demo: error: --scenario {args.scenario}: {why}', file=sys.stderr)
         return 2
-    if not args.real_time_factor >= 0 or args.iterations < 1 or args.time_limit < 0:
-        print('usv_demo: error: --real-time-factor must be >= 0 (0 or inf: as fast as '
-              'possible), --iterations > 0, --time-limit >= 0', file=sys.stderr)
-        return 2
-    if math.isinf(args.real_time_factor):
-        args.real_time_factor = 0.0  # the simulator node's "as fast as possible"
     if args.time_limit == 0:
         args.time_limit = auto_time_limit(scenario)
     out = Path(args.out)

@@ -35,16 +35,76 @@ def domain_polygon(x, y, heading, axes, scale=1.0, n=72):
 
 
 def label_inside(ax, x: float, y: float, text: str, **kw) -> None:
-    """A text label at (x, y) moved inside the axes' current limits (right/top aligned near
-    the right/top edge), so that no label falls outside the axes."""
-    x0, x1 = ax.get_xlim()
-    y0, y1 = ax.get_ylim()
-    pad_x, pad_y = 0.01 * (x1 - x0), 0.01 * (y1 - y0)
-    cx = min(max(x, x0 + pad_x), x1 - pad_x)
-    cy = min(max(y, y0 + pad_y), y1 - pad_y)
-    ha = 'right' if cx > x0 + 0.8 * (x1 - x0) else 'left'
-    va = 'top' if cy > y0 + 0.9 * (y1 - y0) else 'bottom'
-    ax.text(cx, cy, text, ha=ha, va=va, clip_on=True, **kw)
+    """A text label for the point (x, y) [data units], placed later by :func:`place_labels`:
+    inside the axes and clear of every other label and of the legend."""
+    ax.__dict__.setdefault('_usv_labels', []).append((float(x), float(y), text, kw))
+
+
+#: label offsets tried [points], nearest first: 8 directions on rings of growing radius
+_RINGS = (6.0, 16.0, 28.0, 42.0, 58.0, 76.0, 96.0, 120.0)
+_DIRECTIONS = ((1, 0.4), (1, -1), (-1, 0.4), (-1, -1), (0, 1), (0, -1.6), (1, 1), (-1, 1))
+LABEL_GID = 'usv_label'
+
+
+def _overlaps(box, boxes, pad: float = 1.0) -> bool:
+    return any(box.x0 < b.x1 + pad and b.x0 < box.x1 + pad and box.y0 < b.y1 + pad
+               and b.y0 < box.y1 + pad for b in boxes)
+
+
+def place_labels(ax, obstacles=()) -> list:
+    """Draw the labels :func:`label_inside` queued on ``ax`` so that no two overlap and none
+    leaves the axes or covers the legend (or an artist in ``obstacles``): each goes at the
+    first offset from its point, nearest first, where its drawn box (matplotlib's
+    ``get_window_extent``) is clear; one moved off its point gets a thin leader line. Call it
+    once the limits and the legend are set. Returns the labels' Annotation artists (gid
+    :data:`LABEL_GID`)."""
+    queued = ax.__dict__.pop('_usv_labels', [])
+    if not queued:
+        return []
+    fig = ax.figure
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    frame = ax.get_window_extent(renderer)
+    taken = [a.get_window_extent(renderer) for a in obstacles]
+    legend = ax.get_legend()
+    if legend is not None:
+        taken.append(legend.get_window_extent(renderer))
+    placed = []
+    for x, y, text, kw in queued:
+        kw = dict(kw)
+        kw.pop('ha', None)
+        kw.pop('va', None)
+        zorder = kw.pop('zorder', 8)
+        ann = ax.annotate(text.strip(), xy=(x, y), xytext=(0, 0), textcoords='offset points',
+                          annotation_clip=False, zorder=zorder, gid=LABEL_GID, **kw)
+        best = None
+        for ring in _RINGS:
+            for dx, dy in _DIRECTIONS:
+                ann.set_position((dx * ring, dy * ring))
+                ann.set_ha('left' if dx > 0 else 'right' if dx < 0 else 'center')
+                ann.set_va('bottom' if dy > 0 else 'top' if dy < 0 else 'center')
+                box = ann.get_window_extent(renderer)
+                inside = (box.x0 >= frame.x0 and box.x1 <= frame.x1 and box.y0 >= frame.y0
+                          and box.y1 <= frame.y1)
+                if inside and not _overlaps(box, taken):
+                    best = (ring, box)
+                    break
+            if best is not None:
+                break
+        if best is None:  # no clear place within the rings: leave it out, never overlap
+            ann.remove()
+            continue
+        ring, box = best
+        if ring > _RINGS[1]:  # moved off its point: the same label with a leader line
+            pos, ha, va = ann.get_position(), ann.get_ha(), ann.get_va()
+            ann.remove()
+            ann = ax.annotate(text.strip(), xy=(x, y), xytext=pos, textcoords='offset points',
+                              ha=ha, va=va, annotation_clip=False, zorder=zorder, gid=LABEL_GID,
+                              arrowprops={'arrowstyle': '-', 'lw': 0.4, 'shrinkA': 0,
+                                          'shrinkB': 1, 'color': kw.get('color', 'k')}, **kw)
+        taken.append(box)
+        placed.append(ann)
+    return placed
 
 
 def vessel_position(v, t):
@@ -124,6 +184,7 @@ def plot_paths(scenario: Scenario, best: dict[str, np.ndarray], out: Path,
     if ref is not None:
         draw_closest_domains(ax, scenario, ref)
     ax.legend(loc='upper left', fontsize=8)
+    place_labels(ax)
     ax.set_title(title or f'{scenario.name}: best path of each algorithm '
                  '(domains at closest approach to the first)')
     fig.tight_layout()

@@ -55,6 +55,8 @@ from usv_planner.optimizers import ALGORITHMS
 from usv_planner.replanner import ReplannerError, Replanner, code_fingerprint
 from usv_planner.schedule import ReplanSchedule
 
+from .cli import Parser, existing_dir, number, writable_file
+
 __all__ = ['PlanComparison', 'ReplayReport', 'main', 'recorded_replans', 'replay_bag']
 
 
@@ -348,28 +350,31 @@ def replay_bag(bag_dir: str | Path, *, rate: float = 1.0, algorithm: str | None 
 
 def main(argv: list[str] | None = None) -> int:
     """Console script ``usv_replay``."""
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog='usv_replay', description='Replay a recorded encounter into a fresh planner_node '
-        'and compare its /plan with the recorded one (exit 0 match, 1 mismatch, 2 bad input).')
-    parser.add_argument('bag', help='bag directory recorded by planner_node (record:=DIR)')
-    parser.add_argument('--rate', type=float, default=1.0,
-                        help='playback speed, 1 = recorded timing (default 1)')
+        'and compare its /plan with the recorded one.',
+        epilog='Exit code 0: the plans match; 1: they do not; 2: a bad argument or bag\n'
+        '(one line naming it).')
+    parser.add_argument('bag', type=existing_dir,
+                        help='bag directory recorded by planner_node (record:=DIR)')
+    parser.add_argument('--rate', type=number(0.0, 1000.0), default=1.0, metavar='X',
+                        help='playback speed [x recorded timing], in [0, 1000]; 0 = no pacing, '
+                        'as fast as the planner takes it (default %(default)s)')
     parser.add_argument('--algorithm', choices=ALGORITHMS,
-                        help='replay with this optimizer instead of the recorded one')
-    parser.add_argument('--tolerance', type=float, default=0.05,
+                        help='replay with this optimizer instead of the recorded one (default: '
+                        'the recorded one)')
+    parser.add_argument('--tolerance', type=number(0.0, None), default=0.05, metavar='REL',
                         help='relative objective difference accepted for plans that are not '
-                        'identical (default 0.05)')
+                        'identical, >= 0 (default %(default)s)')
     parser.add_argument('--planner-args', nargs=argparse.REMAINDER, default=[],
                         help='everything after this goes to the planner\'s --ros-args '
-                        '(e.g. -p iterations:=100)')
-    parser.add_argument('--json', metavar='FILE', help='also write the comparison as JSON')
+                        '(e.g. -p iterations:=100; default none)')
+    parser.add_argument('--json', metavar='FILE', type=writable_file,
+                        help='also write the comparison as JSON to FILE (default: not written)')
     try:
         args = parser.parse_args(argv)
-    except SystemExit as exc:
-        return int(exc.code or 0) and 2
-    if not args.tolerance >= 0:
-        print(f'usv_replay: --tolerance {args.tolerance}: must be >= 0', file=sys.stderr)
-        return 2
+    except SystemExit as exc:  # --help, --version (0) or a bad argument (2, one line)
+        return int(exc.code or 0)
     try:
         report = replay_bag(args.bag, rate=args.rate, algorithm=args.algorithm,
                             tolerance=args.tolerance, planner_args=args.planner_args)

@@ -1,0 +1,172 @@
+"""The tools' command lines, run as the installed entry points (subprocesses): every option
+explained with its unit or default, ``--version``, and every bad argument refused with one
+line naming it and exit code 2 before anything starts (issue #21 item 4, issue #20)."""
+
+from __future__ import annotations
+
+import random
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+BIN = Path(sys.executable).parent
+TOOLS = ('usv_demo', 'usv_bench', 'usv_replay', 'usv_bag_recover')
+BAG = ROOT / 'test' / 'data' / 'headon'
+
+
+def run(tool: str, *args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess:
+    exe = BIN / tool
+    assert exe.exists(), f'{exe}: the console script is not installed (scripts/setup.sh)'
+    return subprocess.run([str(exe), *args], capture_output=True, text=True, timeout=120,
+                          cwd=cwd)
+
+
+def option_blocks(help_text: str) -> dict[str, str]:
+    """``--name`` -> its help text, from argparse's --help output."""
+    blocks: dict[str, str] = {}
+    current = None
+    for line in help_text.splitlines():
+        m = re.match(r'^  (-\w, )?(--[\w-]+|\w+)\b(.*)$', line)
+        if m:
+            current = m.group(2)
+            blocks[current] = m.group(3)
+        elif current is not None and line.startswith('    '):
+            blocks[current] += ' ' + line.strip()
+        else:
+            current = None
+    return blocks
+
+
+@pytest.mark.parametrize('tool', TOOLS)
+def test_every_option_has_help_with_its_default(tool):
+    proc = run(tool, '--help')
+    assert proc.returncode == 0, proc.stderr
+    blocks = option_blocks(proc.stdout)
+    assert '--version' in blocks
+    for name, text in blocks.items():
+        if name in ('--help', '--version', 'bag', 'BAG'):
+            continue
+        assert 'default' in text, f'{tool} {name}: no default in its help: {text!r}'
+    assert 'Exit code' in proc.stdout
+
+
+@pytest.mark.parametrize('tool', TOOLS)
+def test_version(tool):
+    proc = run(tool, '--version')
+    assert proc.returncode == 0 and re.fullmatch(rf'{tool} \d+\.\d+\.\d+ \(usv_planner\)\n',
+                                                 proc.stdout), proc.stdout + proc.stderr
+
+
+def _file(tmp_path: Path) -> Path:
+    f = tmp_path / 'a_file'
+    f.write_text('x')
+    return f
+
+
+# (tool, arguments, the argument the one line must name); {file} is a plain file
+BAD = [
+    ('usv_demo', ['--out', '{file}'], '--out'),
+    ('usv_demo', ['--out', '{file}/under'], '--out'),
+    ('usv_demo', ['--time-limit', 'nan'], '--time-limit'),
+    ('usv_demo', ['--time-limit', '-5'], '--time-limit'),
+    ('usv_demo', ['--real-time-factor', '-inf'], '--real-time-factor'),
+    ('usv_demo', ['--real-time-factor', 'nan'], '--real-time-factor'),
+    ('usv_demo', ['--iterations', '1e8'], '--iterations'),
+    ('usv_demo', ['--iterations', '100000000'], '--iterations'),
+    ('usv_demo', ['--iterations', '0'], '--iterations'),
+    ('usv_demo', ['--replan-period', '0'], '--replan-period'),
+    ('usv_demo', ['--replan-period', 'inf'], '--replan-period'),
+    ('usv_demo', ['--seed', '-1'], '--seed'),
+    ('usv_demo', ['--wall-timeout', '0'], '--wall-timeout'),
+    ('usv_demo', ['--foxglove', '70000'], '--foxglove'),
+    ('usv_demo', ['--algorithm', 'dijkstra'], '--algorithm'),
+    ('usv_demo', ['--scenario', '{file}'], '--scenario'),
+    ('usv_demo', ['--scenario', '/no/such/scenario.yaml'], '--scenario'),
+    ('usv_demo', ['--bogus'], '--bogus'),
+    ('usv_bench', ['--iterations', '1e8'], '--iterations'),
+    ('usv_bench', ['--seeds', '3-1'], '--seeds'),
+    ('usv_bench', ['--workers', '0'], '--workers'),
+    ('usv_bench', ['--out', '{file}'], '--out'),
+    ('usv_bench', ['--algorithms', 'aco,nope'], '--algorithms'),
+    ('usv_replay', [str(BAG), '--rate', 'nan'], '--rate'),
+    ('usv_replay', [str(BAG), '--rate', '-1'], '--rate'),
+    ('usv_replay', [str(BAG), '--tolerance', 'inf'], '--tolerance'),
+    ('usv_replay', [str(BAG), '--json', '{file}/under.json'], '--json'),
+    ('usv_replay', ['/no/such/bag'], 'bag'),
+    ('usv_bag_recover', ['/no/such/bag'], 'BAG'),
+    ('usv_bag_recover', ['{file}'], 'BAG'),
+]
+
+
+@pytest.mark.parametrize('tool,args,names', BAD, ids=lambda v: v if isinstance(v, str)
+                         else ' '.join(v) if isinstance(v, list) else None)
+def test_bad_argument_one_line_exit_2(tool, args, names, tmp_path):
+    file = _file(tmp_path)
+    args = [a.replace('{file}', str(file)) for a in args]
+    out = tmp_path / 'out'
+    if tool in ('usv_demo', 'usv_bench') and '--out' not in args:
+        args += ['--out', str(out)]
+    proc = run(tool, *args, cwd=tmp_path if tool != 'usv_demo' else ROOT)
+    lines = proc.stderr.splitlines()
+    assert proc.returncode == 2, proc.stderr
+    assert len(lines) == 1 and 'Traceback' not in proc.stderr, proc.stderr
+    assert lines[0].startswith(f'{tool}: error: ') and names in lines[0], lines[0]
+    assert proc.stdout == ''
+    assert not out.exists(), 'a bad argument must stop before anything is created'
+
+
+def test_real_time_factor_inf_is_as_fast_as_possible():
+    """README: 0 or inf = as fast as the loop goes (the simulator node's 0)."""
+    from usv_tools.demo import parse_args
+
+    assert parse_args(['--real-time-factor', 'inf']).real_time_factor == 0.0
+    assert parse_args(['--real-time-factor', '0']).real_time_factor == 0.0
+    assert parse_args(['--real-time-factor', '100']).real_time_factor == 100.0
+    assert parse_args([]).foxglove is None
+    assert parse_args(['--foxglove']).foxglove == 8765
+    assert parse_args(['--foxglove', '0']).foxglove == 0
+
+
+def test_bag_recover_flipped_bytes_one_line_exit_2(tmp_path):
+    bag = tmp_path / 'headon'
+    shutil.copytree(BAG, bag)
+    mcap = next(bag.glob('*.mcap'))
+    data = bytearray(mcap.read_bytes())
+    rng = random.Random(1)
+    for _ in range(200):
+        data[rng.randrange(len(data))] ^= 0xFF
+    mcap.write_bytes(bytes(data))
+    proc = run('usv_bag_recover', str(bag))
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    lines = proc.stderr.splitlines()
+    assert len(lines) == 1 and 'Traceback' not in proc.stderr, proc.stderr
+    assert str(bag) in lines[0] and 'damaged at byte' in lines[0]
+    assert (bag / (mcap.name + '.damaged')).read_bytes() == bytes(data)  # original kept
+
+
+def test_readme_names_only_options_that_exist():
+    """Every ``--option`` the README names for a tool is in that tool's --help (the README's
+    commands are checked against the parsers, so neither drifts)."""
+    helps = {tool: run(tool, '--help').stdout for tool in TOOLS}
+    readme = (ROOT / 'README.md').read_text()
+    checked = 0
+    for line in readme.splitlines():
+        for tool in TOOLS:
+            if tool not in line:
+                continue
+            # the options written after the tool's name on that line, up to the next tool
+            tail = line.split(tool, 1)[1]
+            for other in TOOLS:
+                tail = tail.split(other, 1)[0]
+            for opt in re.findall(r'(?<![\w-])(--[a-z][a-z-]*)', tail):
+                if opt in ('--ros-args', '--params-file', '--fast'):
+                    continue
+                checked += 1
+                assert re.search(rf'(?<![\w-]){re.escape(opt)}\b', helps[tool]), \
+                    f'README names {tool} {opt}, which its --help does not list: {line!r}'
+    assert checked >= 10, checked
