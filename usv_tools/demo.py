@@ -234,7 +234,7 @@ def trajectory_figure(scenario, flown, tracks, plans, events=(), colregs=()):
     # the plans under the flown track, thin and light: many replans overlap, and the track
     # (with a white casing) stays visible over them
     for i, p in enumerate(plans):
-        ax.plot(p[:, 1], p[:, 2], color='#1f77b4', lw=0.5, alpha=0.18, zorder=4,
+        ax.plot(p[:, 1], p[:, 2], color='#1f77b4', lw=0.5, alpha=0.18, zorder=4, gid='plan',
                 label=f'plans ({len(plans)} published)' if i == 0 else None)
     if len(flown):
         ax.plot(flown[:, 1], flown[:, 2], color='k', lw=2.0, label='flown (CyberShip II)',
