@@ -51,3 +51,7 @@ simulator_node:
     # way to the USV by the rules (alters 35 deg to starboard, usv_sim/traffic.py); mixed =
     # vessels with odd ids do, even ids do not.
     traffic: passive
+    # /scene/markers period [s sim]: islands and safety margins, the USV's and the vessels'
+    # hulls, the vessels' red/blue/green zones, the plan in force and the flown track (a
+    # visualization_msgs/MarkerArray for RViz, Foxglove and bag viewers); 0 = off.
+    scene_period: 5.0

@@ -38,7 +38,7 @@ SUMMARY_KEYS = {'reached_goal', 'travel_time_s', 'distance_m', 'energy_J', 'sum_
                 'min_distance_m', 'collisions', 'groundings', 'margin_intrusions',
                 'red_zone_time_s', 'cpa', 'events', 'safe'}
 PUBLISHED = {topics.CLOCK, topics.ODOM, topics.TRACKS, topics.STATIC, topics.POWER,
-             topics.DIAGNOSTICS}
+             topics.DIAGNOSTICS, topics.SCENE}
 
 
 # --- helpers -----------------------------------------------------------------------------
@@ -104,6 +104,7 @@ class Listener:
         from rosgraph_msgs.msg import Clock
         from sensor_msgs.msg import PointCloud2
         from std_msgs.msg import Float64MultiArray
+        from visualization_msgs.msg import MarkerArray
 
         self.node = rclpy.create_node(name, context=context)
         self.executor = SingleThreadedExecutor(context=context)
@@ -112,7 +113,8 @@ class Listener:
         for topic, cls in ((topics.CLOCK, Clock), (topics.ODOM, Odometry),
                            (topics.TRACKS, PointCloud2), (topics.STATIC, PointCloud2),
                            (topics.POWER, Float64MultiArray),
-                           (topics.DIAGNOSTICS, DiagnosticArray)):
+                           (topics.DIAGNOSTICS, DiagnosticArray),
+                           (topics.SCENE, MarkerArray)):
             self.node.create_subscription(cls, topic, self.msgs[topic].append,
                                           topics.qos_for(topic))
         self.plan_pub = self.node.create_publisher(PathMsg, topics.PLAN,
@@ -470,3 +472,66 @@ def test_without_exit_on_finish_writes_summary_and_keeps_running(start_sim, list
     assert sim.wait() == 0, sim.output()
     data = json.loads(summary.read_text())
     assert data['end_reason'] == 'time_limit' and data['sim_time_s'] == pytest.approx(5.0)
+
+
+def test_scene_markers_in_the_bag_match_the_scenario(start_sim, listener, tmp_path):
+    """/scene/markers (issue #21 item 2), read back from the simulator's bag by
+    mcap-ros2-support: every island with its margin at the scenario's position and radius,
+    the USV's hull where /usv/odom puts it, every vessel's hull and its three zones, the
+    plan in force and the flown track."""
+    from usv_interfaces_py.domain import domain_axes, domain_outline
+
+    scenario = load_scenario(WS1)
+    bag_dir = tmp_path / 'bag'
+    sim = start_sim(scenario=str(WS1), real_time_factor=0.0, time_limit=60.0,
+                    record=str(bag_dir), scene_period=10.0)
+    assert listener.spin_until(lambda: bool(listener.msgs[topics.ODOM])), sim.output()
+    plan = straight_plan(listener.sim_time(), scenario.start[:2], scenario.goal)
+    listener.publish_plan(plan)
+    assert sim.wait(timeout=120) == 0, sim.output()
+    msgs = decoded_topics(bag_dir)
+    scenes = msgs[topics.SCENE]
+    # every 10 s of sim time over 60 s (at t = 0 and at the end too)
+    assert len(scenes) >= 7
+    odom = {log_time: m for log_time, m in msgs[topics.ODOM]}
+    isl = np.asarray(scenario.static_obstacles)
+    sd = scenario.ship_domain.usv_safety_distance
+    n_vessels = len(scenario.vessels)
+    for log_time, scene in scenes:
+        by_ns: dict[str, list] = {}
+        for m in scene.markers:
+            assert m.header.frame_id == 'map'
+            by_ns.setdefault(m.ns, []).append(m)
+        islands = by_ns['scene/islands']
+        assert len(islands) == len(isl)
+        for m, (x, y, r) in zip(islands, isl):
+            assert (m.pose.position.x, m.pose.position.y) == pytest.approx((x, y))
+            assert m.scale.x == pytest.approx(2 * r)
+        for m, (x, y, r) in zip(by_ns['scene/island_margins'], isl):
+            pts = np.array([(p.x, p.y) for p in m.points])
+            assert np.hypot(pts[:, 0] - x, pts[:, 1] - y) == pytest.approx(r + sd)
+        assert len(by_ns['scene/vessels']) == n_vessels
+        assert sorted(m.text for m in by_ns['scene/vessel_labels']) == \
+            sorted(f'V{v.id}' for v in scenario.vessels)
+        for zone in ('red', 'blue', 'green'):
+            assert len(by_ns[f'scene/domain/{zone}']) == n_vessels
+        # the red zone of each vessel is the one domain geometry at its hull's pose
+        for hull, red in zip(by_ns['scene/vessels'], by_ns['scene/domain/red']):
+            yaw = 2 * math.atan2(hull.pose.orientation.z, hull.pose.orientation.w)
+            v = next(v for v in scenario.vessels
+                     if (v.length, v.beam) == pytest.approx((hull.scale.x, hull.scale.y)))
+            axes = domain_axes(v.speed, v.length, v.beam, scenario.ship_domain)
+            ref = domain_outline(hull.pose.position.x, hull.pose.position.y, yaw, axes, 1.0,
+                                 n_points=len(red.points) - 1)
+            got = np.array([(p.x, p.y) for p in red.points])
+            assert got == pytest.approx(ref, abs=1e-6)
+        (usv,) = by_ns['scene/usv']
+        if log_time in odom:
+            pose = cv.odom_to_array(odom[log_time])
+            assert (usv.pose.position.x, usv.pose.position.y) == pytest.approx(pose[:2])
+    last = {m.ns: m for m in scenes[-1][1].markers}
+    plan_pts = np.array([(p.x, p.y) for p in last['scene/plan'].points])
+    assert plan_pts[-1] == pytest.approx(scenario.goal)
+    track = np.array([(p.x, p.y) for p in last['scene/track'].points])
+    assert len(track) >= 5 and track[0] == pytest.approx(scenario.start[:2])
+    assert np.all(np.diff(track[:, 0]) > 0)  # it flew east along the plan

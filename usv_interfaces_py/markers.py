@@ -7,6 +7,11 @@
   outlines by :func:`usv_interfaces_py.domain.domain_outline`, the same boundary the
   planner's cost and the simulator's judging use.
 
+* the scene (:func:`scene_markers`, ``/scene/markers``): islands with their safety margins,
+  the USV's and each vessel's hull at the current time, each vessel's red/blue/green domain
+  there, the plan in force and the flown track — what RViz, the Foxglove app and any bag
+  viewer draw of a run, live or afterwards.
+
 Each builder uses its own namespace and ids 0..n-1, so republishing replaces the
 previous markers; prepend :func:`delete_all_marker` to also remove stale ones.
 """
@@ -22,7 +27,7 @@ from geometry_msgs.msg import Point
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
-from .domain import domain_outline
+from .domain import domain_axes, domain_outline
 from .errors import ConversionError
 from .topics import MAP_FRAME
 
@@ -32,6 +37,7 @@ if TYPE_CHECKING:
 __all__ = [
     'ZONE_COLORS',
     'delete_all_marker',
+    'scene_markers',
     'ship_domain_markers',
     'static_obstacle_markers',
     'track_markers',
@@ -166,5 +172,108 @@ def ship_domain_markers(
             m.color = _color(ZONE_COLORS[zone])
             m.points = [Point(x=float(x), y=float(y), z=0.0) for x, y in outline]
             markers.append(m)
+    out.markers = markers
+    return out
+
+
+#: ``scene_markers``' namespaces (a viewer can toggle each)
+SCENE_NS = ('scene/islands', 'scene/island_margins', 'scene/usv', 'scene/vessels',
+            'scene/vessel_labels', 'scene/domain/red', 'scene/domain/blue',
+            'scene/domain/green', 'scene/plan', 'scene/track')
+
+
+def _yaw_quaternion(m: Marker, yaw: float) -> None:
+    m.pose.orientation.z = float(np.sin(0.5 * yaw))
+    m.pose.orientation.w = float(np.cos(0.5 * yaw))
+
+
+def _hull(ns: str, i: int, x: float, y: float, yaw: float, length: float, beam: float, *,
+          stamp: Time, frame_id: str, color: RGBA) -> Marker:
+    m = _base_marker(ns=ns, marker_id=i, kind=Marker.CUBE, stamp=stamp, frame_id=frame_id)
+    m.pose.position.x, m.pose.position.y, m.pose.position.z = float(x), float(y), 1.0
+    _yaw_quaternion(m, yaw)
+    m.scale.x, m.scale.y, m.scale.z = float(length), float(beam), 2.0
+    m.color = _color(color)
+    return m
+
+
+def _line(ns: str, i: int, xy: np.ndarray, *, stamp: Time, frame_id: str, width: float,
+          color: RGBA) -> Marker:
+    m = _base_marker(ns=ns, marker_id=i, kind=Marker.LINE_STRIP, stamp=stamp,
+                     frame_id=frame_id)
+    if len(xy) < 2:  # nothing to draw (RViz refuses a strip of < 2 points): remove it
+        m.action = Marker.DELETE
+        return m
+    m.scale.x = float(width)
+    m.color = _color(color)
+    m.points = [Point(x=float(p[0]), y=float(p[1]), z=0.0) for p in xy]
+    return m
+
+
+def scene_markers(
+    *,
+    stamp: Time,
+    islands: ArrayLike,
+    safety_distance: float,
+    usv_pose: ArrayLike,
+    usv_size: tuple[float, float],
+    vessels: ArrayLike,
+    domain,
+    plan_xy: ArrayLike = (),
+    track_xy: ArrayLike = (),
+    frame_id: str = MAP_FRAME,
+    n_points: int = 36,
+) -> MarkerArray:
+    """The scene of a run at one time, for ``/scene/markers``.
+
+    ``islands (n, 3)`` ``[x, y, radius]`` [m] and the USV's ``safety_distance`` [m] (a
+    CYLINDER per island, a LINE_STRIP circle at radius + safety distance); ``usv_pose`` (x,
+    y, yaw) [m, m, rad] and ``usv_size`` (length, beam) [m]: the USV's hull (a CUBE);
+    ``vessels (k, 9)`` rows ``(id, x, y, vx, vy, heading, speed, length, beam)`` (what
+    ``usv_sim.Simulation.vessels`` returns): each hull (CUBE), its id (TEXT) and its red,
+    blue and green zones from :func:`usv_interfaces_py.domain.domain_axes` with ``domain``
+    (a ``ShipDomain``) — the same zones the simulator judges; ``plan_xy (m, 2)`` the plan in
+    force, ``track_xy (j, 2)`` the flown track (LINE_STRIPs; fewer than 2 points: DELETE).
+    Namespaces :data:`SCENE_NS`; marker id = island or vessel index.
+    """
+    isl = np.asarray(islands, dtype=np.float64).reshape(-1, 3)
+    ves = np.asarray(vessels, dtype=np.float64).reshape(-1, 9)
+    markers = static_obstacle_markers(isl, stamp=stamp, frame_id=frame_id, ns=SCENE_NS[0],
+                                      color=(0.45, 0.45, 0.45, 0.9)).markers
+    ang = np.linspace(0.0, 2.0 * np.pi, n_points + 1)
+    for i, (x, y, r) in enumerate(isl):
+        ring = np.column_stack([x + (r + safety_distance) * np.cos(ang),
+                                y + (r + safety_distance) * np.sin(ang)])
+        markers.append(_line(SCENE_NS[1], i, ring, stamp=stamp, frame_id=frame_id, width=4.0,
+                             color=(0.3, 0.3, 0.3, 0.8)))
+    ux, uy, uyaw = (float(v) for v in np.asarray(usv_pose, dtype=np.float64)[:3])
+    markers.append(_hull(SCENE_NS[2], 0, ux, uy, uyaw, usv_size[0], usv_size[1], stamp=stamp,
+                         frame_id=frame_id, color=(0.0, 0.0, 0.0, 1.0)))
+    for i, (vid, x, y, _vx, _vy, heading, speed, length, beam) in enumerate(ves):
+        markers.append(_hull(SCENE_NS[3], i, x, y, heading, length, beam, stamp=stamp,
+                             frame_id=frame_id, color=(0.55, 0.27, 0.07, 1.0)))
+        label = _base_marker(ns=SCENE_NS[4], marker_id=i, kind=Marker.TEXT_VIEW_FACING,
+                             stamp=stamp, frame_id=frame_id)
+        label.pose.position.x, label.pose.position.y = float(x), float(y)
+        label.pose.position.z = 40.0
+        label.scale.z = 80.0
+        label.color = _color((0.1, 0.1, 0.1, 1.0))
+        label.text = f'V{int(vid)}'
+        markers.append(label)
+    if len(ves):
+        axes = np.array([domain_axes(float(v[6]), float(v[7]), float(v[8]), domain)
+                         for v in ves])
+        zones = ship_domain_markers(ves[:, 1:3], ves[:, 5], axes, stamp=stamp,
+                                    frame_id=frame_id, ns='scene/domain', width=3.0,
+                                    zone_scales=(1.0, domain.blue_scale, domain.green_scale),
+                                    n_points=n_points)
+        markers += zones.markers
+    plan = np.asarray(plan_xy, dtype=np.float64).reshape(-1, 2)
+    track = np.asarray(track_xy, dtype=np.float64).reshape(-1, 2)
+    markers.append(_line(SCENE_NS[8], 0, plan, stamp=stamp, frame_id=frame_id, width=6.0,
+                         color=(0.12, 0.47, 0.71, 0.9)))
+    markers.append(_line(SCENE_NS[9], 0, track, stamp=stamp, frame_id=frame_id, width=8.0,
+                         color=(0.0, 0.0, 0.0, 1.0)))
+    out = MarkerArray()
     out.markers = markers
     return out

@@ -51,6 +51,7 @@ __all__ = [
     'PLAN',
     'POWER',
     'POWER_LAYOUT_LABEL',
+    'SCENE',
     'STATIC',
     'TOPIC_TYPES',
     'TRACKS',
@@ -65,6 +66,8 @@ STATIC = '/obstacles/static'
 GOAL = '/goal_pose'
 PLAN = '/plan'
 MARKERS = '/plan/markers'
+#: the simulator's scene of the run (islands and margins, hulls, domains, plan, flown track)
+SCENE = '/scene/markers'
 DIAGNOSTICS = '/diagnostics'
 #: ``DiagnosticStatus.name`` of the planner's reports on :data:`DIAGNOSTICS` (the simulator
 #: holds its clock until the planner has reported once, SPEC §7 "Readiness")
@@ -86,6 +89,7 @@ TOPIC_TYPES: dict[str, str] = {
     GOAL: 'geometry_msgs/msg/PoseStamped',
     PLAN: 'nav_msgs/msg/Path',
     MARKERS: 'visualization_msgs/msg/MarkerArray',
+    SCENE: 'visualization_msgs/msg/MarkerArray',
     DIAGNOSTICS: 'diagnostic_msgs/msg/DiagnosticArray',
     POWER: 'std_msgs/msg/Float64MultiArray',
 }

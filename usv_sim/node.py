@@ -20,7 +20,9 @@ Topics (SPEC §4; QoS from :func:`usv_interfaces_py.topics.qos_for`):
 * publishes ``/clock`` (at each publish time), ``/usv/odom`` (map -> base_link, body velocities),
   ``/obstacles/tracks`` (one point per vessel, with the tracker noise) and ``/usv/power``
   (``[power_W, energy_J]``) at ``publish_rate`` [Hz sim], ``/obstacles/static`` once at start
-  (transient local), ``/diagnostics`` at 1 Hz sim;
+  (transient local), ``/diagnostics`` at 1 Hz sim, ``/scene/markers`` every ``scene_period``
+  [s sim] and at the end (the islands and margins, hulls, true domains, plan in force and
+  flown track: :func:`usv_interfaces_py.markers.scene_markers`);
 * subscribes ``/plan`` (transient local: a plan published before the node started still
   arrives). Pose stamps are absolute sim times, the simulation's plan time base: the
   guidance takes each segment's speed from its length over its stamp difference and waits
@@ -77,12 +79,14 @@ from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import Float64MultiArray
+from visualization_msgs.msg import MarkerArray
 
 from usv_interfaces_py import convert as cv
 from usv_interfaces_py import topics as tp
 from usv_interfaces_py.convert import ns_to_stamp, path_to_array
 from usv_interfaces_py.diagnostics import DiagnosticLevel
 from usv_interfaces_py.errors import RecorderError
+from usv_interfaces_py.markers import scene_markers
 from usv_interfaces_py.recording import BagRecorder, msg_type_name
 from usv_interfaces_py.spin import spin_until_shutdown
 from usv_interfaces_py.topics import (CLOCK, DIAGNOSTICS, MAP_FRAME, ODOM, PLAN, POWER, STATIC,
@@ -103,6 +107,8 @@ NODE_NAME = 'simulator_node'
 ZONE_NAMES = ('white', 'green', 'blue', 'red')
 WARN_THROTTLE_S = 5.0  # [s wall] between repeated plan warnings
 DIAGNOSTIC_RATE = 1.0  # [Hz sim]
+TRACK_SPACING_M = 20.0  # [m] between the flown track's points on /scene/markers
+TRACK_MAX_POINTS = 1000  # beyond this the track keeps every other point
 _MAX_SLEEP_S = 0.05  # [s wall] longest sleep of the paced loop (keeps shutdown prompt)
 _MAX_LAG_S = 0.25  # [s wall] a paced loop further behind than this does not catch up
 
@@ -181,11 +187,14 @@ class SimulatorNode(Node):
         self._qos: dict[str, Any] = {}
         for topic, cls in ((tp.CLOCK, Clock), (tp.ODOM, Odometry), (tp.TRACKS, PointCloud2),
                            (tp.STATIC, PointCloud2), (tp.POWER, Float64MultiArray),
-                           (tp.DIAGNOSTICS, DiagnosticArray)):
+                           (tp.DIAGNOSTICS, DiagnosticArray), (tp.SCENE, MarkerArray)):
             self._qos[topic] = tp.qos_for(topic)
             self._pubs[topic] = self.create_publisher(cls, topic, self._qos[topic])
         self._qos[tp.PLAN] = tp.qos_for(tp.PLAN)
         self._path_cls = PathMsg
+        # /scene/markers: the flown track (a point each TRACK_SPACING_M) and the next time due
+        self._track: list[tuple[float, float]] = []
+        self._next_scene_s = -math.inf
         # one raw subscription: the bag holds exactly the bytes the simulation acted on
         self._plan_sub = self.create_subscription(PathMsg, tp.PLAN, self._on_plan,
                                                   self._qos[tp.PLAN], raw=True)
@@ -283,6 +292,31 @@ class SimulatorNode(Node):
         self._publish(ODOM, cv.array_to_odom(state, stamp))
         self._publish(TRACKS, cv.tracks_to_cloud(sim.planner_tracks(), stamp))
         self._publish(POWER, cv.power_to_msg(0.0 if holding else sim.power_W, sim.energy_J))
+        self._scene_tick()
+
+    def _scene_tick(self, force: bool = False) -> None:
+        """Extend the flown track; publish ``/scene/markers`` when ``scene_period`` is due
+        (or ``force``): the true states now (:func:`usv_interfaces_py.markers.scene_markers`)."""
+        sim, period = self.sim, self.config.scene_period
+        x, y, _ = sim.pose
+        if not self._track or math.hypot(x - self._track[-1][0],
+                                         y - self._track[-1][1]) >= TRACK_SPACING_M:
+            self._track.append((float(x), float(y)))
+            if len(self._track) > TRACK_MAX_POINTS:  # a long run: keep every other point
+                self._track = self._track[::2] + ([self._track[-1]] if len(self._track) % 2
+                                                  == 0 else [])
+        if period <= 0 or (sim.time < self._next_scene_s - 1e-9 and not force):
+            return
+        self._next_scene_s = (math.floor(sim.time / period + 1e-9) + 1) * period
+        p = sim.params
+        plan = sim.plan
+        self._publish(tp.SCENE, scene_markers(
+            stamp=cv.ns_to_stamp(self._sim_ns), islands=sim.scenario.static_obstacles,
+            safety_distance=sim.scenario.ship_domain.usv_safety_distance, usv_pose=sim.pose,
+            usv_size=(p.length * p.scale_lambda, p.beam * p.scale_lambda),
+            vessels=sim.vessels(), domain=sim.scenario.ship_domain,
+            plan_xy=plan[:, 1:3] if plan is not None else (),
+            track_xy=self._track + [(float(x), float(y))]))
 
     def _publish_diagnostics(self, holding: bool) -> None:
         sim = self.sim
@@ -505,6 +539,7 @@ class SimulatorNode(Node):
         self.lockstep_hold_wall_s += time.monotonic() - wall0
 
     def _finish(self, reason: str) -> None:
+        self._scene_tick(force=True)  # the scene as the run ends
         self.finish_reason = reason
         self._wall_end = time.monotonic()
         sim = self.sim

@@ -76,6 +76,10 @@ PARAMETERS: tuple[Param, ...] = (
           'vessel behaviours (usv_sim.traffic.with_traffic): passive = as in the scenario '
           'file, compliant = every vessel gives way to the USV by the rules, mixed = vessels '
           'with odd ids do, even ids do not'),
+    Param('scene_period', 5.0,
+          '/scene/markers period [s of sim time]: the islands and their margins, the USV\'s and '
+          'the vessels\' hulls, the vessels\' red/blue/green zones, the plan in force and the '
+          'flown track, for RViz, Foxglove and bag viewers; 0 = off', 0.0, 3600.0),
 )
 
 @dataclass(frozen=True)
@@ -100,6 +104,7 @@ class SimulatorConfig:
     lockstep_period: float
     lockstep_timeout: float
     traffic: str
+    scene_period: float
 
     @property
     def as_fast_as_possible(self) -> bool:
