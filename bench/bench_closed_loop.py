@@ -112,7 +112,8 @@ def closed_loop(path: str, seed: int, opts: dict) -> dict:
             if sim.encounters.reached_goal:
                 break
     s = sim.summary()
-    s.update(n, outcomes=outcomes, scenario=Path(path).stem, seed=seed, traffic=opts.get('traffic', 'passive'),
+    s.update(n, outcomes=outcomes, scenario=Path(path).stem, seed=seed,
+             traffic=opts.get('traffic', 'passive'),
              traffic_events=sim.traffic.events(),
              latency_median_s=float(np.median(latency)) if latency else math.nan,
              latency_p95_s=float(np.percentile(latency, 95)) if latency else math.nan)

@@ -234,7 +234,7 @@ class PlannerNode:
         try:
             dt = self.replanner.warmup()
             log.info(f'JIT warm-up done in {dt:.2f} s ({self.config.algorithm})')
-        except Exception as exc:  # noqa: BLE001 -- report, keep the node alive
+        except Exception as exc:  # any fault: report it, keep the node alive
             log.error(f'JIT warm-up failed: {exc}')
         while not self._stop.is_set():
             with self.cond:
@@ -249,7 +249,7 @@ class PlannerNode:
             k, inp = job
             try:
                 self._replan(k, inp)
-            except Exception as exc:  # noqa: BLE001
+            except Exception as exc:  # any fault of the recorder is reported
                 if self._stop.is_set() or not self.node.context.ok():
                     return
                 log.error(f'replan {k} failed: {type(exc).__name__}: {exc}')
