@@ -249,7 +249,7 @@ class PlannerNode:
             k, inp = job
             try:
                 self._replan(k, inp)
-            except Exception as exc:  # any fault of the recorder is reported
+            except Exception as exc:  # a replan that fails is logged; the worker goes on
                 if self._stop.is_set() or not self.node.context.ok():
                     return
                 log.error(f'replan {k} failed: {type(exc).__name__}: {exc}')
