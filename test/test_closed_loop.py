@@ -18,6 +18,7 @@ from pathlib import Path
 import pytest
 
 from usv_interfaces_py.process import ros_args
+from usv_planner.flight import OUTCOMES
 from usv_tools.demo import _stop
 
 from usv_interfaces_py.scenario import load_scenario
@@ -246,11 +247,14 @@ def test_demo_keeps_the_colregs(tmp_path, ros_env, case, passed):
         assert enc['crossed'] == 'astern', enc
     assert 'COLREG V1' in proc.stdout
     _, msgs = read_mcap(out / 'planner')
-    roles = set()
+    roles, outcomes = set(), []
     for m in msgs['/diagnostics']:
         for st in m.status:
             roles.update(kv.value for kv in st.values if kv.key == 'colreg_roles')
+            outcomes += [kv.value for kv in st.values if kv.key == 'outcome']
     assert any(f'1:{kind}' in r for r in roles), roles
+    # every replan names its outcome in the bag; the first plans from the USV's own state
+    assert outcomes and set(outcomes) <= set(OUTCOMES) and outcomes[0] == 'nominal', outcomes
 
 @pytest.mark.slow
 @pytest.mark.dds
