@@ -35,3 +35,4 @@ planner_node:
     colregs: true                 # plan domains by COLREG role (give-way astern, head-on port to port, stand-on holds); false = symmetric
     drop_late_replans: false      # true: skip to the newest replan time when behind (not reproducible)
     record: ''                    # bag directory (MCAP) to record all topics to; '' = off
+    run_id: ''                    # in every /diagnostics report; '' = <scenario>:<start time>:<pid>

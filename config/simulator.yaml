@@ -47,6 +47,9 @@ simulator_node:
     lockstep_period: 0.0
     # Longest hold for one replan [s wall]; then the clock goes on with a warning.
     lockstep_timeout: 10.0
+    # The run this simulator belongs to (usv_demo sets it, and the planner's, to
+    # <scenario>:<start time>:<pid>): only planner reports carrying it count; "" = any.
+    run_id: ''
     # Vessel behaviours: passive = as in the scenario file; compliant = every vessel gives
     # way to the USV by the rules (alters 35 deg to starboard, usv_sim/traffic.py); mixed =
     # vessels with odd ids do, even ids do not.

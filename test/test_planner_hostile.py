@@ -53,7 +53,7 @@ def hostile(ros_env, tmp_path_factory):
     context = Context()
     rclpy.init(context=context)
     s = Session(context, load_scenario(SCENARIO))
-    out = {'session': s, 'phases': {}, 'bag': bag}
+    out = {'session': s, 'phases': {}, 'bag': bag, 'pid': proc.pid}
     ph = out['phases']
 
     def next_k() -> int:
@@ -156,6 +156,15 @@ def test_inputs_from_the_future_before_the_first_odometry_are_refused(hostile):
     for status, values in replans:  # not blind: the vessel is planned on
         assert status.level == bytes([0]) and values['tracks'] == '1', status.message
         assert float(values['plan_start_s']) < 100.0
+
+
+def test_every_report_carries_the_run_id(hostile):
+    import re
+
+    diags = hostile['session'].diags
+    ids = {kv.value for d in diags for kv in d.status[0].values if kv.key == 'run_id'}
+    assert len(ids) == 1 and len(diags) > 10
+    assert re.fullmatch(rf'headon:\d{{8}}T\d{{6}}Z:{hostile["pid"]}', ids.pop())
 
 
 def test_frames_are_checked_on_every_topic(hostile):

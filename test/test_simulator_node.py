@@ -497,3 +497,63 @@ def test_unwritable_outputs_and_binary_files_exit_2_before_the_run(start_sim, tm
     assert proc.returncode == 2 and len(lines) == 1, proc.stderr
     assert str(binary) in lines[0] and 'not a text (UTF-8) file' in lines[0], lines
     assert not list(tmp_path.glob('*.tmp'))  # no stray file beside a summary path
+
+
+def test_lockstep_counts_only_its_own_runs_reports_and_validated_plans(ros_env):
+    """Issue #20: an orphaned planner on the same domain released another run's holds (any
+    status named like the planner's counted, and a plan's stamp counted before the plan was
+    validated). With ``run_id`` only reports carrying it count; a refused plan's stamp is
+    not a valid plan's."""
+    import os
+
+    import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray
+    from nav_msgs.msg import Path as PathMsg
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+
+    from usv_interfaces_py import topics as T
+    from usv_interfaces_py.convert import array_to_path, make_diagnostic_array, sec_to_stamp
+    from usv_sim.node import SimulatorNode, build_simulation
+
+    for key in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE', 'RMW_IMPLEMENTATION'):
+        os.environ[key] = ros_env[key]
+    context = Context()
+    rclpy.init(context=context, args=['--ros-args', '-p', 'run_id:=ws1:20260101T000000Z:42',
+                                      '-p', f'scenario:={WS1}'])
+    try:
+        sim_node = SimulatorNode(context=context)
+        sim_node.setup(build_simulation(sim_node.config))
+        pub_node = rclpy.create_node('orphan', context=context)
+        diag = pub_node.create_publisher(DiagnosticArray, T.DIAGNOSTICS, 10)
+        plan = pub_node.create_publisher(PathMsg, T.PLAN, T.qos_for(T.PLAN))
+        ex = SingleThreadedExecutor(context=context)
+        ex.add_node(sim_node)
+        ex.add_node(pub_node)
+
+        def report(k, run_id):
+            values = {'replan_index': k, 'published': True, 'plan_start_s': 30.0}
+            if run_id is not None:
+                values[T.RUN_ID_KEY] = run_id
+            return make_diagnostic_array(name=T.PLANNER_STATUS, level='OK', message='',
+                                         values=values, stamp=sec_to_stamp(30.0))
+
+        end = time.monotonic() + 60.0
+        while diag.get_subscription_count() < 1 or plan.get_subscription_count() < 1:
+            assert time.monotonic() < end
+            ex.spin_once(timeout_sec=0.05)
+        diag.publish(report(9, 'ws1:20260101T000000Z:7'))  # an orphan of another run
+        diag.publish(report(8, None))  # a planner without a run id
+        diag.publish(report(5, 'ws1:20260101T000000Z:42'))
+        # a plan the simulator refuses (not in map), stamped as the report says
+        rows = np.array([[30.0, 0.0, 0.0, 0.0, 5.0], [60.0, 150.0, 0.0, 0.0, 5.0]])
+        plan.publish(array_to_path(rows, stamp=sec_to_stamp(30.0), frame_id='odom'))
+        while sim_node._report[0] != 5 or sim_node._plans_received < 1:
+            assert time.monotonic() < end, sim_node._report
+            ex.spin_once(timeout_sec=0.05)
+        assert sim_node._report == (5, True, 30.0)  # 9 and 8 did not count
+        assert sim_node._plans_rejected == 1
+        assert sim_node._last_plan_stamp == -math.inf  # the refused plan is no valid plan
+        assert sim_node._refused_plan_stamp == 30.0
+    finally:
+        rclpy.try_shutdown(context=context)

@@ -51,6 +51,7 @@ __all__ = [
     'PLAN',
     'POWER',
     'POWER_LAYOUT_LABEL',
+    'RUN_ID_KEY',
     'STATIC',
     'TOPIC_TYPES',
     'TRACKS',
@@ -69,6 +70,9 @@ DIAGNOSTICS = '/diagnostics'
 #: ``DiagnosticStatus.name`` of the planner's reports on :data:`DIAGNOSTICS` (the simulator
 #: holds its clock until the planner has reported once, SPEC §7 "Readiness")
 PLANNER_STATUS = 'usv_planner: planner'
+#: key of the run's identity in the planner's reports (``<scenario>:<start time>:<pid>``):
+#: a simulator given a ``run_id`` counts only the reports of that run (lockstep, readiness)
+RUN_ID_KEY = 'run_id'
 POWER = '/usv/power'
 
 # --- frames ---------------------------------------------------------------------------

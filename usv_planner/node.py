@@ -39,6 +39,7 @@ import difflib
 import functools
 import json
 import math
+import os
 import sys
 import threading
 import time
@@ -162,6 +163,9 @@ PARAMETERS: tuple[Param, ...] = (
           'time (not reproducible)'),
     Param('record', '', 'bag directory to record every input and output topic to (MCAP); '
           '\'\' = off'),
+    Param('run_id', '', 'this run\'s identity in every /diagnostics report (key run_id), '
+          'which a simulator given the same run_id checks; \'\' = <scenario name>:<start '
+          'time>:<pid>'),
 )
 
 
@@ -202,6 +206,7 @@ class PlannerConfig:
     colregs: bool
     drop_late_replans: bool
     record: str
+    run_id: str
 
     @property
     def goal(self) -> tuple[float, float] | None:
@@ -381,6 +386,7 @@ class PlannerNode:
         self._refusal_said: dict[str, float] = {}
         self.reached_goal: tuple[float, float] | None = None
         self._tracked = 0  # vessels in the last non-empty tracks planned on
+        self.run_id = config.run_id or default_run_id(self.replanner.base.name)
         handlers = {topic: functools.partial(self._on_input, topic)
                     for topic in (T.ODOM, T.TRACKS, T.STATIC, T.GOAL)}
         if recorder is not None:
@@ -449,7 +455,8 @@ class PlannerNode:
                 T.STATIC: '; planning on the last valid static obstacles',
                 T.GOAL: '; the previous goal stays', T.ODOM: ''}.get(topic, '')
         self.node.get_logger().error(message + kept)
-        values = {'topic': topic, 'stamp_s': stamp_s, 'refused': self.refused[topic]}
+        values = {'topic': topic, 'stamp_s': stamp_s, 'refused': self.refused[topic],
+                  T.RUN_ID_KEY: self.run_id}
         now = self.schedule.odom_mark if math.isfinite(self.schedule.odom_mark) else 0.0
         msg = make_diagnostic_array(name=DIAG_NAME, level='ERROR', message=message + kept,
                                     values=values, stamp=sec_to_stamp(max(now, 0.0)),
@@ -661,11 +668,19 @@ class PlannerNode:
                                             else '')})
             if result.error:
                 values['error'] = result.error
+        values[T.RUN_ID_KEY] = self.run_id
         msg = make_diagnostic_array(name=DIAG_NAME, level=level, message=message, values=values,
                                     stamp=sec_to_stamp(inp['now_s']),
                                     hardware_id=self.node.get_fully_qualified_name())
         self.pub_diag.publish(msg)
         self._write(DIAGNOSTICS, msg)
+
+
+def default_run_id(scenario_name: str) -> str:
+    """``<scenario name>:<start time, UTC>:<pid>``: what tells this run's reports from those
+    of another planner on the same domain."""
+    stamp = time.strftime('%Y%m%dT%H%M%SZ', time.gmtime())
+    return f'{scenario_name}:{stamp}:{os.getpid()}'
 
 
 def resolve_scenario_path(path: str) -> str:

@@ -194,7 +194,8 @@ class SimulatorNode(Node):
         # it published a plan, that plan's start stamp), the stamp of the latest /plan
         # received, the next replan to hold for, and what the holds cost
         self._report: tuple[int, bool, float] = (-1, False, 0.0)
-        self._last_plan_stamp = -math.inf
+        self._last_plan_stamp = -math.inf  # of the latest plan that passed check_flyable
+        self._refused_plan_stamp = -math.inf
         self._replan_event = threading.Event()
         self._lock_k: int | None = None
         self.lockstep_holds = 0
@@ -211,12 +212,10 @@ class SimulatorNode(Node):
             self.recorder.write(PLAN, 'nav_msgs/msg/Path', data, self._sim_ns,
                                 qos=self._qos[PLAN])
         self._plans_received += 1
+        stamp_s = None
         try:
             msg = deserialize_message(data, self._path_cls)
             stamp_s = cv.stamp_to_sec(msg.header.stamp)
-            with self._lock:
-                self._last_plan_stamp = stamp_s
-            self._replan_event.set()
             rows = plan_rows_from_path(msg)
             self.sim.check_flyable(rows, stamp_s=stamp_s, max_age_s=self.config.plan_max_age)
         except PlanError as exc:
@@ -224,14 +223,23 @@ class SimulatorNode(Node):
             self._last_rejection = str(exc)
             self.get_logger().warning(f'plan refused, keeping the last good plan: {exc}',
                                       throttle_duration_sec=WARN_THROTTLE_S)
+            if stamp_s is not None:  # the planner's plan arrived (and was refused): no hold
+                with self._lock:
+                    self._refused_plan_stamp = stamp_s
+                self._replan_event.set()
             return
-        with self._lock:
+        with self._lock:  # the stamp of a plan that passed, not of any plan
             self._pending_plan = rows
+            self._last_plan_stamp = stamp_s
+        self._replan_event.set()
 
     def _on_diagnostics(self, msg) -> None:
+        run_id = self.config.run_id
         for status in msg.status:
             if status.name != tp.PLANNER_STATUS:
                 continue
+            if run_id and _status_value(status, tp.RUN_ID_KEY) != run_id:
+                continue  # another run's planner (an orphan on this domain): not ours
             self._planner_reported.set()
             report = _replan_report(status)
             if report is not None:
@@ -487,7 +495,8 @@ class SimulatorNode(Node):
         while not self._stop.is_set() and self.context.ok():
             with self._lock:
                 index, published, start = self._report
-                arrived = self._last_plan_stamp >= start - 1e-6
+                arrived = (self._last_plan_stamp >= start - 1e-6
+                           or abs(self._refused_plan_stamp - start) <= 1e-6)
             if index >= k and (not published or arrived):
                 break
             now = time.monotonic()
@@ -547,6 +556,13 @@ def lockstep_due(t: float, t_k: float) -> bool:
     t_k + 1e-9 counted as after t_k here and not there, and every replan held to its
     timeout)."""
     return t > t_k + 1e-6
+
+
+def _status_value(status, key: str) -> str | None:
+    for kv in status.values:
+        if kv.key == key:
+            return kv.value
+    return None
 
 
 def _replan_report(status) -> tuple[int, bool, float] | None:

@@ -73,6 +73,10 @@ PARAMETERS: tuple[Param, ...] = (
     Param('lockstep_timeout', 10.0,
           'longest hold for one replan in lockstep [s wall]; then the clock goes on with a '
           'warning', 0.0, 1.0e6),
+    Param('run_id', '',
+          'the run this simulator belongs to (usv_demo sets it, and the planner\'s run_id, to '
+          '<scenario>:<start time>:<pid>): only planner reports on /diagnostics carrying it '
+          'count for readiness and lockstep; empty = any planner\'s'),
     Param('traffic', 'passive',
           'vessel behaviours (usv_sim.traffic.with_traffic): passive = as in the scenario '
           'file, compliant = every vessel gives way to the USV by the rules, mixed = vessels '
@@ -100,6 +104,7 @@ class SimulatorConfig:
     plan_max_age: float
     lockstep_period: float
     lockstep_timeout: float
+    run_id: str
     traffic: str
 
     @property

@@ -497,15 +497,19 @@ def main(argv: list[str] | None = None) -> int:
         print(f'usv_demo: ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]} (its own; set ROS_DOMAIN_ID to '
               'choose one, e.g. to watch with ros2 topic echo)', file=sys.stderr)
     gx, gy = scenario.goal
+    # the run's identity: the simulator's lockstep counts only this planner's reports
+    run_id = f'{scenario.name}:{time.strftime("%Y%m%dT%H%M%SZ", time.gmtime())}:{os.getpid()}'
     planner_cmd = [sys.executable, '-m', 'usv_planner.node'] + ros_args({
         'scenario': scenario_path, 'use_sim_time': True, 'algorithm': args.algorithm,
         'iterations': args.iterations, 'replan_period': args.replan_period,
         'seed': args.seed, 'goal_x': gx, 'goal_y': gy, 'record': str(planner_bag),
+        'run_id': run_id,
         'colregs': args.colregs == 'on'})
     sim_cmd = [sys.executable, '-m', 'usv_sim.node'] + ros_args({
         'scenario': scenario_path, 'real_time_factor': args.real_time_factor,
         'time_limit': args.time_limit, 'exit_on_finish': True, 'record': str(sim_bag),
         'summary_path': str(out / 'simulator_summary.json'), 'seed': args.seed,
+        'run_id': run_id,
         'wait_for_plan': 600.0, 'traffic': args.traffic,
         'lockstep_period': 0.0 if args.no_lockstep else args.replan_period})
     logs = {name: open(out / f'{name}.log', 'w') for name in ('planner', 'simulator')}
