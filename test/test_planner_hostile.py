@@ -67,8 +67,8 @@ def hostile(ros_env, tmp_path_factory):
         s.publish_raw(ODOM, array_to_odom(START, sec_to_stamp(1.0e6)))
         s.spin(0.3)
         s.publish_goal(*GOAL_XY)
-        ph['future_first'] = (s.refusals(TRACKS), s.refusals(ODOM), s.run_until_replan(1),
-                              s.run_until_replan(2))
+        replans = [s.run_until_replan(1), s.run_until_replan(2)]
+        ph['future_first'] = (s.refusals(TRACKS), s.refusals(ODOM), *replans)
         # frames: tracks, static and odometry in base_link / odom, each refused
         s.spin(1.1)
         s.step(cloud=tracks_to_cloud(s.tracks(s.t + 0.2), sec_to_stamp(0.0),
@@ -76,14 +76,16 @@ def hostile(ros_env, tmp_path_factory):
         s.publish_raw(STATIC, static_to_cloud(np.asarray([BLOCK]), sec_to_stamp(s.t),
                                               frame_id='odom'))
         s.publish_raw(ODOM, array_to_odom(START, sec_to_stamp(s.t + 0.1), frame_id='odom'))
-        ph['frames'] = (s.refusals(TRACKS), s.refusals(STATIC), s.refusals(ODOM))
+        # (a refusal's ERROR precedes the next replan's report on /diagnostics)
         s.run_until_replan(next_k())
+        ph['frames'] = (s.refusals(TRACKS), s.refusals(STATIC), s.refusals(ODOM))
         # case 4: is_bigendian flipped on valid tracks
         s.spin(1.1)
         flipped = tracks_to_cloud(s.tracks(s.t + 0.2), sec_to_stamp(0.0))
         flipped.is_bigendian = True
         s.step(cloud=flipped)
-        ph['bigendian'] = (s.refusals(TRACKS), s.run_until_replan(next_k(), cloud=flipped))
+        replan = s.run_until_replan(next_k(), cloud=flipped)
+        ph['bigendian'] = (s.refusals(TRACKS), replan)
         # case 1: an island on the line is charted; then an empty static cloud, and an empty
         # one stamped 0: the island stays charted, every plan goes around it
         s.publish_static(extra=[BLOCK], t=s.t + 0.1)
@@ -95,7 +97,8 @@ def hostile(ros_env, tmp_path_factory):
         # a goal in the charted island: refused, the previous goal stays
         s.spin(1.1)
         s.publish_goal(BLOCK[0], BLOCK[1])
-        ph['goal_in_island'] = (s.refusals(GOAL), s.run_until_replan(next_k()))
+        replan = s.run_until_replan(next_k())
+        ph['goal_in_island'] = (s.refusals(GOAL), replan)
         # case 5: 10,000 tracks (plus the real one): the nearest MAX_TRACKS planned on, and
         # the node goes on replanning
         rng = np.random.default_rng(3)
@@ -121,10 +124,10 @@ def hostile(ros_env, tmp_path_factory):
             state = [START[0] + 125.0 * i, *START[1:]]
             s.publish_raw(ODOM, array_to_odom(state, sec_to_stamp(t0 + 59.0 * i)))
         s.spin(0.5)
-        ph['ratchet_refusals'] = s.refusals(ODOM)[n_odom:]
         ph['ratchet_t0'] = t0
         s.hold(61.0)  # sim time catches up with the one ratcheted message the clock allows
         ph['after_ratchet'] = [s.run_until_replan(j) for j in (next_k(), next_k() + 1)]
+        ph['ratchet_refusals'] = s.refusals(ODOM)[n_odom:]
         s.spin(0.5)
     finally:
         proc.send_signal(signal.SIGINT)

@@ -557,3 +557,25 @@ def test_lockstep_counts_only_its_own_runs_reports_and_validated_plans(ros_env):
         assert sim_node._refused_plan_stamp == 30.0
     finally:
         rclpy.try_shutdown(context=context)
+
+
+def test_a_plan_in_ends_the_wait_for_subscribers(start_sim, rclpy_context, tmp_path):
+    """Issue #20: with nothing subscribed to /obstacles/tracks the simulator held its clock
+    for wait_for_plan (600 s wall) even after a valid plan had arrived. A plan in ends the
+    wait: the run goes to its time limit at once (the guard is half wait_for_plan)."""
+    import rclpy
+    from nav_msgs.msg import Path as PathMsg
+
+    node = rclpy.create_node('plan_only', context=rclpy_context)  # publishes /plan only
+    pub = node.create_publisher(PathMsg, topics.PLAN, topics.qos_for(topics.PLAN))
+    sc = load_scenario(WS1)
+    pub.publish(cv.array_to_path(straight_plan(0.0, sc.start[:2], sc.goal)))
+    summary = tmp_path / 'summary.json'
+    sim = start_sim(scenario=str(WS1), real_time_factor=0.0, time_limit=30.0,
+                    wait_for_plan=600.0, summary_path=str(summary))
+    try:
+        assert sim.wait(timeout=300.0) == 0, sim.output()
+    finally:
+        node.destroy_node()
+    data = json.loads(summary.read_text())
+    assert data['first_plan_s'] is not None and data['sim_time_s'] >= 30.0 - 1e-6, data

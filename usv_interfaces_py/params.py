@@ -14,6 +14,7 @@ Imports no rclpy at module level (:func:`declare_parameters` imports it when cal
 from __future__ import annotations
 
 import difflib
+import signal
 import math
 import re
 from collections.abc import Mapping, Sequence
@@ -175,6 +176,11 @@ def init_rclpy(args: Sequence[str] | None) -> None:
                 isinstance(v, dict) and 'ros__parameters' in v for v in data.values()):
             raise ConfigError('--params-file', path, 'must map node names to '
                               "{ros__parameters: {name: value}} (see config/planner.yaml)")
+    # SIGINT shuts the context down (rclpy's handler, installed by init, runs first and then
+    # the Python one): a no-op Python handler, so that no KeyboardInterrupt lands in the
+    # middle of a node's start-up (a bag opened but never closed); the nodes see the shutdown
+    # on their context and stop (usv_interfaces_py.spin). SIGTERM never raises in Python.
+    signal.signal(signal.SIGINT, _context_shuts_down)
     try:
         rclpy.init(args=args)
     except RCLError as exc:
@@ -185,6 +191,10 @@ def init_rclpy(args: Sequence[str] | None) -> None:
             reason = text.split('Error:', 1)[-1].strip().rstrip('.') or text
             raise ConfigError('--params-file', m.group(1), f'cannot be read: {reason}') from None
         raise ConfigError('--ros-args', ' '.join(argv[1:]), text) from None
+
+
+def _context_shuts_down(_signum, _frame) -> None:
+    """The Python side of SIGINT in a node: nothing (rclpy's handler shut the context)."""
 
 
 def resolve_config_file(name: str) -> Path:

@@ -39,8 +39,15 @@ def spin_until_shutdown(node: Node, *, executor: Executor | None = None,
     # rclpy's global executor (what rclpy.spin uses) unless one is given: an executor of our
     # own would be garbage-collected after a signal has shut the context down, and its
     # destructor then crashes rclpy 7.1 (SIGSEGV seen in the bag-on-signal test)
+    if not node.context.ok():  # a signal during start-up: nothing to spin, a clean stop
+        return True
     if executor is None:
-        executor = rclpy.get_global_executor()
+        try:  # (the nodes create it right after rclpy.init, before a signal can land)
+            executor = rclpy.get_global_executor()
+        except _rclpy.RCLError:
+            if node.context.ok():
+                raise
+            return True
     executor.add_node(node)
     try:
         while node.context.ok() and not (done is not None and done.is_set()):

@@ -50,6 +50,8 @@ from typing import Any
 import numpy as np
 import rclpy
 import yaml
+from rclpy._rclpy_pybind11 import RCLError
+from rclpy.executors import ExternalShutdownException
 from rclpy.serialization import deserialize_message
 from visualization_msgs.msg import MarkerArray
 
@@ -410,7 +412,13 @@ class PlannerNode:
                 recorder = BagRecorder(config.record, custom_data=custom)
             except RecorderError as exc:
                 raise ConfigError('record', config.record, str(exc)) from None
-        return cls(node, config, planner, recorder, goal_tolerance_m=config.goal_tolerance_m(base))
+        try:
+            return cls(node, config, planner, recorder,
+                       goal_tolerance_m=config.goal_tolerance_m(base))
+        except BaseException:  # a signal during start-up included: the bag is closed whole
+            if recorder is not None:
+                recorder.close()
+            raise
 
     def _raw_subscription(self, topic: str, handler):
         cls = self._types[topic]
@@ -710,28 +718,39 @@ def main(argv: list[str] | None = None) -> int:
     except ConfigError as exc:
         print(f'{NODE_NAME}: {exc}', file=sys.stderr)
         return 2
-    node = rclpy.create_node(NODE_NAME)
     planner: PlannerNode | None = None
+    node = None
     try:
         try:
+            rclpy.get_global_executor()  # now, while the context is valid (spin.py)
+            node = rclpy.create_node(NODE_NAME)
             planner = PlannerNode.create(node)
         except ConfigError as exc:
             print(f'{NODE_NAME}: {exc}', file=sys.stderr)
             return 2
+        except (KeyboardInterrupt, ExternalShutdownException, RCLError):
+            if rclpy.ok():
+                raise
+            print(f'{NODE_NAME}: stopped during start-up', file=sys.stderr)
+            return 0  # SIGINT/SIGTERM before the first spin: a clean stop, not a traceback
         cfg = planner.config
-        node.get_logger().info(
-            f'{cfg.algorithm}, {cfg.iterations} iterations per replan every '
-            f'{cfg.replan_period} s, seed {cfg.seed}, scenario {cfg.scenario}'
-            + (f', recording to {cfg.record}' if cfg.record else ''))
-        planner.start()
-        spin_until_shutdown(node)
+        try:
+            node.get_logger().info(
+                f'{cfg.algorithm}, {cfg.iterations} iterations per replan every '
+                f'{cfg.replan_period} s, seed {cfg.seed}, scenario {cfg.scenario}'
+                + (f', recording to {cfg.record}' if cfg.record else ''))
+            planner.start()
+            spin_until_shutdown(node)
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass  # a signal between start-up and the first spin
         return 0
     finally:
         if planner is not None:
             planner.stop()
             if planner.recorder is not None:
                 planner.recorder.close()
-        node.destroy_node()
+        if node is not None:
+            node.destroy_node()
         rclpy.try_shutdown()
 
 

@@ -70,6 +70,8 @@ from typing import Any
 
 import numpy as np
 import rclpy
+from rclpy._rclpy_pybind11 import RCLError
+from rclpy.executors import ExternalShutdownException
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry, Path as PathMsg
 from rclpy.node import Node
@@ -440,12 +442,18 @@ class SimulatorNode(Node):
         may drop what is published before a subscriber is matched), so that the planner holds
         the inputs of its replan 0 (for t = 0); then the clock moves one publish period on,
         the USV frozen, and stands still there: inputs stamped after t = 0 are what lets the
-        planner's stamp-driven schedule run replan 0."""
+        planner's stamp-driven schedule run replan 0. A valid plan that arrives ends the
+        waiting for subscribers at once (a planner without a tracks subscription does not hold
+        the clock for ``wait_for_plan``)."""
         cfg, sim = self.config, self.sim
         deadline = time.monotonic() + cfg.wait_for_plan
         matched_at = None
         while not self._stop.is_set() and self.context.ok() and time.monotonic() < deadline:
             now = time.monotonic()
+            with self._lock:
+                arrived = self._pending_plan is not None
+            if arrived:  # a valid plan is in: no more waiting on subscribers
+                break
             if matched_at is None and self._pubs[ODOM].get_subscription_count() > 0 \
                     and self._pubs[TRACKS].get_subscription_count() > 0:
                 matched_at = now
@@ -634,6 +642,7 @@ def main(argv: list[str] | None = None) -> int:
         return _error(str(exc))
     node = recorder = None
     try:
+        rclpy.get_global_executor()  # now, while the context is valid (spin.py)
         node = SimulatorNode()
         config = node.config
         sim = build_simulation(config)
@@ -642,12 +651,19 @@ def main(argv: list[str] | None = None) -> int:
                 'scenario': str(config.scenario), 'node': NODE_NAME,
                 'config': json.dumps(config.to_values())})
         node.setup(sim, recorder)
-    except (ConfigError, StartupError, RecorderError) as exc:
+    except (ConfigError, StartupError, RecorderError, KeyboardInterrupt,
+            ExternalShutdownException, RCLError) as exc:
         if recorder is not None:
             recorder.close()
         if node is not None:
             node.destroy_node()
+        stopped = not isinstance(exc, (ConfigError, StartupError, RecorderError))
+        if stopped and rclpy.ok():
+            raise
         rclpy.try_shutdown()
+        if stopped:  # SIGINT/SIGTERM during start-up: a clean stop, the bag closed whole
+            print(f'{NODE_NAME}: stopped during start-up', file=sys.stderr, flush=True)
+            return 0
         return _error(str(exc))
     code = 0
     try:
@@ -659,6 +675,8 @@ def main(argv: list[str] | None = None) -> int:
             + (f', recording to {config.record}' if config.record else ''))
         node.start()
         spin_until_shutdown(node, done=node.done)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass  # a signal between start-up and the first spin: the summary and bag below
     finally:
         node.stop()
         if recorder is not None:
