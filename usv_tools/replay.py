@@ -177,9 +177,17 @@ def recorded_replans(bag_dir: str | Path, config: dict, base=None) -> dict[float
                            input_timeout_s=config.get('input_timeout', 1.0), goal=goal,
                            max_stamp_jump_s=config.get('max_stamp_jump', 60.0),
                            bounds=None if base is None else base.bounds)
+    if base is not None:  # the node's schedule: its chart, goal and jump rules
+        try:
+            known = {f: config[f] for f in PlannerConfig.__dataclass_fields__ if f in config}
+            known['record'] = ''  # (the bag itself)
+            sched = PlannerConfig.from_values(known).schedule(base)
+        except ConfigError:
+            pass
     jobs: dict[float, dict] = {}
-    for topic, _, _, msg in read_messages(bag_dir, (ODOM, TRACKS, STATIC, GOAL)):
-        feed(sched, topic, msg)
+    # each message judged against the clock the node had when it arrived (its receive time)
+    for topic, _, t_ns, msg in read_messages(bag_dir, (ODOM, TRACKS, STATIC, GOAL)):
+        feed(sched, topic, msg, t_ns * 1e-9)
         while (job := sched.next_job()) is not None:
             jobs[round(job[1]['now_s'], 6)] = job[1]
     return jobs
