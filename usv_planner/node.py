@@ -540,7 +540,6 @@ class PlannerNode:
             self._publish_diag(None, k, inp, level='ERROR', message=message)
             return
         tracks, notes = self._tracks_for(inp)
-        inp['tracks_planned'] = 0 if tracks is None else len(tracks)
         flight = self.planner.replan(inp['now_s'], inp['state'], tracks, inp['static'],
                                      inp['goal'], tracks_stamp_s=inp['tracks_stamp_s'], index=k)
         result = flight.result
