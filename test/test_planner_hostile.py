@@ -8,15 +8,12 @@ guard against hangs; no test asserts on timing.
 from __future__ import annotations
 
 import math
-import signal
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 
-from test_planner_node import (BLOCK, GOAL_XY, PERIOD, ROOT, SCENARIO, START, Session,
-                               _clearance)
+from test_planner_node import (BLOCK, GOAL_XY, PERIOD, SCENARIO, START, Session, _clearance,
+                               start_planner, stop_session)
 from usv_interfaces_py.scenario import load_scenario
 
 pytestmark = pytest.mark.dds  # rclpy nodes over DDS
@@ -31,8 +28,6 @@ def _straight_line_crosses(island) -> bool:
 
 @pytest.fixture(scope='module')
 def hostile(ros_env, tmp_path_factory):
-    import os
-
     import rclpy
     from rclpy.context import Context
 
@@ -40,16 +35,10 @@ def hostile(ros_env, tmp_path_factory):
                                            tracks_to_cloud)
     from usv_interfaces_py.topics import GOAL, ODOM, STATIC, TRACKS
 
-    for key in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE', 'RMW_IMPLEMENTATION'):
-        os.environ[key] = ros_env[key]
     bag = tmp_path_factory.mktemp('hostile') / 'bag'
-    proc = subprocess.Popen(
-        [sys.executable, '-m', 'usv_planner.node', '--ros-args', '-p', 'use_sim_time:=true',
-         '-p', f'scenario:={SCENARIO}', '-p', 'iterations:=15', '-p', f'replan_period:={PERIOD}',
-         '-p', 'seed:=1', '-p', f'record:={bag}', '-p', 'commit_horizon:=0.0',
-         '-p', 'turn_radius:=0.0', '-p', f'max_tracks:={MAX_TRACKS}',
-         '-p', f'track_expiry:={TRACK_EXPIRY}', '-p', 'max_input_age:=1.0'],
-        env=ros_env, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    proc = start_planner(ros_env, bag, 'commit_horizon:=0.0', 'turn_radius:=0.0',
+                         f'max_tracks:={MAX_TRACKS}', f'track_expiry:={TRACK_EXPIRY}',
+                         'max_input_age:=1.0')
     context = Context()
     rclpy.init(context=context)
     s = Session(context, load_scenario(SCENARIO))
@@ -130,15 +119,7 @@ def hostile(ros_env, tmp_path_factory):
         ph['ratchet_refusals'] = s.refusals(ODOM)[n_odom:]
         s.spin(0.5)
     finally:
-        proc.send_signal(signal.SIGINT)
-        try:
-            out['stdout'], _ = proc.communicate(timeout=30)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            out['stdout'], _ = proc.communicate()
-        out['returncode'] = proc.returncode
-        s.node.destroy_node()
-        rclpy.try_shutdown(context=context)
+        stop_session(proc, s, context, out)
     return out
 
 

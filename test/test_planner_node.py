@@ -161,25 +161,47 @@ class Session:
         return self.diag_for(k)
 
 
+def start_planner(ros_env, bag, *params: str) -> subprocess.Popen:
+    """planner_node on SCENARIO in sim time, recording to ``bag``, with ``-p`` ``params``."""
+    import os
+    for key in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE', 'RMW_IMPLEMENTATION'):
+        os.environ[key] = ros_env[key]  # the test's own nodes on the same domain
+    args = []
+    for p in ('use_sim_time:=true', f'scenario:={SCENARIO}', 'iterations:=15',
+              f'replan_period:={PERIOD}', 'seed:=1', f'record:={bag}', *params):
+        args += ['-p', p]
+    return subprocess.Popen([sys.executable, '-m', 'usv_planner.node', '--ros-args', *args],
+                            env=ros_env, cwd=ROOT, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+
+
+def stop_session(proc: subprocess.Popen, s: Session, context, out: dict) -> None:
+    """SIGINT the planner (its output and exit code into ``out``), close the driver."""
+    import rclpy
+
+    proc.send_signal(signal.SIGINT)
+    try:
+        out['stdout'], _ = proc.communicate(timeout=30)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        out['stdout'], _ = proc.communicate()
+    out['returncode'] = proc.returncode
+    s.node.destroy_node()
+    rclpy.try_shutdown(context=context)
+
+
 @pytest.fixture(scope='module')
 def session(ros_env, tmp_path_factory):
     import rclpy
     from rclpy.context import Context
 
-    import os
-    for key in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE', 'RMW_IMPLEMENTATION'):
-        os.environ[key] = ros_env[key]
     bag = tmp_path_factory.mktemp('planner') / 'bag'
-    proc = subprocess.Popen(
-        [sys.executable, '-m', 'usv_planner.node', '--ros-args', '-p', 'use_sim_time:=true',
-         '-p', f'scenario:={SCENARIO}', '-p', 'iterations:=15', '-p', f'replan_period:={PERIOD}',
-         '-p', 'seed:=1', '-p', f'record:={bag}',
-         # the script holds the odometry still: every replan from it, grid paths published
-         # (commitment and fillets are tested in test_flight.py and over DDS in
-         # test_closed_loop.py); the script teleports the odometry (into a margin, to the
-         # goal), which the jump rule would refuse: test_planner_hostile.py tests that rule
-         '-p', 'commit_horizon:=0.0', '-p', 'turn_radius:=0.0', '-p', 'max_odom_speed:=0.0'],
-        env=ros_env, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    # the script holds the odometry still: every replan from it, grid paths published
+    # (commitment and fillets are tested in test_flight.py and over DDS in
+    # test_closed_loop.py); the script teleports the odometry (into a margin, to the goal),
+    # which the jump rule would refuse: test_planner_hostile.py tests that rule
+    proc = start_planner(ros_env, bag, 'commit_horizon:=0.0', 'turn_radius:=0.0',
+                         'max_odom_speed:=0.0')
     context = Context()
     rclpy.init(context=context)
     s = Session(context, load_scenario(SCENARIO))
@@ -202,22 +224,18 @@ def session(ros_env, tmp_path_factory):
         # phase 3: empty tracks -> a plan without vessels
         out['phases']['empty_tracks'] = s.run_until_replan(5, tracks=np.zeros((0, 7)))
         # phase 4: odometry inside island 0's safety margin -> an escape plan, WARN
-        out['phases']['escape'] = s.run_until_replan(6, state=[*IN_MARGIN, 0.0, 5.0, 0.0, 0.0])
+        # (the first replan all of whose inputs are stamped after the phase began: the
+        # previous phase may have stepped past replan 6's time while waiting for its report)
+        k = math.floor(s.t / PERIOD + 1e-9) + 1
+        out['phases']['escape'] = s.run_until_replan(k, state=[*IN_MARGIN, 0.0, 5.0, 0.0, 0.0])
         # phase 5: goal inside a static obstacle -> refused, the previous goal stays
         s.publish_goal(*GOAL_IN_ISLAND)
-        out['phases']['goal_in_obstacle'] = s.run_until_replan(7)
+        out['phases']['goal_in_obstacle'] = s.run_until_replan(
+            math.floor(s.t / PERIOD + 1e-9) + 1)
         _hostile_phases(s, out['phases'])
         s.spin(0.5)
     finally:
-        proc.send_signal(signal.SIGINT)
-        try:
-            out['stdout'], _ = proc.communicate(timeout=30)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            out['stdout'], _ = proc.communicate()
-        out['returncode'] = proc.returncode
-        s.node.destroy_node()
-        rclpy.try_shutdown(context=context)
+        stop_session(proc, s, context, out)
     return out
 
 
