@@ -26,11 +26,11 @@ MAX_YAW_RATE_RPS = 2.0
 #: longest ship afloat is 458 m; beam at most 100 m
 MAX_LENGTH_M = 500.0
 MAX_BEAM_M = 100.0
-#: smallest hull a tracker reports [m] (a kayak is 3 m long, 0.6 m wide); below it a length
-#: is not a hull but bytes read in the wrong order (a flipped ``is_bigendian`` turns 88.0
-#: into 6e-41)
-MIN_LENGTH_M = 1.0
-MIN_BEAM_M = 0.3
+#: smallest hull a tracker reports [m] (a kayak is 3 m by 0.6 m; CyberShip II, the 1:70
+#: model, 1.255 m by 0.29 m); below it a length is not a hull but bytes read in the wrong
+#: order (a flipped ``is_bigendian`` turns 88.0 into 6e-41)
+MIN_LENGTH_M = 0.5
+MIN_BEAM_M = 0.1
 #: track ids are whole numbers a FLOAT32 holds exactly
 MAX_TRACK_ID = 2 ** 24
 #: largest island one obstacle point may stand for [m]
