@@ -68,7 +68,7 @@ PLAN_MODULES = (
     'usv_planner/_kernels.py', 'usv_planner/cost.py', 'usv_planner/grid.py',
     'usv_planner/optimizers.py', 'usv_planner/problem.py', 'usv_planner/replanner.py',
     'usv_planner/escape.py', 'usv_planner/flight.py', 'usv_planner/schedule.py',
-    'usv_planner/smoothing.py', 'usv_planner/inputs.py',
+    'usv_planner/smoothing.py', 'usv_planner/inputs.py', 'usv_interfaces_py/plausibility.py',
 )
 
 
