@@ -8,15 +8,12 @@ guard against hangs; no test asserts on timing.
 from __future__ import annotations
 
 import math
-import signal
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 
-from test_planner_node import (BLOCK, GOAL_XY, PERIOD, ROOT, SCENARIO, START, Session,
-                               _clearance)
+from test_planner_node import (BLOCK, GOAL_XY, PERIOD, SCENARIO, START, Session, _clearance,
+                               start_planner, stop_session)
 from usv_interfaces_py.scenario import load_scenario
 
 pytestmark = pytest.mark.dds  # rclpy nodes over DDS
@@ -31,8 +28,6 @@ def _straight_line_crosses(island) -> bool:
 
 @pytest.fixture(scope='module')
 def hostile(ros_env, tmp_path_factory):
-    import os
-
     import rclpy
     from rclpy.context import Context
 
@@ -40,20 +35,14 @@ def hostile(ros_env, tmp_path_factory):
                                            tracks_to_cloud)
     from usv_interfaces_py.topics import GOAL, ODOM, STATIC, TRACKS
 
-    for key in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE', 'RMW_IMPLEMENTATION'):
-        os.environ[key] = ros_env[key]
     bag = tmp_path_factory.mktemp('hostile') / 'bag'
-    proc = subprocess.Popen(
-        [sys.executable, '-m', 'usv_planner.node', '--ros-args', '-p', 'use_sim_time:=true',
-         '-p', f'scenario:={SCENARIO}', '-p', 'iterations:=15', '-p', f'replan_period:={PERIOD}',
-         '-p', 'seed:=1', '-p', f'record:={bag}', '-p', 'commit_horizon:=0.0',
-         '-p', 'turn_radius:=0.0', '-p', f'max_tracks:={MAX_TRACKS}',
-         '-p', f'track_expiry:={TRACK_EXPIRY}', '-p', 'max_input_age:=1.0'],
-        env=ros_env, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    proc = start_planner(ros_env, bag, 'commit_horizon:=0.0', 'turn_radius:=0.0',
+                         f'max_tracks:={MAX_TRACKS}', f'track_expiry:={TRACK_EXPIRY}',
+                         'max_input_age:=1.0')
     context = Context()
     rclpy.init(context=context)
     s = Session(context, load_scenario(SCENARIO))
-    out = {'session': s, 'phases': {}, 'bag': bag}
+    out = {'session': s, 'phases': {}, 'bag': bag, 'pid': proc.pid}
     ph = out['phases']
 
     def next_k() -> int:
@@ -67,8 +56,8 @@ def hostile(ros_env, tmp_path_factory):
         s.publish_raw(ODOM, array_to_odom(START, sec_to_stamp(1.0e6)))
         s.spin(0.3)
         s.publish_goal(*GOAL_XY)
-        ph['future_first'] = (s.refusals(TRACKS), s.refusals(ODOM), s.run_until_replan(1),
-                              s.run_until_replan(2))
+        replans = [s.run_until_replan(1), s.run_until_replan(2)]
+        ph['future_first'] = (s.refusals(TRACKS), s.refusals(ODOM), *replans)
         # frames: tracks, static and odometry in base_link / odom, each refused
         s.spin(1.1)
         s.step(cloud=tracks_to_cloud(s.tracks(s.t + 0.2), sec_to_stamp(0.0),
@@ -76,14 +65,16 @@ def hostile(ros_env, tmp_path_factory):
         s.publish_raw(STATIC, static_to_cloud(np.asarray([BLOCK]), sec_to_stamp(s.t),
                                               frame_id='odom'))
         s.publish_raw(ODOM, array_to_odom(START, sec_to_stamp(s.t + 0.1), frame_id='odom'))
-        ph['frames'] = (s.refusals(TRACKS), s.refusals(STATIC), s.refusals(ODOM))
+        # (a refusal's ERROR precedes the next replan's report on /diagnostics)
         s.run_until_replan(next_k())
+        ph['frames'] = (s.refusals(TRACKS), s.refusals(STATIC), s.refusals(ODOM))
         # case 4: is_bigendian flipped on valid tracks
         s.spin(1.1)
         flipped = tracks_to_cloud(s.tracks(s.t + 0.2), sec_to_stamp(0.0))
         flipped.is_bigendian = True
         s.step(cloud=flipped)
-        ph['bigendian'] = (s.refusals(TRACKS), s.run_until_replan(next_k(), cloud=flipped))
+        replan = s.run_until_replan(next_k(), cloud=flipped)
+        ph['bigendian'] = (s.refusals(TRACKS), replan)
         # case 1: an island on the line is charted; then an empty static cloud, and an empty
         # one stamped 0: the island stays charted, every plan goes around it
         s.publish_static(extra=[BLOCK], t=s.t + 0.1)
@@ -95,7 +86,8 @@ def hostile(ros_env, tmp_path_factory):
         # a goal in the charted island: refused, the previous goal stays
         s.spin(1.1)
         s.publish_goal(BLOCK[0], BLOCK[1])
-        ph['goal_in_island'] = (s.refusals(GOAL), s.run_until_replan(next_k()))
+        replan = s.run_until_replan(next_k())
+        ph['goal_in_island'] = (s.refusals(GOAL), replan)
         # case 5: 10,000 tracks (plus the real one): the nearest MAX_TRACKS planned on, and
         # the node goes on replanning
         rng = np.random.default_rng(3)
@@ -121,21 +113,13 @@ def hostile(ros_env, tmp_path_factory):
             state = [START[0] + 125.0 * i, *START[1:]]
             s.publish_raw(ODOM, array_to_odom(state, sec_to_stamp(t0 + 59.0 * i)))
         s.spin(0.5)
-        ph['ratchet_refusals'] = s.refusals(ODOM)[n_odom:]
         ph['ratchet_t0'] = t0
         s.hold(61.0)  # sim time catches up with the one ratcheted message the clock allows
         ph['after_ratchet'] = [s.run_until_replan(j) for j in (next_k(), next_k() + 1)]
+        ph['ratchet_refusals'] = s.refusals(ODOM)[n_odom:]
         s.spin(0.5)
     finally:
-        proc.send_signal(signal.SIGINT)
-        try:
-            out['stdout'], _ = proc.communicate(timeout=30)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            out['stdout'], _ = proc.communicate()
-        out['returncode'] = proc.returncode
-        s.node.destroy_node()
-        rclpy.try_shutdown(context=context)
+        stop_session(proc, s, context, out)
     return out
 
 
@@ -156,6 +140,15 @@ def test_inputs_from_the_future_before_the_first_odometry_are_refused(hostile):
     for status, values in replans:  # not blind: the vessel is planned on
         assert status.level == bytes([0]) and values['tracks'] == '1', status.message
         assert float(values['plan_start_s']) < 100.0
+
+
+def test_every_report_carries_the_run_id(hostile):
+    import re
+
+    diags = hostile['session'].diags
+    ids = {kv.value for d in diags for kv in d.status[0].values if kv.key == 'run_id'}
+    assert len(ids) == 1 and len(diags) > 10
+    assert re.fullmatch(rf'headon:\d{{8}}T\d{{6}}Z:{hostile["pid"]}', ids.pop())
 
 
 def test_frames_are_checked_on_every_topic(hostile):

@@ -38,6 +38,7 @@ from __future__ import annotations
 import functools
 import json
 import math
+import os
 import sys
 import threading
 import time
@@ -46,6 +47,8 @@ from pathlib import Path
 
 import numpy as np
 import rclpy
+from rclpy._rclpy_pybind11 import RCLError
+from rclpy.executors import ExternalShutdownException
 from rclpy.serialization import deserialize_message
 from visualization_msgs.msg import MarkerArray
 
@@ -141,6 +144,7 @@ class PlannerNode:
         self._refusal_said: dict[str, float] = {}
         self.reached_goal: tuple[float, float] | None = None
         self._tracked = 0  # vessels in the last non-empty tracks planned on
+        self.run_id = config.run_id or default_run_id(self.replanner.base.name)
         handlers = {topic: functools.partial(self._on_input, topic)
                     for topic in (T.ODOM, T.TRACKS, T.STATIC, T.GOAL)}
         if recorder is not None:
@@ -164,7 +168,13 @@ class PlannerNode:
                 recorder = BagRecorder(config.record, custom_data=custom)
             except RecorderError as exc:
                 raise ConfigError('record', config.record, str(exc)) from None
-        return cls(node, config, planner, recorder, goal_tolerance_m=config.goal_tolerance_m(base))
+        try:
+            return cls(node, config, planner, recorder,
+                       goal_tolerance_m=config.goal_tolerance_m(base))
+        except BaseException:  # a signal during start-up included: the bag is closed whole
+            if recorder is not None:
+                recorder.close()
+            raise
 
     def _raw_subscription(self, topic: str, handler):
         cls = self._types[topic]
@@ -209,7 +219,8 @@ class PlannerNode:
                 T.STATIC: '; planning on the last valid static obstacles',
                 T.GOAL: '; the previous goal stays', T.ODOM: ''}.get(topic, '')
         self.node.get_logger().error(message + kept)
-        values = {'topic': topic, 'stamp_s': stamp_s, 'refused': self.refused[topic]}
+        values = {'topic': topic, 'stamp_s': stamp_s, 'refused': self.refused[topic],
+                  T.RUN_ID_KEY: self.run_id}
         now = self.schedule.odom_mark if math.isfinite(self.schedule.odom_mark) else 0.0
         msg = make_diagnostic_array(name=DIAG_NAME, level='ERROR', message=message + kept,
                                     values=values, stamp=sec_to_stamp(max(now, 0.0)),
@@ -285,7 +296,6 @@ class PlannerNode:
             self._publish_diag(None, k, inp, level='ERROR', message=message)
             return
         tracks, notes = self._tracks_for(inp)
-        inp['tracks_planned'] = 0 if tracks is None else len(tracks)
         flight = self.planner.replan(inp['now_s'], inp['state'], tracks, inp['static'],
                                      inp['goal'], tracks_stamp_s=inp['tracks_stamp_s'], index=k)
         result = flight.result
@@ -422,11 +432,19 @@ class PlannerNode:
                                             else '')})
             if result.error:
                 values['error'] = result.error
+        values[T.RUN_ID_KEY] = self.run_id
         msg = make_diagnostic_array(name=DIAG_NAME, level=level, message=message, values=values,
                                     stamp=sec_to_stamp(inp['now_s']),
                                     hardware_id=self.node.get_fully_qualified_name())
         self.pub_diag.publish(msg)
         self._write(DIAGNOSTICS, msg)
+
+
+def default_run_id(scenario_name: str) -> str:
+    """``<scenario name>:<start time, UTC>:<pid>``: what tells this run's reports from those
+    of another planner on the same domain."""
+    stamp = time.strftime('%Y%m%dT%H%M%SZ', time.gmtime())
+    return f'{scenario_name}:{stamp}:{os.getpid()}'
 
 
 def declare_config(node) -> PlannerConfig:
@@ -444,28 +462,39 @@ def main(argv: list[str] | None = None) -> int:
     except ConfigError as exc:
         print(f'{NODE_NAME}: {exc}', file=sys.stderr)
         return 2
-    node = rclpy.create_node(NODE_NAME)
     planner: PlannerNode | None = None
+    node = None
     try:
         try:
+            rclpy.get_global_executor()  # now, while the context is valid (spin.py)
+            node = rclpy.create_node(NODE_NAME)
             planner = PlannerNode.create(node)
         except ConfigError as exc:
             print(f'{NODE_NAME}: {exc}', file=sys.stderr)
             return 2
+        except (KeyboardInterrupt, ExternalShutdownException, RCLError):
+            if rclpy.ok():
+                raise
+            print(f'{NODE_NAME}: stopped during start-up', file=sys.stderr)
+            return 0  # SIGINT/SIGTERM before the first spin: a clean stop, not a traceback
         cfg = planner.config
-        node.get_logger().info(
-            f'{cfg.algorithm}, {cfg.iterations} iterations per replan every '
-            f'{cfg.replan_period} s, seed {cfg.seed}, scenario {cfg.scenario}'
-            + (f', recording to {cfg.record}' if cfg.record else ''))
-        planner.start()
-        spin_until_shutdown(node)
+        try:
+            node.get_logger().info(
+                f'{cfg.algorithm}, {cfg.iterations} iterations per replan every '
+                f'{cfg.replan_period} s, seed {cfg.seed}, scenario {cfg.scenario}'
+                + (f', recording to {cfg.record}' if cfg.record else ''))
+            planner.start()
+            spin_until_shutdown(node)
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass  # a signal between start-up and the first spin
         return 0
     finally:
         if planner is not None:
             planner.stop()
             if planner.recorder is not None:
                 planner.recorder.close()
-        node.destroy_node()
+        if node is not None:
+            node.destroy_node()
         rclpy.try_shutdown()
 
 

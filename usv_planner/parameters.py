@@ -111,6 +111,9 @@ PARAMETERS: tuple[Param, ...] = (
           'time (not reproducible)'),
     Param('record', '', 'bag directory to record every input and output topic to (MCAP); '
           '\'\' = off'),
+    Param('run_id', '', 'this run\'s identity in every /diagnostics report (key run_id), '
+          'which a simulator given the same run_id checks; \'\' = <scenario name>:<start '
+          'time>:<pid>'),
 )
 
 

@@ -72,6 +72,8 @@ from typing import Any
 
 import numpy as np
 import rclpy
+from rclpy._rclpy_pybind11 import RCLError
+from rclpy.executors import ExternalShutdownException
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry, Path as PathMsg
 from rclpy.node import Node
@@ -86,7 +88,8 @@ from usv_interfaces_py import topics as tp
 from usv_interfaces_py.convert import ns_to_stamp, path_to_array
 from usv_interfaces_py.diagnostics import DiagnosticLevel
 from usv_interfaces_py.errors import RecorderError
-from usv_interfaces_py.lockstep import first_replan_after, is_after, replan_report
+from usv_interfaces_py.lockstep import (AFTER_EPS_S, first_replan_after, is_after,
+                                        replan_report)
 from usv_interfaces_py.markers import scene_markers
 from usv_interfaces_py.recording import BagRecorder, msg_type_name
 from usv_interfaces_py.spin import spin_until_shutdown
@@ -204,7 +207,8 @@ class SimulatorNode(Node):
         # it published a plan, that plan's start stamp), the stamp of the latest /plan
         # received, the next replan to hold for, and what the holds cost
         self._report: tuple[int, bool, float] = (-1, False, 0.0)
-        self._last_plan_stamp = -math.inf
+        self._last_plan_stamp = -math.inf  # of the latest plan that passed check_flyable
+        self._refused_plan_stamp = -math.inf
         self._replan_event = threading.Event()
         self._lock_k: int | None = None
         self.lockstep_holds = 0
@@ -221,12 +225,10 @@ class SimulatorNode(Node):
             self.recorder.write(PLAN, 'nav_msgs/msg/Path', data, self._sim_ns,
                                 qos=self._qos[PLAN])
         self._plans_received += 1
+        stamp_s = None
         try:
             msg = deserialize_message(data, self._path_cls)
             stamp_s = cv.stamp_to_sec(msg.header.stamp)
-            with self._lock:
-                self._last_plan_stamp = stamp_s
-            self._replan_event.set()
             rows = plan_rows_from_path(msg)
             self.sim.check_flyable(rows, stamp_s=stamp_s, max_age_s=self.config.plan_max_age)
         except PlanError as exc:
@@ -234,14 +236,23 @@ class SimulatorNode(Node):
             self._last_rejection = str(exc)
             self.get_logger().warning(f'plan refused, keeping the last good plan: {exc}',
                                       throttle_duration_sec=WARN_THROTTLE_S)
+            if stamp_s is not None:  # the planner's plan arrived (and was refused): no hold
+                with self._lock:
+                    self._refused_plan_stamp = stamp_s
+                self._replan_event.set()
             return
-        with self._lock:
+        with self._lock:  # the stamp of a plan that passed, not of any plan
             self._pending_plan = rows
+            self._last_plan_stamp = stamp_s
+        self._replan_event.set()
 
     def _on_diagnostics(self, msg) -> None:
+        run_id = self.config.run_id
         for status in msg.status:
             if status.name != tp.PLANNER_STATUS:
                 continue
+            if run_id and _status_value(status, tp.RUN_ID_KEY) != run_id:
+                continue  # another run's planner (an orphan on this domain): not ours
             self._planner_reported.set()
             report = _replan_report(status)
             if report is not None:
@@ -467,12 +478,18 @@ class SimulatorNode(Node):
         may drop what is published before a subscriber is matched), so that the planner holds
         the inputs of its replan 0 (for t = 0); then the clock moves one publish period on,
         the USV frozen, and stands still there: inputs stamped after t = 0 are what lets the
-        planner's stamp-driven schedule run replan 0."""
+        planner's stamp-driven schedule run replan 0. A valid plan that arrives ends the
+        waiting for subscribers at once (a planner without a tracks subscription does not hold
+        the clock for ``wait_for_plan``)."""
         cfg, sim = self.config, self.sim
         deadline = time.monotonic() + cfg.wait_for_plan
         matched_at = None
         while not self._stop.is_set() and self.context.ok() and time.monotonic() < deadline:
             now = time.monotonic()
+            with self._lock:
+                arrived = self._pending_plan is not None
+            if arrived:  # a valid plan is in: no more waiting on subscribers
+                break
             if matched_at is None and self._pubs[ODOM].get_subscription_count() > 0 \
                     and self._pubs[TRACKS].get_subscription_count() > 0:
                 matched_at = now
@@ -522,7 +539,8 @@ class SimulatorNode(Node):
         while not self._stop.is_set() and self.context.ok():
             with self._lock:
                 index, published, start = self._report
-                arrived = not is_after(start, self._last_plan_stamp)
+                arrived = (not is_after(start, self._last_plan_stamp)
+                           or abs(self._refused_plan_stamp - start) <= AFTER_EPS_S)
             if index >= k and (not published or arrived):
                 break
             now = time.monotonic()
@@ -574,6 +592,13 @@ class SimulatorNode(Node):
         tmp.replace(path)
         self.summary_written = True
         return path
+
+
+def _status_value(status, key: str) -> str | None:
+    for kv in status.values:
+        if kv.key == key:
+            return kv.value
+    return None
 
 
 def _replan_report(status) -> tuple[int, bool, float] | None:
@@ -639,6 +664,7 @@ def main(argv: list[str] | None = None) -> int:
         return _error(str(exc))
     node = recorder = None
     try:
+        rclpy.get_global_executor()  # now, while the context is valid (spin.py)
         node = SimulatorNode()
         config = node.config
         sim = build_simulation(config)
@@ -647,12 +673,19 @@ def main(argv: list[str] | None = None) -> int:
                 'scenario': str(config.scenario), 'node': NODE_NAME,
                 'config': json.dumps(config.to_values())})
         node.setup(sim, recorder)
-    except (ConfigError, StartupError, RecorderError) as exc:
+    except (ConfigError, StartupError, RecorderError, KeyboardInterrupt,
+            ExternalShutdownException, RCLError) as exc:
         if recorder is not None:
             recorder.close()
         if node is not None:
             node.destroy_node()
+        stopped = not isinstance(exc, (ConfigError, StartupError, RecorderError))
+        if stopped and rclpy.ok():
+            raise
         rclpy.try_shutdown()
+        if stopped:  # SIGINT/SIGTERM during start-up: a clean stop, the bag closed whole
+            print(f'{NODE_NAME}: stopped during start-up', file=sys.stderr, flush=True)
+            return 0
         return _error(str(exc))
     code = 0
     try:
@@ -664,6 +697,8 @@ def main(argv: list[str] | None = None) -> int:
             + (f', recording to {config.record}' if config.record else ''))
         node.start()
         spin_until_shutdown(node, done=node.done)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass  # a signal between start-up and the first spin: the summary and bag below
     finally:
         node.stop()
         if recorder is not None:
