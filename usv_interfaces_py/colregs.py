@@ -177,7 +177,8 @@ def cpa(x: float, y: float, vx: float, vy: float,
 
 
 def role_axes(fore: float, stern: float, side: float, role: str, *, speed: float,
-              length: float, beam: float, hull_sd: float, t_sample: float):
+              length: float, beam: float, hull_sd: float, t_sample: float
+              ) -> tuple[tuple[float, float, float], tuple[float, float, float, float] | None]:
     """The planning domain of a vessel in the encounter ``role`` (the USV's view: one of
     :data:`KINDS`, :data:`ROLE_HOLD`, :data:`ROLE_STAND_ON_ACT` or ``''`` for none), from its
     symmetric domain extents ``fore``, ``stern``, ``side`` [m] (margins included).

@@ -50,7 +50,7 @@ from __future__ import annotations
 import math
 import operator
 from collections.abc import Sequence
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 import numpy.typing as npt
@@ -149,7 +149,7 @@ def _index(value: object, what: str) -> int:
 def _int(value: object, what: str) -> int:
     """``int(value)`` (stamps: truncates like ``int``), else :class:`ConversionError`."""
     try:
-        return int(value)  # type: ignore[call-overload]
+        return int(cast(Any, value))
     except (TypeError, ValueError, OverflowError):
         msg = f'{what} must be an integer, got {value!r}'
         raise ConversionError(msg) from None
@@ -164,8 +164,9 @@ def _float(value: object, what: str) -> float:
         raise ConversionError(msg) from None
 
 
-def _attr(obj: object, path: str, what: str) -> object:
-    """``obj.<path>`` (dotted), else :class:`ConversionError` naming ``what``."""
+def _attr(obj: object, path: str, what: str) -> Any:
+    """``obj.<path>`` (dotted), else :class:`ConversionError` naming ``what`` (untyped: a
+    field of a ROS message, checked by the caller)."""
     for name in path.split('.'):
         try:
             obj = getattr(obj, name)
@@ -300,7 +301,7 @@ def array_to_odom(
 # --- point clouds ----------------------------------------------------------------------
 def finite_rows(rows: npt.NDArray[np.float64]) -> npt.NDArray[np.bool_]:
     """Boolean mask of rows without NaN/inf, e.g. ``tracks[finite_rows(tracks)]``."""
-    return np.all(np.isfinite(rows), axis=1)
+    return cast(npt.NDArray[np.bool_], np.all(np.isfinite(rows), axis=1))
 
 
 def array_to_cloud(
@@ -357,9 +358,10 @@ def _cloud_field_layout(msg: PointCloud2) -> list[tuple[str, int, int, int]]:
             text = f'PointCloud2 declares field {name!r} twice'
             raise ConversionError(text)
         seen.add(name)
-        layout.append((name, *(_index(_attr(f, key, f'PointCloud2 field {name!r}'),
-                                      f'PointCloud2 field {name!r} {key}')
-                               for key in ('offset', 'datatype', 'count'))))
+        offset, datatype, count = (_index(_attr(f, key, f'PointCloud2 field {name!r}'),
+                                          f'PointCloud2 field {name!r} {key}')
+                                   for key in ('offset', 'datatype', 'count'))
+        layout.append((name, offset, datatype, count))
     return layout
 
 

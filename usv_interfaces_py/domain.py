@@ -13,8 +13,10 @@ from the same ``a``, ``c``, ``b``.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from ._jit import njit
 from .colregs import role_axes
@@ -50,7 +52,7 @@ def ship_domain_axes(speed: float, length: float, beam: float, t_sample: float, 
             side + 0.5 * beam + usv_sd)
 
 
-def domain_axes(speed: float, length: float, beam: float, domain, *,
+def domain_axes(speed: float, length: float, beam: float, domain: Any, *,
                 margin_m: float = 0.0) -> tuple[float, float, float]:
     """:func:`ship_domain_axes` with the parameters of a ``ShipDomain``; ``margin_m`` [m] is
     added to every axis (the planner's hull-and-tracking margin, SPEC §7), and ``speed`` x
@@ -68,7 +70,7 @@ def ellipse_of(fore: float, stern: float, side: float) -> tuple[float, float, fl
     return 0.5 * (fore + stern), 0.5 * (fore - stern), side
 
 
-def pack_vessels(vessels, domain, *, margin_m: float = 0.0) -> np.ndarray:
+def pack_vessels(vessels: Any, domain: Any, *, margin_m: float = 0.0) -> npt.NDArray[np.float64]:
     """Pack vessels (``Vessel`` or rows x, y, heading, speed, length, beam) for the kernels.
 
     Columns ``V_*``: position, velocity, heading cos/sin, the ellipse (a, c, b) of
@@ -103,7 +105,8 @@ def pack_vessels(vessels, domain, *, margin_m: float = 0.0) -> np.ndarray:
     return out
 
 
-def _packed_row(x, y, hdg, spd, axes, domain, starboard_shift: float) -> tuple:
+def _packed_row(x: float, y: float, hdg: float, spd: float, axes: tuple[float, float, float],
+                domain: Any, starboard_shift: float) -> tuple[float, ...]:
     a, c, b = ellipse_of(*axes)
     reach = domain.green_scale * max(a, b) + abs(c)
     ch, sh = math.cos(hdg), math.sin(hdg)
@@ -112,7 +115,8 @@ def _packed_row(x, y, hdg, spd, axes, domain, starboard_shift: float) -> tuple:
 
 
 @njit
-def zone_at(x, y, t, vessels, zone_p, blue2, green2):
+def zone_at(x: float, y: float, t: float, vessels: npt.NDArray[np.float64],
+            zone_p: npt.NDArray[np.float64], blue2: float, green2: float) -> tuple[bool, float]:
     """Zone of a point at time t (eq. 10 generalised to ellipses; §4.4).
 
     Returns ``(red, p)``: ``red`` is True inside any vessel's domain (P = 1, infeasible);
@@ -140,8 +144,8 @@ def zone_at(x, y, t, vessels, zone_p, blue2, green2):
     return red, p
 
 
-def domain_outline(x: float, y: float, heading: float, axes, scale: float = 1.0, *,
-                   n_points: int = 48) -> np.ndarray:
+def domain_outline(x: float, y: float, heading: float, axes: tuple[float, float, float],
+                   scale: float = 1.0, *, n_points: int = 48) -> npt.NDArray[np.float64]:
     """Closed outline ``(n_points + 1, 2)`` [m] of a zone: the domain with extents ``axes =
     (fore, stern, side)`` of a vessel at (x, y) with ``heading`` [rad, ENU], scaled by
     ``scale`` about the ellipse's centre (1 red, ``blue_scale``, ``green_scale``), exactly

@@ -43,7 +43,7 @@ class Grid:
             raise ValueError(f'bounds = {self.bounds!r}: must be finite (x_min, x_max, y_min, '
                              'y_max) with x_min <= x_max and y_min <= y_max [m]')
         object.__setattr__(self, 'bounds', b)
-        nx, ny = grid_size(b, res)  # type: ignore[arg-type]
+        nx, ny = grid_size(self.bounds, res)
         object.__setattr__(self, 'nx', nx)
         object.__setattr__(self, 'ny', ny)
 

@@ -14,7 +14,7 @@ previous markers; prepend :func:`delete_all_marker` to also remove stale ones.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 from builtin_interfaces.msg import Time
@@ -115,7 +115,7 @@ def track_markers(
     """
     out = MarkerArray()
     markers = []
-    for i, xy in enumerate(tracks):
+    for i, xy in enumerate(cast(Sequence[Any], tracks)):
         pts = np.asarray(xy, dtype=np.float64)
         if pts.ndim != 2 or pts.shape[1] < 2:
             msg = f'track {i} must be an (m, 2) array of [x, y], got {pts.shape}'

@@ -94,7 +94,7 @@ def validate_values(table: Sequence[Param], values: Mapping[str, Any]) -> dict[s
     return out
 
 
-def declare_parameters(node, table: Sequence[Param], *, read_only: bool = True
+def declare_parameters(node: Any, table: Sequence[Param], *, read_only: bool = True
                        ) -> dict[str, Any]:
     """Declare every parameter of ``table`` on the rclpy ``node`` (typed, with its
     description and range) and return the validated values (:func:`validate_values`).
@@ -116,12 +116,13 @@ def declare_parameters(node, table: Sequence[Param], *, read_only: bool = True
                 and ov.type_ == Parameter.Type.INTEGER):
             overrides[p.name] = Parameter(p.name, Parameter.Type.DOUBLE, float(ov.value))
         d = ParameterDescriptor(description=p.description, read_only=read_only)
-        bounded = p.min is not None and p.max is not None
-        if bounded and isinstance(p.default, float):
-            d.floating_point_range = [FloatingPointRange(from_value=float(p.min),
-                                                         to_value=float(p.max))]
-        elif bounded and isinstance(p.default, int) and not isinstance(p.default, bool):
-            d.integer_range = [IntegerRange(from_value=int(p.min), to_value=int(p.max))]
+        lo, hi = p.min, p.max
+        if lo is not None and hi is not None and isinstance(p.default, float):
+            d.floating_point_range = [FloatingPointRange(from_value=float(lo),
+                                                         to_value=float(hi))]
+        elif (lo is not None and hi is not None and isinstance(p.default, int)
+              and not isinstance(p.default, bool)):
+            d.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi))]
         try:
             values[p.name] = node.declare_parameter(p.name, p.default, d).value
         except InvalidParameterTypeException:
@@ -173,7 +174,7 @@ def init_rclpy(args: Sequence[str] | None) -> None:
             raise ConfigError('--params-file', path, 'must map node names to '
                               "{ros__parameters: {name: value}} (see config/planner.yaml)")
     try:
-        rclpy.init(args=args)
+        rclpy.init(args=None if args is None else list(args))
     except RCLError as exc:
         text = ' '.join(str(exc).split())
         text = re.sub(r',? at /\S+:\d+', '', text).replace('failed to initialize rcl: ', '')

@@ -260,7 +260,7 @@ class BagRecorder:
     # --- flushing -------------------------------------------------------------------
     def _flush_locked(self) -> None:
         """Close the open chunk if it holds messages, flush the file (lock held)."""
-        storage = self._storage
+        storage: Any = self._storage  # mcap's writer internals (untyped)
         if storage.chunk.msgs:  # schema/channel records alone wait for the next message
             storage.close_chunk()
         storage.bio.flush()

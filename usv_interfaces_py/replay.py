@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import threading
 import time
-from collections.abc import Collection, Mapping
+from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -99,7 +99,7 @@ def play_bag(
     result = PlaybackResult(published={}, collected={t: [] for t in collect})
     stop = threading.Event()
 
-    def make_cb(topic: str):
+    def make_cb(topic: str) -> Callable[[Any], None]:
         def cb(msg: Any) -> None:
             with lock:
                 result.collected[topic].append((time.monotonic(), msg))

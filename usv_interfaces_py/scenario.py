@@ -27,7 +27,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import yaml
@@ -213,7 +213,7 @@ def _num(value: Any, name: str, src: str | None, *, positive: bool = False,
 
 
 def _mapping(value: Any, name: str, src: str | None, allowed: set[str],
-             required: set[str] = frozenset()) -> dict[str, Any]:
+             required: frozenset[str] | set[str] = frozenset()) -> dict[str, Any]:
     if not isinstance(value, dict):
         raise ScenarioError(name, value, 'must be a mapping', src)
     for key in value:
@@ -232,7 +232,7 @@ def _dataclass_section(cls: type, value: Any, name: str, src: str | None) -> Any
     allowed = {f.name for f in fields(cls)}
     data = _mapping(value, name, src, allowed)
     defaults = cls()
-    out = {}
+    out: dict[str, Any] = {}
     for key, raw in data.items():
         default = getattr(defaults, key)
         fname = f'{name}.{key}'
@@ -301,7 +301,9 @@ def scenario_from_dict(data: Any, source: str | None = None) -> Scenario:
                     {'bounds', 'grid_resolution', 'start', 'goal'})
     b = _mapping(data['bounds'], 'bounds', src, {'x_min', 'x_max', 'y_min', 'y_max'},
                  {'x_min', 'x_max', 'y_min', 'y_max'})
-    bounds = tuple(_num(b[k], f'bounds.{k}', src) for k in ('x_min', 'x_max', 'y_min', 'y_max'))
+    bounds = cast(tuple[float, float, float, float],
+                  tuple(_num(b[k], f'bounds.{k}', src)
+                        for k in ('x_min', 'x_max', 'y_min', 'y_max')))
     if bounds[1] <= bounds[0]:
         raise ScenarioError('bounds.x_max', bounds[1], f'must be > x_min ({bounds[0]})', src)
     if bounds[3] <= bounds[2]:
@@ -372,8 +374,9 @@ def scenario_from_dict(data: Any, source: str | None = None) -> Scenario:
         if vid in ids:
             raise ScenarioError(f'{name}.id', vid, 'is used by another vessel', src)
         ids.add(vid)
-        route = tuple(_point(p, f'{name}.route[{j}]', src) for j, p in
-                      enumerate(v.get('route') or []))
+        route = cast(tuple[tuple[float, float], ...],
+                     tuple(_point(p, f'{name}.route[{j}]', src) for j, p in
+                           enumerate(v.get('route') or [])))
         behaviour = v.get('behaviour', '')
         if 'behaviour' in v and behaviour not in BEHAVIOURS:
             raise ScenarioError(f'{name}.behaviour', behaviour,

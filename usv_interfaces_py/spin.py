@@ -12,6 +12,7 @@ runs and the exit code is 0.
 
 from __future__ import annotations
 
+import threading
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
@@ -22,7 +23,7 @@ __all__ = ['spin_until_shutdown']
 
 
 def spin_until_shutdown(node: Node, *, executor: Executor | None = None,
-                        period_s: float = 0.1, done=None) -> bool:
+                        period_s: float = 0.1, done: threading.Event | None = None) -> bool:
     """Spin ``node`` until its context shuts down (or ``done`` is set); True if it ended by a
     shutdown/signal.
 
