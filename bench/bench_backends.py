@@ -12,18 +12,16 @@ from __future__ import annotations
 
 import argparse
 import statistics
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
+from usv_planner.optimizers import ALGORITHMS, plan
+from usv_planner.problem import build_problem
+from usv_interfaces_py.scenario import load_scenario
 
-from usv_planner.optimizers import ALGORITHMS, plan  # noqa: E402
-from usv_planner.problem import build_problem  # noqa: E402
-from usv_interfaces_py.scenario import load_scenario  # noqa: E402
+ROOT = Path(__file__).resolve().parent.parent
 
 
 def per_iteration_s(problem, algorithm: str, backend: str, iterations: int, seed: int):

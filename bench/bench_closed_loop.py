@@ -43,19 +43,18 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
-
-from usv_interfaces_py.scenario import load_scenario, vessel_params_path  # noqa: E402
-from usv_interfaces_py.vessel import load_vessel_params  # noqa: E402
-from usv_planner.flight import (TIME_MARGIN_S, TRACKING_ALLOWANCE_M, FlightParams,  # noqa: E402
+from usv_interfaces_py.scenario import load_scenario, vessel_params_path
+from usv_interfaces_py.vessel import load_vessel_params
+from usv_planner.flight import (TIME_MARGIN_S, TRACKING_ALLOWANCE_M, FlightParams,
                                 FlightPlanner, vessel_defaults)
-from usv_planner.replanner import Replanner  # noqa: E402
-from usv_interfaces_py.convert import array_to_path, sec_to_stamp  # noqa: E402
-from usv_sim.node import plan_rows_from_path  # noqa: E402
-from usv_sim.simulation import PlanError, Simulation  # noqa: E402
-from usv_sim.traffic import TRAFFIC_MODES, with_traffic  # noqa: E402
-from usv_tools import batch  # noqa: E402
+from usv_planner.replanner import Replanner
+from usv_interfaces_py.convert import array_to_path, sec_to_stamp
+from usv_sim.node import plan_rows_from_path
+from usv_sim.simulation import PlanError, Simulation
+from usv_sim.traffic import TRAFFIC_MODES, with_traffic
+from usv_tools import batch
+
+ROOT = Path(__file__).resolve().parent.parent
 
 COUNTS = ('collisions', 'groundings', 'margin_intrusions', 'red_zone_entries')
 

@@ -16,20 +16,18 @@ from __future__ import annotations
 import argparse
 import math
 import statistics
-import sys
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
+from usv_interfaces_py.scenario import load_scenario
+from usv_planner.cost import C_ENERGY, C_OF, C_PICI
+from usv_planner.optimizers import evaluate_steps, plan
+from usv_planner.problem import build_problem, energy_table
+from usv_tools.bench import parse_seeds
 
-from usv_interfaces_py.scenario import load_scenario  # noqa: E402
-from usv_planner.cost import C_ENERGY, C_OF, C_PICI  # noqa: E402
-from usv_planner.optimizers import evaluate_steps, plan  # noqa: E402
-from usv_planner.problem import build_problem, energy_table  # noqa: E402
-from usv_tools.bench import parse_seeds  # noqa: E402
+ROOT = Path(__file__).resolve().parent.parent
 
 ZERO_TURNS = (0.0, 0.0, 0.0, 0.0)
 VARIANTS = (

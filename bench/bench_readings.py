@@ -11,16 +11,14 @@ from __future__ import annotations
 
 import argparse
 import statistics
-import sys
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
+from usv_tools.bench import parse_seeds
+from usv_planner.optimizers import plan
+from usv_planner.problem import build_problem
+from usv_interfaces_py.scenario import load_scenario
 
-from usv_tools.bench import parse_seeds  # noqa: E402
-from usv_planner.optimizers import plan  # noqa: E402
-from usv_planner.problem import build_problem  # noqa: E402
-from usv_interfaces_py.scenario import load_scenario  # noqa: E402
+ROOT = Path(__file__).resolve().parent.parent
 
 VARIANTS = (
     ('ours: progress heuristic, tau_min 0.05', {}),

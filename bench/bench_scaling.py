@@ -78,18 +78,21 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
-
-from usv_interfaces_py import convert as cv  # noqa: E402
-from usv_interfaces_py.domain import pack_vessels  # noqa: E402
-from usv_interfaces_py.scenario import (Scenario, Vessel, load_scenario,  # noqa: E402
+from usv_interfaces_py import convert as cv
+from usv_interfaces_py.domain import pack_vessels
+from usv_interfaces_py.scenario import (Scenario, Vessel, load_scenario,
                                         vessel_params_path)
-from usv_interfaces_py.vessel import load_vessel_params  # noqa: E402
-from usv_planner import grid as G  # noqa: E402
-from usv_planner import problem as PR  # noqa: E402
-from usv_planner._kernels import evaporate, viable_states  # noqa: E402
-from usv_interfaces_py._jit import njit  # noqa: E402
+from usv_interfaces_py.vessel import load_vessel_params
+from usv_planner import grid as G
+from usv_planner import problem as PR
+from usv_planner._kernels import evaporate, viable_states
+from usv_interfaces_py._jit import njit
+from usv_planner.cost import step_zone
+from usv_planner.optimizers import LABELS, plan
+from usv_planner.problem import build_problem
+from usv_sim.simulation import Simulation
+
+ROOT = Path(__file__).resolve().parent.parent
 
 
 @njit
@@ -97,11 +100,6 @@ def _evaporate(tau, keep, tau_min):
     """``_kernels.evaporate`` (compiled without a CPython wrapper: only kernels may call it;
     from Python it crashes the interpreter)."""
     evaporate(tau, keep, tau_min)
-
-from usv_planner.cost import step_zone  # noqa: E402
-from usv_planner.optimizers import LABELS, plan  # noqa: E402
-from usv_planner.problem import build_problem  # noqa: E402
-from usv_sim.simulation import Simulation  # noqa: E402
 
 try:  # the node serialises what it publishes (rclpy does it inside publish())
     from rclpy.serialization import serialize_message

@@ -1,7 +1,7 @@
 """Benchmark: ``Simulation.step`` steps/s with 4 and 10 vessels next to the bare dynamics.
 
 Run: .venv/bin/python bench/bench_sim_step.py [--steps 20000] [--repeats 5]
-     [--baseline DIR ...]
+     [--baseline REV ...] [--baseline-cache DIR]
 
 Workspace 1 (9 islands) with its 4 vessels, and with 6 more (10), the USV following a
 straight plan start -> goal at 5 m/s (goal tolerance < 0, so the judging never stops).
@@ -11,21 +11,20 @@ dynamics, one Python call per step) and ``CyberShip2.run`` (the bare dynamics, a
 one numba call); ratios are against ``CyberShip2.step``. Every figure is the median of
 ``--repeats`` timings (process CPU time) of ``--steps`` steps.
 
-``--baseline DIR`` measures another code tree too (e.g. a frozen ``git archive`` of an older
-revision, with ``usv_sim``, ``usv_interfaces_py``), in a subprocess, in the same run, and
-prints the speed-up of this tree over it: the comparison is only meaningful side by side on
-one machine.
+``--baseline REV`` measures the tree of another git revision too (built on demand by
+``bench/_baseline.py``; a directory holding a code tree is taken as it is), in a subprocess, in
+the same run, and prints the speed-up of this tree over it: the comparison is only meaningful
+side by side on one machine.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import subprocess
 import sys
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
+from _baseline import ROOT, baseline_tree, run_in_tree
 
 _MEASURE = r'''
 import dataclasses, json, math, statistics, sys, time
@@ -103,12 +102,14 @@ print(json.dumps(out))
 
 
 def measure(tree: Path, scenario: Path, steps: int, repeats: int) -> dict:
-    res = subprocess.run([sys.executable, '-c', _MEASURE, str(scenario), str(steps),
-                          str(repeats)], cwd=tree, capture_output=True, text=True,
-                         env={'PYTHONPATH': str(tree), 'PATH': '/usr/bin:/bin'})
-    if res.returncode != 0:
-        raise SystemExit(f'measuring {tree} failed:\n{res.stderr}')
-    return json.loads(res.stdout.strip().splitlines()[-1])
+    out = run_in_tree(tree, _MEASURE, str(scenario), str(steps), str(repeats))
+    return json.loads(out.strip().splitlines()[-1])
+
+
+def _tree(baseline: str, cache: str | None) -> Path:
+    """A directory as it is, else the tree of git revision ``baseline``."""
+    path = Path(baseline)
+    return path.resolve() if path.is_dir() else baseline_tree(baseline, cache=cache)
 
 
 def main(argv=None) -> int:
@@ -116,9 +117,13 @@ def main(argv=None) -> int:
     ap.add_argument('--scenario', default=str(ROOT / 'config' / 'workspace1.yaml'))
     ap.add_argument('--steps', type=int, default=20000)
     ap.add_argument('--repeats', type=int, default=5)
-    ap.add_argument('--baseline', nargs='*', default=[], help='other code trees to measure')
+    ap.add_argument('--baseline', nargs='*', default=[],
+                    help='git revisions (or code trees) to measure beside this tree')
+    ap.add_argument('--baseline-cache', default=None,
+                    help='where revisions are extracted (default: <tmp>/usv_planner_baseline)')
     a = ap.parse_args(argv)
-    trees = [('this tree', ROOT)] + [(f'baseline {p}', Path(p).resolve()) for p in a.baseline]
+    trees = [('this tree', ROOT)] + [(f'baseline {p}', _tree(p, a.baseline_cache))
+                                     for p in a.baseline]
     results = {}
     for name, tree in trees:
         results[name] = measure(tree, Path(a.scenario).resolve(), a.steps, a.repeats)

@@ -20,16 +20,15 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
+from usv_interfaces_py.scenario import SPEED_MODES, load_scenario, vessel_params_path
+from usv_interfaces_py.vessel import load_vessel_params
+from usv_planner.cost import delta_teta, energy_J
+from usv_planner.flight import vessel_defaults
+from usv_planner.smoothing import smooth_path
+from usv_sim.energy import speed_mode_energy
+from usv_sim.simulation import Simulation
 
-from usv_interfaces_py.scenario import SPEED_MODES, load_scenario, vessel_params_path  # noqa: E402
-from usv_interfaces_py.vessel import load_vessel_params  # noqa: E402
-from usv_planner.cost import delta_teta, energy_J  # noqa: E402
-from usv_planner.flight import vessel_defaults  # noqa: E402
-from usv_planner.smoothing import smooth_path  # noqa: E402
-from usv_sim.energy import speed_mode_energy  # noqa: E402
-from usv_sim.simulation import Simulation  # noqa: E402
+ROOT = Path(__file__).resolve().parent.parent
 
 PATTERNS = {'straight': ([(1, 0)], 5), 'zigzag 0/26.6 deg every 5 steps': ([(1, 0), (2, 1)], 5),
             'zigzag 0/26.6/45/26.6 deg every 4 steps': ([(1, 0), (2, 1), (1, 1), (2, 1)], 4),

@@ -57,17 +57,15 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / 'bench'))
-
-import bench_closed_loop  # noqa: E402
-from bench_closed_loop import (COUNTS, closed_loop, parse_seeds, print_failures,  # noqa: E402
+import bench_closed_loop
+from bench_closed_loop import (COUNTS, closed_loop, parse_seeds, print_failures,
                                run_batch, _closest_hull)
-from usv_interfaces_py.domain import ship_domain_axes  # noqa: E402
-from usv_interfaces_py.scenario import load_scenario  # noqa: E402
-from usv_planner.flight import TIME_MARGIN_S, TRACKING_ALLOWANCE_M  # noqa: E402
-from usv_tools import batch  # noqa: E402
+from usv_interfaces_py.domain import ship_domain_axes
+from usv_interfaces_py.scenario import load_scenario
+from usv_planner.flight import TIME_MARGIN_S, TRACKING_ALLOWANCE_M
+from usv_tools import batch
+
+ROOT = Path(__file__).resolve().parent.parent
 
 RES = 100.0
 SIDE_KM = (6.0, 14.0)

@@ -12,24 +12,21 @@ from __future__ import annotations
 
 import argparse
 import math
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / 'bench'))
+from bench_closed_loop import COUNTS, closed_loop
+from bench_untuned import default_opts, time_limit_for
+from usv_interfaces_py.domain import domain_axes, domain_outline
+from usv_interfaces_py.scenario import load_scenario, vessel_params_path
+from usv_interfaces_py.vessel import load_vessel_params
+from usv_planner.flight import FlightParams, FlightPlanner, vessel_defaults
+from usv_planner.replanner import Replanner
+from usv_sim.simulation import Simulation
 
-from bench_closed_loop import COUNTS, closed_loop  # noqa: E402
-from bench_untuned import default_opts, time_limit_for  # noqa: E402
-from usv_interfaces_py.domain import domain_axes, domain_outline  # noqa: E402
-from usv_interfaces_py.scenario import load_scenario, vessel_params_path  # noqa: E402
-from usv_interfaces_py.vessel import load_vessel_params  # noqa: E402
-from usv_planner.flight import FlightParams, FlightPlanner, vessel_defaults  # noqa: E402
-from usv_planner.replanner import Replanner  # noqa: E402
-from usv_sim.simulation import Simulation  # noqa: E402
+ROOT = Path(__file__).resolve().parent.parent
 
 
 def record(path: str, seed: int, opts: dict) -> dict:

@@ -29,9 +29,9 @@ import sys
 import time
 from pathlib import Path
 
+from usv_interfaces_py.process import ros_args
+
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
-from usv_interfaces_py.process import ros_args  # noqa: E402
 
 DATA = ROOT / 'test' / 'data'
 ENCOUNTERS = ('headon', 'crossing', 'overtaking')
@@ -141,7 +141,6 @@ def main(argv: list[str] | None = None) -> int:
         if enc not in ENCOUNTERS:
             parser.error(f'unknown encounter {enc!r}; choose from {", ".join(ENCOUNTERS)}')
     args.encounters = args.encounters or list(ENCOUNTERS)
-    sys.path.insert(0, str(ROOT))
     from domain_coordinator import domain_id
 
     with domain_id() as did:
