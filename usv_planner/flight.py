@@ -66,6 +66,7 @@ TRACKING_ALLOWANCE_M = 75.0
 TIME_MARGIN_S = 20.0
 #: fillet radius of the flyable path in units of the vessel's steady turning radius at cruise
 #: (5 m/s, full rudder): twice it leaves the autopilot rudder to spare (SPEC §6)
+#: calibration: bench/bench_tracking.py sections 1 (turning radius) and 4 (tracking by radius)
 TURN_RADIUS_FACTOR = 2.0
 CRUISE_SPEED = SPEED_MODES[2]
 
