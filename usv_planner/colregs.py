@@ -40,6 +40,7 @@ from usv_interfaces_py.colregs import (GIVE_WAY, HEAD_ON, OVERTAKEN, ROLE_HOLD,
                                        STAND_ON_KINDS, ColregParams, classify, cpa, wrap_pi)
 from usv_interfaces_py.domain import domain_axes
 from usv_interfaces_py.scenario import Vessel
+from usv_interfaces_py.tracks import Track
 
 __all__ = ['RoleKeeper', 'Roles', 'Encounter', 'PortGuard', 'GUARD_OFFSET_CELLS',
            'GUARD_WIDTH_CELLS']
@@ -136,7 +137,7 @@ class RoleKeeper:
         if arr.size == 0:
             self.encounters.clear()
             return {}
-        arr = arr.reshape(-1, 7)
+        arr = arr.reshape(-1, len(Track))
         x, y, yaw = float(st[0]), float(st[1]), float(st[2])
         u = float(st[3]) if st.size >= 5 and math.isfinite(st[3]) else 0.0
         v = float(st[4]) if st.size >= 5 and math.isfinite(st[4]) else 0.0
