@@ -12,7 +12,9 @@ For each ``test/data/<encounter>.yaml`` this runs, on a private ROS domain (loca
 
 The run ends when the simulator exits (goal reached or ``--time-limit``); the planner is
 then stopped with SIGINT so its bag is complete. ``test/test_replay.py`` replays each bag
-into a fresh planner and expects the same plans.
+into a fresh planner and expects the same plans. Each bag stores the recording planner's
+output fingerprint (``usv_planner.fingerprint``: its plans for fixed inputs and seeds); when
+the planner plans differently the replay tests fail and name this script: re-record then.
 
     /tmp/venv/bin/python scripts/make_test_bags.py            # all three
     /tmp/venv/bin/python scripts/make_test_bags.py headon     # one
