@@ -12,7 +12,9 @@ For each ``test/data/<encounter>.yaml`` this runs, on a private ROS domain (loca
 
 The run ends when the simulator exits (goal reached or ``--time-limit``); the planner is
 then stopped with SIGINT so its bag is complete. ``test/test_replay.py`` replays each bag
-into a fresh planner and expects the same plans.
+into a fresh planner and expects the same plans. Each bag stores the recording planner's
+output fingerprint (``usv_planner.fingerprint``: its plans for fixed inputs and seeds); when
+the planner plans differently the replay tests fail and name this script: re-record then.
 
     /tmp/venv/bin/python scripts/make_test_bags.py            # all three
     /tmp/venv/bin/python scripts/make_test_bags.py headon     # one
@@ -29,9 +31,9 @@ import sys
 import time
 from pathlib import Path
 
+from usv_interfaces_py.process import ros_args
+
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
-from usv_interfaces_py.process import ros_args  # noqa: E402
 
 DATA = ROOT / 'test' / 'data'
 ENCOUNTERS = ('headon', 'crossing', 'overtaking')
@@ -141,7 +143,6 @@ def main(argv: list[str] | None = None) -> int:
         if enc not in ENCOUNTERS:
             parser.error(f'unknown encounter {enc!r}; choose from {", ".join(ENCOUNTERS)}')
     args.encounters = args.encounters or list(ENCOUNTERS)
-    sys.path.insert(0, str(ROOT))
     from domain_coordinator import domain_id
 
     with domain_id() as did:

@@ -36,59 +36,32 @@ cannot be reached) stays an error.
 
 from __future__ import annotations
 
-import hashlib
 import math
 import time
 from dataclasses import dataclass, field, replace
-from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
 
+from usv_interfaces_py.grid import Grid, nearest_mode
 from usv_interfaces_py.scenario import SPEED_MODES, Scenario, ScenarioError, Vessel
+from usv_interfaces_py.tracks import Track
 
 from . import escape
 from ._kernels import I_START
 from .cost import C_FEASIBLE, C_OF
 from .errors import ReplannerError
-from .grid import are_neighbours, grid_size, nearest_direction
+from .grid import are_neighbours, nearest_direction
 from .inputs import check_odom, check_static, check_tracks
 from .optimizers import ALGORITHMS, PlanResult, Steps, WarmStart, evaluate_steps, plan
 from .parameters import default
 from .problem import PlanningError, Problem, build_problem, energy_table
 
-__all__ = ['code_fingerprint', 'PLAN_MODULES', 'Memory', 'ReplanResult', 'Replanner',
+__all__ = ['Memory', 'ReplanResult', 'Replanner',
            'ReplannerError', 'path_heading_ok', 'rows_to_steps', 'NO_FALLBACK', 'ESCAPE',
            'LEAST_RISK']
 
 _NAN = float('nan')
-
-
-#: Every module that shapes a published plan: the planner's numeric core, the closed-loop
-#: layer that turns it into /plan (schedule, flight, smoothing), the shared contract it plans
-#: on (scenario, ship domain, vessel parameters, JIT flags) and the vessel model that prices
-#: its moves and sizes its fillets. Paths relative to the directory that holds the packages.
-PLAN_MODULES = (
-    'usv_interfaces_py/_jit.py', 'usv_interfaces_py/domain.py', 'usv_interfaces_py/scenario.py',
-    'usv_interfaces_py/vessel.py', 'usv_interfaces_py/colregs.py', 'usv_planner/colregs.py',
-    'usv_sim/cybership2.py', 'usv_sim/energy.py', 'usv_sim/manoeuvring.py', 'usv_sim/motor.py',
-    'usv_planner/_kernels.py', 'usv_planner/cost.py', 'usv_planner/grid.py',
-    'usv_planner/optimizers.py', 'usv_planner/problem.py', 'usv_planner/replanner.py',
-    'usv_planner/escape.py', 'usv_planner/flight.py', 'usv_planner/schedule.py',
-    'usv_planner/smoothing.py', 'usv_planner/inputs.py', 'usv_interfaces_py/plausibility.py',
-)
-
-
-def code_fingerprint() -> str:
-    """sha256 (16 hex digits) of the sources that decide a plan (:data:`PLAN_MODULES`);
-    stored in recorded bags so a replay can tell "the planner changed" from "the planner is
-    not deterministic"."""
-    h = hashlib.sha256()
-    root = Path(__file__).resolve().parent.parent
-    for name in PLAN_MODULES:
-        h.update(name.encode())
-        h.update((root / name).read_bytes())
-    return h.hexdigest()[:16]
 
 
 class _Planned(NamedTuple):
@@ -179,7 +152,7 @@ def rows_to_steps(problem: Problem, rows: np.ndarray) -> Steps:
     rows = np.asarray(rows, dtype=np.float64)
     node = np.array([problem.node_of(x, y) for x, y in rows[:, 1:3]], dtype=np.int64)
     dirs = np.array([nearest_direction(h) for h in rows[:, 3]], dtype=np.int64)
-    modes = np.array([int(np.argmin(np.abs(problem.speeds - v))) for v in rows[:, 4]],
+    modes = np.array([nearest_mode(problem.speeds, v) for v in rows[:, 4]],
                      dtype=np.int64)
     return Steps(node, dirs, modes)
 
@@ -323,7 +296,7 @@ class Replanner:
             if why is not None:  # fail closed (usv_planner.inputs): refused whole
                 return None, f'static obstacles refused: {why}', warnings, 0
         if tracks is not None:
-            why = check_tracks(np.asarray(tracks, dtype=np.float64).reshape(-1, 7))
+            why = check_tracks(np.asarray(tracks, dtype=np.float64).reshape(-1, len(Track)))
             if why is not None:
                 return None, f'tracks refused: {why}', warnings, 0
         sd = b.ship_domain.usv_safety_distance
@@ -370,15 +343,12 @@ class Replanner:
         """``memory`` with grid rows ``(t [s] absolute, x, y, heading, speed)`` (a plan in
         force) as the seed path of the next replans instead of the last optimizer result."""
         rows = np.asarray(rows, dtype=np.float64)
-        x_min, _, y_min, _ = self.base.bounds
-        res = self.base.grid_resolution
-        nx, ny = grid_size(self.base.bounds, res)
-        ix = np.clip(np.round((rows[:, 1] - x_min) / res), 0, nx - 1).astype(np.int64)
-        iy = np.clip(np.round((rows[:, 2] - y_min) / res), 0, ny - 1).astype(np.int64)
+        grid = Grid.of(self.base)
+        ix, iy = grid.cells_of(rows[:, 1], rows[:, 2])
         dirs = np.array([nearest_direction(h) for h in rows[:, 3]], dtype=np.int64)
-        modes = np.argmin(np.abs(rows[:, 4:5] - np.asarray(SPEED_MODES)[None, :]),
-                          axis=1).astype(np.int64)
-        return replace(memory, steps=Steps(ix * ny + iy, dirs, modes), times=rows[:, 0].copy())
+        modes = nearest_mode(SPEED_MODES, rows[:, 4])
+        return replace(memory, steps=Steps(ix * grid.ny + iy, dirs, modes),
+                       times=rows[:, 0].copy())
 
     def planning_view(self, scenario: Scenario, roles=None) -> Scenario:
         """``scenario`` as the optimizer sees it: the safety distance grown by ``margin_m``,
@@ -469,7 +439,7 @@ class Replanner:
             return ReplanResult(**base, path=np.zeros((0, 5)), feasible=False,
                                 error=f'replan time {now_s!r} is not finite', memory=memory)
         p = self._planned_scenario(state, tracks, static, goal, now_s, tracks_stamp_s, roles)
-        n_tracks = 0 if tracks is None else len(np.asarray(tracks).reshape(-1, 7))
+        n_tracks = 0 if tracks is None else len(np.asarray(tracks).reshape(-1, len(Track)))
         warnings = p.warnings + ([p.note] if p.note else [])
         common = dict(warnings=tuple(warnings), n_tracks=n_tracks, n_dropped_tracks=p.dropped)
         if p.scenario is None:
@@ -567,7 +537,7 @@ class Replanner:
         arr = np.asarray(tracks, dtype=np.float64)
         if arr.size == 0:
             return (), 0
-        arr = arr.reshape(-1, 7)  # checked whole by scenario_for (usv_planner.inputs)
+        arr = arr.reshape(-1, len(Track))  # checked whole by scenario_for (usv_planner.inputs)
         dt = 0.0 if stamp_s is None else float(now_s) - float(stamp_s)
         vessels = []
         for x, y, vx, vy, length, beam, vid in arr:
@@ -600,7 +570,7 @@ class Replanner:
         dirs = steps.dirs[i:].copy()
         modes = steps.modes[i:].copy()
         dirs[0] = nearest_direction(sh)
-        modes[0] = int(np.argmin(np.abs(np.asarray(SPEED_MODES) - sv)))
+        modes[0] = nearest_mode(SPEED_MODES, sv)
         suffix = Steps(node, dirs, modes)
         if suffix.n > problem.max_steps:
             return warm, False, False, memory
