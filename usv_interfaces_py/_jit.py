@@ -23,3 +23,10 @@ def njit_inner(func):
     to check the arguments, and the interpreter crashes (SIGSEGV; bench_scaling did)."""
     return numba.njit(no_cpython_wrapper=True, **JIT_OPTIONS)(func)
 
+
+
+def njit_parallel(func):
+    """:func:`njit` with ``parallel=True``, for a kernel with a ``numba.prange`` loop. Its
+    threads are numba's: ``NUMBA_NUM_THREADS`` (read at import; the number of cores unless
+    set) is the most, ``numba.set_num_threads(n)`` chooses how many of them a call uses."""
+    return numba.njit(parallel=True, **JIT_OPTIONS)(func)

@@ -7,9 +7,10 @@ by :func:`usv_planner.problem.Problem.kernel_args`); the typed wrappers in
 
 * :mod:`.layout`: the argument tuple ``P`` by position, its ``I_*``/``F_*`` parameter indices,
   the colony's variants and construct's rules;
-* :mod:`.streams`: the random streams (xorshift64*, state passed in, never global);
-* :mod:`.tables`: move directions and turn angles, the eta**beta cache and move codes, the
-  speed heuristic, the viable states;
+* :mod:`.streams`: the random streams: xorshift64*, one stream per ant and iteration (per
+  particle and step) started from a counter-based hash of (seed, iteration, ant);
+* :mod:`.tables`: move directions and turn angles, the move codes, the speed heuristic, the
+  viable states;
 * :mod:`.path`: a path's objective (:func:`evaluate`) and the geometry it needs;
 * :mod:`.colony`: ant construction, local searches, deposit and evaporation, :func:`run_colony`;
 * :mod:`.pso`: the PSO baseline, :func:`run_pso`.
@@ -33,12 +34,12 @@ from .layout import (ACO, A_ACCEL_J, A_CLEAR, A_ETA_LS, A_FP, A_FREE_EDGE, A_GOA
                      I_NBEST, I_NDEP, I_NQ, I_NX, I_NY, I_POP, I_PSO_K, I_START, I_START_DIR,
                      I_START_MODE, I_SUBSTEPS, I_TURN_SPACING, N_ARGS, N_FP, N_IP, OC, OUT_TETA,
                      RULE_ACO, RULE_CURVE, RULE_OUT_TETA)  # noqa: F401
-from .streams import rng_int, rng_uniform, roulette  # noqa: F401
+from .streams import rng_int, rng_uniform, roulette, splitmix64, stream_start  # noqa: F401
 from .tables import (_CLASS_DIR, _DIRS, _DIR_ANGLE, _DIR_CLASS, _DIR_LEN, _RAD2DEG, _TURN_DEG,
-                     _TURN_LARGE, _TURN_SMALL, eta_pow_at, move_codes, speed_eta_pow,
-                     viable_states)  # noqa: F401
+                     _TURN_LARGE, _TURN_SMALL, move_codes, speed_eta_pow, viable_states)  # noqa: F401
 from .path import (_q_at, copy_rows, copy_vec, evaluate, finish_cost, start_row, step_leaves_red,
                    vessel_clearance)  # noqa: F401
-from .colony import (construct, curve_runs, deposit, evaporate, local_curve, local_out_teta,
-                     out_teta_p1, rank, run_colony)  # noqa: F401
+from .colony import (build_ants, construct, curve_runs, deposit, evaporate, local_ants,
+                     local_curve, local_out_teta, next_stamp, out_teta_p1, rank,
+                     run_colony)  # noqa: F401
 from .pso import _pso_decode, run_pso, trace_waypoints  # noqa: F401

@@ -8,19 +8,21 @@ import math
 
 import numpy as np
 
-from usv_interfaces_py._jit import njit, njit_inner
+from numba import prange
+
+from usv_interfaces_py._jit import njit, njit_inner, njit_parallel
 from ..cost import C_FEASIBLE, C_OF, N_COST, step_zone
-from .layout import (ACO, A_FP, A_FREE_EDGE, A_IP, A_LOG_MOVE, A_OFFSETS, A_VIABLE, F_ALPHA,
-                     F_ALPHA_LS, F_BETA0, F_BETA1, F_BETA_LS, F_BLUE2, F_EVAP, F_GREEN2, F_Q,
+from .layout import (A_FP, A_FREE_EDGE, A_IP, A_LOG_ETA, A_LOG_MOVE, A_OFFSETS, A_VIABLE, ACO,
+                     F_ALPHA, F_ALPHA_LS, F_BETA0, F_BETA1, F_BETA_LS, F_BLUE2, F_EVAP, F_GREEN2, F_Q,
                      F_RES, F_STOP_DT, F_TAU_MIN, I_DEP_ROWS, I_ELITIST, I_ESCAPE_OUT, I_HEUR,
                      I_LS_VESSELS, I_MAX_STEPS, I_MAX_STOPS, I_NBEST, I_NDEP, I_NQ, I_NX, I_NY,
                      I_POP, I_SUBSTEPS, I_TURN_SPACING, OC, OUT_TETA, RULE_ACO, RULE_CURVE,
                      RULE_OUT_TETA)
 from .path import (copy_rows, copy_vec, evaluate, finish_cost, start_row, step_leaves_red,
                    vessel_clearance)
-from .streams import rng_int, rng_uniform
+from .streams import rng_int, rng_uniform, stream_start
 from .tables import (_CLASS_DIR, _DIR_ANGLE, _DIR_CLASS, _DIR_LEN, _RAD2DEG, _TURN_DEG,
-                     _TURN_LARGE, _TURN_SMALL, eta_pow_at, move_codes, speed_eta_pow)
+                     _TURN_LARGE, _TURN_SMALL, move_codes, speed_eta_pow)
 
 
 @njit_inner
@@ -45,6 +47,10 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
     With the ``progress`` heuristic, when ``eta_stamp`` holds the moves' codes (see
     :func:`move_codes` and :func:`run_colony`; otherwise it is all -1), ``eta_pow[2 * code]``
     holds the move's eta**beta for this iteration and ``eta_pow[2 * code + 1]`` its eta**beta_LS.
+    With the other heuristics, ``eta_pow[node]`` holds eta(node)**beta for this iteration
+    (:func:`run_colony` tabulates it before the ants start). Construct writes only the ant's
+    own arrays (``node`` ... ``times``, ``visited``, ``state``, ``cost``), so that ants can
+    be built in parallel.
 
     Returns the last row index, or -1 when the ant dead-ends or reaches row ``limit`` first.
     When ``k0 == 0`` and the goal is reached, ``cost`` receives the path's objective,
@@ -140,7 +146,7 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
                 elif progress:
                     eb = math.exp(beta * log_move[cur * 16 + d])
                 else:
-                    eb = eta_pow_at(nxt, eta_pow, eta_stamp, log_eta, beta, it)
+                    eb = eta_pow[nxt]  # tabulated by run_colony
                 base = tn * eb
             elif rule == RULE_OUT_TETA:
                 dn = clear[nxt]
@@ -170,7 +176,7 @@ def construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, rule, target, k0, lim
                 if progress:
                     eb = stop_eta_b
                 else:
-                    eb = eta_pow_at(cur, eta_pow, eta_stamp, log_eta, beta, it)
+                    eb = eta_pow[cur]
                 base = tn * eb
             elif rule == RULE_OUT_TETA:
                 dn = clear[cur]
@@ -402,6 +408,109 @@ def deposit(tau, tau_v, node, modes, n, amount, per_row, stamp, count, n_nodes):
             tau_v[node[k - 1], modes[k]] += amount
 
 
+@njit_parallel
+def build_ants(P, tau, tau_v, eta_pow, eta_stamp, it, beta, key, ng, pn, pd, pm, pt, plen, pcost,
+               visited, vst, astate, sp_pow):
+    """The iteration's global ants 0..ng-1, each from the start (eq. 3), in parallel.
+
+    Ant ``a`` draws from its own stream (:func:`stream_start` of ``key``, ``it``, ``a``) and
+    writes only its own rows (``pn[a]`` ... ``pcost[a]``, ``visited[a]``, ``vst[a]``,
+    ``astate[a]``); everything else is read-only here, so the ants come out the same in any
+    order and on any number of threads. An ant with no feasible path gets OF = inf.
+    """
+    S = P[A_IP][I_MAX_STEPS]
+    for a in prange(ng):
+        stream_start(key, it, a, astate[a])
+        vs = next_stamp(visited[a], vst[a])
+        vst[a] = vs
+        start_row(P, pn[a], pd[a], pm[a], pt[a])
+        n = construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, RULE_ACO, -1, 0, S, pn[a],
+                      pd[a], pm[a], pt[a], visited[a], vs, astate[a], sp_pow, pcost[a])
+        plen[a] = n
+        if n < 0 or pcost[a, C_FEASIBLE] == 0.0:
+            pcost[a, C_OF] = np.inf
+            pcost[a, C_FEASIBLE] = 0.0
+
+
+@njit_parallel
+def local_ants(P, variant, tau, tau_v, eta_pow, eta_stamp, it, beta, key, ng, order, pn, pd, pm,
+               pt, plen, pcost, best_node, best_dirs, best_modes, best_times, best_n, visited,
+               vst, astate, sp_pow, sn, sd, sm, st, run_start, run_end, lcost, tried):
+    """ACOLS: the ``n_q * n_best`` local-search ants ``ng..pop-1``, in parallel (§5).
+
+    Slot ``ng + qi * n_best + b`` searches around the ``qi``-th best global ant (``order``),
+    or around the best path so far when that ant is infeasible; with neither, or when Curve
+    Path finds no curve, it is a fresh ant. Each slot draws from its own stream and writes
+    only its own rows (``sn[li]`` ... ``lcost[li]``, ``tried[li]``: 1 when it searched);
+    the global ants' rows and the best path are read-only here.
+    """
+    n_best = P[A_IP][I_NBEST]
+    nls = P[A_IP][I_NQ] * n_best
+    S = P[A_IP][I_MAX_STEPS]
+    for li in prange(nls):
+        qi = li // n_best
+        a = ng + li
+        stream_start(key, it, a, astate[a])
+        vs = next_stamp(visited[a], vst[a])
+        src = -1
+        if qi < ng and pcost[order[qi], C_FEASIBLE] > 0.0:
+            src = order[qi]
+        n = -1
+        tried[li] = 0
+        if src >= 0 or best_n >= 0:
+            if src >= 0:
+                s_node, s_dirs, s_modes, s_times, s_n = pn[src], pd[src], pm[src], pt[src], \
+                    plen[src]
+            else:
+                s_node, s_dirs, s_modes, s_times, s_n = best_node, best_dirs, best_modes, \
+                    best_times, best_n
+            tried[li] = 1
+            if variant == OUT_TETA or variant == OC:
+                n = local_out_teta(P, tau, tau_v, eta_pow, eta_stamp, it, beta, s_node, s_dirs,
+                                   s_modes, s_times, s_n, pn[a], pd[a], pm[a], pt[a],
+                                   visited[a], vs, astate[a], sp_pow, lcost[li])
+                if variant == OC and n >= 0:
+                    # (construct has set the times evaluate() would: the same sums)
+                    copy_rows(pn[a], pd[a], pm[a], pt[a], sn[li], sd[li], sm[li], st[li], n)
+                    vs = next_stamp(visited[a], vs)
+                    n2 = local_curve(P, tau, tau_v, eta_pow, eta_stamp, it, beta, sn[li],
+                                     sd[li], sm[li], st[li], n, pn[a], pd[a], pm[a], pt[a],
+                                     visited[a], vs, astate[a], run_start[li], run_end[li],
+                                     sp_pow, lcost[li])
+                    if n2 >= 0:
+                        n = n2
+                    else:
+                        copy_rows(sn[li], sd[li], sm[li], st[li], pn[a], pd[a], pm[a], pt[a], n)
+            else:
+                n = local_curve(P, tau, tau_v, eta_pow, eta_stamp, it, beta, s_node, s_dirs,
+                                s_modes, s_times, s_n, pn[a], pd[a], pm[a], pt[a], visited[a],
+                                vs, astate[a], run_start[li], run_end[li], sp_pow, lcost[li])
+        if n == -2 or (src < 0 and best_n < 0):
+            start_row(P, pn[a], pd[a], pm[a], pt[a])
+            n = construct(P, tau, tau_v, eta_pow, eta_stamp, it, beta, RULE_ACO, -1, 0, S,
+                          pn[a], pd[a], pm[a], pt[a], visited[a], vs, astate[a], sp_pow,
+                          lcost[li])
+        vst[a] = vs
+        plen[a] = n
+        if n >= 0:
+            evaluate(P, pn[a], pd[a], pm[a], n, pt[a], pcost[a])
+        if n < 0 or pcost[a, C_FEASIBLE] == 0.0:
+            pcost[a, C_OF] = np.inf
+            pcost[a, C_FEASIBLE] = 0.0
+
+
+@njit_inner
+def next_stamp(visited, vs):
+    """The next ant stamp of a ``visited`` row after ``vs`` (the row is cleared before the
+    stamps reach 2**30)."""
+    vs += 1
+    if vs >= 1 << 30:
+        for i in range(visited.shape[0]):
+            visited[i] = 0
+        vs = 1
+    return vs
+
+
 @njit
 def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, init_modes,
                init_n, best_node, best_dirs, best_modes, best_times, best_cost, conv, stats):
@@ -415,6 +524,12 @@ def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, 
     (a warm start passes the previous ones back in), ``init_*`` is an optional seed path.
     ``conv[it]`` is the best objective so far; ``stats`` counts ants built, infeasible ants,
     local-search attempts and local-search neighbours that became the iteration's best.
+
+    ``state[0]`` is the run's key (``seed_state(seed)``, left as it is): ant ``a`` of
+    iteration ``it`` draws from stream (``it``, ``a``) (:func:`stream_start`). The ants of an
+    iteration are built in parallel (:func:`build_ants`, :func:`local_ants`: numba threads,
+    ``numba.set_num_threads`` or ``NUMBA_NUM_THREADS``); ranking, evaporation and deposits
+    follow in ant order, so the result does not depend on the number of threads.
     """
     ip = P[A_IP]
     fp = P[A_FP]
@@ -429,6 +544,7 @@ def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, 
     tau_min = fp[F_TAU_MIN]
     beta0 = fp[F_BETA0]
     beta1 = fp[F_BETA1]
+    key = state[0]
     pn = np.zeros((pop, S + 1), dtype=np.int64)
     pd = np.zeros((pop, S + 1), dtype=np.int64)
     pm = np.zeros((pop, S + 1), dtype=np.int64)
@@ -436,35 +552,39 @@ def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, 
     pcost = np.zeros((pop, N_COST))
     plen = np.zeros(pop, dtype=np.int64)
     eta_pow = np.zeros(n_nodes * 16)
-    # narrow integers, for the cache: a table index (< 2**15) or an iteration stamp (from
-    # 32,768 iterations on, a stamp never matches: recomputed, same results), and ant stamps
-    # (visited is reset before they reach 2**30)
+    # the moves' codes (a table index < 2**15, see move_codes), all -1 without the table
     eta_stamp = np.full(n_nodes * 16, -1, dtype=np.int16)
-    visited = np.zeros(n_nodes, dtype=np.int32)
-    sn = np.zeros(S + 1, dtype=np.int64)
-    sd = np.zeros(S + 1, dtype=np.int64)
-    sm = np.zeros(S + 1, dtype=np.int64)
-    st = np.zeros(S + 1)
-    run_start = np.zeros(S + 1, dtype=np.int64)
-    run_end = np.zeros(S + 1, dtype=np.int64)
+    # per ant: visited stamps (narrow: each row is cleared before its stamps reach 2**30),
+    # the stream, and, for the local searches, scratch rows
+    visited = np.zeros((pop, n_nodes), dtype=np.int32)
+    vst = np.zeros(pop, dtype=np.int64)
+    astate = np.zeros((pop, 1), dtype=np.uint64)
+    nls = n_q * n_best if variant != ACO else 0
+    ng = pop - nls
+    nl1 = max(nls, 1)
+    sn = np.zeros((nl1, S + 1), dtype=np.int64)
+    sd = np.zeros((nl1, S + 1), dtype=np.int64)
+    sm = np.zeros((nl1, S + 1), dtype=np.int64)
+    st = np.zeros((nl1, S + 1))
+    run_start = np.zeros((nl1, S + 1), dtype=np.int64)
+    run_end = np.zeros((nl1, S + 1), dtype=np.int64)
+    lcost = np.zeros((nl1, N_COST))
+    tried = np.zeros(nl1, dtype=np.int64)
     cost = np.zeros(N_COST)
     sp_pow = np.zeros((4, 4, 3))
     dep_rows = ip[I_DEP_ROWS] == 1
     dstamp = np.zeros(n_nodes * 5, dtype=np.int64)  # node, then node * 4 + mode, per deposit
     dcount = 0
     order = np.zeros(pop, dtype=np.int64)
-    vstamp = 0
     best_n = -1
     best_cost[C_OF] = np.inf
     if init_n > 0:
-        evaluate(P, init_node, init_dirs, init_modes, init_n, st, cost)
+        evaluate(P, init_node, init_dirs, init_modes, init_n, st[0], cost)
         if cost[C_FEASIBLE] > 0.0:
-            copy_rows(init_node, init_dirs, init_modes, st, best_node, best_dirs, best_modes,
+            copy_rows(init_node, init_dirs, init_modes, st[0], best_node, best_dirs, best_modes,
                       best_times, init_n)
             copy_vec(cost, best_cost)
             best_n = init_n
-    nls = n_q * n_best if variant != ACO else 0
-    ng = pop - nls
     tau_v_flat = tau_v.reshape(tau_v.size)  # a view: one flat loop evaporates it
     alpha = fp[F_ALPHA]
     if alpha == 1.0:
@@ -476,10 +596,13 @@ def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, 
     # progress heuristic: the moves coded (construct's eta_stamp, see move_codes) and eta**beta
     # of their distinct log eta values tabulated in eta_pow, refreshed every iteration (the same
     # exp() of the same product, so the same results), unless the run is too short to pay for
-    # making it (~3 ns a move)
+    # making it (~3 ns a move); the other heuristics: eta**beta of every node tabulated in
+    # eta_pow every iteration (the ants only read it)
+    progress = ip[I_HEUR] == 1
+    log_eta = P[A_LOG_ETA]
     n_val = 0
     values = np.empty(0)
-    if ip[I_HEUR] == 1 and iterations * pop * 256 >= n_nodes * 16:
+    if progress and iterations * pop * 256 >= n_nodes * 16:
         values = np.empty(n_nodes * 16)
         n_val = move_codes(P[A_FREE_EDGE], P[A_OFFSETS], P[A_VIABLE], P[A_LOG_MOVE], eta_stamp,
                            values, 8192)
@@ -488,81 +611,30 @@ def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, 
         for j in range(n_val):
             eta_pow[2 * j + 3] = math.exp(fp[F_BETA_LS] * values[j])
     for it in range(iterations):
-        if vstamp >= 1 << 30:
-            visited[:] = 0
-            vstamp = 0
         beta = beta0 + (beta1 - beta0) * it / max(1, iterations - 1)
         speed_eta_pow(P, beta, sp_pow)
         for j in range(n_val):
             eta_pow[2 * j + 2] = math.exp(beta * values[j])
-        for a in range(pop):
-            start_row(P, pn[a], pd[a], pm[a], pt[a])
-        for a in range(pop):
-            if a >= ng:
-                break
-            vstamp += 1
-            n = construct(P, tau_a, tau_va, eta_pow, eta_stamp, it, beta, RULE_ACO, -1, 0, S,
-                          pn[a], pd[a], pm[a], pt[a], visited, vstamp, state, sp_pow, pcost[a])
-            plen[a] = n
-            stats[0] += 1
-            if n < 0 or pcost[a, C_FEASIBLE] == 0.0:
-                pcost[a, C_OF] = np.inf
-                pcost[a, C_FEASIBLE] = 0.0
+        if not progress:
+            for i in range(n_nodes):
+                eta_pow[i] = math.exp(beta * log_eta[i])
+        build_ants(P, tau_a, tau_va, eta_pow, eta_stamp, it, beta, key, ng, pn, pd, pm, pt, plen,
+                   pcost, visited, vst, astate, sp_pow)
+        stats[0] += ng
+        for a in range(ng):
+            if pcost[a, C_FEASIBLE] == 0.0:
                 stats[1] += 1
         if nls > 0:
             rank(pcost, ng, order)
-            for qi in range(n_q):
-                src = -1
-                if qi < ng and pcost[order[qi], C_FEASIBLE] > 0.0:
-                    src = order[qi]
-                for b in range(n_best):
-                    a = ng + qi * n_best + b
-                    vstamp += 1
-                    stats[0] += 1
-                    n = -1
-                    if src >= 0 or best_n >= 0:
-                        if src >= 0:
-                            s_node, s_dirs, s_modes, s_times, s_n = (pn[src], pd[src], pm[src],
-                                                                     pt[src], plen[src])
-                        else:
-                            s_node, s_dirs, s_modes, s_times, s_n = (best_node, best_dirs,
-                                                                     best_modes, best_times,
-                                                                     best_n)
-                        stats[2] += 1
-                        if variant == OUT_TETA or variant == OC:
-                            n = local_out_teta(P, tau_a, tau_va, eta_pow, eta_stamp, it, beta,
-                                               s_node, s_dirs, s_modes, s_times, s_n, pn[a],
-                                               pd[a], pm[a], pt[a], visited, vstamp, state,
-                                               sp_pow, cost)
-                            if variant == OC and n >= 0:
-                                # (construct has set the times evaluate() would: the same sums)
-                                copy_rows(pn[a], pd[a], pm[a], pt[a], sn, sd, sm, st, n)
-                                vstamp += 1
-                                n2 = local_curve(P, tau_a, tau_va, eta_pow, eta_stamp, it, beta,
-                                                 sn, sd, sm, st, n, pn[a], pd[a], pm[a], pt[a],
-                                                 visited, vstamp, state, run_start, run_end,
-                                                 sp_pow, cost)
-                                if n2 >= 0:
-                                    n = n2
-                                else:
-                                    copy_rows(sn, sd, sm, st, pn[a], pd[a], pm[a], pt[a], n)
-                        else:
-                            n = local_curve(P, tau_a, tau_va, eta_pow, eta_stamp, it, beta, s_node,
-                                            s_dirs, s_modes, s_times, s_n, pn[a], pd[a], pm[a],
-                                            pt[a], visited, vstamp, state, run_start, run_end,
-                                            sp_pow, cost)
-                    if n == -2 or (src < 0 and best_n < 0):
-                        start_row(P, pn[a], pd[a], pm[a], pt[a])
-                        n = construct(P, tau_a, tau_va, eta_pow, eta_stamp, it, beta, RULE_ACO, -1,
-                                      0, S, pn[a], pd[a], pm[a], pt[a], visited, vstamp, state,
-                                      sp_pow, cost)
-                    plen[a] = n
-                    if n >= 0:
-                        evaluate(P, pn[a], pd[a], pm[a], n, pt[a], pcost[a])
-                    if n < 0 or pcost[a, C_FEASIBLE] == 0.0:
-                        pcost[a, C_OF] = np.inf
-                        pcost[a, C_FEASIBLE] = 0.0
-                        stats[1] += 1
+            local_ants(P, variant, tau_a, tau_va, eta_pow, eta_stamp, it, beta, key, ng, order,
+                       pn, pd, pm, pt, plen, pcost, best_node, best_dirs, best_modes, best_times,
+                       best_n, visited, vst, astate, sp_pow, sn, sd, sm, st, run_start, run_end,
+                       lcost, tried)
+            stats[0] += nls
+            for li in range(nls):
+                stats[2] += tried[li]
+                if pcost[ng + li, C_FEASIBLE] == 0.0:
+                    stats[1] += 1
         rank(pcost, pop, order)
         if nls > 0 and order[0] >= ng and pcost[order[0], C_FEASIBLE] > 0.0:
             stats[3] += 1

@@ -14,7 +14,7 @@ from .layout import (A_FP, A_FREE_EDGE, A_GOAL_MASK, A_IP, A_PX, A_PY, F_GOAL_X,
                      F_PSO_C1, F_PSO_C2, F_PSO_W, F_RES, F_XMAX, F_XMIN, F_YMAX, F_YMIN,
                      I_MAX_STEPS, I_NX, I_NY, I_POP, I_PSO_K, I_START, I_TURN_SPACING)
 from .path import copy_rows, copy_vec, evaluate, start_row
-from .streams import rng_uniform
+from .streams import rng_uniform, stream_start
 from .tables import _DIRS
 
 
@@ -107,6 +107,11 @@ def run_pso(P, iterations, state, best_node, best_dirs, best_modes, best_times, 
     polyline is traced on the grid (:func:`trace_waypoints`) and scored with the same
     objective; an infeasible trace scores OF + 1000 per violation, so any feasible path beats
     every infeasible one. Returns the best path's last row index (-1: none feasible).
+
+    ``state[0]`` is the run's key (left as it is): particle ``p`` draws its start from stream
+    (0, ``p``) and its moves of iteration ``it`` from stream (``it + 1``, ``p``)
+    (:func:`stream_start`). The particles move one after the other (each sees the global
+    best its predecessors found in the same iteration: asynchronous global-best PSO).
     """
     ip = P[A_IP]
     fp = P[A_FP]
@@ -136,19 +141,22 @@ def run_pso(P, iterations, state, best_node, best_dirs, best_modes, best_times, 
     pbest_f = np.full(npart, np.inf)
     gbest = np.zeros(dim)
     gbest_f = np.inf
+    key = state[0]
+    pst = np.zeros(1, dtype=np.uint64)
     for p in range(npart):
+        stream_start(key, 0, p, pst)
         for i in range(K):
             f = (i + 1.0) / (K + 1.0)
-            u1 = max(rng_uniform(state), 1e-300)
-            u2 = rng_uniform(state)
+            u1 = max(rng_uniform(pst), 1e-300)
+            u2 = rng_uniform(pst)
             rad = math.sqrt(-2.0 * math.log(u1))
             pos[p, 2 * i] = sx + f * (gx - sx) + spread * rad * math.cos(2.0 * math.pi * u2)
             pos[p, 2 * i + 1] = sy + f * (gy - sy) + spread * rad * math.sin(2.0 * math.pi * u2)
         for i in range(K + 1):
-            pos[p, 2 * K + i] = lo[2 * K + i] + rng_uniform(state) * (hi[2 * K + i] - lo[2 * K + i])
+            pos[p, 2 * K + i] = lo[2 * K + i] + rng_uniform(pst) * (hi[2 * K + i] - lo[2 * K + i])
         for j in range(dim):
             pos[p, j] = min(max(pos[p, j], lo[j]), hi[j])
-            vel[p, j] = (rng_uniform(state) - 0.5) * vmax[j]
+            vel[p, j] = (rng_uniform(pst) - 0.5) * vmax[j]
     wp = np.zeros((K, 2))
     seg_modes = np.zeros(K + 1, dtype=np.int64)
     node = np.zeros(S + 1, dtype=np.int64)
@@ -164,9 +172,10 @@ def run_pso(P, iterations, state, best_node, best_dirs, best_modes, best_times, 
     for it in range(iterations):
         for p in range(npart):
             if it > 0:
+                stream_start(key, it + 1, p, pst)
                 for j in range(dim):
-                    r1 = rng_uniform(state)
-                    r2 = rng_uniform(state)
+                    r1 = rng_uniform(pst)
+                    r2 = rng_uniform(pst)
                     v = (w_in * vel[p, j] + c1 * r1 * (pbest[p, j] - pos[p, j])
                          + c2 * r2 * (gbest[j] - pos[p, j]))
                     v = min(max(v, -vmax[j]), vmax[j])

@@ -1,6 +1,11 @@
-"""The random stream of the kernels: xorshift64* (Marsaglia 2003, Vigna 2016), its state a
+"""The kernels' random streams: xorshift64* (Marsaglia 2003, Vigna 2016), its state a
 ``uint64[1]`` array passed in, never global, so that :mod:`usv_planner.reference` reproduces it
 exactly.
+
+A run has a key (``usv_planner.optimizers.seed_state(seed)``); each ant of each iteration
+(each PSO particle of each step) starts its own stream from a counter-based hash of (key,
+iteration, ant), :func:`stream_start`, so that no ant's draws depend on another's and the
+colony can build its ants in parallel with the same result on any number of threads.
 """
 
 from __future__ import annotations
@@ -53,3 +58,34 @@ def roulette(w, m, state):
             if r < acc:
                 return i
     return last
+
+
+_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
+_MIX_A = np.uint64(0xBF58476D1CE4E5B9)
+_MIX_B = np.uint64(0x94D049BB133111EB)
+_U64_30 = np.uint64(30)
+_U64_27 = np.uint64(27)
+_U64_31 = np.uint64(31)
+
+
+@njit
+def splitmix64(z):
+    """One step of splitmix64 (Steele, Lea & Flood 2014): ``z + golden``, then the finaliser;
+    ``z`` a uint64, arithmetic modulo 2**64."""
+    z = z + _GOLDEN
+    z = (z ^ (z >> _U64_30)) * _MIX_A
+    z = (z ^ (z >> _U64_27)) * _MIX_B
+    return z ^ (z >> _U64_31)
+
+
+@njit
+def stream_start(key, it, a, state):
+    """Start stream (``it``, ``a``) of the run keyed ``key``: ``state[0]`` becomes the
+    xorshift64* state ``splitmix64(splitmix64(key + it) + a)`` (never zero).
+
+    Counter-based: every ant ``a`` of iteration ``it`` (every particle of a PSO step) draws
+    from its own stream, a function of the run's key (``seed_state(seed)``), ``it`` and
+    ``a`` only, so that the ants can be built in any order, on any number of threads, with
+    the same result. ``it`` and ``a`` are non-negative integers."""
+    z = splitmix64(splitmix64(key + np.uint64(it)) + np.uint64(a))
+    state[0] = z if z != np.uint64(0) else _GOLDEN

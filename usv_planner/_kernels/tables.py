@@ -1,5 +1,4 @@
-"""Tables the ants read: the 16 grid moves (direction, length class, turn angle), the lazily
-stamped eta**beta cache, the move codes of the ``progress`` heuristic, the speed heuristic and
+"""Tables the ants read: the 16 grid moves (direction, length class, turn angle), the move codes of the ``progress`` heuristic, the speed heuristic and
 the viable (node, heading) states.
 """
 
@@ -9,7 +8,7 @@ import math
 
 import numpy as np
 
-from usv_interfaces_py._jit import njit, njit_inner
+from usv_interfaces_py._jit import njit
 from ..grid import DIRS, DIR_ANGLE, DIR_LEN
 from .layout import A_ACCEL_J, A_FP, A_OBJ_W, A_POWER_W, A_PRIOR, A_SPEEDS, F_RES, F_STOP_DT
 
@@ -29,15 +28,6 @@ _TURN_SMALL = float(_TURN_DEG[1, 2])  # 18.43 degrees
 _TURN_LARGE = float(_TURN_DEG[0, 1])  # 26.57 degrees
 
 _RAD2DEG = 180.0 / math.pi
-
-
-@njit_inner
-def eta_pow_at(node, eta_pow, eta_stamp, log_eta, beta, it):
-    """eta(node)**beta for this iteration, computed once per node and iteration (eq. 3)."""
-    if eta_stamp[node] != it:
-        eta_stamp[node] = it
-        eta_pow[node] = math.exp(beta * log_eta[node])
-    return eta_pow[node]
 
 
 @njit

@@ -23,7 +23,7 @@ Two points where "the same formula" needs care, because numba and CPython differ
   the correctly rounded square. Squares are written ``x * x`` here.
 """
 
-from .streams import Rng, _MASK64, roulette  # noqa: F401
+from .streams import Rng, _MASK64, roulette, splitmix64, stream  # noqa: F401
 from .tables import (_ANGLE, _DXY, _LEN, _LEN_CLASS, _RAD2DEG, _TURN, _turn_deg, speed_eta_pow,
                      viable_states)  # noqa: F401
 from .path import (Arrays, Path, _c_hypot, _pow, _q_at, _write_result, cost_vector, evaluate,
@@ -32,6 +32,6 @@ from .colony import (_attraction, _deposit, _of, construct, curve_runs, local_cu
                      local_out_teta, out_teta_p1, run_colony)  # noqa: F401
 from .pso import run_pso, trace_waypoints  # noqa: F401
 
-__all__ = ['Rng', 'Path', 'run_colony', 'run_pso', 'construct', 'evaluate', 'step_zone',
+__all__ = ['Rng', 'stream', 'Path', 'run_colony', 'run_pso', 'construct', 'evaluate', 'step_zone',
            'local_out_teta', 'local_curve', 'curve_runs', 'out_teta_p1', 'trace_waypoints',
            'speed_eta_pow']

@@ -13,7 +13,7 @@ from .._kernels.layout import (ACO, F_ALPHA, F_ALPHA_LS, F_BETA0, F_BETA1, F_BET
 from ..cost import C_FEASIBLE, C_OF
 from .path import (Arrays, Path, _pow, _write_result, cost_vector, evaluate, hypot, step_dt,
                    step_leaves_red, step_zone, vessel_clearance)
-from .streams import Rng, roulette
+from .streams import Rng, roulette, stream
 from .tables import _ANGLE, _LEN, _LEN_CLASS, _RAD2DEG, _TURN, speed_eta_pow
 
 
@@ -257,7 +257,7 @@ def _of(cost) -> float:
 def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, init_modes,
                init_n, best_node, best_dirs, best_modes, best_times, best_cost, conv, stats):
     """ACO (§4.1) and ACOLS (§5), variants ACO / OUT_TETA / CURVE_PATH / OC; the kernel's
-    signature and outputs (``tau``, ``tau_v``, ``best_*``, ``conv``, ``stats``, ``state``
+    signature and outputs (``tau``, ``tau_v``, ``best_*``, ``conv``, ``stats``
     modified in place); returns the best path's last row index, -1 when none is feasible.
 
     Each iteration, with beta rising linearly from beta0 to beta1:
@@ -275,7 +275,7 @@ def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, 
     """
     pb = Arrays.from_kernel_args(P)
     ip, fp = pb.ip, pb.fp
-    rng = Rng(int(state[0]))
+    key = int(state[0])  # the run's key: ant a of iteration it draws from stream(key, it, a)
     pop = ip[I_POP]
     S = ip[I_MAX_STEPS]
     n_nodes = ip[I_NX] * ip[I_NY]
@@ -303,13 +303,13 @@ def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, 
         paths: list[Path | None] = [None] * pop
         costs: list[list[float] | None] = [None] * pop
 
-        def fresh_ant() -> tuple[Path | None, list[float] | None]:
+        def fresh_ant(rng: Rng) -> tuple[Path | None, list[float] | None]:
             path = Path.start(pb)
             k, cost = construct(pb, T, Tv, beta, RULE_ACO, -1, path, S, rng, sp_pow)
             return (path, cost) if k >= 0 else (None, None)
 
         for a in range(n_global):
-            paths[a], costs[a] = fresh_ant()
+            paths[a], costs[a] = fresh_ant(stream(key, it, a))
             st[0] += 1
             if costs[a] is None or costs[a][C_FEASIBLE] == 0.0:
                 st[1] += 1
@@ -324,6 +324,7 @@ def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, 
                     src = best
                 for b in range(ip[I_NBEST]):
                     a = n_global + qi * ip[I_NBEST] + b
+                    rng = stream(key, it, a)
                     st[0] += 1
                     path, k = None, -1
                     if src is not None:
@@ -370,7 +371,7 @@ def run_colony(P, variant, iterations, state, tau, tau_v, init_node, init_dirs, 
 
     tau[:] = T
     tau_v[:] = Tv
-    return _write_result(best, best_vec, st, rng, state, stats, best_node, best_dirs, best_modes,
+    return _write_result(best, best_vec, st, stats, best_node, best_dirs, best_modes,
                          best_times, best_cost)
 
 

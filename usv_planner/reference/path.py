@@ -280,12 +280,11 @@ def vessel_clearance(pb: Arrays, x: float, y: float, t: float, d_static: float) 
     return dmin
 
 
-def _write_result(best, best_vec, st, rng, state, stats, best_node, best_dirs, best_modes,
-                  best_times, best_cost) -> int:
-    """Write the kernels' outputs in place: counters, random state, best path and its cost;
-    returns the best path's last row index, -1 when none was feasible."""
+def _write_result(best, best_vec, st, stats, best_node, best_dirs, best_modes, best_times,
+                  best_cost) -> int:
+    """Write the kernels' outputs in place: counters, best path and its cost; returns the
+    best path's last row index, -1 when none was feasible."""
     stats[:] = st
-    state[0] = np.uint64(rng.x)
     best_cost[C_OF] = math.inf
     if best is None:
         return -1

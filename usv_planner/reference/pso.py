@@ -10,7 +10,7 @@ from .._kernels.layout import (F_GOAL_X, F_GOAL_Y, F_PSO_C1, F_PSO_C2, F_PSO_W, 
                         I_TURN_SPACING)
 from ..cost import C_FEASIBLE, C_OF, C_VIOL
 from .path import Arrays, Path, _write_result, evaluate, hypot
-from .streams import Rng
+from .streams import stream
 from .tables import _DXY
 
 
@@ -79,7 +79,7 @@ def run_pso(P, iterations, state, best_node, best_dirs, best_modes, best_times, 
     """
     pb = Arrays.from_kernel_args(P)
     ip, fp = pb.ip, pb.fp
-    rng = Rng(int(state[0]))
+    key = int(state[0])  # particle p: stream(key, 0, p) to start, stream(key, it + 1, p) to move
     npart = ip[I_POP]
     K = ip[I_PSO_K]
     S = ip[I_MAX_STEPS]
@@ -91,7 +91,8 @@ def run_pso(P, iterations, state, best_node, best_dirs, best_modes, best_times, 
     gx, gy = fp[F_GOAL_X], fp[F_GOAL_Y]
     spread = 0.25 * hypot(gx - sx, gy - sy)
     pos, vel = [], []
-    for _ in range(npart):
+    for p in range(npart):
+        rng = stream(key, 0, p)
         x = [0.0] * dim
         for i in range(K):
             f = (i + 1.0) / (K + 1.0)
@@ -121,6 +122,7 @@ def run_pso(P, iterations, state, best_node, best_dirs, best_modes, best_times, 
         for p in range(npart):
             x, v = pos[p], vel[p]
             if it > 0:
+                rng = stream(key, it + 1, p)
                 for j in range(dim):
                     r1 = rng.uniform()
                     r2 = rng.uniform()
@@ -153,5 +155,5 @@ def run_pso(P, iterations, state, best_node, best_dirs, best_modes, best_times, 
                 gbest_f = fit
                 gbest = list(x)
         conv[it] = best_vec[C_OF]
-    return _write_result(best, best_vec, st, rng, state, stats, best_node, best_dirs, best_modes,
+    return _write_result(best, best_vec, st, stats, best_node, best_dirs, best_modes,
                          best_times, best_cost)

@@ -1,4 +1,5 @@
-"""The kernels' random stream in pure Python (:mod:`usv_planner._kernels.streams`).
+"""The kernels' random streams in pure Python (:mod:`usv_planner._kernels.streams`): xorshift64*,
+one stream per ant and iteration (per PSO particle and step), started by :func:`stream`.
 """
 
 from __future__ import annotations
@@ -46,3 +47,21 @@ def roulette(weights: list[float], rng: Rng) -> int:
             if r < acc:
                 return i
     return last  # r == total after rounding
+
+
+_GOLDEN = 0x9E3779B97F4A7C15
+
+
+def splitmix64(z: int) -> int:
+    """One step of splitmix64 (Steele, Lea & Flood 2014), modulo 2**64."""
+    z = (z + _GOLDEN) & _MASK64
+    z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & _MASK64
+    z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & _MASK64
+    return z ^ (z >> 31)
+
+
+def stream(key: int, it: int, a: int) -> Rng:
+    """Stream (``it``, ``a``) of the run keyed ``key``: ant ``a`` of iteration ``it`` (a PSO
+    particle of step ``it``), xorshift64* from ``splitmix64(splitmix64(key + it) + a)``."""
+    z = splitmix64((splitmix64((int(key) + it) & _MASK64) + a) & _MASK64)
+    return Rng(z or _GOLDEN)
