@@ -49,7 +49,7 @@ needs_two = pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2,
 
 
 @needs_two
-@pytest.mark.parametrize('seed', [0, 3])
+@pytest.mark.parametrize('seed', [1, 3])
 @pytest.mark.parametrize('algorithm', ALGORITHMS)
 def test_one_and_two_threads_same_result(problem, algorithm, seed):
     one = _plan_with(1, problem, algorithm, 30, seed)

@@ -32,7 +32,13 @@ BACKENDS = ('numba', 'python')
 
 
 def seed_state(seed: int) -> np.ndarray:
-    """xorshift64* state for ``seed`` (splitmix64 of the seed; never zero)."""
+    """The run's key for ``seed`` (splitmix64 of the seed; never zero), as a ``uint64[1]``.
+
+    Each ant of each iteration (each PSO particle of each step) draws from its own xorshift64*
+    stream started from the key, the iteration and the ant
+    (:func:`usv_planner._kernels.streams.stream_start`), so a run's result depends on the seed
+    only, not on the number of threads that build the ants (numba's: ``NUMBA_NUM_THREADS``
+    before the process starts, or ``numba.set_num_threads(n)``)."""
     z = (int(seed) + 0x9E3779B97F4A7C15) & 0xFFFFFFFFFFFFFFFF
     z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & 0xFFFFFFFFFFFFFFFF
     z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & 0xFFFFFFFFFFFFFFFF
