@@ -7,7 +7,17 @@ pure-Python reference compute the same floating-point results.
 
 from __future__ import annotations
 
-import numba
+import os
+
+# OpenMP threads (numba's ``omp`` threading layer) that sleep at the end of a parallel loop
+# instead of spinning: the colony opens one or two parallel loops per iteration, and on a
+# machine shared with other processes (the simulator beside the planner) spinning threads
+# wait for descheduled ones. Measured on 2 shared cores, load 14, ACO on workspace 1, 1,000
+# iterations, 2 threads: 14.9 s spinning, 2.0 s sleeping (bench/bench_threads.py). Set
+# OMP_WAIT_POLICY=ACTIVE to spin.
+os.environ.setdefault('OMP_WAIT_POLICY', 'PASSIVE')
+
+import numba  # noqa: E402
 
 JIT_OPTIONS = {'cache': True, 'nogil': True, 'fastmath': False, 'error_model': 'numpy'}
 
