@@ -14,6 +14,11 @@ prints numbers, asserts nothing.
 2. ACO, numba (1 thread and the most threads) vs the pure-Python reference: median time per
    iteration of ``--python-iterations`` reference iterations (3 repeats) against the numba
    runs of part 1, and their ratio (the reference's time scaled to the same iterations).
+3. ACO, 1 thread: the share of an iteration spent outside the parallel loop (ranking,
+   evaporation, deposits, the heuristic tables), from the whole run's time per iteration and
+   the time of the parallel loop alone (``build_ants``, 200 calls with the run's final
+   pheromone, median of 3), and the bound it sets on 2 threads (Amdahl). Less disturbed by
+   other processes than part 1: both sides run on one thread.
 
 Prints the machine (CPU model, cores, numba's threading layer) and the load average before
 and after: the ratios are measured in one run; absolute times vary between machines.
@@ -35,7 +40,9 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from usv_interfaces_py.scenario import load_scenario  # noqa: E402
-from usv_planner.optimizers import ALGORITHMS, LABELS, plan  # noqa: E402
+from usv_planner import _kernels as K  # noqa: E402
+from usv_planner.cost import N_COST  # noqa: E402
+from usv_planner.optimizers import ALGORITHMS, LABELS, plan, seed_state  # noqa: E402
 from usv_planner.problem import build_problem  # noqa: E402
 
 
@@ -61,6 +68,49 @@ def same(a, b) -> bool:
             and np.array_equal(a.convergence, b.convergence))
 
 
+def serial_share(problem, iterations: int) -> tuple[float, float]:
+    """(ms per ACO iteration in all, ms of its parallel loop alone), both on 1 thread."""
+    numba.set_num_threads(1)
+    whole = []
+    for rep in range(3):
+        t0 = time.perf_counter()
+        res = plan(problem, 'aco', iterations=iterations, seed=rep)
+        whole.append((time.perf_counter() - t0) / iterations)
+    P = problem.kernel_args()
+    ip, fp = P[K.A_IP], P[K.A_FP]
+    pop, S, nn = int(ip[K.I_POP]), int(ip[K.I_MAX_STEPS]), int(ip[K.I_NX] * ip[K.I_NY])
+    tau, tau_v = res.warm.tau.copy(), res.warm.tau_v.copy()
+    eta_pow = np.zeros(nn * 16)
+    codes = np.full(nn * 16, -1, dtype=np.int16)
+    values = np.empty(nn * 16)
+    n_val = K.move_codes(P[K.A_FREE_EDGE], P[K.A_OFFSETS], P[K.A_VIABLE], P[K.A_LOG_MOVE],
+                         codes, values, 8192)
+    beta = float(fp[K.F_BETA1])
+    for j in range(n_val):
+        eta_pow[2 * j + 2] = np.exp(beta * values[j])
+        eta_pow[2 * j + 3] = np.exp(fp[K.F_BETA_LS] * values[j])
+    sp_pow = np.zeros((4, 4, 3))
+    K.speed_eta_pow(P, beta, sp_pow)
+    rows = [np.zeros((pop, S + 1), dtype=np.int64) for _ in range(3)] + [np.zeros((pop, S + 1))]
+    plen, pcost = np.zeros(pop, dtype=np.int64), np.zeros((pop, N_COST))
+    visited = np.zeros((pop, nn), dtype=np.int32)
+    vst, astate = np.zeros(pop, dtype=np.int64), np.zeros((pop, 1), dtype=np.uint64)
+    key = seed_state(0)[0]
+
+    def build(it):
+        K.build_ants(P, tau, tau_v, eta_pow, codes, it, beta, key, pop, *rows, plen, pcost,
+                     visited, vst, astate, sp_pow)
+    build(0)
+    loop = []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        for it in range(200):
+            build(it)
+        loop.append((time.perf_counter() - t0) / 200)
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    return statistics.median(whole) * 1e3, statistics.median(loop) * 1e3
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     ap.add_argument('--iterations', type=int, default=10000)
@@ -68,6 +118,8 @@ def main() -> None:
     ap.add_argument('--algorithms', default='aco,acols_oc,pso')
     ap.add_argument('--threads', default='1,2')
     ap.add_argument('--python-iterations', type=int, default=20)
+    ap.add_argument('--serial-iterations', type=int, default=1000,
+                    help='iterations of part 3\'s whole runs (0: skip part 3)')
     args = ap.parse_args()
     algorithms = args.algorithms.split(',')
     for alg in algorithms:
@@ -120,6 +172,13 @@ def main() -> None:
             print(f'; numba {t} thread{"s" if t > 1 else ""} {per * 1e3:.3f} ms/iteration '
                   f'(numba ÷ reference {mpy / per:.0f}x)', end='')
         print()
+    if args.serial_iterations > 0:
+        whole, loop = serial_share(problem, args.serial_iterations)
+        s = max(0.0, 1.0 - loop / whole)
+        print(f'\n3. ACO, 1 thread, {args.serial_iterations} iterations (median of 3): '
+              f'{whole:.3f} ms/iteration in all, the parallel loop alone {loop:.3f} ms '
+              f'(final pheromone); outside it {s:.1%}; bound on 2 threads '
+              f'{1.0 / (s + (1.0 - s) / 2.0):.2f}x')
     print(f'\nload average after: {load()}')
 
 
