@@ -5,7 +5,6 @@ domain), no log holds a traceback, and both bags are complete (rosbags opens the
 
 from __future__ import annotations
 
-import os
 import signal
 import subprocess
 import sys

@@ -218,7 +218,7 @@ def scene_markers(
     usv_pose: ArrayLike,
     usv_size: tuple[float, float],
     vessels: ArrayLike,
-    domain,
+    domain: Any,
     plan_xy: ArrayLike = (),
     track_xy: ArrayLike = (),
     frame_id: str = MAP_FRAME,

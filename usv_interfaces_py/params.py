@@ -194,7 +194,7 @@ def init_rclpy(args: Sequence[str] | None) -> None:
         raise ConfigError('--ros-args', ' '.join(argv[1:]), text) from None
 
 
-def _context_shuts_down(_signum, _frame) -> None:
+def _context_shuts_down(_signum: int, _frame: Any) -> None:
     """The Python side of SIGINT in a node: nothing (rclpy's handler shut the context)."""
 
 

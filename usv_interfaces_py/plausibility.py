@@ -115,7 +115,8 @@ def time_to_cpa(tracks: npt.ArrayLike, state: npt.ArrayLike) -> npt.NDArray[np.f
     ``[x, y, yaw, u, v, ...]`` [s]: the time to the closest point of approach (>= 0, so 0
     for a vessel drawing away) plus the time the USV needs to cover the CPA distance at its
     speed (at least 1 m/s) -- a vessel that will pass close soon ranks first."""
-    rows = np.asarray(tracks, dtype=np.float64).reshape(len(tracks), -1)
+    rows = np.asarray(tracks, dtype=np.float64)
+    rows = rows.reshape(len(rows), -1)
     st = np.asarray(state, dtype=np.float64)
     yaw, u, v = float(st[2]), float(st[3]), float(st[4])
     c, s = math.cos(yaw), math.sin(yaw)
@@ -127,7 +128,8 @@ def time_to_cpa(tracks: npt.ArrayLike, state: npt.ArrayLike) -> npt.NDArray[np.f
         t = np.where(ww > 1e-12, -np.einsum('ij,ij->i', p, w) / ww, 0.0)
     t = np.maximum(t, 0.0)
     d_cpa = np.hypot(p[:, 0] + w[:, 0] * t, p[:, 1] + w[:, 1] * t)
-    return t + d_cpa / max(math.hypot(u, v), 1.0)
+    out: npt.NDArray[np.float64] = t + d_cpa / max(math.hypot(u, v), 1.0)
+    return out
 
 
 def nearest_tracks(tracks: npt.ArrayLike, state: npt.ArrayLike,

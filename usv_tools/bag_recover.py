@@ -37,7 +37,7 @@ def main(argv: list[str] | None = None) -> int:
     except BagError as exc:
         print(f'usv_bag_recover: {exc}', file=sys.stderr)
         return 2
-    except Exception as exc:  # noqa: BLE001 - damage no reader anticipated: one line, exit 2
+    except Exception as exc:
         print(f'usv_bag_recover: {args.bag}: cannot be recovered ({type(exc).__name__}: '
               f'{" ".join(str(exc).split())})', file=sys.stderr)
         return 2

@@ -25,7 +25,7 @@ def version() -> str:
     try:
         from importlib.metadata import version as _v
         return _v('usv_planner')
-    except Exception:  # noqa: BLE001 - running from a source tree without an install
+    except Exception:
         return '0.1.0'
 
 
