@@ -34,7 +34,7 @@ def test_same_planner_same_fingerprint(reference):
 
 
 @pytest.mark.parametrize('changes', [{'seed': 8}, {'algorithm': 'aco'},
-                                     {'replace_margin': 0.5}, {'w_time': 2.0}],
+                                     {'commit_horizon': 0.0}, {'w_time': 2.0}],
                          ids=lambda c: next(iter(c)))
 def test_another_planner_another_fingerprint(reference, changes):
     assert config_fingerprint(_config(**changes)) != reference
