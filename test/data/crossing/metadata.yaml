@@ -6,11 +6,13 @@ rosbag2_bagfile_information:
       "iterations": 30, "time_budget": 0.0, "replan_period": 5.0, "commit_horizon":
       40.0, "replace_margin": 0.0, "deviation_limit": 75.0, "tracking_allowance":
       75.0, "time_margin": 20.0, "turn_radius": -1.0, "input_timeout": 1.0, "max_stamp_jump":
-      60.0, "max_input_age": 10.0, "goal_tolerance": 0.0, "seed": 7, "goal_x": NaN,
+      60.0, "max_input_age": 10.0, "track_expiry": 60.0, "max_tracks": 50, "max_odom_speed":
+      30.0, "odom_reanchor": 10.0, "goal_tolerance": 0.0, "seed": 7, "goal_x": NaN,
       "goal_y": NaN, "grid_resolution": 0.0, "w_energy": -1.0, "w_time": -1.0, "w_collision":
       -1.0, "w_delta_teta": -1.0, "use_scenario_obstacles": true, "escape_scale":
-      0.25, "colregs": true, "drop_late_replans": false, "record": "test/data/crossing"}'
-    usv_planner.output_fingerprint: 4bbec54486acebeb
+      0.25, "colregs": true, "drop_late_replans": false, "record": "test/data/crossing",
+      "run_id": ""}'
+    usv_planner.output_fingerprint: 8441793313daf582
     usv_planner.scenario_yaml: "# Test encounter (crossing) for the planner's recorded-bag
       regression tests (test/test_replay.py).\n# Crossing: a vessel crosses the start-goal
       line from starboard when the USV gets there.\n# 3 km x 3 km (31 x 31 points),
@@ -40,11 +42,11 @@ rosbag2_bagfile_information:
   files:
   - duration:
       nanoseconds: 120000000000
-    message_count: 1819
+    message_count: 1750
     path: crossing.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 1819
+  message_count: 1750
   relative_file_paths:
   - crossing.mcap
   ros_distro: rosbags
@@ -52,7 +54,30 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 579
+  - message_count: 1
+    topic_metadata:
+      name: /obstacles/static
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 0
+          sec: 0
+        depth: 1
+        durability: transient_local
+        history: keep_last
+        lifespan:
+          nsec: 0
+          sec: 0
+        liveliness: system_default
+        liveliness_lease_duration:
+          nsec: 0
+          sec: 0
+        reliability: reliable
+      serialization_format: cdr
+      type: sensor_msgs/msg/PointCloud2
+      type_description_hash: 
+        RIHS01_9198cabf7da3796ae6fe19c4cb3bdd3525492988c70522628af5daa124bae2b5
+  - message_count: 506
     topic_metadata:
       name: /clock
       offered_qos_profiles:
@@ -121,29 +146,6 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/PointCloud2
       type_description_hash: 
         RIHS01_9198cabf7da3796ae6fe19c4cb3bdd3525492988c70522628af5daa124bae2b5
-  - message_count: 1
-    topic_metadata:
-      name: /obstacles/static
-      offered_qos_profiles:
-      - avoid_ros_namespace_conventions: false
-        deadline:
-          nsec: 0
-          sec: 0
-        depth: 1
-        durability: transient_local
-        history: keep_last
-        lifespan:
-          nsec: 0
-          sec: 0
-        liveliness: system_default
-        liveliness_lease_duration:
-          nsec: 0
-          sec: 0
-        reliability: reliable
-      serialization_format: cdr
-      type: sensor_msgs/msg/PointCloud2
-      type_description_hash: 
-        RIHS01_9198cabf7da3796ae6fe19c4cb3bdd3525492988c70522628af5daa124bae2b5
   - message_count: 24
     topic_metadata:
       name: /diagnostics
@@ -190,7 +192,7 @@ rosbag2_bagfile_information:
       type: geometry_msgs/msg/PoseStamped
       type_description_hash: 
         RIHS01_10f3786d7d40fd2b54367835614bff85d4ad3b5dab62bf8bca0cc232d73b4cd8
-  - message_count: 1
+  - message_count: 3
     topic_metadata:
       name: /plan
       offered_qos_profiles:
@@ -213,7 +215,7 @@ rosbag2_bagfile_information:
       type: nav_msgs/msg/Path
       type_description_hash: 
         RIHS01_1957a5bb3cee5da65c4e52e52b65a93df227efce4c20f8458b36e73066ca334b
-  - message_count: 1
+  - message_count: 3
     topic_metadata:
       name: /plan/markers
       offered_qos_profiles:

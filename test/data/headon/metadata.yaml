@@ -6,11 +6,13 @@ rosbag2_bagfile_information:
       "iterations": 30, "time_budget": 0.0, "replan_period": 5.0, "commit_horizon":
       40.0, "replace_margin": 0.0, "deviation_limit": 75.0, "tracking_allowance":
       75.0, "time_margin": 20.0, "turn_radius": -1.0, "input_timeout": 1.0, "max_stamp_jump":
-      60.0, "max_input_age": 10.0, "goal_tolerance": 0.0, "seed": 7, "goal_x": NaN,
+      60.0, "max_input_age": 10.0, "track_expiry": 60.0, "max_tracks": 50, "max_odom_speed":
+      30.0, "odom_reanchor": 10.0, "goal_tolerance": 0.0, "seed": 7, "goal_x": NaN,
       "goal_y": NaN, "grid_resolution": 0.0, "w_energy": -1.0, "w_time": -1.0, "w_collision":
       -1.0, "w_delta_teta": -1.0, "use_scenario_obstacles": true, "escape_scale":
-      0.25, "colregs": true, "drop_late_replans": false, "record": "test/data/headon"}'
-    usv_planner.output_fingerprint: e24d5db9d1945119
+      0.25, "colregs": true, "drop_late_replans": false, "record": "test/data/headon",
+      "run_id": ""}'
+    usv_planner.output_fingerprint: 0c5cc8ba021f8be4
     usv_planner.scenario_yaml: "# Test encounter (headon) for the planner's recorded-bag
       regression tests (test/test_replay.py).\n# Head-on: a vessel comes down the
       start-goal line from the goal.\n# 3 km x 3 km (31 x 31 points), two islands,
@@ -39,11 +41,11 @@ rosbag2_bagfile_information:
   files:
   - duration:
       nanoseconds: 120000000000
-    message_count: 1826
+    message_count: 1746
     path: headon.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 1826
+  message_count: 1746
   relative_file_paths:
   - headon.mcap
   ros_distro: rosbags
@@ -51,7 +53,7 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 584
+  - message_count: 506
     topic_metadata:
       name: /clock
       offered_qos_profiles:
@@ -189,7 +191,7 @@ rosbag2_bagfile_information:
       type: geometry_msgs/msg/PoseStamped
       type_description_hash: 
         RIHS01_10f3786d7d40fd2b54367835614bff85d4ad3b5dab62bf8bca0cc232d73b4cd8
-  - message_count: 2
+  - message_count: 1
     topic_metadata:
       name: /plan
       offered_qos_profiles:
@@ -212,7 +214,7 @@ rosbag2_bagfile_information:
       type: nav_msgs/msg/Path
       type_description_hash: 
         RIHS01_1957a5bb3cee5da65c4e52e52b65a93df227efce4c20f8458b36e73066ca334b
-  - message_count: 2
+  - message_count: 1
     topic_metadata:
       name: /plan/markers
       offered_qos_profiles:
