@@ -30,6 +30,7 @@ setup(
             'usv_replay = usv_tools.replay:main',
             'usv_demo = usv_tools.demo:main',
             'usv_bag_recover = usv_tools.bag_recover:main',
+            'usv_live = usv_tools.live:main',
         ],
     },
 )

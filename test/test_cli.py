@@ -15,7 +15,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 BIN = Path(sys.executable).parent
-TOOLS = ('usv_demo', 'usv_bench', 'usv_replay', 'usv_bag_recover')
+TOOLS = ('usv_demo', 'usv_bench', 'usv_replay', 'usv_bag_recover', 'usv_live')
 BAG = ROOT / 'test' / 'data' / 'headon'
 
 
@@ -100,6 +100,8 @@ BAD = [
     ('usv_replay', ['/no/such/bag'], 'bag'),
     ('usv_bag_recover', ['/no/such/bag'], 'BAG'),
     ('usv_bag_recover', ['{file}'], 'BAG'),
+    ('usv_live', ['--port', '-1'], '--port'),
+    ('usv_live', ['--port', 'http'], '--port'),
 ]
 
 
@@ -170,3 +172,17 @@ def test_readme_names_only_options_that_exist():
                 assert re.search(rf'(?<![\w-]){re.escape(opt)}\b', helps[tool]), \
                     f'README names {tool} {opt}, which its --help does not list: {line!r}'
     assert checked >= 10, checked
+
+
+def test_live_on_a_taken_port_one_line_exit_2():
+    import socket
+
+    with socket.socket() as s:
+        s.bind(('127.0.0.1', 0))
+        s.listen(1)
+        taken = s.getsockname()[1]
+        proc = run('usv_live', '--port', str(taken))
+    lines = proc.stderr.splitlines()
+    assert proc.returncode == 2, proc.stderr
+    assert len(lines) == 1 and 'Traceback' not in proc.stderr and '--port' in lines[0], \
+        proc.stderr

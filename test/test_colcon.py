@@ -22,7 +22,7 @@ pytestmark = pytest.mark.slow  # a colcon build of the package
 ROOT = Path(__file__).resolve().parent.parent
 BIN = Path(sys.executable).parent
 EXECUTABLES = ('planner_node', 'simulator_node', 'usv_replay', 'usv_bench', 'usv_demo',
-               'usv_bag_recover')
+               'usv_bag_recover', 'usv_live')
 IGNORE = shutil.ignore_patterns('.git', '.venv', 'build', 'install', 'log', 'out', '__pycache__',
                                 '*.egg-info', '.pytest_cache', '.hypothesis', 'data')
 

@@ -96,6 +96,7 @@ __all__ = [
     'BAG_STATE_KEY',
     'BagRecorder',
     'install_shutdown_handlers',
+    'message_definition',
     'msg_type_name',
     'qos_to_rosbags',
     'record_subscription',
@@ -125,6 +126,31 @@ def msg_type_name(msg_or_type: Any) -> str:
         msg = f'{cls!r} is not a generated ROS message class (module {cls.__module__})'
         raise RecorderError(msg)
     return f'{module[0]}/{module[1]}/{cls.__name__}'
+
+
+_JAZZY: Typestore | None = None
+
+
+def message_definition(msg_type: str, *, typestore: Typestore | None = None) -> str:
+    """The ``ros2msg`` schema of ``msg_type`` (``package/msg/Name``) exactly as the recorder
+    writes it into MCAP: the ``.msg`` text followed by each dependency after a ``=====``
+    line and ``MSG: package/Name`` (rosbags' ``generate_msgdef``, the concatenated format
+    of rosbag2's MCAP storage and of Foxglove's ``ros2msg`` schemas), from the ROS 2 Jazzy
+    typestore unless ``typestore`` is given.
+
+    Raises:
+        RecorderError: ``msg_type`` is not in the typestore.
+    """
+    global _JAZZY  # noqa: PLW0603 - one typestore per process, built on first use
+    if typestore is None:
+        if _JAZZY is None:
+            _JAZZY = get_typestore(Stores.ROS2_JAZZY)
+        typestore = _JAZZY
+    if msg_type not in typestore.fielddefs:
+        msg = f'message type {msg_type!r} is not in the typestore'
+        raise RecorderError(msg)
+    text, _ = typestore.generate_msgdef(msg_type, ros_version=2)
+    return text
 
 
 def _duration(d: Any) -> QosTime:

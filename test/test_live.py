@@ -1,0 +1,187 @@
+"""The live bridge (usv_tools.live, issue #21 items 1 and 3) with a real WebSocket client over a
+real socket, fed by a real rclpy publisher over DDS: the client speaks the Foxglove WebSocket
+protocol (server info, advertised channels, subscribe, binary message frames) and decodes
+``/plan`` and ``/plan/markers`` from the frames with mcap-ros2-support's deserializer and the
+advertised schemas, which are compared with what was published."""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import math
+import struct
+
+import numpy as np
+import pytest
+from mcap.records import Schema
+from mcap_ros2.decoder import DecoderFactory
+
+from usv_interfaces_py import topics as tp
+from usv_interfaces_py.convert import array_to_path
+from usv_interfaces_py.markers import scene_markers, track_markers
+from usv_interfaces_py.recording import message_definition
+from usv_interfaces_py.scenario import load_scenario
+from usv_tools.live import BRIDGED_TOPICS, LiveBridge
+
+websockets = pytest.importorskip('websockets')
+
+#: the Foxglove WebSocket protocol's subprotocols: the classic name and foxglove-sdk's
+SUBPROTOCOLS = ['foxglove.websocket.v1', 'foxglove.sdk.v1']
+N = 6  # messages of each topic the client must receive
+
+
+def plan_rows(i: int) -> np.ndarray:
+    n = 5 + i
+    t = 10.0 * i + np.arange(n) * 20.0
+    return np.column_stack([t, 500.0 + 100.0 * np.arange(n), np.full(n, 5000.0 + i),
+                            np.zeros(n), np.full(n, 5.0)])
+
+
+def markers(i: int):
+    from builtin_interfaces.msg import Time
+    return track_markers([np.array([[0.0, i], [100.0, 2.0 * i], [300.0, 3.0 * i]])],
+                         stamp=Time(sec=i, nanosec=0))
+
+
+async def _recv_json(ws, op: str, timeout: float = 20.0) -> dict:
+    while True:
+        frame = await asyncio.wait_for(ws.recv(), timeout)
+        if isinstance(frame, str):
+            data = json.loads(frame)
+            if data.get('op') == op:
+                return data
+
+
+def test_bridge_serves_plan_and_markers_to_a_websocket_client(rclpy_context):
+    from visualization_msgs.msg import MarkerArray
+    from nav_msgs.msg import Path as PathMsg
+    import rclpy
+
+    node = rclpy.create_node('live_test_publisher', context=rclpy_context)
+    pub_plan = node.create_publisher(PathMsg, tp.PLAN, tp.qos_for(tp.PLAN))
+    pub_markers = node.create_publisher(MarkerArray, tp.MARKERS, tp.qos_for(tp.MARKERS))
+    published = {tp.PLAN: [], tp.MARKERS: []}
+    received = {tp.PLAN: [], tp.MARKERS: []}
+    wire = {tp.PLAN: set(), tp.MARKERS: set()}
+    for topic, cls in ((tp.PLAN, PathMsg), (tp.MARKERS, MarkerArray)):
+        node.create_subscription(cls, topic, lambda data, t=topic: wire[t].add(bytes(data)),
+                                 tp.qos_for(topic), raw=True)
+    from rclpy.executors import SingleThreadedExecutor
+    executor = SingleThreadedExecutor(context=rclpy_context)
+    executor.add_node(node)
+
+    def index_of(topic, msg):
+        """Which of our messages ``msg`` (decoded from a frame) is, by its content."""
+        if topic == tp.PLAN:
+            i = msg.header.stamp.sec // 10
+            ok = i < len(published[topic]) and len(msg.poses) == len(plan_rows(i))
+        else:
+            i = msg.markers[0].header.stamp.sec if msg.markers else -1
+            ok = 0 <= i < len(published[topic]) and msg.markers[0].ns == 'predicted_tracks'
+        return i if ok else None
+
+    async def client(url: str) -> dict:
+        async with websockets.connect(url, subprotocols=SUBPROTOCOLS, max_size=None) as ws:
+            assert ws.subprotocol in SUBPROTOCOLS
+            info = await _recv_json(ws, 'serverInfo')
+            assert 'time' in info['capabilities'] and 'cdr' in info['supportedEncodings']
+            channels = {}
+            while set(channels) != set(BRIDGED_TOPICS):
+                for ch in (await _recv_json(ws, 'advertise'))['channels']:
+                    channels[ch['topic']] = ch
+            for topic, ch in channels.items():
+                assert ch['encoding'] == 'cdr' and ch['schemaEncoding'] == 'ros2msg'
+                assert ch['schemaName'] == tp.TOPIC_TYPES[topic]
+                assert ch['schema'] == message_definition(tp.TOPIC_TYPES[topic])
+            subs = {1: channels[tp.PLAN], 2: channels[tp.MARKERS]}
+            await ws.send(json.dumps({'op': 'subscribe', 'subscriptions': [
+                {'id': sid, 'channelId': ch['id']} for sid, ch in subs.items()]}))
+            decoders = {sid: DecoderFactory().decoder_for('cdr', Schema(
+                id=sid, name=ch['schemaName'], encoding='ros2msg', data=ch['schema'].encode()))
+                for sid, ch in subs.items()}
+            i = 0
+            while min(len(v) for v in received.values()) < N:
+                assert i < 400, f'the client received {received!r} of {i} published each'
+                plan, arr = array_to_path(plan_rows(i)), markers(i)
+                pub_plan.publish(plan)
+                pub_markers.publish(arr)
+                published[tp.PLAN].append(plan)
+                published[tp.MARKERS].append(arr)
+                i += 1
+                for _ in range(4):
+                    executor.spin_once(timeout_sec=0.0)
+                try:
+                    while True:
+                        frame = await asyncio.wait_for(ws.recv(), 0.05)
+                        if isinstance(frame, bytes) and frame[0] == 0x01:  # message data
+                            sid, log_time = struct.unpack_from('<IQ', frame, 1)
+                            payload = frame[13:]
+                            topic = subs[sid]['topic']
+                            received[topic].append((payload, decoders[sid](payload)))
+                except TimeoutError:
+                    pass
+            return channels
+
+    bridge = LiveBridge(port=0)
+    try:
+        bridge.start()
+        assert bridge.host == '127.0.0.1' and bridge.port > 0
+        asyncio.run(client(bridge.url))
+    finally:
+        bridge.close()
+        idle = 0
+        while idle < 10:  # every raw sample our own subscriber was sent
+            before = sum(len(w) for w in wire.values())
+            executor.spin_once(timeout_sec=0.05)
+            idle = idle + 1 if sum(len(w) for w in wire.values()) == before else 0
+        executor.shutdown()
+        node.destroy_node()
+
+    for topic in (tp.PLAN, tp.MARKERS):
+        # ours by content (a frame from another process sharing the domain on this machine
+        # is left out); each exactly the bytes DDS delivered to a raw subscriber of our own
+        ours = [(p, m) for p, m in received[topic] if index_of(topic, m) is not None]
+        assert len(ours) >= N - 1, (topic, len(received[topic]))
+        for p, _ in ours:
+            assert p in wire[topic], f'{topic}: a frame that is not the bytes published'
+        received[topic] = ours
+        idx = [index_of(topic, m) for _, m in ours]
+        # in order, none lost after the first (which may have come before the subscription)
+        assert idx == sorted(idx)
+        assert idx[-1] - idx[1] == len(idx) - 2, idx
+    for payload, msg in received[tp.PLAN]:
+        i = index_of(tp.PLAN, msg)
+        rows = plan_rows(i)
+        assert msg.header.frame_id == 'map' and len(msg.poses) == len(rows)
+        for pose, row in zip(msg.poses, rows):
+            assert pose.pose.position.x == pytest.approx(row[1])
+            assert pose.pose.position.y == pytest.approx(row[2])
+            assert pose.header.stamp.sec + pose.header.stamp.nanosec * 1e-9 == \
+                pytest.approx(row[0])
+    for payload, msg in received[tp.MARKERS]:
+        i = index_of(tp.MARKERS, msg)
+        (m,) = msg.markers
+        assert m.ns == 'predicted_tracks' and m.header.stamp.sec == i
+        assert [(p.x, p.y) for p in m.points] == [(0.0, i), (100.0, 2.0 * i), (300.0, 3.0 * i)]
+
+
+def test_scene_markers_round_trip_through_the_advertised_schema(tmp_path):
+    """The scene (the biggest message) decodes with the schema the bridge advertises."""
+    from builtin_interfaces.msg import Time
+    from rclpy.serialization import serialize_message
+
+    scenario = load_scenario('config/workspace1.yaml')
+    vessels = np.array([[v.id, v.x, v.y, v.speed * math.cos(v.heading),
+                         v.speed * math.sin(v.heading), v.heading, v.speed, v.length, v.beam]
+                        for v in scenario.vessels])
+    scene = scene_markers(stamp=Time(sec=3), islands=scenario.static_obstacles,
+                          safety_distance=scenario.ship_domain.usv_safety_distance,
+                          usv_pose=scenario.start[:3], usv_size=(88.0, 13.0), vessels=vessels,
+                          domain=scenario.ship_domain, plan_xy=[(0, 0), (1, 1)],
+                          track_xy=[(0, 0)])
+    schema = Schema(id=1, name='visualization_msgs/msg/MarkerArray', encoding='ros2msg',
+                    data=message_definition('visualization_msgs/msg/MarkerArray').encode())
+    decoded = DecoderFactory().decoder_for('cdr', schema)(serialize_message(scene))
+    assert [m.ns for m in decoded.markers] == [m.ns for m in scene.markers]
+    track = [m for m in decoded.markers if m.ns == 'scene/track'][0]
+    assert track.action == 2  # one point: nothing to draw, DELETE

@@ -1,0 +1,215 @@
+"""``usv_live``: watch a run live in the Foxglove app — a bridge from the ROS 2 graph to the
+Foxglove WebSocket protocol (``foxglove-sdk``).
+
+    usv_live [--port 8765] [--host 127.0.0.1]      # or: usv_demo --foxglove [PORT]
+
+Serves the run's topics (:data:`BRIDGED_TOPICS`: ``/usv/odom``, ``/obstacles/tracks``,
+``/obstacles/static``, ``/plan``, ``/plan/markers``, ``/scene/markers``, ``/diagnostics``,
+``/usv/power``) as ROS 2 channels: each channel's schema is the topic type's ``.msg``
+definition with its dependencies (``ros2msg``, the concatenated text the recorder writes into
+MCAP: :func:`usv_interfaces_py.recording.message_definition`) and each message is the CDR
+bytes as the node published them (raw subscriptions: nothing is decoded or re-encoded). The
+server advertises the ``time`` capability and broadcasts the sim time of ``/clock``, so the
+app's clock is the simulation's; each message is logged at that sim time.
+
+It listens on 127.0.0.1 (this machine only) unless ``--host`` says otherwise. In the
+Foxglove app: *Open connection* -> *Foxglove WebSocket* -> ``ws://localhost:8765``; the
+layout ``docs/foxglove_layout.json`` (import it from the app's *Layouts* menu) shows the 3D
+scene, speed and energy plots and the diagnostics.
+
+The bridge listens on its own rclpy context (``ROS_DOMAIN_ID`` from the environment, as
+``usv_demo`` prints it) and never publishes to the graph.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import threading
+import time
+from collections import Counter
+from typing import Any
+
+from usv_interfaces_py import topics as tp
+from usv_interfaces_py.recording import message_definition
+
+from .cli import Parser, port
+
+__all__ = ['BRIDGED_TOPICS', 'DEFAULT_PORT', 'LiveBridge', 'main']
+
+#: what the bridge serves (SPEC §4's topics, and the simulator's scene)
+BRIDGED_TOPICS: tuple[str, ...] = (tp.ODOM, tp.TRACKS, tp.STATIC, tp.PLAN, tp.MARKERS,
+                                   tp.SCENE, tp.DIAGNOSTICS, tp.POWER)
+#: the Foxglove WebSocket protocol's usual port (the app's default connection)
+DEFAULT_PORT = 8765
+#: messages buffered per client before the server drops the oldest (foxglove-sdk's
+#: ``message_backlog_size``; its default is 1024)
+BACKLOG = 4096
+_TIME_BROADCAST_S = 0.05  # [s wall] at most 20 time updates a second
+
+
+class LiveBridge:
+    """The bridge: a Foxglove WebSocket server fed by raw subscriptions to :data:`BRIDGED_TOPICS`.
+
+    ``with LiveBridge(port=0) as bridge:`` starts it (``port`` 0: any free port, then
+    :attr:`port`); :attr:`counts` are the messages logged per topic.
+    """
+
+    def __init__(self, *, host: str = '127.0.0.1', port: int = DEFAULT_PORT,
+                 topics: tuple[str, ...] = BRIDGED_TOPICS, name: str = 'usv_planner',
+                 backlog: int = BACKLOG) -> None:
+        self.host, self.requested_port, self.topics = host, int(port), tuple(topics)
+        self.name, self.backlog = name, int(backlog)
+        self.counts: Counter[str] = Counter()
+        self.port: int | None = None
+        self._server = None
+        self._ctx = None
+        self._thread: threading.Thread | None = None
+        self._sim_ns = 0
+        self._last_time_wall = 0.0
+
+    # -- life cycle ---------------------------------------------------------------------
+    def start(self) -> LiveBridge:
+        import foxglove
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from rosgraph_msgs.msg import Clock
+
+        self._fox = foxglove.Context()
+        self._channels = {}
+        for topic in self.topics:
+            msg_type = tp.TOPIC_TYPES[topic]
+            schema = foxglove.Schema(name=msg_type, encoding='ros2msg',
+                                     data=message_definition(msg_type).encode())
+            self._channels[topic] = foxglove.Channel(topic, schema=schema,
+                                                     message_encoding='cdr',
+                                                     context=self._fox)
+        self._server = foxglove.start_server(
+            name=self.name, host=self.host, port=self.requested_port, context=self._fox,
+            capabilities=[foxglove.Capability.Time], supported_encodings=['cdr'],
+            message_backlog_size=self.backlog)
+        self.port = self._server.port
+        self._ctx = rclpy.Context()
+        rclpy.init(context=self._ctx, signal_handler_options=_no_signal_handlers())
+        self._node = rclpy.create_node('usv_live_bridge', context=self._ctx)
+        for topic in self.topics:
+            cls = _message_class(tp.TOPIC_TYPES[topic])
+            self._node.create_subscription(cls, topic, self._forwarder(topic),
+                                           tp.qos_for(topic), raw=True)
+        self._node.create_subscription(Clock, tp.CLOCK, self._on_clock, tp.qos_for(tp.CLOCK))
+        self._exec = SingleThreadedExecutor(context=self._ctx)
+        self._exec.add_node(self._node)
+        self._thread = threading.Thread(target=self._spin, name='usv-live-bridge',
+                                        daemon=True)
+        self._thread.start()
+        return self
+
+    def close(self) -> None:
+        ctx, self._ctx = self._ctx, None
+        if ctx is not None:
+            try:
+                ctx.try_shutdown()
+            except Exception:  # noqa: BLE001 - shut down under us
+                pass
+        if self._thread is not None:
+            self._thread.join(timeout=5.0)
+            self._thread = None
+        if ctx is not None:
+            try:
+                self._exec.shutdown()
+                self._node.destroy_node()
+            except Exception:  # noqa: BLE001
+                pass
+        if self._server is not None:
+            server, self._server = self._server, None
+            server.stop()
+
+    def __enter__(self) -> LiveBridge:
+        return self.start()
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    @property
+    def url(self) -> str:
+        return f'ws://{self.host}:{self.port}'
+
+    # -- executor thread ----------------------------------------------------------------
+    def _spin(self) -> None:
+        try:
+            while self._ctx is not None and self._ctx.ok():
+                self._exec.spin_once(timeout_sec=0.1)
+        except Exception:  # noqa: BLE001 - the context was shut down under the executor
+            pass
+
+    def _forwarder(self, topic: str):
+        channel = self._channels[topic]
+
+        def forward(data: bytes) -> None:
+            channel.log(bytes(data), log_time=self._sim_ns or time.time_ns())
+            self.counts[topic] += 1
+
+        return forward
+
+    def _on_clock(self, msg: Any) -> None:
+        self._sim_ns = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
+        now = time.monotonic()
+        if now - self._last_time_wall >= _TIME_BROADCAST_S and self._server is not None:
+            self._last_time_wall = now
+            self._server.broadcast_time(self._sim_ns)
+
+
+def _no_signal_handlers():
+    """rclpy's signal handlers stay the host process's (usv_demo's own, or rclpy's default
+    once); a second context installs none."""
+    from rclpy.signals import SignalHandlerOptions
+    return SignalHandlerOptions.NO
+
+
+def _message_class(msg_type: str):
+    """The rclpy message class of ``package/msg/Name``."""
+    import importlib
+
+    pkg, _, name = msg_type.split('/')
+    return getattr(importlib.import_module(f'{pkg}.msg'), name)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Console script ``usv_live``."""
+    ap = Parser(prog='usv_live', description=__doc__.split('\n\n')[0],
+                epilog='Exit code 0 after Ctrl-C; 2: a bad argument, or the port is taken\n'
+                '(one line naming it).')
+    ap.add_argument('--port', type=port, default=DEFAULT_PORT, metavar='PORT',
+                    help='TCP port of the WebSocket server, 0 = any free port (default '
+                    '%(default)s)')
+    ap.add_argument('--host', default='127.0.0.1', metavar='HOST',
+                    help='address to listen on (default %(default)s: this machine only; '
+                    '0.0.0.0 = every interface, an explicit choice)')
+    try:
+        args = ap.parse_args(argv)
+    except SystemExit as exc:  # --help, --version (0) or a bad argument (2, one line)
+        return int(exc.code or 0)
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    bridge = LiveBridge(host=args.host, port=args.port)
+    try:
+        bridge.start()
+    except Exception as exc:  # noqa: BLE001 - a taken port, a bad address: one line
+        print(f'usv_live: error: --host {args.host} --port {args.port}: cannot serve '
+              f'({" ".join(str(exc).split())})', file=sys.stderr)
+        bridge.close()
+        return 2
+    print(f'usv_live: serving {", ".join(bridge.topics)} on {bridge.url} (ROS_DOMAIN_ID='
+          f'{os.environ.get("ROS_DOMAIN_ID", "0")}); Ctrl-C to stop', file=sys.stderr)
+    try:
+        while True:
+            time.sleep(1.0)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        bridge.close()
+        print(f'usv_live: stopped; messages served: {dict(bridge.counts)}', file=sys.stderr)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
