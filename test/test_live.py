@@ -185,3 +185,26 @@ def test_scene_markers_round_trip_through_the_advertised_schema(tmp_path):
     assert [m.ns for m in decoded.markers] == [m.ns for m in scene.markers]
     track = [m for m in decoded.markers if m.ns == 'scene/track'][0]
     assert track.action == 2  # one point: nothing to draw, DELETE
+
+
+def test_foxglove_layout_names_only_bridged_topics():
+    """docs/foxglove_layout.json: a 3D scene, speed and energy plots and the diagnostics, on
+    topics the bridge serves (and a layout tree that names only panels it configures)."""
+    from pathlib import Path
+    import re
+
+    root = Path(__file__).resolve().parent.parent
+    layout = json.loads((root / 'docs' / 'foxglove_layout.json').read_text())
+    panels = layout['configById']
+    kinds = {pid.split('!')[0] for pid in panels}
+    assert {'3D', 'Plot', 'DiagnosticSummary'} <= kinds
+
+    def leaves(node):
+        return [node] if isinstance(node, str) else leaves(node['first']) + leaves(node['second'])
+
+    assert sorted(leaves(layout['layout'])) == sorted(panels)
+    text = json.dumps(panels)
+    named = set(re.findall(r'"(/[a-z_/]+?)(?:[."\[])', text))
+    assert named, text
+    assert named <= set(BRIDGED_TOPICS), named - set(BRIDGED_TOPICS)
+    assert {'/scene/markers', '/usv/odom', '/usv/power', '/diagnostics'} <= named

@@ -460,6 +460,31 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     return args
 
 
+def start_live(args: argparse.Namespace, env: dict):
+    """With ``--foxglove``: the live bridge (:class:`usv_tools.live.LiveBridge`) on the
+    run's ROS domain, started before the nodes; None without it, False (after one line on
+    stderr) when it cannot serve (the port taken, an address not of this machine)."""
+    if args.foxglove is None:
+        return None
+    from .live import LiveBridge
+
+    os.environ['ROS_DOMAIN_ID'] = env['ROS_DOMAIN_ID']
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE',
+                          env.get('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST'))
+    bridge = LiveBridge(host=args.foxglove_host, port=args.foxglove)
+    try:
+        bridge.start()
+    except Exception as exc:  # noqa: BLE001 - a taken port, a foreign address: one line
+        bridge.close()
+        print(f'usv_demo: error: --foxglove {args.foxglove} --foxglove-host '
+              f'{args.foxglove_host}: cannot serve ({" ".join(str(exc).split())})',
+              file=sys.stderr)
+        return False
+    print(f'usv_demo: live on {bridge.url} (Foxglove app: Open connection, Foxglove '
+          'WebSocket; layout docs/foxglove_layout.json)', file=sys.stderr)
+    return bridge
+
+
 def main(argv: list[str] | None = None) -> int:
     try:
         args = parse_args(argv)
@@ -492,6 +517,9 @@ def main(argv: list[str] | None = None) -> int:
     if not os.environ.get('ROS_DOMAIN_ID'):
         print(f'usv_demo: ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]} (its own; set ROS_DOMAIN_ID to '
               'choose one, e.g. to watch with ros2 topic echo)', file=sys.stderr)
+    live = start_live(args, env)
+    if live is False:
+        return 2
     gx, gy = scenario.goal
     planner_cmd = [sys.executable, '-m', 'usv_planner.node'] + ros_args({
         'scenario': scenario_path, 'use_sim_time': True, 'algorithm': args.algorithm,
@@ -540,6 +568,10 @@ def main(argv: list[str] | None = None) -> int:
         _stop(planner)
         for f in logs.values():
             f.close()
+        if live is not None:
+            live.close()
+            print(f'usv_demo: served live: {dict(sorted(live.counts.items()))}',
+                  file=sys.stderr)
     wall = time.monotonic() - t0
     summary_file = out / 'simulator_summary.json'
     if not summary_file.exists():

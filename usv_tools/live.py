@@ -45,6 +45,10 @@ DEFAULT_PORT = 8765
 #: messages buffered per client before the server drops the oldest (foxglove-sdk's
 #: ``message_backlog_size``; its default is 1024)
 BACKLOG = 4096
+#: the bridge's subscription depth (keep-last) on the topics that are not latched: at 100x
+#: real time /usv/odom, /obstacles/tracks and /usv/power come at 1000 messages per wall second
+#: each, and a keep-last queue overwrites what the executor has not taken yet
+SUBSCRIPTION_DEPTH = 5000
 _TIME_BROADCAST_S = 0.05  # [s wall] at most 20 time updates a second
 
 
@@ -94,8 +98,10 @@ class LiveBridge:
         self._node = rclpy.create_node('usv_live_bridge', context=self._ctx)
         for topic in self.topics:
             cls = _message_class(tp.TOPIC_TYPES[topic])
-            self._node.create_subscription(cls, topic, self._forwarder(topic),
-                                           tp.qos_for(topic), raw=True)
+            qos = tp.qos_for(topic)
+            if topic not in tp.LATCHED_TOPICS:  # a deep queue: a busy moment drops nothing
+                qos.depth = max(qos.depth, SUBSCRIPTION_DEPTH)
+            self._node.create_subscription(cls, topic, self._forwarder(topic), qos, raw=True)
         self._node.create_subscription(Clock, tp.CLOCK, self._on_clock, tp.qos_for(tp.CLOCK))
         self._exec = SingleThreadedExecutor(context=self._ctx)
         self._exec.add_node(self._node)
