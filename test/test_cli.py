@@ -153,25 +153,28 @@ def test_bag_recover_flipped_bytes_one_line_exit_2(tmp_path):
 
 def test_readme_names_only_options_that_exist():
     """Every ``--option`` the README names for a tool is in that tool's --help (the README's
-    commands are checked against the parsers, so neither drifts)."""
+    commands are checked against the parsers, so neither drifts). An option belongs to the
+    tool named last before it in the same paragraph, bullet or code line."""
     helps = {tool: run(tool, '--help').stdout for tool in TOOLS}
     readme = (ROOT / 'README.md').read_text()
+    blocks = re.split(r'\n\s*\n|\n(?=- )|\n(?=```)', readme)
+    token = re.compile(r'(?<![\w-])(' + '|'.join(TOOLS) + r')(?![\w-])|(?<![\w-])(--[a-z][a-z-]*)'
+                       r'|([\w/.-]+\.(?:py|sh))')  # a script named: its options are its own
     checked = 0
-    for line in readme.splitlines():
-        for tool in TOOLS:
-            if tool not in line:
-                continue
-            # the options written after the tool's name on that line, up to the next tool
-            tail = line.split(tool, 1)[1]
-            for other in TOOLS:
-                tail = tail.split(other, 1)[0]
-            for opt in re.findall(r'(?<![\w-])(--[a-z][a-z-]*)', tail):
-                if opt in ('--ros-args', '--params-file', '--fast'):
+    for block in blocks:
+        for line in (block.splitlines() if block.lstrip().startswith('```') else [block]):
+            tool = None
+            for m in token.finditer(line):
+                if m.group(1) or m.group(3):
+                    tool = m.group(1)
+                    continue
+                opt = m.group(2)
+                if tool is None or opt in ('--ros-args', '--params-file', '--fast'):
                     continue
                 checked += 1
-                assert re.search(rf'(?<![\w-]){re.escape(opt)}\b', helps[tool]), \
+                assert re.search(rf'(?<![\w-]){re.escape(opt)}(?![\w-])', helps[tool]), \
                     f'README names {tool} {opt}, which its --help does not list: {line!r}'
-    assert checked >= 10, checked
+    assert checked >= 25, checked
 
 
 def test_live_on_a_taken_port_one_line_exit_2():

@@ -9,8 +9,9 @@ Serves the run's topics (:data:`BRIDGED_TOPICS`: ``/usv/odom``, ``/obstacles/tra
 definition with its dependencies (``ros2msg``, the concatenated text the recorder writes into
 MCAP: :func:`usv_interfaces_py.recording.message_definition`) and each message is the CDR
 bytes as the node published them (raw subscriptions: nothing is decoded or re-encoded). The
-server advertises the ``time`` capability and broadcasts the sim time of ``/clock``, so the
-app's clock is the simulation's; each message is logged at that sim time.
+server advertises the ``time`` capability and broadcasts the sim time (the latest header stamp
+of the stamped topics, read from the CDR bytes in place), so the app's clock is the
+simulation's; each message is logged at that sim time.
 
 It listens on 127.0.0.1 (this machine only) unless ``--host`` says otherwise. In the
 Foxglove app: *Open connection* -> *Foxglove WebSocket* -> ``ws://localhost:8765``; the
@@ -24,11 +25,11 @@ The bridge listens on its own rclpy context (``ROS_DOMAIN_ID`` from the environm
 from __future__ import annotations
 
 import os
+import struct
 import sys
 import threading
 import time
 from collections import Counter
-from typing import Any
 
 from usv_interfaces_py import topics as tp
 from usv_interfaces_py.recording import message_definition
@@ -50,6 +51,10 @@ BACKLOG = 4096
 #: each, and a keep-last queue overwrites what the executor has not taken yet
 SUBSCRIPTION_DEPTH = 5000
 _TIME_BROADCAST_S = 0.05  # [s wall] at most 20 time updates a second
+#: topics whose message starts with a std_msgs/Header: in little-endian CDR its stamp (int32
+#: sec, uint32 nanosec) follows the 4-byte encapsulation header
+_STAMPED = frozenset({tp.ODOM, tp.TRACKS, tp.STATIC, tp.PLAN, tp.DIAGNOSTICS})
+_STAMP = struct.Struct('<iI')
 
 
 class LiveBridge:
@@ -77,7 +82,6 @@ class LiveBridge:
         import foxglove
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
-        from rosgraph_msgs.msg import Clock
 
         self._fox = foxglove.Context()
         self._channels = {}
@@ -102,7 +106,6 @@ class LiveBridge:
             if topic not in tp.LATCHED_TOPICS:  # a deep queue: a busy moment drops nothing
                 qos.depth = max(qos.depth, SUBSCRIPTION_DEPTH)
             self._node.create_subscription(cls, topic, self._forwarder(topic), qos, raw=True)
-        self._node.create_subscription(Clock, tp.CLOCK, self._on_clock, tp.qos_for(tp.CLOCK))
         self._exec = SingleThreadedExecutor(context=self._ctx)
         self._exec.add_node(self._node)
         self._thread = threading.Thread(target=self._spin, name='usv-live-bridge',
@@ -150,19 +153,26 @@ class LiveBridge:
 
     def _forwarder(self, topic: str):
         channel = self._channels[topic]
+        stamped = topic in _STAMPED
 
         def forward(data: bytes) -> None:
-            channel.log(bytes(data), log_time=self._sim_ns or time.time_ns())
+            data = bytes(data)
+            if stamped and len(data) >= 12 and data[1] == 1:  # CDR_LE: the header stamp
+                sec, nanosec = _STAMP.unpack_from(data, 4)
+                self._advance_time(sec * 1_000_000_000 + nanosec)
+            channel.log(data, log_time=self._sim_ns or time.time_ns())
             self.counts[topic] += 1
 
         return forward
 
-    def _on_clock(self, msg: Any) -> None:
-        self._sim_ns = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
+    def _advance_time(self, sim_ns: int) -> None:
+        if sim_ns <= self._sim_ns:
+            return
+        self._sim_ns = sim_ns
         now = time.monotonic()
         if now - self._last_time_wall >= _TIME_BROADCAST_S and self._server is not None:
             self._last_time_wall = now
-            self._server.broadcast_time(self._sim_ns)
+            self._server.broadcast_time(sim_ns)
 
 
 def _no_signal_handlers():
