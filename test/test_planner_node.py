@@ -161,24 +161,47 @@ class Session:
         return self.diag_for(k)
 
 
+def start_planner(ros_env, bag, *params: str) -> subprocess.Popen:
+    """planner_node on SCENARIO in sim time, recording to ``bag``, with ``-p`` ``params``."""
+    import os
+    for key in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE', 'RMW_IMPLEMENTATION'):
+        os.environ[key] = ros_env[key]  # the test's own nodes on the same domain
+    args = []
+    for p in ('use_sim_time:=true', f'scenario:={SCENARIO}', 'iterations:=15',
+              f'replan_period:={PERIOD}', 'seed:=1', f'record:={bag}', *params):
+        args += ['-p', p]
+    return subprocess.Popen([sys.executable, '-m', 'usv_planner.node', '--ros-args', *args],
+                            env=ros_env, cwd=ROOT, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+
+
+def stop_session(proc: subprocess.Popen, s: Session, context, out: dict) -> None:
+    """SIGINT the planner (its output and exit code into ``out``), close the driver."""
+    import rclpy
+
+    proc.send_signal(signal.SIGINT)
+    try:
+        out['stdout'], _ = proc.communicate(timeout=30)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        out['stdout'], _ = proc.communicate()
+    out['returncode'] = proc.returncode
+    s.node.destroy_node()
+    rclpy.try_shutdown(context=context)
+
+
 @pytest.fixture(scope='module')
 def session(ros_env, tmp_path_factory):
     import rclpy
     from rclpy.context import Context
 
-    import os
-    for key in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE', 'RMW_IMPLEMENTATION'):
-        os.environ[key] = ros_env[key]
     bag = tmp_path_factory.mktemp('planner') / 'bag'
-    proc = subprocess.Popen(
-        [sys.executable, '-m', 'usv_planner.node', '--ros-args', '-p', 'use_sim_time:=true',
-         '-p', f'scenario:={SCENARIO}', '-p', 'iterations:=15', '-p', f'replan_period:={PERIOD}',
-         '-p', 'seed:=1', '-p', f'record:={bag}',
-         # the script holds the odometry still: every replan from it, grid paths published
-         # (commitment and fillets are tested in test_flight.py and over DDS in
-         # test_closed_loop.py)
-         '-p', 'commit_horizon:=0.0', '-p', 'turn_radius:=0.0'],
-        env=ros_env, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    # the script holds the odometry still: every replan from it, grid paths published
+    # (commitment and fillets are tested in test_flight.py and over DDS in
+    # test_closed_loop.py); the script teleports the odometry (into a margin, to the goal),
+    # which the jump rule would refuse: test_planner_hostile.py tests that rule
+    proc = start_planner(ros_env, bag, 'commit_horizon:=0.0', 'turn_radius:=0.0',
+                         'max_odom_speed:=0.0')
     context = Context()
     rclpy.init(context=context)
     s = Session(context, load_scenario(SCENARIO))
@@ -201,22 +224,18 @@ def session(ros_env, tmp_path_factory):
         # phase 3: empty tracks -> a plan without vessels
         out['phases']['empty_tracks'] = s.run_until_replan(5, tracks=np.zeros((0, 7)))
         # phase 4: odometry inside island 0's safety margin -> an escape plan, WARN
-        out['phases']['escape'] = s.run_until_replan(6, state=[*IN_MARGIN, 0.0, 5.0, 0.0, 0.0])
-        # phase 5: goal inside a static obstacle -> ERROR
+        # (the first replan all of whose inputs are stamped after the phase began: the
+        # previous phase may have stepped past replan 6's time while waiting for its report)
+        k = math.floor(s.t / PERIOD + 1e-9) + 1
+        out['phases']['escape'] = s.run_until_replan(k, state=[*IN_MARGIN, 0.0, 5.0, 0.0, 0.0])
+        # phase 5: goal inside a static obstacle -> refused, the previous goal stays
         s.publish_goal(*GOAL_IN_ISLAND)
-        out['phases']['goal_in_obstacle'] = s.run_until_replan(7)
+        out['phases']['goal_in_obstacle'] = s.run_until_replan(
+            math.floor(s.t / PERIOD + 1e-9) + 1)
         _hostile_phases(s, out['phases'])
         s.spin(0.5)
     finally:
-        proc.send_signal(signal.SIGINT)
-        try:
-            out['stdout'], _ = proc.communicate(timeout=30)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            out['stdout'], _ = proc.communicate()
-        out['returncode'] = proc.returncode
-        s.node.destroy_node()
-        rclpy.try_shutdown(context=context)
+        stop_session(proc, s, context, out)
     return out
 
 
@@ -326,7 +345,8 @@ def test_plan_appears_after_goal(session):
         assert t in plans
         path = plans[t]
         assert path[0, 0] == pytest.approx(t)
-        assert math.hypot(path[-1, 1] - GOAL_XY[0], path[-1, 2] - GOAL_XY[1]) < 1e-6  # the goal itself
+        # the goal itself
+        assert math.hypot(path[-1, 1] - GOAL_XY[0], path[-1, 2] - GOAL_XY[1]) < 1e-6
 
 
 def test_plans_obey_turn_limit_and_speed_modes(session):
@@ -405,9 +425,10 @@ def test_at_the_goal_it_reports_goal_reached_and_stops_planning(session):
     assert session['phases']['plans_after_goal'] == 0
 
 
-def test_empty_tracks_still_plan(session):
+def test_empty_tracks_still_plan_and_say_the_vessels_vanished(session):
     status, values = session['phases']['empty_tracks']
-    assert status.level == bytes([0]), status.message
+    assert status.level == bytes([1]), status.message  # WARN: vessels were tracked before
+    assert '/obstacles/tracks is empty after 1 vessel(s) were tracked' in status.message
     assert values['tracks'] == '0'
     assert round(float(values['plan_start_s']), 6) in _plans_by_stamp(session)
 
@@ -423,14 +444,16 @@ def test_inside_a_margin_gets_an_escape_plan(session):
     assert math.hypot(path[-1, 1] - GOAL_XY[0], path[-1, 2] - GOAL_XY[1]) < 1e-6
 
 
-def test_goal_inside_obstacle_is_an_error_without_plan(session):
+def test_goal_inside_obstacle_is_refused_and_the_previous_goal_stays(session):
     status, values = session['phases']['goal_in_obstacle']
-    assert status.level == bytes([2])
-    assert 'inside static obstacle' in status.message
-    start = float(values['plan_start_s'])
-    for t, path in _plans_by_stamp(session).items():
-        assert t < start or math.hypot(path[-1, 1] - GOAL_IN_ISLAND[0],
-                                       path[-1, 2] - GOAL_IN_ISLAND[1]) > 250.0
+    refusals = session['session'].refusals('/goal_pose')
+    assert any('inside charted island 0' in r for r in refusals), refusals
+    assert status.level == bytes([0]) and values['published'] == 'True', status.message
+    path = _plans_by_stamp(session)[round(float(values['plan_start_s']), 6)]
+    assert math.hypot(path[-1, 1] - GOAL_XY[0], path[-1, 2] - GOAL_XY[1]) < 1e-6
+    for path in _plans_by_stamp(session).values():
+        assert math.hypot(path[-1, 1] - GOAL_IN_ISLAND[0],
+                          path[-1, 2] - GOAL_IN_ISLAND[1]) > 250.0
 
 
 def test_node_exits_cleanly_on_sigint(session):
@@ -480,6 +503,10 @@ def test_bad_parameter_exits_2_with_one_line(ros_env, tmp_path):
     garbage.write_text('planner_node: [unclosed\n')
     unknown = tmp_path / 'unknown.yaml'
     unknown.write_text('planner_node:\n  ros__parameters:\n    algoritm: aco\n')
+    a_file = tmp_path / 'a_file'
+    a_file.write_text('x')
+    binary = tmp_path / 'binary.yaml'
+    binary.write_bytes(bytes(range(256)))
     no_vessel = tmp_path / 'no_vessel.yaml'
     no_vessel.write_text(SCENARIO.read_text().replace('vessel_params: cybership2.yaml',
                                                       'vessel_params: no_such_vessel.yaml'))
@@ -501,7 +528,15 @@ def test_bad_parameter_exits_2_with_one_line(ros_env, tmp_path):
                          (['--params-file', str(garbage)], 'is not YAML (line 2)'),
                          (['--params-file', str(unknown)], "parameter algoritm = 'aco': unknown "
                           "parameter of planner_node; did you mean 'algorithm'?"),
-                         (['-p', f'scenario:={no_vessel}'], 'no_such_vessel.yaml')):
+                         (['-p', f'scenario:={no_vessel}'], 'no_such_vessel.yaml'),
+                         # issue #20: outputs checked before the run, binary files, a goal
+                         # parameter inside an island (headon.yaml's island 0)
+                         (['-p', 'record:=/proc/usv_bag'], "parameter record = '/proc/usv_bag'"),
+                         (['-p', f'record:={a_file / "bag"}'], 'is a file, not a directory'),
+                         (['--params-file', str(binary)], 'is not a text (UTF-8) file'),
+                         (['-p', f'scenario:={binary}'], 'is not a text (UTF-8) file'),
+                         (['-p', f'scenario:={SCENARIO}', '-p', 'goal_x:=1100.0', '-p',
+                           'goal_y:=2000.0'], 'inside charted island 0')):
         proc = subprocess.run([sys.executable, '-m', 'usv_planner.node', '--ros-args', *args],
                               env=ros_env, cwd=ROOT, capture_output=True, text=True, timeout=60)
         assert proc.returncode == 2, (args, proc.stderr)

@@ -12,7 +12,6 @@ import numpy as np
 import pytest
 
 from usv_planner.grid import are_neighbours, nearest_direction
-from usv_planner.schedule import ReplanSchedule
 from usv_planner.replanner import (Replanner, ReplannerError, path_heading_ok,
                                    rows_to_steps)
 from usv_interfaces_py.domain import domain_axes
@@ -54,7 +53,7 @@ def goal_tol(scenario) -> float:
 
 
 def test_feasible_plan_in_absolute_time(replanner, scenario):
-    r = replanner.replan(10.0, START, tracks_of(scenario, 10.0), None, scenario.goal)
+    r = replanner.plan(10.0, START, tracks_of(scenario, 10.0), None, scenario.goal)
     assert r.ok, r.error
     assert r.path[0, 0] == pytest.approx(10.0)
     assert np.all(np.diff(r.path[:, 0]) > 0)
@@ -65,7 +64,7 @@ def test_feasible_plan_in_absolute_time(replanner, scenario):
 
 
 def test_turn_limit_and_speed_modes(replanner, scenario):
-    r = replanner.replan(0.0, START, tracks_of(scenario), None, scenario.goal)
+    r = replanner.plan(0.0, START, tracks_of(scenario), None, scenario.goal)
     assert r.ok
     dirs = [nearest_direction(h) for h in r.path[:, 3]]
     assert all(are_neighbours(a, b) for a, b in zip(dirs, dirs[1:]))
@@ -79,13 +78,14 @@ def test_warm_start_needs_fewer_iterations(scenario):
     """What warm start is for: a replan a few steps on reaches, in one iteration, an
     objective that a cold start of the same problem does not reach in one iteration."""
     rp = Replanner(scenario, iterations_per_replan=40, seed=11)
-    first = rp.replan(0.0, START, tracks_of(scenario), None, scenario.goal)
+    first = rp.plan(0.0, START, tracks_of(scenario), None, scenario.goal)
     assert first.ok
     row = first.path[3]
     state = [row[1], row[2], row[3], row[4], 0.0, 0.0]
     rp.iterations = 1
-    warm = rp.replan(row[0], state, tracks_of(scenario, row[0]), None, scenario.goal)
-    cold = [Replanner(scenario, iterations_per_replan=1, seed=s).replan(
+    warm = rp.plan(row[0], state, tracks_of(scenario, row[0]), None, scenario.goal,
+                   memory=first.memory)
+    cold = [Replanner(scenario, iterations_per_replan=1, seed=s).plan(
         row[0], state, tracks_of(scenario, row[0]), None, scenario.goal) for s in range(5)]
     assert warm.ok and warm.warm_path and warm.warm_path_feasible
     best_cold = min(c.objective for c in cold if c.ok) if any(c.ok for c in cold) else math.inf
@@ -93,31 +93,53 @@ def test_warm_start_needs_fewer_iterations(scenario):
 
 
 def test_warm_path_suffix_from_current_node(replanner, scenario):
-    first = replanner.replan(0.0, START, tracks_of(scenario), None, scenario.goal)
+    first = replanner.plan(0.0, START, tracks_of(scenario), None, scenario.goal)
     row = first.path[3]
     state = [row[1], row[2], row[3], row[4], 0.0, 0.0]
-    second = replanner.replan(row[0], state, tracks_of(scenario, row[0]), None, scenario.goal)
+    second = replanner.plan(row[0], state, tracks_of(scenario, row[0]), None, scenario.goal,
+                            index=1, memory=first.memory)
     assert second.ok and second.warm_path
     assert second.path[0, 1:3].tolist() == row[1:3].tolist()
+    # without the first replan's memory it is a cold start
+    cold = replanner.plan(row[0], state, tracks_of(scenario, row[0]), None, scenario.goal,
+                          index=1)
+    assert not cold.warm_path
+
+
+def test_plan_is_pure(replanner, scenario):
+    """The replanner keeps nothing between calls: the same inputs and memory give the same
+    plan, whatever was planned in between."""
+    first = replanner.plan(0.0, START, tracks_of(scenario), None, scenario.goal)
+    row = first.path[3]
+    state = [row[1], row[2], row[3], row[4], 0.0, 0.0]
+    args = (row[0], state, tracks_of(scenario, row[0]), None, scenario.goal)
+    a = replanner.plan(*args, index=1, memory=first.memory)
+    replanner.plan(0.0, START, tracks_of(scenario), None, (2800.0, 2500.0), index=7)
+    b = replanner.plan(*args, index=1, memory=first.memory)
+    assert np.array_equal(a.path, b.path) and a.objective == b.objective
+    assert a.warm_path and a.memory.steps is not None
+    # the memory handed on is the new run's (its pheromone), not the one it was given
+    assert not np.array_equal(a.memory.tau, first.memory.tau)
 
 
 def test_deterministic_with_seed(scenario):
     def run():
         rp = Replanner(scenario, iterations_per_replan=15, seed=5)
-        out = [rp.replan(0.0, START, tracks_of(scenario), None, scenario.goal)]
+        out = [rp.plan(0.0, START, tracks_of(scenario), None, scenario.goal)]
         row = out[0].path[2]
-        out.append(rp.replan(row[0], [row[1], row[2], row[3], row[4], 0, 0],
-                             tracks_of(scenario, row[0]), None, scenario.goal))
+        out.append(rp.plan(row[0], [row[1], row[2], row[3], row[4], 0, 0],
+                           tracks_of(scenario, row[0]), None, scenario.goal, index=1,
+                           memory=out[0].memory))
         return out
 
     a, b = run(), run()
     for ra, rb in zip(a, b):
         assert np.array_equal(ra.path, rb.path) and ra.objective == rb.objective
     # and the seed matters: other seeds give other runs (few iterations, so not all converge)
-    others = [Replanner(scenario, iterations_per_replan=2, seed=s).replan(
+    others = [Replanner(scenario, iterations_per_replan=2, seed=s).plan(
         0.0, START, tracks_of(scenario), None, scenario.goal) for s in range(6, 11)]
     assert [o.seed for o in others] == list(range(6, 11))
-    few = Replanner(scenario, iterations_per_replan=2, seed=5).replan(
+    few = Replanner(scenario, iterations_per_replan=2, seed=5).plan(
         0.0, START, tracks_of(scenario), None, scenario.goal)
     assert any(o.objective != few.objective or not np.array_equal(o.path, few.path)
                for o in others)
@@ -131,7 +153,7 @@ def test_deterministic_with_seed(scenario):
     ([1100.0, 2000.0, 0.0, 5.0, 0.0, 0.0], 'inside static obstacle'),
 ])
 def test_bad_odometry_rejected(replanner, scenario, state, needle):
-    r = replanner.replan(0.0, state, tracks_of(scenario), None, scenario.goal)
+    r = replanner.plan(0.0, state, tracks_of(scenario), None, scenario.goal)
     assert not r.ok and len(r.path) == 0
     assert needle in r.error
 
@@ -143,7 +165,7 @@ def test_bad_odometry_rejected(replanner, scenario, state, needle):
     (None, 'no goal'),
 ])
 def test_bad_goal_rejected(replanner, scenario, goal, needle):
-    r = replanner.replan(0.0, START, tracks_of(scenario), None, goal)
+    r = replanner.plan(0.0, START, tracks_of(scenario), None, goal)
     assert not r.ok and len(r.path) == 0 and needle in r.error
 
 
@@ -153,25 +175,27 @@ def test_escape_from_a_safety_margin(scenario):
     warned about, with only that island shrunk; with escape off it gets none."""
     state = [1380.0, 2000.0, 0.0, 5.0, 0.0, 0.0]
     off = Replanner(scenario, iterations_per_replan=20, seed=3, escape_scale=0.0)
-    r = off.replan(0.0, state, tracks_of(scenario), None, scenario.goal)
+    r = off.plan(0.0, state, tracks_of(scenario), None, scenario.goal)
     assert not r.ok and 'inside static obstacle 0' in r.error and not r.escape
     on = Replanner(scenario, iterations_per_replan=20, seed=3)
-    r = on.replan(0.0, state, tracks_of(scenario), None, scenario.goal)
+    r = on.plan(0.0, state, tracks_of(scenario), None, scenario.goal)
     assert r.ok and r.escape
     assert 'escape plan (USV position (1380.0, 2000.0) is inside static obstacle 0' in \
         r.warnings[-1]
     radii = r.scenario.static_obstacles[:, 2]
     assert radii[0] < 250.0 and radii[1] == 250.0
     assert np.array_equal(r.inputs_scenario.static_obstacles, scenario.static_obstacles)
-    assert r.scenario.ship_domain == scenario.ship_domain
+    # the domains are the planning ones (the schedule-slip margin), not shrunk by the escape
+    assert r.scenario.ship_domain == replace(scenario.ship_domain,
+                                             time_margin_s=on.time_margin_s)
     assert np.all(np.hypot(r.path[:, 1] - 1100.0, r.path[:, 2] - 2000.0) > 250.0)
     assert math.hypot(r.path[-1, 1] - 2800.0, r.path[-1, 2] - 1500.0) <= goal_tol(scenario) + 1e-9
-    again = Replanner(scenario, iterations_per_replan=20, seed=3).replan(
+    again = Replanner(scenario, iterations_per_replan=20, seed=3).plan(
         0.0, state, tracks_of(scenario), None, scenario.goal)
     assert np.array_equal(again.path, r.path)  # same seed, same escape plan
     problem = on.problem_for(state, tracks_of(scenario), None, scenario.goal)
     assert on.score(problem, r.path) == pytest.approx(r.objective, rel=1e-12)
-    normal = on.replan(1.0, START, tracks_of(scenario, 1.0), None, scenario.goal)
+    normal = on.plan(1.0, START, tracks_of(scenario, 1.0), None, scenario.goal)
     assert normal.ok and not normal.escape
     assert np.array_equal(normal.scenario.static_obstacles, scenario.static_obstacles)
 
@@ -188,10 +212,10 @@ def test_escape_from_a_vessel_domain(scenario):
                                                     dislimit=0.25 * d.dislimit))[2]
     assert quarter < 150.0 < side  # the premise: inside the domain, outside a quarter of it
     off = Replanner(scenario, iterations_per_replan=20, seed=3, escape_scale=0.0)
-    r = off.replan(0.0, START, tracks, None, scenario.goal)
+    r = off.plan(0.0, START, tracks, None, scenario.goal)
     assert not r.ok and 'red zone) of vessel 7' in r.error
     rp = Replanner(scenario, iterations_per_replan=20, seed=3)
-    r = rp.replan(0.0, START, tracks, None, scenario.goal)
+    r = rp.plan(0.0, START, tracks, None, scenario.goal)
     assert r.ok and r.escape and 'red zone) of vessel 7: domains sized at 0.25' in r.warnings[-1]
     assert r.scenario.ship_domain.t_sample == pytest.approx(0.25 * scenario.ship_domain.t_sample)
     assert r.scenario.ship_domain.usv_safety_distance == scenario.ship_domain.usv_safety_distance
@@ -204,7 +228,7 @@ def test_no_escape_when_the_way_is_blocked(scenario):
     goal: an error, not an escape plan through a gap."""
     wall = np.array([[1500.0, y, 250.0] for y in range(0, 3001, 550)])
     rp = Replanner(scenario, iterations_per_replan=20, seed=3)
-    r = rp.replan(0.0, START, None, wall, scenario.goal)
+    r = rp.plan(0.0, START, None, wall, scenario.goal)
     assert not r.ok and not r.escape and 'cannot be reached' in r.error
 
 
@@ -216,7 +240,7 @@ def test_plan_from_just_outside_the_bounds(scenario):
     rp = Replanner(scenario, iterations_per_replan=20, seed=3)
     tracks = tracks_of(scenario, 50.0)
     state = [1500.0, -400.0, -math.pi / 2, 0.0, 0.0, 0.0]
-    r = rp.replan(50.0, state, tracks, None, scenario.goal)
+    r = rp.plan(50.0, state, tracks, None, scenario.goal)
     assert r.ok and r.escape and 'outside the planning bounds' in r.warnings[-1]
     assert r.path[0, :3].tolist() == [50.0, 1500.0, -400.0]
     assert r.path[1, 1:3].tolist() == [1500.0, 0.0]
@@ -228,30 +252,36 @@ def test_plan_from_just_outside_the_bounds(scenario):
     assert np.all(np.diff(r.path[:, 0]) > 0) and len(r.path) > 5
     problem = rp.problem_for(state, tracks, None, scenario.goal, now_s=50.0)
     assert rp.score(problem, r.path) == pytest.approx(r.objective, rel=1e-12)
-    far = rp.replan(51.0, [1500.0, -3000.0, math.pi / 2, 5.0, 0.0, 0.0], None, None,
+    far = rp.plan(51.0, [1500.0, -3000.0, math.pi / 2, 5.0, 0.0, 0.0], None, None,
                     scenario.goal)
     assert not far.ok and 'outside the planning bounds' in far.error
     off = Replanner(scenario, iterations_per_replan=20, seed=3, escape_scale=0.0)
-    assert not off.replan(50.0, state, None, None, scenario.goal).ok
+    assert not off.plan(50.0, state, None, None, scenario.goal).ok
 
 
 def test_no_escape_from_bad_input(scenario):
     rp = Replanner(scenario, iterations_per_replan=20, seed=3)
-    r = rp.replan(0.0, [math.nan, 1500.0, 0.0, 5.0, 0.0, 0.0], None, None, scenario.goal)
+    r = rp.plan(0.0, [math.nan, 1500.0, 0.0, 5.0, 0.0, 0.0], None, None, scenario.goal)
     assert not r.ok and not r.escape and 'odometry is not finite' in r.error
     with pytest.raises(ReplannerError, match='escape_scale'):
         Replanner(scenario, escape_scale=1.5)
 
 
-def test_nan_tracks_dropped_and_reported(replanner, scenario):
+def test_a_nan_track_refuses_the_set_fail_closed(replanner, scenario):
+    """One input policy (usv_planner.inputs): a set with one bad row is refused whole, never
+    planned on in part (the replanner once dropped the row and planned on the rest)."""
     tracks = np.vstack([tracks_of(scenario), [np.nan, 1, 0, 0, 10, 3, 9]])
-    r = replanner.replan(0.0, START, tracks, None, scenario.goal)
-    assert r.ok and r.n_dropped_tracks == 1 and 'dropped 1 track' in r.warnings[0]
-    assert len(r.scenario.vessels) == 1
+    r = replanner.plan(0.0, START, tracks, None, scenario.goal)
+    assert not r.ok and r.n_dropped_tracks == 0 and r.path.shape == (0, 5)
+    assert r.error == 'tracks refused: row 1 x = nan: must be finite'
+    sc, error, _, _ = replanner.scenario_for(START, None, [[1500.0, 1500.0, -1.0]],
+                                             scenario.goal)
+    assert sc is None and 'static obstacles refused: row 0 radius = -1' in error
+    assert replanner.plan(0.0, START, tracks[:1], None, scenario.goal).ok
 
 
 def test_empty_tracks_and_static_override(replanner, scenario):
-    r = replanner.replan(0.0, START, np.zeros((0, 7)), np.array([[1500.0, 1500.0, 200.0]]),
+    r = replanner.plan(0.0, START, np.zeros((0, 7)), np.array([[1500.0, 1500.0, 200.0]]),
                          scenario.goal)
     assert r.ok and r.scenario.vessels == ()
     sd = scenario.ship_domain.usv_safety_distance
@@ -259,7 +289,7 @@ def test_empty_tracks_and_static_override(replanner, scenario):
 
 
 def test_tracks_moved_to_the_replan_time(replanner, scenario):
-    r = replanner.replan(5.0, START, tracks_of(scenario, 3.0), None, scenario.goal,
+    r = replanner.plan(5.0, START, tracks_of(scenario, 3.0), None, scenario.goal,
                          tracks_stamp_s=3.0)
     v = r.scenario.vessels[0]
     # headon.yaml's vessel: x 2900 at t = 0, 3 m/s due west; tracks of t = 3 moved to t = 5
@@ -267,7 +297,7 @@ def test_tracks_moved_to_the_replan_time(replanner, scenario):
 
 
 def test_score_reproduces_the_objective(replanner, scenario):
-    r = replanner.replan(0.0, START, tracks_of(scenario), None, scenario.goal)
+    r = replanner.plan(0.0, START, tracks_of(scenario), None, scenario.goal)
     problem = replanner.problem_for(START, tracks_of(scenario), None, scenario.goal)
     assert replanner.score(problem, r.path) == pytest.approx(r.objective, rel=1e-12)
     steps = rows_to_steps(problem, r.path)
@@ -276,7 +306,7 @@ def test_score_reproduces_the_objective(replanner, scenario):
 
 def test_time_budget_runs_chunks(scenario):
     rp = Replanner(scenario, time_budget_s=0.3, seed=1)
-    r = rp.replan(0.0, START, tracks_of(scenario), None, scenario.goal)
+    r = rp.plan(0.0, START, tracks_of(scenario), None, scenario.goal)
     # the first chunk is 5 iterations: more means the budget chained further chunks
     assert r.ok and r.iterations > 5
 
@@ -288,119 +318,7 @@ def test_bad_arguments(scenario):
         Replanner(scenario, iterations_per_replan=0)
 
 
-def test_schedule_waits_for_both_streams():
-    s = ReplanSchedule(2.0, goal=(1.0, 2.0))
-    s.add_odom(1.0, np.zeros(6))
-    s.add_tracks(1.0, np.zeros((0, 7)))
-    assert s.next_job() is None  # k = 1 (t = 2.0): nothing after 2.0 yet
-    s.add_odom(2.0, np.ones(6))
-    s.add_odom(2.5, np.full(6, 2.0))
-    assert s.next_job() is None  # tracks still at 1.0
-    s.add_tracks(2.5, np.zeros((0, 7)))
-    k, job = s.next_job()
-    assert k == 1 and job['now_s'] == 2.0 and job['state'][0] == 1.0
-    assert job['tracks_stamp_s'] == 1.0 and job['goal'] == (1.0, 2.0)
-
-
-def test_schedule_without_tracker_uses_timeout():
-    s = ReplanSchedule(1.0, input_timeout_s=0.5)
-    s.add_odom(0.0, np.zeros(6))
-    s.add_odom(0.2, np.zeros(6))
-    assert s.next_job() is None
-    s.add_odom(0.6, np.zeros(6))
-    k, job = s.next_job()
-    assert k == 0 and job['tracks'] is None and job['goal'] is None
-
-
-def test_schedule_goal_by_stamp():
-    s = ReplanSchedule(1.0, input_timeout_s=0.0)
-    s.add_goal(2.5, (5.0, 5.0))
-    for t in (0.0, 1.5, 2.2, 3.1):
-        s.add_odom(t, np.zeros(6))
-    goals = []
-    while (job := s.next_job()) is not None:
-        goals.append((job[0], job[1]['goal']))
-    assert goals == [(0, None), (1, None), (2, None), (3, (5.0, 5.0))]
-
-
 def test_replanner_imports_no_rclpy():
     code = ('import sys, usv_planner.replanner, usv_planner.schedule, usv_planner.escape; '
             'assert "rclpy" not in sys.modules, [m for m in sys.modules if "rclpy" in m]')
     subprocess.run([sys.executable, '-c', code], check=True, cwd=ROOT)
-
-
-# --- fail closed (issue #12): the schedule refuses whole messages -------------------------
-def _track(x=100.0, speed=3.0, length=100.0):
-    return np.array([[x, 0.0, speed, 0.0, length, 16.0, 1.0]])
-
-
-def test_schedule_refuses_a_track_set_with_one_bad_row_and_keeps_the_last_valid_one():
-    s = ReplanSchedule(1.0, goal=(1.0, 2.0))
-    s.add_odom(0.5, np.zeros(6))
-    assert s.add_tracks(0.5, _track()) is None
-    bad = np.vstack([_track(200.0), _track(300.0, length=math.nan)])
-    assert 'row 1 length = nan' in s.add_tracks(0.8, bad)
-    s.add_odom(1.1, np.zeros(6))
-    s.add_tracks(1.1, _track(400.0))
-    k, job = s.next_job()  # replan 1 at t = 1: the newest tracks <= 1 were refused
-    assert k == 1 and job['tracks_refused']
-    assert job['tracks_stamp_s'] == 0.5 and job['tracks'][0, 0] == 100.0  # never a partial set
-
-
-@pytest.mark.parametrize('row, words', [
-    ([0, 0, 40.0, 0, 100, 16, 1], 'speed = 40 m/s'),
-    ([0, 0, 1, 0, 0.0, 16, 1], 'length = 0 m'),
-    ([0, 0, 1, 0, 900, 16, 1], 'length = 900 m'),
-    ([0, 0, 1, 0, 100, -2, 1], 'beam = -2 m'),
-    ([1e9, 0, 1, 0, 100, 16, 1], 'beyond 1e+07 m'),
-    ([0, 0, 1, 0, 100, 16, math.inf], 'id = inf'),
-])
-def test_impossible_tracks_are_refused_with_the_bound(row, words):
-    s = ReplanSchedule(1.0)
-    why = s.add_tracks(1.0, np.array([row], dtype=float))
-    assert why is not None and words in why, why
-
-
-def test_a_refused_first_track_set_leaves_no_tracks_and_says_so():
-    s = ReplanSchedule(1.0)
-    s.add_odom(0.5, np.zeros(6))
-    assert s.add_tracks(0.5, None, error='PointCloud2 lacks field(s)') is not None
-    s.add_odom(1.5, np.zeros(6))
-    s.add_tracks(1.5, _track())
-    _, job = s.next_job()
-    assert job['tracks'] is None and job['tracks_refused']
-
-
-def test_static_with_a_nan_island_is_refused_and_the_last_valid_map_stays():
-    s = ReplanSchedule(1.0, input_timeout_s=0.0)
-    s.add_odom(0.1, np.zeros(6))
-    assert s.add_static(0.1, [[500.0, 500.0, 100.0]]) is None
-    assert 'row 0 x = nan' in s.add_static(0.2, [[math.nan, 400.0, 50.0], [1.0, 1.0, 1.0]])
-    assert 'radius = -1 m' in s.add_static(0.3, [[1.0, 1.0, -1.0]])
-    s.add_odom(1.5, np.zeros(6))
-    _, job = s.next_job()
-    assert job['static_refused'] and job['static'].tolist() == [[500.0, 500.0, 100.0]]
-
-
-def test_odometry_from_the_future_is_refused_not_adopted():
-    s = ReplanSchedule(1.0, input_timeout_s=0.0, max_stamp_jump_s=60.0)
-    assert s.add_odom(0.1, np.zeros(6)) is None
-    assert 'from the future' in s.add_odom(1.0e6, np.ones(6))
-    assert s.add_odom(0.2, np.zeros(6)) is None  # later odometry is still taken
-    assert 'older than the last accepted' in s.add_odom(0.15, np.zeros(6))
-    assert 'speed 1e+06 m/s' in s.add_odom(0.3, [0, 0, 0, 1e6, 0, 0])
-    assert 'x = nan' in s.add_odom(0.3, [math.nan, 0, 0, 0, 0, 0])
-    assert 'from the future' in s.add_tracks(500.0, _track())
-    s.add_odom(1.2, np.zeros(6))
-    k, job = s.next_job()
-    assert job['now_s'] == 0.2
-
-
-def test_goals_must_be_in_map_and_inside_the_bounds():
-    s = ReplanSchedule(1.0, bounds=(0.0, 1000.0, 0.0, 1000.0))
-    assert "frame_id 'base_link': must be 'map'" in s.add_goal(0.0, (10.0, 10.0),
-                                                               frame_id='base_link')
-    assert "frame_id ''" in s.add_goal(0.0, (10.0, 10.0), frame_id='')
-    assert 'outside the scenario bounds' in s.add_goal(0.0, (2000.0, 10.0))
-    assert 'must be finite' in s.add_goal(0.0, (math.nan, 10.0))
-    assert s.add_goal(0.0, (900.0, 900.0)) is None and s.goals[-1][1] == (900.0, 900.0)

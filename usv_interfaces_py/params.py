@@ -14,6 +14,7 @@ Imports no rclpy at module level (:func:`declare_parameters` imports it when cal
 from __future__ import annotations
 
 import difflib
+import signal
 import math
 import re
 from collections.abc import Mapping, Sequence
@@ -163,6 +164,9 @@ def init_rclpy(args: Sequence[str] | None) -> None:
             data = yaml.safe_load(Path(path).read_text())
         except OSError as exc:
             raise ConfigError('--params-file', path, f'cannot be read: {exc.strerror}') from None
+        except UnicodeDecodeError as exc:
+            raise ConfigError('--params-file', path, f'is not a text (UTF-8) file: byte '
+                              f'{exc.start} is 0x{exc.object[exc.start]:02x}') from None
         except yaml.YAMLError as exc:
             where = getattr(exc, 'problem_mark', None)
             at = f' (line {where.line + 1})' if where is not None else ''
@@ -172,6 +176,11 @@ def init_rclpy(args: Sequence[str] | None) -> None:
                 isinstance(v, dict) and 'ros__parameters' in v for v in data.values()):
             raise ConfigError('--params-file', path, 'must map node names to '
                               "{ros__parameters: {name: value}} (see config/planner.yaml)")
+    # SIGINT shuts the context down (rclpy's handler, installed by init, runs first and then
+    # the Python one): a no-op Python handler, so that no KeyboardInterrupt lands in the
+    # middle of a node's start-up (a bag opened but never closed); the nodes see the shutdown
+    # on their context and stop (usv_interfaces_py.spin). SIGTERM never raises in Python.
+    signal.signal(signal.SIGINT, _context_shuts_down)
     try:
         rclpy.init(args=args)
     except RCLError as exc:
@@ -182,6 +191,10 @@ def init_rclpy(args: Sequence[str] | None) -> None:
             reason = text.split('Error:', 1)[-1].strip().rstrip('.') or text
             raise ConfigError('--params-file', m.group(1), f'cannot be read: {reason}') from None
         raise ConfigError('--ros-args', ' '.join(argv[1:]), text) from None
+
+
+def _context_shuts_down(_signum, _frame) -> None:
+    """The Python side of SIGINT in a node: nothing (rclpy's handler shut the context)."""
 
 
 def resolve_config_file(name: str) -> Path:
@@ -195,3 +208,38 @@ def resolve_config_file(name: str) -> Path:
     if p.is_file() or p.parent != Path('.'):
         return p  # a path: load_scenario reports a missing file with its name
     return default_vessel_params_path(name)  # the same lookup as the vessel params
+
+
+def check_output_path(name: str, path: str, *, directory: bool) -> None:
+    """Refuse, before a run starts, an output ``path`` (parameter ``name``) the run could not
+    write: a bag directory (``directory``) that exists, or a file that is a directory; a path
+    under a file; a place without write permission.
+
+    Raises:
+        ConfigError: naming the parameter, the path and what to fix.
+    """
+    import tempfile
+
+    p = Path(path).expanduser()
+    if directory and p.exists():
+        raise ConfigError(name, path, 'exists; choose a new bag directory')
+    if not directory and p.is_dir():
+        raise ConfigError(name, path, 'is a directory; name a file')
+    if not directory and p.exists():
+        try:
+            with p.open('a'):
+                pass
+        except OSError as exc:
+            raise ConfigError(name, path, f'is not writable ({exc.strerror})') from None
+        return
+    ancestor = p.absolute().parent
+    while not ancestor.exists():
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise ConfigError(name, path, f'{ancestor} is a file, not a directory')
+    try:  # what the run will do there: create an entry (permissions, read-only mounts, /proc)
+        with tempfile.TemporaryFile(dir=ancestor):
+            pass
+    except OSError as exc:
+        raise ConfigError(name, path, f'cannot be created in {ancestor} ({exc.strerror})') \
+            from None

@@ -405,6 +405,9 @@ def load_scenario(path: str | Path) -> Scenario:
         text = p.read_text()
     except OSError as exc:
         raise ScenarioError('scenario', str(p), f'cannot be read ({exc.strerror})') from None
+    except UnicodeDecodeError as exc:
+        raise ScenarioError('scenario', str(p), f'is not a text (UTF-8) file: byte {exc.start} '
+                            f'is 0x{exc.object[exc.start]:02x}') from None
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as exc:
@@ -423,5 +426,6 @@ def vessel_params_path(scenario: Scenario) -> Path:
         if c.exists():
             return c
     raise ScenarioError('vessel_params', scenario.vessel_params,
-                        f'file not found (looked in {", ".join(str(c.parent) for c in candidates)})',
+                        'file not found (looked in '
+                        f'{", ".join(str(c.parent) for c in candidates)})',
                         scenario.source)

@@ -167,6 +167,9 @@ def load_vessel_params(path: str | Path | None = None) -> VesselParams:
         text = p.read_text()
     except OSError as exc:
         raise ValueError(f'{p}: cannot read vessel parameters ({exc.strerror})') from None
+    except UnicodeDecodeError as exc:
+        raise ValueError(f'{p}: vessel parameters are not a text (UTF-8) file (byte '
+                         f'{exc.start})') from None
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as exc:
@@ -185,7 +188,7 @@ def default_vessel_params_path(name: str = 'cybership2.yaml') -> Path:
     try:  # installed with colcon/ament: <prefix>/share/usv_planner/config
         from ament_index_python.packages import get_package_share_directory
         candidates.append(Path(get_package_share_directory('usv_planner')) / 'config' / name)
-    except Exception:  # noqa: BLE001 - not installed, or ament_index_python absent
+    except Exception:  # not installed, or ament_index_python absent
         pass
     for c in candidates:
         if c.is_file():

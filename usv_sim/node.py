@@ -11,9 +11,9 @@ two publish times (``publish_rate``, the 1 Hz diagnostics, the goal, the time li
 :meth:`Simulation.advance` call, and ``/clock`` then jumps by their sum (its resolution is
 one publish period, 0.1 s at 10 Hz; a node with ``use_sim_time`` is woken that often, not
 20 times per sim second). Paced at ``real_time_factor`` sim seconds per wall second (0,
-negative or inf: as fast as possible), one publish period at a time. Up to 0.25 s of wall-time lag is caught up
-by stepping without sleeping; after a longer stall the pace resumes from there (no burst).
-Every stamp it publishes, and every bag timestamp it writes, is sim time.
+negative or inf: as fast as possible), one publish period at a time. Up to 0.25 s of wall-time
+lag is caught up by stepping without sleeping; after a longer stall the pace resumes from
+there (no burst). Every stamp it publishes, and every bag timestamp it writes, is sim time.
 
 Topics (SPEC §4; QoS from :func:`usv_interfaces_py.topics.qos_for`):
 
@@ -72,6 +72,8 @@ from typing import Any
 
 import numpy as np
 import rclpy
+from rclpy._rclpy_pybind11 import RCLError
+from rclpy.executors import ExternalShutdownException
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry, Path as PathMsg
 from rclpy.node import Node
@@ -86,6 +88,8 @@ from usv_interfaces_py import topics as tp
 from usv_interfaces_py.convert import ns_to_stamp, path_to_array
 from usv_interfaces_py.diagnostics import DiagnosticLevel
 from usv_interfaces_py.errors import RecorderError
+from usv_interfaces_py.lockstep import (AFTER_EPS_S, first_replan_after, is_after,
+                                        replan_report)
 from usv_interfaces_py.markers import scene_markers
 from usv_interfaces_py.recording import BagRecorder, msg_type_name
 from usv_interfaces_py.spin import spin_until_shutdown
@@ -203,7 +207,8 @@ class SimulatorNode(Node):
         # it published a plan, that plan's start stamp), the stamp of the latest /plan
         # received, the next replan to hold for, and what the holds cost
         self._report: tuple[int, bool, float] = (-1, False, 0.0)
-        self._last_plan_stamp = -math.inf
+        self._last_plan_stamp = -math.inf  # of the latest plan that passed check_flyable
+        self._refused_plan_stamp = -math.inf
         self._replan_event = threading.Event()
         self._lock_k: int | None = None
         self.lockstep_holds = 0
@@ -220,12 +225,10 @@ class SimulatorNode(Node):
             self.recorder.write(PLAN, 'nav_msgs/msg/Path', data, self._sim_ns,
                                 qos=self._qos[PLAN])
         self._plans_received += 1
+        stamp_s = None
         try:
             msg = deserialize_message(data, self._path_cls)
             stamp_s = cv.stamp_to_sec(msg.header.stamp)
-            with self._lock:
-                self._last_plan_stamp = stamp_s
-            self._replan_event.set()
             rows = plan_rows_from_path(msg)
             self.sim.check_flyable(rows, stamp_s=stamp_s, max_age_s=self.config.plan_max_age)
         except PlanError as exc:
@@ -233,14 +236,23 @@ class SimulatorNode(Node):
             self._last_rejection = str(exc)
             self.get_logger().warning(f'plan refused, keeping the last good plan: {exc}',
                                       throttle_duration_sec=WARN_THROTTLE_S)
+            if stamp_s is not None:  # the planner's plan arrived (and was refused): no hold
+                with self._lock:
+                    self._refused_plan_stamp = stamp_s
+                self._replan_event.set()
             return
-        with self._lock:
+        with self._lock:  # the stamp of a plan that passed, not of any plan
             self._pending_plan = rows
+            self._last_plan_stamp = stamp_s
+        self._replan_event.set()
 
     def _on_diagnostics(self, msg) -> None:
+        run_id = self.config.run_id
         for status in msg.status:
             if status.name != tp.PLANNER_STATUS:
                 continue
+            if run_id and _status_value(status, tp.RUN_ID_KEY) != run_id:
+                continue  # another run's planner (an orphan on this domain): not ours
             self._planner_reported.set()
             report = _replan_report(status)
             if report is not None:
@@ -378,7 +390,7 @@ class SimulatorNode(Node):
     def _run_guarded(self) -> None:
         try:
             self._run()
-        except BaseException as exc:  # noqa: BLE001 - reported by main, exit code 1
+        except BaseException as exc:  # reported by main, exit code 1
             if not self.context.ok() or self._stop.is_set():
                 return  # a signal shut the context down mid-publish: a normal stop
             self.error = exc
@@ -388,7 +400,7 @@ class SimulatorNode(Node):
     def _run(self) -> None:
         cfg, sim = self.config, self.sim
         rtf = cfg.real_time_factor
-        self._sim_ns = round(sim.time * 1e9)
+        self._sim_ns = cv.sec_to_ns(sim.time)
         self._publish_clock()
         self._publish_static()
         waiting = cfg.wait_for_plan > 0
@@ -420,7 +432,7 @@ class SimulatorNode(Node):
             holding = cfg.wait_for_plan > 0 and not self._have_plan
             sim.advance(n, hold=holding, stop_at_goal=self.finish_reason is None)
             t = sim.time
-            self._sim_ns = round(t * 1e9)
+            self._sim_ns = cv.sec_to_ns(t)
             self._publish_clock()
             k = math.floor(t * cfg.publish_rate + 1e-9)
             if k > last_pub:
@@ -466,12 +478,18 @@ class SimulatorNode(Node):
         may drop what is published before a subscriber is matched), so that the planner holds
         the inputs of its replan 0 (for t = 0); then the clock moves one publish period on,
         the USV frozen, and stands still there: inputs stamped after t = 0 are what lets the
-        planner's stamp-driven schedule run replan 0."""
+        planner's stamp-driven schedule run replan 0. A valid plan that arrives ends the
+        waiting for subscribers at once (a planner without a tracks subscription does not hold
+        the clock for ``wait_for_plan``)."""
         cfg, sim = self.config, self.sim
         deadline = time.monotonic() + cfg.wait_for_plan
         matched_at = None
         while not self._stop.is_set() and self.context.ok() and time.monotonic() < deadline:
             now = time.monotonic()
+            with self._lock:
+                arrived = self._pending_plan is not None
+            if arrived:  # a valid plan is in: no more waiting on subscribers
+                break
             if matched_at is None and self._pubs[ODOM].get_subscription_count() > 0 \
                     and self._pubs[TRACKS].get_subscription_count() > 0:
                 matched_at = now
@@ -483,7 +501,7 @@ class SimulatorNode(Node):
         self._publish_state(holding=True)
         for _ in range(max(1, round(1.0 / (cfg.publish_rate * cfg.dt)))):
             sim.hold()
-        self._sim_ns = round(sim.time * 1e9)
+        self._sim_ns = cv.sec_to_ns(sim.time)
         last = -math.inf
         while not self._stop.is_set() and self.context.ok():
             with self._lock:
@@ -510,10 +528,10 @@ class SimulatorNode(Node):
         published has arrived, for at most ``lockstep_timeout`` wall seconds."""
         cfg = self.config
         period = cfg.lockstep_period
-        next_k = math.floor(t / period + 1e-9) + 1  # the first replan after t
+        next_k = first_replan_after(t, period)
         if self._lock_k is None:  # the first replan after the first plan
             self._lock_k = next_k
-        if not lockstep_due(t, self._lock_k * period):
+        if not is_after(t, self._lock_k * period):  # not yet replan k's inputs
             return
         k, self._lock_k = self._lock_k, next_k
         wall0 = time.monotonic()
@@ -521,7 +539,8 @@ class SimulatorNode(Node):
         while not self._stop.is_set() and self.context.ok():
             with self._lock:
                 index, published, start = self._report
-                arrived = self._last_plan_stamp >= start - 1e-6
+                arrived = (not is_after(start, self._last_plan_stamp)
+                           or abs(self._refused_plan_stamp - start) <= AFTER_EPS_S)
             if index >= k and (not published or arrived):
                 break
             now = time.monotonic()
@@ -575,24 +594,16 @@ class SimulatorNode(Node):
         return path
 
 
-def lockstep_due(t: float, t_k: float) -> bool:
-    """Whether a state published at sim time ``t`` carries replan ``t_k``'s inputs, so that
-    the lockstep may hold for it: clearly after ``t_k``, since the planner's schedule wants a
-    stamp > t_k + 1e-9 after rounding to ns and the step sum drifts by ~1e-9 s (a state at
-    t_k + 1e-9 counted as after t_k here and not there, and every replan held to its
-    timeout)."""
-    return t > t_k + 1e-6
+def _status_value(status, key: str) -> str | None:
+    for kv in status.values:
+        if kv.key == key:
+            return kv.value
+    return None
 
 
 def _replan_report(status) -> tuple[int, bool, float] | None:
-    """(replan index, plan published, plan start [s]) of a planner status, None when it does
-    not carry them (e.g. a planner without lockstep support: the holds then time out)."""
-    values = {kv.key: kv.value for kv in status.values}
-    try:
-        return (int(values['replan_index']), values.get('published') == 'True',
-                float(values.get('plan_start_s', 'nan')))
-    except (KeyError, ValueError):
-        return None
+    """:func:`usv_interfaces_py.lockstep.replan_report` of a planner ``DiagnosticStatus``."""
+    return replan_report({kv.key: kv.value for kv in status.values})
 
 
 # --- startup -----------------------------------------------------------------------------
@@ -653,6 +664,7 @@ def main(argv: list[str] | None = None) -> int:
         return _error(str(exc))
     node = recorder = None
     try:
+        rclpy.get_global_executor()  # now, while the context is valid (spin.py)
         node = SimulatorNode()
         config = node.config
         sim = build_simulation(config)
@@ -661,12 +673,19 @@ def main(argv: list[str] | None = None) -> int:
                 'scenario': str(config.scenario), 'node': NODE_NAME,
                 'config': json.dumps(config.to_values())})
         node.setup(sim, recorder)
-    except (ConfigError, StartupError, RecorderError) as exc:
+    except (ConfigError, StartupError, RecorderError, KeyboardInterrupt,
+            ExternalShutdownException, RCLError) as exc:
         if recorder is not None:
             recorder.close()
         if node is not None:
             node.destroy_node()
+        stopped = not isinstance(exc, (ConfigError, StartupError, RecorderError))
+        if stopped and rclpy.ok():
+            raise
         rclpy.try_shutdown()
+        if stopped:  # SIGINT/SIGTERM during start-up: a clean stop, the bag closed whole
+            print(f'{NODE_NAME}: stopped during start-up', file=sys.stderr, flush=True)
+            return 0
         return _error(str(exc))
     code = 0
     try:
@@ -678,6 +697,8 @@ def main(argv: list[str] | None = None) -> int:
             + (f', recording to {config.record}' if config.record else ''))
         node.start()
         spin_until_shutdown(node, done=node.done)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass  # a signal between start-up and the first spin: the summary and bag below
     finally:
         node.stop()
         if recorder is not None:

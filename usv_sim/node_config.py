@@ -14,7 +14,7 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
-from usv_interfaces_py.params import ConfigError, Param, resolve_config_file, validate_values
+from usv_interfaces_py.params import ConfigError, Param, check_output_path, validate_values
 
 #: the traffic modes of usv_sim.traffic (not imported from there: this module stays light)
 TRAFFIC_MODES = ('passive', 'compliant', 'mixed')
@@ -72,6 +72,10 @@ PARAMETERS: tuple[Param, ...] = (
     Param('lockstep_timeout', 10.0,
           'longest hold for one replan in lockstep [s wall]; then the clock goes on with a '
           'warning', 0.0, 1.0e6),
+    Param('run_id', '',
+          'the run this simulator belongs to (usv_demo sets it, and the planner\'s run_id, to '
+          '<scenario>:<start time>:<pid>): only planner reports on /diagnostics carrying it '
+          'count for readiness and lockstep; empty = any planner\'s'),
     Param('traffic', 'passive',
           'vessel behaviours (usv_sim.traffic.with_traffic): passive = as in the scenario '
           'file, compliant = every vessel gives way to the USV by the rules, mixed = vessels '
@@ -103,6 +107,7 @@ class SimulatorConfig:
     plan_max_age: float
     lockstep_period: float
     lockstep_timeout: float
+    run_id: str
     traffic: str
     scene_period: float
 
@@ -152,6 +157,10 @@ class SimulatorConfig:
         if out['record'] and Path(out['record']).exists():
             raise ConfigError('record', out['record'],
                               'already exists: the bag directory must be new')
+        if out['record']:
+            check_output_path('record', out['record'], directory=True)
+        if out['summary_path']:
+            check_output_path('summary_path', out['summary_path'], directory=False)
         return cls(**out)
 
     def to_values(self) -> dict[str, Any]:

@@ -14,12 +14,12 @@ Starts ``simulator_node`` and ``planner_node`` (as ``python -m usv_sim.node`` an
 ``DIR/simulator`` and ``DIR/planner``; runs the encounter until the simulator reports the goal
 reached or its time limit (in lockstep: the simulator's clock holds at each replan until the
 planner has reported it, so a plan takes effect at the sim time it was planned for however
-long it took, as in ``bench/bench_closed_loop.py``; ``--no-lockstep`` turns that off); then stops the planner with SIGINT, prints a summary table and
-writes ``DIR/summary.json`` (the simulator's summary plus ``replans``,
-``replan_time_median_s``, ``replan_time_p95_s``, ``wall_time_s`` and
-``planner_rss_max_MB``; ``safe`` is the simulator's hull-based judgement, SPEC §7) and
-``DIR/trajectory.png`` (collisions, groundings, margin intrusions and red-zone entries marked
-where they happened). While it runs, a progress bar in sim time (from the simulator's
+long it took, as in ``bench/bench_closed_loop.py``; ``--no-lockstep`` turns that off); then
+stops the planner with SIGINT, prints a summary table and writes ``DIR/summary.json`` (the
+simulator's summary plus ``replans``, ``replan_time_median_s``, ``replan_time_p95_s``,
+``wall_time_s`` and ``planner_rss_max_MB``; ``safe`` is the simulator's hull-based judgement,
+SPEC §7) and ``DIR/trajectory.png`` (collisions, groundings, margin intrusions and red-zone
+entries marked where they happened). While it runs, a progress bar in sim time (from the simulator's
 ``/diagnostics``). Exit code 0 for a safe arrival (goal reached within one hull length, no
 collision, grounding, margin intrusion or red-zone entry), 1 otherwise, 2 for bad arguments
 (including a scenario whose grid the vessel cannot fly).
@@ -43,11 +43,15 @@ import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.executors import SingleThreadedExecutor
+from rclpy.signals import SignalHandlerOptions
 
 from usv_interfaces_py.bag import read_messages
-from usv_interfaces_py.convert import cloud_to_tracks, odom_to_array, path_to_array, stamp_to_sec
+from usv_interfaces_py.convert import (cloud_to_tracks, ns_to_sec, odom_to_array, path_to_array,
+                                       stamp_to_sec)
 from usv_interfaces_py.domain import domain_axes
+from usv_interfaces_py.lockstep import REPLAN_INDEX
 from usv_interfaces_py.process import ros_args
+from usv_interfaces_py.tracks import Track
 from usv_interfaces_py.scenario import SPEED_MODES, ScenarioError, load_scenario, vessel_params_path
 from usv_interfaces_py.vessel import load_vessel_params
 from usv_planner.node import PARAMETERS as PLANNER_PARAMETERS
@@ -69,6 +73,91 @@ def _stop(proc: subprocess.Popen, sig=signal.SIGINT, timeout: float = 20.0) -> i
             proc.kill()
             proc.wait()
     return proc.returncode
+
+
+#: the signals that stop a run: Ctrl-C, systemd/docker/CI timeouts, a closed terminal
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
+
+class Stopped(Exception):
+    """A stop signal arrived (:data:`STOP_SIGNALS`); ``signum`` says which."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+class NodeGroup:
+    """The run's node processes, stopped together and for certain.
+
+    Each node runs in its own session (a terminal's Ctrl-C reaches ``usv_demo`` only, which
+    passes one SIGINT on) and gets SIGTERM if ``usv_demo`` itself dies (``PR_SET_PDEATHSIG``).
+    While :meth:`watch` runs, SIGINT, SIGTERM and SIGHUP raise :class:`Stopped`;
+    :meth:`stop_all` then ignores repeats except to hurry: it sends each node SIGINT, a
+    repeated signal (or ``grace_s``) escalates to SIGTERM (both close the bags), and only a
+    node that outlives ``grace_s`` more is killed. The caller's domain reservation outlives
+    every node because :meth:`stop_all` returns only when they are gone.
+    """
+
+    def __init__(self) -> None:
+        self.procs: dict[str, subprocess.Popen] = {}
+        self._hurry = False
+        self._old: dict[int, object] = {}
+
+    def start(self, name: str, cmd: list[str], **kwargs) -> subprocess.Popen:
+        # no stop signal between the fork and the bookkeeping (the child unblocks them)
+        mask = signal.pthread_sigmask(signal.SIG_BLOCK, STOP_SIGNALS)
+        try:
+            proc = subprocess.Popen(cmd, start_new_session=True, preexec_fn=_die_with_parent,
+                                    **kwargs)
+            self.procs[name] = proc
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+        return proc
+
+    def watch(self) -> None:
+        """From now on a stop signal raises :class:`Stopped` in the main thread."""
+        def raise_stopped(signum, _frame):
+            raise Stopped(signum)
+        for sig in STOP_SIGNALS:
+            self._old[sig] = signal.signal(sig, raise_stopped)
+
+    def stop_all(self, grace_s: float = 20.0) -> dict[str, int | None]:
+        """Stop every node (SIGINT, then SIGTERM, then SIGKILL); returns their exit codes."""
+        def hurry(_signum, _frame):
+            self._hurry = True
+        for sig in STOP_SIGNALS:
+            signal.signal(sig, hurry)
+        try:
+            live = [p for p in self.procs.values() if p.poll() is None]
+            for p in live:
+                p.send_signal(signal.SIGINT)
+            for sig, wait_s in ((signal.SIGTERM, grace_s), (signal.SIGKILL, grace_s)):
+                deadline = time.monotonic() + wait_s
+                while any(p.poll() is None for p in live) and time.monotonic() < deadline \
+                        and not self._hurry:
+                    time.sleep(0.05)
+                self._hurry = False
+                for p in live:
+                    if p.poll() is None:
+                        p.send_signal(sig)
+            for p in live:
+                p.wait()
+        finally:
+            for sig in STOP_SIGNALS:
+                signal.signal(sig, self._old.get(sig, signal.SIG_DFL))
+        return {name: p.returncode for name, p in self.procs.items()}
+
+
+def _die_with_parent() -> None:  # pragma: no cover - runs in the child before exec
+    """SIGTERM this process when its parent dies (Linux ``PR_SET_PDEATHSIG``; else nothing);
+    the stop signals unblocked (:meth:`NodeGroup.start` blocks them around the fork)."""
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, STOP_SIGNALS)
+    try:
+        import ctypes
+        ctypes.CDLL('libc.so.6', use_errno=True).prctl(1, signal.SIGTERM)
+    except (OSError, AttributeError):
+        pass
 
 
 def rss_mb(pid: int) -> float:
@@ -102,14 +191,16 @@ class Progress:
             if env.get('ROS_DOMAIN_ID'):
                 os.environ.setdefault('ROS_DOMAIN_ID', env['ROS_DOMAIN_ID'])
             self._ctx = rclpy.Context()
-            rclpy.init(context=self._ctx)
+            # usv_demo's own handlers stop the run (NodeGroup); rclpy's must not shut this
+            # context down under the spinning thread
+            rclpy.init(context=self._ctx, signal_handler_options=SignalHandlerOptions.NO)
             self._node = rclpy.create_node('usv_demo_progress', context=self._ctx)
             self._node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag, 50)
             self._exec = SingleThreadedExecutor(context=self._ctx)
             self._exec.add_node(self._node)
             self._thread = threading.Thread(target=self._spin, daemon=True)
             self._thread.start()
-        except Exception as exc:  # noqa: BLE001 - progress is a nicety, never fatal
+        except Exception as exc:  # progress is a nicety, never fatal
             print(f'usv_demo: no progress bar ({exc})', file=sys.stderr)
             self._ctx = None
 
@@ -117,7 +208,7 @@ class Progress:
         try:
             while self._ctx is not None and self._ctx.ok():
                 self._exec.spin_once(timeout_sec=0.1)
-        except Exception:  # noqa: BLE001 - shut down under us
+        except Exception:  # shut down under us
             pass
 
     def _on_diag(self, msg) -> None:
@@ -148,10 +239,11 @@ class Progress:
             print(file=sys.stderr)
         if self._ctx is not None:
             ctx, self._ctx = self._ctx, None
+            self._thread.join(timeout=5.0)  # it sees _ctx None within one spin_once
             try:
                 self._node.destroy_node()
                 ctx.try_shutdown()
-            except Exception:  # noqa: BLE001
+            except Exception:
                 pass
 
 
@@ -162,8 +254,8 @@ def replan_stats(planner_bag: Path) -> dict:
     for _, _, _, msg in read_messages(planner_bag, topics=['/diagnostics']):
         for status in msg.status:
             kv = {v.key: v.value for v in status.values}
-            if 'runtime_s' in kv and 'replan_index' in kv and kv['replan_index'] not in seen:
-                seen.add(kv['replan_index'])
+            if 'runtime_s' in kv and REPLAN_INDEX in kv and kv[REPLAN_INDEX] not in seen:
+                seen.add(kv[REPLAN_INDEX])
                 runtimes.append(float(kv['runtime_s']))
     arr = np.array(runtimes)
     return {'replans': len(runtimes),
@@ -176,7 +268,7 @@ def plan_delays(sim_bag: Path) -> dict:
     time in the simulator's bag (sim time) minus the plan's header stamp (the sim time it was
     planned from) [s of sim time]. In lockstep about one publish period; without it the
     replan's wall time x the real-time factor."""
-    delays = [t_ns * 1e-9 - stamp_to_sec(msg.header.stamp)
+    delays = [ns_to_sec(t_ns) - stamp_to_sec(msg.header.stamp)
               for _, _, t_ns, msg in read_messages(sim_bag, topics=['/plan'])]
     arr = np.array(delays)
     return {'plan_delay_median_s': float(np.median(arr)) if len(arr) else None,
@@ -193,8 +285,7 @@ def read_run(sim_bag: Path, planner_bag: Path):
             flown.append((t, s[0], s[1], s[2]))
         else:
             for row in cloud_to_tracks(msg):
-                tracks.setdefault(int(row[6]), []).append((t, row[0], row[1], row[2], row[3],
-                                                           row[4], row[5]))
+                tracks.setdefault(int(row[Track.ID]), []).append((t, *row[:Track.ID]))
     plans = [path_to_array(msg) for _, _, _, msg in read_messages(planner_bag, topics=['/plan'])]
     return (np.array(flown).reshape(-1, 4), {k: np.array(v) for k, v in tracks.items()},
             [p for p in plans if len(p)])
@@ -343,7 +434,8 @@ def format_summary(s: dict) -> str:
                  f'{med:.3f} s / {p95:.3f} s' if med is not None else '—'))
     if s.get('plan_delay_median_s') is not None:
         rows.append(('plans took effect after (median / max)',
-                     f'{s["plan_delay_median_s"]:.2f} s / {s["plan_delay_max_s"]:.2f} s of sim time'))
+                     f'{s["plan_delay_median_s"]:.2f} s / {s["plan_delay_max_s"]:.2f} s '
+                     'of sim time'))
     lock = s.get('lockstep')
     if lock:
         rows.append(('lockstep holds', f'{lock["holds"]} ({lock["hold_wall_s"]:.1f} s wall, '
@@ -521,15 +613,19 @@ def main(argv: list[str] | None = None) -> int:
     if live is False:
         return 2
     gx, gy = scenario.goal
+    # the run's identity: the simulator's lockstep counts only this planner's reports
+    run_id = f'{scenario.name}:{time.strftime("%Y%m%dT%H%M%SZ", time.gmtime())}:{os.getpid()}'
     planner_cmd = [sys.executable, '-m', 'usv_planner.node'] + ros_args({
         'scenario': scenario_path, 'use_sim_time': True, 'algorithm': args.algorithm,
         'iterations': args.iterations, 'replan_period': args.replan_period,
         'seed': args.seed, 'goal_x': gx, 'goal_y': gy, 'record': str(planner_bag),
+        'run_id': run_id,
         'colregs': args.colregs == 'on'})
     sim_cmd = [sys.executable, '-m', 'usv_sim.node'] + ros_args({
         'scenario': scenario_path, 'real_time_factor': args.real_time_factor,
         'time_limit': args.time_limit, 'exit_on_finish': True, 'record': str(sim_bag),
         'summary_path': str(out / 'simulator_summary.json'), 'seed': args.seed,
+        'run_id': run_id,
         'wait_for_plan': 600.0, 'traffic': args.traffic,
         'lockstep_period': 0.0 if args.no_lockstep else args.replan_period})
     logs = {name: open(out / f'{name}.log', 'w') for name in ('planner', 'simulator')}
@@ -538,13 +634,18 @@ def main(argv: list[str] | None = None) -> int:
     print(f'usv_demo: {scenario.name}, {args.algorithm}, {pace}; logs in {out}/*.log',
           file=sys.stderr)
     t0 = time.monotonic()
-    planner = subprocess.Popen(planner_cmd, env=env, stdout=logs['planner'],
-                               stderr=subprocess.STDOUT)
-    sim = subprocess.Popen(sim_cmd, env=env, stdout=logs['simulator'], stderr=subprocess.STDOUT)
+    nodes = NodeGroup()
+    nodes.watch()
+    stopped: Stopped | None = None
     rc_sim = None
     planner_rss = 0.0
-    progress = Progress(args.time_limit, env)
+    progress = None
     try:
+        planner = nodes.start('planner', planner_cmd, env=env, stdout=logs['planner'],
+                              stderr=subprocess.STDOUT)
+        sim = nodes.start('simulator', sim_cmd, env=env, stdout=logs['simulator'],
+                          stderr=subprocess.STDOUT)
+        progress = Progress(args.time_limit, env)
         while True:
             planner_rss = max(planner_rss, rss_mb(planner.pid))
             rc_sim = sim.poll()
@@ -560,18 +661,27 @@ def main(argv: list[str] | None = None) -> int:
                 break
             progress.show(elapsed)
             time.sleep(0.2)
-    except KeyboardInterrupt:
-        print('usv_demo: interrupted; closing the bags', file=sys.stderr)
+    except (Stopped, KeyboardInterrupt) as exc:
+        stopped = exc if isinstance(exc, Stopped) else Stopped(signal.SIGINT)
+        print(f'usv_demo: {stopped} received; stopping the nodes and closing the bags',
+              file=sys.stderr)
     finally:
-        progress.close(time.monotonic() - t0)
-        _stop(sim)
-        _stop(planner)
+        # the simulator first (it writes the summary), then the planner; repeats of a stop
+        # signal only hurry this, and it returns when both nodes are gone (the domain stays
+        # reserved until then)
+        nodes.stop_all()
+        if progress is not None:
+            progress.close(time.monotonic() - t0)
         for f in logs.values():
             f.close()
         if live is not None:
             live.close()
             print(f'usv_demo: served live: {dict(sorted(live.counts.items()))}',
                   file=sys.stderr)
+    if stopped is not None and stopped.signum != signal.SIGINT:
+        return 128 + stopped.signum  # a supervisor's stop: down, nothing more
+    if stopped is not None:  # Ctrl-C: the summary of what was flown, a second one ends it
+        signal.signal(signal.SIGINT, lambda *_: sys.exit(130))
     wall = time.monotonic() - t0
     summary_file = out / 'simulator_summary.json'
     if not summary_file.exists():
@@ -597,6 +707,8 @@ def main(argv: list[str] | None = None) -> int:
               f'{summary.get("groundings")}, margin intrusions: '
               f'{summary.get("margin_intrusions")}, red-zone entries: '
               f'{summary.get("red_zone_entries")})', file=sys.stderr)
+    if stopped is not None:
+        return 130
     return 0 if summary['safe'] else 1
 
 
