@@ -80,7 +80,7 @@ def _cli(*args):
     (['--algorithms', 'aco,foo'], "unknown algorithm 'foo'"),
     (['--seeds', '3-1'], 'is empty'),
     (['--seeds', 'x'], '--seeds'),
-    (['--iterations', '0'], '--iterations 0'),
+    (['--iterations', '0'], 'argument --iterations: 0: out of range'),
     (['--scenario', 'missing.yaml'], 'cannot be read'),
 ])
 def test_errors_exit_2_with_one_line(args, needle):
