@@ -57,7 +57,7 @@ class Client(threading.Thread):
     def run(self) -> None:
         try:
             asyncio.run(self._main())
-        except Exception as exc:  # noqa: BLE001 - reported by the caller
+        except Exception as exc:  # reported by the caller
             self.error = exc
 
     async def _main(self) -> None:
@@ -120,7 +120,7 @@ def run_demo(scenario: str, out: Path, port: int | None) -> tuple[float, Counter
     served = {}
     m = re.search(r'served live: (\{.*\})', proc.stderr)
     if m:
-        served = eval(m.group(1), {})  # noqa: S307 - our own dict repr
+        served = eval(m.group(1), {})  # our own dict repr
     if client is not None:
         client.join(timeout=60)
         if client.error:
@@ -154,7 +154,7 @@ def main() -> int:
     d, received, served = last
     published = bag_counts(d)
     print(f'\nlast run with --foxglove ({d}): messages per topic')
-    print(f'| topic | published (bags) | served (bridge) | received (client) | dropped |')
+    print('| topic | published (bags) | served (bridge) | received (client) | dropped |')
     print('|---|---|---|---|---|')
     total_drop = 0
     for topic in BRIDGED_TOPICS:

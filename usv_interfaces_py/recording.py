@@ -141,7 +141,7 @@ def message_definition(msg_type: str, *, typestore: Typestore | None = None) -> 
     Raises:
         RecorderError: ``msg_type`` is not in the typestore.
     """
-    global _JAZZY  # noqa: PLW0603 - one typestore per process, built on first use
+    global _JAZZY  # one typestore per process, built on first use
     if typestore is None:
         if _JAZZY is None:
             _JAZZY = get_typestore(Stores.ROS2_JAZZY)

@@ -566,7 +566,7 @@ def start_live(args: argparse.Namespace, env: dict):
     bridge = LiveBridge(host=args.foxglove_host, port=args.foxglove)
     try:
         bridge.start()
-    except Exception as exc:  # noqa: BLE001 - a taken port, a foreign address: one line
+    except Exception as exc:  # a taken port, a foreign address: one line
         bridge.close()
         print(f'usv_demo: error: --foxglove {args.foxglove} --foxglove-host '
               f'{args.foxglove_host}: cannot serve ({" ".join(str(exc).split())})',

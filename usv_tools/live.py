@@ -118,7 +118,7 @@ class LiveBridge:
         if ctx is not None:
             try:
                 ctx.try_shutdown()
-            except Exception:  # noqa: BLE001 - shut down under us
+            except Exception:  # shut down under us
                 pass
         if self._thread is not None:
             self._thread.join(timeout=5.0)
@@ -127,7 +127,7 @@ class LiveBridge:
             try:
                 self._exec.shutdown()
                 self._node.destroy_node()
-            except Exception:  # noqa: BLE001
+            except Exception:
                 pass
         if self._server is not None:
             server, self._server = self._server, None
@@ -148,7 +148,7 @@ class LiveBridge:
         try:
             while self._ctx is not None and self._ctx.ok():
                 self._exec.spin_once(timeout_sec=0.1)
-        except Exception:  # noqa: BLE001 - the context was shut down under the executor
+        except Exception:  # the context was shut down under the executor
             pass
 
     def _forwarder(self, topic: str):
@@ -209,7 +209,7 @@ def main(argv: list[str] | None = None) -> int:
     bridge = LiveBridge(host=args.host, port=args.port)
     try:
         bridge.start()
-    except Exception as exc:  # noqa: BLE001 - a taken port, a bad address: one line
+    except Exception as exc:  # a taken port, a bad address: one line
         print(f'usv_live: error: --host {args.host} --port {args.port}: cannot serve '
               f'({" ".join(str(exc).split())})', file=sys.stderr)
         bridge.close()
