@@ -5,6 +5,7 @@ stable roles (SPEC §8)."""
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,6 +18,7 @@ from usv_sim.colregs_judge import ColregJudge, count_violations, range_score
 
 DOMAIN = ShipDomain(t_sample=60.0, r_min=150.0, dislimit=500.0, usv_safety_distance=50.0,
                     side_ratio=0.5)
+ROOT_CONFIG = Path(__file__).resolve().parent.parent / 'config' / 'encounters'
 TAGS = np.array([1.0, 0.0, 0.0])
 
 
@@ -268,3 +270,45 @@ def test_an_encounter_that_begins_close_keeps_the_symmetric_domain():
     near = _track(1200.0, -1200.0, math.pi / 2, 4.5)  # from starboard, 1.7 km off
     assert keeper.update(0.0, [0, 0, 0, 2.5, 0, 0], near) == {}
     assert keeper.encounters[1].kind == C.GIVE_WAY and keeper.guards() == []
+
+
+# --- the stand-on's speed hold (Rule 17(a)(i): keep course *and* speed) -----------------------
+def test_a_held_stand_on_keeps_the_speed_mode_it_began_with():
+    keeper = RoleKeeper(DOMAIN, margin_m=119.0)
+    # from port, on a collision course with a USV at 5 m/s (both at (2000, 0) at t = 400 s)
+    keeper.update(0.0, [0.0, 0.0, 0.0, 5.0, 0.0, 0.0], _track(2000.0, 1800.0, -math.pi / 2, 4.5))
+    roles = keeper.planning_roles()
+    assert roles.by_id == {1: C.ROLE_HOLD} and roles.speed_mode == 2  # 5 m/s
+    # slowed a little since (the plan in force decelerates): the mode it began with stays
+    keeper.update(20.0, [100.0, 0.0, 0.0, 3.2, 0.0, 0.0],
+                  _track(2000.0, 1710.0, -math.pi / 2, 4.5))
+    assert keeper.planning_roles().by_id == {1: C.ROLE_HOLD}
+    assert keeper.planning_roles().speed_mode == 2
+    # acting (1.4 km off, still on a collision course): any speed
+    keeper.update(200.0, [1000.0, 0.0, 0.0, 5.0, 0.0, 0.0],
+                  _track(2000.0, 900.0, -math.pi / 2, 4.5))
+    assert keeper.planning_roles().by_id == {1: C.ROLE_STAND_ON_ACT}
+    assert keeper.planning_roles().speed_mode is None
+
+
+def test_no_speed_hold_while_giving_way_or_stopped():
+    keeper = RoleKeeper(DOMAIN, margin_m=119.0)
+    tracks = np.vstack([_track(2000.0, 3500.0, -math.pi / 2, 4.5, vid=1),   # from port
+                        _track(4500.0, 0.0, math.pi, 5.0, vid=2)])         # head-on
+    keeper.update(0.0, [0, 0, 0, 5.0, 0, 0], tracks)
+    assert keeper.planning_roles().speed_mode is None  # it gives way to vessel 2
+    stopped = RoleKeeper(DOMAIN, margin_m=119.0)
+    stopped.update(0.0, [0, 0, 0, 0.0, 0, 0], _track(0.0, 3500.0, -math.pi / 2, 4.5))
+    assert stopped.planning_roles().by_id == {1: C.ROLE_HOLD}
+    assert stopped.planning_roles().speed_mode is None
+
+
+def test_speed_hold_is_the_optimizers_speed_prior():
+    from usv_interfaces_py.scenario import load_scenario
+    from usv_planner.colregs import Roles, hold_prior
+    sc = load_scenario(ROOT_CONFIG / 'crossing_port_v2p5.yaml')
+    held = Roles({1: C.ROLE_HOLD}, (), 2).apply(sc)
+    assert held.optimizer.speed_prior == hold_prior(2) == (0.0, 0.0, 1.0, 0.0)
+    assert [v.role for v in held.vessels] == [C.ROLE_HOLD]
+    free = Roles({1: C.ROLE_HOLD}, (), 2).free_speed().apply(sc)
+    assert free.optimizer.speed_prior == sc.optimizer.speed_prior

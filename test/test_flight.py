@@ -476,3 +476,18 @@ def test_closed_loop_headon_v5_is_safe(headon_v5, defaults):
     assert s['safe'], {c: s[c] for c in ('collisions', 'groundings', 'margin_intrusions',
                                          'red_zone_entries')}
     assert replaced >= 1 and k > replaced  # plans were published, and some kept
+
+
+# --- 7. COLREG roles: a held stand-on keeps its speed -------------------------------------
+@pytest.mark.parametrize('seed', [0, 1, 2])
+def test_a_held_stand_on_plan_keeps_course_and_speed(defaults, seed):
+    """Crossing from port, the USV at 5 m/s: while it holds (the vessel is expected to give
+    way), the plan flies 5 m/s throughout (without the hold it slowed to its 2.5 m/s cruise,
+    a speed change the judge's Rule 17 score counts as a manoeuvre)."""
+    from usv_interfaces_py.colregs import ROLE_HOLD
+    sc = load_scenario(ROOT / 'config' / 'encounters' / 'crossing_port_v2p5.yaml')
+    fp = planner(sc, defaults, seed=seed)
+    fl = fp.replan(0.0, start_state(sc), tracks_of(sc), None, sc.goal, index=0)
+    assert fl.ok and fl.roles.by_id == {1: ROLE_HOLD} and fl.roles.speed_mode == 2
+    assert np.all(fl.grid[1:, 4] == 5.0), np.unique(fl.grid[1:, 4])
+    assert np.all(fl.path[1:, 4] == 5.0)

@@ -19,7 +19,14 @@ ROS-free. :class:`RoleKeeper` is fed the USV's state and the tracks at every rep
   course (a first alteration to port is a violation, SPEC §8);
 * a stand-on role (crossing stand-on, overtaken) first *holds*: the vessel is planned with
   its hull and the safety distance only (:data:`usv_interfaces_py.colregs.ROLE_HOLD`), so
-  the plan keeps course and speed (Rule 17(a)(i)). It *acts* (the full domain; for a
+  the plan keeps course, and, while every encounter in force is held, its speed too: the
+  plan flies the speed mode the USV had when the first held encounter began and no other,
+  stops included (:attr:`Roles.speed_mode`, a per-plan setting: the optimizer's
+  ``speed_prior`` gives the other modes no ant, :meth:`Roles.apply`; the stopped USV keeps
+  no mode). Without it the suite's stand-on USV, started at 5 m/s, slowed to its 2.5 m/s
+  cruise while it should keep speed (Rule 17(a)(i); a speed change of half is a manoeuvre
+  the judge's ``P_hold`` counts in full). A replan that finds no plan at the held speed
+  plans without it (``FlightPlanner``). It *acts* (the full domain; for a
   crossing from port with its stern reach extended, so the plan does not turn to port to
   pass astern of it, Rule 17(c)) once the range is within ``stage2_m`` or the time to CPA
   below ``act_tcpa_s`` while the vessel is seen not to keep out of the way: its predicted
@@ -31,7 +38,7 @@ ROS-free. :class:`RoleKeeper` is fed the USV's state and the tracks at every rep
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -39,9 +46,10 @@ from usv_interfaces_py.colregs import (GIVE_WAY, HEAD_ON, OVERTAKEN, ROLE_HOLD,
                                        ROLE_PORT_GUARD, ROLE_STAND_ON_ACT, STAND_ON,
                                        STAND_ON_KINDS, ColregParams, classify, cpa, wrap_pi)
 from usv_interfaces_py.domain import domain_axes
-from usv_interfaces_py.scenario import Vessel
+from usv_interfaces_py.scenario import SPEED_MODES, Vessel
 
-__all__ = ['RoleKeeper', 'Roles', 'Encounter', 'PortGuard', 'GUARD_OFFSET_CELLS', 'GUARD_WIDTH_CELLS']
+__all__ = ['RoleKeeper', 'Roles', 'Encounter', 'PortGuard', 'GUARD_OFFSET_CELLS', 'GUARD_WIDTH_CELLS',
+           'hold_prior', 'nearest_mode']
 
 #: the port guard's starboard edge lies this many grid cells to port of the USV's course
 GUARD_OFFSET_CELLS = 0.75
@@ -51,20 +59,53 @@ GUARD_WIDTH_CELLS = 4.0
 GUARD_MIN_LENGTH_M = 1000.0
 
 
+def nearest_mode(speed: float) -> int:
+    """Index of the speed mode (:data:`usv_interfaces_py.scenario.SPEED_MODES`) nearest
+    ``speed`` [m/s]."""
+    return int(np.argmin(np.abs(np.asarray(SPEED_MODES) - float(speed))))
+
+
+def hold_prior(mode: int) -> tuple[float, ...]:
+    """The optimizer's ``speed_prior`` of a plan that keeps speed mode ``mode``: 1 for it, 0
+    for every other mode and for the stop (the kernels give a zero-prior mode no ant)."""
+    return tuple(1.0 if i == mode else 0.0 for i in range(len(SPEED_MODES)))
+
+
 @dataclass(frozen=True)
 class Roles:
     """What one replan plans with: ``by_id`` the planning role of each vessel id, ``extra``
-    the planner's pseudo-vessels (port guards)."""
+    the planner's pseudo-vessels (port guards), ``speed_mode`` the speed mode the plan keeps
+    (stand-on hold; None: any)."""
 
     by_id: dict
     extra: tuple = ()
+    speed_mode: int | None = None
 
     def describe(self) -> str:
         """``1:head_on 3:stand_on_hold +1 guard`` for /diagnostics."""
         text = ' '.join(f'{vid}:{role}' for vid, role in sorted(self.by_id.items()))
         if self.extra:
             text += f' +{len(self.extra)} port guard' + ('s' if len(self.extra) > 1 else '')
+        if self.speed_mode is not None:
+            text += f' keeps {SPEED_MODES[self.speed_mode]:g} m/s'
         return text
+
+    def free_speed(self) -> Roles:
+        """These roles without the speed hold."""
+        return replace(self, speed_mode=None)
+
+    def apply(self, scenario):
+        """``scenario`` (a ``Scenario``) as these roles plan it: each vessel with its role,
+        the pseudo-vessels added, and with a speed hold the optimizer's ``speed_prior``
+        :func:`hold_prior` (ACO and ACOLS; PSO's legs pick their own modes)."""
+        if self.by_id or self.extra:
+            scenario = replace(scenario, vessels=tuple(
+                replace(v, role=self.by_id.get(v.id, '')) for v in scenario.vessels)
+                + tuple(self.extra))
+        if self.speed_mode is not None:
+            scenario = replace(scenario, optimizer=replace(
+                scenario.optimizer, speed_prior=hold_prior(self.speed_mode)))
+        return scenario
 
 
 @dataclass(frozen=True)
@@ -106,6 +147,8 @@ class Encounter:
     guard: PortGuard | None = None
     #: it began inside the close stage (stage2_m): planned with the symmetric domain
     close: bool = False
+    #: the USV's speed mode when it began (:func:`nearest_mode`; a stand-on holds it)
+    speed_mode: int = 0
 
 
 class RoleKeeper:
@@ -167,8 +210,9 @@ class RoleKeeper:
                 if rng <= p.stage1_m and 0.0 < tcpa < math.inf and dcpa < p.risk_cpa_m:
                     kind = classify(x, y, yaw, math.hypot(vx, vy), tx, ty,
                                     math.atan2(tvy, tvx), math.hypot(tvx, tvy))
-                    enc = self.encounters[vid] = Encounter(kind, float(now_s),
-                                                           close=rng <= p.stage2_m)
+                    enc = self.encounters[vid] = Encounter(
+                        kind, float(now_s), close=rng <= p.stage2_m,
+                        speed_mode=nearest_mode(math.hypot(vx, vy)))
                     if kind in (HEAD_ON, GIVE_WAY) and not enc.close:
                         res = self.grid_resolution
                         ahead = math.hypot(vx, vy) * tcpa
@@ -195,6 +239,22 @@ class RoleKeeper:
                 del self.encounters[vid]
         self.done &= seen
         return self.roles()
+
+    def planning_roles(self) -> Roles:
+        """The :class:`Roles` of the last :meth:`update`: roles, port guards, and the speed
+        mode to keep (:meth:`speed_mode`)."""
+        return Roles(self.roles(), tuple(self.guards()), self.speed_mode())
+
+    def speed_mode(self) -> int | None:
+        """The speed mode a plan keeps: while every encounter in force is a held stand-on
+        one (none acts, none gives way, none began close), the mode the USV had when the
+        first of them began; None when there is no such encounter or it began stopped."""
+        roles = self.roles()
+        held = [e for vid, e in self.encounters.items() if roles.get(vid) == ROLE_HOLD]
+        if not held or len(held) != len(self.encounters):
+            return None
+        mode = min(held, key=lambda e: e.start_s).speed_mode
+        return mode if mode > 0 else None
 
     def guards(self) -> list[Vessel]:
         """The port guards in force, as pseudo-vessels (ids -1, -2, ...) for the planning

@@ -179,8 +179,8 @@ class FlightPlanner:
         rp, P = self.replanner, self.params
         stamp = now_s if tracks_stamp_s is None else tracks_stamp_s
         if self.role_keeper is not None:
-            by_id = self.role_keeper.update(now_s, state, tracks, tracks_stamp_s)
-            self._roles = Roles(by_id, tuple(self.role_keeper.guards()))
+            self.role_keeper.update(now_s, state, tracks, tracks_stamp_s)
+            self._roles = self.role_keeper.planning_roles()
         roles = self._roles
         goal_t = None if goal is None else (float(goal[0]), float(goal[1]))
         cur = self._current if goal_t == self._goal else None
@@ -237,6 +237,11 @@ class FlightPlanner:
             # tracker noise): plan from the USV itself, where escape plans belong
         res = rp.replan(now_s, state, tracks, static, goal, tracks_stamp_s=tracks_stamp_s,
                         index=index, roles=roles)
+        if not res.ok and roles is not None and roles.speed_mode is not None:
+            # seamanship: no plan keeps the stand-on's speed; any speed rather than no plan
+            roles = self._roles = roles.free_speed()
+            res = rp.replan(now_s, state, tracks, static, goal, tracks_stamp_s=tracks_stamp_s,
+                            index=index, roles=roles)
         if not res.ok:
             return Flight(result=res, deviation_m=dev, roles=self._roles)
         self._goal = goal_t
@@ -324,10 +329,12 @@ class _Clearance(NamedTuple):
 
 
 def _same_roles(a: Roles | None, b: Roles | None) -> bool:
-    """Whether two replans planned with the same COLREG roles (ids, roles, port guards)."""
+    """Whether two replans planned with the same COLREG roles (ids, roles, port guards,
+    speed hold)."""
     if a is None or b is None:
         return a is b
-    return a.by_id == b.by_id and len(a.extra) == len(b.extra)
+    return (a.by_id == b.by_id and len(a.extra) == len(b.extra)
+            and a.speed_mode == b.speed_mode)
 
 
 def _drop_repeats(path: np.ndarray) -> np.ndarray:

@@ -349,11 +349,10 @@ class Replanner:
     def planning_view(self, scenario: Scenario, roles=None) -> Scenario:
         """``scenario`` as the optimizer sees it: the safety distance grown by ``margin_m``,
         and the COLREG roles ``roles`` (:class:`usv_planner.colregs.Roles`, or None): each
-        vessel with its role, and the planner's pseudo-vessels (port guards) added."""
-        if roles is not None and (roles.by_id or roles.extra):
-            scenario = replace(scenario, vessels=tuple(
-                replace(v, role=roles.by_id.get(v.id, '')) for v in scenario.vessels)
-                + tuple(roles.extra))
+        vessel with its role, the planner's pseudo-vessels (port guards) added, and a
+        stand-on's speed hold (:meth:`usv_planner.colregs.Roles.apply`)."""
+        if roles is not None:  # roles, pseudo-vessels, a stand-on's speed hold
+            scenario = roles.apply(scenario)
         if self.margin_m <= 0 and self.time_margin_s <= 0:
             return scenario
         d = scenario.ship_domain
