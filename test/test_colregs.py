@@ -310,5 +310,59 @@ def test_speed_hold_is_the_optimizers_speed_prior():
     held = Roles({1: C.ROLE_HOLD}, (), 2).apply(sc)
     assert held.optimizer.speed_prior == hold_prior(2) == (0.0, 0.0, 1.0, 0.0)
     assert [v.role for v in held.vessels] == [C.ROLE_HOLD]
-    free = Roles({1: C.ROLE_HOLD}, (), 2).free_speed().apply(sc)
+    free = Roles({1: C.ROLE_HOLD}, (), 2).relaxed().apply(sc)
     assert free.optimizer.speed_prior == sc.optimizer.speed_prior
+
+
+def test_an_encounter_is_classified_when_it_starts_as_the_judge_does():
+    """A vessel that comes within stage 1 crossing from port keeps that kind when the risk
+    shows later, after the USV turned to starboard (it then sees the vessel abaft its beam:
+    classified then, it would have been 'overtaken', with no Rule 17(c) geometry)."""
+    keeper = RoleKeeper(DOMAIN, margin_m=119.0)
+    # within 5 km, from port, heading south, passing well ahead: no risk yet
+    assert keeper.update(0.0, [0, 0, 0, 2.5, 0, 0], _track(1000.0, 4000.0, -math.pi / 2, 4.5)) \
+        == {}
+    # the USV has turned 70 deg to starboard; the vessel, now abaft its port beam, closes
+    yaw = math.radians(-70.0)
+    state = [300.0, -100.0, yaw, 2.5, 0.0, 0.0]
+    later = _track(1200.0, 1300.0, math.radians(-100.0), 4.5)
+    assert C.classify(300.0, -100.0, yaw, 2.5, 1200.0, 1300.0, math.radians(-100.0), 4.5) \
+        == C.OVERTAKEN
+    keeper.update(100.0, state, later)
+    assert keeper.encounters[1].kind == C.STAND_ON
+
+
+def _inside(vessel, x, y):
+    packed = pack_vessels([vessel], DOMAIN)
+    red, _ = zone_at(x, y, 0.0, packed, TAGS, 2.25, 4.0)
+    return red
+
+
+def test_a_stand_on_that_acts_gets_a_side_guard_against_port_turns():
+    """Acting on a vessel from port (or keeping clear of it while giving way to another), the
+    USV gets a still strip to port of its course at the start: a plan heading to port of that
+    course runs into it, one along it or to starboard does not (Rule 17(c))."""
+    keeper = RoleKeeper(DOMAIN, margin_m=119.0, grid_resolution=100.0)
+    tracks = np.vstack([_track(2000.0, 3500.0, -math.pi / 2, 4.5, vid=1),   # from port
+                        _track(4500.0, 0.0, math.pi, 5.0, vid=2)])         # head-on
+    keeper.update(0.0, [0, 0, 0, 2.5, 0, 0], tracks)
+    roles = keeper.planning_roles()
+    assert roles.by_id[1] == C.ROLE_STAND_ON_ACT and len(roles.side) == 1
+    (g,) = roles.side
+    assert g.id < 0 and all(g.id != v.id for v in roles.extra)
+    assert not _inside(g, 0.0, 0.0) and not _inside(g, 0.0, 50.0)
+    assert not any(_inside(g, d, 0.0) for d in (200.0, 600.0, 1000.0))      # on course
+    assert not any(_inside(g, d, -0.4 * d) for d in (200.0, 600.0, 1000.0))  # to starboard
+    # to port of the course: 26.6 deg (a knight step) within a few hundred metres
+    assert _inside(g, 400.0, 200.0) and _inside(g, 1000.0, 300.0)
+    # the USV has turned 60 deg to starboard and moved: the strip follows it to starboard
+    keeper.update(100.0, [200.0, -350.0, math.radians(-60.0), 2.5, 0, 0],
+                  np.vstack([_track(2000.0, 3050.0, -math.pi / 2, 4.5, vid=1),
+                             _track(4000.0, 0.0, math.pi, 5.0, vid=2)]))
+    (g,) = keeper.planning_roles().side
+    assert not _inside(g, 200.0, -350.0) and _inside(g, 600.0, -150.0)
+    # without a vessel to give way to, and far off, the stand-on holds: no side guard
+    held = RoleKeeper(DOMAIN, margin_m=119.0)
+    held.update(0.0, [0, 0, 0, 2.5, 0, 0], _track(2000.0, 3500.0, -math.pi / 2, 4.5))
+    assert held.planning_roles().side == () and held.planning_roles().relaxed().side == ()
+    assert roles.relaxed().side == () and roles.relaxed().speed_mode is None

@@ -44,7 +44,8 @@ import numpy as np
 
 from usv_interfaces_py.colregs import (GIVE_WAY, HEAD_ON, OVERTAKEN, ROLE_HOLD,
                                        ROLE_PORT_GUARD, ROLE_STAND_ON_ACT, STAND_ON,
-                                       STAND_ON_KINDS, ColregParams, classify, cpa, wrap_pi)
+                                       STAND_ON_KINDS, ColregParams, classify, cpa,
+                                       relative_bearing, wrap_pi)
 from usv_interfaces_py.domain import domain_axes
 from usv_interfaces_py.scenario import SPEED_MODES, Vessel
 
@@ -57,6 +58,12 @@ GUARD_OFFSET_CELLS = 0.75
 GUARD_WIDTH_CELLS = 4.0
 #: [m] the port guard reaches at least this far ahead, and to the predicted CPA and as far again
 GUARD_MIN_LENGTH_M = 1000.0
+#: a stand-on side guard's edge lies between these many grid cells to port of the USV: never
+#: nearer than the grid node the plan may start from, and it follows the USV to starboard
+#: at once but to port only by what the USV itself moved (the plan gains no room to port)
+SIDE_GUARD_SLACK_CELLS = (0.55, 0.75)
+#: [m] a side guard reaches at least this far ahead of the USV (and to its predicted CPA)
+SIDE_GUARD_MIN_AHEAD_M = 500.0
 
 
 def nearest_mode(speed: float) -> int:
@@ -80,28 +87,38 @@ class Roles:
     by_id: dict
     extra: tuple = ()
     speed_mode: int | None = None
+    #: stand-on side guards (pseudo-vessels like ``extra``; dropped by :meth:`relaxed`)
+    side: tuple = ()
 
     def describe(self) -> str:
         """``1:head_on 3:stand_on_hold +1 guard`` for /diagnostics."""
         text = ' '.join(f'{vid}:{role}' for vid, role in sorted(self.by_id.items()))
         if self.extra:
             text += f' +{len(self.extra)} port guard' + ('s' if len(self.extra) > 1 else '')
+        if self.side:
+            text += f' +{len(self.side)} side guard' + ('s' if len(self.side) > 1 else '')
         if self.speed_mode is not None:
             text += f' keeps {SPEED_MODES[self.speed_mode]:g} m/s'
         return text
 
-    def free_speed(self) -> Roles:
-        """These roles without the speed hold."""
-        return replace(self, speed_mode=None)
+    def relaxed(self) -> Roles:
+        """These roles without the stand-on's speed hold and side guards (a replan that
+        finds no plan with them plans with these)."""
+        return replace(self, speed_mode=None, side=())
+
+    @property
+    def strict(self) -> bool:
+        """Whether :meth:`relaxed` would plan anything else."""
+        return self.speed_mode is not None or bool(self.side)
 
     def apply(self, scenario):
         """``scenario`` (a ``Scenario``) as these roles plan it: each vessel with its role,
         the pseudo-vessels added, and with a speed hold the optimizer's ``speed_prior``
         :func:`hold_prior` (ACO and ACOLS; PSO's legs pick their own modes)."""
-        if self.by_id or self.extra:
+        if self.by_id or self.extra or self.side:
             scenario = replace(scenario, vessels=tuple(
                 replace(v, role=self.by_id.get(v.id, '')) for v in scenario.vessels)
-                + tuple(self.extra))
+                + tuple(self.extra) + tuple(self.side))
         if self.speed_mode is not None:
             scenario = replace(scenario, optimizer=replace(
                 scenario.optimizer, speed_prior=hold_prior(self.speed_mode)))
@@ -149,6 +166,15 @@ class Encounter:
     close: bool = False
     #: the USV's speed mode when it began (:func:`nearest_mode`; a stand-on holds it)
     speed_mode: int = 0
+    #: [rad] the USV's course when the vessel came within stage1_m (the rules' reference)
+    course: float = 0.0
+    #: a crossing stand-on's guard against port turns, renewed at every update
+    side_guard: PortGuard | None = None
+    #: [m] where the USV was when the vessel came within stage1_m
+    origin: tuple[float, float] = (0.0, 0.0)
+    #: [m] the side guard's starboard edge to port of the line along ``course`` through
+    #: ``origin`` (it moves to port no more than the USV does, :data:`SIDE_GUARD_SLACK_CELLS`)
+    side_edge: float = math.inf
 
 
 class RoleKeeper:
@@ -164,6 +190,10 @@ class RoleKeeper:
         #: vessels whose encounter is over, until they are beyond stage1_m (no second role
         #: for one meeting: a USV manoeuvring past a vessel can see the CPA pass and return)
         self.done: set[int] = set()
+        #: ``{vessel id: (kind, USV course [rad])}`` when it came within stage1_m, kept while
+        #: it stays within: an encounter is classified when it starts, as the judge does
+        #: (usv_sim.colregs_judge), not when the risk shows
+        self.entry: dict[int, tuple[str, float]] = {}
 
     def update(self, now_s: float, state, tracks, tracks_stamp_s: float | None = None
                ) -> dict[int, str]:
@@ -177,6 +207,7 @@ class RoleKeeper:
         arr = np.asarray(tracks, dtype=np.float64)
         if arr.size == 0:
             self.encounters.clear()
+            self.entry.clear()
             return {}
         arr = arr.reshape(-1, 7)
         x, y, yaw = float(st[0]), float(st[1]), float(st[2])
@@ -195,6 +226,12 @@ class RoleKeeper:
             tx, ty = tx + tvx * dt, ty + tvy * dt
             rng = math.hypot(tx - x, ty - y)
             tcpa, dcpa = cpa(x, y, vx, vy, tx, ty, tvx, tvy)
+            if rng > p.stage1_m:
+                self.entry.pop(vid, None)
+            elif vid not in self.entry:
+                self.entry[vid] = (classify(x, y, yaw, math.hypot(vx, vy), tx, ty,
+                                            math.atan2(tvy, tvx), math.hypot(tvx, tvy)), yaw,
+                                   (x, y))
             enc = self.encounters.get(vid)
             if enc is not None:
                 over = (tcpa <= 0.0 and rng > p.release_m) or rng > p.stage1_m
@@ -208,11 +245,11 @@ class RoleKeeper:
                 continue
             if enc is None:
                 if rng <= p.stage1_m and 0.0 < tcpa < math.inf and dcpa < p.risk_cpa_m:
-                    kind = classify(x, y, yaw, math.hypot(vx, vy), tx, ty,
-                                    math.atan2(tvy, tvx), math.hypot(tvx, tvy))
+                    kind, course, origin = self.entry[vid]
                     enc = self.encounters[vid] = Encounter(
                         kind, float(now_s), close=rng <= p.stage2_m,
-                        speed_mode=nearest_mode(math.hypot(vx, vy)))
+                        speed_mode=nearest_mode(math.hypot(vx, vy)), course=course,
+                        origin=origin)
                     if kind in (HEAD_ON, GIVE_WAY) and not enc.close:
                         res = self.grid_resolution
                         ahead = math.hypot(vx, vy) * tcpa
@@ -234,16 +271,40 @@ class RoleKeeper:
                 reach = max(fore, stern, side)
                 close = rng <= p.stage2_m or (0.0 < tcpa < p.act_tcpa_s)
                 enc.acting = close and 0.0 < tcpa and dcpa < reach
+            enc.side_guard = None
+            if enc.kind == STAND_ON and not enc.close and tcpa > 0.0 \
+                    and relative_bearing(x, y, yaw, tx, ty) > 180.0:
+                enc.side_guard = self._side_guard(enc, x, y, math.hypot(vx, vy) * tcpa)
         for vid in list(self.encounters):
             if vid not in seen:
                 del self.encounters[vid]
         self.done &= seen
+        for vid in list(self.entry):
+            if vid not in seen:
+                del self.entry[vid]
         return self.roles()
+
+    def _side_guard(self, enc: Encounter, x: float, y: float, ahead: float) -> PortGuard:
+        """The strip to port of the line through the USV at (x, y) along the course it had
+        when the encounter began, reaching ``ahead`` [m] (its run to the predicted CPA, at
+        least :data:`SIDE_GUARD_MIN_AHEAD_M`) ahead and as far astern (centred on the USV,
+        so that its edge is straight beside it): a plan that heads to port of that course
+        runs into it (the judge's ``stand_on_port``)."""
+        res = self.grid_resolution
+        c, s = math.cos(enc.course), math.sin(enc.course)
+        lat = -(x - enc.origin[0]) * s + (y - enc.origin[1]) * c
+        lo, hi = SIDE_GUARD_SLACK_CELLS
+        edge = lat + min(max(enc.side_edge - lat, lo * res), hi * res)
+        enc.side_edge = edge
+        L = max(SIDE_GUARD_MIN_AHEAD_M, ahead)
+        return PortGuard(x - L * c, y - L * s, enc.course, 2.0 * L, edge - lat,
+                         GUARD_WIDTH_CELLS * res)
 
     def planning_roles(self) -> Roles:
         """The :class:`Roles` of the last :meth:`update`: roles, port guards, and the speed
         mode to keep (:meth:`speed_mode`)."""
-        return Roles(self.roles(), tuple(self.guards()), self.speed_mode())
+        return Roles(self.roles(), tuple(self.guards()), self.speed_mode(),
+                     tuple(self.side_guards(first_id=-1 - len(self.guards()))))
 
     def speed_mode(self) -> int | None:
         """The speed mode a plan keeps: while every encounter in force is a held stand-on
@@ -261,9 +322,22 @@ class RoleKeeper:
         scenario."""
         out = []
         for vid in sorted(self.encounters):
-            g = self.encounters[vid].guard
+            enc = self.encounters[vid]
+            g = enc.guard
             if g is not None:
                 out.append(g.vessel(-1 - len(out)))
+        return out
+
+    def side_guards(self, first_id: int = -1) -> list[Vessel]:
+        """The stand-on side guards in force (crossing stand-on encounters the USV acts on,
+        or keeps clear of while giving way to another, before CPA and with the vessel on its
+        port side, Rule 17(c)), as pseudo-vessels with ids ``first_id``, ``first_id - 1``, ..."""
+        out = []
+        roles = self.roles()
+        for vid in sorted(self.encounters):
+            g = self.encounters[vid].side_guard
+            if g is not None and roles.get(vid) == ROLE_STAND_ON_ACT:
+                out.append(g.vessel(first_id - len(out)))
         return out
 
     def roles(self) -> dict[int, str]:

@@ -237,9 +237,9 @@ class FlightPlanner:
             # tracker noise): plan from the USV itself, where escape plans belong
         res = rp.replan(now_s, state, tracks, static, goal, tracks_stamp_s=tracks_stamp_s,
                         index=index, roles=roles)
-        if not res.ok and roles is not None and roles.speed_mode is not None:
-            # seamanship: no plan keeps the stand-on's speed; any speed rather than no plan
-            roles = self._roles = roles.free_speed()
+        if not res.ok and roles is not None and roles.strict:
+            # seamanship: no plan keeps the stand-on's speed and side; any rather than none
+            roles = self._roles = roles.relaxed()
             res = rp.replan(now_s, state, tracks, static, goal, tracks_stamp_s=tracks_stamp_s,
                             index=index, roles=roles)
         if not res.ok:
