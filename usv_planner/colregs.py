@@ -4,8 +4,12 @@ across replans until it is over, and handed to the optimizers as domain geometry
 
 ROS-free. :class:`RoleKeeper` is fed the USV's state and the tracks at every replan:
 
-* a vessel gets its role (:func:`usv_interfaces_py.colregs.classify`, the USV's view) the
-  first time it is within ``stage1_m`` with a risk of collision (constant-velocity CPA
+* a vessel's encounter is classified (:func:`usv_interfaces_py.colregs.classify`, the USV's
+  view) when it comes within ``stage1_m`` (or at the first update inside it), as the judge
+  classifies it (``usv_sim.colregs_judge``): a USV that has turned since for another vessel
+  may see a crosser from port abaft its beam, and would otherwise plan it as overtaking it
+  (three_ships_v2p5); it gets its role the first time it is within ``stage1_m`` with a
+  risk of collision (constant-velocity CPA
   closer than ``risk_cpa_m``, ahead in time); the role then stays, whatever the geometry
   does, until the encounter is over: past CPA and ``release_m`` apart, or beyond
   ``stage1_m`` again; a vessel no longer tracked is forgotten; a vessel whose encounter is
@@ -32,7 +36,16 @@ ROS-free. :class:`RoleKeeper` is fed the USV's state and the tracks at every rep
   below ``act_tcpa_s`` while the vessel is seen not to keep out of the way: its predicted
   CPA still inside the reach of its domain. Acting, once begun, stays until the end. While
   the USV gives way to another vessel it acts on its stand-on encounters too: it is
-  manoeuvring anyway, and must not turn to port behind a vessel on its port side.
+  manoeuvring anyway, and must not turn to port behind a vessel on its port side;
+* while it acts on a crossing from port (or keeps clear of it while giving way), before CPA
+  and with the vessel on its port side, a *side guard* (:meth:`RoleKeeper.side_guards`, a
+  still strip like the port guard) lies to port of the line along the course the USV had
+  when the encounter began, centred on the USV and reaching its run to the predicted CPA
+  ahead: a plan heading to port of that course runs into it (the judge's
+  ``stand_on_port``, Rule 17(c)). Its edge is 55-75 m to port of the USV
+  (:data:`SIDE_GUARD_SLACK_CELLS`: never over the grid node a plan starts from), follows it
+  to starboard at once and to port only as far as the USV moved; a replan that finds no plan
+  with the side guards and the speed hold plans without them (:meth:`Roles.relaxed`).
 """
 
 from __future__ import annotations
