@@ -239,3 +239,20 @@ def test_best_path_with_colreg_roles_agrees(algorithm):
     mine = objective_from_equations(scenario, result.path, power_W, accel_J)
     assert_terms_agree(result.terms(), mine, f'workspace1 with roles {algorithm}')
     assert not mine['red']
+
+
+@pytest.mark.parametrize('algorithm', ['aco', 'acols_oc'])
+@pytest.mark.parametrize('mode', [1, 2])
+def test_a_stand_on_speed_hold_plans_one_speed_mode_and_agrees(algorithm, mode):
+    """A held stand-on's speed hold (usv_planner.colregs.Roles.apply: the speed_prior of one
+    mode) gives a plan in that mode alone, no stop, that scores the same by the equations."""
+    from usv_planner.colregs import Roles
+
+    scenario = load_scenario(CONFIG / 'workspace1.yaml')
+    held = Roles({v.id: 'stand_on_hold' for v in scenario.vessels}, (), mode).apply(scenario)
+    result = plan(build_problem(held), algorithm, iterations=200, seed=1)
+    assert result.feasible
+    assert np.all(result.path[1:, 4] == SPEED_MODES[mode]), np.unique(result.path[1:, 4])
+    power_W, accel_J = vessel_energy(held)
+    mine = objective_from_equations(held, result.path, power_W, accel_J)
+    assert_terms_agree(result.terms(), mine, f'workspace1 held at mode {mode} {algorithm}')
