@@ -366,17 +366,3 @@ def test_a_stand_on_that_acts_gets_a_side_guard_against_port_turns():
     held.update(0.0, [0, 0, 0, 2.5, 0, 0], _track(2000.0, 3500.0, -math.pi / 2, 4.5))
     assert held.planning_roles().side == () and held.planning_roles().relaxed().side == ()
     assert roles.relaxed().side == () and roles.relaxed().speed_mode is None
-
-
-def test_the_give_way_port_guard_blocks_a_port_turn_at_once():
-    """The port guard lies straight beside the USV: a knight step to port from where it is
-    (the first grid move of a turn to port) runs into it (random worlds: a give-way USV
-    turning to port from its start heading slipped past the thin end of a guard that began
-    abeam of it)."""
-    keeper = RoleKeeper(DOMAIN, margin_m=119.0, grid_resolution=100.0)
-    keeper.update(0.0, [0, 0, 0, 2.5, 0, 0], _track(2000.0, -3500.0, math.pi / 2, 4.5))
-    assert keeper.encounters[1].kind == C.GIVE_WAY
-    (g,) = keeper.guards()
-    assert not _inside(g, 0.0, 0.0) and not _inside(g, 0.0, 60.0)
-    assert not any(_inside(g, d, 0.0) for d in (100.0, 500.0, 1500.0))
-    assert _inside(g, 200.0, 100.0) and _inside(g, 100.0, 100.0)

@@ -266,11 +266,8 @@ class RoleKeeper:
                     if kind in (HEAD_ON, GIVE_WAY) and not enc.close:
                         res = self.grid_resolution
                         ahead = math.hypot(vx, vy) * tcpa
-                        # centred on the USV (as the side guard): straight beside it, so a
-                        # tight port turn at once cannot slip past its thin end
-                        L = max(GUARD_MIN_LENGTH_M, 2.0 * ahead)
                         enc.guard = PortGuard(
-                            x - L * c, y - L * s, yaw, 2.0 * L,
+                            x, y, yaw, max(GUARD_MIN_LENGTH_M, 2.0 * ahead),
                             GUARD_OFFSET_CELLS * res, GUARD_WIDTH_CELLS * res)
                 else:
                     continue
