@@ -5,6 +5,7 @@ stable roles (SPEC §8)."""
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,6 +18,7 @@ from usv_sim.colregs_judge import ColregJudge, count_violations, range_score
 
 DOMAIN = ShipDomain(t_sample=60.0, r_min=150.0, dislimit=500.0, usv_safety_distance=50.0,
                     side_ratio=0.5)
+ROOT_CONFIG = Path(__file__).resolve().parent.parent / 'config' / 'encounters'
 TAGS = np.array([1.0, 0.0, 0.0])
 
 
@@ -268,3 +270,99 @@ def test_an_encounter_that_begins_close_keeps_the_symmetric_domain():
     near = _track(1200.0, -1200.0, math.pi / 2, 4.5)  # from starboard, 1.7 km off
     assert keeper.update(0.0, [0, 0, 0, 2.5, 0, 0], near) == {}
     assert keeper.encounters[1].kind == C.GIVE_WAY and keeper.guards() == []
+
+
+# --- the stand-on's speed hold (Rule 17(a)(i): keep course *and* speed) -----------------------
+def test_a_held_stand_on_keeps_the_speed_mode_it_began_with():
+    keeper = RoleKeeper(DOMAIN, margin_m=119.0)
+    # from port, on a collision course with a USV at 5 m/s (both at (2000, 0) at t = 400 s)
+    keeper.update(0.0, [0.0, 0.0, 0.0, 5.0, 0.0, 0.0], _track(2000.0, 1800.0, -math.pi / 2, 4.5))
+    roles = keeper.planning_roles()
+    assert roles.by_id == {1: C.ROLE_HOLD} and roles.speed_mode == 2  # 5 m/s
+    # slowed a little since (the plan in force decelerates): the mode it began with stays
+    keeper.update(20.0, [100.0, 0.0, 0.0, 3.2, 0.0, 0.0],
+                  _track(2000.0, 1710.0, -math.pi / 2, 4.5))
+    assert keeper.planning_roles().by_id == {1: C.ROLE_HOLD}
+    assert keeper.planning_roles().speed_mode == 2
+    # acting (1.4 km off, still on a collision course): any speed
+    keeper.update(200.0, [1000.0, 0.0, 0.0, 5.0, 0.0, 0.0],
+                  _track(2000.0, 900.0, -math.pi / 2, 4.5))
+    assert keeper.planning_roles().by_id == {1: C.ROLE_STAND_ON_ACT}
+    assert keeper.planning_roles().speed_mode is None
+
+
+def test_no_speed_hold_while_giving_way_or_stopped():
+    keeper = RoleKeeper(DOMAIN, margin_m=119.0)
+    tracks = np.vstack([_track(2000.0, 3500.0, -math.pi / 2, 4.5, vid=1),   # from port
+                        _track(4500.0, 0.0, math.pi, 5.0, vid=2)])         # head-on
+    keeper.update(0.0, [0, 0, 0, 5.0, 0, 0], tracks)
+    assert keeper.planning_roles().speed_mode is None  # it gives way to vessel 2
+    stopped = RoleKeeper(DOMAIN, margin_m=119.0)
+    stopped.update(0.0, [0, 0, 0, 0.0, 0, 0], _track(0.0, 3500.0, -math.pi / 2, 4.5))
+    assert stopped.planning_roles().by_id == {1: C.ROLE_HOLD}
+    assert stopped.planning_roles().speed_mode is None
+
+
+def test_speed_hold_is_the_optimizers_speed_prior():
+    from usv_interfaces_py.scenario import load_scenario
+    from usv_planner.colregs import Roles, hold_prior
+    sc = load_scenario(ROOT_CONFIG / 'crossing_port_v2p5.yaml')
+    held = Roles({1: C.ROLE_HOLD}, (), 2).apply(sc)
+    assert held.optimizer.speed_prior == hold_prior(2) == (0.0, 0.0, 1.0, 0.0)
+    assert [v.role for v in held.vessels] == [C.ROLE_HOLD]
+    free = Roles({1: C.ROLE_HOLD}, (), 2).relaxed().apply(sc)
+    assert free.optimizer.speed_prior == sc.optimizer.speed_prior
+
+
+def test_an_encounter_is_classified_when_it_starts_as_the_judge_does():
+    """A vessel that comes within stage 1 crossing from port keeps that kind when the risk
+    shows later, after the USV turned to starboard (it then sees the vessel abaft its beam:
+    classified then, it would have been 'overtaken', with no Rule 17(c) geometry)."""
+    keeper = RoleKeeper(DOMAIN, margin_m=119.0)
+    # within 5 km, from port, heading south, passing well ahead: no risk yet
+    assert keeper.update(0.0, [0, 0, 0, 2.5, 0, 0], _track(1000.0, 4000.0, -math.pi / 2, 4.5)) \
+        == {}
+    # the USV has turned 70 deg to starboard; the vessel, now abaft its port beam, closes
+    yaw = math.radians(-70.0)
+    state = [300.0, -100.0, yaw, 2.5, 0.0, 0.0]
+    later = _track(1200.0, 1300.0, math.radians(-100.0), 4.5)
+    assert C.classify(300.0, -100.0, yaw, 2.5, 1200.0, 1300.0, math.radians(-100.0), 4.5) \
+        == C.OVERTAKEN
+    keeper.update(100.0, state, later)
+    assert keeper.encounters[1].kind == C.STAND_ON
+
+
+def _inside(vessel, x, y):
+    packed = pack_vessels([vessel], DOMAIN)
+    red, _ = zone_at(x, y, 0.0, packed, TAGS, 2.25, 4.0)
+    return red
+
+
+def test_a_stand_on_that_acts_gets_a_side_guard_against_port_turns():
+    """Acting on a vessel from port (or keeping clear of it while giving way to another), the
+    USV gets a still strip to port of its course at the start: a plan heading to port of that
+    course runs into it, one along it or to starboard does not (Rule 17(c))."""
+    keeper = RoleKeeper(DOMAIN, margin_m=119.0, grid_resolution=100.0)
+    tracks = np.vstack([_track(2000.0, 3500.0, -math.pi / 2, 4.5, vid=1),   # from port
+                        _track(4500.0, 0.0, math.pi, 5.0, vid=2)])         # head-on
+    keeper.update(0.0, [0, 0, 0, 2.5, 0, 0], tracks)
+    roles = keeper.planning_roles()
+    assert roles.by_id[1] == C.ROLE_STAND_ON_ACT and len(roles.side) == 1
+    (g,) = roles.side
+    assert g.id < 0 and all(g.id != v.id for v in roles.extra)
+    assert not _inside(g, 0.0, 0.0) and not _inside(g, 0.0, 50.0)
+    assert not any(_inside(g, d, 0.0) for d in (200.0, 600.0, 1000.0))      # on course
+    assert not any(_inside(g, d, -0.4 * d) for d in (200.0, 600.0, 1000.0))  # to starboard
+    # to port of the course: 26.6 deg (a knight step) within a few hundred metres
+    assert _inside(g, 400.0, 200.0) and _inside(g, 1000.0, 300.0)
+    # the USV has turned 60 deg to starboard and moved: the strip follows it to starboard
+    keeper.update(100.0, [200.0, -350.0, math.radians(-60.0), 2.5, 0, 0],
+                  np.vstack([_track(2000.0, 3050.0, -math.pi / 2, 4.5, vid=1),
+                             _track(4000.0, 0.0, math.pi, 5.0, vid=2)]))
+    (g,) = keeper.planning_roles().side
+    assert not _inside(g, 200.0, -350.0) and _inside(g, 600.0, -150.0)
+    # without a vessel to give way to, and far off, the stand-on holds: no side guard
+    held = RoleKeeper(DOMAIN, margin_m=119.0)
+    held.update(0.0, [0, 0, 0, 2.5, 0, 0], _track(2000.0, 3500.0, -math.pi / 2, 4.5))
+    assert held.planning_roles().side == () and held.planning_roles().relaxed().side == ()
+    assert roles.relaxed().side == () and roles.relaxed().speed_mode is None

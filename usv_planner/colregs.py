@@ -4,8 +4,12 @@ across replans until it is over, and handed to the optimizers as domain geometry
 
 ROS-free. :class:`RoleKeeper` is fed the USV's state and the tracks at every replan:
 
-* a vessel gets its role (:func:`usv_interfaces_py.colregs.classify`, the USV's view) the
-  first time it is within ``stage1_m`` with a risk of collision (constant-velocity CPA
+* a vessel's encounter is classified (:func:`usv_interfaces_py.colregs.classify`, the USV's
+  view) when it comes within ``stage1_m`` (or at the first update inside it), as the judge
+  classifies it (``usv_sim.colregs_judge``): a USV that has turned since for another vessel
+  may see a crosser from port abaft its beam, and would otherwise plan it as overtaking it
+  (three_ships_v2p5); it gets its role the first time it is within ``stage1_m`` with a
+  risk of collision (constant-velocity CPA
   closer than ``risk_cpa_m``, ahead in time); the role then stays, whatever the geometry
   does, until the encounter is over: past CPA and ``release_m`` apart, or beyond
   ``stage1_m`` again; a vessel no longer tracked is forgotten; a vessel whose encounter is
@@ -19,31 +23,49 @@ ROS-free. :class:`RoleKeeper` is fed the USV's state and the tracks at every rep
   course (a first alteration to port is a violation, SPEC §8);
 * a stand-on role (crossing stand-on, overtaken) first *holds*: the vessel is planned with
   its hull and the safety distance only (:data:`usv_interfaces_py.colregs.ROLE_HOLD`), so
-  the plan keeps course and speed (Rule 17(a)(i)). It *acts* (the full domain; for a
+  the plan keeps course, and, while every encounter in force is held, its speed too: the
+  plan flies the speed mode the USV had when the first held encounter began and no other,
+  stops included (:attr:`Roles.speed_mode`, a per-plan setting: the optimizer's
+  ``speed_prior`` gives the other modes no ant, :meth:`Roles.apply`; the stopped USV keeps
+  no mode). Without it the suite's stand-on USV, started at 5 m/s, slowed to its 2.5 m/s
+  cruise while it should keep speed (Rule 17(a)(i); a speed change of half is a manoeuvre
+  the judge's ``P_hold`` counts in full). A replan that finds no plan at the held speed
+  plans without it (``FlightPlanner``). It *acts* (the full domain; for a
   crossing from port with its stern reach extended, so the plan does not turn to port to
   pass astern of it, Rule 17(c)) once the range is within ``stage2_m`` or the time to CPA
   below ``act_tcpa_s`` while the vessel is seen not to keep out of the way: its predicted
   CPA still inside the reach of its domain. Acting, once begun, stays until the end. While
   the USV gives way to another vessel it acts on its stand-on encounters too: it is
-  manoeuvring anyway, and must not turn to port behind a vessel on its port side.
+  manoeuvring anyway, and must not turn to port behind a vessel on its port side;
+* while it acts on a crossing from port (or keeps clear of it while giving way), before CPA
+  and with the vessel on its port side, a *side guard* (:meth:`RoleKeeper.side_guards`, a
+  still strip like the port guard) lies to port of the line along the course the USV had
+  when the encounter began, centred on the USV and reaching its run to the predicted CPA
+  ahead: a plan heading to port of that course runs into it (the judge's
+  ``stand_on_port``, Rule 17(c)). Its edge is 55-75 m to port of the USV
+  (:data:`SIDE_GUARD_SLACK_CELLS`: never over the grid node a plan starts from), follows it
+  to starboard at once and to port only as far as the USV moved; a replan that finds no plan
+  with the side guards and the speed hold plans without them (:meth:`Roles.relaxed`).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from usv_interfaces_py.colregs import (GIVE_WAY, HEAD_ON, OVERTAKEN, ROLE_HOLD,
                                        ROLE_PORT_GUARD, ROLE_STAND_ON_ACT, STAND_ON,
-                                       STAND_ON_KINDS, ColregParams, classify, cpa, wrap_pi)
+                                       STAND_ON_KINDS, ColregParams, classify, cpa,
+                                       relative_bearing, wrap_pi)
 from usv_interfaces_py.domain import domain_axes
-from usv_interfaces_py.scenario import Vessel
+from usv_interfaces_py.grid import nearest_mode as _nearest_mode
+from usv_interfaces_py.scenario import SPEED_MODES, Vessel
 from usv_interfaces_py.tracks import Track
 
 __all__ = ['RoleKeeper', 'Roles', 'Encounter', 'PortGuard', 'GUARD_OFFSET_CELLS',
-           'GUARD_WIDTH_CELLS']
+           'GUARD_WIDTH_CELLS', 'hold_prior', 'nearest_mode']
 
 #: the port guard's starboard edge lies this many grid cells to port of the USV's course
 GUARD_OFFSET_CELLS = 0.75
@@ -51,22 +73,71 @@ GUARD_OFFSET_CELLS = 0.75
 GUARD_WIDTH_CELLS = 4.0
 #: [m] the port guard reaches at least this far ahead, and to the predicted CPA and as far again
 GUARD_MIN_LENGTH_M = 1000.0
+#: a stand-on side guard's edge lies between these many grid cells to port of the USV: never
+#: nearer than the grid node the plan may start from, and it follows the USV to starboard
+#: at once but to port only by what the USV itself moved (the plan gains no room to port)
+SIDE_GUARD_SLACK_CELLS = (0.55, 0.75)
+#: [m] a side guard reaches at least this far ahead of the USV (and to its predicted CPA)
+SIDE_GUARD_MIN_AHEAD_M = 500.0
+
+
+def nearest_mode(speed: float) -> int:
+    """Index of the speed mode (:data:`usv_interfaces_py.scenario.SPEED_MODES`) nearest
+    ``speed`` [m/s] (:func:`usv_interfaces_py.grid.nearest_mode`)."""
+    return _nearest_mode(SPEED_MODES, float(speed))
+
+
+def hold_prior(mode: int) -> tuple[float, ...]:
+    """The optimizer's ``speed_prior`` of a plan that keeps speed mode ``mode``: 1 for it, 0
+    for every other mode and for the stop (the kernels give a zero-prior mode no ant)."""
+    return tuple(1.0 if i == mode else 0.0 for i in range(len(SPEED_MODES)))
 
 
 @dataclass(frozen=True)
 class Roles:
     """What one replan plans with: ``by_id`` the planning role of each vessel id, ``extra``
-    the planner's pseudo-vessels (port guards)."""
+    the planner's pseudo-vessels (port guards), ``speed_mode`` the speed mode the plan keeps
+    (stand-on hold; None: any)."""
 
     by_id: dict
     extra: tuple = ()
+    speed_mode: int | None = None
+    #: stand-on side guards (pseudo-vessels like ``extra``; dropped by :meth:`relaxed`)
+    side: tuple = ()
 
     def describe(self) -> str:
         """``1:head_on 3:stand_on_hold +1 guard`` for /diagnostics."""
         text = ' '.join(f'{vid}:{role}' for vid, role in sorted(self.by_id.items()))
         if self.extra:
             text += f' +{len(self.extra)} port guard' + ('s' if len(self.extra) > 1 else '')
+        if self.side:
+            text += f' +{len(self.side)} side guard' + ('s' if len(self.side) > 1 else '')
+        if self.speed_mode is not None:
+            text += f' keeps {SPEED_MODES[self.speed_mode]:g} m/s'
         return text
+
+    def relaxed(self) -> Roles:
+        """These roles without the stand-on's speed hold and side guards (a replan that
+        finds no plan with them plans with these)."""
+        return replace(self, speed_mode=None, side=())
+
+    @property
+    def strict(self) -> bool:
+        """Whether :meth:`relaxed` would plan anything else."""
+        return self.speed_mode is not None or bool(self.side)
+
+    def apply(self, scenario):
+        """``scenario`` (a ``Scenario``) as these roles plan it: each vessel with its role,
+        the pseudo-vessels added, and with a speed hold the optimizer's ``speed_prior``
+        :func:`hold_prior` (ACO and ACOLS; PSO's legs pick their own modes)."""
+        if self.by_id or self.extra or self.side:
+            scenario = replace(scenario, vessels=tuple(
+                replace(v, role=self.by_id.get(v.id, '')) for v in scenario.vessels)
+                + tuple(self.extra) + tuple(self.side))
+        if self.speed_mode is not None:
+            scenario = replace(scenario, optimizer=replace(
+                scenario.optimizer, speed_prior=hold_prior(self.speed_mode)))
+        return scenario
 
 
 @dataclass(frozen=True)
@@ -108,6 +179,17 @@ class Encounter:
     guard: PortGuard | None = None
     #: it began inside the close stage (stage2_m): planned with the symmetric domain
     close: bool = False
+    #: the USV's speed mode when it began (:func:`nearest_mode`; a stand-on holds it)
+    speed_mode: int = 0
+    #: [rad] the USV's course when the vessel came within stage1_m (the rules' reference)
+    course: float = 0.0
+    #: a crossing stand-on's guard against port turns, renewed at every update
+    side_guard: PortGuard | None = None
+    #: [m] where the USV was when the vessel came within stage1_m
+    origin: tuple[float, float] = (0.0, 0.0)
+    #: [m] the side guard's starboard edge to port of the line along ``course`` through
+    #: ``origin`` (it moves to port no more than the USV does, :data:`SIDE_GUARD_SLACK_CELLS`)
+    side_edge: float = math.inf
 
 
 class RoleKeeper:
@@ -123,6 +205,10 @@ class RoleKeeper:
         #: vessels whose encounter is over, until they are beyond stage1_m (no second role
         #: for one meeting: a USV manoeuvring past a vessel can see the CPA pass and return)
         self.done: set[int] = set()
+        #: ``{vessel id: (kind, USV course [rad])}`` when it came within stage1_m, kept while
+        #: it stays within: an encounter is classified when it starts, as the judge does
+        #: (usv_sim.colregs_judge), not when the risk shows
+        self.entry: dict[int, tuple[str, float]] = {}
 
     def update(self, now_s: float, state, tracks, tracks_stamp_s: float | None = None
                ) -> dict[int, str]:
@@ -136,6 +222,7 @@ class RoleKeeper:
         arr = np.asarray(tracks, dtype=np.float64)
         if arr.size == 0:
             self.encounters.clear()
+            self.entry.clear()
             return {}
         arr = arr.reshape(-1, len(Track))
         x, y, yaw = float(st[0]), float(st[1]), float(st[2])
@@ -154,6 +241,12 @@ class RoleKeeper:
             tx, ty = tx + tvx * dt, ty + tvy * dt
             rng = math.hypot(tx - x, ty - y)
             tcpa, dcpa = cpa(x, y, vx, vy, tx, ty, tvx, tvy)
+            if rng > p.stage1_m:
+                self.entry.pop(vid, None)
+            elif vid not in self.entry:
+                self.entry[vid] = (classify(x, y, yaw, math.hypot(vx, vy), tx, ty,
+                                            math.atan2(tvy, tvx), math.hypot(tvx, tvy)), yaw,
+                                   (x, y))
             enc = self.encounters.get(vid)
             if enc is not None:
                 over = (tcpa <= 0.0 and rng > p.release_m) or rng > p.stage1_m
@@ -167,10 +260,11 @@ class RoleKeeper:
                 continue
             if enc is None:
                 if rng <= p.stage1_m and 0.0 < tcpa < math.inf and dcpa < p.risk_cpa_m:
-                    kind = classify(x, y, yaw, math.hypot(vx, vy), tx, ty,
-                                    math.atan2(tvy, tvx), math.hypot(tvx, tvy))
-                    enc = self.encounters[vid] = Encounter(kind, float(now_s),
-                                                           close=rng <= p.stage2_m)
+                    kind, course, origin = self.entry[vid]
+                    enc = self.encounters[vid] = Encounter(
+                        kind, float(now_s), close=rng <= p.stage2_m,
+                        speed_mode=nearest_mode(math.hypot(vx, vy)), course=course,
+                        origin=origin)
                     if kind in (HEAD_ON, GIVE_WAY) and not enc.close:
                         res = self.grid_resolution
                         ahead = math.hypot(vx, vy) * tcpa
@@ -192,20 +286,73 @@ class RoleKeeper:
                 reach = max(fore, stern, side)
                 close = rng <= p.stage2_m or (0.0 < tcpa < p.act_tcpa_s)
                 enc.acting = close and 0.0 < tcpa and dcpa < reach
+            enc.side_guard = None
+            if enc.kind == STAND_ON and not enc.close and tcpa > 0.0 \
+                    and relative_bearing(x, y, yaw, tx, ty) > 180.0:
+                enc.side_guard = self._side_guard(enc, x, y, math.hypot(vx, vy) * tcpa)
         for vid in list(self.encounters):
             if vid not in seen:
                 del self.encounters[vid]
         self.done &= seen
+        for vid in list(self.entry):
+            if vid not in seen:
+                del self.entry[vid]
         return self.roles()
+
+    def _side_guard(self, enc: Encounter, x: float, y: float, ahead: float) -> PortGuard:
+        """The strip to port of the line through the USV at (x, y) along the course it had
+        when the encounter began, reaching ``ahead`` [m] (its run to the predicted CPA, at
+        least :data:`SIDE_GUARD_MIN_AHEAD_M`) ahead and as far astern (centred on the USV,
+        so that its edge is straight beside it): a plan that heads to port of that course
+        runs into it (the judge's ``stand_on_port``)."""
+        res = self.grid_resolution
+        c, s = math.cos(enc.course), math.sin(enc.course)
+        lat = -(x - enc.origin[0]) * s + (y - enc.origin[1]) * c
+        lo, hi = SIDE_GUARD_SLACK_CELLS
+        edge = lat + min(max(enc.side_edge - lat, lo * res), hi * res)
+        enc.side_edge = edge
+        L = max(SIDE_GUARD_MIN_AHEAD_M, ahead)
+        return PortGuard(x - L * c, y - L * s, enc.course, 2.0 * L, edge - lat,
+                         GUARD_WIDTH_CELLS * res)
+
+    def planning_roles(self) -> Roles:
+        """The :class:`Roles` of the last :meth:`update`: roles, port guards, and the speed
+        mode to keep (:meth:`speed_mode`)."""
+        return Roles(self.roles(), tuple(self.guards()), self.speed_mode(),
+                     tuple(self.side_guards(first_id=-1 - len(self.guards()))))
+
+    def speed_mode(self) -> int | None:
+        """The speed mode a plan keeps: while every encounter in force is a held stand-on
+        one (none acts, none gives way, none began close), the mode the USV had when the
+        first of them began; None when there is no such encounter or it began stopped."""
+        roles = self.roles()
+        held = [e for vid, e in self.encounters.items() if roles.get(vid) == ROLE_HOLD]
+        if not held or len(held) != len(self.encounters):
+            return None
+        mode = min(held, key=lambda e: e.start_s).speed_mode
+        return mode if mode > 0 else None
 
     def guards(self) -> list[Vessel]:
         """The port guards in force, as pseudo-vessels (ids -1, -2, ...) for the planning
         scenario."""
         out = []
         for vid in sorted(self.encounters):
-            g = self.encounters[vid].guard
+            enc = self.encounters[vid]
+            g = enc.guard
             if g is not None:
                 out.append(g.vessel(-1 - len(out)))
+        return out
+
+    def side_guards(self, first_id: int = -1) -> list[Vessel]:
+        """The stand-on side guards in force (crossing stand-on encounters the USV acts on,
+        or keeps clear of while giving way to another, before CPA and with the vessel on its
+        port side, Rule 17(c)), as pseudo-vessels with ids ``first_id``, ``first_id - 1``, ..."""
+        out = []
+        roles = self.roles()
+        for vid in sorted(self.encounters):
+            g = self.encounters[vid].side_guard
+            if g is not None and roles.get(vid) == ROLE_STAND_ON_ACT:
+                out.append(g.vessel(first_id - len(out)))
         return out
 
     def roles(self) -> dict[int, str]:

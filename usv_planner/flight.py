@@ -199,13 +199,15 @@ class FlightPlanner:
         2. less than the horizon is left of it: ``kept`` while the rest stays clear
            (:meth:`_rest_of_plan`), else a plan from the USV's state;
         3. otherwise, or when 1 gave nothing: a plan from the USV's state
-           (:meth:`_from_state`): ``nominal``, ``escape``, ``least_risk`` or ``no_plan``.
+           (:meth:`_from_state`): ``nominal``, ``escape``, ``least_risk`` or ``no_plan``;
+           when the stand-on's speed hold and side guard leave no plan, once more without
+           them.
         """
         k = self._count if index is None else int(index)
         self._count = k + 1
         if self.role_keeper is not None:
-            by_id = self.role_keeper.update(now_s, state, tracks, tracks_stamp_s)
-            self._roles = Roles(by_id, tuple(self.role_keeper.guards()))
+            self.role_keeper.update(now_s, state, tracks, tracks_stamp_s)
+            self._roles = self.role_keeper.planning_roles()
         stamp = now_s if tracks_stamp_s is None else tracks_stamp_s
 
         def ask(t: float, start) -> ReplanResult:
@@ -223,7 +225,13 @@ class FlightPlanner:
         elif commit is not None:
             flight = self._from_commit_point(cur, commit, ask, now_s, dev)
         if flight is None:
-            flight = self._from_state(ask(now_s, state), goal_t, dev)
+            res = ask(now_s, state)
+            if not res.ok and self._roles is not None and self._roles.strict:
+                # seamanship before no plan: none keeps the stand-on's speed and side, so
+                # plan without them (Roles.relaxed) rather than publish nothing
+                self._roles = self._roles.relaxed()
+                res = ask(now_s, state)
+            flight = self._from_state(res, goal_t, dev)
         return flight
 
     # --- the outcomes -----------------------------------------------------------------
@@ -376,10 +384,12 @@ class _Clearance(NamedTuple):
 
 
 def _same_roles(a: Roles | None, b: Roles | None) -> bool:
-    """Whether two replans planned with the same COLREG roles (ids, roles, port guards)."""
+    """Whether two replans planned with the same COLREG roles (ids, roles, port guards,
+    speed hold)."""
     if a is None or b is None:
         return a is b
-    return a.by_id == b.by_id and len(a.extra) == len(b.extra)
+    return (a.by_id == b.by_id and len(a.extra) == len(b.extra)
+            and a.speed_mode == b.speed_mode)
 
 
 def _drop_repeats(path: np.ndarray) -> np.ndarray:
