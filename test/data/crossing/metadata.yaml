@@ -42,11 +42,11 @@ rosbag2_bagfile_information:
   files:
   - duration:
       nanoseconds: 120000000000
-    message_count: 1750
+    message_count: 1846
     path: crossing.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 1750
+  message_count: 1846
   relative_file_paths:
   - crossing.mcap
   ros_distro: rosbags
@@ -77,7 +77,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/PointCloud2
       type_description_hash: 
         RIHS01_9198cabf7da3796ae6fe19c4cb3bdd3525492988c70522628af5daa124bae2b5
-  - message_count: 506
+  - message_count: 604
     topic_metadata:
       name: /clock
       offered_qos_profiles:
@@ -100,7 +100,7 @@ rosbag2_bagfile_information:
       type: rosgraph_msgs/msg/Clock
       type_description_hash: 
         RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
-  - message_count: 606
+  - message_count: 605
     topic_metadata:
       name: /usv/odom
       offered_qos_profiles:
@@ -123,7 +123,7 @@ rosbag2_bagfile_information:
       type: nav_msgs/msg/Odometry
       type_description_hash: 
         RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
-  - message_count: 606
+  - message_count: 605
     topic_metadata:
       name: /obstacles/tracks
       offered_qos_profiles:
