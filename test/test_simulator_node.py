@@ -186,8 +186,11 @@ def test_publishes_clock_start_pose_static_and_tracks(start_sim, listener):
     scenario = load_scenario(WS1)
     sim = start_sim(scenario=str(WS1), real_time_factor=50.0, publish_rate=PUBLISH_RATE,
                     wait_for_plan=1000.0)
-    assert listener.spin_until(lambda: all(listener.msgs[t] for t in PUBLISHED)), \
-        sim.output()
+    # every topic but the scene, which is published at t = 0 and then every scene_period of
+    # sim time: a subscriber matched after t = 0 has no scene before the held clock runs on
+    # (the bag holds it: test_scene_markers_in_the_bag_match_the_scenario)
+    held = PUBLISHED - {topics.SCENE}
+    assert listener.spin_until(lambda: all(listener.msgs[t] for t in held)), sim.output()
     assert listener.spin_until(lambda: listener.sim_time() >= HOLD_T - 1e-9), sim.output()
     # it stands at one publish period, re-publishing (at 50x a running clock would be
     # hundreds of seconds on by the time ten more /clock messages have come)
