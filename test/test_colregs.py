@@ -266,10 +266,65 @@ def test_stand_on_turn_behind_a_vessel_already_to_starboard_is_no_port_turn():
 
 
 def test_an_encounter_that_begins_close_keeps_the_symmetric_domain():
+    """No role (the symmetric domain), but the port guard and the speed cap, which take the
+    vessel no room."""
     keeper = RoleKeeper(DOMAIN, margin_m=119.0)
     near = _track(1200.0, -1200.0, math.pi / 2, 4.5)  # from starboard, 1.7 km off
     assert keeper.update(0.0, [0, 0, 0, 2.5, 0, 0], near) == {}
-    assert keeper.encounters[1].kind == C.GIVE_WAY and keeper.guards() == []
+    assert keeper.encounters[1].kind == C.GIVE_WAY and keeper.encounters[1].close
+    roles = keeper.planning_roles()
+    assert roles.by_id == {} and len(roles.extra) == 1 and roles.max_mode == 1
+
+
+# --- the give-way's port guard and speed cap ------------------------------------------------
+GIVE_WAY_TARGET = (2000.0, -2000.0, math.pi / 2, 4.5)  # from starboard, both at (2000, 0)
+
+
+def test_the_port_guard_outlasts_a_port_turn_and_ends_with_a_starboard_one():
+    """Laid anew at every update beside the USV: after a gentle port turn (12 deg, more than
+    the judge's detectable 10) a plan heading on to port still runs into it; a starboard
+    turn of 10 deg ends it."""
+    keeper = RoleKeeper(DOMAIN, margin_m=119.0, grid_resolution=100.0)
+    x, y, h, v = GIVE_WAY_TARGET
+    keeper.update(0.0, [0, 0, 0, 2.5, 0, 0], _track(x, y, h, v))
+    (g,) = keeper.planning_roles().extra
+    assert not _inside(g, 0.0, 0.0) and not any(_inside(g, d, 0.0) for d in (300.0, 900.0))
+    assert _inside(g, 800.0, 200.0)  # a knight step to port
+    yaw = math.radians(12.0)  # 100 s later, turned to port and moved 250 m along
+    ux, uy = 250.0 * math.cos(yaw), 250.0 * math.sin(yaw)
+    keeper.update(100.0, [ux, uy, yaw, 2.5, 0, 0], _track(x, y + 450.0, h, v))
+    (g,) = keeper.planning_roles().extra
+    assert not _inside(g, ux, uy)  # never over the USV
+    ahead = 700.0
+    assert _inside(g, ux + ahead * math.cos(yaw), uy + ahead * math.sin(yaw))  # on to port
+    assert not _inside(g, ux + ahead, uy)  # back on the course it had
+    yaw = math.radians(-10.5)  # now to starboard of its course at the start
+    keeper.update(140.0, [ux + 100.0, uy - 10.0, yaw, 2.5, 0, 0], _track(x, y + 630.0, h, v))
+    assert keeper.planning_roles().extra == ()
+
+
+@pytest.mark.parametrize('speed, mode', [(2.5, 1), (5.0, 2)])
+def test_a_give_way_crossing_caps_the_plans_speed(speed, mode):
+    """The fastest mode is the one the USV had when the crossing began (at least the 2.5 m/s
+    cruise); the optimizer gives the faster modes no ant; relaxed roles drop the cap."""
+    from usv_interfaces_py.scenario import load_scenario
+    from usv_planner.colregs import cap_prior
+    keeper = RoleKeeper(DOMAIN, margin_m=119.0)
+    keeper.update(0.0, [0, 0, 0, speed, 0, 0], _track(*GIVE_WAY_TARGET))
+    roles = keeper.planning_roles()
+    assert roles.by_id == {1: C.GIVE_WAY} and roles.max_mode == mode and roles.strict
+    sc = load_scenario(ROOT_CONFIG / 'crossing_starboard_v2p5.yaml')
+    capped = roles.apply(sc).optimizer.speed_prior
+    assert capped == cap_prior(sc.optimizer.speed_prior, mode)
+    assert all(p == 0.0 for p in capped[mode + 1:]) and capped[:mode + 1] == \
+        sc.optimizer.speed_prior[:mode + 1]
+    assert roles.relaxed().max_mode is None and roles.relaxed().extra == ()
+    assert roles.relaxed().apply(sc).optimizer.speed_prior == sc.optimizer.speed_prior
+    # head-on and stand-on: no cap
+    for target in (HEAD_ON_TARGET, (2000.0, 2000.0, -math.pi / 2, 4.5)):
+        other = RoleKeeper(DOMAIN, margin_m=119.0)
+        other.update(0.0, [0, 0, 0, speed, 0, 0], _track(*target))
+        assert other.planning_roles().max_mode is None
 
 
 # --- the stand-on's speed hold (Rule 17(a)(i): keep course *and* speed) -----------------------
@@ -366,3 +421,20 @@ def test_a_stand_on_that_acts_gets_a_side_guard_against_port_turns():
     held.update(0.0, [0, 0, 0, 2.5, 0, 0], _track(2000.0, 3500.0, -math.pi / 2, 4.5))
     assert held.planning_roles().side == () and held.planning_roles().relaxed().side == ()
     assert roles.relaxed().side == () and roles.relaxed().speed_mode is None
+
+
+def test_a_side_guard_lets_the_plan_back_to_its_route_under_the_judges_angle():
+    """From a starboard detour, a plan may head back up to SIDE_GUARD_ALLOW_DEG (10 deg) to
+    port of its course at the start, not more (the judge counts 15 deg)."""
+    from usv_planner.colregs import SIDE_GUARD_ALLOW_DEG
+    assert SIDE_GUARD_ALLOW_DEG < C.ColregParams().stand_on_port_deg
+    keeper = RoleKeeper(DOMAIN, margin_m=119.0, grid_resolution=100.0)
+    tracks = np.vstack([_track(2000.0, 3500.0, -math.pi / 2, 4.5, vid=1),   # from port
+                        _track(4500.0, 0.0, math.pi, 5.0, vid=2)])         # head-on
+    keeper.update(0.0, [0, 0, 0, 2.5, 0, 0], tracks)
+    (g,) = keeper.planning_roles().side
+    for deg, inside in ((5.0, False), (8.0, False), (20.0, True), (30.0, True)):
+        a = math.radians(deg)
+        hits = [_inside(g, d * math.cos(a), d * math.sin(a)) for d in (600.0, 1200.0, 1800.0)]
+        assert any(hits) == inside, (deg, hits)
+

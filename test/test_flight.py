@@ -503,3 +503,24 @@ def test_a_held_stand_on_plan_keeps_course_and_speed(defaults, seed):
     assert fl.ok and fl.roles.by_id == {1: ROLE_HOLD} and fl.roles.speed_mode == 2
     assert np.all(fl.grid[1:, 4] == 5.0), np.unique(fl.grid[1:, 4])
     assert np.all(fl.path[1:, 4] == 5.0)
+
+
+def test_roles_that_leave_only_a_fallback_plan_are_relaxed(headon_v5, defaults):
+    """Safety before seamanship: when the roles' guards leave only an escape or least-risk
+    plan, the replan plans without them (``Roles.relaxed``) and flies that plan when it is a
+    nominal one. Here a strip laid over the USV's start (a guard the USV is inside of) leaves
+    only an escape; without it the plan is nominal."""
+    from usv_planner.colregs import PortGuard, Roles
+    sc = headon_v5
+    x, y, h, _ = sc.start
+    strip = PortGuard(x - 500.0 * math.cos(h), y - 500.0 * math.sin(h), h, 1500.0, -200.0,
+                      400.0).vessel(-1)
+    strict = Roles({}, (strip,), max_mode=2)
+    fp = planner(sc, defaults)
+    res = fp.replanner.plan(0.0, start_state(sc), tracks_of(sc), None, sc.goal, index=0,
+                            roles=strict)
+    assert res.ok and res.fallback, res.fallback  # the strict roles alone: a fallback
+    fp.role_keeper.planning_roles = lambda: strict  # the roles this replan is handed
+    fl = fp.replan(0.0, start_state(sc), tracks_of(sc), None, sc.goal, index=0)
+    assert fl.ok and fl.outcome == 'nominal', fl.outcome
+    assert fl.roles == strict.relaxed() and fl.roles.extra == () and fl.roles.max_mode is None

@@ -14,13 +14,25 @@ ROS-free. :class:`RoleKeeper` is fed the USV's state and the tracks at every rep
   does, until the encounter is over: past CPA and ``release_m`` apart, or beyond
   ``stage1_m`` again; a vessel no longer tracked is forgotten; a vessel whose encounter is
   over gets no new role until it has been beyond ``stage1_m`` (one meeting, one role);
-* an encounter that begins inside the close stage (``stage2_m``) keeps the symmetric domain
-  and no guard: from there the rules' wider berths cost more room than there is (on random
-  worlds vessels within 1.2 km at t = 0 ran the USV into red zones it missed without them);
+* an encounter that begins inside the close stage (``stage2_m``) keeps the symmetric domain:
+  from there the rules' wider berths cost more room than there is (on random worlds vessels
+  within 1.2 km at t = 0 ran the USV into red zones it missed without them); it gets the
+  guards and the speed cap below all the same (they take the vessel no room);
 * give-way roles (head-on, crossing give-way, overtaking) plan with their role's domain at
   once: the earlier the avoidance, the more apparent (Rule 8); head-on and crossing give-way
-  also get a :class:`PortGuard` to port of the course the USV had then, until it has altered
-  course (a first alteration to port is a violation, SPEC §8);
+  also get a *port guard* (a still strip, :class:`PortGuard`) to port of the line along the
+  course the USV had then, until it has altered course to starboard by ``detectable_deg``
+  (a first alteration to port is a violation, SPEC §8). The strip is laid anew at every
+  update, centred on the USV, its edge 55-75 m to port of it (:data:`GUARD_SLACK_CELLS`:
+  never over the grid node a plan starts from), following it to starboard at once and to
+  port only as far as the USV moved: a gentle port turn cannot slip past its end, and a
+  port turn does not end it (a strip laid once, ended by a turn to either side, let 12 of
+  Imazu's give-way crossings turn to port first);
+* while a crossing give-way encounter is in force, the plan flies no speed mode faster than
+  the one the USV had when it began (at least the 2.5 m/s cruise, :meth:`RoleKeeper.max_mode`,
+  :attr:`Roles.max_mode`: the optimizer's ``speed_prior`` gives the faster modes no ant).
+  Without it the planner crossed ahead of Imazu's fine-angle crossers at 5 m/s, without a
+  course change (13 of 29 give-way crossings), Rule 15's one named wrong;
 * a stand-on role (crossing stand-on, overtaken) first *holds*: the vessel is planned with
   its hull and the safety distance only (:data:`usv_interfaces_py.colregs.ROLE_HOLD`), so
   the plan keeps course, and, while every encounter in force is held, its speed too: the
@@ -37,15 +49,14 @@ ROS-free. :class:`RoleKeeper` is fed the USV's state and the tracks at every rep
   CPA still inside the reach of its domain. Acting, once begun, stays until the end. While
   the USV gives way to another vessel it acts on its stand-on encounters too: it is
   manoeuvring anyway, and must not turn to port behind a vessel on its port side;
-* while it acts on a crossing from port (or keeps clear of it while giving way), before CPA
-  and with the vessel on its port side, a *side guard* (:meth:`RoleKeeper.side_guards`, a
-  still strip like the port guard) lies to port of the line along the course the USV had
-  when the encounter began, centred on the USV and reaching its run to the predicted CPA
-  ahead: a plan heading to port of that course runs into it (the judge's
-  ``stand_on_port``, Rule 17(c)). Its edge is 55-75 m to port of the USV
-  (:data:`SIDE_GUARD_SLACK_CELLS`: never over the grid node a plan starts from), follows it
-  to starboard at once and to port only as far as the USV moved; a replan that finds no plan
-  with the side guards and the speed hold plans without them (:meth:`Roles.relaxed`).
+* while it acts on a crossing from port (or keeps clear of it while giving way, or it began
+  close), before CPA and with the vessel on its port side, a *side guard*
+  (:meth:`RoleKeeper.side_guards`, a strip like the port guard) lies to port of the line
+  :data:`SIDE_GUARD_ALLOW_DEG` to port of the course the USV had when the encounter began,
+  centred on the USV and reaching its run to the predicted CPA ahead: a plan heading more
+  than that to port runs into it (the judge's ``stand_on_port``, Rule 17(c));
+* a replan that finds no plan with the guards, the speed hold and the speed cap, or only an
+  escape or least-risk one, plans without them (:meth:`Roles.relaxed`, ``FlightPlanner``).
 """
 
 from __future__ import annotations
@@ -64,21 +75,26 @@ from usv_interfaces_py.grid import nearest_mode as _nearest_mode
 from usv_interfaces_py.scenario import SPEED_MODES, Vessel
 from usv_interfaces_py.tracks import Track
 
-__all__ = ['RoleKeeper', 'Roles', 'Encounter', 'PortGuard', 'GUARD_OFFSET_CELLS',
-           'GUARD_WIDTH_CELLS', 'hold_prior', 'nearest_mode']
+__all__ = ['RoleKeeper', 'Roles', 'Encounter', 'PortGuard', 'GUARD_SLACK_CELLS',
+           'GUARD_WIDTH_CELLS', 'SIDE_GUARD_ALLOW_DEG', 'CRUISE_MODE', 'hold_prior',
+           'cap_prior', 'nearest_mode']
 
-#: the port guard's starboard edge lies this many grid cells to port of the USV's course
-GUARD_OFFSET_CELLS = 0.75
-#: the port guard's width [grid cells]
+#: a guard's width [grid cells]
 GUARD_WIDTH_CELLS = 4.0
-#: [m] the port guard reaches at least this far ahead, and to the predicted CPA and as far again
+#: [m] the port guard reaches at least this far ahead of the USV (and as far astern), and
+#: twice its run to the predicted CPA
 GUARD_MIN_LENGTH_M = 1000.0
-#: a stand-on side guard's edge lies between these many grid cells to port of the USV: never
-#: nearer than the grid node the plan may start from, and it follows the USV to starboard
-#: at once but to port only by what the USV itself moved (the plan gains no room to port)
-SIDE_GUARD_SLACK_CELLS = (0.55, 0.75)
+#: a guard's edge lies between these many grid cells to port of the USV: never nearer than
+#: the grid node the plan may start from, and it follows the USV to starboard at once but to
+#: port only by what the USV itself moved (the plan gains no room to port)
+GUARD_SLACK_CELLS = (0.55, 0.75)
 #: [m] a side guard reaches at least this far ahead of the USV (and to its predicted CPA)
 SIDE_GUARD_MIN_AHEAD_M = 500.0
+#: [deg] a side guard's edge runs this much to port of the USV's course at the start: a plan
+#: may come back towards its route at up to this angle, under the judge's 15 deg
+#: (``ColregParams.stand_on_port_deg``); parallel to the course, the strip held the USV off
+#: its route until the vessel had passed
+SIDE_GUARD_ALLOW_DEG = 10.0
 
 
 def nearest_mode(speed: float) -> int:
@@ -93,17 +109,30 @@ def hold_prior(mode: int) -> tuple[float, ...]:
     return tuple(1.0 if i == mode else 0.0 for i in range(len(SPEED_MODES)))
 
 
+def cap_prior(prior, mode: int) -> tuple[float, ...]:
+    """``prior`` (an optimizer's ``speed_prior``) with every speed mode faster than ``mode``
+    given no ant: the plan of a give-way vessel that may not speed up."""
+    return tuple(float(p) if i <= mode else 0.0 for i, p in enumerate(prior))
+
+
+#: the speed mode a give-way crossing may always fly, whatever it began at: the cruise
+#: (2.5 m/s; a USV slowed for another vessel may resume it)
+CRUISE_MODE = 1
+
+
 @dataclass(frozen=True)
 class Roles:
     """What one replan plans with: ``by_id`` the planning role of each vessel id, ``extra``
     the planner's pseudo-vessels (port guards), ``speed_mode`` the speed mode the plan keeps
-    (stand-on hold; None: any)."""
+    (stand-on hold; None: any), ``max_mode`` the fastest speed mode it may fly (give-way:
+    no speeding up to cross ahead; None: any)."""
 
     by_id: dict
     extra: tuple = ()
     speed_mode: int | None = None
     #: stand-on side guards (pseudo-vessels like ``extra``; dropped by :meth:`relaxed`)
     side: tuple = ()
+    max_mode: int | None = None
 
     def describe(self) -> str:
         """``1:head_on 3:stand_on_hold +1 guard`` for /diagnostics."""
@@ -114,17 +143,21 @@ class Roles:
             text += f' +{len(self.side)} side guard' + ('s' if len(self.side) > 1 else '')
         if self.speed_mode is not None:
             text += f' keeps {SPEED_MODES[self.speed_mode]:g} m/s'
+        if self.max_mode is not None:
+            text += f' at most {SPEED_MODES[self.max_mode]:g} m/s'
         return text
 
     def relaxed(self) -> Roles:
-        """These roles without the stand-on's speed hold and side guards (a replan that
-        finds no plan with them plans with these)."""
-        return replace(self, speed_mode=None, side=())
+        """These roles without the guards, the stand-on's speed hold and the give-way's
+        speed cap: the vessels' domains alone (a replan that finds no plan with them, or only
+        an escape or least-risk one, plans with these)."""
+        return replace(self, extra=(), speed_mode=None, side=(), max_mode=None)
 
     @property
     def strict(self) -> bool:
         """Whether :meth:`relaxed` would plan anything else."""
-        return self.speed_mode is not None or bool(self.side)
+        return self.speed_mode is not None or bool(self.side) or self.max_mode is not None \
+            or bool(self.extra)
 
     def apply(self, scenario):
         """``scenario`` (a ``Scenario``) as these roles plan it: each vessel with its role,
@@ -137,15 +170,18 @@ class Roles:
         if self.speed_mode is not None:
             scenario = replace(scenario, optimizer=replace(
                 scenario.optimizer, speed_prior=hold_prior(self.speed_mode)))
+        elif self.max_mode is not None:
+            scenario = replace(scenario, optimizer=replace(
+                scenario.optimizer,
+                speed_prior=cap_prior(scenario.optimizer.speed_prior, self.max_mode)))
         return scenario
 
 
 @dataclass(frozen=True)
 class PortGuard:
-    """A still strip to port of the course the USV had when it became the give-way vessel:
-    from (x, y) [m] along ``course`` [rad] for ``length`` [m], its starboard edge ``offset``
-    [m] to port of that line, ``width`` [m] wide. It lasts until the USV has altered course
-    by ``detectable_deg`` (to either side) or the encounter is over."""
+    """A still strip (a port or side guard, module docstring): from (x, y) [m] along
+    ``course`` [rad] for ``length`` [m], its starboard edge ``offset`` [m] to port of that
+    line, ``width`` [m] wide."""
 
     x: float
     y: float
@@ -163,10 +199,6 @@ class PortGuard:
         return Vessel(id=vid, x=cx, y=cy, heading=self.course, speed=0.0, length=self.length,
                       beam=self.width, role=ROLE_PORT_GUARD)
 
-    def lateral(self, x: float, y: float) -> float:
-        """Distance [m] of (x, y) to port of the guard's course line (negative: starboard)."""
-        return -(x - self.x) * math.sin(self.course) + (y - self.y) * math.cos(self.course)
-
 
 @dataclass
 class Encounter:
@@ -177,6 +209,11 @@ class Encounter:
     start_s: float
     acting: bool = False
     guard: PortGuard | None = None
+    #: (x [m], y [m], course [rad]) of the USV when it became the give-way vessel: the port
+    #: guard's line, kept until it alters course to starboard
+    guard_from: tuple[float, float, float] | None = None
+    #: [m] the port guard's starboard edge to port of that line
+    guard_edge: float = math.inf
     #: it began inside the close stage (stage2_m): planned with the symmetric domain
     close: bool = False
     #: the USV's speed mode when it began (:func:`nearest_mode`; a stand-on holds it)
@@ -188,7 +225,7 @@ class Encounter:
     #: [m] where the USV was when the vessel came within stage1_m
     origin: tuple[float, float] = (0.0, 0.0)
     #: [m] the side guard's starboard edge to port of the line along ``course`` through
-    #: ``origin`` (it moves to port no more than the USV does, :data:`SIDE_GUARD_SLACK_CELLS`)
+    #: ``origin`` (it moves to port no more than the USV does, :data:`GUARD_SLACK_CELLS`)
     side_edge: float = math.inf
 
 
@@ -265,20 +302,19 @@ class RoleKeeper:
                         kind, float(now_s), close=rng <= p.stage2_m,
                         speed_mode=nearest_mode(math.hypot(vx, vy)), course=course,
                         origin=origin)
-                    if kind in (HEAD_ON, GIVE_WAY) and not enc.close:
-                        res = self.grid_resolution
-                        ahead = math.hypot(vx, vy) * tcpa
-                        enc.guard = PortGuard(
-                            x, y, yaw, max(GUARD_MIN_LENGTH_M, 2.0 * ahead),
-                            GUARD_OFFSET_CELLS * res, GUARD_WIDTH_CELLS * res)
+                    if kind in (HEAD_ON, GIVE_WAY):  # close or not: a strip takes no room
+                        enc.guard_from = (x, y, yaw)
                 else:
                     continue
-            g = enc.guard
-            if g is not None:
-                altered = abs(math.degrees(wrap_pi(yaw - g.course))) >= p.detectable_deg
-                along = (x - g.x) * math.cos(g.course) + (y - g.y) * math.sin(g.course)
-                if altered or along > g.length or g.lateral(x, y) > 0.5 * g.offset:
-                    enc.guard = None
+            if enc.guard_from is not None:
+                gx, gy, gc = enc.guard_from
+                if math.degrees(wrap_pi(yaw - gc)) <= -p.detectable_deg:
+                    enc.guard_from, enc.guard = None, None  # altered to starboard
+                else:
+                    ahead = math.hypot(vx, vy) * tcpa if 0.0 < tcpa < math.inf else 0.0
+                    enc.guard, enc.guard_edge = self._strip(
+                        gc, (gx, gy), enc.guard_edge, x, y,
+                        max(GUARD_MIN_LENGTH_M, 2.0 * ahead))
             if enc.kind in STAND_ON_KINDS and not enc.acting:
                 speed = math.hypot(tvx, tvy)
                 fore, stern, side = domain_axes(speed, length, beam, self.domain,
@@ -287,7 +323,7 @@ class RoleKeeper:
                 close = rng <= p.stage2_m or (0.0 < tcpa < p.act_tcpa_s)
                 enc.acting = close and 0.0 < tcpa and dcpa < reach
             enc.side_guard = None
-            if enc.kind == STAND_ON and not enc.close and tcpa > 0.0 \
+            if enc.kind == STAND_ON and 0.0 < tcpa < math.inf \
                     and relative_bearing(x, y, yaw, tx, ty) > 180.0:
                 enc.side_guard = self._side_guard(enc, x, y, math.hypot(vx, vy) * tcpa)
         for vid in list(self.encounters):
@@ -305,21 +341,43 @@ class RoleKeeper:
         least :data:`SIDE_GUARD_MIN_AHEAD_M`) ahead and as far astern (centred on the USV,
         so that its edge is straight beside it): a plan that heads to port of that course
         runs into it (the judge's ``stand_on_port``)."""
+        guard, enc.side_edge = self._strip(
+            enc.course + math.radians(SIDE_GUARD_ALLOW_DEG), enc.origin, enc.side_edge, x, y,
+            max(SIDE_GUARD_MIN_AHEAD_M, ahead))
+        return guard
+
+    def _strip(self, course: float, origin: tuple[float, float], edge: float, x: float,
+               y: float, reach: float) -> tuple[PortGuard, float]:
+        """A still strip to port of the line along ``course`` [rad] through ``origin``,
+        centred on the USV at (x, y) and reaching ``reach`` [m] ahead and astern of it; its
+        starboard edge ``edge`` [m] to port of the line moves to port only as far as the USV
+        does (:data:`GUARD_SLACK_CELLS`). Returns the strip and its new edge."""
         res = self.grid_resolution
-        c, s = math.cos(enc.course), math.sin(enc.course)
-        lat = -(x - enc.origin[0]) * s + (y - enc.origin[1]) * c
-        lo, hi = SIDE_GUARD_SLACK_CELLS
-        edge = lat + min(max(enc.side_edge - lat, lo * res), hi * res)
-        enc.side_edge = edge
-        L = max(SIDE_GUARD_MIN_AHEAD_M, ahead)
-        return PortGuard(x - L * c, y - L * s, enc.course, 2.0 * L, edge - lat,
-                         GUARD_WIDTH_CELLS * res)
+        c, s = math.cos(course), math.sin(course)
+        lat = -(x - origin[0]) * s + (y - origin[1]) * c
+        lo, hi = GUARD_SLACK_CELLS
+        edge = lat + min(max(edge - lat, lo * res), hi * res)
+        return PortGuard(x - reach * c, y - reach * s, course, 2.0 * reach, edge - lat,
+                         GUARD_WIDTH_CELLS * res), edge
 
     def planning_roles(self) -> Roles:
         """The :class:`Roles` of the last :meth:`update`: roles, port guards, and the speed
         mode to keep (:meth:`speed_mode`)."""
         return Roles(self.roles(), tuple(self.guards()), self.speed_mode(),
-                     tuple(self.side_guards(first_id=-1 - len(self.guards()))))
+                     tuple(self.side_guards(first_id=-1 - len(self.guards()))),
+                     self.max_mode())
+
+    def max_mode(self) -> int | None:
+        """The fastest speed mode a plan may fly: while a crossing give-way encounter is in
+        force (one that began close too), the mode the USV had when the first of them began,
+        and at least :data:`CRUISE_MODE`; None when there is none. A give-way vessel that
+        speeds up crosses ahead of the other's bow, the one thing Rule 15 names: on Imazu's
+        encounters the planner crossed ahead of fine-angle crossers at 5 m/s, 1.0-1.8 km
+        clear, without a course change."""
+        giving = [e for e in self.encounters.values() if e.kind == GIVE_WAY]
+        if not giving:
+            return None
+        return max(min(giving, key=lambda e: e.start_s).speed_mode, CRUISE_MODE)
 
     def speed_mode(self) -> int | None:
         """The speed mode a plan keeps: while every encounter in force is a held stand-on
@@ -351,7 +409,8 @@ class RoleKeeper:
         roles = self.roles()
         for vid in sorted(self.encounters):
             g = self.encounters[vid].side_guard
-            if g is not None and roles.get(vid) == ROLE_STAND_ON_ACT:
+            if g is not None and (roles.get(vid) == ROLE_STAND_ON_ACT
+                                  or self.encounters[vid].close):
                 out.append(g.vessel(first_id - len(out)))
         return out
 

@@ -200,8 +200,8 @@ class FlightPlanner:
            (:meth:`_rest_of_plan`), else a plan from the USV's state;
         3. otherwise, or when 1 gave nothing: a plan from the USV's state
            (:meth:`_from_state`): ``nominal``, ``escape``, ``least_risk`` or ``no_plan``;
-           when the stand-on's speed hold and side guard leave no plan, once more without
-           them.
+           when the COLREG roles' guards, speed hold or speed cap leave no plan or only an
+           escape or least-risk one, once more without them (``Roles.relaxed``).
         """
         k = self._count if index is None else int(index)
         self._count = k + 1
@@ -226,11 +226,17 @@ class FlightPlanner:
             flight = self._from_commit_point(cur, commit, ask, now_s, dev)
         if flight is None:
             res = ask(now_s, state)
-            if not res.ok and self._roles is not None and self._roles.strict:
-                # seamanship before no plan: none keeps the stand-on's speed and side, so
-                # plan without them (Roles.relaxed) rather than publish nothing
-                self._roles = self._roles.relaxed()
-                res = ask(now_s, state)
+            if (not res.ok or res.fallback) and self._roles is not None and self._roles.strict:
+                # safety before seamanship: when the guards, the speed hold or the speed cap
+                # leave no plan, or only an escape or least-risk one, plan without them
+                # (Roles.relaxed) and fly that plan if it is a better one
+                strict = self._roles
+                self._roles = strict.relaxed()
+                free = ask(now_s, state)
+                if free.ok and (not res.ok or not free.fallback):
+                    res = free
+                else:
+                    self._roles = strict
             flight = self._from_state(res, goal_t, dev)
         return flight
 
@@ -389,7 +395,7 @@ def _same_roles(a: Roles | None, b: Roles | None) -> bool:
     if a is None or b is None:
         return a is b
     return (a.by_id == b.by_id and len(a.extra) == len(b.extra)
-            and a.speed_mode == b.speed_mode)
+            and a.speed_mode == b.speed_mode and a.max_mode == b.max_mode)
 
 
 def _drop_repeats(path: np.ndarray) -> np.ndarray:
