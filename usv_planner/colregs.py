@@ -218,11 +218,14 @@ class Encounter:
     close: bool = False
     #: the USV's speed mode when it began (:func:`nearest_mode`; a stand-on holds it)
     speed_mode: int = 0
-    #: [rad] the USV's course when the vessel came within stage1_m (the rules' reference)
+    #: [rad] the USV's course when the vessel came within stage1_m, and for a crossing
+    #: stand-on when it came within stage2_m (the rules' reference: the judge's)
     course: float = 0.0
+    #: a crossing stand-on that began outside the close stage has come within stage2_m
+    in_close_stage: bool = False
     #: a crossing stand-on's guard against port turns, renewed at every update
     side_guard: PortGuard | None = None
-    #: [m] where the USV was when the vessel came within stage1_m
+    #: [m] where the USV was then
     origin: tuple[float, float] = (0.0, 0.0)
     #: [m] the side guard's starboard edge to port of the line along ``course`` through
     #: ``origin`` (it moves to port no more than the USV does, :data:`GUARD_SLACK_CELLS`)
@@ -322,6 +325,12 @@ class RoleKeeper:
                 reach = max(fore, stern, side)
                 close = rng <= p.stage2_m or (0.0 < tcpa < p.act_tcpa_s)
                 enc.acting = close and 0.0 < tcpa and dcpa < reach
+            if enc.kind == STAND_ON and not enc.close and not enc.in_close_stage \
+                    and rng <= p.stage2_m:
+                # the close stage begins: the judge counts a stand-on's port turns from the
+                # course it has now (it may have turned since for another vessel)
+                enc.in_close_stage = True
+                enc.course, enc.origin, enc.side_edge = yaw, (x, y), math.inf
             enc.side_guard = None
             if enc.kind == STAND_ON and 0.0 < tcpa < math.inf \
                     and relative_bearing(x, y, yaw, tx, ty) > 180.0:
