@@ -222,6 +222,8 @@ def max_distance_flown(params, sc, rows: np.ndarray,
     before its end."""
     every = int(round(0.5 / DT))
     t_end = rows[-1, 0]
+    rows = rows.copy()  # into the middle of the map (the simulator refuses plans off it)
+    rows[:, 1:3] += 0.5 * np.array([sc.bounds[0] + sc.bounds[1], sc.bounds[2] + sc.bounds[3]])
     sim = Simulation(_open_water(sc, (*rows[0, 1:3], rows[0, 3], rows[0, 4]),
                                  tuple(rows[-1, 1:3])), params, gains=gains)
     sim.set_plan(rows)

@@ -319,6 +319,7 @@ def test_a_give_way_crossing_caps_the_plans_speed(speed, mode):
     assert all(p == 0.0 for p in capped[mode + 1:]) and capped[:mode + 1] == \
         sc.optimizer.speed_prior[:mode + 1]
     assert roles.relaxed().max_mode is None and roles.relaxed().extra == ()
+    assert roles.relaxed().by_id == {}  # the symmetric domains
     assert roles.relaxed().apply(sc).optimizer.speed_prior == sc.optimizer.speed_prior
     # head-on and stand-on: no cap
     for target in (HEAD_ON_TARGET, (2000.0, 2000.0, -math.pi / 2, 4.5)):

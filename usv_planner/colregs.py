@@ -71,6 +71,7 @@ from usv_interfaces_py.colregs import (GIVE_WAY, HEAD_ON, OVERTAKEN, ROLE_HOLD,
                                        STAND_ON_KINDS, ColregParams, classify, cpa,
                                        relative_bearing, wrap_pi)
 from usv_interfaces_py.domain import domain_axes
+from usv_interfaces_py.grid import Grid
 from usv_interfaces_py.grid import nearest_mode as _nearest_mode
 from usv_interfaces_py.scenario import SPEED_MODES, Vessel
 from usv_interfaces_py.tracks import Track
@@ -88,6 +89,11 @@ GUARD_MIN_LENGTH_M = 1000.0
 #: the grid node the plan may start from, and it follows the USV to starboard at once but to
 #: port only by what the USV itself moved (the plan gains no room to port)
 GUARD_SLACK_CELLS = (0.55, 0.75)
+#: [m] with the planner's grid known, a guard's edge lies this far to port of the grid node a
+#: plan from the USV starts at (or of the USV, if that is further to port), and is first laid
+#: there: 55 m off the USV, a first grid leg up to 24 deg to port of the USV's heading
+#: passed inside it (the planner's 16 directions are 18-27 deg apart, the judge counts 10)
+GUARD_NODE_CLEARANCE_M = 10.0
 #: [m] a side guard reaches at least this far ahead of the USV (and to its predicted CPA)
 SIDE_GUARD_MIN_AHEAD_M = 500.0
 #: [deg] a side guard's edge runs this much to port of the USV's course at the start: a plan
@@ -148,10 +154,11 @@ class Roles:
         return text
 
     def relaxed(self) -> Roles:
-        """These roles without the guards, the stand-on's speed hold and the give-way's
-        speed cap: the vessels' domains alone (a replan that finds no plan with them, or only
-        an escape or least-risk one, plans with these)."""
-        return replace(self, extra=(), speed_mode=None, side=(), max_mode=None)
+        """No COLREG roles at all: the paper's symmetric domains, without the guards, the
+        stand-on's speed hold and the give-way's speed cap (a replan that finds no plan with
+        the roles, or only an escape or least-risk one, plans with these: on the random
+        worlds keeping the roles' domains there left two collisions, dropping them none)."""
+        return replace(self, by_id={}, extra=(), speed_mode=None, side=(), max_mode=None)
 
     @property
     def strict(self) -> bool:
@@ -236,11 +243,15 @@ class RoleKeeper:
     """The planner's encounter roles, stable across replans (module docstring)."""
 
     def __init__(self, domain, *, params: ColregParams = ColregParams(),
-                 margin_m: float = 0.0, grid_resolution: float = 100.0) -> None:
+                 margin_m: float = 0.0, grid_resolution: float = 100.0,
+                 grid: Grid | None = None) -> None:
         self.domain = domain
         self.params = params
         self.margin_m = float(margin_m)
         self.grid_resolution = float(grid_resolution)
+        #: the planner's grid: a guard is laid just clear of the node a plan starts from
+        #: (:data:`GUARD_NODE_CLEARANCE_M`); without it, :data:`GUARD_SLACK_CELLS` off the USV
+        self.grid = grid
         self.encounters: dict[int, Encounter] = {}
         #: vessels whose encounter is over, until they are beyond stage1_m (no second role
         #: for one meeting: a USV manoeuvring past a vessel can see the CPA pass and return)
@@ -364,8 +375,15 @@ class RoleKeeper:
         res = self.grid_resolution
         c, s = math.cos(course), math.sin(course)
         lat = -(x - origin[0]) * s + (y - origin[1]) * c
-        lo, hi = GUARD_SLACK_CELLS
-        edge = lat + min(max(edge - lat, lo * res), hi * res)
+        lo, hi = (q * res for q in GUARD_SLACK_CELLS)
+        if self.grid is not None:  # just clear of the node a plan from here starts at
+            nx, ny = self.grid.snap(x, y)
+            node = -(nx - origin[0]) * s + (ny - origin[1]) * c
+            lo = max(node - lat, 0.0) + GUARD_NODE_CLEARANCE_M
+            hi = max(hi, lo)
+            if not math.isfinite(edge):  # first laid: no room to port at all
+                edge = lat + lo
+        edge = lat + min(max(edge - lat, lo), hi)
         return PortGuard(x - reach * c, y - reach * s, course, 2.0 * reach, edge - lat,
                          GUARD_WIDTH_CELLS * res), edge
 
