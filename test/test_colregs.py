@@ -439,3 +439,32 @@ def test_a_side_guard_lets_the_plan_back_to_its_route_under_the_judges_angle():
         hits = [_inside(g, d * math.cos(a), d * math.sin(a)) for d in (600.0, 1200.0, 1800.0)]
         assert any(hits) == inside, (deg, hits)
 
+
+
+def test_with_the_grid_a_port_guard_is_laid_just_clear_of_the_start_node():
+    """Told the planner's grid, the port guard's edge lies 10 m to port of the grid node the
+    plan starts at (or of the USV): a first grid leg 24 deg to port of the USV's heading
+    (a random start heading between two of the planner's 16 directions) runs into it,
+    while 55 m off the USV it passed inside."""
+    from usv_interfaces_py.grid import Grid
+    from usv_planner.colregs import GUARD_NODE_CLEARANCE_M
+    grid = Grid((0.0, 10000.0, 0.0, 10000.0), 100.0)
+    yaw = math.radians(156.0)
+    x, y = 1850.0, 5070.0  # between nodes; the start node is (1800, 5100) or (1900, 5100)
+    c, s = math.cos(yaw), math.sin(yaw)
+    target = (x + 1500.0 * c + 900.0 * s, y + 1500.0 * s - 900.0 * c, yaw + math.pi / 2, 4.0)
+    loose = RoleKeeper(DOMAIN, margin_m=119.0, grid_resolution=100.0)
+    tight = RoleKeeper(DOMAIN, margin_m=119.0, grid_resolution=100.0, grid=grid)
+    for keeper in (loose, tight):
+        keeper.update(0.0, [x, y, yaw, 2.5, 0, 0], _track(*target))
+        assert keeper.encounters[1].kind == C.GIVE_WAY
+    (g_loose,) = loose.planning_roles().extra
+    (g_tight,) = tight.planning_roles().extra
+    nx, ny = grid.snap(x, y)
+    assert not _inside(g_tight, nx, ny) and not _inside(g_tight, x, y)
+    leg = math.radians(180.0)  # the planner's west leg: 24 deg to port of 156 deg
+    end = (nx + 100.0 * math.cos(leg), ny + 100.0 * math.sin(leg))
+    assert _inside(g_tight, *end) and not _inside(g_loose, *end)
+    ahead = (nx + 100.0 * c, ny + 100.0 * s)  # along the heading: clear
+    assert not _inside(g_tight, *ahead)
+    assert GUARD_NODE_CLEARANCE_M < 0.55 * 100.0

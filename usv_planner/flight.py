@@ -40,6 +40,7 @@ from typing import NamedTuple
 import numpy as np
 
 from usv_interfaces_py.domain import pack_vessels
+from usv_interfaces_py.grid import Grid
 from usv_interfaces_py.scenario import SPEED_MODES
 from usv_sim.manoeuvring import steady_turn_radius
 
@@ -175,7 +176,8 @@ class FlightPlanner:
         self._memory = Memory()
         self._count = 0
         self.role_keeper = (RoleKeeper(replanner.base.ship_domain, margin_m=replanner.margin_m,
-                                       grid_resolution=replanner.base.grid_resolution)
+                                       grid_resolution=replanner.base.grid_resolution,
+                                       grid=Grid.of(replanner.base))
                             if params.colregs else None)
         self._roles: Roles | None = None
 
