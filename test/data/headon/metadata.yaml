@@ -12,7 +12,7 @@ rosbag2_bagfile_information:
       -1.0, "w_delta_teta": -1.0, "use_scenario_obstacles": true, "escape_scale":
       0.25, "colregs": true, "drop_late_replans": false, "record": "test/data/headon",
       "run_id": ""}'
-    usv_planner.output_fingerprint: 0c5cc8ba021f8be4
+    usv_planner.output_fingerprint: 25b14831e8140959
     usv_planner.scenario_yaml: "# Test encounter (headon) for the planner's recorded-bag
       regression tests (test/test_replay.py).\n# Head-on: a vessel comes down the
       start-goal line from the goal.\n# 3 km x 3 km (31 x 31 points), two islands,
@@ -41,11 +41,11 @@ rosbag2_bagfile_information:
   files:
   - duration:
       nanoseconds: 120000000000
-    message_count: 1842
+    message_count: 1846
     path: headon.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 1842
+  message_count: 1846
   relative_file_paths:
   - headon.mcap
   ros_distro: rosbags
@@ -99,7 +99,7 @@ rosbag2_bagfile_information:
       type: rosgraph_msgs/msg/Clock
       type_description_hash: 
         RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
-  - message_count: 605
+  - message_count: 606
     topic_metadata:
       name: /usv/odom
       offered_qos_profiles:
@@ -122,7 +122,7 @@ rosbag2_bagfile_information:
       type: nav_msgs/msg/Odometry
       type_description_hash: 
         RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
-  - message_count: 605
+  - message_count: 606
     topic_metadata:
       name: /obstacles/tracks
       offered_qos_profiles:
@@ -191,7 +191,7 @@ rosbag2_bagfile_information:
       type: geometry_msgs/msg/PoseStamped
       type_description_hash: 
         RIHS01_10f3786d7d40fd2b54367835614bff85d4ad3b5dab62bf8bca0cc232d73b4cd8
-  - message_count: 1
+  - message_count: 2
     topic_metadata:
       name: /plan
       offered_qos_profiles:
@@ -214,7 +214,7 @@ rosbag2_bagfile_information:
       type: nav_msgs/msg/Path
       type_description_hash: 
         RIHS01_1957a5bb3cee5da65c4e52e52b65a93df227efce4c20f8458b36e73066ca334b
-  - message_count: 1
+  - message_count: 2
     topic_metadata:
       name: /plan/markers
       offered_qos_profiles:
