@@ -189,3 +189,20 @@ def test_live_on_a_taken_port_one_line_exit_2():
     assert proc.returncode == 2, proc.stderr
     assert len(lines) == 1 and 'Traceback' not in proc.stderr and '--port' in lines[0], \
         proc.stderr
+
+
+def test_demo_summary_of_a_run_stopped_before_its_first_state():
+    """A demo stopped by a signal before the simulator's first state has a summary whose
+    closest approaches are null (JSON has no inf/nan): the printout shows '—' instead of
+    failing (it failed once, exit 1 instead of 130, in a fresh-clone run)."""
+    import json
+
+    from usv_tools.demo import format_summary
+    summary = json.loads(json.dumps({
+        'reached_goal': False, 'travel_time_s': 0.0, 'safe': False, 'collisions': 0,
+        'cpa': {'1': {'centre_m': None, 'centre_t_s': None, 'hull_m': None, 'hull_t_s': None}},
+        'colregs': [{'vessel': 1, 'kind': 'head_on', 'risk': False, 'cpa_m': None}],
+        'replans': 0}))
+    text = format_summary(summary)
+    assert 'closest approach V1' in text and '— m hull to hull' in text
+    assert 'no risk of collision (CPA — m)' in text

@@ -396,6 +396,14 @@ def plot_trajectory(scenario, flown, tracks, plans, out: Path, events=(), colreg
     return out
 
 
+def _num(v, spec: str) -> str:
+    """``v`` formatted by ``spec``, or '—' when it is missing or not finite (a run stopped
+    before its first state records no closest approach; JSON writes those as null)."""
+    if not isinstance(v, (int, float)) or not math.isfinite(v):
+        return '—'
+    return format(v, spec)
+
+
 def format_summary(s: dict) -> str:
     rows = [('reached goal', 'yes' if s.get('reached_goal') else 'NO'),
             ('travel time', f'{s.get("travel_time_s", float("nan")):.1f} s'),
@@ -413,18 +421,19 @@ def format_summary(s: dict) -> str:
                                  f'({s.get("red_zone_time_s", 0.0):.1f} s inside)')]
     for vid, c in sorted((s.get('cpa') or {}).items(), key=lambda kv: str(kv[0])):
         rows.append((f'closest approach V{vid}',
-                     f'{c["hull_m"]:.1f} m hull to hull at t = {c["hull_t_s"]:.0f} s, '
-                     f'{c["centre_m"]:.1f} m centre to centre'))
+                     f'{_num(c.get("hull_m"), ".1f")} m hull to hull at t = '
+                     f'{_num(c.get("hull_t_s"), ".0f")} s, '
+                     f'{_num(c.get("centre_m"), ".1f")} m centre to centre'))
     for e in s.get('colregs') or ():
         if not e['risk']:
             rows.append((f'COLREG V{e["vessel"]}', f'{e["kind"]}, no risk of collision '
-                                                    f'(CPA {e["cpa_m"]:.0f} m)'))
+                                                    f'(CPA {_num(e.get("cpa_m"), ".0f")} m)'))
             continue
         turn = e['first_alteration'] or 'no alteration'
         rows.append((f'COLREG V{e["vessel"]}',
                      f'{e["kind"]}: passed {e["passed"]} side, first alteration {turn}'
                      + (f', crossed {e["crossed"]} of its bow' if e['crossed'] else '')
-                     + f'; score {e["score"]:.2f}; violations: '
+                     + f'; score {_num(e.get("score"), ".2f")}; violations: '
                      + (', '.join(e['violations']) or 'none')))
     if 'colreg_violations' in s:
         rows.append(('COLREG hard violations', f'{s["colreg_violations"]} encounter(s)'))
