@@ -23,9 +23,10 @@ ROS-free. :class:`RoleKeeper` is fed the USV's state and the tracks at every rep
   also get a *port guard* (a still strip, :class:`PortGuard`) to port of the line along the
   course the USV had then, until it has altered course to starboard by ``detectable_deg``
   (a first alteration to port is a violation, SPEC §8). The strip is laid anew at every
-  update, centred on the USV, its edge 55-75 m to port of it (:data:`GUARD_SLACK_CELLS`:
-  never over the grid node a plan starts from), following it to starboard at once and to
-  port only as far as the USV moved: a gentle port turn cannot slip past its end, and a
+  update, centred on the USV, its edge first laid 10 m clear of the grid node a plan from
+  the USV starts at (:data:`GUARD_NODE_CLEARANCE_M`, the planner's grid known; else 55-75 m
+  off the USV, :data:`GUARD_SLACK_CELLS`), following it to starboard at once and to port
+  only as far as the USV moved: a gentle port turn cannot slip past its end, and a
   port turn does not end it (a strip laid once, ended by a turn to either side, let 12 of
   Imazu's give-way crossings turn to port first);
 * while a crossing give-way encounter is in force, the plan flies no speed mode faster than
@@ -52,7 +53,8 @@ ROS-free. :class:`RoleKeeper` is fed the USV's state and the tracks at every rep
 * while it acts on a crossing from port (or keeps clear of it while giving way, or it began
   close), before CPA and with the vessel on its port side, a *side guard*
   (:meth:`RoleKeeper.side_guards`, a strip like the port guard) lies to port of the line
-  :data:`SIDE_GUARD_ALLOW_DEG` to port of the course the USV had when the encounter began,
+  :data:`SIDE_GUARD_ALLOW_DEG` to port of the course the USV had when the close stage began
+  (when it came within ``stage2_m``, the judge's reference; or when the encounter began),
   centred on the USV and reaching its run to the predicted CPA ahead: a plan heading more
   than that to port runs into it (the judge's ``stand_on_port``, Rule 17(c));
 * a replan that finds no plan with the guards, the speed hold and the speed cap, or only an
