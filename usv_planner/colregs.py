@@ -250,10 +250,10 @@ class RoleKeeper:
         self.domain = domain
         self.params = params
         self.margin_m = float(margin_m)
-        self.grid_resolution = float(grid_resolution)
         #: the planner's grid: a guard is laid just clear of the node a plan starts from
         #: (:data:`GUARD_NODE_CLEARANCE_M`); without it, :data:`GUARD_SLACK_CELLS` off the USV
         self.grid = grid
+        self.grid_resolution = float(grid.resolution if grid is not None else grid_resolution)
         self.encounters: dict[int, Encounter] = {}
         #: vessels whose encounter is over, until they are beyond stage1_m (no second role
         #: for one meeting: a USV manoeuvring past a vessel can see the CPA pass and return)
@@ -358,11 +358,11 @@ class RoleKeeper:
         return self.roles()
 
     def _side_guard(self, enc: Encounter, x: float, y: float, ahead: float) -> PortGuard:
-        """The strip to port of the line through the USV at (x, y) along the course it had
-        when the encounter began, reaching ``ahead`` [m] (its run to the predicted CPA, at
-        least :data:`SIDE_GUARD_MIN_AHEAD_M`) ahead and as far astern (centred on the USV,
-        so that its edge is straight beside it): a plan that heads to port of that course
-        runs into it (the judge's ``stand_on_port``)."""
+        """The strip to port of the line :data:`SIDE_GUARD_ALLOW_DEG` to port of the
+        encounter's reference course (``enc.course``, through ``enc.origin``), beside the USV
+        at (x, y) and reaching ``ahead`` [m] (its run to the predicted CPA, at least
+        :data:`SIDE_GUARD_MIN_AHEAD_M`) ahead and as far astern: a plan that heads further
+        to port than that runs into it (the judge's ``stand_on_port``)."""
         guard, enc.side_edge = self._strip(
             enc.course + math.radians(SIDE_GUARD_ALLOW_DEG), enc.origin, enc.side_edge, x, y,
             max(SIDE_GUARD_MIN_AHEAD_M, ahead))

@@ -176,7 +176,6 @@ class FlightPlanner:
         self._memory = Memory()
         self._count = 0
         self.role_keeper = (RoleKeeper(replanner.base.ship_domain, margin_m=replanner.margin_m,
-                                       grid_resolution=replanner.base.grid_resolution,
                                        grid=Grid.of(replanner.base))
                             if params.colregs else None)
         self._roles: Roles | None = None
@@ -229,9 +228,9 @@ class FlightPlanner:
         if flight is None:
             res = ask(now_s, state)
             if (not res.ok or res.fallback) and self._roles is not None and self._roles.strict:
-                # safety before seamanship: when the guards, the speed hold or the speed cap
-                # leave no plan, or only an escape or least-risk one, plan without them
-                # (Roles.relaxed) and fly that plan if it is a better one
+                # safety before seamanship: when the roles (their domains, guards, speed hold
+                # or speed cap) leave no plan, or only an escape or least-risk one, plan
+                # without them (Roles.relaxed) and fly that plan if it is a better one
                 strict = self._roles
                 self._roles = strict.relaxed()
                 free = ask(now_s, state)
