@@ -33,6 +33,22 @@ def _alive(pid: int) -> bool:
     return state != 'Z'
 
 
+def _has_recorded(bag: Path) -> bool:
+    """True once a message reached the open bag's file (a flushed chunk), read with the
+    ``mcap`` library's stream reader; an open file simply ends early."""
+    from mcap.records import Message
+    from mcap.stream_reader import StreamReader
+
+    files = list(bag.glob('*.mcap'))
+    if not files:
+        return False
+    try:
+        with files[0].open('rb') as f:
+            return any(isinstance(r, Message) for r in StreamReader(f).records)
+    except Exception:  # the end of an open file: a record cut short
+        return False
+
+
 def _bag_complete(bag: Path) -> bool:
     from rosbags.rosbag2 import Reader
 
@@ -55,12 +71,13 @@ def test_demo_stops_its_nodes_on_a_stop_signal(tmp_path, ros_env, signals, code)
                             text=True)
     try:
         end = time.monotonic() + HANG_S
-        # running: two nodes, the planner past its warm-up and a plan in the simulator's bag
+        # running: two nodes, the planner past its warm-up and both bags holding messages
+        # (a loaded machine may take seconds to discover; a bag with none proves nothing)
         while not (len(_children(proc.pid)) == 2 and (out / 'planner.log').exists()
-                   and 'JIT warm-up done' in (out / 'planner.log').read_text()):
+                   and 'JIT warm-up done' in (out / 'planner.log').read_text()
+                   and all(_has_recorded(out / name) for name in ('planner', 'simulator'))):
             assert proc.poll() is None and time.monotonic() < end, proc.communicate()
             time.sleep(0.2)
-        time.sleep(2.0)
         nodes = _children(proc.pid)
         for i, sig in enumerate(signals):
             if i:
