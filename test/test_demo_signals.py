@@ -94,4 +94,4 @@ def test_demo_stops_its_nodes_on_a_stop_signal(tmp_path, ros_env, signals, code)
     for name in ('planner', 'simulator'):
         log = (out / f'{name}.log').read_text()
         assert 'Traceback' not in log, log[-3000:]
-        assert _bag_complete(out / name), name
+        assert _bag_complete(out / name), (name, log[-3000:], err[-3000:])
