@@ -321,6 +321,12 @@ def test_a_give_way_crossing_caps_the_plans_speed(speed, mode):
     assert roles.relaxed().max_mode is None and roles.relaxed().extra == ()
     assert roles.relaxed().by_id == {}  # the symmetric domains
     assert roles.relaxed().apply(sc).optimizer.speed_prior == sc.optimizer.speed_prior
+    # looser roles, in order: the guards alone (symmetric domains, no cap), then none
+    guards, none = roles.looser()
+    assert guards.extra == roles.extra and len(guards.extra) == 1 and guards.by_id == {}
+    assert guards.max_mode is None and guards.speed_mode is None and guards.strict
+    assert none == roles.relaxed() and not none.strict and none.looser() == ()
+    assert guards.looser() == (none,)  # nothing between the guards alone and none
     # head-on and stand-on: no cap
     for target in (HEAD_ON_TARGET, (2000.0, 2000.0, -math.pi / 2, 4.5)):
         other = RoleKeeper(DOMAIN, margin_m=119.0)

@@ -103,7 +103,13 @@ def test_first_replan_plans_from_state_and_is_flyable(which, now, request, defau
     assert fl.ok, fl.error
     assert fl.result.ok and not fl.committed and not fl.kept and fl.outcome == 'nominal'
     assert fl.result.now_s == now
-    np.testing.assert_array_equal(fl.grid, fl.result.path)  # nothing committed before it
+    # nothing committed before it: the optimizer's rows, but from the USV itself, straight to
+    # one of them (the lead-out), the later ones as they were, moved by one time shift
+    j = len(fl.result.path) - len(fl.grid) + 1
+    assert fl.grid[0, 1:3].tolist() == state[:2] and fl.grid[0, 0] == now
+    np.testing.assert_array_equal(fl.grid[1:, 1:], fl.result.path[j:, 1:])
+    shift = fl.grid[1:, 0] - fl.result.path[j:, 0]
+    np.testing.assert_allclose(shift, shift[0], atol=1e-9)
     assert fl.path[0, 0] == pytest.approx(now, abs=1e-9)
     assert fl.path[0, 1:3].tolist() == state[:2]
     assert math.hypot(fl.path[-1, 1] - sc.goal[0], fl.path[-1, 2] - sc.goal[1]) <= 1e-6
@@ -203,6 +209,47 @@ def test_final_approach_never_drops_the_committed_rows_and_falls_back_when_block
                                      0.0)
     out = _to_goal(path, goal, blocked, final_leg_m=424.0)
     assert blocked.clear(out[-2:]) and len(out) > 8
+
+
+def test_a_plan_from_the_state_leaves_the_usv_on_a_straight_leg(headon_v5):
+    """The optimizer starts at the grid node nearest the USV along the grid direction nearest
+    its heading; the flight leaves from the USV itself, straight to the farthest row within
+    5 cells whose leg passes the rows it replaces within half a cell, the later rows moved by
+    the time that leg gains. A USV 30 m to starboard of its grid line on a heading 9 deg to
+    starboard of it (random worlds, where the grid line read as a first turn to port): it
+    flies straight on to the row 400 m ahead, not to port."""
+    from dataclasses import replace as dc_replace
+
+    from usv_planner.flight import _Clearance, _lead_out
+
+    rows = _straight_rows(10)
+    rows[5:, 2] = -np.arange(1, 7) * 100.0  # then 45 deg to starboard
+    rows[5:, 1] = 400.0 + np.arange(1, 7) * 100.0
+    free = _Clearance.of_scenario(dc_replace(headon_v5, vessels=(),
+                                             static_obstacles=np.zeros((0, 3))), 0.0)
+    origin = (20.0, -30.0)
+    out = _lead_out(rows, origin, free, 100.0)
+    assert out[0, 1:3].tolist() == list(origin) and out[0, 0] == 0.0
+    np.testing.assert_array_equal(out[1:, 1:], rows[4:, 1:])  # straight to x = 400
+    gained = math.hypot(380.0, 30.0) / 5.0 - rows[4, 0]
+    np.testing.assert_allclose(out[1:, 0], rows[4:, 0] + gained)
+    assert math.degrees(out[0, 3]) == pytest.approx(math.degrees(math.atan2(30.0, 380.0)))
+    # a row 80 m off the line is not cut past: the leg ends at it
+    bent = rows.copy()
+    bent[2, 2] = 80.0
+    out = _lead_out(bent, (0.0, 0.0), free, 100.0)
+    assert len(out) == len(bent) - 1 and out[1, 1:3].tolist() == [200.0, 80.0]
+    # an island across the leg: the farthest row whose leg keeps clear
+    island = np.array([[300.0, -60.0, 20.0]])
+    blocked = _Clearance.of_scenario(dc_replace(headon_v5, vessels=(), static_obstacles=island),
+                                     0.0)
+    out = _lead_out(rows, (0.0, -30.0), blocked, 100.0)
+    assert blocked.clear(out[:2]) and out[1, 1] < 400.0
+    # a speed change inside the reach: the leg ends before it
+    slow = rows.copy()
+    slow[3:, 4] = 2.5
+    out = _lead_out(slow, origin, free, 100.0)
+    assert out[1, 1:3].tolist() == [200.0, 0.0]
 
 
 def test_repeated_rows_are_dropped_but_stops_stay():

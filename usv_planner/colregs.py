@@ -57,8 +57,9 @@ ROS-free. :class:`RoleKeeper` is fed the USV's state and the tracks at every rep
   (when it came within ``stage2_m``, the judge's reference; or when the encounter began),
   centred on the USV and reaching its run to the predicted CPA ahead: a plan heading more
   than that to port runs into it (the judge's ``stand_on_port``, Rule 17(c));
-* a replan that finds no plan with the guards, the speed hold and the speed cap, or only an
-  escape or least-risk one, plans without them (:meth:`Roles.relaxed`, ``FlightPlanner``).
+* a replan that finds no plan with the roles, or only an escape or least-risk one, plans with
+  the guards alone (:meth:`Roles.guards_only`: the symmetric domains), then, if that finds no
+  plan either, without any role (:meth:`Roles.relaxed`, ``FlightPlanner``).
 """
 
 from __future__ import annotations
@@ -161,6 +162,25 @@ class Roles:
         the roles, or only an escape or least-risk one, plans with these: on the random
         worlds keeping the roles' domains there left two collisions, dropping them none)."""
         return replace(self, by_id={}, extra=(), speed_mode=None, side=(), max_mode=None)
+
+    def guards_only(self) -> Roles:
+        """The guards alone: the symmetric domains, no speed hold and no speed cap, but the
+        port and side guards kept (they take the vessels no room, only the turn to port). A
+        replan that finds no plan with the full roles tries these before :meth:`relaxed`: on
+        the random worlds most of the USV's first turns to port were plans relaxed at once,
+        where the guards alone left a plan."""
+        return replace(self, by_id={}, speed_mode=None, max_mode=None)
+
+    def looser(self) -> tuple[Roles, ...]:
+        """What a replan that finds no plan with these roles tries next, in order:
+        :meth:`guards_only` (when it plans anything else) and :meth:`relaxed`."""
+        if not self.strict:
+            return ()
+        tiers = []
+        guards = self.guards_only()
+        if (self.extra or self.side) and guards != self:
+            tiers.append(guards)
+        return (*tiers, self.relaxed())
 
     @property
     def strict(self) -> bool:

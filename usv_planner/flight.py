@@ -201,8 +201,8 @@ class FlightPlanner:
            (:meth:`_rest_of_plan`), else a plan from the USV's state;
         3. otherwise, or when 1 gave nothing: a plan from the USV's state
            (:meth:`_from_state`): ``nominal``, ``escape``, ``least_risk`` or ``no_plan``;
-           when the COLREG roles' guards, speed hold or speed cap leave no plan or only an
-           escape or least-risk one, once more without them (``Roles.relaxed``).
+           when the COLREG roles leave no plan or only an escape or least-risk one, once
+           more with the guards alone, then without any role (:meth:`_looser`).
         """
         k = self._count if index is None else int(index)
         self._count = k + 1
@@ -222,24 +222,32 @@ class FlightPlanner:
         dev, commit = self._where_on(cur, now_s, state, goal_t)
         flight = None
         if commit == _REST:
-            flight = self._rest_of_plan(cur, ask(now_s, state), now_s, dev)
+            flight = self._rest_of_plan(cur, ask(now_s, state), now_s, dev, state)
         elif commit is not None:
             flight = self._from_commit_point(cur, commit, ask, now_s, dev)
         if flight is None:
             res = ask(now_s, state)
-            if (not res.ok or res.fallback) and self._roles is not None and self._roles.strict:
-                # safety before seamanship: when the roles (their domains, guards, speed hold
-                # or speed cap) leave no plan, or only an escape or least-risk one, plan
-                # without them (Roles.relaxed) and fly that plan if it is a better one
-                strict = self._roles
-                self._roles = strict.relaxed()
-                free = ask(now_s, state)
-                if free.ok and (not res.ok or not free.fallback):
-                    res = free
-                else:
-                    self._roles = strict
-            flight = self._from_state(res, goal_t, dev)
+            if (not res.ok or res.fallback) and self._roles is not None:
+                res = self._looser(res, ask, now_s, state)
+            flight = self._from_state(res, goal_t, dev, state)
         return flight
+
+    def _looser(self, res: ReplanResult, ask, now_s: float, state) -> ReplanResult:
+        """Safety before seamanship: when the roles (their domains, guards, speed hold or
+        speed cap) leave no plan, or only an escape or least-risk one, plan with looser roles
+        (:meth:`Roles.looser`: the guards alone, then none) and fly the first nominal plan;
+        else the first plan of all, if the roles left none. ``self._roles`` ends as the
+        roles of the result returned."""
+        best, best_roles = res, self._roles
+        for roles in self._roles.looser():
+            self._roles = roles
+            free = ask(now_s, state)
+            if free.ok and not free.fallback:
+                return free
+            if free.ok and not best.ok:
+                best, best_roles = free, roles
+        self._roles = best_roles
+        return best
 
     # --- the outcomes -----------------------------------------------------------------
     def _where_on(self, cur: Flight | None, now_s: float, state, goal_t
@@ -265,13 +273,13 @@ class FlightPlanner:
         return dev, (_REST if at_goal else None)
 
     def _rest_of_plan(self, cur: Flight, res: ReplanResult, now_s: float,
-                      dev: float) -> Flight:
+                      dev: float, state) -> Flight:
         """Less than the horizon left: fly the rest while it stays clear on the latest inputs
         (``kept``), else the plan from the USV itself (``res``)."""
         if not res.ok or self._still_clear(cur, res, now_s):
             return self._keep(cur, replace(res, error=res.error or 'less than the commit '
                                            'horizon left: plan kept'), dev)
-        return self._fly(res, res.path, committed=False, dev=dev)
+        return self._fly(res, res.path, committed=False, dev=dev, origin=_origin(res, state))
 
     def _from_commit_point(self, cur: Flight, commit: int, ask, now_s: float,
                            dev: float) -> Flight | None:
@@ -300,14 +308,14 @@ class FlightPlanner:
             return self._keep(cur, res, dev)
         return None
 
-    def _from_state(self, res: ReplanResult, goal_t, dev: float) -> Flight:
+    def _from_state(self, res: ReplanResult, goal_t, dev: float, state) -> Flight:
         """The plan from the USV's own state: flown when there is one (``nominal``,
         ``escape`` or ``least_risk`` by how it was planned); else ``no_plan`` and the plan in
         force, if any, stays in force."""
         if not res.ok:
             return Flight(result=res, deviation_m=dev, roles=self._roles, outcome=NO_PLAN)
         self._goal = goal_t
-        return self._fly(res, res.path, committed=False, dev=dev)
+        return self._fly(res, res.path, committed=False, dev=dev, origin=_origin(res, state))
 
     @staticmethod
     def _still_clear(cur: Flight, res: ReplanResult, now_s: float) -> bool:
@@ -341,12 +349,16 @@ class FlightPlanner:
         return flight
 
     def _fly(self, res: ReplanResult, grid: np.ndarray, *, committed: bool,
-             dev: float, keep: int = 0) -> Flight:
+             dev: float, keep: int = 0, origin=None) -> Flight:
         """Publishable flight of ``grid`` (its first ``keep`` rows are the committed part,
-        then the replan's start row)."""
+        then the replan's start row); a plan from the USV's state (``origin``, its (x, y))
+        starts where the USV is (:func:`_lead_out`)."""
         P = self.params
         c = _Clearance.of(res)
         corners = 0
+        if origin is not None:
+            grid = _lead_out(np.array(grid, dtype=np.float64), origin, c,
+                             Grid.of(self.replanner.base).resolution)
         # the leg to the goal itself joins the grid rows before smoothing, so that the corner
         # where it starts gets its fillet like any other
         legs = _to_goal(np.array(grid, dtype=np.float64), res.scenario.goal, c,
@@ -386,8 +398,12 @@ class _Clearance(NamedTuple):
                 np.array([d.p_red, d.p_blue, d.p_green]), d.blue_scale ** 2, d.green_scale ** 2)
         return cls(args, t0)
 
+    def ok(self, rows: np.ndarray) -> np.ndarray:
+        """Per segment of ``rows``: whether it keeps clear."""
+        return clearance_ok(rows, *self.args, t_offset=self.t0)
+
     def clear(self, rows: np.ndarray) -> bool:
-        return bool(clearance_ok(rows, *self.args, t_offset=self.t0).all())
+        return bool(self.ok(rows).all())
 
 
 def _same_roles(a: Roles | None, b: Roles | None) -> bool:
@@ -423,6 +439,59 @@ def _drop_repeats(path: np.ndarray) -> np.ndarray:
 def _row_at(rows: np.ndarray, t: float) -> int:
     """Index of the last row stamped at or before ``t`` (0 before the first)."""
     return max(0, int(np.searchsorted(rows[:, 0], t, side='right')) - 1)
+
+
+#: a plan from the USV's state leaves it on a straight leg to a grid row at most this many
+#: grid cells away (:func:`_lead_out`)
+LEAD_OUT_CELLS = 5.0
+#: the rows that leg replaces lie within this many grid cells of it
+LEAD_OUT_TOLERANCE_CELLS = 0.5
+
+
+def _origin(res: ReplanResult, state) -> tuple[float, float] | None:
+    """The USV's (x, y) of a plan from its state, None for one with a lead-in row (from
+    outside the planning bounds: that row is the USV's already) or a state without one."""
+    st = np.asarray(state, dtype=np.float64).reshape(-1)
+    if st.size < 2 or not np.all(np.isfinite(st[:2])) or res.path is None \
+            or (math.isfinite(res.start_s) and res.start_s != res.now_s):
+        return None
+    return float(st[0]), float(st[1])
+
+
+def _lead_out(rows: np.ndarray, origin, clearance: _Clearance, resolution: float
+              ) -> np.ndarray:
+    """A plan from the USV's state starting where the USV is: the optimizer starts at the
+    grid node nearest it (up to 0.7 cells off) along the grid direction nearest its heading
+    (up to 13 deg off), so its first legs steered a USV up to 17 deg to one side and back,
+    what the COLREG judge reads as a first alteration to port (random worlds: 9 deg of
+    heading quantisation, then 200 m along the wrong line). Rows ``0..j-1`` are replaced by
+    the USV's own position, which flies straight to row ``j``: the farthest row within
+    :data:`LEAD_OUT_CELLS` whose leg passes every row it replaces within
+    :data:`LEAD_OUT_TOLERANCE_CELLS`, at one speed (no stop, no speed change), keeps clear,
+    and leaves every later segment that was clear clear (its rows move by the time the
+    straight leg gains or loses). Without such a row, ``rows`` as they are."""
+    n = len(rows)
+    if n < 2:
+        return rows
+    x0, y0 = origin
+    reach, tol = LEAD_OUT_CELLS * resolution, LEAD_OUT_TOLERANCE_CELLS * resolution
+    before = clearance.ok(rows)
+    for j in range(n - 1, 0, -1):
+        dx, dy = rows[j, 1] - x0, rows[j, 2] - y0
+        dist = math.hypot(dx, dy)
+        speed = rows[j, 4]
+        if dist > reach or dist < 1.0 or speed <= 0 or np.any(rows[1:j + 1, 4] != speed):
+            continue
+        ux, uy = dx / dist, dy / dist
+        off = np.abs((rows[:j, 1] - x0) * uy - (rows[:j, 2] - y0) * ux)
+        if np.any(off > tol):
+            continue
+        out = np.vstack([[rows[0, 0], x0, y0, math.atan2(dy, dx), rows[0, 4]], rows[j:]])
+        out[1:, 0] += rows[0, 0] + dist / speed - rows[j, 0]
+        after = clearance.ok(out)
+        if after[0] and np.all(after[1:] | ~before[j:]):
+            return out
+    return rows
 
 
 def _to_goal(path: np.ndarray, goal, clearance: _Clearance, *, final_leg_m: float = 0.0,

@@ -83,6 +83,10 @@ class _Planned(NamedTuple):
 NO_FALLBACK, ESCAPE, LEAST_RISK = '', 'escape', 'least_risk'
 
 
+#: [grid cells] the longest step of the 16 grid directions (a knight's move: sqrt 5)
+_LONGEST_STEP_CELLS = 2.3
+
+
 @dataclass(frozen=True)
 class Memory:
     """What one replan hands to the next (its warm start); the caller keeps it.
@@ -341,10 +345,16 @@ class Replanner:
 
     def seeded(self, memory: Memory, rows: np.ndarray) -> Memory:
         """``memory`` with grid rows ``(t [s] absolute, x, y, heading, speed)`` (a plan in
-        force) as the seed path of the next replans instead of the last optimizer result."""
+        force) as the seed path of the next replans instead of the last optimizer result.
+        The seed is a chain of grid steps: rows before a leg longer than one step (a flight's
+        straight lead-out from the USV, ``usv_planner.flight._lead_out``) are left out."""
         rows = np.asarray(rows, dtype=np.float64)
         grid = Grid.of(self.base)
         ix, iy = grid.cells_of(rows[:, 1], rows[:, 2])
+        jumps = np.flatnonzero(np.hypot(np.diff(ix), np.diff(iy)) > _LONGEST_STEP_CELLS)
+        if jumps.size:
+            first = int(jumps[-1]) + 1
+            rows, ix, iy = rows[first:], ix[first:], iy[first:]
         dirs = np.array([nearest_direction(h) for h in rows[:, 3]], dtype=np.int64)
         modes = nearest_mode(SPEED_MODES, rows[:, 4])
         return replace(memory, steps=Steps(ix * grid.ny + iy, dirs, modes),
