@@ -12,7 +12,7 @@ rosbag2_bagfile_information:
       -1.0, "w_delta_teta": -1.0, "use_scenario_obstacles": true, "escape_scale":
       0.25, "colregs": true, "drop_late_replans": false, "record": "test/data/crossing",
       "run_id": ""}'
-    usv_planner.output_fingerprint: caf65b1a73cefacc
+    usv_planner.output_fingerprint: a952dcdbf46a861a
     usv_planner.scenario_yaml: "# Test encounter (crossing) for the planner's recorded-bag
       regression tests (test/test_replay.py).\n# Crossing: a vessel crosses the start-goal
       line from starboard when the USV gets there.\n# 3 km x 3 km (31 x 31 points),
@@ -42,11 +42,11 @@ rosbag2_bagfile_information:
   files:
   - duration:
       nanoseconds: 120000000000
-    message_count: 1848
+    message_count: 1828
     path: crossing.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 1848
+  message_count: 1828
   relative_file_paths:
   - crossing.mcap
   ros_distro: rosbags
@@ -54,6 +54,29 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
+  - message_count: 584
+    topic_metadata:
+      name: /clock
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 0
+          sec: 0
+        depth: 1
+        durability: volatile
+        history: keep_last
+        lifespan:
+          nsec: 0
+          sec: 0
+        liveliness: system_default
+        liveliness_lease_duration:
+          nsec: 0
+          sec: 0
+        reliability: best_effort
+      serialization_format: cdr
+      type: rosgraph_msgs/msg/Clock
+      type_description_hash: 
+        RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
   - message_count: 606
     topic_metadata:
       name: /usv/odom
@@ -123,29 +146,6 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/PointCloud2
       type_description_hash: 
         RIHS01_9198cabf7da3796ae6fe19c4cb3bdd3525492988c70522628af5daa124bae2b5
-  - message_count: 604
-    topic_metadata:
-      name: /clock
-      offered_qos_profiles:
-      - avoid_ros_namespace_conventions: false
-        deadline:
-          nsec: 0
-          sec: 0
-        depth: 1
-        durability: volatile
-        history: keep_last
-        lifespan:
-          nsec: 0
-          sec: 0
-        liveliness: system_default
-        liveliness_lease_duration:
-          nsec: 0
-          sec: 0
-        reliability: best_effort
-      serialization_format: cdr
-      type: rosgraph_msgs/msg/Clock
-      type_description_hash: 
-        RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
   - message_count: 24
     topic_metadata:
       name: /diagnostics
