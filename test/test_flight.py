@@ -571,23 +571,3 @@ def test_roles_that_leave_only_a_fallback_plan_are_relaxed(headon_v5, defaults):
     fl = fp.replan(0.0, start_state(sc), tracks_of(sc), None, sc.goal, index=0)
     assert fl.ok and fl.outcome == 'nominal', fl.outcome
     assert fl.roles == strict.relaxed() and fl.roles.extra == () and fl.roles.max_mode is None
-
-
-def test_a_give_way_encounter_that_begins_replans_from_the_state(defaults):
-    """When a give-way crossing begins, the plan in force (made without its port guard) is
-    not committed to: the replan plans from the USV's state, so a turn to port in the
-    committed part is not flown past the new guard. The same replan with the vessel tracked
-    from the start keeps to the plan in force (committed or kept)."""
-    sc = load_scenario(ROOT / 'config' / 'encounters' / 'crossing_starboard_v2p5.yaml')
-    outcomes = {}
-    for first_tracks in ('none', 'vessel'):
-        fp = planner(sc, defaults)
-        t0 = tracks_of(sc, 0.0) if first_tracks == 'vessel' else np.zeros((0, 7))
-        fl = fp.replan(0.0, start_state(sc), t0, None, sc.goal, index=0)
-        assert fl.ok, fl.error
-        now = 20.0
-        state = on_plan_state(fl.path, now)
-        fl = fp.replan(now, state, tracks_of(sc, now), None, sc.goal, index=1)
-        outcomes[first_tracks] = (fl.outcome, fp.role_keeper.began)
-    assert outcomes['vessel'][0] in ('committed', 'kept') and outcomes['vessel'][1] == ()
-    assert outcomes['none'][1] == (1,) and outcomes['none'][0] not in ('committed', 'kept')

@@ -282,9 +282,6 @@ class RoleKeeper:
         #: it stays within: an encounter is classified when it starts, as the judge does
         #: (usv_sim.colregs_judge), not when the risk shows
         self.entry: dict[int, tuple[str, float]] = {}
-        #: ids of the head-on and give-way crossing encounters the last :meth:`update` began
-        #: (the plan in force was made without their port guard)
-        self.began: tuple[int, ...] = ()
 
     def update(self, now_s: float, state, tracks, tracks_stamp_s: float | None = None
                ) -> dict[int, str]:
@@ -292,7 +289,6 @@ class RoleKeeper:
         ``[x, y, yaw, u, v, ...]`` (body velocity) and ``tracks`` ``(n, 7)`` ``[x, y, vx,
         vy, length, beam, id]`` stamped ``tracks_stamp_s`` (default ``now_s``). Rows with
         non-finite values are left out (the replanner drops them too)."""
-        self.began = ()
         st = np.asarray(state, dtype=np.float64).reshape(-1)
         if tracks is None or st.size < 3 or not np.all(np.isfinite(st[:3])):
             return self.roles()
@@ -344,7 +340,6 @@ class RoleKeeper:
                         origin=origin)
                     if kind in (HEAD_ON, GIVE_WAY):  # close or not: a strip takes no room
                         enc.guard_from = (x, y, yaw)
-                        self.began += (vid,)
                 else:
                     continue
             if enc.guard_from is not None:

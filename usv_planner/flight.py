@@ -199,9 +199,7 @@ class FlightPlanner:
            before the commit point is no longer clear or nothing better was found);
         2. less than the horizon is left of it: ``kept`` while the rest stays clear
            (:meth:`_rest_of_plan`), else a plan from the USV's state;
-        3. otherwise (also when a head-on or give-way crossing encounter began, so that
-           the plan in force does not finish a turn to port), or when 1 gave nothing: a
-           plan from the USV's state
+        3. otherwise, or when 1 gave nothing: a plan from the USV's state
            (:meth:`_from_state`): ``nominal``, ``escape``, ``least_risk`` or ``no_plan``;
            when the COLREG roles leave no plan or only an escape or least-risk one, once
            more with the guards alone, then without any role (:meth:`_looser`).
@@ -222,11 +220,6 @@ class FlightPlanner:
         goal_t = None if goal is None else (float(goal[0]), float(goal[1]))
         cur = self._current if goal_t == self._goal else None
         dev, commit = self._where_on(cur, now_s, state, goal_t)
-        if self.role_keeper is not None and self.role_keeper.began:
-            # a head-on or give-way encounter began: the plan in force may be turning to
-            # port, and its committed part would fly that turn past the new port guard (on
-            # the random worlds, first alterations to port 100-300 m into the encounter)
-            commit = None
         flight = None
         if commit == _REST:
             flight = self._rest_of_plan(cur, ask(now_s, state), now_s, dev, state)
