@@ -166,9 +166,10 @@ class Roles:
     def guards_only(self) -> Roles:
         """The guards alone: the symmetric domains, no speed hold and no speed cap, but the
         port and side guards kept (they take the vessels no room, only the turn to port). A
-        replan that finds no plan with the full roles tries these before :meth:`relaxed`: on
-        the random worlds most of the USV's first turns to port were plans relaxed at once,
-        where the guards alone left a plan."""
+        replan that finds no plan with the full roles tries these before :meth:`relaxed`, so
+        that an escape from a role's domain need not also drop the rule against turning to
+        port (on the random worlds it rarely helps: in their crowded starts the guards
+        themselves are what leaves no plan, docs/results.md)."""
         return replace(self, by_id={}, speed_mode=None, max_mode=None)
 
     def looser(self) -> tuple[Roles, ...]:

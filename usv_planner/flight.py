@@ -175,8 +175,11 @@ class FlightPlanner:
         self._goal: tuple[float, float] | None = None
         self._memory = Memory()
         self._count = 0
+        #: the planner's grid (the role keeper lays its guards by it; lead-out legs reach
+        #: :data:`LEAD_OUT_CELLS` of it)
+        self.grid = Grid.of(replanner.base)
         self.role_keeper = (RoleKeeper(replanner.base.ship_domain, margin_m=replanner.margin_m,
-                                       grid=Grid.of(replanner.base))
+                                       grid=self.grid)
                             if params.colregs else None)
         self._roles: Roles | None = None
 
@@ -356,12 +359,12 @@ class FlightPlanner:
         P = self.params
         c = _Clearance.of(res)
         corners = 0
+        grid = np.array(grid, dtype=np.float64)
         if origin is not None:
-            grid = _lead_out(np.array(grid, dtype=np.float64), origin, c,
-                             Grid.of(self.replanner.base).resolution)
+            grid = _lead_out(grid, origin, c, self.grid.resolution)
         # the leg to the goal itself joins the grid rows before smoothing, so that the corner
         # where it starts gets its fillet like any other
-        legs = _to_goal(np.array(grid, dtype=np.float64), res.scenario.goal, c,
+        legs = _to_goal(grid, res.scenario.goal, c,
                         final_leg_m=P.final_leg_factor * P.turn_radius_m, keep=keep)
         if P.turn_radius_m > 0 and len(legs) > 2:
             path, corners = flyable_path(legs, P.turn_radius_m, *c.args,
