@@ -555,14 +555,14 @@ def test_a_held_stand_on_plan_keeps_course_and_speed(defaults, seed):
 def test_roles_that_leave_only_a_fallback_plan_are_relaxed(headon_v5, defaults):
     """Safety before seamanship: when the roles' guards leave only an escape or least-risk
     plan, the replan plans without them (``Roles.relaxed``) and flies that plan when it is a
-    nominal one. Here a side guard laid over the USV's start (a strip the USV is inside of)
-    leaves only an escape; without it the plan is nominal."""
+    nominal one. Here a strip laid over the USV's start (a guard the USV is inside of) leaves
+    only an escape; without it the plan is nominal."""
     from usv_planner.colregs import PortGuard, Roles
     sc = headon_v5
     x, y, h, _ = sc.start
     strip = PortGuard(x - 500.0 * math.cos(h), y - 500.0 * math.sin(h), h, 1500.0, -200.0,
                       400.0).vessel(-1)
-    strict = Roles({}, side=(strip,), max_mode=2)
+    strict = Roles({}, (strip,), max_mode=2)
     fp = planner(sc, defaults)
     res = fp.replanner.plan(0.0, start_state(sc), tracks_of(sc), None, sc.goal, index=0,
                             roles=strict)
@@ -570,45 +570,4 @@ def test_roles_that_leave_only_a_fallback_plan_are_relaxed(headon_v5, defaults):
     fp.role_keeper.planning_roles = lambda: strict  # the roles this replan is handed
     fl = fp.replan(0.0, start_state(sc), tracks_of(sc), None, sc.goal, index=0)
     assert fl.ok and fl.outcome == 'nominal', fl.outcome
-    assert fl.roles == strict.relaxed() and fl.roles.side == () and fl.roles.max_mode is None
-    assert math.isnan(fl.starboard_until_s)  # no port guard: no starboard lead-in
-
-
-def test_a_port_guard_that_leaves_no_plan_gets_a_starboard_lead_in(headon_v5, defaults):
-    """A give-way USV whose route lies behind a port guard (the guard along its course, the
-    goal astern to port, no way round the strip's ends) does not turn to port through it:
-    it flies a straight lead-in to a grid node about 45 deg to starboard of the guard's
-    course, and the optimizer plans on from there without the guard. The plan's first
-    alteration of course is to starboard; while the lead-in is in force the next replan
-    plans without the guard too (a plan that broke through it would be refused)."""
-    from dataclasses import replace as dc_replace
-
-    from usv_planner.colregs import PortGuard, Roles
-    x, y, h = 3000.0, 2000.0, 0.0
-    sc = dc_replace(headon_v5, start=(x, y, h, 2.5), goal=(1500.0, 3300.0))
-    strip = PortGuard(x - 4000.0, y, h, 8000.0, 60.0, 400.0).vessel(-1)  # past both bounds
-    strict = Roles({}, (strip,))
-    fp = planner(sc, defaults)
-    state = [x, y, h, 2.5, 0.0, 0.0]
-    none = np.zeros((0, 7))
-    res = fp.replanner.plan(0.0, state, none, None, sc.goal, index=0, roles=strict)
-    assert not res.ok or res.fallback  # the guard alone leaves no nominal plan
-    fp.role_keeper.planning_roles = lambda: strict
-    fl = fp.replan(0.0, state, none, None, sc.goal, index=0)
-    assert fl.ok and fl.outcome == 'nominal', (fl.outcome, fl.error)
-    assert fl.roles.extra == () and math.isfinite(fl.starboard_until_s)
-    assert fl.path[0, 1:3].tolist() == [x, y]
-    legs = np.degrees(np.arctan2(np.diff(fl.path[:, 2]), np.diff(fl.path[:, 1])))
-    turned = np.flatnonzero(np.abs(legs - math.degrees(h)) >= 10.0)
-    assert turned.size and legs[turned[0]] < 0, legs[:8]  # starboard first (ENU: clockwise)
-    assert np.all(legs[:turned[0] + 1] > -90.0)  # and a readily apparent one, not a U-turn
-    assert fl.grid[1, 0] == pytest.approx(fl.starboard_until_s)  # the lead-in's node
-    # the next replan, on the lead-in, with the guard still handed: it plans without it
-    t = 20.0
-    nxt = fp.replan(t, on_plan_state(fl.path, t), none, None, sc.goal, index=1)
-    assert nxt.ok and nxt.outcome in ('kept', 'committed'), nxt.outcome
-    assert nxt.roles.extra == () and nxt.starboard_until_s == fl.starboard_until_s
-    # once the lead-in is flown, the guard (were it still handed) is planned with again
-    later = fl.starboard_until_s + 1.0
-    again = fp.replan(later, on_plan_state(nxt.path, later), none, None, sc.goal, index=2)
-    assert again.roles.extra == (strip,) or again.starboard_until_s > later
+    assert fl.roles == strict.relaxed() and fl.roles.extra == () and fl.roles.max_mode is None

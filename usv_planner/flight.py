@@ -39,15 +39,13 @@ from typing import NamedTuple
 
 import numpy as np
 
-from usv_interfaces_py.colregs import wrap_pi
 from usv_interfaces_py.domain import pack_vessels
 from usv_interfaces_py.grid import Grid
 from usv_interfaces_py.scenario import SPEED_MODES
 from usv_sim.manoeuvring import steady_turn_radius
 
-from .colregs import CRUISE_MODE, RoleKeeper, Roles, nearest_mode
+from .colregs import RoleKeeper, Roles
 from .errors import ReplannerError
-from .grid import DIR_ANGLE, nearest_direction
 from .parameters import TIME_MARGIN_S, TRACKING_ALLOWANCE_M, TURN_RADIUS_FACTOR, default
 from .replanner import ESCAPE as FALLBACK_ESCAPE
 from .replanner import LEAST_RISK as FALLBACK_LEAST_RISK
@@ -123,7 +121,6 @@ class Flight:
     ``deviation_m``: distance from the USV to where the plan in force put it now.
     ``roles``: the COLREG roles this replan planned with (None: colregs off).
     ``outcome``: which of :data:`OUTCOMES` this replan took.
-    ``starboard_until_s``: the end of the starboard lead-in the plan leaves on (NaN: none).
     """
 
     result: ReplanResult
@@ -135,9 +132,6 @@ class Flight:
     deviation_m: float = math.nan
     roles: Roles | None = None
     outcome: str = NO_PLAN
-    #: [s] a plan that leaves on a starboard lead-in (:meth:`FlightPlanner._starboard_first`)
-    #: is at its end then; the plans that keep it as their committed part carry it on
-    starboard_until_s: float = math.nan
 
     @property
     def ok(self) -> bool:
@@ -210,24 +204,14 @@ class FlightPlanner:
            (:meth:`_rest_of_plan`), else a plan from the USV's state;
         3. otherwise, or when 1 gave nothing: a plan from the USV's state
            (:meth:`_from_state`): ``nominal``, ``escape``, ``least_risk`` or ``no_plan``;
-           when the COLREG roles leave no plan or only an escape or least-risk one and a
-           port guard is in force, a starboard lead-in first (:meth:`_starboard_first`); else
-           once more with the guards alone, then without any role (:meth:`_looser`).
-
-        While the plan in force leaves on a starboard lead-in, replans plan without the port
-        guards (that plan alters to starboard first; the guards end once the USV has turned).
+           when the COLREG roles leave no plan or only an escape or least-risk one, once
+           more with the guards alone, then without any role (:meth:`_looser`).
         """
         k = self._count if index is None else int(index)
         self._count = k + 1
-        goal_t = None if goal is None else (float(goal[0]), float(goal[1]))
-        cur = self._current if goal_t == self._goal else None
         if self.role_keeper is not None:
             self.role_keeper.update(now_s, state, tracks, tracks_stamp_s)
             self._roles = self.role_keeper.planning_roles()
-            if cur is not None and now_s <= cur.starboard_until_s and self._roles.extra:
-                # the plan in force already alters to starboard first: the port guards have
-                # had their answer (they end once the USV has turned)
-                self._roles = replace(self._roles, extra=())
         stamp = now_s if tracks_stamp_s is None else tracks_stamp_s
 
         def ask(t: float, start) -> ReplanResult:
@@ -236,6 +220,8 @@ class FlightPlanner:
             self._memory = res.memory
             return res
 
+        goal_t = None if goal is None else (float(goal[0]), float(goal[1]))
+        cur = self._current if goal_t == self._goal else None
         dev, commit = self._where_on(cur, now_s, state, goal_t)
         flight = None
         if commit == _REST:
@@ -245,11 +231,8 @@ class FlightPlanner:
         if flight is None:
             res = ask(now_s, state)
             if (not res.ok or res.fallback) and self._roles is not None:
-                flight = self._starboard_first(ask, now_s, state, goal_t, dev)
-                if flight is None:
-                    res = self._looser(res, ask, now_s, state)
-            if flight is None:
-                flight = self._from_state(res, goal_t, dev, state)
+                res = self._looser(res, ask, now_s, state)
+            flight = self._from_state(res, goal_t, dev, state)
         return flight
 
     def _looser(self, res: ReplanResult, ask, now_s: float, state) -> ReplanResult:
@@ -268,51 +251,6 @@ class FlightPlanner:
                 best, best_roles = free, roles
         self._roles = best_roles
         return best
-
-    def _starboard_first(self, ask, now_s: float, state, goal_t, dev: float
-                         ) -> Flight | None:
-        """A plan that alters course to starboard first, for a USV the port guards leave no
-        plan (a give-way or head-on encounter in force, the route to port: on the random
-        worlds, a USV started on a heading away from its route planned a turn to port
-        through the guard, the judge's ``port_first``, while the way round to starboard
-        lies behind the guard's far end). The USV flies a straight lead-in to the grid node
-        :data:`STARBOARD_LEAD_IN_CELLS` ahead on the grid direction nearest
-        :data:`STARBOARD_LEAD_IN_DEG` to starboard of the guard's course (the course it had
-        when the encounter began), and the optimizer plans on from there without the port
-        guards (with the rest of the roles, then looser ones, :meth:`_looser`). None when
-        there is no port guard, the lead-in does not keep clear or no nominal plan follows
-        it; ``self._roles`` is then as it was."""
-        roles = self._roles
-        st = np.asarray(state, dtype=np.float64).reshape(-1)
-        if roles is None or not roles.extra or st.size < 5 or not np.all(np.isfinite(st[:5])):
-            return None
-        x, y = float(st[0]), float(st[1])
-        course = float(roles.extra[0].heading)  # the guard's line (PortGuard.vessel)
-        d = nearest_direction(course - math.radians(STARBOARD_LEAD_IN_DEG))
-        heading = float(DIR_ANGLE[d])
-        mode = max(nearest_mode(math.hypot(st[3], st[4])), CRUISE_MODE)
-        if roles.max_mode is not None:
-            mode = min(mode, roles.max_mode)
-        speed = SPEED_MODES[mode]
-        reach = STARBOARD_LEAD_IN_CELLS * self.grid.resolution
-        nx, ny = self.grid.snap(x + reach * math.cos(heading), y + reach * math.sin(heading))
-        leg = math.atan2(ny - y, nx - x)
-        dist = math.hypot(nx - x, ny - y)
-        if dist < 1.0 or math.degrees(wrap_pi(leg - course)) > -STARBOARD_LEAD_IN_MIN_DEG:
-            return None
-        t1 = now_s + dist / speed
-        lead = np.array([[now_s, x, y, leg, speed], [t1, nx, ny, heading, speed]])
-        self._roles = replace(roles, extra=())
-        start = [nx, ny, heading, speed, 0.0, 0.0]
-        res = ask(t1, start)
-        if (not res.ok or res.fallback) and self._roles.strict:
-            res = self._looser(res, ask, t1, start)
-        if not res.ok or res.fallback or not _Clearance.of(res).clear(lead):
-            self._roles = roles
-            return None
-        self._goal = goal_t
-        return self._fly(res, np.vstack([lead[:1], res.path]), committed=False, dev=dev,
-                         keep=1, starboard_until_s=t1)
 
     # --- the outcomes -----------------------------------------------------------------
     def _where_on(self, cur: Flight | None, now_s: float, state, goal_t
@@ -368,8 +306,7 @@ class FlightPlanner:
         if res.ok and not res.escape and improves:
             first = _row_at(cur.grid, now_s)
             grid = np.vstack([cur.grid[first:commit], res.path])
-            return self._fly(res, grid, committed=True, dev=dev, keep=commit - first,
-                             starboard_until_s=cur.starboard_until_s)
+            return self._fly(res, grid, committed=True, dev=dev, keep=commit - first)
         if old_ok:
             return self._keep(cur, res, dev)
         return None
@@ -409,19 +346,16 @@ class FlightPlanner:
     def _keep(self, cur: Flight, res: ReplanResult, dev: float) -> Flight:
         flight = Flight(result=res, path=cur.path, grid=cur.grid, committed=cur.committed,
                         kept=True, corners_kept=cur.corners_kept, deviation_m=dev,
-                        roles=self._roles, outcome=KEPT,
-                        starboard_until_s=cur.starboard_until_s)
+                        roles=self._roles, outcome=KEPT)
         self._current = flight
         self._memory = self.replanner.seeded(self._memory, cur.grid)
         return flight
 
     def _fly(self, res: ReplanResult, grid: np.ndarray, *, committed: bool,
-             dev: float, keep: int = 0, origin=None,
-             starboard_until_s: float = math.nan) -> Flight:
+             dev: float, keep: int = 0, origin=None) -> Flight:
         """Publishable flight of ``grid`` (its first ``keep`` rows are the committed part,
         then the replan's start row); a plan from the USV's state (``origin``, its (x, y))
-        starts where the USV is (:func:`_lead_out`); ``starboard_until_s``: the end of the
-        starboard lead-in it leaves on (:meth:`_starboard_first`)."""
+        starts where the USV is (:func:`_lead_out`)."""
         P = self.params
         c = _Clearance.of(res)
         corners = 0
@@ -441,8 +375,7 @@ class FlightPlanner:
         outcome = COMMITTED if committed else _OUTCOME_OF_FALLBACK[res.fallback]
         flight = Flight(result=res, path=path, grid=np.array(grid, dtype=np.float64),
                         committed=committed, corners_kept=int(corners), deviation_m=dev,
-                        roles=self._roles, outcome=outcome,
-                        starboard_until_s=starboard_until_s)
+                        roles=self._roles, outcome=outcome)
         self._current = flight
         self._memory = self.replanner.seeded(self._memory, flight.grid)
         return flight
@@ -510,16 +443,6 @@ def _row_at(rows: np.ndarray, t: float) -> int:
     """Index of the last row stamped at or before ``t`` (0 before the first)."""
     return max(0, int(np.searchsorted(rows[:, 0], t, side='right')) - 1)
 
-
-#: [deg] a starboard lead-in (:meth:`FlightPlanner._starboard_first`) leaves on the grid
-#: direction nearest this far to starboard of the port guard's course (30 deg of course is a
-#: readily apparent alteration, Rule 8; the 16 directions give 34-56 deg)
-STARBOARD_LEAD_IN_DEG = 45.0
-#: [deg] its straight leg from the USV to the grid node turns at least this far to starboard
-#: (the judge's first alteration counts from 10 deg)
-STARBOARD_LEAD_IN_MIN_DEG = 20.0
-#: [grid cells] how far ahead on that direction its grid node lies
-STARBOARD_LEAD_IN_CELLS = 2.0
 
 #: a plan from the USV's state leaves it on a straight leg to a grid row at most this many
 #: grid cells away (:func:`_lead_out`)

@@ -83,8 +83,8 @@ class _Planned(NamedTuple):
 NO_FALLBACK, ESCAPE, LEAST_RISK = '', 'escape', 'least_risk'
 
 
-#: [grid cells] the step lengths of the 16 grid directions (1, sqrt 2, sqrt 5) and a stop
-_STEP_CELLS = np.array([0.0, 1.0, math.sqrt(2.0), math.sqrt(5.0)])
+#: [grid cells] the longest step of the 16 grid directions (a knight's move: sqrt 5)
+_LONGEST_STEP_CELLS = 2.3
 
 
 @dataclass(frozen=True)
@@ -346,14 +346,12 @@ class Replanner:
     def seeded(self, memory: Memory, rows: np.ndarray) -> Memory:
         """``memory`` with grid rows ``(t [s] absolute, x, y, heading, speed)`` (a plan in
         force) as the seed path of the next replans instead of the last optimizer result.
-        The seed is a chain of grid steps: rows before a leg that is no grid step (a flight's
-        straight lead-out from the USV, ``usv_planner.flight._lead_out``, or its starboard
-        lead-in) are left out."""
+        The seed is a chain of grid steps: rows before a leg longer than one step (a flight's
+        straight lead-out from the USV, ``usv_planner.flight._lead_out``) are left out."""
         rows = np.asarray(rows, dtype=np.float64)
         grid = Grid.of(self.base)
         ix, iy = grid.cells_of(rows[:, 1], rows[:, 2])
-        step = np.hypot(np.diff(ix), np.diff(iy))
-        jumps = np.flatnonzero(np.min(np.abs(step[:, None] - _STEP_CELLS), axis=1) > 1e-6)
+        jumps = np.flatnonzero(np.hypot(np.diff(ix), np.diff(iy)) > _LONGEST_STEP_CELLS)
         if jumps.size:
             first = int(jumps[-1]) + 1
             rows, ix, iy = rows[first:], ix[first:], iy[first:]
