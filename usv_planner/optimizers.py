@@ -17,18 +17,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _kernels as K
+from .algorithms import ALGORITHMS as ALGORITHMS, BACKENDS as BACKENDS, LABELS as LABELS
 from .cost import (C_DIST, C_DTETA, C_ENERGY, C_FEASIBLE, C_OF, C_PICI, C_STOP, C_TIME,
                    N_COST)
 from .grid import DIR_ANGLE
 from .problem import Problem
 
-#: Algorithm names, in the paper's order, and their kernel variants.
-ALGORITHMS = ('aco', 'acols_out_teta', 'acols_curve_path', 'acols_oc', 'pso')
+#: The algorithms' kernel variants (ALGORITHMS, LABELS, BACKENDS: :mod:`.algorithms`).
 _VARIANT = {'aco': K.ACO, 'acols_out_teta': K.OUT_TETA, 'acols_curve_path': K.CURVE_PATH,
             'acols_oc': K.OC}
-LABELS = {'aco': 'ACO', 'acols_out_teta': 'ACOLS Out Teta', 'acols_curve_path': 'ACOLS Curve Path',
-          'acols_oc': 'ACOLS O/C', 'pso': 'PSO'}
-BACKENDS = ('numba', 'python')
 
 
 def seed_state(seed: int) -> np.ndarray:

@@ -16,7 +16,7 @@ from typing import Any
 
 from usv_interfaces_py.params import Param
 
-from .optimizers import ALGORITHMS
+from .algorithms import ALGORITHMS
 
 __all__ = ['PARAMETERS', 'DEFAULTS', 'default', 'TRACKING_ALLOWANCE_M', 'TIME_MARGIN_S',
            'TURN_RADIUS_FACTOR', 'PKG_CONFIG']

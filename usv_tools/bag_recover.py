@@ -17,7 +17,6 @@ from __future__ import annotations
 import sys
 
 from usv_interfaces_py.errors import BagError
-from usv_interfaces_py.recovery import recover_bag
 
 from .cli import Parser, existing_dir
 
@@ -32,6 +31,10 @@ def main(argv: list[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # --help, --version (0) or a bad argument (2, one line)
         return int(exc.code or 0)
+    # after the arguments: --help, --version and a bad argument answer without loading the
+    # MCAP and rosbags readers
+    from usv_interfaces_py.recovery import recover_bag
+
     try:
         report = recover_bag(args.bag)
     except BagError as exc:

@@ -29,18 +29,18 @@ import math
 import sys
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import numpy as np
-
-from usv_interfaces_py.scenario import ScenarioError, load_scenario, vessel_params_path
-from usv_interfaces_py.vessel import load_vessel_params
-from usv_sim.manoeuvring import check_grid_suits_vessel
-from usv_planner.optimizers import ALGORITHMS, BACKENDS, LABELS, plan
-from usv_planner.problem import PlanningError, build_problem
+# only what the arguments need is imported here (the algorithms' names, the batch options):
+# --help, --version and a bad argument answer without loading numpy, the JIT kernels or
+# matplotlib; each function below imports what it uses
+from usv_planner.algorithms import ALGORITHMS, BACKENDS, LABELS
 
 from . import batch
 from .cli import Parser, integer, writable_dir
-from .figures import plot_convergence, plot_paths
+
+if TYPE_CHECKING:
+    import numpy as np
 
 METRICS = (
     ('objective', 'Objective OF', '{:.4f}', 1.0),
@@ -100,6 +100,8 @@ def parse_algorithms(text: str) -> list[str]:
 
 
 def _spread(values: list[float], fmt: str, scale: float) -> str:
+    import numpy as np
+
     v = np.array([x for x in values if x is not None and math.isfinite(x)]) * scale
     if len(v) == 0:
         return '—'
@@ -161,12 +163,17 @@ _WARM: set[tuple] = set()                               # JIT loaded for (..., a
 def scenario_fingerprint(scenario) -> str:
     """sha256 of the scenario's file and of its vessel-parameter file (what build_problem
     reads): a worker that reads other bytes, or a file edited since, is caught."""
+    from usv_interfaces_py.scenario import vessel_params_path
+
     h = hashlib.sha256(Path(scenario.source).read_bytes())
     h.update(vessel_params_path(scenario).read_bytes())
     return h.hexdigest()
 
 
 def _problem(job: PlanJob):
+    from usv_interfaces_py.scenario import ScenarioError, load_scenario
+    from usv_planner.problem import build_problem
+
     key = (job.scenario_file, job.fingerprint, job.no_vessels)
     if key not in _PROBLEMS:
         scenario = load_scenario(job.scenario_file)
@@ -183,6 +190,8 @@ def plan_job(job: PlanJob) -> tuple[dict, np.ndarray]:
     """One run: its results.json entry and its convergence curve. In a worker process the
     problem is built once and each algorithm's JIT kernels are loaded (compiled) once, by an
     untimed one-iteration plan, as the serial bench always did."""
+    from usv_planner.optimizers import plan
+
     problem = _problem(job)
     warm = (job.scenario_file, job.fingerprint, job.no_vessels, job.algorithm, job.backend)
     if warm not in _WARM:
@@ -221,6 +230,13 @@ def run_benchmark(scenario_path: str, algorithms: list[str], iterations: int, se
     LocalCluster of ``workers`` processes, 'serial', or a dask scheduler's address); writes
     the outputs and returns results.json's content plus 'table', 'convergence_table' and
     'failed' (the :class:`usv_tools.batch.JobFailure` list)."""
+    import numpy as np
+
+    from usv_interfaces_py.scenario import load_scenario
+    from usv_planner.problem import build_problem
+
+    from .figures import plot_convergence, plot_paths
+
     scenario = load_scenario(scenario_path)
     if no_vessels:
         scenario = scenario.without_vessels()
@@ -271,6 +287,8 @@ def run_benchmark(scenario_path: str, algorithms: list[str], iterations: int, se
 
 def make_convergence_table(runs: list[dict], algorithms: list[str], iterations: int) -> str:
     """Median best objective so far at checkpoint iterations (feasible runs only)."""
+    import numpy as np
+
     cps = [c for c in CHECKPOINTS if c <= iterations]
     lines = ['| best OF so far, median | ' + ' | '.join(LABELS[a] for a in algorithms) + ' |',
              '|---|' + '---|' * len(algorithms)]
@@ -328,6 +346,11 @@ def main(argv: list[str] | None = None) -> int:
             ap.fail(str(exc))
     except SystemExit as exc:  # --help, --version (0) or a bad argument (2, one line)
         return int(exc.code or 0)
+    from usv_interfaces_py.scenario import ScenarioError, load_scenario, vessel_params_path
+    from usv_interfaces_py.vessel import load_vessel_params
+    from usv_planner.problem import PlanningError
+    from usv_sim.manoeuvring import check_grid_suits_vessel
+
     try:
         scenario = load_scenario(args.scenario)
         iterations = args.iterations if args.iterations is not None else \

@@ -39,29 +39,14 @@ import threading
 import time
 from pathlib import Path
 
-import numpy as np
-import rclpy
-from diagnostic_msgs.msg import DiagnosticArray
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.signals import SignalHandlerOptions
-
-from usv_interfaces_py.bag import read_messages
-from usv_interfaces_py.convert import (cloud_to_tracks, ns_to_sec, odom_to_array, path_to_array,
-                                       stamp_to_sec)
-from usv_interfaces_py.domain import domain_axes
-from usv_interfaces_py.lockstep import REPLAN_INDEX
-from usv_interfaces_py.process import ros_args
-from usv_interfaces_py.tracks import Track
-from usv_interfaces_py.scenario import SPEED_MODES, ScenarioError, load_scenario, vessel_params_path
-from usv_interfaces_py.vessel import load_vessel_params
-from usv_planner.node import PARAMETERS as PLANNER_PARAMETERS
-from usv_planner.optimizers import ALGORITHMS
-from usv_sim.manoeuvring import check_grid_suits_vessel
+# only what the arguments need is imported here (the parameter tables, the algorithms'
+# names): --help, --version and a bad argument answer without loading numpy, rclpy, the JIT
+# kernels or matplotlib; each function below imports what it uses
+from usv_planner.algorithms import ALGORITHMS
+from usv_planner.parameters import PARAMETERS as PLANNER_PARAMETERS
 from usv_sim.node_config import PARAMETERS as SIMULATOR_PARAMETERS
 
 from .cli import Parser, integer, number, port, writable_dir
-from .figures import (ZONE_STYLE, _plt, domain_polygon, draw_workspace, label_inside,
-                      place_labels)
 
 
 def _stop(proc: subprocess.Popen, sig=signal.SIGINT, timeout: float = 20.0) -> int:
@@ -179,6 +164,11 @@ class Progress:
     WIDTH = 30
 
     def __init__(self, time_limit_s: float, env: dict) -> None:
+        import rclpy
+        from diagnostic_msgs.msg import DiagnosticArray
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.signals import SignalHandlerOptions
+
         self.limit = float(time_limit_s)
         self.sim_t = 0.0
         self.goal_m = math.nan
@@ -249,6 +239,11 @@ class Progress:
 
 def replan_stats(planner_bag: Path) -> dict:
     """Replans and their runtimes, from the planner's recorded /diagnostics."""
+    import numpy as np
+
+    from usv_interfaces_py.bag import read_messages
+    from usv_interfaces_py.lockstep import REPLAN_INDEX
+
     runtimes = []
     seen = set()
     for _, _, _, msg in read_messages(planner_bag, topics=['/diagnostics']):
@@ -268,6 +263,11 @@ def plan_delays(sim_bag: Path) -> dict:
     time in the simulator's bag (sim time) minus the plan's header stamp (the sim time it was
     planned from) [s of sim time]. In lockstep about one publish period; without it the
     replan's wall time x the real-time factor."""
+    import numpy as np
+
+    from usv_interfaces_py.bag import read_messages
+    from usv_interfaces_py.convert import ns_to_sec, stamp_to_sec
+
     delays = [ns_to_sec(t_ns) - stamp_to_sec(msg.header.stamp)
               for _, _, t_ns, msg in read_messages(sim_bag, topics=['/plan'])]
     arr = np.array(delays)
@@ -277,6 +277,13 @@ def plan_delays(sim_bag: Path) -> dict:
 
 def read_run(sim_bag: Path, planner_bag: Path):
     """Flown trajectory (t, x, y, yaw), vessel tracks {id: (t, x, y, vx, vy)} and plans."""
+    import numpy as np
+
+    from usv_interfaces_py.bag import read_messages
+    from usv_interfaces_py.convert import cloud_to_tracks, odom_to_array, path_to_array, \
+        stamp_to_sec
+    from usv_interfaces_py.tracks import Track
+
     flown, tracks = [], {}
     for topic, _, _, msg in read_messages(sim_bag, topics=['/usv/odom', '/obstacles/tracks']):
         t = stamp_to_sec(msg.header.stamp)
@@ -310,9 +317,15 @@ def _role_text(e: dict) -> str:
 
 def trajectory_figure(scenario, flown, tracks, plans, events=(), colregs=()):
     """The figure of :func:`plot_trajectory` (a matplotlib Figure, not saved)."""
+    import numpy as np
     from matplotlib import patheffects
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
+
+    from usv_interfaces_py.domain import domain_axes
+
+    from .figures import (ZONE_STYLE, _plt, domain_polygon, draw_workspace, label_inside,
+                          place_labels)
 
     roles = {}
     for e in colregs:
@@ -390,6 +403,8 @@ def plot_trajectory(scenario, flown, tracks, plans, out: Path, events=(), colreg
     grounding, margin intrusion, red-zone entry) marked where it happened; the legend names
     each vessel's COLREG encounter (``colregs``: the summary's entries; a hard violation in
     red) and the zones; no two labels overlap (:func:`usv_tools.figures.place_labels`)."""
+    from .figures import _plt
+
     fig = trajectory_figure(scenario, flown, tracks, plans, events=events, colregs=colregs)
     fig.savefig(out, dpi=110)
     _plt().close(fig)
@@ -480,6 +495,8 @@ def auto_time_limit(scenario) -> float:
     """The default time limit [s sim]: twice the straight start-goal line at the slowest
     cruise speed (the planner often cruises at 2.5 m/s, the energy-optimal mode), at least
     5000 s."""
+    from usv_interfaces_py.scenario import SPEED_MODES
+
     d = math.hypot(scenario.goal[0] - scenario.start[0], scenario.goal[1] - scenario.start[1])
     return max(5000.0, 2.0 * d / SPEED_MODES[1])
 
@@ -591,12 +608,17 @@ def main(argv: list[str] | None = None) -> int:
         args = parse_args(argv)
     except SystemExit as exc:  # --help, --version (0) or a bad argument (2, one line)
         return int(exc.code or 0)
+    from usv_interfaces_py.scenario import ScenarioError, load_scenario, vessel_params_path
+    from usv_interfaces_py.vessel import load_vessel_params
+
     try:
         scenario = load_scenario(args.scenario)
         params = load_vessel_params(vessel_params_path(scenario))
     except (ScenarioError, FileNotFoundError, ValueError) as exc:
         print(f'usv_demo: error: --scenario {args.scenario}: {exc}', file=sys.stderr)
         return 2
+    from usv_sim.manoeuvring import check_grid_suits_vessel
+
     why = check_grid_suits_vessel(scenario.grid_resolution, params)
     if why:
         print(f'usv_demo: error: --scenario {args.scenario}: {why}', file=sys.stderr)
@@ -621,6 +643,8 @@ def main(argv: list[str] | None = None) -> int:
     live = start_live(args, env)
     if live is False:
         return 2
+    from usv_interfaces_py.process import ros_args
+
     gx, gy = scenario.goal
     # the run's identity: the simulator's lockstep counts only this planner's reports
     run_id = f'{scenario.name}:{time.strftime("%Y%m%dT%H%M%SZ", time.gmtime())}:{os.getpid()}'

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from usv_interfaces_py.domain import domain_axes, domain_outline
-from usv_planner.optimizers import LABELS
+from usv_planner.algorithms import LABELS
 from usv_interfaces_py.scenario import Scenario
 
 COLORS = {'aco': '#1f77b4', 'acols_out_teta': '#ff7f0e', 'acols_curve_path': '#2ca02c',

@@ -32,7 +32,6 @@ import time
 from collections import Counter
 
 from usv_interfaces_py import topics as tp
-from usv_interfaces_py.recording import message_definition
 
 from .cli import Parser, port
 
@@ -82,6 +81,8 @@ class LiveBridge:
         import foxglove
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
+
+        from usv_interfaces_py.recording import message_definition
 
         self._fox = foxglove.Context()
         self._channels = {}

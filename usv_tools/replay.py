@@ -38,25 +38,21 @@ import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import numpy as np
-import rclpy
-from rclpy.context import Context
-
-from usv_interfaces_py.bag import read_messages
-from usv_interfaces_py.convert import path_to_array, stamp_to_sec
-from usv_interfaces_py.errors import BagError
-from usv_interfaces_py.replay import bag_custom_data, play_bag
-from usv_interfaces_py.scenario import ScenarioError, load_scenario
-from usv_interfaces_py.topics import GOAL, ODOM, PLAN, STATIC, TRACKS
+# only what the arguments need is imported here (the algorithms' names): --help, --version
+# and a bad argument answer without loading numpy, rclpy or the JIT kernels; each function
+# below imports what it uses
 from usv_interfaces_py.params import ConfigError
-from usv_planner.node import PlannerConfig, feed, resolve_scenario_path
-from usv_planner.optimizers import ALGORITHMS
-from usv_planner.fingerprint import config_fingerprint
-from usv_planner.replanner import ReplannerError, Replanner
-from usv_planner.schedule import ReplanSchedule
+from usv_interfaces_py.topics import GOAL, ODOM, PLAN, STATIC, TRACKS
+from usv_planner.algorithms import ALGORITHMS
 
 from .cli import Parser, existing_dir, number, writable_file
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from usv_planner.replanner import Replanner
 
 __all__ = ['PlanComparison', 'ReplayReport', 'main', 'planner_fingerprint', 'recorded_replans',
            'replay_bag']
@@ -137,6 +133,8 @@ class ReplayError(ValueError):
 
 
 def _planner_config(bag_dir: Path) -> tuple[dict, str | None]:
+    from usv_interfaces_py.replay import bag_custom_data
+
     custom = bag_custom_data(bag_dir)
     config = json.loads(custom['usv_planner.config']) if 'usv_planner.config' in custom else {}
     return config, custom.get('usv_planner.scenario_yaml')
@@ -144,6 +142,8 @@ def _planner_config(bag_dir: Path) -> tuple[dict, str | None]:
 
 def _scenario_file(config: dict, scenario_yaml: str | None, tmpdir: Path) -> str:
     """The recorded scenario: its path if it still exists, else the text stored in the bag."""
+    from usv_planner.config import resolve_scenario_path
+
     path = config.get('scenario')
     if path:
         resolved = resolve_scenario_path(path)
@@ -178,6 +178,11 @@ def recorded_replans(bag_dir: str | Path, config: dict, base=None) -> dict[float
     """Each replan's inputs, rebuilt from the bag's input messages (plan start -> inputs),
     refusing what the planner node refuses (:func:`usv_planner.node.feed`); goals are checked
     against ``base``'s bounds when given."""
+    from usv_interfaces_py.bag import read_messages
+    from usv_planner.config import PlannerConfig
+    from usv_planner.node import feed
+    from usv_planner.schedule import ReplanSchedule
+
     goal = None
     if config.get('goal_x') is not None and math.isfinite(config['goal_x']) and \
             math.isfinite(config.get('goal_y', math.nan)):
@@ -205,6 +210,8 @@ def recorded_replans(bag_dir: str | Path, config: dict, base=None) -> dict[float
 def _on_grid(replanner, rows: np.ndarray) -> bool:
     """True when every row inside the bounds lies on a grid node (a grid path, not the
     flyable path with its fillets, which has no objective of its own)."""
+    import numpy as np
+
     b, res = replanner.base.bounds, replanner.base.grid_resolution
     x, y = rows[:, 1], rows[:, 2]
     inside = (x >= b[0]) & (x <= b[1]) & (y >= b[2]) & (y <= b[3])
@@ -216,6 +223,9 @@ def planner_fingerprint(params: dict) -> str | None:
     """The output fingerprint (:mod:`usv_planner.fingerprint`) of the planner the recorded
     parameters ``params`` describe (``scenario`` a path), with this version's code; None
     when they are not this version's parameters."""
+    from usv_planner.config import PlannerConfig
+    from usv_planner.fingerprint import config_fingerprint
+
     try:
         return config_fingerprint(PlannerConfig.from_values({**params, 'record': ''}))
     except (ConfigError, TypeError):
@@ -226,6 +236,9 @@ def _scorer(params: dict, base) -> Replanner:
     """A Replanner that scores plans on the problem the recorded planner planned on (its
     margins included); the scenario's plain problem for a bag whose config is not this
     version's."""
+    from usv_planner.config import PlannerConfig
+    from usv_planner.replanner import Replanner
+
     try:
         cfg = PlannerConfig.from_values({**params, 'record': '', 'iterations': 1})
         return cfg.flight_planner(base).replanner
@@ -238,6 +251,8 @@ def _scorer(params: dict, base) -> Replanner:
 def _score(replanner, inputs: dict | None, rows: np.ndarray) -> float:
     """The objective of a recorded or replayed grid plan on its inputs; NaN for a flyable
     (smoothed) plan, which is then compared only as identical or not."""
+    from usv_planner.replanner import ReplannerError
+
     if inputs is None or inputs['goal'] is None or len(rows) < 2 or not _on_grid(replanner, rows):
         return math.nan
     try:
@@ -252,6 +267,10 @@ def _score(replanner, inputs: dict | None, rows: np.ndarray) -> float:
 def compare_plans(recorded: list, replayed: list, *, replanner, jobs: dict[float, dict],
                   tolerance: float) -> tuple[list[PlanComparison], int]:
     """Pair plans (``nav_msgs/Path``) by header stamp and compare them."""
+    import numpy as np
+
+    from usv_interfaces_py.convert import path_to_array, stamp_to_sec
+
     def by_stamp(msgs):
         out = {}
         for m in msgs:
@@ -300,6 +319,15 @@ def replay_bag(bag_dir: str | Path, *, rate: float = 1.0, algorithm: str | None 
     Raises:
         ReplayError: bad input (exit code 2 in the CLI).
     """
+    import rclpy
+    from rclpy.context import Context
+
+    from usv_interfaces_py.bag import read_messages
+    from usv_interfaces_py.convert import stamp_to_sec
+    from usv_interfaces_py.errors import BagError
+    from usv_interfaces_py.replay import bag_custom_data, play_bag
+    from usv_interfaces_py.scenario import ScenarioError, load_scenario
+
     bag = Path(bag_dir)
     if not (bag / 'metadata.yaml').exists():
         raise ReplayError(f'{bag} is not a complete rosbag2 bag (no metadata.yaml)')
