@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import subprocess
@@ -29,10 +30,13 @@ def test_parse_seeds():
 
 @pytest.fixture(scope='module')
 def bench_run(tmp_path_factory):
+    """The runs in this process (``--scheduler serial``: the same results in the same order
+    as on the default LocalCluster, test_batch.py, without starting two worker processes)."""
     out = tmp_path_factory.mktemp('bench')
     rc = main(['--scenario', str(ROOT / 'config/workspace1.yaml'),
                '--algorithms', 'aco,pso,acols_oc',
-               '--iterations', '20', '--seeds', '0-1', '--out', str(out)])
+               '--iterations', '20', '--seeds', '0-1', '--out', str(out),
+               '--scheduler', 'serial'])
     return rc, out
 
 
@@ -83,12 +87,16 @@ def _cli(*args):
     (['--iterations', '0'], 'argument --iterations: 0: out of range'),
     (['--scenario', 'missing.yaml'], 'cannot be read'),
 ])
-def test_errors_exit_2_with_one_line(args, needle):
-    out = _cli(*args)
-    assert out.returncode == 2
-    lines = out.stderr.strip().splitlines()
-    assert len(lines) == 1 and needle in lines[0], out.stderr
-    assert 'Traceback' not in out.stderr
+def test_errors_exit_2_with_one_line(args, needle, capsys):
+    """main(argv) in this process (the console script's own runs: test_cli.py, and the bad
+    scenario below as ``python -m usv_tools.bench``)."""
+    with contextlib.chdir(ROOT):
+        rc = main(args)
+    err = capsys.readouterr().err
+    assert rc == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0], err
+    assert 'Traceback' not in err
 
 
 def test_bad_scenario_value_names_the_field(tmp_path):

@@ -1,9 +1,18 @@
-"""The tools' command lines, run as the installed entry points (subprocesses): every option
-explained with its unit or default, ``--version``, and every bad argument refused with one
-line naming it and exit code 2 before anything starts (issue #21 item 4, issue #20)."""
+"""The tools' command lines: every option explained with its unit or default, ``--version``,
+and every bad argument refused with one line naming it and exit code 2 before anything starts
+(issue #21 item 4, issue #20).
+
+Each tool runs as its installed entry point (a subprocess) for ``--help``, ``--version`` and
+some bad arguments (:data:`BAD_CONSOLE`); the rest of the bad arguments and the README's
+options are checked on the same ``main(argv)`` in this process (:func:`run_main`), which
+answers alike and costs no interpreter start."""
 
 from __future__ import annotations
 
+import contextlib
+import importlib
+import io
+import os
 import random
 import re
 import shutil
@@ -17,6 +26,10 @@ ROOT = Path(__file__).resolve().parent.parent
 BIN = Path(sys.executable).parent
 TOOLS = ('usv_demo', 'usv_bench', 'usv_replay', 'usv_bag_recover', 'usv_live')
 BAG = ROOT / 'test' / 'data' / 'headon'
+#: each console script's function (setup.py's entry_points)
+MAINS = {'usv_demo': 'usv_tools.demo', 'usv_bench': 'usv_tools.bench',
+         'usv_replay': 'usv_tools.replay', 'usv_bag_recover': 'usv_tools.bag_recover',
+         'usv_live': 'usv_tools.live'}
 
 
 def run(tool: str, *args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess:
@@ -24,6 +37,30 @@ def run(tool: str, *args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess:
     assert exe.exists(), f'{exe}: the console script is not installed (scripts/setup.sh)'
     return subprocess.run([str(exe), *args], capture_output=True, text=True, timeout=120,
                           cwd=cwd)
+
+
+def run_main(tool: str, *args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess:
+    """What :func:`run` returns, from the console script's ``main(argv)`` called in this
+    process (in ``cwd``, stdout and stderr captured; the help at the width a subprocess's
+    piped output gets: ``COLUMNS`` if set, else 80)."""
+    main = importlib.import_module(MAINS[tool]).main
+    out, err = io.StringIO(), io.StringIO()
+    columns = os.environ.get('COLUMNS')
+    os.environ['COLUMNS'] = columns or '80'
+    try:
+        with contextlib.chdir(cwd), contextlib.redirect_stdout(out), \
+                contextlib.redirect_stderr(err):
+            try:
+                rc = main(list(args))
+            except SystemExit as exc:  # as the console script's sys.exit(main()) would
+                rc = exc.code
+    finally:
+        if columns is None:
+            del os.environ['COLUMNS']
+        else:
+            os.environ['COLUMNS'] = columns
+    rc = 0 if rc is None else rc if isinstance(rc, int) else 1
+    return subprocess.CompletedProcess([tool, *args], rc, out.getvalue(), err.getvalue())
 
 
 def option_blocks(help_text: str) -> dict[str, str]:
@@ -46,6 +83,9 @@ def option_blocks(help_text: str) -> dict[str, str]:
 def test_every_option_has_help_with_its_default(tool):
     proc = run(tool, '--help')
     assert proc.returncode == 0, proc.stderr
+    in_process = run_main(tool, '--help')  # what the other tests read answers alike
+    assert (in_process.returncode, in_process.stdout, in_process.stderr) == \
+        (proc.returncode, proc.stdout, proc.stderr)
     blocks = option_blocks(proc.stdout)
     assert '--version' in blocks
     for name, text in blocks.items():
@@ -105,21 +145,52 @@ BAD = [
 ]
 
 
-@pytest.mark.parametrize('tool,args,names', BAD, ids=lambda v: v if isinstance(v, str)
-                         else ' '.join(v) if isinstance(v, list) else None)
+#: the bad arguments also run through the console scripts: at least one refused while parsing
+#: and, where a tool checks after parsing, one refused after it, per tool
+BAD_CONSOLE = [
+    ('usv_demo', ['--iterations', '0'], '--iterations'),
+    ('usv_demo', ['--scenario', '/no/such/scenario.yaml'], '--scenario'),
+    ('usv_bench', ['--workers', '0'], '--workers'),
+    ('usv_bench', ['--algorithms', 'aco,nope'], '--algorithms'),
+    ('usv_replay', ['/no/such/bag'], 'bag'),
+    ('usv_bag_recover', ['{file}'], 'BAG'),
+    ('usv_live', ['--port', 'http'], '--port'),
+]
+assert all(case in BAD for case in BAD_CONSOLE)
+assert {tool for tool, _, _ in BAD_CONSOLE} == set(TOOLS)
+
+
+def _bad_ids(v):
+    return v if isinstance(v, str) else ' '.join(v) if isinstance(v, list) else None
+
+
+@pytest.mark.parametrize('tool,args,names', BAD, ids=_bad_ids)
 def test_bad_argument_one_line_exit_2(tool, args, names, tmp_path):
+    _check_bad_argument(run_main, tool, args, names, tmp_path)
+
+
+@pytest.mark.parametrize('tool,args,names', BAD_CONSOLE, ids=_bad_ids)
+def test_bad_argument_one_line_exit_2_console_script(tool, args, names, tmp_path):
+    proc = _check_bad_argument(run, tool, args, names, tmp_path)
+    in_process = _check_bad_argument(run_main, tool, args, names, tmp_path)
+    assert (in_process.returncode, in_process.stdout, in_process.stderr) == \
+        (proc.returncode, proc.stdout, proc.stderr)
+
+
+def _check_bad_argument(runner, tool, args, names, tmp_path) -> subprocess.CompletedProcess:
     file = _file(tmp_path)
     args = [a.replace('{file}', str(file)) for a in args]
     out = tmp_path / 'out'
     if tool in ('usv_demo', 'usv_bench') and '--out' not in args:
         args += ['--out', str(out)]
-    proc = run(tool, *args, cwd=tmp_path if tool != 'usv_demo' else ROOT)
+    proc = runner(tool, *args, cwd=tmp_path if tool != 'usv_demo' else ROOT)
     lines = proc.stderr.splitlines()
     assert proc.returncode == 2, proc.stderr
     assert len(lines) == 1 and 'Traceback' not in proc.stderr, proc.stderr
     assert lines[0].startswith(f'{tool}: error: ') and names in lines[0], lines[0]
     assert proc.stdout == ''
     assert not out.exists(), 'a bad argument must stop before anything is created'
+    return proc
 
 
 def test_real_time_factor_inf_is_as_fast_as_possible():
@@ -155,7 +226,7 @@ def test_readme_names_only_options_that_exist():
     """Every ``--option`` the README names for a tool is in that tool's --help (the README's
     commands are checked against the parsers, so neither drifts). An option belongs to the
     tool named last before it in the same paragraph, bullet or code line."""
-    helps = {tool: run(tool, '--help').stdout for tool in TOOLS}
+    helps = {tool: run_main(tool, '--help').stdout for tool in TOOLS}
     readme = (ROOT / 'README.md').read_text()
     blocks = re.split(r'\n\s*\n|\n(?=- )|\n(?=```)', readme)
     token = re.compile(r'(?<![\w-])(' + '|'.join(TOOLS) + r')(?![\w-])|(?<![\w-])(--[a-z][a-z-]*)'

@@ -242,20 +242,21 @@ def test_flyable_path_keeps_vessel_clearance():
     g = grid_path([2, 2, 1, 0, 0, 0, 0, 0, 0, 0], [5.0] * 10)
     blue2, green2 = 2.25, 4.0
     base = smooth_path(g, R)
-    # find a crossing vessel that the grid path clears but the smoothed path does not
+    # find a crossing vessel that the grid path clears but the smoothed path does not; the
+    # search's first hit on this tree (dt_lead 42 s, t_cross 92 s, the 2957th pair) is tried
+    # first, so that the whole range is searched only when the code has changed
     found = None
-    for dt_lead in np.arange(0.0, 60.0, 1.0):
-        for t_cross in np.arange(60.0, 200.0, 2.0):
-            x_cross = np.interp(t_cross, g[:, 0], g[:, 1])
-            v = [(x_cross, 0.0 - 5.0 * (t_cross + dt_lead) + 600.0, math.pi / 2, 5.0, 60.0,
-                  12.0)]
-            packed = pack_vessels(v, _domain())
-            if (np.all(clearance_ok(g, np.zeros((0, 3)), 0, packed, ZONE_P, blue2, green2))
-                    and not np.all(clearance_ok(base, np.zeros((0, 3)), 0, packed, ZONE_P,
-                                                blue2, green2))):
-                found = packed
-                break
-        if found is not None:
+    pairs = [(42.0, 92.0)] + [(dt_lead, t_cross) for dt_lead in np.arange(0.0, 60.0, 1.0)
+                              for t_cross in np.arange(60.0, 200.0, 2.0)]
+    for dt_lead, t_cross in pairs:
+        x_cross = np.interp(t_cross, g[:, 0], g[:, 1])
+        v = [(x_cross, 0.0 - 5.0 * (t_cross + dt_lead) + 600.0, math.pi / 2, 5.0, 60.0,
+              12.0)]
+        packed = pack_vessels(v, _domain())
+        if (np.all(clearance_ok(g, np.zeros((0, 3)), 0, packed, ZONE_P, blue2, green2))
+                and not np.all(clearance_ok(base, np.zeros((0, 3)), 0, packed, ZONE_P,
+                                            blue2, green2))):
+            found = packed
             break
     assert found is not None, 'no such crossing in the search range'
     out, kept = flyable_path(g, R, np.zeros((0, 3)), 0.0, found, ZONE_P, blue2, green2)
