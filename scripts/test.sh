@@ -15,4 +15,7 @@ for a in "$@"; do
     fi
 done
 bash scripts/setup.sh
+# bytecode caching on: without it every run recompiles the package and pytest rewrites every
+# test module's asserts again (about 9 s of CPU per run; __pycache__ is ignored by git)
+unset PYTHONDONTWRITEBYTECODE
 exec .venv/bin/python -m pytest -q -p no:cacheprovider ${args[@]+"${args[@]}"}
