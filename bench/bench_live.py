@@ -11,7 +11,9 @@ the second with a client in this process that speaks the Foxglove WebSocket prot
 (``websockets``), subscribes to every channel the server advertises and counts the message
 frames per topic until the server closes. The published counts are the bags' (each topic in
 the bag of the node that publishes it; ``/diagnostics`` is both nodes'); "dropped" = published
-- received. Prints the wall times (median over pairs and the ratio) and the per-topic counts.
+- received. Prints the wall times (median over pairs and the ratio), the messages dropped in
+each run with ``--foxglove`` (the losses come and go from run to run: one run's count says
+little), and the per-topic counts of the last such run.
 """
 
 from __future__ import annotations
@@ -136,7 +138,7 @@ def main() -> int:
     args = ap.parse_args()
     out = Path(args.out)
     walls = {'without': [], 'with': []}
-    last = None
+    last, drops = None, []
     for k in range(args.pairs):
         order = ('without', 'with') if k % 2 == 0 else ('with', 'without')
         for mode in order:
@@ -147,10 +149,17 @@ def main() -> int:
             print(f'pair {k}: {mode:7s} --foxglove: {wall:6.1f} s wall', flush=True)
             if mode == 'with':
                 last = (d, received, served)
+                published = bag_counts(d)
+                drops.append(sum(max(0, published.get(t, 0) - received.get(t, 0))
+                                 for t in BRIDGED_TOPICS))
+                print(f'pair {k}: dropped {drops[-1]} of '
+                      f'{sum(published.get(t, 0) for t in BRIDGED_TOPICS)}', flush=True)
     med = {m: statistics.median(v) for m, v in walls.items()}
     print(f'\n{args.scenario}: usv_demo wall time, median of {args.pairs}: without '
           f'{med["without"]:.1f} s, with --foxglove {med["with"]:.1f} s, ratio '
           f'{med["with"] / med["without"]:.3f}')
+    print(f'dropped per run with --foxglove: {drops} (median {statistics.median(drops):g}, '
+          f'max {max(drops)})')
     d, received, served = last
     published = bag_counts(d)
     print(f'\nlast run with --foxglove ({d}): messages per topic')
