@@ -267,7 +267,7 @@ def test_ship_domain_markers_match_zone_at(speed):
 
 # --- topics ----------------------------------------------------------------------------
 def test_topic_table_and_qos():
-    from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, ReliabilityPolicy
 
     assert topics.TOPIC_TYPES[topics.PLAN] == 'nav_msgs/msg/Path'
     assert set(topics.TOPIC_TYPES) >= {topics.CLOCK, topics.ODOM, topics.TRACKS, topics.STATIC,
@@ -280,6 +280,21 @@ def test_topic_table_and_qos():
     assert topics.qos_for(topics.CLOCK).reliability == ReliabilityPolicy.BEST_EFFORT
     assert topics.qos_for(topics.ODOM).depth == 10
     assert topics.LATCHED_QOS.durability == DurabilityPolicy.TRANSIENT_LOCAL
+    # issue #21: the live view's non-latched topics are *published* transient-local with a
+    # keep-last 10 history, reliability unchanged; their subscriptions stay volatile
+    from usv_tools.live import BRIDGED_TOPICS
+    assert topics.HISTORY_TOPICS == set(BRIDGED_TOPICS) - topics.LATCHED_TOPICS
+    for topic in topics.HISTORY_TOPICS:
+        pub, sub = topics.publisher_qos(topic), topics.qos_for(topic)
+        assert pub.durability == DurabilityPolicy.TRANSIENT_LOCAL and pub.depth == 10
+        assert pub.history == HistoryPolicy.KEEP_LAST
+        assert pub.reliability == sub.reliability == ReliabilityPolicy.RELIABLE
+        assert sub.durability == DurabilityPolicy.VOLATILE and topics.offers_history(topic)
+    for topic in (topics.CLOCK, topics.GOAL, topics.PLAN, topics.STATIC):
+        assert topics.publisher_qos(topic) == topics.qos_for(topic)
+    assert topics.offers_history(topics.PLAN) and not topics.offers_history(topics.CLOCK)
+    assert not topics.offers_history(topics.GOAL)
+    assert topics.HISTORY_QOS == topics.publisher_qos(topics.ODOM)
     from usv_interfaces_py.bag import message_class
     for msg_type in topics.TOPIC_TYPES.values():
         message_class(msg_type)  # every type is importable

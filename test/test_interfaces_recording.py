@@ -122,6 +122,8 @@ def test_record_and_read_with_mcap_ros2(tmp_path):
     assert qos[topics.PLAN]['durability'] == 'transient_local' and qos[topics.PLAN]['depth'] == 1
     assert qos[topics.CLOCK]['reliability'] == 'best_effort'
     assert qos[topics.ODOM]['reliability'] == 'reliable'
+    # what the simulator's odom publisher offers (topics.publisher_qos, issue #21)
+    assert qos[topics.ODOM]['durability'] == 'transient_local' and qos[topics.ODOM]['depth'] == 10
     assert meta['custom_data'] == {'scenario': 'unit'}
     assert all(t['topic_metadata']['type_description_hash'].startswith('RIHS01_')
                for t in meta['topics_with_message_count'])

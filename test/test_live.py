@@ -208,3 +208,143 @@ def test_foxglove_layout_names_only_bridged_topics():
     assert named, text
     assert named <= set(BRIDGED_TOPICS), named - set(BRIDGED_TOPICS)
     assert {'/scene/markers', '/usv/odom', '/usv/power', '/diagnostics'} <= named
+
+
+def _bridged_messages(k: int) -> dict:
+    """``k`` distinct messages of each bridged topic (one of each latched one, which keeps
+    only its last), by the stamp or the data."""
+    from builtin_interfaces.msg import Time
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+    from nav_msgs.msg import Odometry
+    from sensor_msgs.msg import PointCloud2
+    from std_msgs.msg import Float64MultiArray
+    from visualization_msgs.msg import Marker, MarkerArray
+
+    def stamped(cls, i):
+        msg = cls()
+        msg.header.stamp, msg.header.frame_id = Time(sec=100 + i), 'map'
+        return msg
+
+    def markers_of(ns, i):
+        m = Marker(ns=ns, id=i)
+        m.header.stamp = Time(sec=100 + i)
+        return MarkerArray(markers=[m])
+
+    make = {
+        tp.ODOM: lambda i: stamped(Odometry, i),
+        tp.TRACKS: lambda i: stamped(PointCloud2, i),
+        tp.STATIC: lambda i: stamped(PointCloud2, i),
+        tp.PLAN: lambda i: array_to_path(plan_rows(i)),
+        tp.MARKERS: lambda i: markers_of('predicted_tracks', i),
+        tp.SCENE: lambda i: markers_of('scene/track', i),
+        tp.DIAGNOSTICS: lambda i: DiagnosticArray(
+            header=stamped(Odometry, i).header, status=[DiagnosticStatus(name=f'n{i}')]),
+        tp.POWER: lambda i: Float64MultiArray(data=[float(i), 10.0 * i]),
+    }
+    return {t: [make[t](i) for i in range(1 if t in tp.LATCHED_TOPICS else k)]
+            for t in BRIDGED_TOPICS}
+
+
+def test_a_client_subscribed_before_the_nodes_start_gets_every_message(rclpy_context):
+    """Issue #21, "drops no message": the bridge and a subscribed client first, then a node
+    (its own DDS participant) whose publishers offer the contract's QoS
+    (:func:`usv_interfaces_py.topics.publisher_qos`) publishes at once, before discovery can
+    have matched it to the bridge (what the simulator and the planner do at a run's start).
+    The client receives every message, in order, byte for byte: the transient-local history
+    (keep-last 10) carries what volatile writers lost to the discovery race. Deterministic:
+    no more than the history depth is published per topic; the only wait is for the frames
+    (a 60 s bound that only a failure reaches)."""
+    import rclpy
+    from rclpy.qos import DurabilityPolicy
+    from rclpy.serialization import deserialize_message
+
+    messages = _bridged_messages(tp.DEFAULT_DEPTH)
+    received: dict[str, list[bytes]] = {t: [] for t in BRIDGED_TOPICS}
+    node_ctx = rclpy.Context()
+
+    async def client(bridge: LiveBridge) -> None:
+        async with websockets.connect(bridge.url, subprotocols=SUBPROTOCOLS,
+                                      max_size=None) as ws:
+            await _recv_json(ws, 'serverInfo')
+            channels = {}
+            while set(channels) != set(BRIDGED_TOPICS):
+                for ch in (await _recv_json(ws, 'advertise'))['channels']:
+                    channels[ch['topic']] = ch
+            subs = {sid: ch['topic'] for sid, ch in enumerate(channels.values(), start=1)}
+            await ws.send(json.dumps({'op': 'subscribe', 'subscriptions': [
+                {'id': sid, 'channelId': channels[t]['id']} for sid, t in subs.items()]}))
+            loop = asyncio.get_running_loop()
+            deadline = loop.time() + 60.0
+            while not all(bridge.subscribed(t) for t in BRIDGED_TOPICS):
+                assert loop.time() < deadline, 'the server never took the subscriptions'
+                await asyncio.sleep(0.01)
+            # the "nodes" start now: publishers and their first messages at once
+            rclpy.init(context=node_ctx)
+            node = rclpy.create_node('live_test_nodes', context=node_ctx)
+            pubs = {t: node.create_publisher(type(messages[t][0]), t, tp.publisher_qos(t))
+                    for t in BRIDGED_TOPICS}
+            for t in BRIDGED_TOPICS:
+                assert pubs[t].qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
+                for msg in messages[t]:
+                    pubs[t].publish(msg)
+            try:
+                while any(len(received[t]) < len(messages[t]) for t in BRIDGED_TOPICS):
+                    timeout = deadline - loop.time()
+                    assert timeout > 0, {t: (len(received[t]), len(messages[t]))
+                                         for t in BRIDGED_TOPICS}
+                    try:
+                        frame = await asyncio.wait_for(ws.recv(), timeout)
+                    except TimeoutError:
+                        continue
+                    if isinstance(frame, bytes) and frame[0] == 0x01:  # message data
+                        sid = struct.unpack_from('<I', frame, 1)[0]
+                        received[subs[sid]].append(bytes(frame[13:]))
+            finally:
+                node.destroy_node()
+
+    bridge = LiveBridge(port=0)
+    try:
+        bridge.start()
+        # started before the nodes: no publisher seen, transient-local by the contract
+        assert bridge.durability == {t: 'transient_local' for t in BRIDGED_TOPICS}
+        asyncio.run(client(bridge))
+    finally:
+        bridge.close()
+        node_ctx.try_shutdown()
+    # every one, in order: decoded, equal to what was published (the bytes may differ from
+    # serialize_message's in the CDR padding, which the publisher does not zero)
+    for t in BRIDGED_TOPICS:
+        cls = type(messages[t][0])
+        assert [deserialize_message(p, cls) for p in received[t]] == messages[t], t
+    assert dict(bridge.counts) == {t: len(v) for t, v in messages.items()}
+
+
+def test_a_volatile_publisher_is_served_after_a_switch_to_volatile(rclpy_context):
+    """A publisher that offers volatile (``usv_replay``'s, a foreign node's) does not match a
+    transient-local subscription: the bridge, started first and so transient-local, gets
+    the incompatible-QoS event and re-subscribes volatile; what is published after DDS has
+    matched that subscription is served."""
+    import time
+
+    import rclpy
+    from std_msgs.msg import Float64MultiArray
+
+    bridge = LiveBridge(port=0, topics=(tp.POWER, tp.ODOM))
+    node = None
+    try:
+        bridge.start()
+        assert bridge.durability[tp.POWER] == 'transient_local'
+        node = rclpy.create_node('live_test_volatile', context=rclpy_context)
+        pub = node.create_publisher(Float64MultiArray, tp.POWER, tp.qos_for(tp.POWER))
+        assert pub.qos_profile.durability != tp.publisher_qos(tp.POWER).durability
+        sent = 0
+        while bridge.counts[tp.POWER] == 0:
+            assert sent < 3000, bridge.durability  # 60 s at the step below
+            pub.publish(Float64MultiArray(data=[float(sent)]))
+            sent += 1
+            time.sleep(0.02)
+        assert bridge.durability == {tp.POWER: 'volatile', tp.ODOM: 'transient_local'}
+    finally:
+        bridge.close()
+        if node is not None:
+            node.destroy_node()

@@ -80,7 +80,7 @@ from rosbags.rosbag2.storage_mcap import McapWriter
 from rosbags.typesys import Stores, get_typestore
 
 from .errors import RecorderError
-from .topics import CLOCK, LATCHED_TOPICS
+from .topics import CLOCK, DEFAULT_DEPTH, HISTORY_TOPICS, LATCHED_TOPICS
 
 if TYPE_CHECKING:
     from types import FrameType
@@ -161,9 +161,9 @@ def _duration(d: Any) -> QosTime:
 def qos_to_rosbags(qos: QoSProfile | Qos | None, *, topic: str = '') -> Qos:
     """An rclpy ``QoSProfile`` as the rosbags ``Qos`` stored in ``offered_qos_profiles``.
 
-    ``None`` gives the project's profile for ``topic`` (latched, clock or default,
-    see :mod:`.topics`) without importing rclpy. rclpy's and rosbag2's policy
-    enums share their integer values.
+    ``None`` gives the profile the project's publishers of ``topic`` offer (latched,
+    clock, history or default: :func:`.topics.publisher_qos`) without importing rclpy.
+    rclpy's and rosbag2's policy enums share their integer values.
     """
     if isinstance(qos, Qos):
         return qos
@@ -176,7 +176,9 @@ def qos_to_rosbags(qos: QoSProfile | Qos | None, *, topic: str = '') -> Qos:
             return Qos(QosHistory.KEEP_LAST, 1, QosReliability.BEST_EFFORT,
                        QosDurability.VOLATILE, _ZERO, _ZERO, QosLiveliness.AUTOMATIC,
                        _ZERO, False)
-        return Qos(QosHistory.KEEP_LAST, 10, QosReliability.RELIABLE, QosDurability.VOLATILE,
+        durability = (QosDurability.TRANSIENT_LOCAL if topic in HISTORY_TOPICS
+                      else QosDurability.VOLATILE)
+        return Qos(QosHistory.KEEP_LAST, DEFAULT_DEPTH, QosReliability.RELIABLE, durability,
                    _ZERO, _ZERO, QosLiveliness.AUTOMATIC, _ZERO, False)
     return Qos(
         QosHistory(int(qos.history)),

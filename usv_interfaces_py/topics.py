@@ -16,7 +16,20 @@ QoS choices
   publish; rclpy's ``TimeSource`` subscribes best-effort, depth 1. A reliable
   ``/clock`` publisher would match it too, but a best-effort one would not match
   a reliable subscriber, so subscribers here use best-effort.
-* everything else: reliable, volatile, keep-last 10 (:data:`DEFAULT_QOS`).
+* everything else: reliable, volatile, keep-last 10 (:data:`DEFAULT_QOS`), what
+  subscriptions ask for (:func:`qos_for`).
+* the publishers of the topics the live view serves and that are not latched
+  (:data:`HISTORY_TOPICS`: ``/usv/odom``, ``/obstacles/tracks``, ``/plan/markers``,
+  ``/scene/markers``, ``/diagnostics``, ``/usv/power``) *offer* reliable, transient-local,
+  keep-last 10 (:data:`HISTORY_QOS`, :func:`publisher_qos`): a transient-local subscriber
+  (the live bridge, ``usv_tools.live``) is sent the writer's last 10 samples when DDS
+  discovery matches it, so the messages a node sends before discovery has matched the two
+  (its first ~0.1 s) are not lost to it (issue #21: 11-20 of ~61,700 per run were, with
+  volatile writers). A volatile subscriber (the nodes' own, through :func:`qos_for`)
+  matches a transient-local writer and gets no history: the closed loop sees what it saw
+  with volatile writers. A transient-local *subscriber* does not match a volatile writer
+  (DDS's request-vs-offer rule: no message, an incompatible-QoS event on DURABILITY), so
+  whoever subscribes transient-local must know the writers offer it (:func:`offers_history`).
 
 Power topic
 -----------
@@ -28,8 +41,8 @@ start of the run [J]. The layout carries one dimension labelled
 time is the publisher's clock at publication (and the bag's receive time).
 
 This module imports rclpy lazily: the names, frames and types are plain strings;
-only :func:`qos_for` (and the ``*_QOS`` attributes, built on first access) need
-rclpy.
+only :func:`qos_for`, :func:`publisher_qos` (and the ``*_QOS`` attributes, built on first
+access) need rclpy.
 """
 
 from __future__ import annotations
@@ -46,6 +59,7 @@ __all__ = [
     'GOAL',
     'LATCHED_TOPICS',
     'MAP_FRAME',
+    'HISTORY_TOPICS',
     'MARKERS',
     'ODOM',
     'PLAN',
@@ -56,6 +70,8 @@ __all__ = [
     'STATIC',
     'TOPIC_TYPES',
     'TRACKS',
+    'offers_history',
+    'publisher_qos',
     'qos_for',
 ]
 
@@ -101,6 +117,11 @@ TOPIC_TYPES: dict[str, str] = {
 #: Topics published reliable + transient-local, depth 1 (late joiners get the last one).
 LATCHED_TOPICS: frozenset[str] = frozenset({STATIC, PLAN})
 
+#: Topics whose publishers offer reliable + transient-local, keep-last :data:`DEFAULT_DEPTH`
+#: (:data:`HISTORY_QOS`) while their subscriptions stay volatile (:data:`DEFAULT_QOS`): the
+#: live view's topics that are not latched (see the module docstring).
+HISTORY_TOPICS: frozenset[str] = frozenset({ODOM, TRACKS, MARKERS, SCENE, DIAGNOSTICS, POWER})
+
 DEFAULT_DEPTH = 10
 
 
@@ -126,6 +147,17 @@ def _default_qos() -> QoSProfile:
     )
 
 
+def _history_qos() -> QoSProfile:
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=DEFAULT_DEPTH,
+        reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL,
+    )
+
+
 def _clock_qos() -> QoSProfile:
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -140,12 +172,15 @@ def _clock_qos() -> QoSProfile:
 _QOS_FACTORIES = {
     'LATCHED_QOS': _latched_qos,
     'DEFAULT_QOS': _default_qos,
+    'HISTORY_QOS': _history_qos,
     'CLOCK_QOS': _clock_qos,
 }
 
 
 def qos_for(topic: str) -> QoSProfile:
-    """Return a fresh QoS profile for ``topic`` (one of the constants above).
+    """Return a fresh QoS profile for a subscription to ``topic`` (one of the constants
+    above), and for its publishers unless ``topic`` is one of :data:`HISTORY_TOPICS`
+    (:func:`publisher_qos`).
 
     Unknown topics get the default (reliable, volatile, depth 10).
     """
@@ -156,8 +191,24 @@ def qos_for(topic: str) -> QoSProfile:
     return _default_qos()
 
 
+def publisher_qos(topic: str) -> QoSProfile:
+    """Return a fresh QoS profile for a publisher of ``topic``: :data:`HISTORY_QOS`
+    (transient-local, keep-last 10) for :data:`HISTORY_TOPICS`, else :func:`qos_for`."""
+    if topic in HISTORY_TOPICS:
+        return _history_qos()
+    return qos_for(topic)
+
+
+def offers_history(topic: str) -> bool:
+    """Whether the publishers of ``topic`` offer transient-local durability by this contract
+    (:data:`LATCHED_TOPICS` and :data:`HISTORY_TOPICS`): a transient-local subscription
+    matches them (and only them)."""
+    return topic in LATCHED_TOPICS or topic in HISTORY_TOPICS
+
+
 def __getattr__(name: str) -> Any:
-    """Build ``LATCHED_QOS``, ``DEFAULT_QOS`` and ``CLOCK_QOS`` on first access (PEP 562)."""
+    """Build ``LATCHED_QOS``, ``DEFAULT_QOS``, ``HISTORY_QOS`` and ``CLOCK_QOS`` on first
+    access (PEP 562)."""
     factory = _QOS_FACTORIES.get(name)
     if factory is None:
         msg = f'module {__name__!r} has no attribute {name!r}'

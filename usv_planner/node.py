@@ -65,7 +65,8 @@ from usv_interfaces_py.params import ConfigError, declare_parameters, init_rclpy
 from usv_interfaces_py.plausibility import check_frame, nearest_tracks
 from usv_interfaces_py.recording import BagRecorder
 from usv_interfaces_py.spin import spin_until_shutdown
-from usv_interfaces_py.topics import DIAGNOSTICS, MARKERS, PLAN, TOPIC_TYPES, qos_for
+from usv_interfaces_py.topics import (DIAGNOSTICS, MARKERS, PLAN, TOPIC_TYPES, publisher_qos,
+                                      qos_for)
 
 from .config import PlannerConfig, resolve_scenario_path
 from .fingerprint import config_fingerprint
@@ -135,10 +136,12 @@ class PlannerNode:
         self._deserialize = deserialize_message
         self._types = {t: message_class(T.TOPIC_TYPES[t]) for t in T.TOPIC_TYPES}
         self.pub_plan = node.create_publisher(self._types[T.PLAN], T.PLAN, T.qos_for(T.PLAN))
+        # transient-local history (T.HISTORY_TOPICS): a live bridge matched late still gets
+        # the first reports; the nodes' own volatile subscriptions get none
         self.pub_markers = node.create_publisher(self._types[T.MARKERS], T.MARKERS,
-                                                 T.qos_for(T.MARKERS))
+                                                 T.publisher_qos(T.MARKERS))
         self.pub_diag = node.create_publisher(self._types[T.DIAGNOSTICS], T.DIAGNOSTICS,
-                                              T.qos_for(T.DIAGNOSTICS))
+                                              T.publisher_qos(T.DIAGNOSTICS))
         self.refused: dict[str, int] = {}
         self.last_refusal: dict[str, str] = {}
         self._refusal_said: dict[str, float] = {}
@@ -183,10 +186,12 @@ class PlannerNode:
             qos.depth = INPUT_DEPTH  # a plan holding the GIL (JIT) must not drop inputs
         type_name = TOPIC_TYPES[topic]
         clock = self.node.get_clock()
+        offered = publisher_qos(topic)  # the bag's offered QoS: the publishers' (rosbag2's)
 
         def on_message(data: bytes) -> None:
             if self.recorder is not None:
-                self.recorder.write(topic, type_name, data, clock.now().nanoseconds, qos=qos)
+                self.recorder.write(topic, type_name, data, clock.now().nanoseconds,
+                                    qos=offered)
             if handler is not None:
                 handler(self._deserialize(data, cls))
 

@@ -15,7 +15,7 @@ negative or inf: as fast as possible), one publish period at a time. Up to 0.25 
 lag is caught up by stepping without sleeping; after a longer stall the pace resumes from
 there (no burst). Every stamp it publishes, and every bag timestamp it writes, is sim time.
 
-Topics (SPEC §4; QoS from :func:`usv_interfaces_py.topics.qos_for`):
+Topics (SPEC §4; QoS from :func:`usv_interfaces_py.topics.publisher_qos` and ``qos_for``):
 
 * publishes ``/clock`` (at each publish time), ``/usv/odom`` (map -> base_link, body velocities),
   ``/obstacles/tracks`` (one point per vessel, with the tracker noise) and ``/usv/power``
@@ -192,7 +192,9 @@ class SimulatorNode(Node):
         for topic, cls in ((tp.CLOCK, Clock), (tp.ODOM, Odometry), (tp.TRACKS, PointCloud2),
                            (tp.STATIC, PointCloud2), (tp.POWER, Float64MultiArray),
                            (tp.DIAGNOSTICS, DiagnosticArray), (tp.SCENE, MarkerArray)):
-            self._qos[topic] = tp.qos_for(topic)
+            # what the publisher offers (transient-local history on the live view's topics)
+            # is what the bag records as the offered QoS
+            self._qos[topic] = tp.publisher_qos(topic)
             self._pubs[topic] = self.create_publisher(cls, topic, self._qos[topic])
         self._qos[tp.PLAN] = tp.qos_for(tp.PLAN)
         self._path_cls = PathMsg

@@ -20,6 +20,21 @@ scene, speed and energy plots and the diagnostics.
 
 The bridge listens on its own rclpy context (``ROS_DOMAIN_ID`` from the environment, as
 ``usv_demo`` prints it) and never publishes to the graph.
+
+QoS: reliable, keep-last :data:`SUBSCRIPTION_DEPTH`, and transient-local where the topic's
+publishers offer it, so that what a node sends before DDS discovery has matched it to the
+bridge (its first ~0.1 s; issue #21) comes as the writer's history when the match happens.
+Our nodes' publishers offer it on every bridged topic
+(:func:`usv_interfaces_py.topics.offers_history`): latched ``/plan`` and
+``/obstacles/static``, keep-last 10 on the others. A transient-local subscription does not
+match a volatile publisher (``usv_replay``'s, a foreign node's): at start the bridge
+subscribes volatile where a publisher it already sees offers volatile, transient-local
+where all of them offer transient-local or (none seen yet, e.g. started before the nodes)
+where the contract says they will; a volatile publisher that appears later raises the
+subscription's incompatible-QoS event (policy DURABILITY) and the bridge then re-subscribes
+that topic volatile for good (one line on stderr). That switch is not seamless: what the
+old subscription had not handed over, and what is published before DDS has matched the new
+one, is lost, as on any volatile subscription.
 """
 
 from __future__ import annotations
@@ -45,9 +60,9 @@ DEFAULT_PORT = 8765
 #: messages buffered per client before the server drops the oldest (foxglove-sdk's
 #: ``message_backlog_size``; its default is 1024)
 BACKLOG = 4096
-#: the bridge's subscription depth (keep-last) on the topics that are not latched: at 100x
-#: real time /usv/odom, /obstacles/tracks and /usv/power come at 1000 messages per wall second
-#: each, and a keep-last queue overwrites what the executor has not taken yet
+#: the bridge's subscription depth (keep-last), every topic: at 100x real time /usv/odom,
+#: /obstacles/tracks and /usv/power come at 1000 messages per wall second each, and a
+#: keep-last queue overwrites what the executor has not taken yet
 SUBSCRIPTION_DEPTH = 5000
 _TIME_BROADCAST_S = 0.05  # [s wall] at most 20 time updates a second
 #: topics whose message starts with a std_msgs/Header: in little-endian CDR its stamp (int32
@@ -75,6 +90,10 @@ class LiveBridge:
         self._thread: threading.Thread | None = None
         self._sim_ns = 0
         self._last_time_wall = 0.0
+        #: topic -> 'transient_local' or 'volatile': the durability each topic is subscribed
+        self.durability: dict[str, str] = {}
+        self._subs: dict = {}
+        self._to_volatile: set[str] = set()  # topics whose switch is due (executor thread)
 
     # -- life cycle ---------------------------------------------------------------------
     def start(self) -> LiveBridge:
@@ -102,11 +121,7 @@ class LiveBridge:
         rclpy.init(context=self._ctx, signal_handler_options=_no_signal_handlers())
         self._node = rclpy.create_node('usv_live_bridge', context=self._ctx)
         for topic in self.topics:
-            cls = _message_class(tp.TOPIC_TYPES[topic])
-            qos = tp.qos_for(topic)
-            if topic not in tp.LATCHED_TOPICS:  # a deep queue: a busy moment drops nothing
-                qos.depth = max(qos.depth, SUBSCRIPTION_DEPTH)
-            self._node.create_subscription(cls, topic, self._forwarder(topic), qos, raw=True)
+            self._subscribe(topic, transient=self._publishers_offer_history(topic))
         self._exec = SingleThreadedExecutor(context=self._ctx)
         self._exec.add_node(self._node)
         self._thread = threading.Thread(target=self._spin, name='usv-live-bridge',
@@ -140,15 +155,70 @@ class LiveBridge:
     def __exit__(self, *exc: object) -> None:
         self.close()
 
+    def subscribed(self, topic: str) -> bool:
+        """Whether a client of the server is subscribed to ``topic``'s channel now."""
+        return bool(self._channels[topic].has_sinks())
+
     @property
     def url(self) -> str:
         return f'ws://{self.host}:{self.port}'
+
+    # -- subscriptions ------------------------------------------------------------------
+    def _publishers_offer_history(self, topic: str) -> bool:
+        """Subscribe ``topic`` transient-local? Yes if every publisher seen so far offers
+        it; with none seen yet (discovery takes a moment), what the contract says ours do."""
+        from rclpy.qos import DurabilityPolicy
+
+        infos = self._node.get_publishers_info_by_topic(topic)
+        if not infos:
+            return tp.offers_history(topic)
+        return all(i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in infos)
+
+    def _subscribe(self, topic: str, *, transient: bool) -> None:
+        from rclpy.event_handler import SubscriptionEventCallbacks
+        from rclpy.qos import DurabilityPolicy
+
+        qos = tp.qos_for(topic)
+        qos.depth = max(qos.depth, SUBSCRIPTION_DEPTH)  # a busy moment drops nothing
+        qos.durability = (DurabilityPolicy.TRANSIENT_LOCAL if transient
+                          else DurabilityPolicy.VOLATILE)
+        events = None
+        if transient:
+            events = SubscriptionEventCallbacks(
+                incompatible_qos=lambda status, t=topic: self._on_incompatible(t, status))
+        self._subs[topic] = self._node.create_subscription(
+            _message_class(tp.TOPIC_TYPES[topic]), topic, self._forwarder(topic), qos,
+            raw=True, event_callbacks=events)
+        self.durability[topic] = 'transient_local' if transient else 'volatile'
+
+    def _on_incompatible(self, topic: str, status) -> None:
+        """A publisher this transient-local subscription cannot match: if the policy at odds
+        is durability (a volatile publisher), the topic is re-subscribed volatile."""
+        from rclpy.qos import QoSPolicyKind
+
+        if int(status.last_policy_kind) == int(QoSPolicyKind.DURABILITY):
+            self._to_volatile.add(topic)
+
+    def _switch_to_volatile(self) -> None:
+        """The switches :meth:`_on_incompatible` asked for, between two executor steps."""
+        while self._to_volatile:
+            topic = self._to_volatile.pop()
+            if self.durability.get(topic) != 'transient_local':
+                continue
+            old = self._subs[topic]
+            self._subscribe(topic, transient=False)
+            self._node.destroy_subscription(old)
+            print(f'usv_live: {topic}: a publisher offers volatile durability, which a '
+                  'transient-local subscription does not match; re-subscribed volatile',
+                  file=sys.stderr)
 
     # -- executor thread ----------------------------------------------------------------
     def _spin(self) -> None:
         try:
             while self._ctx is not None and self._ctx.ok():
                 self._exec.spin_once(timeout_sec=0.1)
+                if self._to_volatile:
+                    self._switch_to_volatile()
         except Exception:  # the context was shut down under the executor
             pass
 
