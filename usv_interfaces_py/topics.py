@@ -58,6 +58,7 @@ __all__ = [
     'DIAGNOSTICS',
     'GOAL',
     'LATCHED_TOPICS',
+    'LIVE_BRIDGE_NODE',
     'MAP_FRAME',
     'HISTORY_TOPICS',
     'MARKERS',
@@ -93,6 +94,9 @@ PLANNER_STATUS = 'usv_planner: planner'
 #: a simulator given a ``run_id`` counts only the reports of that run (lockstep, readiness)
 RUN_ID_KEY = 'run_id'
 POWER = '/usv/power'
+#: node name of the live bridge (``usv_tools.live``): a subscriber that is not a consumer of
+#: the closed loop (the simulator's readiness does not count it as the planner)
+LIVE_BRIDGE_NODE = 'usv_live_bridge'
 
 # --- frames ---------------------------------------------------------------------------
 MAP_FRAME = 'map'

@@ -470,13 +470,23 @@ class SimulatorNode(Node):
                     or math.floor(t * DIAGNOSTIC_RATE + 1e-9) > last_diag or t >= limit):
                 return n
 
+    def _consumer_matched(self, topic: str) -> bool:
+        """Whether a subscriber of ``topic`` other than the live bridge (which subscribes
+        first when ``usv_demo --foxglove`` starts it before the nodes) is matched: the graph
+        shows one and the publisher has more matches than the bridge's."""
+        infos = self.get_subscriptions_info_by_topic(topic)
+        bridges = sum(i.node_name == tp.LIVE_BRIDGE_NODE for i in infos)
+        return (len(infos) > bridges
+                and self._pubs[topic].get_subscription_count() > bridges)
+
     def _hold_for_first_plan(self) -> None:
         """Readiness (SPEC §7): hold the clock, the traffic and the USV until the first plan
         arrives or the planner reports on /diagnostics (at most ``wait_for_plan`` wall
         seconds), so a cold JIT compile in the planner changes no outcome; a planner that
         reports without a plan (no goal yet) gets its clock, the USV staying frozen at the
         start until the first plan. The start state (t = 0) is re-published every 0.25 s wall until
-        /usv/odom and /obstacles/tracks have subscribers, and once more a second later (DDS
+        /usv/odom and /obstacles/tracks have subscribers (the live bridge's not counted:
+        :meth:`_consumer_matched`), and once more a second later (DDS
         may drop what is published before a subscriber is matched), so that the planner holds
         the inputs of its replan 0 (for t = 0); then the clock moves one publish period on,
         the USV frozen, and stands still there: inputs stamped after t = 0 are what lets the
@@ -492,8 +502,8 @@ class SimulatorNode(Node):
                 arrived = self._pending_plan is not None
             if arrived:  # a valid plan is in: no more waiting on subscribers
                 break
-            if matched_at is None and self._pubs[ODOM].get_subscription_count() > 0 \
-                    and self._pubs[TRACKS].get_subscription_count() > 0:
+            if matched_at is None and self._consumer_matched(ODOM) \
+                    and self._consumer_matched(TRACKS):
                 matched_at = now
             if matched_at is not None and now - matched_at >= 1.0:
                 break

@@ -119,7 +119,7 @@ class LiveBridge:
         self.port = self._server.port
         self._ctx = rclpy.Context()
         rclpy.init(context=self._ctx, signal_handler_options=_no_signal_handlers())
-        self._node = rclpy.create_node('usv_live_bridge', context=self._ctx)
+        self._node = rclpy.create_node(tp.LIVE_BRIDGE_NODE, context=self._ctx)
         for topic in self.topics:
             self._subscribe(topic, transient=self._publishers_offer_history(topic))
         self._exec = SingleThreadedExecutor(context=self._ctx)
