@@ -13,7 +13,8 @@ frames per topic until the server closes. The published counts are the bags' (ea
 the bag of the node that publishes it; ``/diagnostics`` is both nodes'); "dropped" = published
 - received. Prints the wall times (median over pairs and the ratio), the messages dropped in
 each run with ``--foxglove`` (the losses come and go from run to run: one run's count says
-little), and the per-topic counts of the last such run.
+little), split into those the bridge never served and those served but not received (with
+the per-topic losses), and the per-topic counts of the last such run.
 """
 
 from __future__ import annotations
@@ -152,8 +153,16 @@ def main() -> int:
                 published = bag_counts(d)
                 drops.append(sum(max(0, published.get(t, 0) - received.get(t, 0))
                                  for t in BRIDGED_TOPICS))
+                # where: before the bridge (published, not served) or after it (served, not
+                # received: the server's per-client queue, the connection, the client)
+                unserved = sum(max(0, published.get(t, 0) - served.get(t, 0))
+                               for t in BRIDGED_TOPICS)
+                lost = {t: published.get(t, 0) - received.get(t, 0) for t in BRIDGED_TOPICS
+                        if published.get(t, 0) != received.get(t, 0)}
                 print(f'pair {k}: dropped {drops[-1]} of '
-                      f'{sum(published.get(t, 0) for t in BRIDGED_TOPICS)}', flush=True)
+                      f'{sum(published.get(t, 0) for t in BRIDGED_TOPICS)} (not served by the '
+                      f'bridge: {unserved}; served, not received: {drops[-1] - unserved})'
+                      + (f' {lost}' if lost else ''), flush=True)
     med = {m: statistics.median(v) for m, v in walls.items()}
     print(f'\n{args.scenario}: usv_demo wall time, median of {args.pairs}: without '
           f'{med["without"]:.1f} s, with --foxglove {med["with"]:.1f} s, ratio '
