@@ -42,11 +42,11 @@ rosbag2_bagfile_information:
   files:
   - duration:
       nanoseconds: 120000000000
-    message_count: 1773
+    message_count: 1828
     path: crossing.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 1773
+  message_count: 1828
   relative_file_paths:
   - crossing.mcap
   ros_distro: rosbags
@@ -54,7 +54,7 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 530
+  - message_count: 584
     topic_metadata:
       name: /clock
       offered_qos_profiles:
@@ -100,16 +100,16 @@ rosbag2_bagfile_information:
       type: nav_msgs/msg/Odometry
       type_description_hash: 
         RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
-  - message_count: 1
+  - message_count: 606
     topic_metadata:
-      name: /obstacles/static
+      name: /obstacles/tracks
       offered_qos_profiles:
       - avoid_ros_namespace_conventions: false
         deadline:
           nsec: 0
           sec: 0
-        depth: 1
-        durability: transient_local
+        depth: 200
+        durability: volatile
         history: keep_last
         lifespan:
           nsec: 0
@@ -123,16 +123,16 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/PointCloud2
       type_description_hash: 
         RIHS01_9198cabf7da3796ae6fe19c4cb3bdd3525492988c70522628af5daa124bae2b5
-  - message_count: 605
+  - message_count: 1
     topic_metadata:
-      name: /obstacles/tracks
+      name: /obstacles/static
       offered_qos_profiles:
       - avoid_ros_namespace_conventions: false
         deadline:
           nsec: 0
           sec: 0
-        depth: 200
-        durability: volatile
+        depth: 1
+        durability: transient_local
         history: keep_last
         lifespan:
           nsec: 0
