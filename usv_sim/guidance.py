@@ -54,10 +54,6 @@ class GuidanceGains:
     ti: float = 120.0
     ku: float = 1.0
     tu: float = 20.0
-    #: [deg] the LOS steers at most this far off the path's direction to close a cross-track
-    #: error (atan(e / lookahead) uncapped: 20 deg for the 55 m a turn left it off, which the
-    #: COLREG judge reads as a course change; 10 deg keeps it under the judge's 15)
-    max_intercept_deg: float = 10.0
 
 
 class LOSGuidance:
@@ -153,9 +149,7 @@ class LOSGuidance:
             self.cross_track_error = e
             dt_plan = rows[i + 1, 0] - rows[i, 0]
             u_ref = length / dt_plan if dt_plan > 0 else rows[i + 1, 4]
-            intercept = math.atan(e / (g.lookahead_m * self._len))
-            cap = math.radians(g.max_intercept_deg)
-            return wrap_angle(alpha - min(max(intercept, -cap), cap)), u_ref
+            return wrap_angle(alpha - math.atan(e / (g.lookahead_m * self._len))), u_ref
         self.cross_track_error = 0.0
         psi = self.psi_ref if self.psi_ref is not None else yaw
         return psi, 0.0
