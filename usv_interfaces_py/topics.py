@@ -129,48 +129,33 @@ HISTORY_TOPICS: frozenset[str] = frozenset({ODOM, TRACKS, MARKERS, SCENE, DIAGNO
 DEFAULT_DEPTH = 10
 
 
-def _latched_qos() -> QoSProfile:
+def _profile(depth: int, *, reliable: bool = True, transient: bool = False) -> QoSProfile:
+    """A keep-last ``depth`` profile: reliable or best effort, transient-local or volatile."""
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
     return QoSProfile(
         history=HistoryPolicy.KEEP_LAST,
-        depth=1,
-        reliability=ReliabilityPolicy.RELIABLE,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL,
+        depth=depth,
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=(DurabilityPolicy.TRANSIENT_LOCAL if transient
+                    else DurabilityPolicy.VOLATILE),
     )
+
+
+def _latched_qos() -> QoSProfile:
+    return _profile(1, transient=True)
 
 
 def _default_qos() -> QoSProfile:
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-
-    return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST,
-        depth=DEFAULT_DEPTH,
-        reliability=ReliabilityPolicy.RELIABLE,
-        durability=DurabilityPolicy.VOLATILE,
-    )
+    return _profile(DEFAULT_DEPTH)
 
 
 def _history_qos() -> QoSProfile:
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-
-    return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST,
-        depth=DEFAULT_DEPTH,
-        reliability=ReliabilityPolicy.RELIABLE,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL,
-    )
+    return _profile(DEFAULT_DEPTH, transient=True)
 
 
 def _clock_qos() -> QoSProfile:
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-
-    return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST,
-        depth=1,
-        reliability=ReliabilityPolicy.BEST_EFFORT,
-        durability=DurabilityPolicy.VOLATILE,
-    )
+    return _profile(1, reliable=False)
 
 
 _QOS_FACTORIES = {
