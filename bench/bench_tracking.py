@@ -21,6 +21,11 @@ figures at full scale). Everything printed is measured from the model here:
    beside it the same with the previous gains (lookahead 120 m, kp 1.5, td 12 s).
 5. Straight line: a straight plan at speed s entered 5 m off to the side; the largest offset
    over the last 250 s of 700 s (a limit cycle if it does not decay), shipped vs previous.
+6. The planner's flyable paths (grid turns smoothed with the planner's fillets): the largest
+   distance to the path, which the planner's tracking allowance must cover.
+7. A disturbance at speed: a straight plan entered 60 m off, or 20 deg off its heading, at
+   speed s: the largest heading and offset over the last 250 s of 700 s, with the shipped
+   autopilot and with the hull's full rudder at every speed (no ``rudder_speed`` limit).
 
 Each section prints a markdown table (paste into the README).
 """
@@ -53,7 +58,9 @@ TRACK_SPEEDS = (2.5, 5.0)  # [m/s]
 TRACK_TURNS_DEG = (22.5, 45.0)
 TRACK_RADII = (100.0, 200.0, 400.0)  # [m]
 END_MARGIN = 20.0  # [s] of plan time excluded at the end (the final stop)
-PREVIOUS_GAINS = GuidanceGains(lookahead_m=120.0, kp=1.5, td=12.0)  # the defaults until 2026-12
+PREVIOUS_GAINS = GuidanceGains(lookahead_m=120.0, kp=1.5, td=12.0,
+                               rudder_speed=math.inf)  # the defaults until 2026-12
+FULL_RUDDER = GuidanceGains(rudder_speed=math.inf)  # the shipped gains, no rudder limit
 STRAIGHT_SPEEDS = (2.5, 5.0, 7.5)  # [m/s]
 
 
@@ -294,6 +301,26 @@ def straight_offset(params, sc, s: float, gains: GuidanceGains, duration: float 
     return worst
 
 
+def settling(params, sc, s: float, y0: float, heading_deg: float, gains: GuidanceGains,
+             duration: float = 700.0, window: float = 250.0) -> tuple[float, float]:
+    """Largest |heading| [deg] and |offset| [m] over the last ``window`` s of a straight plan
+    along +x at ``s`` entered ``y0`` m off at ``heading_deg``."""
+    length = s * (duration + 200.0)
+    sim = Simulation(_open_water(sc, (0.0, y0, math.radians(heading_deg), s), (1e5, 0.0)),
+                     params, gains=gains)
+    sim.set_plan(np.array([[0.0, 0.0, 0.0, 0.0, s], [length / s, length, 0.0, 0.0, s]]))
+    yaw = off = 0.0
+    while sim.time < duration:
+        sim.step()
+        if sim.time > duration - window:
+            yaw = max(yaw, abs(math.degrees(float(sim.pose[2]))))
+            off = max(off, abs(float(sim.pose[1])))
+    return yaw, off
+
+
+DISTURBANCES = ((60.0, 0.0), (0.0, 20.0))  # (offset [m], heading [deg]) at entry
+
+
 def main() -> None:
     params = load_vessel_params()
     lam = params.scale_lambda
@@ -362,6 +389,20 @@ def main() -> None:
            [[name] + [f'{fly[name, s]:.1f}' for s in FLY_SPEEDS] for name in GRID_SEQUENCES])
     vals = sorted(fly.values())
     print(f'median {float(np.median(vals)):.1f} m, max {vals[-1]:.1f} m\n')
+
+    print('## 7. A disturbance at speed: a straight plan entered 60 m off or 20 deg off its '
+          'heading; largest heading [deg] and offset [m] over the last 250 s of 700 s, shipped '
+          f'(rudder limited above {g.rudder_speed:g} m/s) / full rudder at every speed\n')
+    rows = []
+    for sp in STRAIGHT_SPEEDS:
+        row = [f'{sp:g}']
+        for y0, h0 in DISTURBANCES:
+            a, b = settling(params, sc, sp, y0, h0, g), settling(params, sc, sp, y0, h0,
+                                                                 FULL_RUDDER)
+            row += [f'{a[0]:.1f} / {b[0]:.1f}', f'{a[1]:.1f} / {b[1]:.1f}']
+        rows.append(row)
+    _table(['speed [m/s]', '60 m off: heading', '60 m off: offset', '20 deg off: heading',
+            '20 deg off: offset'], rows)
 
     worst = max(track, key=track.get)
     best = min(track, key=track.get)

@@ -41,7 +41,9 @@ class GuidanceGains:
 
     lookahead_m [m] LOS lookahead Delta; accept_m [m] waypoint acceptance radius; kp [-]
     rudder [rad] per heading error [rad]; td [s] derivative time; ti [s] integral time;
-    ku [rev/s per m/s] and tu [s] speed PI.
+    ku [rev/s per m/s] and tu [s] speed PI. rudder_speed [m/s]: above this surge speed the
+    autopilot's rudder limit shrinks in proportion, ``delta_max * rudder_speed / u``
+    (:meth:`LOSGuidance.rudder_limit`).
     """
 
     # Tuned with bench/bench_tracking.py: lookahead 120 m, kp 1.5, td 12 s held a +-40 m limit
@@ -54,6 +56,13 @@ class GuidanceGains:
     ti: float = 120.0
     ku: float = 1.0
     tu: float = 20.0
+    # The hull turns on very little rudder and sheds speed in a hard turn: at 5 m/s, 2 deg of
+    # rudder settles at 87 % of the yaw rate of 35 deg, and 35 deg slows it to 1.1 m/s, where
+    # the rudder can no longer check the swing. With the full 35 deg at any speed a 20 deg
+    # heading error or a 60 m cross-track error at 5 m/s grew into a +-60 deg, +-110 m weave
+    # that never decayed (bench_tracking.py section 5); with the limit it settles within
+    # 2 deg, and the planner's fillets are tracked as closely as before (section 6).
+    rudder_speed: float = 2.0
 
 
 class LOSGuidance:
@@ -71,6 +80,7 @@ class LOSGuidance:
         self._n_min = params.n_min / math.sqrt(self.scale)
         self._u_top = top_speed(params, self.scale)
         self._delta_max = params.delta_max
+        self._rudder_speed = gains.rudder_speed * math.sqrt(s)  # speeds scale with sqrt(s)
         self.rows = np.zeros((0, 5))
         self.segment = 0
         self.cross_track_error = 0.0  # [m], positive = vessel left of the path
@@ -154,15 +164,25 @@ class LOSGuidance:
         psi = self.psi_ref if self.psi_ref is not None else yaw
         return psi, 0.0
 
+    def rudder_limit(self, u: float) -> float:
+        """The autopilot's rudder limit [rad] at surge speed ``u`` [m/s]: the hull's
+        ``delta_max`` up to ``gains.rudder_speed``, shrinking as ``rudder_speed / u`` above
+        it (GuidanceGains)."""
+        u = abs(u)
+        if u <= self._rudder_speed:
+            return self._delta_max
+        return self._delta_max * self._rudder_speed / u
+
     def _autopilot(self, psi_d: float, u_ref: float, yaw: float, u: float, r: float,
                    dt: float) -> ActuatorCommand:
         g = self.gains
         err = wrap_angle(psi_d - yaw)
         ti, td, tu = g.ti * self._tim, g.td * self._tim, g.tu * self._tim
         delta_unsat = g.kp * (err + self._i_psi / ti - td * r)
-        if abs(delta_unsat) < self._delta_max or err * delta_unsat < 0:  # anti-windup
+        limit = self.rudder_limit(u)
+        if abs(delta_unsat) < limit or err * delta_unsat < 0:  # anti-windup
             self._i_psi += err * dt
-        delta = min(max(delta_unsat, -self._delta_max), self._delta_max)
+        delta = min(max(delta_unsat, -limit), limit)
         ku = g.ku / self._len  # [rev/s per m/s] scales like 1/lambda
         eu = u_ref - u
         if u_ref <= 0.0:
