@@ -571,3 +571,42 @@ def test_roles_that_leave_only_a_fallback_plan_are_relaxed(headon_v5, defaults):
     fl = fp.replan(0.0, start_state(sc), tracks_of(sc), None, sc.goal, index=0)
     assert fl.ok and fl.outcome == 'nominal', fl.outcome
     assert fl.roles == strict.relaxed() and fl.roles.extra == () and fl.roles.max_mode is None
+
+
+def test_a_replan_at_more_effort_runs_that_many_times_the_iterations(headon_v5, defaults):
+    fp = planner(headon_v5, defaults)
+    sc = headon_v5
+    one = fp.replanner.plan(0.0, start_state(sc), tracks_of(sc), None, sc.goal, index=0)
+    four = fp.replanner.plan(0.0, start_state(sc), tracks_of(sc), None, sc.goal, index=0,
+                             effort=4)
+    assert one.ok and four.ok
+    assert one.iterations == ITER and four.iterations == 4 * ITER
+    for bad in (0, -1):
+        with pytest.raises(ReplannerError, match='effort'):
+            fp.replanner.plan(0.0, start_state(sc), tracks_of(sc), None, sc.goal, effort=bad)
+
+
+@pytest.mark.parametrize('seed', [8, 9, 12])
+def test_the_roles_are_searched_harder_before_they_are_relaxed(defaults, seed, monkeypatch):
+    """The suite's 8 m/s crosser from starboard: at 50 iterations the give-way role's plan
+    (passing astern) was missed at t = 0 in these seeds, the replan relaxed the roles to the
+    port guard alone, and the USV crossed ahead of the vessel's bow (the judge's ``ahead``).
+    At four times the iterations the role's own plan is found and flown."""
+    from usv_interfaces_py.colregs import GIVE_WAY
+    from usv_planner import flight
+    sc = load_scenario(ROOT / 'config' / 'encounters' / 'fast_crosser_v2p5.yaml')
+    margin, radius = defaults
+    shipped = flight.RETRY_EFFORT
+    assert shipped > 1
+
+    def first(effort: int):
+        monkeypatch.setattr(flight, 'RETRY_EFFORT', effort)
+        rp = Replanner(sc, iterations_per_replan=50, seed=seed, margin_m=margin)
+        fp = FlightPlanner(rp, FlightParams(turn_radius_m=radius))
+        return fp.replan(0.0, start_state(sc), tracks_of(sc), None, sc.goal, index=0)
+
+    once = first(1)
+    assert once.ok and once.roles.by_id == {}, once.roles.describe()  # relaxed at 50
+    harder = first(shipped)
+    assert harder.ok and harder.outcome == 'nominal'
+    assert harder.roles.by_id == {1: GIVE_WAY}, harder.roles.describe()

@@ -58,8 +58,9 @@ ROS-free. :class:`RoleKeeper` is fed the USV's state and the tracks at every rep
   centred on the USV and reaching its run to the predicted CPA ahead: a plan heading more
   than that to port runs into it (the judge's ``stand_on_port``, Rule 17(c));
 * a replan that finds no plan with the roles, or only an escape or least-risk one, plans with
-  the guards alone (:meth:`Roles.guards_only`: the symmetric domains), then, if that finds no
-  plan either, without any role (:meth:`Roles.relaxed`, ``FlightPlanner``).
+  them once more at four times the iterations (``usv_planner.flight.RETRY_EFFORT``), then
+  with the guards alone (:meth:`Roles.guards_only`: the symmetric domains), then, if that
+  finds no plan either, without any role (:meth:`Roles.relaxed`, ``FlightPlanner``).
 """
 
 from __future__ import annotations

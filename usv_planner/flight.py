@@ -143,6 +143,11 @@ class Flight:
         return None if self.ok else (self.result.error or 'no feasible path')
 
 
+#: before a replan relaxes the COLREG roles (:meth:`FlightPlanner._looser`) it plans once
+#: more with them at this many times the optimizer's iterations
+RETRY_EFFORT = 4
+
+
 def plan_position(rows: np.ndarray, t: float) -> tuple[float, float]:
     """Where the plan ``rows`` puts the USV at time ``t`` [s] (linear in time between rows;
     before the first row its position, after the last row the last one)."""
@@ -214,9 +219,10 @@ class FlightPlanner:
             self._roles = self.role_keeper.planning_roles()
         stamp = now_s if tracks_stamp_s is None else tracks_stamp_s
 
-        def ask(t: float, start) -> ReplanResult:
+        def ask(t: float, start, effort: int = 1) -> ReplanResult:
             res = self.replanner.plan(t, start, tracks, static, goal, tracks_stamp_s=stamp,
-                                      index=k, roles=self._roles, memory=self._memory)
+                                      index=k, roles=self._roles, memory=self._memory,
+                                      effort=effort)
             self._memory = res.memory
             return res
 
@@ -237,10 +243,19 @@ class FlightPlanner:
 
     def _looser(self, res: ReplanResult, ask, now_s: float, state) -> ReplanResult:
         """Safety before seamanship: when the roles (their domains, guards, speed hold or
-        speed cap) leave no plan, or only an escape or least-risk one, plan with looser roles
+        speed cap) leave no plan, or only an escape or least-risk one, plan once more with
+        them at :data:`RETRY_EFFORT` times the iterations, then with looser roles
         (:meth:`Roles.looser`: the guards alone, then none) and fly the first nominal plan;
         else the first plan of all, if the roles left none. ``self._roles`` ends as the
         roles of the result returned."""
+        if self._roles.strict and RETRY_EFFORT > 1:
+            # search harder before relaxing the rules: the roles' plan is often there, and
+            # 50 iterations missed it (the suite's 8 m/s crosser: 3 of 16 seeds crossed ahead)
+            again = ask(now_s, state, RETRY_EFFORT)
+            if again.ok and not again.fallback:
+                return again
+            if again.ok and not res.ok:
+                res = again
         best, best_roles = res, self._roles
         for roles in self._roles.looser():
             self._roles = roles

@@ -421,7 +421,7 @@ class Replanner:
 
     def plan(self, now_s: float, state, tracks=None, static=None, goal=None, *,
              tracks_stamp_s: float | None = None, index: int = 0, roles=None,
-             memory: Memory | None = None) -> ReplanResult:
+             memory: Memory | None = None, effort: int = 1) -> ReplanResult:
         """Plan from ``state`` at sim time ``now_s`` [s]; the next call's warm start is
         ``result.memory``.
 
@@ -438,7 +438,11 @@ class Replanner:
             roles: the COLREG roles (:class:`usv_planner.colregs.Roles`) for the planning
                 domains; None = the paper's symmetric domains.
             memory: the previous replan's ``result.memory`` (None: a cold start).
+            effort: the optimizer runs ``effort`` x its iterations (or its time budget).
         """
+        effort = int(effort)
+        if effort < 1:
+            raise ReplannerError(f'effort = {effort!r}: must be an integer >= 1')
         k = int(index)
         memory = Memory() if memory is None else memory
         seed = self.seed + k
@@ -454,10 +458,11 @@ class Replanner:
         if p.scenario is None:
             return ReplanResult(**base, path=np.zeros((0, 5)), feasible=False, error=p.error,
                                 memory=memory, **common)
-        result = self._plan_on(p.scenario, base, common, p.start_s, memory)
+        result = self._plan_on(p.scenario, base, common, p.start_s, memory, effort)
         fell_back = False
         if not result.ok and result.scenario is not None and p.scenario.vessels:
-            result, fell_back = self._least_risk(result, p.scenario, base, common, p.start_s)
+            result, fell_back = self._least_risk(result, p.scenario, base, common, p.start_s,
+                                                 effort)
         if p.lead_in is not None and result.ok:
             result = replace(result, path=np.vstack([p.lead_in, result.path]))
         fallback = (LEAST_RISK if fell_back else
@@ -466,7 +471,7 @@ class Replanner:
                        inputs_scenario=p.inputs, start_s=p.start_s)
 
     def _least_risk(self, failed: ReplanResult, scenario: Scenario, base: dict, common: dict,
-                    start_s: float) -> tuple[ReplanResult, bool]:
+                    start_s: float, effort: int = 1) -> tuple[ReplanResult, bool]:
         """When no path keeps out of the ship domains, the path that keeps out of smaller
         ones: the domains' t_sample, r_min and dislimit times ``escape_scale``, then its
         square (the planning margin -- half the hull plus the tracking allowance -- stays, so
@@ -480,14 +485,14 @@ class Replanner:
                     f'{scale:g} of t_sample/r_min/dislimit)')
             result = self._plan_on(smaller, base, {**common, 'warnings': (*common['warnings'],
                                                                            note)}, start_s,
-                                   failed.memory)
+                                   failed.memory, effort)
             if result.ok:
                 return result, True
             failed = replace(failed, memory=result.memory)
         return failed, False
 
     def _plan_on(self, scenario: Scenario, base: dict, common: dict, now_s: float,
-                 memory: Memory) -> ReplanResult:
+                 memory: Memory, effort: int = 1) -> ReplanResult:
         """One optimizer run on the per-replan ``scenario``, warm-started from ``memory``;
         the result's ``memory`` is what it leaves for the next run."""
         conflict = escape.start_conflict(scenario)
@@ -502,7 +507,7 @@ class Replanner:
 
         warm, warm_path, warm_ok, memory = self._warm_start(problem, scenario, now_s, memory)
         t0 = time.perf_counter()
-        result, iters = self._run(problem, base['seed'], warm)
+        result, iters = self._run(problem, base['seed'], warm, effort)
         runtime = time.perf_counter() - t0
         if result.warm is not None:
             memory = replace(memory, tau=result.warm.tau, tau_v=result.warm.tau_v)
@@ -587,13 +592,15 @@ class Replanner:
         cost, _ = evaluate_steps(problem, suffix)
         return warm, True, bool(cost[C_FEASIBLE] > 0), memory
 
-    def _run(self, problem: Problem, seed: int, warm: WarmStart | None) -> tuple[PlanResult, int]:
+    def _run(self, problem: Problem, seed: int, warm: WarmStart | None,
+             effort: int = 1) -> tuple[PlanResult, int]:
         if self.time_budget_s <= 0:
-            r = plan(problem, self.algorithm, iterations=self.iterations, seed=seed,
+            iters = self.iterations * effort
+            r = plan(problem, self.algorithm, iterations=iters, seed=seed,
                      backend=self.backend, warm=warm)
-            return r, self.iterations
+            return r, iters
         # Wall-clock budget: chunks chained by warm start until the budget is spent.
-        deadline = time.perf_counter() + self.time_budget_s
+        deadline = time.perf_counter() + self.time_budget_s * effort
         chunk, total, j = 5, 0, 0
         best: PlanResult | None = None
         while True:
