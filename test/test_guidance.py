@@ -30,6 +30,11 @@ def test_rudder_limit_is_the_hulls_up_to_the_rudder_speed_then_shrinks_with_spee
     rs_model = rs / math.sqrt(P.scale_lambda)
     assert model.rudder_limit(rs_model) == P.delta_max
     assert model.rudder_limit(2.0 * rs_model) == pytest.approx(0.5 * P.delta_max)
+    assert LOSGuidance(P, gains=GuidanceGains(rudder_speed=math.inf)).rudder_limit(7.5) \
+        == P.delta_max
+    for bad in (0.0, -1.0, math.nan):
+        with pytest.raises(ValueError, match='rudder_speed'):
+            GuidanceGains(rudder_speed=bad)
 
 
 def _straight(speed, y0=0.0, heading_deg=0.0, gains=GuidanceGains(), duration=700.0):

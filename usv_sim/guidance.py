@@ -60,9 +60,13 @@ class GuidanceGains:
     # rudder settles at 87 % of the yaw rate of 35 deg, and 35 deg slows it to 1.1 m/s, where
     # the rudder can no longer check the swing. With the full 35 deg at any speed a 20 deg
     # heading error or a 60 m cross-track error at 5 m/s grew into a +-60 deg, +-110 m weave
-    # that never decayed (bench_tracking.py section 5); with the limit it settles within
+    # that never decayed (bench_tracking.py section 7); with the limit it settles within
     # 2 deg, and the planner's fillets are tracked as closely as before (section 6).
     rudder_speed: float = 2.0
+
+    def __post_init__(self) -> None:
+        if not self.rudder_speed > 0:  # inf: the hull's full rudder at every speed
+            raise ValueError(f'rudder_speed = {self.rudder_speed!r}: must be > 0 [m/s]')
 
 
 class LOSGuidance:
