@@ -290,17 +290,10 @@ def flyable_tracking(params, sc) -> dict:
 def straight_offset(params, sc, s: float, gains: GuidanceGains, duration: float = 700.0,
                     window: float = 250.0) -> float:
     """Largest |offset| [m] from a straight plan over the last ``window`` s, entered 5 m off."""
-    length = s * (duration + 100.0)
-    sim = Simulation(_open_water(sc, (0.0, 5.0, 0.0, s), (1e5, 0.0)), params, gains=gains)
-    sim.set_plan(np.array([[0.0, 0.0, 0.0, 0.0, s], [length / s, length, 0.0, 0.0, s]]))
-    worst = 0.0
-    while sim.time < duration:
-        sim.step()
-        if sim.time > duration - window:
-            worst = max(worst, abs(float(sim.pose[1])))
-    return worst
+    return settling(params, sc, s, 5.0, 0.0, gains, duration, window)[1]
 
 
+# -- 7. a disturbance at speed --------------------------------------------------------------
 def settling(params, sc, s: float, y0: float, heading_deg: float, gains: GuidanceGains,
              duration: float = 700.0, window: float = 250.0) -> tuple[float, float]:
     """Largest |heading| [deg] and |offset| [m] over the last ``window`` s of a straight plan
