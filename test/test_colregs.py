@@ -474,3 +474,59 @@ def test_with_the_grid_a_port_guard_is_laid_just_clear_of_the_start_node():
     ahead = (nx + 100.0 * c, ny + 100.0 * s)  # along the heading: clear
     assert not _inside(g_tight, *ahead)
     assert GUARD_NODE_CLEARANCE_M < 0.55 * 100.0
+
+
+def test_a_vessel_the_intended_track_runs_into_gets_its_role():
+    """Dead ahead 3.5 km, crossing from starboard to port, a vessel passes 1.6 km clear of
+    the USV's present course: no risk, no role (:meth:`RoleKeeper.update`). A plan that
+    turns 90 deg to port towards its route runs to 400 m of it: the vessel gets its
+    give-way role and a port guard at once (``admit_intended``), as the judge, which
+    classifies the encounter at its start, sees it. A plan that keeps its course admits
+    nothing."""
+    state = [0.0, 0.0, 0.0, 2.5, 0.0, 0.0]
+    vessel = _track(3500.0, 0.0, math.radians(135.0), 4.0)
+    ts = np.arange(0.0, 2000.0, 20.0)
+    north = np.column_stack([ts, 0.0 * ts, 2.5 * ts, 0.0 * ts + math.pi / 2, 0.0 * ts + 2.5])
+    east = np.column_stack([ts, 2.5 * ts, 0.0 * ts, 0.0 * ts, 0.0 * ts + 2.5])
+    for path, admitted in ((east, []), (north, [1])):
+        keeper = RoleKeeper(DOMAIN, margin_m=119.0)
+        assert keeper.update(0.0, state, vessel) == {}
+        assert keeper.admit_intended(0.0, state, vessel, path) == admitted
+        assert keeper.roles() == ({1: C.GIVE_WAY} if admitted else {})
+        assert len(keeper.planning_roles().extra) == len(admitted)
+        # admitted once: kept by the next updates, not admitted again
+        assert keeper.admit_intended(0.0, state, vessel, path) == []
+    keeper.update(20.0, [0.0, 50.0, math.pi / 2, 2.5, 0.0, 0.0],
+                  _track(3500.0 - 56.6, 56.6, math.radians(135.0), 4.0))
+    assert keeper.roles() == {1: C.GIVE_WAY}
+
+
+def test_the_intended_track_admits_a_stand_on_acting_and_only_this_meeting():
+    """Nearly the same vessel mirrored, crossing from port: admitted by the intended track (a
+    starboard turn towards it), the stand-on encounter is acted on at once (the USV is
+    turning, not keeping its course). A track that meets the vessel only after it has been
+    beyond stage 1 of it (a later meeting) admits nothing."""
+    state = [0.0, 0.0, 0.0, 2.5, 0.0, 0.0]
+    vessel = _track(3500.0, 300.0, math.radians(-135.0), 4.0)  # 5 deg to port of the bow
+    assert C.classify(0.0, 0.0, 0.0, 2.5, 3500.0, 300.0, math.radians(-135.0), 4.0) \
+        == C.STAND_ON
+    ts = np.arange(0.0, 2000.0, 20.0)
+    south = np.column_stack([ts, 0.0 * ts, -2.5 * ts, 0.0 * ts - math.pi / 2, 0.0 * ts + 2.5])
+    keeper = RoleKeeper(DOMAIN, margin_m=119.0)
+    assert keeper.update(0.0, state, vessel) == {}
+    assert keeper.admit_intended(0.0, state, vessel, south) == [1]
+    assert keeper.roles() == {1: C.ROLE_STAND_ON_ACT}
+    # a later meeting: the intended track leaves the vessel beyond stage 1 first (the
+    # USV waits, stopped, while the vessel runs 5.3 km off), then runs into it
+    vx, vy = 4.0 * math.cos(math.radians(-135.0)), 4.0 * math.sin(math.radians(-135.0))
+    ts = np.arange(0.0, 3000.0, 20.0)
+    wait = np.column_stack([ts, 0.0 * ts, 0.0 * ts, 0.0 * ts, 0.0 * ts])
+    meet = np.column_stack([ts + 3000.0, 3500.0 + vx * (ts + 3000.0),
+                            600.0 + vy * (ts + 3000.0), 0.0 * ts, 0.0 * ts + 4.0])
+    later = np.vstack([wait, meet])
+    gap = np.hypot(3500.0 + vx * later[:, 0] - later[:, 1],
+                   300.0 + vy * later[:, 0] - later[:, 2])
+    assert gap.max() > C.ColregParams().stage1_m and gap[-1] < C.ColregParams().risk_cpa_m
+    keeper = RoleKeeper(DOMAIN, margin_m=119.0)
+    keeper.update(0.0, state, vessel)
+    assert keeper.admit_intended(0.0, state, vessel, later) == []

@@ -14,6 +14,12 @@ ROS-free. :class:`RoleKeeper` is fed the USV's state and the tracks at every rep
   does, until the encounter is over: past CPA and ``release_m`` apart, or beyond
   ``stage1_m`` again; a vessel no longer tracked is forgotten; a vessel whose encounter is
   over gets no new role until it has been beyond ``stage1_m`` (one meeting, one role);
+* a vessel within ``stage1_m`` without a risk on the USV's present course gets its role
+  all the same when the plan the replan would fly runs into it (its constant-velocity track
+  within ``risk_cpa_m`` of the plan's, :meth:`RoleKeeper.admit_intended`), and the replan is
+  decided again with it (``FlightPlanner``): the rules apply to the manoeuvre that makes the
+  risk, and the judge classifies from the start of the encounter; a stand-on encounter
+  admitted so is acted on at once;
 * an encounter that begins inside the close stage (``stage2_m``) keeps the symmetric domain:
   from there the rules' wider berths cost more room than there is (on random worlds vessels
   within 1.2 km at t = 0 ran the USV into red zones it missed without them); it gets the
@@ -105,6 +111,9 @@ SIDE_GUARD_MIN_AHEAD_M = 500.0
 #: (``ColregParams.stand_on_port_deg``); parallel to the course, the strip held the USV off
 #: its route until the vessel had passed
 SIDE_GUARD_ALLOW_DEG = 10.0
+#: [s] the intended track is checked for a risk of collision at this spacing
+#: (:meth:`RoleKeeper.admit_intended`)
+INTENDED_STEP_S = 5.0
 
 
 def nearest_mode(speed: float) -> int:
@@ -378,6 +387,64 @@ class RoleKeeper:
             if vid not in seen:
                 del self.entry[vid]
         return self.roles()
+
+    def admit_intended(self, now_s: float, state, tracks, path,
+                       tracks_stamp_s: float | None = None) -> list[int]:
+        """Give a role to each vessel the USV's *intended* track would bring into a risk of
+        collision: a vessel within ``stage1_m`` (classified, :attr:`entry`) with no encounter
+        in force, whose constant-velocity track comes within ``risk_cpa_m`` of ``path`` (the
+        plan's rows ``(t [s], x, y [m], ...)``, sampled every :data:`INTENDED_STEP_S`) while
+        it stays within ``stage1_m`` of it. :meth:`update` sees only the risk on the USV's
+        present course; the rules, and the judge, apply from the start of the encounter to
+        the manoeuvre that makes the risk: on random worlds the USV started on a heading of
+        its own, turned to port towards its route and so crossed give-way vessels' bows, its
+        first alteration to port (28 of 67 flags). A stand-on encounter admitted so is acted
+        on at once (the USV is not keeping its course: it is turning to its route), with
+        the side guard against the turn to port. Returns the admitted ids (sorted)."""
+        st = np.asarray(state, dtype=np.float64).reshape(-1)
+        rows = np.asarray(path, dtype=np.float64)
+        if tracks is None or not self.entry or rows.ndim != 2 or len(rows) < 2 \
+                or st.size < 3 or not np.all(np.isfinite(st[:3])):
+            return []
+        arr = np.asarray(tracks, dtype=np.float64)
+        if arr.size == 0:
+            return []
+        arr = arr.reshape(-1, len(Track))
+        p = self.params
+        t0 = float(now_s)
+        ts = np.arange(max(t0, float(rows[0, 0])), float(rows[-1, 0]), INTENDED_STEP_S)
+        if ts.size == 0:
+            return []
+        px = np.interp(ts, rows[:, 0], rows[:, 1])
+        py = np.interp(ts, rows[:, 0], rows[:, 2])
+        stamp = t0 if tracks_stamp_s is None else float(tracks_stamp_s)
+        x, y, yaw = float(st[0]), float(st[1]), float(st[2])
+        u = float(st[3]) if st.size >= 4 and math.isfinite(st[3]) else 0.0
+        admitted = []
+        for tx, ty, tvx, tvy, _length, _beam, vid in arr:
+            if not np.all(np.isfinite((tx, ty, tvx, tvy, vid))):
+                continue
+            vid = int(vid)
+            if vid not in self.entry or vid in self.encounters or vid in self.done:
+                continue
+            d = np.hypot(tx + tvx * (ts - stamp) - px, ty + tvy * (ts - stamp) - py)
+            beyond = np.flatnonzero(d > p.stage1_m)
+            meeting = d[:beyond[0]] if beyond.size else d  # this encounter, not a later one
+            if meeting.size == 0 or float(np.min(meeting)) >= p.risk_cpa_m:
+                continue
+            kind, course, origin = self.entry[vid]
+            rng = math.hypot(tx + tvx * (t0 - stamp) - x, ty + tvy * (t0 - stamp) - y)
+            enc = self.encounters[vid] = Encounter(
+                kind, t0, close=rng <= p.stage2_m, speed_mode=nearest_mode(abs(u)),
+                course=course, origin=origin, acting=kind in STAND_ON_KINDS)
+            if kind in (HEAD_ON, GIVE_WAY):
+                enc.guard_from = (x, y, yaw)
+                enc.guard, enc.guard_edge = self._strip(
+                    yaw, (x, y), enc.guard_edge, x, y, GUARD_MIN_LENGTH_M)
+            if kind == STAND_ON and relative_bearing(x, y, yaw, tx, ty) > 180.0:
+                enc.side_guard = self._side_guard(enc, x, y, SIDE_GUARD_MIN_AHEAD_M)
+            admitted.append(vid)
+        return sorted(admitted)
 
     def _side_guard(self, enc: Encounter, x: float, y: float, ahead: float) -> PortGuard:
         """The strip to port of the line :data:`SIDE_GUARD_ALLOW_DEG` to port of the

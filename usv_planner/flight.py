@@ -211,6 +211,11 @@ class FlightPlanner:
            (:meth:`_from_state`): ``nominal``, ``escape``, ``least_risk`` or ``no_plan``;
            when the COLREG roles leave no plan or only an escape or least-risk one, once
            more with the guards alone, then without any role (:meth:`_looser`).
+
+        Then, before the plan is flown: when it would run into a vessel within stage 1 that
+        has no COLREG role (no risk on the USV's present course), that vessel gets its role
+        (:meth:`RoleKeeper.admit_intended`) and steps 1-3 are decided again from the same
+        plan in force.
         """
         k = self._count if index is None else int(index)
         self._count = k + 1
@@ -227,6 +232,20 @@ class FlightPlanner:
             return res
 
         goal_t = None if goal is None else (float(goal[0]), float(goal[1]))
+        before = (self._current, self._goal, self._memory)
+        flight = self._decide(now_s, state, ask, goal_t)
+        # look before the leap: a plan that would bring a vessel it has no role for into a
+        # risk of collision gives that vessel its role, and the replan is decided again
+        # (a few times at most: each round admits at least one vessel)
+        while self.role_keeper is not None and flight.ok and self.role_keeper.admit_intended(
+                now_s, state, tracks, flight.path, tracks_stamp_s):
+            self._current, self._goal, self._memory = before
+            self._roles = self.role_keeper.planning_roles()
+            flight = self._decide(now_s, state, ask, goal_t)
+        return flight
+
+    def _decide(self, now_s: float, state, ask, goal_t) -> Flight:
+        """The outcome of one replan (:meth:`replan`'s steps 1-3) with ``self._roles``."""
         cur = self._current if goal_t == self._goal else None
         dev, commit = self._where_on(cur, now_s, state, goal_t)
         flight = None
