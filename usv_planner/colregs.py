@@ -60,7 +60,8 @@ ROS-free. :class:`RoleKeeper` is fed the USV's state and the tracks at every rep
   close), before CPA and with the vessel on its port side, a *side guard*
   (:meth:`RoleKeeper.side_guards`, a strip like the port guard) lies to port of the line
   :data:`SIDE_GUARD_ALLOW_DEG` to port of the course the USV had when the close stage began
-  (when it came within ``stage2_m``, the judge's reference; or when the encounter began),
+  (when it came within ``stage2_m``, stricter than the judge's reference, the course at
+  the start; or when the encounter began),
   centred on the USV and reaching its run to the predicted CPA ahead: a plan heading more
   than that to port runs into it (the judge's ``stand_on_port``, Rule 17(c));
 * a replan that finds no plan with the roles, or only an escape or least-risk one, plans with
@@ -371,8 +372,12 @@ class RoleKeeper:
                 enc.acting = close and 0.0 < tcpa and dcpa < reach
             if enc.kind == STAND_ON and not enc.close and not enc.in_close_stage \
                     and rng <= p.stage2_m:
-                # the close stage begins: the judge counts a stand-on's port turns from the
-                # course it has now (it may have turned since for another vessel)
+                # the close stage begins: the side guard is laid from the course the USV
+                # has now (it may have turned since for another vessel). The judge counts
+                # port turns from the course at the start, which allows more; laid from
+                # that course, the guard let the plan head 10 deg to port of it and the
+                # autopilot's overshoot cross the judge's 15 deg (suite seeds 0-15: 18/320
+                # violated against 10/319)
                 enc.in_close_stage = True
                 enc.course, enc.origin, enc.side_edge = yaw, (x, y), math.inf
             enc.side_guard = None

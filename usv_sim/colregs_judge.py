@@ -15,9 +15,11 @@ evaluates each encounter once (:meth:`ColregJudge.evaluate`):
   starboard (the vessel on the USV's starboard side at CPA); ``port_first`` -- head-on or
   give-way crossing whose first alteration of course (>= ``detectable_deg`` from the course at
   the start, before CPA) is to port; ``ahead`` -- give-way crossing that crossed the vessel's
-  track line ahead of its bow; ``stand_on_port`` -- crossing stand-on that altered course to
-  port by ``stand_on_port_deg`` or more, from the course it had when the close stage began
-  (or the start), between then and CPA (Rule 17(c)).
+  track line ahead of its bow; ``stand_on_port`` -- crossing stand-on heading
+  ``stand_on_port_deg`` or more to port of the course it had at the start of the encounter,
+  at any time from the start of the close stage to CPA while the vessel is on its port side
+  (Rule 17(c); coming back to that course after a starboard turn for another vessel is no
+  port turn).
 * **Rule scores** in [0, 1], our reading of Hagen et al. 2023 (Ocean Engineering 115991; SPEC
   §8) with the ranges of :class:`usv_interfaces_py.colregs.ColregParams`:
   range score ``S_r`` of the hull-to-hull CPA distance (1 at or beyond ``preferred_m``, 0.8 at
