@@ -345,13 +345,7 @@ class RoleKeeper:
                 continue
             if enc is None:
                 if rng <= p.stage1_m and 0.0 < tcpa < math.inf and dcpa < p.risk_cpa_m:
-                    kind, course, origin = self.entry[vid]
-                    enc = self.encounters[vid] = Encounter(
-                        kind, float(now_s), close=rng <= p.stage2_m,
-                        speed_mode=nearest_mode(math.hypot(vx, vy)), course=course,
-                        origin=origin)
-                    if kind in (HEAD_ON, GIVE_WAY):  # close or not: a strip takes no room
-                        enc.guard_from = (x, y, yaw)
+                    enc = self._begin(vid, now_s, rng, math.hypot(vx, vy), x, y, yaw)
                 else:
                     continue
             if enc.guard_from is not None:
@@ -437,19 +431,31 @@ class RoleKeeper:
             meeting = d[:beyond[0]] if beyond.size else d  # this encounter, not a later one
             if meeting.size == 0 or float(np.min(meeting)) >= p.risk_cpa_m:
                 continue
-            kind, course, origin = self.entry[vid]
             rng = math.hypot(tx + tvx * (t0 - stamp) - x, ty + tvy * (t0 - stamp) - y)
-            enc = self.encounters[vid] = Encounter(
-                kind, t0, close=rng <= p.stage2_m, speed_mode=nearest_mode(abs(u)),
-                course=course, origin=origin, acting=kind in STAND_ON_KINDS)
-            if kind in (HEAD_ON, GIVE_WAY):
-                enc.guard_from = (x, y, yaw)
+            enc = self._begin(vid, t0, rng, abs(u), x, y, yaw, acting=True)
+            kind = enc.kind
+            if enc.guard_from is not None:
                 enc.guard, enc.guard_edge = self._strip(
                     yaw, (x, y), enc.guard_edge, x, y, GUARD_MIN_LENGTH_M)
             if kind == STAND_ON and relative_bearing(x, y, yaw, tx, ty) > 180.0:
                 enc.side_guard = self._side_guard(enc, x, y, SIDE_GUARD_MIN_AHEAD_M)
             admitted.append(vid)
         return sorted(admitted)
+
+    def _begin(self, vid: int, now_s: float, rng: float, speed: float, x: float, y: float,
+               yaw: float, acting: bool = False) -> Encounter:
+        """Put vessel ``vid``'s encounter in force at ``now_s`` [s], classified as it was
+        when it came within ``stage1_m`` (:attr:`entry`), ``rng`` [m] off, the USV at (x, y)
+        [m] on ``yaw`` [rad] at ``speed`` [m/s]; a give-way kind gets its port guard's line
+        (close or not: a strip takes no room), a stand-on kind ``acting`` at once if asked."""
+        kind, course, origin = self.entry[vid]
+        enc = self.encounters[vid] = Encounter(
+            kind, float(now_s), close=rng <= self.params.stage2_m,
+            speed_mode=nearest_mode(speed), course=course, origin=origin,
+            acting=acting and kind in STAND_ON_KINDS)
+        if kind in (HEAD_ON, GIVE_WAY):
+            enc.guard_from = (x, y, yaw)
+        return enc
 
     def _side_guard(self, enc: Encounter, x: float, y: float, ahead: float) -> PortGuard:
         """The strip to port of the line :data:`SIDE_GUARD_ALLOW_DEG` to port of the
