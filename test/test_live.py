@@ -348,3 +348,45 @@ def test_a_volatile_publisher_is_served_after_a_switch_to_volatile(rclpy_context
         bridge.close()
         if node is not None:
             node.destroy_node()
+
+
+def test_close_serves_what_the_subscriptions_still_hold(rclpy_context):
+    """Nothing lost on shutdown: a burst the executor cannot keep up with (at 100x real time
+    the nodes publish /usv/odom, /obstacles/tracks and /usv/power at 1000 messages per wall
+    second each), the bridge closed as soon as the publisher is done: every message of the
+    burst is still logged, because :meth:`LiveBridge.close` first drains the subscriptions.
+    The only wait is for the first message (DDS discovery; a 60 s bound that only a failure
+    reaches)."""
+    import time
+
+    import rclpy
+    from std_msgs.msg import Float64MultiArray
+
+    from usv_tools.live import SUBSCRIPTION_DEPTH
+
+    burst = SUBSCRIPTION_DEPTH - 1  # what the bridge's keep-last queue holds
+    qos = tp.publisher_qos(tp.POWER)
+    qos.depth = SUBSCRIPTION_DEPTH  # the writer keeps the burst for the reliable reader
+    bridge = LiveBridge(port=0, topics=(tp.POWER,))
+    node = None
+    try:
+        bridge.start()
+        node = rclpy.create_node('live_test_burst', context=rclpy_context)
+        pub = node.create_publisher(Float64MultiArray, tp.POWER, qos)
+        deadline = time.monotonic() + 60.0
+        sent = 0
+        while bridge.counts[tp.POWER] == 0:  # matched
+            assert time.monotonic() < deadline, 'the bridge never got a first message'
+            pub.publish(Float64MultiArray(data=[-1.0]))
+            sent += 1
+            time.sleep(0.02)
+        for i in range(burst):
+            pub.publish(Float64MultiArray(data=[float(i)]))
+        sent += burst
+        queued = sent - bridge.counts[tp.POWER]
+    finally:
+        bridge.close()
+        if node is not None:
+            node.destroy_node()
+    assert queued > 0  # the burst was still queued when close began: the case under test
+    assert bridge.counts[tp.POWER] == sent

@@ -64,6 +64,10 @@ BACKLOG = 4096
 #: /obstacles/tracks and /usv/power come at 1000 messages per wall second each, and a
 #: keep-last queue overwrites what the executor has not taken yet
 SUBSCRIPTION_DEPTH = 5000
+#: [s wall] on close, the bridge forwards what its subscriptions still hold until they have
+#: handed over nothing for this long (at most :data:`DRAIN_MAX_S`)
+DRAIN_IDLE_S = 0.3
+DRAIN_MAX_S = 10.0
 _TIME_BROADCAST_S = 0.05  # [s wall] at most 20 time updates a second
 #: topics whose message starts with a std_msgs/Header: in little-endian CDR its stamp (int32
 #: sec, uint32 nanosec) follows the 4-byte encapsulation header
@@ -130,6 +134,10 @@ class LiveBridge:
         return self
 
     def close(self) -> None:
+        """Stop: first hand over what the subscriptions still hold (:meth:`drain`), then shut
+        the subscriptions and the server down."""
+        if self._thread is not None and self._thread.is_alive():
+            self.drain()
         ctx, self._ctx = self._ctx, None
         if ctx is not None:
             try:
@@ -148,6 +156,23 @@ class LiveBridge:
         if self._server is not None:
             server, self._server = self._server, None
             server.stop()
+
+    def drain(self, idle_s: float = DRAIN_IDLE_S, max_s: float = DRAIN_MAX_S) -> int:
+        """Wait until the subscriptions have handed over nothing for ``idle_s`` [s wall] (at
+        most ``max_s``): at 100x real time the executor runs behind the publishers, and what
+        their last seconds sent is still queued when the nodes end. Returns the messages
+        logged meanwhile."""
+        start = last = sum(self.counts.values())
+        t_last = t0 = time.monotonic()
+        while time.monotonic() - t0 < max_s:
+            time.sleep(0.05)
+            n = sum(self.counts.values())
+            now = time.monotonic()
+            if n != last:
+                last, t_last = n, now
+            elif now - t_last >= idle_s:
+                break
+        return last - start
 
     def __enter__(self) -> LiveBridge:
         return self.start()
