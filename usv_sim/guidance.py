@@ -8,7 +8,8 @@ Delta); on the planner's fillets it starts the turn before the arc does). Steeri
 current segment alone (Fossen's straight-line form) let the ship swing wide of every fillet
 and come back across the path: a 27 deg turn and back at 2.5 m/s overshot the final course by
 19 deg, which the COLREG judge reads as a turn to port (bench/bench_tracking.py section 6:
-the worst distance to a flyable path 74.5 m with it, 47.5 m along the path).
+the worst distance to a flyable path 74.5 m with it, 31 m along the path with the longer
+lookahead it allows, :class:`GuidanceGains`).
 
 The path is the planner's rows ``(t [s], x [m], y [m], heading [rad], speed [m/s])`` in the
 ENU ``map`` frame. The speed reference of a segment is its planned speed, segment length /
@@ -55,9 +56,12 @@ class GuidanceGains:
     """
 
     # Tuned with bench/bench_tracking.py: lookahead 120 m, kp 1.5, td 12 s held a +-40 m limit
-    # cycle on a straight line at 2.5 m/s; these hold it within 3.4 m and track the turns of
-    # that bench 15 % closer (the turns themselves stay 29-60 m off: the hull's limits).
-    lookahead_m: float = 150.0
+    # cycle on a straight line at 2.5 m/s; kp 6, td 8 s hold it within 3.4 m. With the LOS
+    # point along the path, a lookahead of 250 m (150 m before it) holds it within 0.6 m,
+    # halves the distance to the bench's turns (sections 4 and 6: the worst distance to a
+    # flyable path 31 m) and leaves a turn and back to the course 5-6 deg past it (19 deg at
+    # 150 m with the LOS point on the segment); 300 m and more cut the 63 deg turns wider.
+    lookahead_m: float = 250.0
     accept_m: float = 60.0
     kp: float = 6.0
     td: float = 8.0
