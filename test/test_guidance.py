@@ -72,56 +72,5 @@ def test_a_disturbance_at_speed_settles_instead_of_weaving(speed, y0, heading_de
 
 def test_without_the_limit_the_hull_weaves_at_speed():
     # the same check fails with the limit lifted: what the test above guards against
-    # (a +-54 deg, +-47 m weave with the LOS point along the path: bench_tracking section 7)
     yaw, off, _ = _straight(5.0, 60.0, gains=GuidanceGains(rudder_speed=1e9))
-    assert yaw > 20.0 and off > 20.0
-
-
-def _fillet_turn_and_back(speed: float, cells: int = 4):
-    """The planner's flyable path of a grid plan that turns 26.6 deg to starboard (``cells``
-    knight moves) and back to its course, at ``speed``; flown from its start: (the largest
-    heading to port of that course [deg] after the turn back began, the largest distance to
-    the path [m])."""
-    from usv_planner.flight import vessel_defaults
-    from usv_planner.smoothing import smooth_path
-    pts = [(100.0 * i, 0.0) for i in range(6)]
-    for _ in range(cells):
-        pts.append((pts[-1][0] + 200.0, pts[-1][1] - 100.0))
-    for _ in range(20):
-        pts.append((pts[-1][0] + 100.0, pts[-1][1]))
-    rows = [(0.0, *pts[0], 0.0, speed)]
-    for a, b in zip(pts, pts[1:]):
-        rows.append((rows[-1][0] + math.dist(a, b) / speed, *b,
-                     math.atan2(b[1] - a[1], b[0] - a[0]), speed))
-    rows = smooth_path(np.array(rows), vessel_defaults(P)[1])
-    rows[:, 1:3] += (5000.0, 5000.0)
-    sc = load_scenario(ROOT / 'config' / 'workspace1.yaml')
-    sc = replace(sc, static_obstacles=np.zeros((0, 3)), vessels=(),
-                 start=(*rows[0, 1:3], 0.0, speed), goal=tuple(rows[-1, 1:3]))
-    sim = Simulation(sc, P)
-    sim.set_plan(rows)
-    back = rows[int(np.flatnonzero(np.diff(rows[:, 3]) > 1e-6)[0]), 0]  # the turn back
-    port = dist = 0.0
-    while sim.time < rows[-1, 0] - 20.0:
-        sim.step()
-        x, y = sim.pose[:2]
-        a, b = rows[:-1, 1:3], rows[1:, 1:3]
-        ab = b - a
-        f = np.clip(((np.array([x, y]) - a) * ab).sum(1) / np.maximum((ab * ab).sum(1), 1e-12),
-                    0.0, 1.0)
-        dist = max(dist, float(np.min(np.hypot(*(np.array([x, y]) - a - f[:, None] * ab).T))))
-        if sim.time >= back:
-            port = max(port, math.degrees(float(sim.pose[2])))
-    return port, dist
-
-
-@pytest.mark.parametrize('speed', [2.5, 5.0])
-def test_a_turn_and_back_to_the_course_does_not_overshoot_to_port(speed):
-    """The LOS point along the path starts each fillet before the arc: coming back to its
-    course after a starboard turn (a stand-on vessel's, a give-way's), the ship ends within
-    the COLREG judge's stand-on limit of that course; steering by the segment it was on, it
-    swung wide of the fillets and came back across the path, 19 deg to port at 2.5 m/s."""
-    from usv_interfaces_py.colregs import ColregParams
-    port, dist = _fillet_turn_and_back(speed)
-    assert port < ColregParams().stand_on_port_deg
-    assert dist < 50.0
+    assert yaw > 20.0 and off > 50.0
