@@ -354,7 +354,8 @@ def test_close_serves_what_the_subscriptions_still_hold(rclpy_context):
     """Nothing lost on shutdown: a burst the executor cannot keep up with (at 100x real time
     the nodes publish /usv/odom, /obstacles/tracks and /usv/power at 1000 messages per wall
     second each), the bridge closed as soon as the publisher is done: every message of the
-    burst is still logged, because :meth:`LiveBridge.close` first drains the subscriptions.
+    burst is still logged, because ``LiveBridge.close(drain=True)`` (what ``usv_demo`` calls
+    once the nodes have ended) first drains the subscriptions.
     The only wait is for the first message (DDS discovery; a 60 s bound that only a failure
     reaches)."""
     import time
@@ -385,7 +386,7 @@ def test_close_serves_what_the_subscriptions_still_hold(rclpy_context):
         sent += burst
         queued = sent - bridge.counts[tp.POWER]
     finally:
-        bridge.close()
+        bridge.close(drain=True)  # as usv_demo closes it, the nodes done
         if node is not None:
             node.destroy_node()
     assert queued > 0  # the burst was still queued when close began: the case under test

@@ -708,7 +708,7 @@ def main(argv: list[str] | None = None) -> int:
         for f in logs.values():
             f.close()
         if live is not None:
-            live.close()
+            live.close(drain=True)  # the nodes are gone: serve what is still queued
             print(f'usv_demo: served live: {dict(sorted(live.counts.items()))}',
                   file=sys.stderr)
     if stopped is not None and stopped.signum != signal.SIGINT:

@@ -133,10 +133,12 @@ class LiveBridge:
         self._thread.start()
         return self
 
-    def close(self) -> None:
-        """Stop: first hand over what the subscriptions still hold (:meth:`drain`), then shut
-        the subscriptions and the server down."""
-        if self._thread is not None and self._thread.is_alive():
+    def close(self, *, drain: bool = False) -> None:
+        """Stop the subscriptions and the server; with ``drain`` (the nodes have ended, as at
+        the end of a ``usv_demo`` run), first hand over what the subscriptions still hold
+        (:meth:`drain`). Without it (``usv_live``'s Ctrl-C while nodes still publish, where a
+        drain would last its whole bound) what is queued is dropped."""
+        if drain and self._thread is not None and self._thread.is_alive():
             self.drain()
         ctx, self._ctx = self._ctx, None
         if ctx is not None:
