@@ -440,6 +440,26 @@ def test_record_is_complete_after_signal(start_sim, listener, tmp_path, sig):
     assert summary['first_plan_s'] == pytest.approx(HOLD_T)
 
 
+def test_wait_for_live_holds_the_clock_until_the_bridge_matched(start_sim, listener):
+    """usv_demo --foxglove: the clock stays at t = 0 while the planner's side is matched but the
+    live bridge is not (without it the hold ends a second after the match), and moves on once
+    a bridge has matched every topic of the simulator's it serves: a bridge matched after
+    the clock started lost the run's first 30-80 s of sim time."""
+    from usv_tools.live import LiveBridge
+
+    start_sim(scenario=str(WS1), real_time_factor=50.0, publish_rate=PUBLISH_RATE,
+              wait_for_live=True)
+    assert listener.spin_until(lambda: listener.msgs[topics.ODOM])
+    t_matched = time.monotonic()
+    # the planner's inputs matched: without wait_for_live the clock would move on after 1 s
+    listener.spin_until(lambda: listener.sim_time() > 0.0 or time.monotonic() > t_matched + 4.0)
+    assert listener.sim_time() == 0.0
+    with LiveBridge(port=0) as bridge:
+        assert listener.spin_until(lambda: listener.sim_time() >= HOLD_T - 1e-9)
+        # it has been served from t = 0 on
+        assert bridge.counts[topics.ODOM] >= 1
+
+
 def test_time_limit_exits_0_with_summary(start_sim, tmp_path):
     bag_dir = tmp_path / 'run'
     # no plan and no wait for one: the clock runs from the start (the USV brakes)

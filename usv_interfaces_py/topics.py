@@ -59,6 +59,7 @@ __all__ = [
     'GOAL',
     'LATCHED_TOPICS',
     'LIVE_BRIDGE_NODE',
+    'LIVE_TOPICS',
     'MAP_FRAME',
     'HISTORY_TOPICS',
     'MARKERS',
@@ -125,6 +126,11 @@ LATCHED_TOPICS: frozenset[str] = frozenset({STATIC, PLAN})
 #: (:data:`HISTORY_QOS`) while their subscriptions stay volatile (:data:`DEFAULT_QOS`): the
 #: live view's topics that are not latched (see the module docstring).
 HISTORY_TOPICS: frozenset[str] = frozenset({ODOM, TRACKS, MARKERS, SCENE, DIAGNOSTICS, POWER})
+
+#: What the live bridge (``usv_tools.live``, node :data:`LIVE_BRIDGE_NODE`) serves: SPEC §4's
+#: topics and the simulator's scene (a simulator given ``wait_for_live`` holds its clock
+#: until the bridge has matched its share of them)
+LIVE_TOPICS: tuple[str, ...] = (ODOM, TRACKS, STATIC, PLAN, MARKERS, SCENE, DIAGNOSTICS, POWER)
 
 DEFAULT_DEPTH = 10
 

@@ -479,18 +479,31 @@ class SimulatorNode(Node):
         return (len(infos) > bridges
                 and self._pubs[topic].get_subscription_count() > bridges)
 
+    def _live_matched(self) -> bool:
+        """Whether the live bridge (``wait_for_live``) is matched on every topic of ours it
+        serves: it shows in the graph on each, and each publisher counts every subscriber the
+        graph shows."""
+        for topic in (t for t in tp.LIVE_TOPICS if t in self._pubs):
+            infos = self.get_subscriptions_info_by_topic(topic)
+            if not any(i.node_name == tp.LIVE_BRIDGE_NODE for i in infos) \
+                    or self._pubs[topic].get_subscription_count() < len(infos):
+                return False
+        return True
+
     def _hold_for_first_plan(self) -> None:
         """Readiness (SPEC §7): hold the clock, the traffic and the USV until the first plan
         arrives or the planner reports on /diagnostics (at most ``wait_for_plan`` wall
         seconds), so a cold JIT compile in the planner changes no outcome; a planner that
         reports without a plan (no goal yet) gets its clock, the USV staying frozen at the
-        start until the first plan. The start state (t = 0) is re-published every 0.25 s wall until
-        /usv/odom and /obstacles/tracks have subscribers (the live bridge's not counted:
-        :meth:`_consumer_matched`), and once more a second later (DDS
-        may drop what is published before a subscriber is matched), so that the planner holds
-        the inputs of its replan 0 (for t = 0); then the clock moves one publish period on,
-        the USV frozen, and stands still there: inputs stamped after t = 0 are what lets the
-        planner's stamp-driven schedule run replan 0. A valid plan that arrives ends the
+        start until the first plan. The start state (t = 0) is re-published every 0.25 s wall
+        until /usv/odom and /obstacles/tracks have subscribers (the live bridge's not counted:
+        :meth:`_consumer_matched`) and, with ``wait_for_live``, the live bridge is matched on
+        every topic it serves (:meth:`_live_matched`: at 100x real time a bridge matched
+        0.3-0.8 s wall late lost the run's first 30-80 s of sim time), and once more a second
+        later (DDS may drop what is published before a subscriber is matched), so that the
+        planner holds the inputs of its replan 0 (for t = 0); then the clock moves one
+        publish period on, the USV frozen, and stands still there: inputs stamped after t = 0
+        are what lets the planner's stamp-driven schedule run replan 0. A valid plan that arrives ends the
         waiting for subscribers at once (a planner without a tracks subscription does not hold
         the clock for ``wait_for_plan``)."""
         cfg, sim = self.config, self.sim
@@ -503,7 +516,8 @@ class SimulatorNode(Node):
             if arrived:  # a valid plan is in: no more waiting on subscribers
                 break
             if matched_at is None and self._consumer_matched(ODOM) \
-                    and self._consumer_matched(TRACKS):
+                    and self._consumer_matched(TRACKS) \
+                    and (not cfg.wait_for_live or self._live_matched()):
                 matched_at = now
             if matched_at is not None and now - matched_at >= 1.0:
                 break

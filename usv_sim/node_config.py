@@ -56,6 +56,10 @@ PARAMETERS: tuple[Param, ...] = (
           'or the planner reports on /diagnostics, for at most this long [s wall] (a cold JIT '
           'compile then changes nothing); the USV then stays frozen until the first plan; 0 = '
           'do not wait', 0.0, 1.0e7),
+    Param('wait_for_live', False,
+          'while holding for the first plan (wait_for_plan), also wait until the live bridge '
+          '(usv_demo --foxglove) has matched every topic it serves: a bridge matched after '
+          'the clock started gets only the last messages its transient-local history keeps'),
     Param('goal_tolerance', 0.0,
           'distance to the goal that counts as reached [m]; 0 = one USV length (SPEC §7)',
           0.0, 1.0e5),
@@ -103,6 +107,7 @@ class SimulatorConfig:
     tracker_sigma_vel: float
     seed: int
     wait_for_plan: float
+    wait_for_live: bool
     goal_tolerance: float
     plan_max_age: float
     lockstep_period: float

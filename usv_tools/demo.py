@@ -659,7 +659,8 @@ def main(argv: list[str] | None = None) -> int:
         'time_limit': args.time_limit, 'exit_on_finish': True, 'record': str(sim_bag),
         'summary_path': str(out / 'simulator_summary.json'), 'seed': args.seed,
         'run_id': run_id,
-        'wait_for_plan': 600.0, 'traffic': args.traffic,
+        'wait_for_plan': 600.0, 'wait_for_live': args.foxglove is not None,
+        'traffic': args.traffic,
         'lockstep_period': 0.0 if args.no_lockstep else args.replan_period})
     logs = {name: open(out / f'{name}.log', 'w') for name in ('planner', 'simulator')}
     pace = (f'real-time factor {args.real_time_factor:g}' if args.real_time_factor > 0

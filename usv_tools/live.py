@@ -53,8 +53,7 @@ from .cli import Parser, port
 __all__ = ['BRIDGED_TOPICS', 'DEFAULT_PORT', 'LiveBridge', 'main']
 
 #: what the bridge serves (SPEC §4's topics, and the simulator's scene)
-BRIDGED_TOPICS: tuple[str, ...] = (tp.ODOM, tp.TRACKS, tp.STATIC, tp.PLAN, tp.MARKERS,
-                                   tp.SCENE, tp.DIAGNOSTICS, tp.POWER)
+BRIDGED_TOPICS: tuple[str, ...] = tp.LIVE_TOPICS
 #: the Foxglove WebSocket protocol's usual port (the app's default connection)
 DEFAULT_PORT = 8765
 #: messages buffered per client before the server drops the oldest (foxglove-sdk's
