@@ -503,9 +503,9 @@ class SimulatorNode(Node):
         later (DDS may drop what is published before a subscriber is matched), so that the
         planner holds the inputs of its replan 0 (for t = 0); then the clock moves one
         publish period on, the USV frozen, and stands still there: inputs stamped after t = 0
-        are what lets the planner's stamp-driven schedule run replan 0. A valid plan that arrives ends the
-        waiting for subscribers at once (a planner without a tracks subscription does not hold
-        the clock for ``wait_for_plan``)."""
+        are what lets the planner's stamp-driven schedule run replan 0. A valid plan that
+        arrives ends the waiting for subscribers at once (a planner without a tracks
+        subscription does not hold the clock for ``wait_for_plan``)."""
         cfg, sim = self.config, self.sim
         deadline = time.monotonic() + cfg.wait_for_plan
         matched_at = None
