@@ -286,6 +286,39 @@ def flyable_tracking(params, sc) -> dict:
             for name, moves in GRID_SEQUENCES.items() for s in FLY_SPEEDS}, radius
 
 
+# -- 8. heading overshoot on a single turn --------------------------------------------------
+#: single port turns onto an east-going line: (turn [deg], the move in cells before it)
+OVERSHOOT_TURNS = ((27, (2, -1)), (45, (1, -1)), (63, (1, -2)), (90, (0, -1)))
+OVERSHOOT_SPEEDS = (2.5, 5.0)  # [m/s]
+
+
+def turn_overshoot(params, sc, move, s: float, gains: GuidanceGains = GuidanceGains()
+                   ) -> float:
+    """[deg] The heading's largest excursion past east (to port) when the ship flies the
+    flyable path of 6 grid ``move`` s then 20 cells east at ``s``: how far past its new
+    course a port turn takes it (the judge counts a stand-on's port turn of 15 deg)."""
+    _, radius = vessel_defaults(params)
+    pts = [(0.0, 0.0)]
+    for _ in range(6):
+        pts.append((pts[-1][0] + 100.0 * move[0], pts[-1][1] + 100.0 * move[1]))
+    for _ in range(20):
+        pts.append((pts[-1][0] + 100.0, pts[-1][1]))
+    grid = [(0.0, *pts[0], math.atan2(move[1], move[0]), s)]
+    for a, b in zip(pts, pts[1:]):
+        grid.append((grid[-1][0] + math.dist(a, b) / s, *b,
+                     math.atan2(b[1] - a[1], b[0] - a[0]), s))
+    rows = smooth_path(np.array(grid), radius)
+    rows[:, 1:3] += 0.5 * np.array([sc.bounds[0] + sc.bounds[1], sc.bounds[2] + sc.bounds[3]])
+    sim = Simulation(_open_water(sc, (*rows[0, 1:3], rows[0, 3], rows[0, 4]),
+                                 tuple(rows[-1, 1:3])), params, gains=gains)
+    sim.set_plan(rows)
+    most = -math.inf
+    while sim.time < rows[-1, 0] - END_MARGIN:
+        sim.step()
+        most = max(most, math.degrees(sim.pose[2]))
+    return most
+
+
 # -- 5. straight line -----------------------------------------------------------------------
 def straight_offset(params, sc, s: float, gains: GuidanceGains, duration: float = 700.0,
                     window: float = 250.0) -> float:
@@ -396,6 +429,12 @@ def main() -> None:
         rows.append(row)
     _table(['speed [m/s]', '60 m off: heading', '60 m off: offset', '20 deg off: heading',
             '20 deg off: offset'], rows)
+
+    print('## 8. Heading overshoot: a single port turn of the flyable path onto a line; the '
+          'heading\'s largest excursion past the new course [deg]\n')
+    _table(['speed [m/s]'] + [f'{turn} deg' for turn, _ in OVERSHOOT_TURNS],
+           [[f'{sp:g}'] + [f'{turn_overshoot(params, sc, move, sp):.1f}'
+                           for _, move in OVERSHOOT_TURNS] for sp in OVERSHOOT_SPEEDS])
 
     worst = max(track, key=track.get)
     best = min(track, key=track.get)
