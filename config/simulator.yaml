@@ -34,6 +34,9 @@ simulator_node:
     # at most this long [s wall], so a cold JIT compile in the planner changes nothing.
     # 0 = do not wait (no plan: slow to a stop).
     wait_for_plan: 600.0
+    # While holding for the first plan, also wait until the live bridge (usv_demo --foxglove
+    # sets this) has matched every topic of the simulator's it serves.
+    wait_for_live: false
     # Distance to the goal that counts as reached [m]; 0 = one USV length (87.9 m at 1:70).
     goal_tolerance: 0.0
     # A /plan stamped (header) more than this before the sim time, or whose poses all lie
