@@ -50,6 +50,7 @@ def _square_and_pid(x):
 # Tests run in file order; the two below start their own workers before the module's
 # cluster fixture exists, so that no more than two worker processes run at a time.
 
+@pytest.mark.cluster
 def test_by_value_ships_a_function_a_worker_cannot_import(tmp_path):
     """A worker started elsewhere (``dask worker``, without test/ on its path) cannot import
     this module: with by_value a job of it runs there; without, it fails (dask's worker
@@ -80,6 +81,7 @@ def test_by_value_ships_a_function_a_worker_cannot_import(tmp_path):
     assert plain.failures[0].error.startswith('KilledWorker'), plain.failures
 
 
+@pytest.mark.cluster
 def test_two_local_clusters_do_not_race_for_a_port():
     """No dashboard, and the scheduler's HTTP routes on a random loopback port: two clusters
     at once give no 'Port 8787 is already in use' warning, and nothing listens beyond
@@ -100,6 +102,7 @@ def _fingerprinted(path: Path) -> tuple[str, str]:
     return str(path), scenario_fingerprint(load_scenario(path))
 
 
+@pytest.mark.cluster
 def test_plan_jobs_on_a_local_cluster_equal_serial():
     file, fp = _fingerprinted(ROOT / 'config' / 'workspace1.yaml')
     jobs = [PlanJob(file, fp, False, alg, seed, 15, 'numba')
@@ -169,6 +172,7 @@ def _attempts(d: Path, i: int) -> int:
     return len((d / f'attempts_{i}').read_text().splitlines())
 
 
+@pytest.mark.cluster
 def test_a_raise_and_a_dead_worker_are_reported_and_retried(cluster, tmp_path):
     jobs = [(i, str(tmp_path)) for i in (0, 1, 2, 4, 5)]   # no always-failing job 3
     out = io.StringIO()
@@ -187,12 +191,14 @@ def test_a_raise_and_a_dead_worker_are_reported_and_retried(cluster, tmp_path):
     assert pids[0] != pids[1]
 
 
-@pytest.mark.parametrize('where', ['cluster', 'serial'])
-def test_a_job_that_always_fails_is_a_failure_and_the_others_are_kept(where, cluster,
+@pytest.mark.parametrize('where', [pytest.param('cluster', marks=pytest.mark.cluster),
+                                   'serial'])
+def test_a_job_that_always_fails_is_a_failure_and_the_others_are_kept(where, request,
                                                                       tmp_path):
     jobs = [(i, str(tmp_path)) for i in (0, 3, 4)]
     out = io.StringIO()
-    res = batch.run_jobs(_flaky, jobs, scheduler=cluster if where == 'cluster' else 'serial',
+    scheduler = request.getfixturevalue('cluster') if where == 'cluster' else 'serial'
+    res = batch.run_jobs(_flaky, jobs, scheduler=scheduler,
                          retries=2, progress=out, label=lambda job: f'job{job[0]}',
                          by_value=[THIS])
     text = out.getvalue()
@@ -222,6 +228,7 @@ def test_bad_options_are_refused():
         batch.run_jobs(abs, [1], retries=-1)
 
 
+@pytest.mark.cluster
 def test_closed_loop_bench_lists_failed_runs_and_exits_1(tmp_path):
     """Every run raises in its worker (an unknown algorithm): reported, retried, listed."""
     out = subprocess.run(
