@@ -102,7 +102,6 @@ class LiveBridge:
     def start(self) -> LiveBridge:
         import foxglove
         import rclpy
-        from rclpy.executors import SingleThreadedExecutor
 
         from usv_interfaces_py.recording import message_definition
 
@@ -125,7 +124,7 @@ class LiveBridge:
         self._node = rclpy.create_node(tp.LIVE_BRIDGE_NODE, context=self._ctx)
         for topic in self.topics:
             self._subscribe(topic, transient=self._publishers_offer_history(topic))
-        self._exec = SingleThreadedExecutor(context=self._ctx)
+        self._exec = _executor(self._ctx)
         self._exec.add_node(self._node)
         self._thread = threading.Thread(target=self._spin, name='usv-live-bridge',
                                         daemon=True)
@@ -270,6 +269,20 @@ class LiveBridge:
         if now - self._last_time_wall >= _TIME_BROADCAST_S and self._server is not None:
             self._last_time_wall = now
             self._server.broadcast_time(sim_ns)
+
+
+def _executor(context):
+    """The bridge's executor: rclpy's EventsExecutor (C++, ``rclpy.experimental``) where this
+    rclpy has it, else a SingleThreadedExecutor. At 100x real time the bridge takes about
+    3,000 messages per wall second; a raw subscription's callback cost 292 us of CPU per
+    message under the SingleThreadedExecutor and 47 us under the EventsExecutor, on two cores
+    the simulator and the planner share (``bench/bench_live.py`` measures the whole)."""
+    try:
+        from rclpy.experimental import EventsExecutor
+    except ImportError:  # an rclpy without it
+        from rclpy.executors import SingleThreadedExecutor
+        return SingleThreadedExecutor(context=context)
+    return EventsExecutor(context=context)
 
 
 def _no_signal_handlers():
