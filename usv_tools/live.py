@@ -274,9 +274,9 @@ class LiveBridge:
 def _executor(context):
     """The bridge's executor: rclpy's EventsExecutor (C++, ``rclpy.experimental``) where this
     rclpy has it, else a SingleThreadedExecutor. At 100x real time the bridge takes about
-    3,000 messages per wall second; a raw subscription's callback cost 292 us of CPU per
-    message under the SingleThreadedExecutor and 47 us under the EventsExecutor, on two cores
-    the simulator and the planner share (``bench/bench_live.py`` measures the whole)."""
+    3,000 messages per wall second; a raw subscription costs 206 us of CPU per message under
+    the SingleThreadedExecutor and 40 us under the EventsExecutor (``bench/bench_executor.py``),
+    on two cores the simulator and the planner share."""
     try:
         from rclpy.experimental import EventsExecutor
     except ImportError:  # an rclpy without it
