@@ -222,6 +222,19 @@ def polyline_distance(points: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray,
     return d[i, j], t
 
 
+def _flying(params, sc, rows: np.ndarray, gains: GuidanceGains
+            ) -> tuple[Simulation, np.ndarray]:
+    """A simulation in open water with the ship on the plan ``rows`` at its first speed, the
+    plan moved into the middle of the map (the simulator refuses plans off it): (the
+    simulation, the moved rows)."""
+    rows = rows.copy()
+    rows[:, 1:3] += 0.5 * np.array([sc.bounds[0] + sc.bounds[1], sc.bounds[2] + sc.bounds[3]])
+    sim = Simulation(_open_water(sc, (*rows[0, 1:3], rows[0, 3], rows[0, 4]),
+                                 tuple(rows[-1, 1:3])), params, gains=gains)
+    sim.set_plan(rows)
+    return sim, rows
+
+
 def max_distance_flown(params, sc, rows: np.ndarray,
                        gains: GuidanceGains = GuidanceGains()) -> float:
     """Fly the plan ``rows`` (starting on it at its first speed) in open water and return the
@@ -229,11 +242,7 @@ def max_distance_flown(params, sc, rows: np.ndarray,
     before its end."""
     every = int(round(0.5 / DT))
     t_end = rows[-1, 0]
-    rows = rows.copy()  # into the middle of the map (the simulator refuses plans off it)
-    rows[:, 1:3] += 0.5 * np.array([sc.bounds[0] + sc.bounds[1], sc.bounds[2] + sc.bounds[3]])
-    sim = Simulation(_open_water(sc, (*rows[0, 1:3], rows[0, 3], rows[0, 4]),
-                                 tuple(rows[-1, 1:3])), params, gains=gains)
-    sim.set_plan(rows)
+    sim, rows = _flying(params, sc, rows, gains)
     xy = [sim.pose[:2].copy()]
     k = 0
     while sim.time < t_end - 1e-9:
@@ -269,7 +278,14 @@ def grid_sequence(moves, s: float, res: float = 100.0) -> np.ndarray:
     d = d / np.hypot(*d)
     for _ in range(12):
         pts.append((pts[-1][0] + res * d[0], pts[-1][1] + res * d[1]))
-    rows = [(0.0, *pts[0], 0.0, s)]
+    return _rows_through(pts, s)
+
+
+def _rows_through(pts, s: float) -> np.ndarray:
+    """Grid rows (t, x, y, heading, speed) through the points ``pts`` at constant speed
+    ``s``, the first row heading along the first leg."""
+    h0 = math.atan2(pts[1][1] - pts[0][1], pts[1][0] - pts[0][0])
+    rows = [(0.0, *pts[0], h0, s)]
     for a, b in zip(pts, pts[1:]):
         rows.append((rows[-1][0] + math.dist(a, b) / s, *b,
                      math.atan2(b[1] - a[1], b[0] - a[0]), s))
@@ -303,15 +319,7 @@ def turn_overshoot(params, sc, move, s: float, gains: GuidanceGains = GuidanceGa
         pts.append((pts[-1][0] + 100.0 * move[0], pts[-1][1] + 100.0 * move[1]))
     for _ in range(20):
         pts.append((pts[-1][0] + 100.0, pts[-1][1]))
-    grid = [(0.0, *pts[0], math.atan2(move[1], move[0]), s)]
-    for a, b in zip(pts, pts[1:]):
-        grid.append((grid[-1][0] + math.dist(a, b) / s, *b,
-                     math.atan2(b[1] - a[1], b[0] - a[0]), s))
-    rows = smooth_path(np.array(grid), radius)
-    rows[:, 1:3] += 0.5 * np.array([sc.bounds[0] + sc.bounds[1], sc.bounds[2] + sc.bounds[3]])
-    sim = Simulation(_open_water(sc, (*rows[0, 1:3], rows[0, 3], rows[0, 4]),
-                                 tuple(rows[-1, 1:3])), params, gains=gains)
-    sim.set_plan(rows)
+    sim, rows = _flying(params, sc, smooth_path(_rows_through(pts, s), radius), gains)
     most = -math.inf
     while sim.time < rows[-1, 0] - END_MARGIN:
         sim.step()
