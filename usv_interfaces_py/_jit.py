@@ -1,13 +1,24 @@
 """JIT flags, set in one place (STYLE: stumpy/pynndescent).
 
-``cache=True`` writes compiled kernels next to the sources (``__pycache__``) so that a second
-process starts planning without recompiling; ``fastmath`` stays off so that kernels and the
-pure-Python reference compute the same floating-point results.
+``cache=True`` writes compiled kernels to disk so that a second process starts planning
+without recompiling; ``fastmath`` stays off so that kernels and the pure-Python reference
+compute the same floating-point results.
+
+**Where.** Numba invalidates a cached kernel when *its own* source file changes, not when a
+kernel it calls, defined in another file, does (numba's "Notes on Caching": "changes in
+symbols defined in another file are not recognised"): after an edit of ``cost.step_zone``,
+the colony kernels kept running the old one from their cache. So, unless ``NUMBA_CACHE_DIR``
+is set, the cache lives in ``__pycache__/numba-<hash>`` beside the packages, the hash taken
+over every source file of the three packages that compiles kernels (:func:`cache_key`): any
+edit of a kernel's file, or of one it calls, starts a fresh cache. Where that directory
+cannot be written (a read-only install), numba falls back to its own places.
 """
 
 from __future__ import annotations
 
+import hashlib
 import os
+from pathlib import Path
 
 # OpenMP threads (numba's ``omp`` threading layer) that sleep at the end of a parallel loop
 # instead of spinning: the colony opens one or two parallel loops per iteration, and on a
@@ -21,6 +32,28 @@ from collections.abc import Callable
 from typing import Any, TypeVar, cast
 
 import numba
+
+#: the packages whose kernels share one cache (:func:`cache_key`)
+_PACKAGES = ('usv_interfaces_py', 'usv_planner', 'usv_sim')
+
+
+def cache_key(root: Path | None = None) -> str:
+    """12 hex digits of a SHA-1 over the path and contents of every ``.py`` file under the
+    packages of :data:`_PACKAGES` in ``root`` (default: the directory holding them) that
+    mentions ``njit``, in sorted order."""
+    root = Path(__file__).resolve().parent.parent if root is None else Path(root)
+    h = hashlib.sha1()
+    for pkg in _PACKAGES:
+        for path in sorted((root / pkg).rglob('*.py')):
+            data = path.read_bytes()
+            if b'njit' in data:
+                h.update(str(path.relative_to(root)).encode() + b'\0' + data)
+    return h.hexdigest()[:12]
+
+
+if not os.environ.get('NUMBA_CACHE_DIR'):
+    _root = Path(__file__).resolve().parent.parent
+    numba.config.CACHE_DIR = str(_root / '__pycache__' / f'numba-{cache_key(_root)}')
 
 JIT_OPTIONS: dict[str, Any] = {'cache': True, 'nogil': True, 'fastmath': False,
                                'error_model': 'numpy'}

@@ -15,10 +15,9 @@ by :func:`usv_planner.problem.Problem.kernel_args`); the typed wrappers in
 * :mod:`.colony`: ant construction, local searches, deposit and evaporation, :func:`run_colony`;
 * :mod:`.pso`: the PSO baseline, :func:`run_pso`.
 
-Numba's cache (``cache=True``) keys a kernel on its own file only: after editing one of these
-modules, a kernel of another module that calls it may load stale machine code from
-``__pycache__``; delete ``usv_planner/_kernels/__pycache__/*.nbi`` (or all of
-``__pycache__``) after such an edit.
+Numba's cache (``cache=True``) keys a kernel on its own file only, so the project keys the
+whole cache on its kernels' sources (:mod:`usv_interfaces_py._jit`): an edit of one of these
+modules (or of ``cost.step_zone``, which they call) starts a fresh cache.
 """
 
 # the cost vector's indices as the kernels use them (their home is usv_planner.cost)
