@@ -26,6 +26,10 @@ figures at full scale). Everything printed is measured from the model here:
 7. A disturbance at speed: a straight plan entered 60 m off, or 20 deg off its heading, at
    speed s: the largest heading and offset over the last 250 s of 700 s, with the shipped
    autopilot and with the hull's full rudder at every speed (no ``rudder_speed`` limit).
+8. Heading overshoot: a single port turn of 27-90 deg on the planner's fillet onto a line
+   east: how far past east the heading swings, shipped and without the yaw-rate
+   feedforward and the LOS intercept cap (``GuidanceGains``); the COLREG judge counts a
+   stand-on's port turn of 15 deg.
 
 Each section prints a markdown table (paste into the README).
 """
@@ -58,8 +62,11 @@ TRACK_SPEEDS = (2.5, 5.0)  # [m/s]
 TRACK_TURNS_DEG = (22.5, 45.0)
 TRACK_RADII = (100.0, 200.0, 400.0)  # [m]
 END_MARGIN = 20.0  # [s] of plan time excluded at the end (the final stop)
-PREVIOUS_GAINS = GuidanceGains(lookahead_m=120.0, kp=1.5, td=12.0,
-                               rudder_speed=math.inf)  # the defaults until 2026-12
+PREVIOUS_GAINS = GuidanceGains(lookahead_m=120.0, kp=1.5, td=12.0, rudder_speed=math.inf,
+                               rate_feedforward=0.0,
+                               max_intercept_deg=math.inf)  # the defaults until 2026-12
+#: the shipped gains without the yaw-rate feedforward and the intercept cap (section 8)
+UNCAPPED_GAINS = GuidanceGains(rate_feedforward=0.0, max_intercept_deg=math.inf)
 FULL_RUDDER = GuidanceGains(rudder_speed=math.inf)  # the shipped gains, no rudder limit
 STRAIGHT_SPEEDS = (2.5, 5.0, 7.5)  # [m/s]
 
@@ -439,9 +446,11 @@ def main() -> None:
             '20 deg off: offset'], rows)
 
     print('## 8. Heading overshoot: a single port turn of the flyable path onto a line; the '
-          'heading\'s largest excursion past the new course [deg]\n')
+          'heading\'s largest excursion past the new course [deg], shipped / without the '
+          'yaw-rate feedforward and the intercept cap\n')
     _table(['speed [m/s]'] + [f'{turn} deg' for turn, _ in OVERSHOOT_TURNS],
-           [[f'{sp:g}'] + [f'{turn_overshoot(params, sc, move, sp):.1f}'
+           [[f'{sp:g}'] + [f'{turn_overshoot(params, sc, move, sp):.1f} / '
+                           f'{turn_overshoot(params, sc, move, sp, UNCAPPED_GAINS):.1f}'
                            for _, move in OVERSHOOT_TURNS] for sp in OVERSHOOT_SPEEDS])
 
     worst = max(track, key=track.get)

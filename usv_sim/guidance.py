@@ -1,7 +1,9 @@
 """Line-of-sight path following with a PID heading autopilot and a propeller speed controller.
 
 Reference: Fossen (2011), Handbook of Marine Craft Hydrodynamics and Motion Control, §10.3
-(lookahead-based LOS steering, chi_d = alpha_k - atan(e / Delta)) and §12 (PID autopilot).
+(lookahead-based LOS steering, chi_d = alpha_k - atan(e / Delta), the intercept angle
+capped at ``max_intercept_deg``) and §12 (PID autopilot, its derivative term on the yaw rate
+less the fillet's: :class:`GuidanceGains`).
 
 The path is the planner's rows ``(t [s], x [m], y [m], heading [rad], speed [m/s])`` in the
 ENU ``map`` frame. The speed reference of a segment is its planned speed, segment length /
@@ -43,7 +45,8 @@ class GuidanceGains:
     rudder [rad] per heading error [rad]; td [s] derivative time; ti [s] integral time;
     ku [rev/s per m/s] and tu [s] speed PI. rudder_speed [m/s]: above this surge speed the
     autopilot's rudder limit shrinks in proportion, ``delta_max * rudder_speed / u``
-    (:meth:`LOSGuidance.rudder_limit`).
+    (:meth:`LOSGuidance.rudder_limit`). rate_feedforward [-] and max_intercept_deg [deg]:
+    below.
     """
 
     # Tuned with bench/bench_tracking.py: lookahead 120 m, kp 1.5, td 12 s held a +-40 m limit
@@ -63,10 +66,31 @@ class GuidanceGains:
     # that never decayed (bench_tracking.py section 7); with the limit it settles within
     # 2 deg, and the planner's fillets are tracked as closely as before (section 6).
     rudder_speed: float = 2.0
+    # A turn ended far past its new course (bench_tracking.py section 8: a 90 deg port turn
+    # 34 deg past at 2.5 m/s, every turn of 27 deg or more beyond the COLREG judge's 15 deg
+    # for a stand-on's port turn): the derivative term held the swing back along the fillet,
+    # the hull slid wide of the arc at its drift angle, and the LOS law then asked up to
+    # atan(75 / 150) = 27 deg across the new course to regain the line. Two changes fixed it
+    # (section 8: 11-14 deg; the largest distance to a flyable path 74.5 -> 61.0 m, section
+    # 6), where a heading reference model and a drift-angle (course) compensation made every
+    # section worse (the hull's drift grows with the rudder: compensated, it fed the turn):
+    #: the derivative term acts on the yaw rate less this x the path's (``u_ref`` x the
+    #: curvature of the fillet the ship is on; 0 at a corner between longer legs), not on
+    #: the yaw rate itself (0: the plain ``-td r``; 1 swung a tight S at 7.5 m/s 94 m wide)
+    rate_feedforward: float = 0.8
+    #: [deg] the LOS law's intercept angle (between the course it asks and the path's, from
+    #: the cross-track error) is at most this (inf: ``atan(e / lookahead_m)`` uncapped)
+    max_intercept_deg: float = 10.0
 
     def __post_init__(self) -> None:
         if not self.rudder_speed > 0:  # inf: the hull's full rudder at every speed
             raise ValueError(f'rudder_speed = {self.rudder_speed!r}: must be > 0 [m/s]')
+        if not 0.0 <= self.rate_feedforward <= 1.0:
+            raise ValueError(f'rate_feedforward = {self.rate_feedforward!r}: must be in '
+                             '[0, 1]')
+        if not self.max_intercept_deg > 0.0:  # inf: uncapped
+            raise ValueError(f'max_intercept_deg = {self.max_intercept_deg!r}: must be > 0 '
+                             '[deg]')
 
 
 class LOSGuidance:
@@ -89,6 +113,8 @@ class LOSGuidance:
         self.segment = 0
         self.cross_track_error = 0.0  # [m], positive = vessel left of the path
         self.u_ref = 0.0
+        #: [rad/s] the path's yaw rate at the current segment (``rate_feedforward``)
+        self.r_ref = 0.0
         self.psi_ref: float | None = None
         self._i_psi = 0.0
         self._i_u = 0.0
@@ -131,9 +157,10 @@ class LOSGuidance:
         dt [s] is the control period (for the integrators)."""
         x, y, yaw = float(eta[0]), float(eta[1]), float(eta[2])
         u, r = float(nu[0]), float(nu[2])
+        self.r_ref = 0.0
         psi_d, u_ref = self._reference(t, x, y, yaw)
         self.psi_ref, self.u_ref = psi_d, u_ref
-        return self._autopilot(psi_d, u_ref, yaw, u, r, dt)
+        return self._autopilot(psi_d, u_ref, yaw, u, r - self.r_ref, dt)
 
     def _reference(self, t: float, x: float, y: float, yaw: float) -> tuple[float, float]:
         rows = self.rows
@@ -163,7 +190,12 @@ class LOSGuidance:
             self.cross_track_error = e
             dt_plan = rows[i + 1, 0] - rows[i, 0]
             u_ref = length / dt_plan if dt_plan > 0 else rows[i + 1, 4]
-            return wrap_angle(alpha - math.atan(e / (g.lookahead_m * self._len))), u_ref
+            if g.rate_feedforward and i + 2 < rows.shape[0]:
+                self.r_ref = g.rate_feedforward * u_ref * _curvature(rows, i, alpha, length,
+                                                                     accept)
+            cut = math.atan(e / (g.lookahead_m * self._len))
+            cap = math.radians(g.max_intercept_deg)
+            return wrap_angle(alpha - min(max(cut, -cap), cap)), u_ref
         self.cross_track_error = 0.0
         psi = self.psi_ref if self.psi_ref is not None else yaw
         return psi, 0.0
@@ -179,6 +211,8 @@ class LOSGuidance:
 
     def _autopilot(self, psi_d: float, u_ref: float, yaw: float, u: float, r: float,
                    dt: float) -> ActuatorCommand:
+        """Rudder and propeller command; ``r`` [rad/s] the yaw rate the derivative term acts
+        on (less the path's with ``rate_feedforward``)."""
         g = self.gains
         err = wrap_angle(psi_d - yaw)
         ti, td, tu = g.ti * self._tim, g.td * self._tim, g.tu * self._tim
@@ -202,6 +236,21 @@ class LOSGuidance:
             self._i_u += eu * dt
         n = min(max(n_unsat, self._n_min), self._n_max)
         return ActuatorCommand(n, n, delta, delta, 0.0)
+
+
+def _curvature(rows: np.ndarray, i: int, alpha: float, length: float, arc_m: float
+               ) -> float:
+    """[rad/m] The plan's curvature at segment ``i`` (heading ``alpha``, ``length`` [m]):
+    its heading change to the next segment over the mean of their lengths, where both are
+    samples of an arc (a fillet: at most ``arc_m`` long, the acceptance radius); 0 at a
+    corner between longer legs (a point turn: no yaw rate to feed forward), before a stop,
+    or where the plan ends."""
+    q0, q1 = rows[i + 1, 1:3], rows[i + 2, 1:3]
+    nxt = math.hypot(q1[0] - q0[0], q1[1] - q0[1])
+    if nxt < 1e-6 or length > arc_m or nxt > arc_m:
+        return 0.0
+    turn = wrap_angle(math.atan2(q1[1] - q0[1], q1[0] - q0[0]) - alpha)
+    return turn / (0.5 * (length + nxt))
 
 
 def _dist_to_segment(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
