@@ -28,7 +28,8 @@ _NAN = math.nan
 #: [m] how far the ship strays from a flyable plan, beyond its hull (SPEC §7): measured by
 #: ``bench/bench_tracking.py`` section 6 for the default vessel (CyberShip II at 1:70) flying
 #: the planner's own fillet paths of grid turn sequences at 2.5, 5 and 7.5 m/s: single turns
-#: 38-45 m, S-turns 60-73 m (max 73.3 m); rounded up
+#: 38-45 m, S-turns 60-73 m (max 73.3 m); rounded up. Since the autopilot's intercept cap and
+#: yaw-rate feedforward (commit f2563fb) the largest is 61.0 m; the allowance is kept
 TRACKING_ALLOWANCE_M = 75.0
 #: [s] the schedule-slip margin (Replanner ``time_margin_s``): how far off its plan's schedule
 #: the ship may run, in time -- it needs 24-29 s to change speed by a mode (SPEC §6). On the
