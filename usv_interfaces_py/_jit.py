@@ -53,7 +53,8 @@ def cache_key(root: Path | None = None) -> str:
 
 if not os.environ.get('NUMBA_CACHE_DIR'):
     _root = Path(__file__).resolve().parent.parent
-    numba.config.CACHE_DIR = str(_root / '__pycache__' / f'numba-{cache_key(_root)}')
+    numba.config.CACHE_DIR = str(  # type: ignore[attr-defined]  # set from the env at import
+        _root / '__pycache__' / f'numba-{cache_key(_root)}')
 
 JIT_OPTIONS: dict[str, Any] = {'cache': True, 'nogil': True, 'fastmath': False,
                                'error_model': 'numpy'}
