@@ -86,7 +86,13 @@ def _arc_rows(radius, turn_deg, speed, spacing=10.0, lead=300.0, tail=600.0):
         pts.append((lead + radius * math.sin(a), radius * (1.0 - math.cos(a))))
     a = math.radians(turn_deg)
     pts.append((pts[-1][0] + tail * math.cos(a), pts[-1][1] + tail * math.sin(a)))
-    rows = [(0.0, *pts[0], 0.0, speed)]
+    return _rows_through(pts, speed)
+
+
+def _rows_through(pts, speed):
+    """Plan rows (t, x, y, heading, speed) through ``pts`` at ``speed``, the first row
+    heading along the first leg."""
+    rows = [(0.0, *pts[0], math.atan2(pts[1][1] - pts[0][1], pts[1][0] - pts[0][0]), speed)]
     for p, q in zip(pts, pts[1:]):
         rows.append((rows[-1][0] + math.dist(p, q) / speed, *q,
                      math.atan2(q[1] - p[1], q[0] - p[0]), speed))
@@ -151,11 +157,7 @@ def _overshoot(turn_deg, speed, gains):
     _, radius = vessel_defaults(P)
     a = math.radians(turn_deg)
     pts = [(0.0, 0.0), (600.0, 0.0), (600.0 + 2000.0 * math.cos(a), 2000.0 * math.sin(a))]
-    rows = [(0.0, *pts[0], 0.0, speed)]
-    for p, q in zip(pts, pts[1:]):
-        rows.append((rows[-1][0] + math.dist(p, q) / speed, *q,
-                     math.atan2(q[1] - p[1], q[0] - p[0]), speed))
-    plan = smooth_path(np.array(rows), radius)
+    plan = smooth_path(_rows_through(pts, speed), radius)
     sc = load_scenario(ROOT / 'config' / 'workspace1.yaml')
     x0, y0 = 500.0, 500.0
     plan[:, 1] += x0

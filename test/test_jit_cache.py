@@ -35,4 +35,3 @@ def test_the_cache_key_follows_every_kernel_file_and_only_those(tmp_path):
 def test_the_cache_lives_under_the_key_of_the_sources_in_use():
     root = Path(_jit.__file__).resolve().parent.parent
     assert Path(numba.config.CACHE_DIR) == root / '__pycache__' / f'numba-{_jit.cache_key(root)}'
-

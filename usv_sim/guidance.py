@@ -109,6 +109,7 @@ class LOSGuidance:
         self._u_top = top_speed(params, self.scale)
         self._delta_max = params.delta_max
         self._rudder_speed = gains.rudder_speed * math.sqrt(s)  # speeds scale with sqrt(s)
+        self._max_intercept = math.radians(gains.max_intercept_deg)  # [rad]
         self.rows = np.zeros((0, 5))
         self.segment = 0
         self.cross_track_error = 0.0  # [m], positive = vessel left of the path
@@ -194,7 +195,7 @@ class LOSGuidance:
                 self.r_ref = g.rate_feedforward * u_ref * _curvature(rows, i, alpha, length,
                                                                      accept)
             cut = math.atan(e / (g.lookahead_m * self._len))
-            cap = math.radians(g.max_intercept_deg)
+            cap = self._max_intercept
             return wrap_angle(alpha - min(max(cut, -cap), cap)), u_ref
         self.cross_track_error = 0.0
         psi = self.psi_ref if self.psi_ref is not None else yaw
