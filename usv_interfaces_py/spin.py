@@ -19,7 +19,40 @@ if TYPE_CHECKING:
     from rclpy.executors import Executor
     from rclpy.node import Node
 
-__all__ = ['spin_until_shutdown']
+__all__ = ['node_executor', 'spin_until_shutdown']
+
+_EXECUTOR: Executor | None = None  # the process's executor (node_executor)
+
+
+def node_executor() -> Executor:
+    """The process's executor for its node, made once (call it right after ``rclpy.init``,
+    while the context is valid): rclpy's C++ ``EventsExecutor`` (``rclpy.experimental``) where
+    this rclpy has it, else rclpy's global ``SingleThreadedExecutor``. Kept for the life of the
+    process and shut down with the context, as rclpy keeps its global executor: one made per
+    spin would be garbage-collected after a signal has shut the context down, and that
+    crashes rclpy 7.1 (SIGSEGV seen in the bag-on-signal test). A message costs a raw
+    subscription about 40 us of CPU under the EventsExecutor and 206 us under the
+    SingleThreadedExecutor (``bench/bench_executor.py``); the planner takes four per 10 Hz
+    tick of the simulator's clock."""
+    global _EXECUTOR
+    import rclpy
+    if _EXECUTOR is not None:
+        return _EXECUTOR
+    try:
+        from rclpy.experimental import EventsExecutor
+    except ImportError:  # an rclpy without it
+        return rclpy.get_global_executor()
+    context = rclpy.get_default_context()
+    executor = EventsExecutor(context=context)
+
+    def reset() -> None:
+        global _EXECUTOR
+        executor.shutdown()
+        _EXECUTOR = None
+
+    context.on_shutdown(reset)
+    _EXECUTOR = executor
+    return executor
 
 
 def spin_until_shutdown(node: Node, *, executor: Executor | None = None,
@@ -33,7 +66,6 @@ def spin_until_shutdown(node: Node, *, executor: Executor | None = None,
     optional ``threading.Event`` that ends the loop. Re-raises ``RCLError`` if the context is
     still valid (a real error).
     """
-    import rclpy
     from rclpy.executors import ExternalShutdownException
     from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 
@@ -44,7 +76,7 @@ def spin_until_shutdown(node: Node, *, executor: Executor | None = None,
         return True
     if executor is None:
         try:  # (the nodes create it right after rclpy.init, before a signal can land)
-            executor = rclpy.get_global_executor()
+            executor = node_executor()
         except _rclpy.RCLError:
             if node.context.ok():
                 raise

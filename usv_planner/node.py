@@ -64,7 +64,7 @@ from usv_interfaces_py.errors import ConversionError, RecorderError
 from usv_interfaces_py.params import ConfigError, declare_parameters, init_rclpy
 from usv_interfaces_py.plausibility import check_frame, nearest_tracks
 from usv_interfaces_py.recording import BagRecorder
-from usv_interfaces_py.spin import spin_until_shutdown
+from usv_interfaces_py.spin import node_executor, spin_until_shutdown
 from usv_interfaces_py.topics import (DIAGNOSTICS, MARKERS, PLAN, TOPIC_TYPES, publisher_qos,
                                       qos_for)
 
@@ -471,7 +471,7 @@ def main(argv: list[str] | None = None) -> int:
     node = None
     try:
         try:
-            rclpy.get_global_executor()  # now, while the context is valid (spin.py)
+            node_executor()  # now, while the context is valid (spin.py)
             node = rclpy.create_node(NODE_NAME)
             planner = PlannerNode.create(node)
         except ConfigError as exc:

@@ -92,7 +92,7 @@ from usv_interfaces_py.lockstep import (AFTER_EPS_S, first_replan_after, is_afte
                                         replan_report)
 from usv_interfaces_py.markers import scene_markers
 from usv_interfaces_py.recording import BagRecorder, msg_type_name
-from usv_interfaces_py.spin import spin_until_shutdown
+from usv_interfaces_py.spin import node_executor, spin_until_shutdown
 from usv_interfaces_py.topics import (CLOCK, DIAGNOSTICS, MAP_FRAME, ODOM, PLAN, POWER, STATIC,
                                       TRACKS)
 from usv_interfaces_py.params import (ConfigError, declare_parameters, init_rclpy,
@@ -690,7 +690,7 @@ def main(argv: list[str] | None = None) -> int:
         return _error(str(exc))
     node = recorder = None
     try:
-        rclpy.get_global_executor()  # now, while the context is valid (spin.py)
+        node_executor()  # now, while the context is valid (spin.py)
         node = SimulatorNode()
         config = node.config
         sim = build_simulation(config)
