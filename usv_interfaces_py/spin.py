@@ -69,9 +69,7 @@ def spin_until_shutdown(node: Node, *, executor: Executor | None = None,
     from rclpy.executors import ExternalShutdownException
     from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 
-    # rclpy's global executor (what rclpy.spin uses) unless one is given: an executor of our
-    # own would be garbage-collected after a signal has shut the context down, and its
-    # destructor then crashes rclpy 7.1 (SIGSEGV seen in the bag-on-signal test)
+    # the process's executor (node_executor) unless one is given
     if not node.context.ok():  # a signal during start-up: nothing to spin, a clean stop
         return True
     if executor is None:
