@@ -39,10 +39,11 @@ def node_executor() -> Executor:
     if _EXECUTOR is not None:
         return _EXECUTOR
     try:
-        from rclpy.experimental import EventsExecutor
+        from rclpy.experimental.events_executor import EventsExecutor
     except ImportError:  # an rclpy without it
         return rclpy.get_global_executor()
-    context = rclpy.get_default_context()
+    from rclpy.utilities import get_default_context
+    context = get_default_context()
     executor = EventsExecutor(context=context)
 
     def reset() -> None:
