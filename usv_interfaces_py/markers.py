@@ -37,6 +37,7 @@ if TYPE_CHECKING:
 __all__ = [
     'ZONE_COLORS',
     'delete_all_marker',
+    'Scene',
     'scene_markers',
     'ship_domain_markers',
     'static_obstacle_markers',
@@ -170,7 +171,7 @@ def ship_domain_markers(
                              stamp=stamp, frame_id=frame_id)
             m.scale.x = float(width)
             m.color = _color(ZONE_COLORS[zone])
-            m.points = [Point(x=float(x), y=float(y), z=0.0) for x, y in outline]
+            m.points = [Point(x=x, y=y) for x, y in np.asarray(outline)[:, :2].tolist()]
             markers.append(m)
     out.markers = markers
     return out
@@ -206,7 +207,7 @@ def _line(ns: str, i: int, xy: np.ndarray, *, stamp: Time, frame_id: str, width:
         return m
     m.scale.x = float(width)
     m.color = _color(color)
-    m.points = [Point(x=float(p[0]), y=float(p[1]), z=0.0) for p in xy]
+    m.points = [Point(x=x, y=y) for x, y in np.asarray(xy, dtype=np.float64)[:, :2].tolist()]
     return m
 
 
@@ -234,46 +235,75 @@ def scene_markers(
     blue and green zones from :func:`usv_interfaces_py.domain.domain_axes` with ``domain``
     (a ``ShipDomain``) — the same zones the simulator judges; ``plan_xy (m, 2)`` the plan in
     force, ``track_xy (j, 2)`` the flown track (LINE_STRIPs; fewer than 2 points: DELETE).
-    Namespaces :data:`SCENE_NS`; marker id = island or vessel index.
+    Namespaces :data:`SCENE_NS`; marker id = island or vessel index. One call of
+    :class:`Scene` (which keeps the islands' markers between calls).
     """
-    isl = np.asarray(islands, dtype=np.float64).reshape(-1, 3)
-    ves = np.asarray(vessels, dtype=np.float64).reshape(-1, 9)
-    markers = static_obstacle_markers(isl, stamp=stamp, frame_id=frame_id, ns=SCENE_NS[0],
-                                      color=(0.45, 0.45, 0.45, 0.9)).markers
-    ang = np.linspace(0.0, 2.0 * np.pi, n_points + 1)
-    for i, (x, y, r) in enumerate(isl):
-        ring = np.column_stack([x + (r + safety_distance) * np.cos(ang),
-                                y + (r + safety_distance) * np.sin(ang)])
-        markers.append(_line(SCENE_NS[1], i, ring, stamp=stamp, frame_id=frame_id, width=4.0,
-                             color=(0.3, 0.3, 0.3, 0.8)))
-    ux, uy, uyaw = (float(v) for v in np.asarray(usv_pose, dtype=np.float64)[:3])
-    markers.append(_hull(SCENE_NS[2], 0, ux, uy, uyaw, usv_size[0], usv_size[1], stamp=stamp,
-                         frame_id=frame_id, color=(0.0, 0.0, 0.0, 1.0)))
-    for i, (vid, x, y, _vx, _vy, heading, speed, length, beam) in enumerate(ves):
-        markers.append(_hull(SCENE_NS[3], i, x, y, heading, length, beam, stamp=stamp,
-                             frame_id=frame_id, color=(0.55, 0.27, 0.07, 1.0)))
-        label = _base_marker(ns=SCENE_NS[4], marker_id=i, kind=Marker.TEXT_VIEW_FACING,
-                             stamp=stamp, frame_id=frame_id)
-        label.pose.position.x, label.pose.position.y = float(x), float(y)
-        label.pose.position.z = 40.0
-        label.scale.z = 80.0
-        label.color = _color((0.1, 0.1, 0.1, 1.0))
-        label.text = f'V{int(vid)}'
-        markers.append(label)
-    if len(ves):
-        axes = np.array([domain_axes(float(v[6]), float(v[7]), float(v[8]), domain)
-                         for v in ves])
-        zones = ship_domain_markers(ves[:, 1:3], ves[:, 5], axes, stamp=stamp,
-                                    frame_id=frame_id, ns='scene/domain', width=3.0,
-                                    zone_scales=(1.0, domain.blue_scale, domain.green_scale),
-                                    n_points=n_points)
-        markers += zones.markers
-    plan = np.asarray(plan_xy, dtype=np.float64).reshape(-1, 2)
-    track = np.asarray(track_xy, dtype=np.float64).reshape(-1, 2)
-    markers.append(_line(SCENE_NS[8], 0, plan, stamp=stamp, frame_id=frame_id, width=6.0,
-                         color=(0.12, 0.47, 0.71, 0.9)))
-    markers.append(_line(SCENE_NS[9], 0, track, stamp=stamp, frame_id=frame_id, width=8.0,
-                         color=(0.0, 0.0, 0.0, 1.0)))
-    out = MarkerArray()
-    out.markers = markers
-    return out
+    return Scene(islands=islands, safety_distance=safety_distance, usv_size=usv_size,
+                 domain=domain, frame_id=frame_id, n_points=n_points).markers(
+        stamp=stamp, usv_pose=usv_pose, vessels=vessels, plan_xy=plan_xy, track_xy=track_xy)
+
+
+class Scene:
+    """:func:`scene_markers` for one run: the islands and their margins, which do not move,
+    are built once (:meth:`markers` re-stamps them; the arrays it returns share them, so
+    serialise or copy one before the next call), the rest at each call."""
+
+    def __init__(self, *, islands: ArrayLike, safety_distance: float,
+                 usv_size: tuple[float, float], domain: Any, frame_id: str = MAP_FRAME,
+                 n_points: int = 36) -> None:
+        isl = np.asarray(islands, dtype=np.float64).reshape(-1, 3)
+        self.usv_size = (float(usv_size[0]), float(usv_size[1]))
+        self.domain = domain
+        self.frame_id = frame_id
+        self.n_points = int(n_points)
+        stamp = Time()
+        self._static = static_obstacle_markers(isl, stamp=stamp, frame_id=frame_id,
+                                               ns=SCENE_NS[0],
+                                               color=(0.45, 0.45, 0.45, 0.9)).markers
+        ang = np.linspace(0.0, 2.0 * np.pi, self.n_points + 1)
+        for i, (x, y, r) in enumerate(isl):
+            ring = np.column_stack([x + (r + safety_distance) * np.cos(ang),
+                                    y + (r + safety_distance) * np.sin(ang)])
+            self._static.append(_line(SCENE_NS[1], i, ring, stamp=stamp, frame_id=frame_id,
+                                      width=4.0, color=(0.3, 0.3, 0.3, 0.8)))
+
+    def markers(self, *, stamp: Time, usv_pose: ArrayLike, vessels: ArrayLike,
+                plan_xy: ArrayLike = (), track_xy: ArrayLike = ()) -> MarkerArray:
+        """The scene at ``stamp`` (arguments as :func:`scene_markers`)."""
+        frame_id, domain = self.frame_id, self.domain
+        ves = np.asarray(vessels, dtype=np.float64).reshape(-1, 9)
+        for m in self._static:
+            m.header.stamp = stamp
+        markers = list(self._static)
+        ux, uy, uyaw = (float(v) for v in np.asarray(usv_pose, dtype=np.float64)[:3])
+        markers.append(_hull(SCENE_NS[2], 0, ux, uy, uyaw, self.usv_size[0], self.usv_size[1],
+                             stamp=stamp, frame_id=frame_id, color=(0.0, 0.0, 0.0, 1.0)))
+        for i, (vid, x, y, _vx, _vy, heading, speed, length, beam) in enumerate(ves):
+            markers.append(_hull(SCENE_NS[3], i, x, y, heading, length, beam, stamp=stamp,
+                                 frame_id=frame_id, color=(0.55, 0.27, 0.07, 1.0)))
+            label = _base_marker(ns=SCENE_NS[4], marker_id=i, kind=Marker.TEXT_VIEW_FACING,
+                                 stamp=stamp, frame_id=frame_id)
+            label.pose.position.x, label.pose.position.y = float(x), float(y)
+            label.pose.position.z = 40.0
+            label.scale.z = 80.0
+            label.color = _color((0.1, 0.1, 0.1, 1.0))
+            label.text = f'V{int(vid)}'
+            markers.append(label)
+        if len(ves):
+            axes = np.array([domain_axes(float(v[6]), float(v[7]), float(v[8]), domain)
+                             for v in ves])
+            zones = ship_domain_markers(ves[:, 1:3], ves[:, 5], axes, stamp=stamp,
+                                        frame_id=frame_id, ns='scene/domain', width=3.0,
+                                        zone_scales=(1.0, domain.blue_scale,
+                                                     domain.green_scale),
+                                        n_points=self.n_points)
+            markers += zones.markers
+        plan = np.asarray(plan_xy, dtype=np.float64).reshape(-1, 2)
+        track = np.asarray(track_xy, dtype=np.float64).reshape(-1, 2)
+        markers.append(_line(SCENE_NS[8], 0, plan, stamp=stamp, frame_id=frame_id, width=6.0,
+                             color=(0.12, 0.47, 0.71, 0.9)))
+        markers.append(_line(SCENE_NS[9], 0, track, stamp=stamp, frame_id=frame_id, width=8.0,
+                             color=(0.0, 0.0, 0.0, 1.0)))
+        out = MarkerArray()
+        out.markers = markers
+        return out

@@ -271,6 +271,9 @@ class Encounter:
     #: [m] the side guard's starboard edge to port of the line along ``course`` through
     #: ``origin`` (it moves to port no more than the USV does, :data:`GUARD_SLACK_CELLS`)
     side_edge: float = math.inf
+    #: a crossing stand-on past its predicted CPA with the vessel still on the USV's port
+    #: side inside the close stage: no role any more, only the side guard (RoleKeeper.update)
+    passing: bool = False
 
 
 class RoleKeeper:
@@ -335,10 +338,21 @@ class RoleKeeper:
             enc = self.encounters.get(vid)
             if enc is not None:
                 over = (tcpa <= 0.0 and rng > p.release_m) or rng > p.stage1_m
+                on_port = relative_bearing(x, y, yaw, tx, ty) > 180.0
+                if over and enc.kind == STAND_ON and on_port and rng <= p.stage1_m:
+                    # past the CPA predicted on the USV's present course, but a vessel from
+                    # port still on its port side in the close stage: a turn back to port
+                    # towards the route closes on it again (the judge's stand_on_port counts
+                    # to the CPA flown; Imazu 19 and 21, every seed of 4-7), so the side
+                    # guard stays until the vessel is astern of the beam line or clear
+                    enc.passing = True
+                    enc.side_guard = self._side_guard(enc, x, y, rng)
+                    continue
                 if over:
                     del self.encounters[vid]
                     self.done.add(vid)
                     continue
+                enc.passing = False  # converging again: the encounter as before
             if vid in self.done:
                 if rng > p.stage1_m:
                     self.done.discard(vid)
@@ -514,7 +528,7 @@ class RoleKeeper:
         first of them began; None when there is no such encounter or it began stopped."""
         roles = self.roles()
         held = [e for vid, e in self.encounters.items() if roles.get(vid) == ROLE_HOLD]
-        if not held or len(held) != len(self.encounters):
+        if not held or len(held) != sum(not e.passing for e in self.encounters.values()):
             return None
         mode = min(held, key=lambda e: e.start_s).speed_mode
         return mode if mode > 0 else None
@@ -537,9 +551,10 @@ class RoleKeeper:
         out = []
         roles = self.roles()
         for vid in sorted(self.encounters):
-            g = self.encounters[vid].side_guard
-            if g is not None and (roles.get(vid) == ROLE_STAND_ON_ACT
-                                  or self.encounters[vid].close):
+            enc = self.encounters[vid]
+            g = enc.side_guard
+            if g is not None and (roles.get(vid) == ROLE_STAND_ON_ACT or enc.close
+                                  or enc.passing):
                 out.append(g.vessel(first_id - len(out)))
         return out
 
@@ -550,8 +565,8 @@ class RoleKeeper:
         # another: it keeps clear of that one too (acting), never behind it by a port turn
         busy = any(e.kind not in STAND_ON_KINDS for e in self.encounters.values())
         for vid, enc in self.encounters.items():
-            if enc.close:  # no room for the rules' geometry: avoid it as the paper does
-                continue
+            if enc.close or enc.passing:  # close: no room for the rules' geometry, avoid
+                continue  # it as the paper does; passing: the side guard only
             if enc.kind in STAND_ON_KINDS:
                 if not (enc.acting or busy):
                     out[vid] = ROLE_HOLD

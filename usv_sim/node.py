@@ -22,7 +22,7 @@ Topics (SPEC §4; QoS from :func:`usv_interfaces_py.topics.publisher_qos` and ``
   (``[power_W, energy_J]``) at ``publish_rate`` [Hz sim], ``/obstacles/static`` once at start
   (transient local), ``/diagnostics`` at 1 Hz sim, ``/scene/markers`` every ``scene_period``
   [s sim] and at the end (the islands and margins, hulls, true domains, plan in force and
-  flown track: :func:`usv_interfaces_py.markers.scene_markers`);
+  flown track: usv_interfaces_py.markers.Scene);
 * subscribes ``/plan`` (transient local: a plan published before the node started still
   arrives). Pose stamps are absolute sim times, the simulation's plan time base: the
   guidance takes each segment's speed from its length over its stamp difference and waits
@@ -83,18 +83,19 @@ from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import Float64MultiArray
 from visualization_msgs.msg import MarkerArray
 
+from usv_interfaces_py import cdr
 from usv_interfaces_py import convert as cv
 from usv_interfaces_py import topics as tp
-from usv_interfaces_py.convert import ns_to_stamp, path_to_array
+from usv_interfaces_py.convert import path_to_array
 from usv_interfaces_py.diagnostics import DiagnosticLevel
 from usv_interfaces_py.errors import RecorderError
 from usv_interfaces_py.lockstep import (AFTER_EPS_S, first_replan_after, is_after,
                                         replan_report)
-from usv_interfaces_py.markers import scene_markers
+from usv_interfaces_py.markers import Scene
 from usv_interfaces_py.recording import BagRecorder, msg_type_name
 from usv_interfaces_py.spin import node_executor, spin_until_shutdown
-from usv_interfaces_py.topics import (CLOCK, DIAGNOSTICS, MAP_FRAME, ODOM, PLAN, POWER, STATIC,
-                                      TRACKS)
+from usv_interfaces_py.topics import (BASE_FRAME, CLOCK, DIAGNOSTICS, MAP_FRAME, ODOM, PLAN,
+                                      POWER, STATIC, TRACKS)
 from usv_interfaces_py.params import (ConfigError, declare_parameters, init_rclpy,
                                       resolve_config_file)
 from usv_interfaces_py.scenario import ScenarioError, load_scenario, vessel_params_path
@@ -201,6 +202,7 @@ class SimulatorNode(Node):
         # /scene/markers: the flown track (a point each TRACK_SPACING_M) and the next time due
         self._track: list[tuple[float, float]] = []
         self._next_scene_s = -math.inf
+        self._scene: Scene | None = None
         # one raw subscription: the bag holds exactly the bytes the simulation acted on
         self._plan_sub = self.create_subscription(PathMsg, tp.PLAN, self._on_plan,
                                                   self._qos[tp.PLAN], raw=True)
@@ -292,8 +294,16 @@ class SimulatorNode(Node):
         self.recorder.write(topic, msg_type_name(msg), data, self._sim_ns,
                             qos=self._qos[topic])
 
+    def _publish_cdr(self, topic: str, data: bytes) -> None:
+        """Publish (and record) a message already in CDR bytes (:mod:`usv_interfaces_py.cdr`,
+        the per-tick messages: no rclpy message object is built)."""
+        self._pubs[topic].publish(data)
+        if self.recorder is not None:
+            self.recorder.write(topic, tp.TOPIC_TYPES[topic], data, self._sim_ns,
+                                qos=self._qos[topic])
+
     def _publish_clock(self) -> None:
-        self._publish(CLOCK, Clock(clock=ns_to_stamp(self._sim_ns)))
+        self._publish_cdr(CLOCK, cdr.clock_cdr(self._sim_ns))
 
     def _publish_static(self) -> None:
         self._publish(STATIC, cv.static_to_cloud(self.sim.scenario.static_obstacles,
@@ -301,16 +311,17 @@ class SimulatorNode(Node):
 
     def _publish_state(self, holding: bool) -> None:
         sim = self.sim
-        stamp = cv.ns_to_stamp(self._sim_ns)
+        t_ns = self._sim_ns
         state = np.concatenate([sim.pose, sim.body_velocity])
-        self._publish(ODOM, cv.array_to_odom(state, stamp))
-        self._publish(TRACKS, cv.tracks_to_cloud(sim.planner_tracks(), stamp))
-        self._publish(POWER, cv.power_to_msg(0.0 if holding else sim.power_W, sim.energy_J))
+        self._publish_cdr(ODOM, cdr.odom_cdr(state, t_ns, frame_id=MAP_FRAME,
+                                             child_frame_id=BASE_FRAME))
+        self._publish_cdr(TRACKS, cdr.tracks_cdr(sim.planner_tracks(), t_ns, frame_id=MAP_FRAME))
+        self._publish_cdr(POWER, cdr.power_cdr(0.0 if holding else sim.power_W, sim.energy_J))
         self._scene_tick()
 
     def _scene_tick(self, force: bool = False) -> None:
         """Extend the flown track; publish ``/scene/markers`` when ``scene_period`` is due
-        (or ``force``): the true states now (:func:`usv_interfaces_py.markers.scene_markers`)."""
+        (or ``force``): the true states now (usv_interfaces_py.markers.Scene)."""
         sim, period = self.sim, self.config.scene_period
         x, y, _ = sim.pose
         if not self._track or math.hypot(x - self._track[-1][0],
@@ -322,13 +333,16 @@ class SimulatorNode(Node):
         if period <= 0 or (sim.time < self._next_scene_s - 1e-9 and not force):
             return
         self._next_scene_s = (math.floor(sim.time / period + 1e-9) + 1) * period
-        p = sim.params
+        if self._scene is None:  # the islands' markers, built once
+            p = sim.params
+            self._scene = Scene(
+                islands=sim.scenario.static_obstacles,
+                safety_distance=sim.scenario.ship_domain.usv_safety_distance,
+                usv_size=(p.length * p.scale_lambda, p.beam * p.scale_lambda),
+                domain=sim.scenario.ship_domain)
         plan = sim.plan
-        self._publish(tp.SCENE, scene_markers(
-            stamp=cv.ns_to_stamp(self._sim_ns), islands=sim.scenario.static_obstacles,
-            safety_distance=sim.scenario.ship_domain.usv_safety_distance, usv_pose=sim.pose,
-            usv_size=(p.length * p.scale_lambda, p.beam * p.scale_lambda),
-            vessels=sim.vessels(), domain=sim.scenario.ship_domain,
+        self._publish(tp.SCENE, self._scene.markers(
+            stamp=cv.ns_to_stamp(self._sim_ns), usv_pose=sim.pose, vessels=sim.vessels(),
             plan_xy=plan[:, 1:3] if plan is not None else (),
             track_xy=self._track + [(float(x), float(y))]))
 
