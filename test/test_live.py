@@ -187,6 +187,29 @@ def test_scene_markers_round_trip_through_the_advertised_schema(tmp_path):
     assert track.action == 2  # one point: nothing to draw, DELETE
 
 
+def test_a_scene_kept_between_calls_draws_what_scene_markers_draws():
+    """markers.Scene builds the islands once and re-stamps them: each call's array equals
+    scene_markers' of the same arguments, stamps included, as the vessels move."""
+    from builtin_interfaces.msg import Time
+
+    from usv_interfaces_py.markers import Scene
+
+    scenario = load_scenario('config/workspace1.yaml')
+    common = dict(safety_distance=scenario.ship_domain.usv_safety_distance,
+                  usv_size=(88.0, 13.0), domain=scenario.ship_domain)
+    scene = Scene(islands=scenario.static_obstacles, **common)
+    for k in range(3):
+        vessels = np.array([[v.id, v.x + 50.0 * k, v.y, v.speed * math.cos(v.heading),
+                             v.speed * math.sin(v.heading), v.heading, v.speed, v.length,
+                             v.beam] for v in scenario.vessels])
+        now = dict(stamp=Time(sec=5 * k), usv_pose=(100.0 * k, 0.0, 0.1 * k),
+                   vessels=vessels, plan_xy=[(0, 0), (k + 1, 1)],
+                   track_xy=[(0, 0), (k, 2)])
+        got = scene.markers(**now)
+        assert got == scene_markers(islands=scenario.static_obstacles, **common, **now)
+        assert {m.header.stamp.sec for m in got.markers} == {5 * k}
+
+
 def test_foxglove_layout_names_only_bridged_topics():
     """docs/foxglove_layout.json: a 3D scene, speed and energy plots and the diagnostics, on
     topics the bridge serves (and a layout tree that names only panels it configures)."""

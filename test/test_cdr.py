@@ -1,0 +1,81 @@
+"""The simulator's per-tick CDR encoders (usv_interfaces_py.cdr) against the messages
+usv_interfaces_py.convert builds: the bytes decode, with rclpy's deserializer and with an
+independent one (rosbags), to the same message, and are as long as rclpy's serialisation.
+(rclpy leaves padding bytes unset, so the bytes themselves are not compared.)"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from rclpy.serialization import deserialize_message, serialize_message
+from rosbags.typesys import Stores, get_typestore
+
+from nav_msgs.msg import Odometry
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import PointCloud2
+from std_msgs.msg import Float64MultiArray
+
+from usv_interfaces_py import cdr
+from usv_interfaces_py import convert as cv
+
+JAZZY = get_typestore(Stores.ROS2_JAZZY)
+RNG = np.random.default_rng(7)
+STAMPS_NS = [0, 1, 999_999_999, 1_000_000_000, 3_392_300_000_000, int(RNG.integers(0, 10**13))]
+
+
+@pytest.mark.parametrize('t_ns', STAMPS_NS)
+@pytest.mark.parametrize('frames', [('map', 'base_link'), ('m', 'b'), ('odom_frame', 'a' * 9)])
+def test_odometry_decodes_to_the_message_convert_builds(t_ns, frames):
+    state = RNG.normal(size=6) * 300.0
+    data = cdr.odom_cdr(state, t_ns, frame_id=frames[0], child_frame_id=frames[1])
+    msg = cv.array_to_odom(state, cv.ns_to_stamp(t_ns), frame_id=frames[0],
+                           child_frame_id=frames[1])
+    assert deserialize_message(data, Odometry) == msg
+    assert len(data) == len(serialize_message(msg))
+    other = JAZZY.deserialize_cdr(data, 'nav_msgs/msg/Odometry')
+    assert other.header.frame_id == frames[0] and other.child_frame_id == frames[1]
+    assert (other.header.stamp.sec, other.header.stamp.nanosec) == divmod(t_ns, 10**9)
+    assert other.pose.pose.position.x == state[0] and other.twist.twist.angular.z == state[5]
+
+
+@pytest.mark.parametrize('n', [0, 1, 4, 17])
+@pytest.mark.parametrize('frame', ['map', 'world_frame_x'])
+def test_tracks_decode_to_the_cloud_convert_builds(n, frame):
+    tracks = RNG.normal(size=(n, 7)) * 1000.0
+    if n > 2:
+        tracks[1, 2] = np.nan  # is_dense False
+    t_ns = int(RNG.integers(0, 10**13))
+    data = cdr.tracks_cdr(tracks, t_ns, frame_id=frame)
+    msg = cv.tracks_to_cloud(tracks, cv.ns_to_stamp(t_ns), frame_id=frame)
+    assert deserialize_message(data, PointCloud2) == msg
+    assert len(data) == len(serialize_message(msg))
+    other = JAZZY.deserialize_cdr(data, 'sensor_msgs/msg/PointCloud2')
+    assert other.width == n and other.is_dense == (n <= 2)
+    assert [f.name for f in other.fields] == list(cv.TRACK_FIELDS)
+    assert bytes(other.data) == tracks.astype('<f4').tobytes()
+
+
+def test_a_track_array_of_the_wrong_shape_is_refused():
+    with pytest.raises(ValueError, match=r'\(n, 7\)'):
+        cdr.tracks_cdr(np.zeros((2, 6)), 0, frame_id='map')
+    with pytest.raises(ValueError, match='6 elements'):
+        cdr.odom_cdr(np.zeros(5), 0, frame_id='map', child_frame_id='base_link')
+
+
+@pytest.mark.parametrize('t_ns', STAMPS_NS)
+def test_clock_is_rclpys_bytes(t_ns):
+    msg = Clock(clock=cv.ns_to_stamp(t_ns))
+    assert cdr.clock_cdr(t_ns) == serialize_message(msg)  # no padding: the same bytes
+    assert deserialize_message(cdr.clock_cdr(t_ns), Clock) == msg
+
+
+@pytest.mark.parametrize('power, energy', [(0.0, 0.0), (123.5, 4.2e9), (-1.0, float('nan'))])
+def test_power_decodes_to_the_message_convert_builds(power, energy):
+    data = cdr.power_cdr(power, energy)
+    msg = cv.power_to_msg(power, energy)
+    back = deserialize_message(data, Float64MultiArray)
+    assert back.layout == msg.layout and len(data) == len(serialize_message(msg))
+    np.testing.assert_array_equal(np.asarray(back.data), [power, energy])
+    other = JAZZY.deserialize_cdr(data, 'std_msgs/msg/Float64MultiArray')
+    assert other.layout.dim[0].label == msg.layout.dim[0].label
+    assert cv.msg_to_power(back)[0] == power
