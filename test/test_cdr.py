@@ -79,3 +79,75 @@ def test_power_decodes_to_the_message_convert_builds(power, energy):
     other = JAZZY.deserialize_cdr(data, 'std_msgs/msg/Float64MultiArray')
     assert other.layout.dim[0].label == msg.layout.dim[0].label
     assert cv.msg_to_power(back)[0] == power
+
+
+# --- the planner's fast path: the same values as deserialize_message and convert -------
+def _cloud_msg(rows, fields, *, datatype=7, height=1, bigendian=False, frame='map'):
+    from sensor_msgs.msg import PointField
+    msg = cv.array_to_cloud(rows, fields, cv.ns_to_stamp(12_345_678_901), frame_id=frame)
+    msg.fields = [PointField(name=f.name, offset=f.offset, datatype=datatype, count=1)
+                  for f in msg.fields]
+    msg.height, msg.is_bigendian = height, bigendian
+    if height != 1:
+        msg.width = len(rows) // height
+        msg.row_step = msg.point_step * msg.width
+    return msg
+
+
+@pytest.mark.parametrize('frames', [('map', 'base_link'), ('m', ''), ('odom', 'b' * 5)])
+def test_odometry_bytes_read_back_as_rclpy_and_convert_read_them(frames):
+    for k in range(20):
+        state = RNG.normal(size=6) * 100.0
+        msg = cv.array_to_odom(state, cv.ns_to_stamp(int(RNG.integers(0, 10**13))),
+                               frame_id=frames[0], child_frame_id=frames[1])
+        msg.pose.pose.orientation.x = float(RNG.normal()) * (k % 2)  # not only yaw
+        for data in (serialize_message(msg), cdr.odom_cdr(state, 0, frame_id=frames[0],
+                                                          child_frame_id=frames[1])):
+            ref = deserialize_message(data, Odometry)
+            stamp, frame, got = cdr.decode_odom(data)
+            assert (stamp, frame) == (cv.stamp_to_sec(ref.header.stamp), ref.header.frame_id)
+            np.testing.assert_array_equal(got, cv.odom_to_array(ref))
+
+
+def test_tracks_bytes_read_back_as_rclpy_and_convert_read_them():
+    for n in (0, 1, 5, 40):
+        rows = RNG.normal(size=(n, 7)) * 500.0
+        if n:
+            rows[0, 3] = np.nan
+        data = serialize_message(_cloud_msg(rows, cv.TRACK_FIELDS, frame='world'))
+        stamp, frame, got = cdr.decode_cloud(data, cv.TRACK_FIELDS)
+        ref = deserialize_message(data, PointCloud2)
+        assert (stamp, frame) == (cv.stamp_to_sec(ref.header.stamp), 'world')
+        np.testing.assert_array_equal(got, cv.cloud_to_tracks(ref))
+
+
+@pytest.mark.parametrize('variant', ['float64', 'two rows', 'big-endian', 'other order',
+                                     'extra field', 'truncated', 'trailing byte',
+                                     'big-endian encapsulation'])
+def test_any_other_cloud_layout_is_left_to_the_general_path(variant):
+    rows = RNG.normal(size=(4, 7))
+    fields = cv.TRACK_FIELDS
+    kw = {'float64': {'datatype': 8}, 'two rows': {'height': 2},
+          'big-endian': {'bigendian': True}}.get(variant, {})
+    if variant == 'other order':
+        fields = fields[::-1]
+    if variant == 'extra field':
+        fields, rows = fields + ('z',), np.hstack([rows, rows[:, :1]])
+    data = serialize_message(_cloud_msg(rows, fields, **kw))
+    if variant == 'truncated':
+        data = data[:-9]
+    if variant == 'trailing byte':
+        data = data + b'\x00'
+    if variant == 'big-endian encapsulation':
+        data = b'\x00\x00' + data[2:]
+    assert cdr.decode_cloud(data, cv.TRACK_FIELDS) is None
+
+
+@pytest.mark.parametrize('cut', [1, 8, 30, 100])
+def test_odometry_that_does_not_add_up_is_left_to_the_general_path(cut):
+    data = cdr.odom_cdr(np.ones(6), 0, frame_id='map', child_frame_id='base_link')
+    assert cdr.decode_odom(data[:-cut]) is None
+    assert cdr.decode_odom(b'\x00\x00' + data[2:]) is None  # big-endian CDR
+    bad = bytearray(data)
+    bad[16] = 0xFF  # the frame id is not UTF-8
+    assert cdr.decode_odom(bytes(bad)) is None

@@ -10,6 +10,13 @@ directly: the little-endian CDR (XCDR1, encapsulation ``CDR_LE``) that
 (``test/test_cdr.py`` checks them byte for byte and reads them back with ``rosbags``).
 Publishers take the bytes as they are (``Publisher.publish(bytes)``), recorders too.
 
+The planner node reads ``/usv/odom`` and ``/obstacles/tracks`` back the same way
+(:func:`decode_odom`, :func:`decode_cloud`): bytes in exactly the layout these encoders
+write (whoever wrote them) decode to the values ``rclpy``'s deserializer and
+:mod:`usv_interfaces_py.convert` would give; anything else returns None, and the caller
+takes the general path (``deserialize_message`` and ``convert``, with its checks and its
+errors).
+
 Layouts fixed here (alignment counted from the end of the 4-byte encapsulation header):
 
 * ``builtin_interfaces/Time``: ``int32 sec, uint32 nanosec``;
@@ -25,10 +32,12 @@ import struct
 import numpy as np
 import numpy.typing as npt
 
+from .convert import MAX_CLOUD_POINTS, yaw_from_quaternion
 from .topics import POWER_LAYOUT_LABEL
 from .tracks import TRACK_FIELDS
 
-__all__ = ['clock_cdr', 'cloud_cdr', 'odom_cdr', 'power_cdr', 'tracks_cdr']
+__all__ = ['clock_cdr', 'cloud_cdr', 'decode_cloud', 'decode_odom', 'odom_cdr', 'power_cdr',
+           'tracks_cdr']
 
 _HEADER = b'\x00\x01\x00\x00'  # CDR_LE, options 0
 _NS = 1_000_000_000
@@ -176,3 +185,80 @@ def power_cdr(power: float, energy: float) -> bytes:
         w.align(8)
         _POWER_PREFIX = bytes(w.buf)
     return _POWER_PREFIX + struct.pack('<2d', float(power), float(energy))
+
+
+# --- reading -------------------------------------------------------------------------
+def _string_at(data: bytes, off: int) -> tuple[str, int]:
+    """The CDR string at ``off`` (aligned to 4 first) and the offset after it; raises
+    ValueError when it does not fit or lacks its NUL."""
+    off += -(off - 4) % 4
+    (n,) = struct.unpack_from('<I', data, off)
+    off += 4
+    end = off + n
+    if n == 0 or end > len(data) or data[end - 1] != 0:
+        raise ValueError('not a CDR string')
+    return data[off:end - 1].decode(), end
+
+
+def decode_odom(data: bytes) -> tuple[float, str, npt.NDArray[np.float64]] | None:
+    """``(stamp [s], frame_id, state [x, y, yaw, u, v, r])`` of a ``nav_msgs/Odometry`` in
+    little-endian CDR, as ``convert.stamp_to_sec`` and ``convert.odom_to_array`` read the
+    deserialised message; None for any other encoding or a length that does not add up."""
+    try:
+        if data[:2] != _HEADER[:2]:
+            return None
+        sec, nsec = struct.unpack_from('<iI', data, 4)
+        frame, off = _string_at(data, 12)
+        _child, off = _string_at(data, off)
+        off += -(off - 4) % 8
+        if off + 8 * (7 + 36 + 6 + 36) != len(data):
+            return None
+        px, py, _pz, qx, qy, qz, qw = struct.unpack_from('<7d', data, off)
+        lx, ly, _lz, _ax, _ay, az = struct.unpack_from('<6d', data, off + 8 * (7 + 36))
+    except (struct.error, ValueError):  # (UnicodeDecodeError is a ValueError)
+        return None
+    state = np.array([px, py, yaw_from_quaternion(qx, qy, qz, qw), lx, ly, az],
+                     dtype=np.float64)
+    return sec + nsec / _NS, frame, state
+
+
+def decode_cloud(data: bytes, fields: tuple[str, ...]
+                 ) -> tuple[float, str, npt.NDArray[np.float64]] | None:
+    """``(stamp [s], frame_id, rows (n, len(fields)))`` of a ``sensor_msgs/PointCloud2`` in
+    little-endian CDR laid out exactly as :func:`cloud_cdr` writes it (one row, ``fields``
+    in order as FLOAT32 at offsets 0, 4, ..., little-endian, packed), as
+    ``convert.cloud_to_array`` reads it; None for anything else (the general path decides)."""
+    try:
+        if data[:2] != _HEADER[:2]:
+            return None
+        sec, nsec = struct.unpack_from('<iI', data, 4)
+        frame, off = _string_at(data, 12)
+        off += -(off - 4) % 4
+        height, width, n_fields = struct.unpack_from('<3I', data, off)
+        off += 12
+        if height != 1 or n_fields != len(fields) or width > MAX_CLOUD_POINTS:
+            return None
+        for i, name in enumerate(fields):
+            got, off = _string_at(data, off)
+            off += -(off - 4) % 4
+            (offset,) = struct.unpack_from('<I', data, off)
+            datatype = data[off + 4]
+            off += 5
+            off += -(off - 4) % 4
+            (count,) = struct.unpack_from('<I', data, off)
+            off += 4
+            if got != name or offset != 4 * i or datatype != 7 or count != 1:
+                return None
+        if data[off] != 0:  # big-endian
+            return None
+        off += 1
+        off += -(off - 4) % 4
+        step, row_step, size = struct.unpack_from('<3I', data, off)
+        off += 12
+        if step != 4 * len(fields) or row_step != step * width or size != row_step \
+                or off + size + 1 != len(data):
+            return None
+        rows = np.frombuffer(data, dtype='<f4', count=width * len(fields), offset=off)
+    except (struct.error, ValueError, IndexError):
+        return None
+    return sec + nsec / _NS, frame, rows.reshape(width, len(fields)).astype(np.float64)

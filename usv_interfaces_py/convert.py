@@ -107,6 +107,7 @@ __all__ = [
     'static_to_cloud',
     'track_markers',
     'tracks_to_cloud',
+    'yaw_from_quaternion',
     'yaw_to_quaternion',
 ]
 
@@ -250,10 +251,11 @@ def yaw_to_quaternion(yaw: float) -> Quaternion:
 
 def quaternion_to_yaw(q: Quaternion) -> float:
     """Yaw [rad] in (-pi, pi] of a quaternion (ZYX convention; roll/pitch ignored)."""
-    return _yaw(q.x, q.y, q.z, q.w)
+    return yaw_from_quaternion(q.x, q.y, q.z, q.w)
 
 
-def _yaw(x: float, y: float, z: float, w: float) -> float:
+def yaw_from_quaternion(x: float, y: float, z: float, w: float) -> float:
+    """Yaw [rad] in (-pi, pi] of the quaternion (x, y, z, w) (ZYX; roll/pitch ignored)."""
     return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
@@ -266,7 +268,8 @@ def odom_to_array(msg: Odometry) -> npt.NDArray[np.float64]:
 
     qx, qy, qz, qw = (leaf(f'pose.pose.orientation.{c}') for c in 'xyzw')
     return np.array(
-        [leaf('pose.pose.position.x'), leaf('pose.pose.position.y'), _yaw(qx, qy, qz, qw),
+        [leaf('pose.pose.position.x'), leaf('pose.pose.position.y'),
+         yaw_from_quaternion(qx, qy, qz, qw),
          leaf('twist.twist.linear.x'), leaf('twist.twist.linear.y'),
          leaf('twist.twist.angular.z')],
         dtype=np.float64,
@@ -523,7 +526,7 @@ def path_to_array(msg: Path) -> npt.NDArray[np.float64]:
         out[i, 1] = leaf('pose.position.x')
         out[i, 2] = leaf('pose.position.y')
         qx, qy, qz, qw = (leaf(f'pose.orientation.{c}') for c in 'xyzw')
-        out[i, 3] = _yaw(qx, qy, qz, qw)
+        out[i, 3] = yaw_from_quaternion(qx, qy, qz, qw)
     if n >= 2:
         # Non-finite or huge inputs give NaN/inf speeds: reported, not raised (even with -W error).
         with np.errstate(all='ignore'):

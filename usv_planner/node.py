@@ -52,6 +52,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.serialization import deserialize_message
 from visualization_msgs.msg import MarkerArray
 
+from usv_interfaces_py import cdr
 from usv_interfaces_py import lockstep as LS
 from usv_interfaces_py import topics as T
 from usv_interfaces_py.bag import message_class
@@ -67,6 +68,7 @@ from usv_interfaces_py.recording import BagRecorder
 from usv_interfaces_py.spin import node_executor, spin_until_shutdown
 from usv_interfaces_py.topics import (DIAGNOSTICS, MARKERS, PLAN, TOPIC_TYPES, publisher_qos,
                                       qos_for)
+from usv_interfaces_py.tracks import TRACK_FIELDS
 
 from .config import PlannerConfig, resolve_scenario_path
 from .fingerprint import config_fingerprint
@@ -76,6 +78,7 @@ from .replanner import ReplanResult
 from .schedule import ReplanSchedule
 
 __all__ = ['PlannerConfig', 'PlannerNode', 'ConfigError', 'main', 'PARAMETERS', 'feed',
+           'feed_values',
            'resolve_scenario_path']
 
 NODE_NAME = 'planner_node'
@@ -97,12 +100,11 @@ def feed(schedule: ReplanSchedule, topic: str, msg, clock_s: float | None = None
             return schedule.add_goal(stamp, pose_stamped_to_goal(msg), frame_id=frame,
                                      clock_s=clock_s)
         if topic == T.ODOM:
-            return check_frame(topic, frame) or schedule.add_odom(stamp, odom_to_array(msg),
-                                                                  clock_s=clock_s)
+            return check_frame(topic, frame) or feed_values(schedule, topic, stamp, frame,
+                                                            odom_to_array(msg), clock_s)
     except ConversionError as exc:
         return str(exc)
-    add, read = ((schedule.add_tracks, cloud_to_tracks) if topic == T.TRACKS
-                 else (schedule.add_static, cloud_to_static))
+    read = cloud_to_tracks if topic == T.TRACKS else cloud_to_static
     # a cloud in another frame is refused whole like an unreadable one: the topic has spoken
     rows, error = None, check_frame(topic, frame)
     if error is None:
@@ -110,7 +112,21 @@ def feed(schedule: ReplanSchedule, topic: str, msg, clock_s: float | None = None
             rows = read(msg)
         except ConversionError as exc:
             error = str(exc)
-    return add(stamp, rows, error=error, clock_s=clock_s)
+    return feed_values(schedule, topic, stamp, frame, rows, clock_s, error=error)
+
+
+def feed_values(schedule: ReplanSchedule, topic: str, stamp_s: float, frame_id: str, values,
+                clock_s: float | None = None, *, error: str | None = None) -> str | None:
+    """:func:`feed` of a message already read: the odometry's state or a cloud's rows
+    (None with ``error``: unreadable) stamped ``stamp_s`` [s] in ``frame_id`` (the node's
+    fast path, ``usv_interfaces_py.cdr.decode_odom``/``decode_cloud``, comes in here)."""
+    frame_error = check_frame(topic, frame_id)
+    if topic == T.ODOM:
+        return frame_error or schedule.add_odom(stamp_s, values, clock_s=clock_s)
+    add = schedule.add_tracks if topic == T.TRACKS else schedule.add_static
+    if frame_error is not None:
+        values, error = None, frame_error
+    return add(stamp_s, values, error=error, clock_s=clock_s)
 
 
 class PlannerNode:
@@ -188,11 +204,21 @@ class PlannerNode:
         clock = self.node.get_clock()
         offered = publisher_qos(topic)  # the bag's offered QoS: the publishers' (rosbag2's)
 
+        # the simulator's odometry and tracks read straight from their bytes (cdr.py: the
+        # same values; any other layout goes through deserialize_message and convert)
+        fast = {T_ODOM: cdr.decode_odom,
+                T_TRACKS: lambda data: cdr.decode_cloud(data, TRACK_FIELDS)}.get(topic)
+
         def on_message(data: bytes) -> None:
             if self.recorder is not None:
                 self.recorder.write(topic, type_name, data, clock.now().nanoseconds,
                                     qos=offered)
-            if handler is not None:
+            if handler is None:
+                return
+            read = fast(data) if fast is not None else None
+            if read is not None:
+                self._on_values(topic, *read)
+            else:
                 handler(self._deserialize(data, cls))
 
         return self.node.create_subscription(cls, topic, on_message, qos, raw=True)
@@ -202,13 +228,24 @@ class PlannerNode:
         clock_s = self.node.get_clock().now().nanoseconds * 1e-9
         with self.cond:
             why = feed(self.schedule, topic, msg, clock_s)
-            self.cond.notify_all()
+            if self.schedule.job_ready():  # (the worker also looks every 0.2 s)
+                self.cond.notify_all()
         if why is None:
             if topic == T.GOAL:
                 goal = pose_stamped_to_goal(msg)
                 self.node.get_logger().info(f'goal ({goal[0]:.1f}, {goal[1]:.1f}) received')
             return
         self._refuse(topic, stamp_to_sec(msg.header.stamp), why)
+
+    def _on_values(self, topic: str, stamp_s: float, frame_id: str, values) -> None:
+        """:meth:`_on_input` of an odometry or tracks message read by the fast path."""
+        clock_s = self.node.get_clock().now().nanoseconds * 1e-9
+        with self.cond:
+            why = feed_values(self.schedule, topic, stamp_s, frame_id, values, clock_s)
+            if self.schedule.job_ready():
+                self.cond.notify_all()
+        if why is not None:
+            self._refuse(topic, stamp_s, why)
 
     def _refuse(self, topic: str, stamp_s: float, why: str) -> None:
         """Say (log and /diagnostics ERROR, at most once per second per topic) that a

@@ -253,6 +253,16 @@ class ReplanSchedule:
         t_k = self.next_k * self.period
         return not is_after(self.tracks_mark, t_k) and self.odom_mark > t_k + self.input_timeout
 
+    def job_ready(self) -> bool:
+        """True when :meth:`next_job` would return a replan now (cheap: the node wakes its
+        worker only then, not at every input message)."""
+        if not self.odom:
+            return False
+        k = self.next_k
+        if k is None:
+            k = first_replan_not_before(self.odom[0][0], self.period)
+        return self._is_ready(k * self.period)
+
     def next_job(self) -> tuple[int, dict] | None:
         """``(k, inputs)`` of the next replan whose inputs are complete, else None.
 
