@@ -339,7 +339,7 @@ class RoleKeeper:
             if enc is not None:
                 over = (tcpa <= 0.0 and rng > p.release_m) or rng > p.stage1_m
                 on_port = relative_bearing(x, y, yaw, tx, ty) > 180.0
-                if over and enc.kind == STAND_ON and on_port and rng <= p.stage1_m:
+                if over and enc.kind == STAND_ON and on_port and rng <= p.stage2_m:
                     # past the CPA predicted on the USV's present course, but a vessel from
                     # port still on its port side in the close stage: a turn back to port
                     # towards the route closes on it again (the judge's stand_on_port counts
