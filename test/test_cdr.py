@@ -115,14 +115,16 @@ def test_tracks_bytes_read_back_as_rclpy_and_convert_read_them():
         if n:
             rows[0, 3] = np.nan
         data = serialize_message(_cloud_msg(rows, cv.TRACK_FIELDS, frame='world'))
-        stamp, frame, got = cdr.decode_cloud(data, cv.TRACK_FIELDS)
-        ref = deserialize_message(data, PointCloud2)
-        assert (stamp, frame) == (cv.stamp_to_sec(ref.header.stamp), 'world')
-        np.testing.assert_array_equal(got, cv.cloud_to_tracks(ref))
+        # as DDS delivers it: the payload padded to a multiple of 4 bytes
+        for wire in (data, data + b'\x00' * (-len(data) % 4)):
+            stamp, frame, got = cdr.decode_cloud(wire, cv.TRACK_FIELDS)
+            ref = deserialize_message(wire, PointCloud2)
+            assert (stamp, frame) == (cv.stamp_to_sec(ref.header.stamp), 'world')
+            np.testing.assert_array_equal(got, cv.cloud_to_tracks(ref))
 
 
 @pytest.mark.parametrize('variant', ['float64', 'two rows', 'big-endian', 'other order',
-                                     'extra field', 'truncated', 'trailing byte',
+                                     'extra field', 'truncated', 'trailing bytes',
                                      'big-endian encapsulation'])
 def test_any_other_cloud_layout_is_left_to_the_general_path(variant):
     rows = RNG.normal(size=(4, 7))
@@ -136,8 +138,8 @@ def test_any_other_cloud_layout_is_left_to_the_general_path(variant):
     data = serialize_message(_cloud_msg(rows, fields, **kw))
     if variant == 'truncated':
         data = data[:-9]
-    if variant == 'trailing byte':
-        data = data + b'\x00'
+    if variant == 'trailing bytes':
+        data = data + b'\x00' * (4 + (-len(data)) % 4)  # beyond the wire's padding to 4
     if variant == 'big-endian encapsulation':
         data = b'\x00\x00' + data[2:]
     assert cdr.decode_cloud(data, cv.TRACK_FIELDS) is None
@@ -151,3 +153,29 @@ def test_odometry_that_does_not_add_up_is_left_to_the_general_path(cut):
     bad = bytearray(data)
     bad[16] = 0xFF  # the frame id is not UTF-8
     assert cdr.decode_odom(bytes(bad)) is None
+
+
+@pytest.mark.parametrize('bag', ['headon', 'crossing', 'overtaking'])
+def test_recorded_wire_bytes_take_the_fast_path_with_the_same_values(bag):
+    """The planner bags in test/data hold the bytes as DDS delivered them (padded): each
+    odometry and tracks message reads on the fast path, to what rclpy and convert read."""
+    from pathlib import Path
+
+    from mcap.reader import make_reader
+
+    path = next((Path(__file__).parent / 'data' / bag).glob('*.mcap'))
+    seen = {'/usv/odom': 0, '/obstacles/tracks': 0}
+    with path.open('rb') as f:
+        for _schema, channel, message in make_reader(f).iter_messages(topics=list(seen)):
+            data = message.data
+            if channel.topic == '/usv/odom':
+                stamp, frame, got = cdr.decode_odom(data)
+                ref = deserialize_message(data, Odometry)
+                np.testing.assert_array_equal(got, cv.odom_to_array(ref))
+            else:
+                stamp, frame, got = cdr.decode_cloud(data, cv.TRACK_FIELDS)
+                ref = deserialize_message(data, PointCloud2)
+                np.testing.assert_array_equal(got, cv.cloud_to_tracks(ref))
+            assert (stamp, frame) == (cv.stamp_to_sec(ref.header.stamp), ref.header.frame_id)
+            seen[channel.topic] += 1
+    assert min(seen.values()) > 10

@@ -211,7 +211,7 @@ def decode_odom(data: bytes) -> tuple[float, str, npt.NDArray[np.float64]] | Non
         frame, off = _string_at(data, 12)
         _child, off = _string_at(data, off)
         off += -(off - 4) % 8
-        if off + 8 * (7 + 36 + 6 + 36) != len(data):
+        if not 0 <= len(data) - (off + 8 * (7 + 36 + 6 + 36)) <= 3:  # (wire padding)
             return None
         px, py, _pz, qx, qy, qz, qw = struct.unpack_from('<7d', data, off)
         lx, ly, _lz, _ax, _ay, az = struct.unpack_from('<6d', data, off + 8 * (7 + 36))
@@ -255,8 +255,9 @@ def decode_cloud(data: bytes, fields: tuple[str, ...]
         off += -(off - 4) % 4
         step, row_step, size = struct.unpack_from('<3I', data, off)
         off += 12
+        # (a payload off the wire is padded to a multiple of 4 bytes)
         if step != 4 * len(fields) or row_step != step * width or size != row_step \
-                or off + size + 1 != len(data):
+                or not 0 <= len(data) - (off + size + 1) <= 3:
             return None
         rows = np.frombuffer(data, dtype='<f4', count=width * len(fields), offset=off)
     except (struct.error, ValueError, IndexError):

@@ -210,14 +210,14 @@ class PlannerNode:
                 T_TRACKS: lambda data: cdr.decode_cloud(data, TRACK_FIELDS)}.get(topic)
 
         def on_message(data: bytes) -> None:
+            now_ns = clock.now().nanoseconds
             if self.recorder is not None:
-                self.recorder.write(topic, type_name, data, clock.now().nanoseconds,
-                                    qos=offered)
+                self.recorder.write(topic, type_name, data, now_ns, qos=offered)
             if handler is None:
                 return
             read = fast(data) if fast is not None else None
             if read is not None:
-                self._on_values(topic, *read)
+                self._on_values(topic, *read, clock_s=now_ns * 1e-9)
             else:
                 handler(self._deserialize(data, cls))
 
@@ -237,9 +237,10 @@ class PlannerNode:
             return
         self._refuse(topic, stamp_to_sec(msg.header.stamp), why)
 
-    def _on_values(self, topic: str, stamp_s: float, frame_id: str, values) -> None:
-        """:meth:`_on_input` of an odometry or tracks message read by the fast path."""
-        clock_s = self.node.get_clock().now().nanoseconds * 1e-9
+    def _on_values(self, topic: str, stamp_s: float, frame_id: str, values, *,
+                   clock_s: float) -> None:
+        """:meth:`_on_input` of an odometry or tracks message read by the fast path, received
+        at ``clock_s`` [s] of the node's clock."""
         with self.cond:
             why = feed_values(self.schedule, topic, stamp_s, frame_id, values, clock_s)
             if self.schedule.job_ready():
