@@ -112,6 +112,7 @@ NODE_NAME = 'simulator_node'
 ZONE_NAMES = ('white', 'green', 'blue', 'red')
 WARN_THROTTLE_S = 5.0  # [s wall] between repeated plan warnings
 DIAGNOSTIC_RATE = 1.0  # [Hz sim]
+_PLANNER_STATUS_BYTES = tp.PLANNER_STATUS.encode()
 TRACK_SPACING_M = 20.0  # [m] between the flown track's points on /scene/markers
 TRACK_MAX_POINTS = 1000  # beyond this the track keeps every other point
 _MAX_SLEEP_S = 0.05  # [s wall] longest sleep of the paced loop (keeps shutdown prompt)
@@ -218,8 +219,9 @@ class SimulatorNode(Node):
         self.lockstep_holds = 0
         self.lockstep_hold_wall_s = 0.0
         self.lockstep_timeouts = 0
+        # raw: the node hears its own 1 Hz diagnostics too, and only the planner's are read
         self._diag_sub = self.create_subscription(DiagnosticArray, tp.DIAGNOSTICS,
-                                                  self._on_diagnostics, 10)
+                                                  self._on_diagnostics_bytes, 10, raw=True)
         self._thread = threading.Thread(target=self._run_guarded, name='simulation',
                                         daemon=True)
 
@@ -249,6 +251,12 @@ class SimulatorNode(Node):
             self._pending_plan = rows
             self._last_plan_stamp = stamp_s
         self._replan_event.set()
+
+    def _on_diagnostics_bytes(self, data: bytes) -> None:
+        """Deserialise only an array that can hold the planner's status (its name is in the
+        bytes): the node's own diagnostics are skipped unread."""
+        if _PLANNER_STATUS_BYTES in data:
+            self._on_diagnostics(deserialize_message(data, DiagnosticArray))
 
     def _on_diagnostics(self, msg) -> None:
         run_id = self.config.run_id
