@@ -63,7 +63,12 @@ ROS-free. :class:`RoleKeeper` is fed the USV's state and the tracks at every rep
   (when it came within ``stage2_m``, stricter than the judge's reference, the course at
   the start; or when the encounter began),
   centred on the USV and reaching its run to the predicted CPA ahead: a plan heading more
-  than that to port runs into it (the judge's ``stand_on_port``, Rule 17(c));
+  than that to port runs into it (the judge's ``stand_on_port``, Rule 17(c)). A crossing
+  stand-on whose CPA on the USV's present course has passed (it turned away to starboard)
+  while the vessel is still on its port side within ``stage2_m`` is *passing*: no role, but
+  the side guard stays, reaching the range ahead, until the vessel is off the port side or
+  beyond ``stage2_m`` (a fine-angle crosser from port stays there for long, and the turn back
+  to the route closed on it: Imazu 19 and 21, ``Encounter.passing``);
 * a replan that finds no plan with the roles, or only an escape or least-risk one, plans with
   them once more at four times the iterations (``usv_planner.flight.RETRY_EFFORT``), then
   with the guards alone (:meth:`Roles.guards_only`: the symmetric domains), then, if that
