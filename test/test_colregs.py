@@ -531,34 +531,3 @@ def test_the_intended_track_admits_a_stand_on_acting_and_only_this_meeting():
     keeper.update(0.0, state, vessel)
     assert keeper.admit_intended(0.0, state, vessel, later) == []
 
-
-def test_a_stand_on_past_its_predicted_cpa_keeps_the_side_guard_while_the_vessel_is_to_port():
-    """A vessel from port at a fine crossing angle (Imazu 19 and 21): once the USV has turned
-    to starboard, the CPA on its present course has passed and the vessel is 800 m off, but
-    it is still on the port side in the close stage, where a turn back to port closes on it
-    (the judge counts to the CPA flown). The encounter keeps no role, only its side guard,
-    until the vessel is beyond stage2_m or no longer on the port side."""
-    keeper = RoleKeeper(DOMAIN, margin_m=119.0, grid_resolution=100.0)
-    speed, heading = 2.5, math.radians(-15.0)
-    vx, vy = speed * math.cos(heading), speed * math.sin(heading)
-
-    def vessel_at(t):
-        return _track(vx * t, 979.0 + vy * t, heading, speed)
-
-    keeper.update(0.0, [0, 0, 0, 2.5, 0, 0], vessel_at(0.0))
-    assert keeper.encounters[1].kind == C.STAND_ON and len(keeper.planning_roles().side) == 1
-    turned = [400.0, -400.0, math.radians(-60.0), 2.5, 0, 0]
-    keeper.update(300.0, turned, vessel_at(300.0))
-    enc = keeper.encounters[1]
-    assert enc.passing and 1 not in keeper.roles()
-    (g,) = keeper.planning_roles().side
-    def ahead(deg, d=600.0):  # d metres from the USV on a course of deg
-        return 400.0 + d * math.cos(math.radians(deg)), -400.0 + d * math.sin(math.radians(deg))
-
-    assert _inside(g, *ahead(40.0)) and not _inside(g, 400.0, -400.0)  # back to port: no
-    assert not _inside(g, *ahead(-60.0)) and not _inside(g, *ahead(0.0, 300.0))
-    assert keeper.planning_roles().relaxed().side == ()
-    # the vessel draws off beyond the close stage: the encounter is over, for good
-    keeper.update(900.0, [1400.0, -2100.0, math.radians(-60.0), 2.5, 0, 0], vessel_at(900.0))
-    assert 1 not in keeper.encounters and keeper.planning_roles().side == ()
-    assert 1 in keeper.done

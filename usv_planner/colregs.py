@@ -63,12 +63,7 @@ ROS-free. :class:`RoleKeeper` is fed the USV's state and the tracks at every rep
   (when it came within ``stage2_m``, stricter than the judge's reference, the course at
   the start; or when the encounter began),
   centred on the USV and reaching its run to the predicted CPA ahead: a plan heading more
-  than that to port runs into it (the judge's ``stand_on_port``, Rule 17(c)). A crossing
-  stand-on whose CPA on the USV's present course has passed (it turned away to starboard)
-  while the vessel is still on its port side within ``stage2_m`` is *passing*: no role, but
-  the side guard stays, reaching the range ahead, until the vessel is off the port side or
-  beyond ``stage2_m`` (a fine-angle crosser from port stays there for long, and the turn back
-  to the route closed on it: Imazu 19 and 21, ``Encounter.passing``);
+  than that to port runs into it (the judge's ``stand_on_port``, Rule 17(c));
 * a replan that finds no plan with the roles, or only an escape or least-risk one, plans with
   them once more at four times the iterations (``usv_planner.flight.RETRY_EFFORT``), then
   with the guards alone (:meth:`Roles.guards_only`: the symmetric domains), then, if that
@@ -276,9 +271,6 @@ class Encounter:
     #: [m] the side guard's starboard edge to port of the line along ``course`` through
     #: ``origin`` (it moves to port no more than the USV does, :data:`GUARD_SLACK_CELLS`)
     side_edge: float = math.inf
-    #: a crossing stand-on past its predicted CPA with the vessel still on the USV's port
-    #: side inside the close stage: no role any more, only the side guard (RoleKeeper.update)
-    passing: bool = False
 
 
 class RoleKeeper:
@@ -343,21 +335,10 @@ class RoleKeeper:
             enc = self.encounters.get(vid)
             if enc is not None:
                 over = (tcpa <= 0.0 and rng > p.release_m) or rng > p.stage1_m
-                on_port = relative_bearing(x, y, yaw, tx, ty) > 180.0
-                if over and enc.kind == STAND_ON and on_port and rng <= p.stage2_m:
-                    # past the CPA predicted on the USV's present course, but a vessel from
-                    # port still on its port side in the close stage: a turn back to port
-                    # towards the route closes on it again (the judge's stand_on_port counts
-                    # to the CPA flown; Imazu 19 and 21, every seed of 4-7), so the side
-                    # guard stays until the vessel is astern of the beam line or clear
-                    enc.passing = True
-                    enc.side_guard = self._side_guard(enc, x, y, rng)
-                    continue
                 if over:
                     del self.encounters[vid]
                     self.done.add(vid)
                     continue
-                enc.passing = False  # converging again: the encounter as before
             if vid in self.done:
                 if rng > p.stage1_m:
                     self.done.discard(vid)
@@ -533,7 +514,7 @@ class RoleKeeper:
         first of them began; None when there is no such encounter or it began stopped."""
         roles = self.roles()
         held = [e for vid, e in self.encounters.items() if roles.get(vid) == ROLE_HOLD]
-        if not held or len(held) != sum(not e.passing for e in self.encounters.values()):
+        if not held or len(held) != len(self.encounters):
             return None
         mode = min(held, key=lambda e: e.start_s).speed_mode
         return mode if mode > 0 else None
@@ -556,10 +537,9 @@ class RoleKeeper:
         out = []
         roles = self.roles()
         for vid in sorted(self.encounters):
-            enc = self.encounters[vid]
-            g = enc.side_guard
-            if g is not None and (roles.get(vid) == ROLE_STAND_ON_ACT or enc.close
-                                  or enc.passing):
+            g = self.encounters[vid].side_guard
+            if g is not None and (roles.get(vid) == ROLE_STAND_ON_ACT
+                                  or self.encounters[vid].close):
                 out.append(g.vessel(first_id - len(out)))
         return out
 
@@ -570,8 +550,8 @@ class RoleKeeper:
         # another: it keeps clear of that one too (acting), never behind it by a port turn
         busy = any(e.kind not in STAND_ON_KINDS for e in self.encounters.values())
         for vid, enc in self.encounters.items():
-            if enc.close or enc.passing:  # close: no room for the rules' geometry, avoid
-                continue  # it as the paper does; passing: the side guard only
+            if enc.close:  # no room for the rules' geometry: avoid it as the paper does
+                continue
             if enc.kind in STAND_ON_KINDS:
                 if not (enc.acting or busy):
                     out[vid] = ROLE_HOLD
