@@ -530,4 +530,3 @@ def test_the_intended_track_admits_a_stand_on_acting_and_only_this_meeting():
     keeper = RoleKeeper(DOMAIN, margin_m=119.0)
     keeper.update(0.0, state, vessel)
     assert keeper.admit_intended(0.0, state, vessel, later) == []
-
