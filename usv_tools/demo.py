@@ -279,19 +279,31 @@ def read_run(sim_bag: Path, planner_bag: Path):
     """Flown trajectory (t, x, y, yaw), vessel tracks {id: (t, x, y, vx, vy)} and plans."""
     import numpy as np
 
-    from usv_interfaces_py.bag import read_messages
+    from rclpy.serialization import deserialize_message
+
+    from usv_interfaces_py import cdr
+    from usv_interfaces_py.bag import message_class, read_messages, read_raw
     from usv_interfaces_py.convert import cloud_to_tracks, odom_to_array, path_to_array, \
         stamp_to_sec
-    from usv_interfaces_py.tracks import Track
+    from usv_interfaces_py.tracks import TRACK_FIELDS, Track
 
     flown, tracks = [], {}
-    for topic, _, _, msg in read_messages(sim_bag, topics=['/usv/odom', '/obstacles/tracks']):
-        t = stamp_to_sec(msg.header.stamp)
-        if topic == '/usv/odom':
-            s = odom_to_array(msg)
-            flown.append((t, s[0], s[1], s[2]))
+    # the simulator's own bytes: read straight (cdr.py), 20 times faster than through rclpy
+    # messages (68,000 of them on workspace 1); any other layout through rclpy and convert
+    for topic, msg_type, _, data in read_raw(sim_bag, topics=['/usv/odom',
+                                                              '/obstacles/tracks']):
+        odom = topic == '/usv/odom'
+        read = cdr.decode_odom(data) if odom else cdr.decode_cloud(data, TRACK_FIELDS)
+        if read is not None:
+            t, _frame, value = read
         else:
-            for row in cloud_to_tracks(msg):
+            msg = deserialize_message(data, message_class(msg_type))
+            t = stamp_to_sec(msg.header.stamp)
+            value = odom_to_array(msg) if odom else cloud_to_tracks(msg)
+        if odom:
+            flown.append((t, value[0], value[1], value[2]))
+        else:
+            for row in value:
                 tracks.setdefault(int(row[Track.ID]), []).append((t, *row[:Track.ID]))
     plans = [path_to_array(msg) for _, _, _, msg in read_messages(planner_bag, topics=['/plan'])]
     return (np.array(flown).reshape(-1, 4), {k: np.array(v) for k, v in tracks.items()},
