@@ -32,7 +32,7 @@ import struct
 import numpy as np
 import numpy.typing as npt
 
-from .convert import MAX_CLOUD_POINTS, yaw_from_quaternion
+from .convert import MAX_CLOUD_POINTS, cloud_rows, yaw_from_quaternion
 from .topics import POWER_LAYOUT_LABEL
 from .tracks import TRACK_FIELDS
 
@@ -124,12 +124,7 @@ def cloud_cdr(rows: npt.ArrayLike, fields: tuple[str, ...], t_ns: int, *,
               frame_id: str) -> bytes:
     """``sensor_msgs/PointCloud2`` of ``rows (n, len(fields))``, unorganised little-endian
     FLOAT32, as :func:`usv_interfaces_py.convert.array_to_cloud` builds it."""
-    arr = np.asarray(rows, dtype=np.float64)
-    if arr.size == 0:
-        arr = arr.reshape(0, len(fields))
-    if arr.ndim != 2 or arr.shape[1] != len(fields):
-        msg = f'expected an (n, {len(fields)}) array for fields {tuple(fields)}, got {arr.shape}'
-        raise ValueError(msg)
+    arr = cloud_rows(rows, fields)  # (ConversionError, a ValueError, for a wrong shape)
     n = arr.shape[0]
     step = 4 * len(fields)
     key = (fields, frame_id)

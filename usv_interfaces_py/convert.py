@@ -82,6 +82,7 @@ __all__ = [
     'array_to_cloud',
     'array_to_odom',
     'array_to_path',
+    'cloud_rows',
     'cloud_to_array',
     'cloud_to_static',
     'cloud_to_tracks',
@@ -307,6 +308,18 @@ def finite_rows(rows: npt.NDArray[np.float64]) -> npt.NDArray[np.bool_]:
     return cast(npt.NDArray[np.bool_], np.all(np.isfinite(rows), axis=1))
 
 
+def cloud_rows(rows: ArrayLike, fields: Sequence[str]) -> npt.NDArray[np.float64]:
+    """``rows`` as a float64 ``(n, len(fields))`` array (empty input: ``(0, len(fields))``),
+    else :class:`ConversionError` naming the shape."""
+    arr = np.asarray(rows, dtype=np.float64)
+    if arr.size == 0:
+        arr = arr.reshape(0, len(fields))
+    if arr.ndim != 2 or arr.shape[1] != len(fields):
+        msg = f'expected an (n, {len(fields)}) array for fields {tuple(fields)}, got {arr.shape}'
+        raise ConversionError(msg)
+    return arr
+
+
 def array_to_cloud(
     rows: ArrayLike,
     fields: Sequence[str],
@@ -315,12 +328,7 @@ def array_to_cloud(
     frame_id: str = MAP_FRAME,
 ) -> PointCloud2:
     """Rows ``(n, len(fields))`` -> unorganised little-endian FLOAT32 ``PointCloud2``."""
-    arr = np.asarray(rows, dtype=np.float64)
-    if arr.size == 0:
-        arr = arr.reshape(0, len(fields))
-    if arr.ndim != 2 or arr.shape[1] != len(fields):
-        msg = f'expected an (n, {len(fields)}) array for fields {tuple(fields)}, got {arr.shape}'
-        raise ConversionError(msg)
+    arr = cloud_rows(rows, fields)
     n = arr.shape[0]
     dtype = np.dtype({'names': list(fields), 'formats': ['<f4'] * len(fields)})
     packed = np.empty(n, dtype=dtype)
