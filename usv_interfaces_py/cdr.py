@@ -36,8 +36,8 @@ from .convert import MAX_CLOUD_POINTS, cloud_rows, yaw_from_quaternion
 from .topics import POWER_LAYOUT_LABEL
 from .tracks import TRACK_FIELDS
 
-__all__ = ['clock_cdr', 'cloud_cdr', 'decode_cloud', 'decode_odom', 'odom_cdr', 'power_cdr',
-           'tracks_cdr']
+__all__ = ['clock_cdr', 'cloud_cdr', 'decode_cloud', 'decode_odom', 'decode_tracks', 'odom_cdr',
+           'power_cdr', 'tracks_cdr']
 
 _HEADER = b'\x00\x01\x00\x00'  # CDR_LE, options 0
 _NS = 1_000_000_000
@@ -162,31 +162,37 @@ def tracks_cdr(tracks: npt.ArrayLike, t_ns: int, *, frame_id: str) -> bytes:
     return cloud_cdr(tracks, TRACK_FIELDS, t_ns, frame_id=frame_id)
 
 
-_POWER_PREFIX: bytes | None = None
+def _power_prefix() -> bytes:
+    w = _Writer()
+    w.u32(1)  # layout.dim: one MultiArrayDimension
+    w.string(POWER_LAYOUT_LABEL)
+    w.u32(2)  # size
+    w.u32(2)  # stride
+    w.u32(0)  # layout.data_offset
+    w.u32(2)  # data: float64[2]
+    w.align(8)
+    return bytes(w.buf)
+
+
+_POWER_PREFIX = _power_prefix()  # the layout and the data's length: all but the two values
 
 
 def power_cdr(power: float, energy: float) -> bytes:
     """``std_msgs/Float64MultiArray`` ``[power W, energy J]`` with its one labelled
     dimension, as :func:`usv_interfaces_py.convert.power_to_msg` builds it."""
-    global _POWER_PREFIX
-    if _POWER_PREFIX is None:
-        w = _Writer()
-        w.u32(1)  # layout.dim: one MultiArrayDimension
-        w.string(POWER_LAYOUT_LABEL)
-        w.u32(2)  # size
-        w.u32(2)  # stride
-        w.u32(0)  # layout.data_offset
-        w.u32(2)  # data: float64[2]
-        w.align(8)
-        _POWER_PREFIX = bytes(w.buf)
     return _POWER_PREFIX + struct.pack('<2d', float(power), float(energy))
 
 
 # --- reading -------------------------------------------------------------------------
+def _align(off: int, n: int) -> int:
+    """``off`` moved on to the next multiple of ``n`` counted after the 4-byte header."""
+    return off + (-(off - 4) % n)
+
+
 def _string_at(data: bytes, off: int) -> tuple[str, int]:
     """The CDR string at ``off`` (aligned to 4 first) and the offset after it; raises
     ValueError when it does not fit or lacks its NUL."""
-    off += -(off - 4) % 4
+    off = _align(off, 4)
     (n,) = struct.unpack_from('<I', data, off)
     off += 4
     end = off + n
@@ -205,7 +211,7 @@ def decode_odom(data: bytes) -> tuple[float, str, npt.NDArray[np.float64]] | Non
         sec, nsec = struct.unpack_from('<iI', data, 4)
         frame, off = _string_at(data, 12)
         _child, off = _string_at(data, off)
-        off += -(off - 4) % 8
+        off = _align(off, 8)
         if not 0 <= len(data) - (off + 8 * (7 + 36 + 6 + 36)) <= 3:  # (wire padding)
             return None
         px, py, _pz, qx, qy, qz, qw = struct.unpack_from('<7d', data, off)
@@ -228,26 +234,24 @@ def decode_cloud(data: bytes, fields: tuple[str, ...]
             return None
         sec, nsec = struct.unpack_from('<iI', data, 4)
         frame, off = _string_at(data, 12)
-        off += -(off - 4) % 4
+        off = _align(off, 4)
         height, width, n_fields = struct.unpack_from('<3I', data, off)
         off += 12
         if height != 1 or n_fields != len(fields) or width > MAX_CLOUD_POINTS:
             return None
         for i, name in enumerate(fields):
             got, off = _string_at(data, off)
-            off += -(off - 4) % 4
+            off = _align(off, 4)
             (offset,) = struct.unpack_from('<I', data, off)
             datatype = data[off + 4]
-            off += 5
-            off += -(off - 4) % 4
+            off = _align(off + 5, 4)
             (count,) = struct.unpack_from('<I', data, off)
             off += 4
             if got != name or offset != 4 * i or datatype != 7 or count != 1:
                 return None
         if data[off] != 0:  # big-endian
             return None
-        off += 1
-        off += -(off - 4) % 4
+        off = _align(off + 1, 4)
         step, row_step, size = struct.unpack_from('<3I', data, off)
         off += 12
         # (a payload off the wire is padded to a multiple of 4 bytes)
@@ -258,3 +262,9 @@ def decode_cloud(data: bytes, fields: tuple[str, ...]
     except (struct.error, ValueError, IndexError):
         return None
     return sec + nsec / _NS, frame, rows.reshape(width, len(fields)).astype(np.float64)
+
+
+def decode_tracks(data: bytes) -> tuple[float, str, npt.NDArray[np.float64]] | None:
+    """Vessel tracks ``(n, 7)`` as :func:`decode_cloud` reads them (the inverse of
+    :func:`tracks_cdr`; None: take the general path)."""
+    return decode_cloud(data, TRACK_FIELDS)

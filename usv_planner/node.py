@@ -68,7 +68,6 @@ from usv_interfaces_py.recording import BagRecorder
 from usv_interfaces_py.spin import node_executor, spin_until_shutdown
 from usv_interfaces_py.topics import (DIAGNOSTICS, MARKERS, PLAN, TOPIC_TYPES, publisher_qos,
                                       qos_for)
-from usv_interfaces_py.tracks import TRACK_FIELDS
 
 from .config import PlannerConfig, resolve_scenario_path
 from .fingerprint import config_fingerprint
@@ -206,8 +205,7 @@ class PlannerNode:
 
         # the simulator's odometry and tracks read straight from their bytes (cdr.py: the
         # same values; any other layout goes through deserialize_message and convert)
-        fast = {T_ODOM: cdr.decode_odom,
-                T_TRACKS: lambda data: cdr.decode_cloud(data, TRACK_FIELDS)}.get(topic)
+        fast = {T_ODOM: cdr.decode_odom, T_TRACKS: cdr.decode_tracks}.get(topic)
 
         def on_message(data: bytes) -> None:
             now_ns = clock.now().nanoseconds

@@ -285,7 +285,7 @@ def read_run(sim_bag: Path, planner_bag: Path):
     from usv_interfaces_py.bag import message_class, read_messages, read_raw
     from usv_interfaces_py.convert import cloud_to_tracks, odom_to_array, path_to_array, \
         stamp_to_sec
-    from usv_interfaces_py.tracks import TRACK_FIELDS, Track
+    from usv_interfaces_py.tracks import Track
 
     flown, tracks = [], {}
     # the simulator's own bytes: read straight (cdr.py), 20 times faster than through rclpy
@@ -293,7 +293,7 @@ def read_run(sim_bag: Path, planner_bag: Path):
     for topic, msg_type, _, data in read_raw(sim_bag, topics=['/usv/odom',
                                                               '/obstacles/tracks']):
         odom = topic == '/usv/odom'
-        read = cdr.decode_odom(data) if odom else cdr.decode_cloud(data, TRACK_FIELDS)
+        read = cdr.decode_odom(data) if odom else cdr.decode_tracks(data)
         if read is not None:
             t, _frame, value = read
         else:
