@@ -2,7 +2,8 @@
 
 At configure time -- before any test can call ``rclpy.init`` -- this reserves a
 ``ROS_DOMAIN_ID`` with ``domain_coordinator.domain_id()`` (held for the whole
-run, so concurrent pytest runs on this machine never share a domain) and sets
+run, so concurrent pytest runs on this machine never share a domain; under pytest-xdist
+every worker process reserves its own, as ``scripts/test.sh`` runs the suite) and sets
 ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` and
 ``RMW_IMPLEMENTATION=rmw_fastrtps_cpp`` in ``os.environ``.
 

@@ -311,14 +311,15 @@ def _hostile_phases(s: Session, phases: dict) -> None:
     s.spin(1.1)
     s.publish_goal(100.0, 0.0, frame_id='base_link')
     phases['goal_frame'] = (s.refusals('/goal_pose'), s.run_until_replan(next_k()))
-    # the USV at its goal: "goal reached" and no more plans
+    # the USV at its goal: "goal reached" and no more plans (counted by their stamps: the
+    # last plan before may still be on its way, on a loaded machine)
     s.spin(0.3)
-    n_plans = len(s.plans)
+    last = float(phases['goal_frame'][1][1]['plan_start_s'])
     at_goal = [*GOAL_XY, 0.0, 0.0, 0.0, 0.0]
     k = next_k()
     phases['goal_reached'] = [s.run_until_replan(j, state=at_goal) for j in (k, k + 1, k + 2)]
     s.spin(0.5)
-    phases['plans_after_goal'] = len(s.plans) - n_plans
+    phases['plans_after_goal'] = sum(_stamp(p) > last + 1e-6 for p in s.plans)
 
 
 def _plans_by_stamp(session) -> dict[float, np.ndarray]:
