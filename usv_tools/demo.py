@@ -517,6 +517,9 @@ def auto_time_limit(scenario) -> float:
 TIME_LIMIT_MAX = next(p.max for p in SIMULATOR_PARAMETERS if p.name == 'time_limit')
 #: the Foxglove WebSocket protocol's usual port (the app's default connection)
 FOXGLOVE_PORT = 8765
+#: [Hz of sim time] the demo's state rate: the planner replans every 20 s, and at 10 Hz the
+#: loop's wall time went mostly to messages (docs/results.md, "The loop over DDS")
+DEMO_PUBLISH_RATE = 2.0
 
 
 def build_parser() -> Parser:
@@ -563,6 +566,12 @@ def build_parser() -> Parser:
                     help='vessel behaviours (the simulator node\'s traffic parameter): as in '
                     'the scenario (passive), all give way to the USV by the rules '
                     '(compliant), odd ids do and even ids do not (mixed) (default %(default)s)')
+    ap.add_argument('--publish-rate', type=number(0.05, 20.0), default=DEMO_PUBLISH_RATE,
+                    metavar='HZ',
+                    help='[Hz of sim time] rate of /clock, /usv/odom, /obstacles/tracks and '
+                    '/usv/power, in [0.05, 20] (the simulator node\'s publish_rate, whose own '
+                    'default is 10; each replan plans from the first state published after '
+                    'its time) (default %(default)s)')
     ap.add_argument('--wall-timeout', type=number(0.0, None, lo_open=True), default=900.0,
                     metavar='S', help='[s of wall time] stop the run after this long, > 0 '
                     '(default %(default)s)')
@@ -672,7 +681,7 @@ def main(argv: list[str] | None = None) -> int:
         'summary_path': str(out / 'simulator_summary.json'), 'seed': args.seed,
         'run_id': run_id,
         'wait_for_plan': 600.0, 'wait_for_live': args.foxglove is not None,
-        'traffic': args.traffic,
+        'traffic': args.traffic, 'publish_rate': args.publish_rate,
         'lockstep_period': 0.0 if args.no_lockstep else args.replan_period})
     logs = {name: open(out / f'{name}.log', 'w') for name in ('planner', 'simulator')}
     pace = (f'real-time factor {args.real_time_factor:g}' if args.real_time_factor > 0
