@@ -303,6 +303,44 @@ def test_the_port_guard_outlasts_a_port_turn_and_ends_with_a_starboard_one():
     assert keeper.planning_roles().extra == ()
 
 
+def test_a_head_on_port_guard_asks_an_apparent_starboard_alteration():
+    """Head-on (Rule 14(a)), the guard's line lies 25 deg to starboard of the USV's course:
+    a plan held on that course runs into it within a few hundred metres, one altered 30 deg
+    to starboard does not; it ends, like the give-way's, once the USV has altered by 10 deg.
+    A head-on vessel met inside the close stage keeps the guard along the course."""
+    from usv_planner.colregs import HEAD_ON_GUARD_TURN_DEG
+    keeper = RoleKeeper(DOMAIN, margin_m=119.0, grid_resolution=100.0)
+    keeper.update(0.0, [0, 0, 0, 2.5, 0, 0], _track(*HEAD_ON_TARGET))
+    (g,) = keeper.planning_roles().extra
+    assert not _inside(g, 0.0, 0.0)
+    assert _inside(g, 600.0, 0.0)  # held on its course
+    off = math.radians(-(HEAD_ON_GUARD_TURN_DEG + 5.0))
+    assert not any(_inside(g, d * math.cos(off), d * math.sin(off)) for d in (300.0, 900.0))
+    # where the turn leaves no plan (a strait), the guard along the course comes first
+    roles = keeper.planning_roles()
+    (plain,) = roles.plain
+    assert not _inside(plain, 600.0, 0.0) and _inside(plain, 600.0, 250.0)
+    first, guards, none = roles.looser()
+    assert first.extra == roles.plain and first.by_id == roles.by_id and first.plain == ()
+    assert guards.extra == roles.plain and guards.by_id == {} and none == roles.relaxed()
+    yaw = math.radians(-10.5)
+    keeper.update(40.0, [95.0, -10.0, yaw, 2.5, 0, 0], _track(4200.0, 0.0, math.pi, 5.0))
+    assert keeper.planning_roles().extra == ()
+    close = RoleKeeper(DOMAIN, margin_m=119.0, grid_resolution=100.0)
+    close.update(0.0, [0, 0, 0, 2.5, 0, 0], _track(1800.0, 0.0, math.pi, 5.0))
+    assert close.encounters[1].close
+    (g,) = close.planning_roles().extra
+    assert not _inside(g, 600.0, 0.0) and _inside(g, 600.0, 250.0)
+    # nor while a vessel crosses from port: the USV would have to come back past it
+    both = RoleKeeper(DOMAIN, margin_m=119.0, grid_resolution=100.0)
+    both.update(0.0, [0, 0, 0, 2.5, 0, 0], np.vstack([
+        _track(2000.0, 3500.0, -math.pi / 2, 4.5, vid=1), _track(*HEAD_ON_TARGET, vid=2)]))
+    roles = both.planning_roles()
+    assert roles.by_id[2] == C.HEAD_ON and roles.plain == ()
+    (g,) = roles.extra
+    assert not _inside(g, 600.0, 0.0) and _inside(g, 600.0, 250.0)
+
+
 @pytest.mark.parametrize('speed, mode', [(2.5, 1), (5.0, 2)])
 def test_a_give_way_crossing_caps_the_plans_speed(speed, mode):
     """The fastest mode is the one the USV had when the crossing began (at least the 2.5 m/s

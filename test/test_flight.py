@@ -76,11 +76,14 @@ def planner(sc, defaults, *, seed: int = 3, **flight) -> FlightPlanner:
 
 def assert_starts_at_state(sc, path: np.ndarray, state) -> None:
     """A plan from the USV's state starts at the grid node nearest the USV (the Replanner
-    plans from grid nodes: ``Problem.node_of`` rounds to the nearest one)."""
+    plans from grid nodes: ``Problem.node_of`` rounds to the nearest one), or at the USV
+    itself when a straight lead-out leg replaces the first grid rows (``flight._lead_out``)."""
     x0, _, y0, _ = sc.bounds
     res = sc.grid_resolution
     node = [x0 + res * round((state[0] - x0) / res), y0 + res * round((state[1] - y0) / res)]
-    assert path[0, 1:3].tolist() == pytest.approx(node, abs=1e-9)
+    start = path[0, 1:3].tolist()
+    assert start == pytest.approx(node, abs=1e-9) or \
+        start == pytest.approx([state[0], state[1]], abs=1e-9), (start, node, state[:2])
     assert abs(path[0, 1] - state[0]) <= 0.5 * res and abs(path[0, 2] - state[1]) <= 0.5 * res
 
 
@@ -337,8 +340,11 @@ def test_less_than_the_horizon_left_keeps_the_plan(headon_v5, defaults):
 
 # --- 3. hysteresis ---------------------------------------------------------------------------
 def test_hysteresis_keeps_the_plan_in_force(headon_v5, defaults):
+    """Without COLREG roles: a plan made under other roles (here the head-on's port guard,
+    which ends as the USV alters to starboard) has no claim to hysteresis
+    (:func:`test_a_plan_made_under_other_roles_has_no_hysteresis`)."""
     sc = headon_v5
-    fp = planner(sc, defaults, replace_margin=1e9)
+    fp = planner(sc, defaults, replace_margin=1e9, colregs=False)
     fl = fp.replan(0.0, start_state(sc), tracks_of(sc), None, sc.goal, index=0)
     for k in range(1, 4):
         now = 20.0 * k
@@ -349,6 +355,20 @@ def test_hysteresis_keeps_the_plan_in_force(headon_v5, defaults):
         np.testing.assert_array_equal(fl2.path, fl.path)
         np.testing.assert_array_equal(fl2.grid, fl.grid)
         assert fp.current is fl2
+
+
+def test_a_plan_made_under_other_roles_has_no_hysteresis(headon_v5, defaults):
+    """Head-on: the first plan is made with the port guard; 20 s later the USV has altered to
+    starboard, the guard has ended, and a better plan replaces the one in force however large
+    the replace margin."""
+    sc = headon_v5
+    fp = planner(sc, defaults, replace_margin=1e9)
+    fl = fp.replan(0.0, start_state(sc), tracks_of(sc), None, sc.goal, index=0)
+    assert fl.roles.by_id == {1: 'head_on'} and len(fl.roles.extra) == 1
+    fl2 = fp.replan(20.0, on_plan_state(fl.path, 20.0), tracks_of(sc, 20.0), None, sc.goal,
+                    index=1)
+    assert fl2.roles.by_id == {1: 'head_on'} and fl2.roles.extra == ()
+    assert fl2.outcome == 'committed' and not fl2.kept
 
 
 @pytest.mark.parametrize('replace_margin', [0.0, 1e9])

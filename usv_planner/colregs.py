@@ -112,6 +112,9 @@ SIDE_GUARD_MIN_AHEAD_M = 500.0
 #: (``ColregParams.stand_on_port_deg``); parallel to the course, the strip held the USV off
 #: its route until the vessel had passed
 SIDE_GUARD_ALLOW_DEG = 10.0
+#: [deg] a head-on encounter's port guard lies along a line this far to starboard of the
+#: USV's course (:meth:`RoleKeeper._turned`)
+HEAD_ON_GUARD_TURN_DEG = 25.0
 #: [s] the intended track is checked for a risk of collision at this spacing
 #: (:meth:`RoleKeeper.admit_intended`)
 INTENDED_STEP_S = 5.0
@@ -153,6 +156,9 @@ class Roles:
     #: stand-on side guards (pseudo-vessels like ``extra``; dropped by :meth:`relaxed`)
     side: tuple = ()
     max_mode: int | None = None
+    #: the port guards laid along the USV's course (``extra`` has a head-on encounter's
+    #: turned to starboard, :data:`HEAD_ON_GUARD_TURN_DEG`); () when they are ``extra``
+    plain: tuple = ()
 
     def describe(self) -> str:
         """``1:head_on 3:stand_on_hold +1 guard`` for /diagnostics."""
@@ -172,7 +178,8 @@ class Roles:
         stand-on's speed hold and the give-way's speed cap (a replan that finds no plan with
         the roles, or only an escape or least-risk one, plans with these: on the random
         worlds keeping the roles' domains there left two collisions, dropping them none)."""
-        return replace(self, by_id={}, extra=(), speed_mode=None, side=(), max_mode=None)
+        return replace(self, by_id={}, extra=(), speed_mode=None, side=(), max_mode=None,
+                       plain=())
 
     def guards_only(self) -> Roles:
         """The guards alone: the symmetric domains, no speed hold and no speed cap, but the
@@ -181,14 +188,18 @@ class Roles:
         that an escape from a role's domain need not also drop the rule against turning to
         port (on the random worlds it rarely helps: in their crowded starts the guards
         themselves are what leaves no plan, docs/results.md)."""
-        return replace(self, by_id={}, speed_mode=None, max_mode=None)
+        return replace(self, by_id={}, speed_mode=None, max_mode=None,
+                       extra=self.plain or self.extra, plain=())
 
     def looser(self) -> tuple[Roles, ...]:
         """What a replan that finds no plan with these roles tries next, in order:
-        :meth:`guards_only` (when it plans anything else) and :meth:`relaxed`."""
+        the port guards along the course (when a head-on's is turned), :meth:`guards_only`
+        (when it plans anything else) and :meth:`relaxed`."""
         if not self.strict:
             return ()
         tiers = []
+        if self.plain:  # the head-on's apparent alteration first: the rest may fit
+            tiers.append(replace(self, extra=self.plain, plain=()))
         guards = self.guards_only()
         if (self.extra or self.side) and guards != self:
             tiers.append(guards)
@@ -250,6 +261,10 @@ class Encounter:
     start_s: float
     acting: bool = False
     guard: PortGuard | None = None
+    #: the port guard laid along the USV's course (``guard`` itself unless it is turned)
+    plain_guard: PortGuard | None = None
+    #: [m] the turned guard's starboard edge to port of its line (``guard_edge``'s twin)
+    turned_edge: float = math.inf
     #: (x [m], y [m], course [rad]) of the USV when it became the give-way vessel: the port
     #: guard's line, kept until it alters course to starboard
     guard_from: tuple[float, float, float] | None = None
@@ -351,12 +366,10 @@ class RoleKeeper:
             if enc.guard_from is not None:
                 gx, gy, gc = enc.guard_from
                 if math.degrees(wrap_pi(yaw - gc)) <= -p.detectable_deg:
-                    enc.guard_from, enc.guard = None, None  # altered to starboard
+                    enc.guard_from, enc.guard, enc.plain_guard = None, None, None  # starboard
                 else:
                     ahead = math.hypot(vx, vy) * tcpa if 0.0 < tcpa < math.inf else 0.0
-                    enc.guard, enc.guard_edge = self._strip(
-                        gc, (gx, gy), enc.guard_edge, x, y,
-                        max(GUARD_MIN_LENGTH_M, 2.0 * ahead))
+                    self._lay_port_guard(enc, x, y, max(GUARD_MIN_LENGTH_M, 2.0 * ahead))
             if enc.kind in STAND_ON_KINDS and not enc.acting:
                 speed = math.hypot(tvx, tvy)
                 fore, stern, side = domain_axes(speed, length, beam, self.domain,
@@ -435,8 +448,7 @@ class RoleKeeper:
             enc = self._begin(vid, t0, rng, abs(u), x, y, yaw, acting=True)
             kind = enc.kind
             if enc.guard_from is not None:
-                enc.guard, enc.guard_edge = self._strip(
-                    yaw, (x, y), enc.guard_edge, x, y, GUARD_MIN_LENGTH_M)
+                self._lay_port_guard(enc, x, y, GUARD_MIN_LENGTH_M)
             if kind == STAND_ON and relative_bearing(x, y, yaw, tx, ty) > 180.0:
                 enc.side_guard = self._side_guard(enc, x, y, SIDE_GUARD_MIN_AHEAD_M)
             admitted.append(vid)
@@ -456,6 +468,29 @@ class RoleKeeper:
         if kind in (HEAD_ON, GIVE_WAY):
             enc.guard_from = (x, y, yaw)
         return enc
+
+    def _lay_port_guard(self, enc: Encounter, x: float, y: float, reach: float) -> None:
+        """Lay ``enc``'s port guard beside the USV at (x, y), ``reach`` [m] ahead and astern:
+        ``plain_guard`` along the course and, for a head-on encounter that began outside the
+        close stage, ``guard`` turned :data:`HEAD_ON_GUARD_TURN_DEG` to starboard (each line
+        with its own edge; :meth:`guards` picks which, :meth:`_turned`)."""
+        gx, gy, gc = enc.guard_from
+        enc.plain_guard, enc.guard_edge = self._strip(gc, (gx, gy), enc.guard_edge, x, y,
+                                                      reach)
+        enc.guard = enc.plain_guard
+        if enc.kind == HEAD_ON and not enc.close:
+            enc.guard, enc.turned_edge = self._strip(
+                gc - math.radians(HEAD_ON_GUARD_TURN_DEG), (gx, gy), enc.turned_edge, x, y,
+                reach)
+
+    def _turned(self, enc: Encounter) -> bool:
+        """Whether ``enc`` plans with its port guard turned to starboard: a head-on
+        encounter that began outside the close stage (Rule 14(a): each alters to starboard,
+        also when the other already has; Rule 8: readily apparent) while no crossing from
+        port is in force (the USV would have to come back past that vessel, on its port side,
+        Rule 17(c))."""
+        return enc.kind == HEAD_ON and not enc.close and enc.guard is not enc.plain_guard \
+            and not any(e.kind == STAND_ON for e in self.encounters.values())
 
     def _side_guard(self, enc: Encounter, x: float, y: float, ahead: float) -> PortGuard:
         """The strip to port of the line :data:`SIDE_GUARD_ALLOW_DEG` to port of the
@@ -492,9 +527,10 @@ class RoleKeeper:
     def planning_roles(self) -> Roles:
         """The :class:`Roles` of the last :meth:`update`: roles, port guards, and the speed
         mode to keep (:meth:`speed_mode`)."""
-        return Roles(self.roles(), tuple(self.guards()), self.speed_mode(),
-                     tuple(self.side_guards(first_id=-1 - len(self.guards()))),
-                     self.max_mode())
+        guards, plain = self.guards(), self.guards(plain=True)
+        return Roles(self.roles(), tuple(guards), self.speed_mode(),
+                     tuple(self.side_guards(first_id=-1 - len(guards))),
+                     self.max_mode(), plain=() if plain == guards else tuple(plain))
 
     def max_mode(self) -> int | None:
         """The fastest speed mode a plan may fly: while a crossing give-way encounter is in
@@ -519,13 +555,13 @@ class RoleKeeper:
         mode = min(held, key=lambda e: e.start_s).speed_mode
         return mode if mode > 0 else None
 
-    def guards(self) -> list[Vessel]:
+    def guards(self, plain: bool = False) -> list[Vessel]:
         """The port guards in force, as pseudo-vessels (ids -1, -2, ...) for the planning
-        scenario."""
+        scenario; ``plain``: each laid along the USV's course (a head-on's not turned)."""
         out = []
         for vid in sorted(self.encounters):
             enc = self.encounters[vid]
-            g = enc.guard
+            g = enc.guard if not plain and self._turned(enc) else enc.plain_guard
             if g is not None:
                 out.append(g.vessel(-1 - len(out)))
         return out
