@@ -34,7 +34,13 @@ ROS-free. :class:`RoleKeeper` is fed the USV's state and the tracks at every rep
   off the USV, :data:`GUARD_SLACK_CELLS`), following it to starboard at once and to port
   only as far as the USV moved: a gentle port turn cannot slip past its end, and a
   port turn does not end it (a strip laid once, ended by a turn to either side, let 12 of
-  Imazu's give-way crossings turn to port first);
+  Imazu's give-way crossings turn to port first). A head-on encounter that began outside
+  the close stage plans with the strip's line :data:`HEAD_ON_GUARD_TURN_DEG` to starboard of
+  that course while no vessel crosses from port (:meth:`RoleKeeper._turned`): the plan makes
+  a readily apparent alteration to starboard also when the other vessel has already made
+  one (Rule 14(a): each alters to starboard; with compliant traffic the USV held its course
+  and scored 0); where that leaves no plan, the strip along the course comes first
+  (:meth:`Roles.looser`: the 800 m strait);
 * while a crossing give-way encounter is in force, the plan flies no speed mode faster than
   the one the USV had when it began (at least the 2.5 m/s cruise, :meth:`RoleKeeper.max_mode`,
   :attr:`Roles.max_mode`: the optimizer's ``speed_prior`` gives the faster modes no ant).
