@@ -517,9 +517,10 @@ def auto_time_limit(scenario) -> float:
 TIME_LIMIT_MAX = next(p.max for p in SIMULATOR_PARAMETERS if p.name == 'time_limit')
 #: the Foxglove WebSocket protocol's usual port (the app's default connection)
 FOXGLOVE_PORT = 8765
-#: [Hz of sim time] the demo's state rate: the planner replans every 20 s, and at 10 Hz the
-#: loop's wall time went mostly to messages (docs/results.md, "The loop over DDS")
-DEMO_PUBLISH_RATE = 2.0
+#: [Hz of sim time] the demo's state rate, the simulator node's default (fewer messages
+#: make the loop faster per sim second, but each replan then plans from a later state and
+#: the run is another one: docs/results.md, "The loop over DDS")
+DEMO_PUBLISH_RATE = 10.0
 
 
 def build_parser() -> Parser:
@@ -569,9 +570,9 @@ def build_parser() -> Parser:
     ap.add_argument('--publish-rate', type=number(0.05, 20.0), default=DEMO_PUBLISH_RATE,
                     metavar='HZ',
                     help='[Hz of sim time] rate of /clock, /usv/odom, /obstacles/tracks and '
-                    '/usv/power, in [0.05, 20] (the simulator node\'s publish_rate, whose own '
-                    'default is 10; each replan plans from the first state published after '
-                    'its time) (default %(default)s)')
+                    '/usv/power, in [0.05, 20] (the simulator node\'s publish_rate; each '
+                    'replan plans from the first state published after its time, so another '
+                    'rate flies another run) (default %(default)s)')
     ap.add_argument('--wall-timeout', type=number(0.0, None, lo_open=True), default=900.0,
                     metavar='S', help='[s of wall time] stop the run after this long, > 0 '
                     '(default %(default)s)')
