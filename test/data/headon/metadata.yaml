@@ -12,7 +12,7 @@ rosbag2_bagfile_information:
       -1.0, "w_delta_teta": -1.0, "use_scenario_obstacles": true, "escape_scale":
       0.25, "colregs": true, "drop_late_replans": false, "record": "test/data/headon",
       "run_id": ""}'
-    usv_planner.output_fingerprint: 013a30bbdadd7d57
+    usv_planner.output_fingerprint: d78668657f7908b2
     usv_planner.scenario_yaml: "# Test encounter (headon) for the planner's recorded-bag
       regression tests (test/test_replay.py).\n# Head-on: a vessel comes down the
       start-goal line from the goal.\n# 3 km x 3 km (31 x 31 points), two islands,
@@ -41,11 +41,11 @@ rosbag2_bagfile_information:
   files:
   - duration:
       nanoseconds: 120000000000
-    message_count: 1827
+    message_count: 1854
     path: headon.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 1827
+  message_count: 1854
   relative_file_paths:
   - headon.mcap
   ros_distro: rosbags
@@ -53,15 +53,15 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 606
+  - message_count: 596
     topic_metadata:
-      name: /usv/odom
+      name: /clock
       offered_qos_profiles:
       - avoid_ros_namespace_conventions: false
         deadline:
           nsec: 0
           sec: 0
-        depth: 200
+        depth: 1
         durability: volatile
         history: keep_last
         lifespan:
@@ -71,11 +71,11 @@ rosbag2_bagfile_information:
         liveliness_lease_duration:
           nsec: 0
           sec: 0
-        reliability: reliable
+        reliability: best_effort
       serialization_format: cdr
-      type: nav_msgs/msg/Odometry
+      type: rosgraph_msgs/msg/Clock
       type_description_hash: 
-        RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
+        RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
   - message_count: 1
     topic_metadata:
       name: /obstacles/static
@@ -99,16 +99,16 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/PointCloud2
       type_description_hash: 
         RIHS01_9198cabf7da3796ae6fe19c4cb3bdd3525492988c70522628af5daa124bae2b5
-  - message_count: 585
+  - message_count: 606
     topic_metadata:
-      name: /clock
+      name: /usv/odom
       offered_qos_profiles:
       - avoid_ros_namespace_conventions: false
         deadline:
           nsec: 0
           sec: 0
-        depth: 1
-        durability: volatile
+        depth: 10
+        durability: transient_local
         history: keep_last
         lifespan:
           nsec: 0
@@ -117,11 +117,11 @@ rosbag2_bagfile_information:
         liveliness_lease_duration:
           nsec: 0
           sec: 0
-        reliability: best_effort
+        reliability: reliable
       serialization_format: cdr
-      type: rosgraph_msgs/msg/Clock
+      type: nav_msgs/msg/Odometry
       type_description_hash: 
-        RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
+        RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
   - message_count: 606
     topic_metadata:
       name: /obstacles/tracks
@@ -130,8 +130,8 @@ rosbag2_bagfile_information:
         deadline:
           nsec: 0
           sec: 0
-        depth: 200
-        durability: volatile
+        depth: 10
+        durability: transient_local
         history: keep_last
         lifespan:
           nsec: 0
@@ -154,7 +154,7 @@ rosbag2_bagfile_information:
           nsec: 0
           sec: 0
         depth: 10
-        durability: volatile
+        durability: transient_local
         history: keep_last
         lifespan:
           nsec: 0
@@ -191,7 +191,7 @@ rosbag2_bagfile_information:
       type: geometry_msgs/msg/PoseStamped
       type_description_hash: 
         RIHS01_10f3786d7d40fd2b54367835614bff85d4ad3b5dab62bf8bca0cc232d73b4cd8
-  - message_count: 2
+  - message_count: 10
     topic_metadata:
       name: /plan
       offered_qos_profiles:
@@ -214,7 +214,7 @@ rosbag2_bagfile_information:
       type: nav_msgs/msg/Path
       type_description_hash: 
         RIHS01_1957a5bb3cee5da65c4e52e52b65a93df227efce4c20f8458b36e73066ca334b
-  - message_count: 2
+  - message_count: 10
     topic_metadata:
       name: /plan/markers
       offered_qos_profiles:
@@ -223,7 +223,7 @@ rosbag2_bagfile_information:
           nsec: 0
           sec: 0
         depth: 10
-        durability: volatile
+        durability: transient_local
         history: keep_last
         lifespan:
           nsec: 0
