@@ -495,8 +495,8 @@ class RoleKeeper:
         also when the other already has; Rule 8: readily apparent) while no crossing from
         port is in force (the USV would have to come back past that vessel, on its port side,
         Rule 17(c))."""
-        return enc.kind == HEAD_ON and not enc.close and enc.guard is not enc.plain_guard \
-            and not any(e.kind == STAND_ON for e in self.encounters.values())
+        return enc.guard is not enc.plain_guard and not any(  # laid turned: head-on, not close
+            e.kind == STAND_ON for e in self.encounters.values())
 
     def _side_guard(self, enc: Encounter, x: float, y: float, ahead: float) -> PortGuard:
         """The strip to port of the line :data:`SIDE_GUARD_ALLOW_DEG` to port of the
