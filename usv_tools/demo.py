@@ -520,7 +520,7 @@ FOXGLOVE_PORT = 8765
 #: [Hz of sim time] the demo's state rate, the simulator node's default (fewer messages
 #: make the loop faster per sim second, but each replan then plans from a later state and
 #: the run is another one: docs/results.md, "The loop over DDS")
-DEMO_PUBLISH_RATE = 10.0
+DEMO_PUBLISH_RATE = next(p.default for p in SIMULATOR_PARAMETERS if p.name == 'publish_rate')
 
 
 def build_parser() -> Parser:
