@@ -83,7 +83,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from usv_interfaces_py.colregs import (GIVE_WAY, HEAD_ON, OVERTAKEN, ROLE_HOLD,
+from usv_interfaces_py.colregs import (GIVE_WAY, HEAD_ON, OVERTAKEN, OVERTAKING, ROLE_HOLD,
                                        ROLE_PORT_GUARD, ROLE_STAND_ON_ACT, STAND_ON,
                                        STAND_ON_KINDS, ColregParams, classify, cpa,
                                        relative_bearing, wrap_pi)
@@ -271,6 +271,10 @@ class Encounter:
     plain_guard: PortGuard | None = None
     #: [m] the turned guard's starboard edge to port of its line (``guard_edge``'s twin)
     turned_edge: float = math.inf
+    #: a crossing give-way's strip to starboard of the port guard's line (the lane's other
+    #: side, :meth:`RoleKeeper._lane`), and its edge (to starboard of the line)
+    stbd_guard: PortGuard | None = None
+    stbd_edge: float = math.inf
     #: (x [m], y [m], course [rad]) of the USV when it became the give-way vessel: the port
     #: guard's line, kept until it alters course to starboard
     guard_from: tuple[float, float, float] | None = None
@@ -373,6 +377,7 @@ class RoleKeeper:
                 gx, gy, gc = enc.guard_from
                 if math.degrees(wrap_pi(yaw - gc)) <= -p.detectable_deg:
                     enc.guard_from, enc.guard, enc.plain_guard = None, None, None  # starboard
+                    enc.stbd_guard = None
                 else:
                     ahead = math.hypot(vx, vy) * tcpa if 0.0 < tcpa < math.inf else 0.0
                     self._lay_port_guard(enc, x, y, max(GUARD_MIN_LENGTH_M, 2.0 * ahead))
@@ -484,10 +489,25 @@ class RoleKeeper:
         enc.plain_guard, enc.guard_edge = self._strip(gc, (gx, gy), enc.guard_edge, x, y,
                                                       reach)
         enc.guard = enc.plain_guard
+        if enc.kind == GIVE_WAY:  # the same line walked the other way: its starboard side
+            enc.stbd_guard, enc.stbd_edge = self._strip(gc + math.pi, (gx, gy), enc.stbd_edge,
+                                                        x, y, reach)
         if enc.kind == HEAD_ON and not enc.close:
             enc.guard, enc.turned_edge = self._strip(
                 gc - math.radians(HEAD_ON_GUARD_TURN_DEG), (gx, gy), enc.turned_edge, x, y,
                 reach)
+
+    def _lane(self) -> bool:
+        """Whether a crossing give-way encounter plans in a *lane*, its port guard and a
+        strip to starboard of the same line: while the USV also stands on for a vessel
+        crossing from port (and meets no vessel head-on and overtakes none), its give-way
+        action is a change of speed, not of course (Rule 8(b): course or speed; Rule 16,
+        Rule 17(a)): a starboard turn for the vessel to starboard must later come back to
+        port past the vessel on the port side, Rule 17(c)'s wrong (Imazu 11, 19, 21 and the
+        suite's three_ships_v2p5: all but 3 of the stand-on flags)."""
+        kinds = {e.kind for e in self.encounters.values()}
+        return GIVE_WAY in kinds and STAND_ON in kinds and HEAD_ON not in kinds \
+            and OVERTAKING not in kinds
 
     def _turned(self, enc: Encounter) -> bool:
         """Whether ``enc`` plans with its port guard turned to starboard: a head-on
@@ -570,6 +590,11 @@ class RoleKeeper:
             g = enc.guard if not plain and self._turned(enc) else enc.plain_guard
             if g is not None:
                 out.append(g.vessel(-1 - len(out)))
+        if not plain and self._lane():
+            for vid in sorted(self.encounters):
+                g = self.encounters[vid].stbd_guard
+                if g is not None:
+                    out.append(g.vessel(-1 - len(out)))
         return out
 
     def side_guards(self, first_id: int = -1) -> list[Vessel]:
