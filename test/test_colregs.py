@@ -485,6 +485,41 @@ def test_a_side_guard_lets_the_plan_back_to_its_route_under_the_judges_angle():
 
 
 
+def test_a_give_way_that_also_stands_on_plans_in_a_lane():
+    """Giving way to a vessel from starboard while standing on for one from port, the USV
+    plans between its port guard and a strip to starboard of the same line: its give-way
+    action is a change of speed, so that it never has to come back to port past the vessel on
+    its port side. The first looser tier drops the strip; alone, or with a head-on vessel,
+    the give-way vessel gets no lane."""
+    from_port = _track(2000.0, 3500.0, -math.pi / 2, 4.5, vid=1)
+    from_starboard = _track(2000.0, -2000.0, math.pi / 2, 4.5, vid=2)
+    keeper = RoleKeeper(DOMAIN, margin_m=119.0, grid_resolution=100.0)
+    keeper.update(0.0, [0, 0, 0, 2.5, 0, 0], np.vstack([from_port, from_starboard]))
+    assert {e.kind for e in keeper.encounters.values()} == {C.STAND_ON, C.GIVE_WAY}
+    roles = keeper.planning_roles()
+    assert len(roles.extra) == 2 and len(roles.plain) == 1
+
+    def hit(guards, x, y):
+        return any(_inside(g, x, y) for g in guards)
+
+    for d, side in ((300.0, 150.0), (800.0, 250.0)):
+        assert not hit(roles.extra, d, 0.0)                        # along the course: free
+        assert hit(roles.extra, d, side) and hit(roles.extra, d, -side)  # a turn either way
+    (looser, *_) = roles.looser()
+    assert looser.extra == roles.plain and not hit(looser.extra, 800.0, -480.0)
+    # the vessel from starboard alone: its port guard, no lane
+    alone = RoleKeeper(DOMAIN, margin_m=119.0, grid_resolution=100.0)
+    alone.update(0.0, [0, 0, 0, 2.5, 0, 0], from_starboard)
+    assert len(alone.planning_roles().extra) == 1 and alone.planning_roles().plain == ()
+    assert not hit(alone.planning_roles().extra, 800.0, -480.0)
+    # with a vessel head-on too (it must turn to starboard for that one): no lane
+    busy = RoleKeeper(DOMAIN, margin_m=119.0, grid_resolution=100.0)
+    busy.update(0.0, [0, 0, 0, 2.5, 0, 0], np.vstack([
+        from_port, from_starboard, _track(4500.0, 0.0, math.pi, 5.0, vid=3)]))
+    assert C.HEAD_ON in {e.kind for e in busy.encounters.values()}
+    assert not hit(busy.planning_roles().extra, 800.0, -480.0)
+
+
 def test_with_the_grid_a_port_guard_is_laid_just_clear_of_the_start_node():
     """Told the planner's grid, the port guard's edge lies 10 m to port of the grid node the
     plan starts at (or of the USV): a first grid leg 24 deg to port of the USV's heading

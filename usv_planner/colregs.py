@@ -41,6 +41,13 @@ ROS-free. :class:`RoleKeeper` is fed the USV's state and the tracks at every rep
   one (Rule 14(a): each alters to starboard; with compliant traffic the USV held its course
   and scored 0); where that leaves no plan, the strip along the course comes first
   (:meth:`Roles.looser`: the 800 m strait);
+* while it gives way to a vessel crossing from starboard and also stands on for one crossing
+  from port (no vessel head-on, none overtaken by it), the give-way port guard has a twin to
+  starboard of the same line (a *lane*, :meth:`RoleKeeper._lane`): the plan keeps its course
+  and gives way by speed (Rule 8(b)). A starboard turn for the vessel to starboard had to
+  come back to port past the vessel on the port side before its CPA (Rule 17(c)), most of
+  the judge's ``stand_on_port`` flags; where the lane leaves no plan, the port guard alone
+  comes first (:meth:`Roles.looser`, :attr:`Roles.plain`);
 * while a crossing give-way encounter is in force, the plan flies no speed mode faster than
   the one the USV had when it began (at least the 2.5 m/s cruise, :meth:`RoleKeeper.max_mode`,
   :attr:`Roles.max_mode`: the optimizer's ``speed_prior`` gives the faster modes no ant).
@@ -162,8 +169,10 @@ class Roles:
     #: stand-on side guards (pseudo-vessels like ``extra``; dropped by :meth:`relaxed`)
     side: tuple = ()
     max_mode: int | None = None
-    #: the port guards laid along the USV's course (``extra`` has a head-on encounter's
-    #: turned to starboard, :data:`HEAD_ON_GUARD_TURN_DEG`); () when they are ``extra``
+    #: the port guards laid along the USV's course without a lane's starboard strips
+    #: (``extra`` has a head-on encounter's turned to starboard,
+    #: :data:`HEAD_ON_GUARD_TURN_DEG`, or the lane, :meth:`RoleKeeper._lane`); () when they
+    #: are ``extra``
     plain: tuple = ()
 
     def describe(self) -> str:
@@ -199,12 +208,12 @@ class Roles:
 
     def looser(self) -> tuple[Roles, ...]:
         """What a replan that finds no plan with these roles tries next, in order:
-        the port guards along the course (when a head-on's is turned), :meth:`guards_only`
-        (when it plans anything else) and :meth:`relaxed`."""
+        the port guards along the course (when a head-on's is turned or a lane is laid),
+        :meth:`guards_only` (when it plans anything else) and :meth:`relaxed`."""
         if not self.strict:
             return ()
         tiers = []
-        if self.plain:  # the head-on's apparent alteration first: the rest may fit
+        if self.plain:  # the head-on's apparent alteration, the lane: the rest may fit
             tiers.append(replace(self, extra=self.plain, plain=()))
         guards = self.guards_only()
         if (self.extra or self.side) and guards != self:
@@ -583,7 +592,8 @@ class RoleKeeper:
 
     def guards(self, plain: bool = False) -> list[Vessel]:
         """The port guards in force, as pseudo-vessels (ids -1, -2, ...) for the planning
-        scenario; ``plain``: each laid along the USV's course (a head-on's not turned)."""
+        scenario, and with a lane (:meth:`_lane`) their starboard twins; ``plain``: each
+        laid along the USV's course (a head-on's not turned), no lane."""
         out = []
         for vid in sorted(self.encounters):
             enc = self.encounters[vid]
