@@ -176,10 +176,15 @@ class Roles:
     plain: tuple = ()
 
     def describe(self) -> str:
-        """``1:head_on 3:stand_on_hold +1 guard`` for /diagnostics."""
+        """``1:head_on 3:stand_on_hold +1 port guard`` for /diagnostics (``+1 lane guard``:
+        a lane's starboard strip, :meth:`RoleKeeper._lane`)."""
         text = ' '.join(f'{vid}:{role}' for vid, role in sorted(self.by_id.items()))
-        if self.extra:
-            text += f' +{len(self.extra)} port guard' + ('s' if len(self.extra) > 1 else '')
+        lane = len(self.extra) - len(self.plain) if self.plain else 0  # starboard twins
+        ports = len(self.extra) - lane
+        if ports:
+            text += f' +{ports} port guard' + ('s' if ports > 1 else '')
+        if lane:
+            text += f' +{lane} lane guard' + ('s' if lane > 1 else '')
         if self.side:
             text += f' +{len(self.side)} side guard' + ('s' if len(self.side) > 1 else '')
         if self.speed_mode is not None:
