@@ -498,6 +498,7 @@ def test_a_give_way_that_also_stands_on_plans_in_a_lane():
     assert {e.kind for e in keeper.encounters.values()} == {C.STAND_ON, C.GIVE_WAY}
     roles = keeper.planning_roles()
     assert len(roles.extra) == 2 and len(roles.plain) == 1
+    assert roles.by_id == {2: C.GIVE_WAY} and len(roles.side) == 1  # from port: symmetric
     assert roles.describe().endswith('+1 port guard +1 lane guard +1 side guard at most 2.5 m/s')
 
     def hit(guards, x, y):

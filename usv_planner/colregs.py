@@ -617,26 +617,35 @@ class RoleKeeper:
         or keeps clear of while giving way to another, before CPA and with the vessel on its
         port side, Rule 17(c)), as pseudo-vessels with ids ``first_id``, ``first_id - 1``, ..."""
         out = []
-        roles = self.roles()
+        busy = self._busy()
         for vid in sorted(self.encounters):
-            g = self.encounters[vid].side_guard
-            if g is not None and (roles.get(vid) == ROLE_STAND_ON_ACT
-                                  or self.encounters[vid].close):
-                out.append(g.vessel(first_id - len(out)))
+            enc = self.encounters[vid]
+            if enc.side_guard is not None and (enc.acting or busy or enc.close):
+                out.append(enc.side_guard.vessel(first_id - len(out)))
         return out
+
+    def _busy(self) -> bool:
+        """Whether the USV gives way to a vessel (head-on, crossing or overtaking): then it
+        cannot keep course and speed for another, and keeps clear of that one too (it acts
+        on it), never behind it by a port turn."""
+        return any(e.kind not in STAND_ON_KINDS for e in self.encounters.values())
 
     def roles(self) -> dict[int, str]:
         """``{vessel id: planning role}`` of the encounters in force."""
         out = {}
-        # a USV that already gives way to one vessel cannot keep course and speed for
-        # another: it keeps clear of that one too (acting), never behind it by a port turn
-        busy = any(e.kind not in STAND_ON_KINDS for e in self.encounters.values())
+        busy = self._busy()
+        lane = self._lane()
         for vid, enc in self.encounters.items():
             if enc.close:  # no room for the rules' geometry: avoid it as the paper does
                 continue
             if enc.kind in STAND_ON_KINDS:
                 if not (enc.acting or busy):
                     out[vid] = ROLE_HOLD
+                elif enc.kind == STAND_ON and lane:
+                    # in a lane the guards forbid the port turn the reach astern is there
+                    # to price: the symmetric domain (imazu_16: with the reach astern of two
+                    # vessels from port the lane left no plan, 13 flags of 16; without, 2)
+                    continue
                 else:
                     out[vid] = ROLE_STAND_ON_ACT if enc.kind == STAND_ON else OVERTAKEN
             else:
