@@ -46,8 +46,9 @@ ROS-free. :class:`RoleKeeper` is fed the USV's state and the tracks at every rep
   starboard of the same line (a *lane*, :meth:`RoleKeeper._lane`): the plan keeps its course
   and gives way by speed (Rule 8(b)). A starboard turn for the vessel to starboard had to
   come back to port past the vessel on the port side before its CPA (Rule 17(c)), most of
-  the judge's ``stand_on_port`` flags; where the lane leaves no plan, the port guard alone
-  comes first (:meth:`Roles.looser`, :attr:`Roles.plain`);
+  the judge's ``stand_on_port`` flags; the vessel from port keeps its symmetric domain there
+  (the guards already forbid the port turn its reach astern prices); where the lane leaves
+  no plan, the port guard alone comes first (:meth:`Roles.looser`, :attr:`Roles.plain`);
 * while a crossing give-way encounter is in force, the plan flies no speed mode faster than
   the one the USV had when it began (at least the 2.5 m/s cruise, :meth:`RoleKeeper.max_mode`,
   :attr:`Roles.max_mode`: the optimizer's ``speed_prior`` gives the faster modes no ant).
@@ -517,8 +518,9 @@ class RoleKeeper:
         crossing from port (and meets no vessel head-on and overtakes none), its give-way
         action is a change of speed, not of course (Rule 8(b): course or speed; Rule 16,
         Rule 17(a)): a starboard turn for the vessel to starboard must later come back to
-        port past the vessel on the port side, Rule 17(c)'s wrong (Imazu 11, 19, 21 and the
-        suite's three_ships_v2p5: all but 3 of the stand-on flags)."""
+        port past the vessel on the port side, Rule 17(c)'s wrong (Imazu 11, 19 and 21: 16
+        of Imazu's 17 stand-on flags, seeds 0-7). In a lane the vessel from port keeps its
+        symmetric domain (:meth:`roles`)."""
         kinds = {e.kind for e in self.encounters.values()}
         return GIVE_WAY in kinds and STAND_ON in kinds and HEAD_ON not in kinds \
             and OVERTAKING not in kinds
