@@ -89,6 +89,18 @@ def test_stand_on_act_domain_reaches_astern():
     assert not _red(act, 0.0, fore + 5.0)
 
 
+def test_overtaken_vessel_domain_reaches_far_astern_not_ahead():
+    from usv_interfaces_py.domain import domain_axes
+    fore, stern, side = domain_axes(5.0, 200.0, 33.0, DOMAIN)
+    sym, ot = _vessel(''), _vessel(C.OVERTAKING)
+    astern = stern + 0.9 * C.OVERTAKE_REACH * 60.0
+    assert not _red(sym, 0.0, -astern) and _red(ot, 0.0, -astern)
+    assert not _red(ot, 0.0, -(stern + 1.1 * C.OVERTAKE_REACH * 60.0))
+    # ahead and abeam the edge stays where the symmetric domain has it
+    assert _red(ot, 0.0, fore - 5.0) and not _red(ot, 0.0, fore + 5.0)
+    assert not _red(ot, side + 5.0, 0.0)
+
+
 def test_hold_domain_is_the_hull_and_safety_distance():
     hold = _vessel(C.ROLE_HOLD)
     assert _red(hold, 0.0, 100.0 + 45.0) and not _red(hold, 0.0, 100.0 + 55.0)
@@ -514,6 +526,9 @@ def test_a_give_way_that_also_stands_on_plans_in_a_lane():
     alone.update(0.0, [0, 0, 0, 2.5, 0, 0], from_starboard)
     assert len(alone.planning_roles().extra) == 1 and alone.planning_roles().plain == ()
     assert not hit(alone.planning_roles().extra, 800.0, -480.0)
+    # giving way only, its plans make their stops first; standing on for one too, not
+    assert alone.planning_roles().gives_way and not roles.gives_way
+    assert not alone.planning_roles().relaxed().gives_way
     # with a vessel head-on too (it must turn to starboard for that one): no lane
     busy = RoleKeeper(DOMAIN, margin_m=119.0, grid_resolution=100.0)
     busy.update(0.0, [0, 0, 0, 2.5, 0, 0], np.vstack([

@@ -322,3 +322,46 @@ def test_replanner_imports_no_rclpy():
     code = ('import sys, usv_planner.replanner, usv_planner.schedule, usv_planner.escape; '
             'assert "rclpy" not in sys.modules, [m for m in sys.modules if "rclpy" in m]')
     subprocess.run([sys.executable, '-c', code], check=True, cwd=ROOT)
+
+
+def test_waits_first_makes_the_stops_at_the_start():
+    from usv_planner.optimizers import Steps
+    from usv_planner.replanner import waits_first
+    late = Steps(np.array([5, 6, 7, 7, 7, 8]), np.array([0, 0, 0, 0, 0, 0]),
+                 np.array([2, 1, 1, 0, 0, 1]))
+    early = waits_first(late)
+    assert early.node.tolist() == [5, 5, 5, 6, 7, 8]
+    assert early.modes.tolist() == [2, 0, 0, 1, 1, 1]
+    assert early.dirs.tolist() == [0] * 6
+    assert waits_first(early) is None  # already first
+    assert waits_first(Steps(np.array([5, 6]), np.array([0, 0]), np.array([2, 1]))) is None
+
+
+def test_a_plan_makes_its_stops_first_when_that_costs_no_more(scenario):
+    """A feasible plan with a stop half-way: the stops come first when that stays feasible
+    and costs no more (the arrival and the path unchanged), else the plan stays as it was
+    (head-on file without its vessel: islands only)."""
+    from usv_planner.cost import C_FEASIBLE, C_OF
+    from usv_planner.optimizers import Steps, evaluate_steps, plan, steps_to_rows
+    from usv_planner.problem import build_problem
+    from usv_planner.replanner import _with_waits_first, waits_first
+    problem = build_problem(replace(scenario, vessels=()))
+    res = plan(problem, 'acols_oc', iterations=30, seed=2)
+    assert res.feasible
+    s, k = res.steps, res.steps.n // 2
+    late = Steps(np.insert(s.node, k + 1, s.node[k]), np.insert(s.dirs, k + 1, s.dirs[k]),
+                 np.insert(s.modes, k + 1, 0))
+    cost, times = evaluate_steps(problem, late)
+    assert cost[C_FEASIBLE] > 0
+    res_late = replace(res, steps=late, objective=float(cost[C_OF]),
+                       path=steps_to_rows(problem, late.node, late.dirs, late.modes, times))
+    out = _with_waits_first(problem, res_late)
+    early_cost, _ = evaluate_steps(problem, waits_first(late))
+    if early_cost[C_FEASIBLE] > 0 and early_cost[C_OF] <= res_late.objective:
+        assert out.steps.modes[1] == 0 and np.allclose(out.path[1, 1:3], out.path[0, 1:3])
+        assert out.objective == pytest.approx(float(early_cost[C_OF]))
+        assert out.path[-1, 0] == pytest.approx(res_late.path[-1, 0])
+        moves = out.steps.modes != 0
+        assert out.steps.node[moves].tolist() == late.node[late.modes != 0].tolist()
+    else:
+        assert out is res_late

@@ -34,7 +34,11 @@ one); a vessel the USV stands on for, while it is expected to keep out of the wa
 with its hull and the safety distance only (:data:`ROLE_HOLD`), so the plan keeps course and
 speed; once the USV acts on a vessel crossing from port (:data:`ROLE_STAND_ON_ACT`), that
 vessel's domain reaches as far astern as a give-way vessel's reaches ahead, so the plan does
-not turn to port to pass astern of it (Rule 17(c)); and while the USV gives way (head-on or
+not turn to port to pass astern of it (Rule 17(c)); a vessel the USV overtakes has its domain
+reach :data:`OVERTAKE_REACH` x ``t_sample`` further astern, so the plan draws out to pass it
+before the close stage (Rules 8 and 13: early and readily apparent; with the symmetric domain
+the first alteration came 0.5-1.5 km off, inside the 2.2 km close stage); and while the USV
+gives way (head-on or
 crossing) and has not altered course yet, a still *port guard* (:data:`ROLE_PORT_GUARD`)
 lies along its course on the port side, so that its first alteration is to starboard (the
 field prices a port turn as give-way more than a starboard one, SPEC §8). Each extension is a
@@ -50,7 +54,7 @@ from dataclasses import dataclass
 __all__ = ['HEAD_ON', 'GIVE_WAY', 'STAND_ON', 'OVERTAKING', 'OVERTAKEN', 'KINDS',
            'GIVE_WAY_KINDS', 'STAND_ON_KINDS', 'ROLE_HOLD', 'ROLE_STAND_ON_ACT', 'ROLE_PORT_GUARD',
            'HEAD_ON_DEG', 'OVERTAKE_SECTOR_DEG', 'RANGE_SCALE', 'BOW_EXTENSION',
-           'BOW_EXTENSION_SPEED', 'HEAD_ON_STARBOARD_FACTOR',
+           'BOW_EXTENSION_SPEED', 'HEAD_ON_STARBOARD_FACTOR', 'OVERTAKE_REACH',
            'ColregParams', 'relative_bearing', 'classify', 'cpa', 'role_axes', 'wrap_pi']
 
 HEAD_ON = 'head_on'
@@ -87,6 +91,13 @@ BOW_EXTENSION = 5.0
 BOW_EXTENSION_SPEED = 3.5
 #: a head-on vessel's planning domain grows on its starboard side by this x its side extent
 HEAD_ON_STARBOARD_FACTOR = 1.0
+#: [m per s of the domain's ``t_sample``] a vessel the USV overtakes has its planning domain
+#: reach this x ``t_sample`` beyond its stern extent (1,680 m for the ship-scale domains,
+#: 60 s): its blue zone (``blue_scale`` 1.5) then reaches about the close stage
+#: (``stage2_m``, 2.2 km) astern of it, so the plan draws out to pass before it gets there
+#: (Rules 8 and 13). At 18 (1,080 m) the first alteration came at the blue zone's edge,
+#: 1.5 km off (Imazu seeds 0-3: overtaking score 0.51 -> 0.69; at 28, 0.96)
+OVERTAKE_REACH = 28.0
 
 
 @dataclass(frozen=True)
@@ -198,6 +209,8 @@ def role_axes(fore: float, stern: float, side: float, role: str, *, speed: float
         return axes, (fore + reach, 0.0, side, 0.0)
     if role == ROLE_STAND_ON_ACT:  # from its centre to its whole run beyond its stern extent
         return axes, (0.0, stern + run, side, 0.0)
+    if role == OVERTAKING:  # from its centre to OVERTAKE_REACH x t_sample beyond its stern
+        return axes, (0.0, stern + OVERTAKE_REACH * t_sample, side, 0.0)
     if role == HEAD_ON:  # its domain widened to starboard, centred off to that side
         extra = HEAD_ON_STARBOARD_FACTOR * side
         return axes, (fore, stern, side + 0.5 * extra, 0.5 * extra)

@@ -25,7 +25,10 @@ ROS-free. :class:`RoleKeeper` is fed the USV's state and the tracks at every rep
   within 1.2 km at t = 0 ran the USV into red zones it missed without them); it gets the
   guards and the speed cap below all the same (they take the vessel no room);
 * give-way roles (head-on, crossing give-way, overtaking) plan with their role's domain at
-  once: the earlier the avoidance, the more apparent (Rule 8); head-on and crossing give-way
+  once: the earlier the avoidance, the more apparent (Rule 8); a vessel it overtakes, its
+  domain reaching far astern, keeps the symmetric domain while the USV stands on for another
+  vessel (an early turn to pass it would bring the USV back past that one, Rule 17(c):
+  imazu_17); head-on and crossing give-way
   also get a *port guard* (a still strip, :class:`PortGuard`) to port of the line along the
   course the USV had then, until it has altered course to starboard by ``detectable_deg``
   (a first alteration to port is a violation, SPEC §8). The strip is laid anew at every
@@ -175,6 +178,10 @@ class Roles:
     #: :data:`HEAD_ON_GUARD_TURN_DEG`, or the lane, :meth:`RoleKeeper._lane`); () when they
     #: are ``extra``
     plain: tuple = ()
+    #: the USV gives way to a vessel (head-on, crossing or overtaking) and stands on for none:
+    #: its plans make their stops first (``usv_planner.replanner.waits_first``, Rules 8 and
+    #: 16; :meth:`RoleKeeper.gives_way`)
+    gives_way: bool = False
 
     def describe(self) -> str:
         """``1:head_on 3:stand_on_hold +1 port guard`` for /diagnostics (``+1 lane guard``:
@@ -200,7 +207,7 @@ class Roles:
         the roles, or only an escape or least-risk one, plans with these: on the random
         worlds keeping the roles' domains there left two collisions, dropping them none)."""
         return replace(self, by_id={}, extra=(), speed_mode=None, side=(), max_mode=None,
-                       plain=())
+                       plain=(), gives_way=False)
 
     def guards_only(self) -> Roles:
         """The guards alone: the symmetric domains, no speed hold and no speed cap, but the
@@ -572,7 +579,8 @@ class RoleKeeper:
         guards, plain = self.guards(), self.guards(plain=True)
         return Roles(self.roles(), tuple(guards), self.speed_mode(),
                      tuple(self.side_guards(first_id=-1 - len(guards))),
-                     self.max_mode(), plain=() if plain == guards else tuple(plain))
+                     self.max_mode(), plain=() if plain == guards else tuple(plain),
+                     gives_way=self.gives_way())
 
     def max_mode(self) -> int | None:
         """The fastest speed mode a plan may fly: while a crossing give-way encounter is in
@@ -626,6 +634,19 @@ class RoleKeeper:
                 out.append(enc.side_guard.vessel(first_id - len(out)))
         return out
 
+    def gives_way(self) -> bool:
+        """Whether the USV only gives way: an encounter of a give-way kind in force
+        (:meth:`_busy`) and none of a stand-on kind (:meth:`_stands_on`). Then a plan that
+        stops makes its stops first (Rules 8 and 16: early and substantial); while it also
+        stands on for a vessel, that vessel's Rule 17 asks it to keep its speed (on Imazu's
+        16, 19 and 21 early stops there cost 6 stand-on flags, seeds 0-3)."""
+        return self._busy() and not self._stands_on()
+
+    def _stands_on(self) -> bool:
+        """Whether an encounter of a stand-on kind (crossing from port, being overtaken) is
+        in force: the USV owes that vessel its course and speed (Rule 17)."""
+        return any(e.kind in STAND_ON_KINDS for e in self.encounters.values())
+
     def _busy(self) -> bool:
         """Whether the USV gives way to a vessel (head-on, crossing or overtaking): then it
         cannot keep course and speed for another, and keeps clear of that one too (it acts
@@ -637,6 +658,7 @@ class RoleKeeper:
         out = {}
         busy = self._busy()
         lane = self._lane()
+        standing = self._stands_on()
         for vid, enc in self.encounters.items():
             if enc.close:  # no room for the rules' geometry: avoid it as the paper does
                 continue
@@ -650,6 +672,10 @@ class RoleKeeper:
                     continue
                 else:
                     out[vid] = ROLE_STAND_ON_ACT if enc.kind == STAND_ON else OVERTAKEN
+            elif enc.kind == OVERTAKING and standing:
+                # no early turn to pass it that would bring the USV back past the vessel it
+                # stands on for (imazu_17: 3 stand_on_port flags in 4 seeds with the reach)
+                continue
             else:
                 out[vid] = enc.kind
         return out
