@@ -45,7 +45,10 @@ def test_bag_was_recorded_by_this_planner(bag):
 
 @pytest.mark.parametrize('bag', BAGS, ids=lambda p: p.name)
 def test_replay_reproduces_recorded_plans(bag, ros_env):
-    report = replay_bag(bag, rate=4.0, env=ros_env)
+    # 12x the recorded timing: the schedule is stamp-driven (the plans do not depend on the
+    # pace) and the planner plans in its own thread; its inputs are refused as from the
+    # future only 60 s of sim time (5 s wall here) ahead of its clock
+    report = replay_bag(bag, rate=12.0, env=ros_env)
     assert report.comparisons, report.summary()
     assert report.same_planner, STALE + report.summary()
     assert report.ok, report.summary()
@@ -68,7 +71,7 @@ def test_cli_mismatch_with_another_seed_exits_1(ros_env, tmp_path, monkeypatch):
     for key, value in ros_env.items():
         monkeypatch.setenv(key, value)
     out = tmp_path / 'report.json'
-    code = main([str(BAGS[1]), '--rate', '4', '--tolerance', '0', '--json', str(out),
+    code = main([str(BAGS[1]), '--rate', '12', '--tolerance', '0', '--json', str(out),
                  '--planner-args', '-p', 'seed:=12345'])
     data = json.loads(out.read_text())
     assert code == 1 and not data['ok']
