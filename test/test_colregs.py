@@ -526,9 +526,6 @@ def test_a_give_way_that_also_stands_on_plans_in_a_lane():
     alone.update(0.0, [0, 0, 0, 2.5, 0, 0], from_starboard)
     assert len(alone.planning_roles().extra) == 1 and alone.planning_roles().plain == ()
     assert not hit(alone.planning_roles().extra, 800.0, -480.0)
-    # giving way only, its plans make their stops first; standing on for one too, not
-    assert alone.planning_roles().gives_way and not roles.gives_way
-    assert not alone.planning_roles().relaxed().gives_way
     # with a vessel head-on too (it must turn to starboard for that one): no lane
     busy = RoleKeeper(DOMAIN, margin_m=119.0, grid_resolution=100.0)
     busy.update(0.0, [0, 0, 0, 2.5, 0, 0], np.vstack([

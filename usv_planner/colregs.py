@@ -178,10 +178,6 @@ class Roles:
     #: :data:`HEAD_ON_GUARD_TURN_DEG`, or the lane, :meth:`RoleKeeper._lane`); () when they
     #: are ``extra``
     plain: tuple = ()
-    #: the USV gives way to a vessel (head-on, crossing or overtaking) and stands on for none:
-    #: its plans make their stops first (``usv_planner.replanner.waits_first``, Rules 8 and
-    #: 16; :meth:`RoleKeeper.gives_way`)
-    gives_way: bool = False
 
     def describe(self) -> str:
         """``1:head_on 3:stand_on_hold +1 port guard`` for /diagnostics (``+1 lane guard``:
@@ -207,7 +203,7 @@ class Roles:
         the roles, or only an escape or least-risk one, plans with these: on the random
         worlds keeping the roles' domains there left two collisions, dropping them none)."""
         return replace(self, by_id={}, extra=(), speed_mode=None, side=(), max_mode=None,
-                       plain=(), gives_way=False)
+                       plain=())
 
     def guards_only(self) -> Roles:
         """The guards alone: the symmetric domains, no speed hold and no speed cap, but the
@@ -579,8 +575,7 @@ class RoleKeeper:
         guards, plain = self.guards(), self.guards(plain=True)
         return Roles(self.roles(), tuple(guards), self.speed_mode(),
                      tuple(self.side_guards(first_id=-1 - len(guards))),
-                     self.max_mode(), plain=() if plain == guards else tuple(plain),
-                     gives_way=self.gives_way())
+                     self.max_mode(), plain=() if plain == guards else tuple(plain))
 
     def max_mode(self) -> int | None:
         """The fastest speed mode a plan may fly: while a crossing give-way encounter is in
@@ -633,14 +628,6 @@ class RoleKeeper:
             if enc.side_guard is not None and (enc.acting or busy or enc.close):
                 out.append(enc.side_guard.vessel(first_id - len(out)))
         return out
-
-    def gives_way(self) -> bool:
-        """Whether the USV only gives way: an encounter of a give-way kind in force
-        (:meth:`_busy`) and none of a stand-on kind (:meth:`_stands_on`). Then a plan that
-        stops makes its stops first (Rules 8 and 16: early and substantial); while it also
-        stands on for a vessel, that vessel's Rule 17 asks it to keep its speed (on Imazu's
-        16, 19 and 21 early stops there cost 6 stand-on flags, seeds 0-3)."""
-        return self._busy() and not self._stands_on()
 
     def _stands_on(self) -> bool:
         """Whether an encounter of a stand-on kind (crossing from port, being overtaken) is

@@ -32,13 +32,6 @@ no path keeps out of the ship domains at all, the replan falls back to the *leas
 one that keeps out of smaller domains (``escape_scale``, then its square). Such results are
 ``escape=True`` with a warning. Anything else that cannot be planned (bad input, a goal that
 cannot be reached) stays an error.
-
-Waits first (:func:`waits_first`): while the USV gives way to a vessel (``Roles.gives_way``),
-a plan that stops somewhere makes its stops at its start instead when that costs no more and
-stays feasible: the same moves, the same arrival, the speed reduction made at once (Rules 8
-and 16: early, substantial and readily apparent). The optimizers put a stop anywhere along the
-plan at the same time and energy; on Imazu's crossings they waited just short of the other
-ship's track, a speed change the judge sees only in the close stage.
 """
 
 from __future__ import annotations
@@ -56,12 +49,11 @@ from usv_interfaces_py.tracks import Track
 
 from . import escape
 from ._kernels import I_START
-from .cost import C_DIST, C_DTETA, C_ENERGY, C_FEASIBLE, C_OF, C_PICI, C_STOP, C_TIME
+from .cost import C_FEASIBLE, C_OF
 from .errors import ReplannerError
 from .grid import are_neighbours, nearest_direction
 from .inputs import check_odom, check_static, check_tracks
-from .optimizers import (ALGORITHMS, PlanResult, Steps, WarmStart, evaluate_steps, plan,
-                         steps_to_rows)
+from .optimizers import ALGORITHMS, PlanResult, Steps, WarmStart, evaluate_steps, plan
 from .parameters import default
 from .problem import PlanningError, Problem, build_problem, energy_table
 
@@ -466,8 +458,7 @@ class Replanner:
         if p.scenario is None:
             return ReplanResult(**base, path=np.zeros((0, 5)), feasible=False, error=p.error,
                                 memory=memory, **common)
-        result = self._plan_on(p.scenario, base, common, p.start_s, memory, effort,
-                               early=roles is not None and roles.gives_way)
+        result = self._plan_on(p.scenario, base, common, p.start_s, memory, effort)
         fell_back = False
         if not result.ok and result.scenario is not None and p.scenario.vessels:
             result, fell_back = self._least_risk(result, p.scenario, base, common, p.start_s,
@@ -501,10 +492,9 @@ class Replanner:
         return failed, False
 
     def _plan_on(self, scenario: Scenario, base: dict, common: dict, now_s: float,
-                 memory: Memory, effort: int = 1, early: bool = False) -> ReplanResult:
+                 memory: Memory, effort: int = 1) -> ReplanResult:
         """One optimizer run on the per-replan ``scenario``, warm-started from ``memory``;
-        the result's ``memory`` is what it leaves for the next run. ``early``: its stops
-        are made first where that costs no more (:func:`waits_first`)."""
+        the result's ``memory`` is what it leaves for the next run."""
         conflict = escape.start_conflict(scenario)
         if conflict:
             return ReplanResult(**base, path=np.zeros((0, 5)), feasible=False, error=conflict,
@@ -528,8 +518,6 @@ class Replanner:
                 runtime_s=runtime, error=self._why_infeasible(problem, iters),
                 warm_path=warm_path, warm_path_feasible=warm_ok, scenario=scenario,
                 memory=memory, **common)
-        if early:
-            result = _with_waits_first(problem, result)
         path = result.path.copy()
         path[:, 0] += now_s
         memory = replace(memory, steps=result.steps, times=path[:, 0].copy())
@@ -634,41 +622,6 @@ class Replanner:
             chunk = max(1, min(10 * chunk, int(0.5 * left / max(per_iter, 1e-6))))
         assert best is not None
         return best, total
-
-
-def waits_first(steps: Steps) -> Steps | None:
-    """``steps`` with every stop step (speed mode 0) made at the start node, before the
-    first move, the moves in their order; None when there is no stop after a move."""
-    modes = np.asarray(steps.modes)
-    stop = np.flatnonzero(modes[1:] == 0) + 1
-    move = np.flatnonzero(modes[1:] != 0) + 1
-    if stop.size == 0 or move.size == 0 or stop[-1] < move[0]:
-        return None
-    order = np.concatenate([[0], stop, move])
-    node = np.asarray(steps.node)[order].copy()
-    dirs = np.asarray(steps.dirs)[order].copy()
-    node[1:1 + stop.size] = steps.node[0]
-    dirs[1:1 + stop.size] = steps.dirs[0]
-    return Steps(node, dirs, modes[order].copy())
-
-
-def _with_waits_first(problem: Problem, result: PlanResult) -> PlanResult:
-    """``result`` with its stops made first (:func:`waits_first`) when that is feasible
-    and its objective is no higher; else ``result``."""
-    early = waits_first(result.steps) if result.steps is not None else None
-    if early is None:
-        return result
-    cost, times = evaluate_steps(problem, early)
-    if not (cost[C_FEASIBLE] > 0 and cost[C_OF] <= result.objective * (1.0 + 1e-12)):
-        return result
-    if result.warm is not None:
-        result.warm.steps = early
-    return replace(result, steps=early,
-                   path=steps_to_rows(problem, early.node, early.dirs, early.modes, times),
-                   objective=float(cost[C_OF]), energy_J=float(cost[C_ENERGY]),
-                   travel_time_s=float(cost[C_TIME]), sum_PiCi=float(cost[C_PICI]),
-                   delta_teta=float(cost[C_DTETA]), stop_time_s=float(cost[C_STOP]),
-                   distance_m=float(cost[C_DIST]))
 
 
 def path_heading_ok(path: np.ndarray) -> bool:
