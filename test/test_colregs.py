@@ -617,3 +617,18 @@ def test_the_intended_track_admits_a_stand_on_acting_and_only_this_meeting():
     keeper = RoleKeeper(DOMAIN, margin_m=119.0)
     keeper.update(0.0, state, vessel)
     assert keeper.admit_intended(0.0, state, vessel, later) == []
+
+
+def test_a_vessel_overtaken_keeps_its_symmetric_domain_while_the_usv_stands_on():
+    """Overtaking alone, the vessel ahead gets its role (its domain reaching far astern: the
+    USV draws out early); while the USV also stands on for a vessel crossing from port, no
+    role: an early turn to pass it would bring the USV back to port past that vessel."""
+    ahead = _track(2600.0, 0.0, 0.0, 1.0, vid=1)   # 2.6 km ahead at 1 m/s, same heading
+    from_port = _track(2000.0, 3500.0, -math.pi / 2, 4.5, vid=2)
+    alone = RoleKeeper(DOMAIN, margin_m=119.0)
+    assert alone.update(0.0, [0, 0, 0, 2.5, 0, 0], ahead) == {1: C.OVERTAKING}
+    both = RoleKeeper(DOMAIN, margin_m=119.0)
+    roles = both.update(0.0, [0, 0, 0, 2.5, 0, 0], np.vstack([ahead, from_port]))
+    assert {vid: e.kind for vid, e in both.encounters.items()} == {1: C.OVERTAKING,
+                                                                  2: C.STAND_ON}
+    assert 1 not in roles and 2 in roles
