@@ -96,7 +96,7 @@ HEAD_ON_STARBOARD_FACTOR = 1.0
 #: 60 s): its blue zone (``blue_scale`` 1.5) then reaches about the close stage
 #: (``stage2_m``, 2.2 km) astern of it, so the plan draws out to pass before it gets there
 #: (Rules 8 and 13). At 18 (1,080 m) the first alteration came at the blue zone's edge,
-#: 1.5 km off (Imazu seeds 0-3: overtaking score 0.51 -> 0.69; at 28, 0.96)
+#: 1.5 km off (docs/results.md, "Overtaking early")
 OVERTAKE_REACH = 28.0
 
 
