@@ -299,13 +299,13 @@ def test_the_port_guard_outlasts_a_port_turn_and_ends_with_a_starboard_one():
     keeper = RoleKeeper(DOMAIN, margin_m=119.0, grid_resolution=100.0)
     x, y, h, v = GIVE_WAY_TARGET
     keeper.update(0.0, [0, 0, 0, 2.5, 0, 0], _track(x, y, h, v))
-    (g,) = keeper.planning_roles().extra
+    (g,) = keeper.planning_roles().plain  # the strip along the course (not the turned one)
     assert not _inside(g, 0.0, 0.0) and not any(_inside(g, d, 0.0) for d in (300.0, 900.0))
     assert _inside(g, 800.0, 200.0)  # a knight step to port
     yaw = math.radians(12.0)  # 100 s later, turned to port and moved 250 m along
     ux, uy = 250.0 * math.cos(yaw), 250.0 * math.sin(yaw)
     keeper.update(100.0, [ux, uy, yaw, 2.5, 0, 0], _track(x, y + 450.0, h, v))
-    (g,) = keeper.planning_roles().extra
+    (g,) = keeper.planning_roles().plain
     assert not _inside(g, ux, uy)  # never over the USV
     ahead = 700.0
     assert _inside(g, ux + ahead * math.cos(yaw), uy + ahead * math.sin(yaw))  # on to port
@@ -320,13 +320,13 @@ def test_a_head_on_port_guard_asks_an_apparent_starboard_alteration():
     a plan held on that course runs into it within a few hundred metres, one altered 30 deg
     to starboard does not; it ends, like the give-way's, once the USV has altered by 10 deg.
     A head-on vessel met inside the close stage keeps the guard along the course."""
-    from usv_planner.colregs import HEAD_ON_GUARD_TURN_DEG
+    from usv_planner.colregs import GUARD_TURN_DEG
     keeper = RoleKeeper(DOMAIN, margin_m=119.0, grid_resolution=100.0)
     keeper.update(0.0, [0, 0, 0, 2.5, 0, 0], _track(*HEAD_ON_TARGET))
     (g,) = keeper.planning_roles().extra
     assert not _inside(g, 0.0, 0.0)
     assert _inside(g, 600.0, 0.0)  # held on its course
-    off = math.radians(-(HEAD_ON_GUARD_TURN_DEG + 5.0))
+    off = math.radians(-(GUARD_TURN_DEG + 5.0))
     assert not any(_inside(g, d * math.cos(off), d * math.sin(off)) for d in (300.0, 900.0))
     # where the turn leaves no plan (a strait), the guard along the course comes first
     roles = keeper.planning_roles()
@@ -353,6 +353,41 @@ def test_a_head_on_port_guard_asks_an_apparent_starboard_alteration():
     assert not _inside(g, 600.0, 0.0) and _inside(g, 600.0, 250.0)
 
 
+def test_a_give_way_crossing_port_guard_asks_an_apparent_starboard_alteration_early():
+    """A crossing give-way encounter that begins outside the close stage turns its port
+    guard 25 deg to starboard like a head-on one (Rules 8 and 16: early, readily apparent):
+    the course held runs into it, 30 deg to starboard does not; it ends once the USV has
+    altered by 10 deg. Met inside the close stage, or while the USV overtakes another
+    vessel, the guard lies along the course."""
+    from usv_planner.colregs import GUARD_TURN_DEG
+    keeper = RoleKeeper(DOMAIN, margin_m=119.0, grid_resolution=100.0)
+    keeper.update(0.0, [0, 0, 0, 2.5, 0, 0], _track(*GIVE_WAY_TARGET))
+    roles = keeper.planning_roles()
+    assert roles.by_id == {1: C.GIVE_WAY} and not keeper.encounters[1].close
+    (g,) = roles.extra
+    assert not _inside(g, 0.0, 0.0) and _inside(g, 600.0, 0.0)  # held on its course
+    off = math.radians(-(GUARD_TURN_DEG + 5.0))
+    assert not any(_inside(g, d * math.cos(off), d * math.sin(off)) for d in (300.0, 900.0))
+    (plain,) = roles.plain
+    assert not _inside(plain, 600.0, 0.0) and _inside(plain, 600.0, 250.0)
+    keeper.update(40.0, [95.0, -10.0, math.radians(-10.5), 2.5, 0, 0],
+                  _track(2000.0, -1820.0, math.pi / 2, 4.5))
+    assert keeper.planning_roles().extra == ()
+    # met inside the close stage: along the course
+    close = RoleKeeper(DOMAIN, margin_m=119.0, grid_resolution=100.0)
+    close.update(0.0, [0, 0, 0, 2.5, 0, 0], _track(1400.0, -1400.0, math.pi / 2, 4.5))
+    assert close.encounters[1].kind == C.GIVE_WAY and close.encounters[1].close
+    (g,) = close.planning_roles().extra
+    assert not _inside(g, 600.0, 0.0) and close.planning_roles().plain == ()
+    # while the USV overtakes a vessel ahead: along the course
+    over = RoleKeeper(DOMAIN, margin_m=119.0, grid_resolution=100.0)
+    over.update(0.0, [0, 0, 0, 2.5, 0, 0], np.vstack([
+        _track(*GIVE_WAY_TARGET, vid=1), _track(2500.0, 100.0, 0.0, 1.0, vid=2)]))
+    assert {e.kind for e in over.encounters.values()} == {C.GIVE_WAY, C.OVERTAKING}
+    (g,) = over.planning_roles().extra
+    assert not _inside(g, 600.0, 0.0) and over.planning_roles().plain == ()
+
+
 @pytest.mark.parametrize('speed, mode', [(2.5, 1), (5.0, 2)])
 def test_a_give_way_crossing_caps_the_plans_speed(speed, mode):
     """The fastest mode is the one the USV had when the crossing began (at least the 2.5 m/s
@@ -371,9 +406,11 @@ def test_a_give_way_crossing_caps_the_plans_speed(speed, mode):
     assert roles.relaxed().max_mode is None and roles.relaxed().extra == ()
     assert roles.relaxed().by_id == {}  # the symmetric domains
     assert roles.relaxed().apply(sc).optimizer.speed_prior == sc.optimizer.speed_prior
-    # looser roles, in order: the guards alone (symmetric domains, no cap), then none
-    guards, none = roles.looser()
-    assert guards.extra == roles.extra and len(guards.extra) == 1 and guards.by_id == {}
+    # looser roles, in order: the guard along the course (not turned), the guards alone
+    # (symmetric domains, no cap), then none
+    along, guards, none = roles.looser()
+    assert along.extra == roles.plain and along.by_id == roles.by_id and along.max_mode == mode
+    assert guards.extra == roles.plain and len(guards.extra) == 1 and guards.by_id == {}
     assert guards.max_mode is None and guards.speed_mode is None and guards.strict
     assert none == roles.relaxed() and not none.strict and none.looser() == ()
     assert guards.looser() == (none,)  # nothing between the guards alone and none
@@ -524,8 +561,8 @@ def test_a_give_way_that_also_stands_on_plans_in_a_lane():
     # the vessel from starboard alone: its port guard, no lane
     alone = RoleKeeper(DOMAIN, margin_m=119.0, grid_resolution=100.0)
     alone.update(0.0, [0, 0, 0, 2.5, 0, 0], from_starboard)
-    assert len(alone.planning_roles().extra) == 1 and alone.planning_roles().plain == ()
-    assert not hit(alone.planning_roles().extra, 800.0, -480.0)
+    assert len(alone.planning_roles().extra) == 1 and len(alone.planning_roles().plain) == 1
+    assert not hit(alone.planning_roles().extra, 800.0, -480.0)  # 31 deg to starboard
     # with a vessel head-on too (it must turn to starboard for that one): no lane
     busy = RoleKeeper(DOMAIN, margin_m=119.0, grid_resolution=100.0)
     busy.update(0.0, [0, 0, 0, 2.5, 0, 0], np.vstack([

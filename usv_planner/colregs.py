@@ -37,13 +37,16 @@ ROS-free. :class:`RoleKeeper` is fed the USV's state and the tracks at every rep
   off the USV, :data:`GUARD_SLACK_CELLS`), following it to starboard at once and to port
   only as far as the USV moved: a gentle port turn cannot slip past its end, and a
   port turn does not end it (a strip laid once, ended by a turn to either side, let 12 of
-  Imazu's give-way crossings turn to port first). A head-on encounter that began outside
-  the close stage plans with the strip's line :data:`HEAD_ON_GUARD_TURN_DEG` to starboard of
-  that course while no vessel crosses from port (:meth:`RoleKeeper._turned`): the plan makes
-  a readily apparent alteration to starboard also when the other vessel has already made
-  one (Rule 14(a): each alters to starboard; with compliant traffic the USV held its course
-  and scored 0); where that leaves no plan, the strip along the course comes first
-  (:meth:`Roles.looser`: the 800 m strait);
+  Imazu's give-way crossings turn to port first). A head-on or crossing give-way encounter
+  that began outside the close stage plans with the strip's line :data:`GUARD_TURN_DEG` to
+  starboard of that course while no vessel crosses from port, and, for a crossing, while the
+  USV overtakes none (:meth:`RoleKeeper._turned`): the plan makes a readily apparent
+  alteration to starboard when the encounter begins, before the close stage (Rules 8 and 16:
+  early and substantial; Rule 14(a): each alters to starboard, also when the other vessel
+  already has: with compliant traffic the USV held its course and scored 0). Without it the
+  give-way crossings of Imazu's cases turned at the last the domain allowed, 0.6-1.2 km off
+  (rule score 0.1-0.5 where the turn came inside the close stage); where the turn leaves no
+  plan, the strip along the course comes first (:meth:`Roles.looser`: the 800 m strait);
 * while it gives way to a vessel crossing from starboard and also stands on for one crossing
   from port (no vessel head-on, none overtaken by it), the give-way port guard has a twin to
   starboard of the same line (a *lane*, :meth:`RoleKeeper._lane`): the plan keeps its course
@@ -129,9 +132,9 @@ SIDE_GUARD_MIN_AHEAD_M = 500.0
 #: (``ColregParams.stand_on_port_deg``); parallel to the course, the strip held the USV off
 #: its route until the vessel had passed
 SIDE_GUARD_ALLOW_DEG = 10.0
-#: [deg] a head-on encounter's port guard lies along a line this far to starboard of the
-#: USV's course (:meth:`RoleKeeper._turned`)
-HEAD_ON_GUARD_TURN_DEG = 25.0
+#: [deg] a head-on or crossing give-way encounter's port guard lies along a line this far to
+#: starboard of the USV's course (:meth:`RoleKeeper._turned`)
+GUARD_TURN_DEG = 25.0
 #: [s] the intended track is checked for a risk of collision at this spacing
 #: (:meth:`RoleKeeper.admit_intended`)
 INTENDED_STEP_S = 5.0
@@ -175,7 +178,7 @@ class Roles:
     max_mode: int | None = None
     #: the port guards laid along the USV's course without a lane's starboard strips
     #: (``extra`` has a head-on encounter's turned to starboard,
-    #: :data:`HEAD_ON_GUARD_TURN_DEG`, or the lane, :meth:`RoleKeeper._lane`); () when they
+    #: :data:`GUARD_TURN_DEG`, or the lane, :meth:`RoleKeeper._lane`); () when they
     #: are ``extra``
     plain: tuple = ()
 
@@ -500,9 +503,9 @@ class RoleKeeper:
 
     def _lay_port_guard(self, enc: Encounter, x: float, y: float, reach: float) -> None:
         """Lay ``enc``'s port guard beside the USV at (x, y), ``reach`` [m] ahead and astern:
-        ``plain_guard`` along the course and, for a head-on encounter that began outside the
-        close stage, ``guard`` turned :data:`HEAD_ON_GUARD_TURN_DEG` to starboard (each line
-        with its own edge; :meth:`guards` picks which, :meth:`_turned`)."""
+        ``plain_guard`` along the course and, for an encounter that began outside the close
+        stage, ``guard`` turned :data:`GUARD_TURN_DEG` to starboard (each line with its own
+        edge; :meth:`guards` picks which, :meth:`_turned`)."""
         gx, gy, gc = enc.guard_from
         enc.plain_guard, enc.guard_edge = self._strip(gc, (gx, gy), enc.guard_edge, x, y,
                                                       reach)
@@ -510,10 +513,9 @@ class RoleKeeper:
         if enc.kind == GIVE_WAY:  # the same line walked the other way: its starboard side
             enc.stbd_guard, enc.stbd_edge = self._strip(gc + math.pi, (gx, gy), enc.stbd_edge,
                                                         x, y, reach)
-        if enc.kind == HEAD_ON and not enc.close:
+        if not enc.close:
             enc.guard, enc.turned_edge = self._strip(
-                gc - math.radians(HEAD_ON_GUARD_TURN_DEG), (gx, gy), enc.turned_edge, x, y,
-                reach)
+                gc - math.radians(GUARD_TURN_DEG), (gx, gy), enc.turned_edge, x, y, reach)
 
     def _lane(self) -> bool:
         """Whether a crossing give-way encounter plans in a *lane*, its port guard and a
@@ -529,13 +531,18 @@ class RoleKeeper:
             and OVERTAKING not in kinds
 
     def _turned(self, enc: Encounter) -> bool:
-        """Whether ``enc`` plans with its port guard turned to starboard: a head-on
-        encounter that began outside the close stage (Rule 14(a): each alters to starboard,
-        also when the other already has; Rule 8: readily apparent) while no crossing from
-        port is in force (the USV would have to come back past that vessel, on its port side,
-        Rule 17(c))."""
-        return enc.guard is not enc.plain_guard and not any(  # laid turned: head-on, not close
-            e.kind == STAND_ON for e in self.encounters.values())
+        """Whether ``enc`` plans with its port guard turned to starboard (Rules 8, 14(a)
+        and 16: an apparent alteration, early; each alters to starboard head-on, also when
+        the other already has): a head-on or crossing give-way encounter that began outside
+        the close stage, while no crossing from port is in force (the USV would have to come
+        back past that vessel, on its port side, Rule 17(c)) and, for a crossing, while the
+        USV overtakes no vessel (on Imazu 15 and 20 the early turn brought it up behind the
+        vessel it overtook: held there to the time limit once, and a vessel from starboard
+        seen on its port side, stood on for and turned from to port)."""
+        if enc.guard is enc.plain_guard:  # laid along the course: it began close
+            return False
+        kinds = {e.kind for e in self.encounters.values()}
+        return STAND_ON not in kinds and (enc.kind == HEAD_ON or OVERTAKING not in kinds)
 
     def _side_guard(self, enc: Encounter, x: float, y: float, ahead: float) -> PortGuard:
         """The strip to port of the line :data:`SIDE_GUARD_ALLOW_DEG` to port of the
