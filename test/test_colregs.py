@@ -669,3 +669,23 @@ def test_a_vessel_overtaken_keeps_its_symmetric_domain_while_the_usv_stands_on()
     assert {vid: e.kind for vid, e in both.encounters.items()} == {1: C.OVERTAKING,
                                                                   2: C.STAND_ON}
     assert 1 not in roles and 2 in roles
+
+
+def test_a_port_guard_lies_along_the_course_the_usv_had_when_the_vessel_came_within_range():
+    """The judge counts the first alteration from the course at the start of the encounter
+    (within stage 1); a role that begins later, once a gentle port turn has brought on the
+    risk, lays its port guard along that first course: a plan held on the new heading runs
+    into it, one back on the first course does not."""
+    keeper = RoleKeeper(DOMAIN, margin_m=119.0, grid_resolution=100.0)
+    vessel = (2800.0, -2800.0, math.pi / 2, 4.5)  # from starboard, 4 km off
+    assert keeper.update(0.0, [0, 0, 0, 2.5, 0, 0], _track(*vessel)) == {}  # CPA 1.09 km
+    assert keeper.entry[1][0] == C.GIVE_WAY
+    yaw = math.radians(8.0)  # 40 s later, turned 8 deg to port: CPA under 1 km now
+    ux, uy = 100.0 * math.cos(yaw), 100.0 * math.sin(yaw)
+    x, y, h, v = vessel
+    assert keeper.update(40.0, [ux, uy, yaw, 2.5, 0, 0], _track(x, y + 180.0, h, v)) \
+        == {1: C.GIVE_WAY}
+    assert keeper.encounters[1].guard_from[2] == 0.0
+    (g,) = keeper.planning_roles().plain
+    assert _inside(g, ux + 600.0 * math.cos(yaw), uy + 600.0 * math.sin(yaw))
+    assert not _inside(g, ux + 600.0, uy) and not _inside(g, ux, uy)

@@ -611,9 +611,12 @@ def test_the_roles_are_searched_harder_before_they_are_relaxed(defaults, seed, m
     """The suite's 8 m/s crosser from starboard: at 50 iterations the give-way role's plan
     (passing astern) was missed at t = 0 in these seeds, the replan relaxed the roles to the
     port guard alone, and the USV crossed ahead of the vessel's bow (the judge's ``ahead``).
-    At four times the iterations the role's own plan is found and flown."""
+    At four times the iterations the role's own plan is found and flown. (With the port guard
+    along the course: turned to starboard, the guard finds the role's plan at 50 already.)"""
     from usv_interfaces_py.colregs import GIVE_WAY
     from usv_planner import flight
+    from usv_planner.colregs import RoleKeeper
+    monkeypatch.setattr(RoleKeeper, '_turned', lambda self, enc: False)
     sc = load_scenario(ROOT / 'config' / 'encounters' / 'fast_crosser_v2p5.yaml')
     margin, radius = defaults
     shipped = flight.RETRY_EFFORT

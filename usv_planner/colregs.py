@@ -30,8 +30,9 @@ ROS-free. :class:`RoleKeeper` is fed the USV's state and the tracks at every rep
   vessel (an early turn to pass it would bring the USV back past that one, Rule 17(c):
   imazu_17); head-on and crossing give-way
   also get a *port guard* (a still strip, :class:`PortGuard`) to port of the line along the
-  course the USV had then, until it has altered course to starboard by ``detectable_deg``
-  (a first alteration to port is a violation, SPEC §8). The strip is laid anew at every
+  course the USV had when the vessel came within ``stage1_m`` (the judge's reference, also
+  when the role begins later), until it has altered course to starboard of that course by
+  ``detectable_deg`` (a first alteration to port is a violation, SPEC §8). The strip is laid anew at every
   update, centred on the USV, its edge first laid 10 m clear of the grid node a plan from
   the USV starts at (:data:`GUARD_NODE_CLEARANCE_M`, the planner's grid known; else 55-75 m
   off the USV, :data:`GUARD_SLACK_CELLS`), following it to starboard at once and to port
@@ -296,8 +297,9 @@ class Encounter:
     #: side, :meth:`RoleKeeper._lane`), and its edge (to starboard of the line)
     stbd_guard: PortGuard | None = None
     stbd_edge: float = math.inf
-    #: (x [m], y [m], course [rad]) of the USV when it became the give-way vessel: the port
-    #: guard's line, kept until it alters course to starboard
+    #: (x [m], y [m]) of the USV when it became the give-way vessel and its course when the
+    #: vessel came within stage1_m (the judge's reference): the port guard's line, kept
+    #: until it alters course to starboard of that course
     guard_from: tuple[float, float, float] | None = None
     #: [m] the port guard's starboard edge to port of that line
     guard_edge: float = math.inf
@@ -498,7 +500,11 @@ class RoleKeeper:
             speed_mode=nearest_mode(speed), course=course, origin=origin,
             acting=acting and kind in STAND_ON_KINDS)
         if kind in (HEAD_ON, GIVE_WAY):
-            enc.guard_from = (x, y, yaw)
+            # the line along the course the USV had when the vessel came within stage1_m,
+            # the judge's reference for the first alteration: a role that begins later (the
+            # risk showing only after a turn) still forbids what the judge counts as a port
+            # turn (imazu_14: back to port after an early starboard turn for another vessel)
+            enc.guard_from = (x, y, course)
         return enc
 
     def _lay_port_guard(self, enc: Encounter, x: float, y: float, reach: float) -> None:
