@@ -28,16 +28,16 @@ ROS-free. :class:`RoleKeeper` is fed the USV's state and the tracks at every rep
   once: the earlier the avoidance, the more apparent (Rule 8); a vessel it overtakes, its
   domain reaching far astern, keeps the symmetric domain while the USV stands on for another
   vessel (an early turn to pass it would bring the USV back past that one, Rule 17(c):
-  imazu_17); head-on and crossing give-way
-  also get a *port guard* (a still strip, :class:`PortGuard`) to port of the line along the
-  course the USV had when the vessel came within ``stage1_m`` (the judge's reference, also
-  when the role begins later), until it has altered course to starboard of that course by
-  ``detectable_deg`` (a first alteration to port is a violation, SPEC §8). The strip is laid anew at every
-  update, centred on the USV, its edge first laid 10 m clear of the grid node a plan from
-  the USV starts at (:data:`GUARD_NODE_CLEARANCE_M`, the planner's grid known; else 55-75 m
-  off the USV, :data:`GUARD_SLACK_CELLS`), following it to starboard at once and to port
-  only as far as the USV moved: a gentle port turn cannot slip past its end, and a
-  port turn does not end it (a strip laid once, ended by a turn to either side, let 12 of
+  imazu_17); head-on and crossing give-way also get a *port guard* (a still strip,
+  :class:`PortGuard`) to port of the line along the course the USV had when the vessel came
+  within ``stage1_m`` (the judge's reference, also when the role begins later), until it has
+  altered course to starboard of that course by ``detectable_deg`` (a first alteration to
+  port is a violation, SPEC §8). The strip is laid anew at every update, centred on the
+  USV, its edge first laid 10 m clear of the grid node a plan from the USV starts at
+  (:data:`GUARD_NODE_CLEARANCE_M`, the planner's grid known; else 55-75 m off the USV,
+  :data:`GUARD_SLACK_CELLS`), following it to starboard at once and to port only as far as
+  the USV moved: a gentle port turn cannot slip past its end, and a port turn does not end
+  it (a strip laid once, ended by a turn to either side, let 12 of
   Imazu's give-way crossings turn to port first). A head-on or crossing give-way encounter
   that began outside the close stage plans with the strip's line :data:`GUARD_TURN_DEG` to
   starboard of that course while no vessel crosses from port, and, for a crossing, while the
