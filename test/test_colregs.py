@@ -386,6 +386,13 @@ def test_a_give_way_crossing_port_guard_asks_an_apparent_starboard_alteration_ea
     assert {e.kind for e in over.encounters.values()} == {C.GIVE_WAY, C.OVERTAKING}
     (g,) = over.planning_roles().extra
     assert not _inside(g, 600.0, 0.0) and over.planning_roles().plain == ()
+    # while a vessel within stage 1 crosses from port, even with no risk (no role) yet
+    port = RoleKeeper(DOMAIN, margin_m=119.0, grid_resolution=100.0)
+    port.update(0.0, [0, 0, 0, 2.5, 0, 0], np.vstack([
+        _track(*GIVE_WAY_TARGET, vid=1), _track(3000.0, 3500.0, -math.pi / 2, 1.0, vid=2)]))
+    assert set(port.encounters) == {1} and port.entry[2][0] == C.STAND_ON
+    (g,) = port.planning_roles().extra
+    assert not _inside(g, 600.0, 0.0) and port.planning_roles().plain == ()
 
 
 @pytest.mark.parametrize('speed, mode', [(2.5, 1), (5.0, 2)])

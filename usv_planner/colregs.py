@@ -541,14 +541,19 @@ class RoleKeeper:
         and 16: an apparent alteration, early; each alters to starboard head-on, also when
         the other already has): a head-on or crossing give-way encounter that began outside
         the close stage, while no crossing from port is in force (the USV would have to come
-        back past that vessel, on its port side, Rule 17(c)) and, for a crossing, while the
-        USV overtakes no vessel (on Imazu 15 and 20 the early turn brought it up behind the
-        vessel it overtook: held there to the time limit once, and a vessel from starboard
-        seen on its port side, stood on for and turned from to port)."""
+        back past that vessel, on its port side, Rule 17(c)) and, for a crossing, while no
+        vessel within ``stage1_m`` crosses from port (three_ships_v2p5: its role begins
+        later, after the turn) and the USV overtakes none (on Imazu 15 and 20 the early turn
+        brought it up behind the vessel it overtook: held there to the time limit once, and
+        a vessel from starboard seen on its port side, stood on for and turned from to
+        port)."""
         if enc.guard is enc.plain_guard:  # laid along the course: it began close
             return False
         kinds = {e.kind for e in self.encounters.values()}
-        return STAND_ON not in kinds and (enc.kind == HEAD_ON or OVERTAKING not in kinds)
+        if enc.kind == HEAD_ON:
+            return STAND_ON not in kinds
+        seen = {kind for kind, _course, _origin in self.entry.values()}  # within stage 1
+        return STAND_ON not in kinds | seen and OVERTAKING not in kinds
 
     def _side_guard(self, enc: Encounter, x: float, y: float, ahead: float) -> PortGuard:
         """The strip to port of the line :data:`SIDE_GUARD_ALLOW_DEG` to port of the
