@@ -40,8 +40,9 @@ ROS-free. :class:`RoleKeeper` is fed the USV's state and the tracks at every rep
   it (a strip laid once, ended by a turn to either side, let 12 of
   Imazu's give-way crossings turn to port first). A head-on or crossing give-way encounter
   that began outside the close stage plans with the strip's line :data:`GUARD_TURN_DEG` to
-  starboard of that course while no vessel crosses from port, and, for a crossing, while the
-  USV overtakes none (:meth:`RoleKeeper._turned`): the plan makes a readily apparent
+  starboard of that course while no vessel crosses from port (for a crossing, none within
+  ``stage1_m``, with a role or not) and, for a crossing, while the USV overtakes none
+  (:meth:`RoleKeeper._turned`): the plan makes a readily apparent
   alteration to starboard when the encounter begins, before the close stage (Rules 8 and 16:
   early and substantial; Rule 14(a): each alters to starboard, also when the other vessel
   already has: with compliant traffic the USV held its course and scored 0). Without it the
@@ -178,7 +179,7 @@ class Roles:
     side: tuple = ()
     max_mode: int | None = None
     #: the port guards laid along the USV's course without a lane's starboard strips
-    #: (``extra`` has a head-on encounter's turned to starboard,
+    #: (``extra`` has a give-way encounter's turned to starboard,
     #: :data:`GUARD_TURN_DEG`, or the lane, :meth:`RoleKeeper._lane`); () when they
     #: are ``extra``
     plain: tuple = ()
