@@ -357,8 +357,8 @@ def test_a_give_way_crossing_port_guard_asks_an_apparent_starboard_alteration_ea
     """A crossing give-way encounter that begins outside the close stage turns its port
     guard 25 deg to starboard like a head-on one (Rules 8 and 16: early, readily apparent):
     the course held runs into it, 30 deg to starboard does not; it ends once the USV has
-    altered by 10 deg. Met inside the close stage, or while the USV overtakes another
-    vessel, the guard lies along the course."""
+    altered by 10 deg. Met inside the close stage, while the USV overtakes another vessel,
+    or while a vessel within 5 km crosses from port, the guard lies along the course."""
     from usv_planner.colregs import GUARD_TURN_DEG
     keeper = RoleKeeper(DOMAIN, margin_m=119.0, grid_resolution=100.0)
     keeper.update(0.0, [0, 0, 0, 2.5, 0, 0], _track(*GIVE_WAY_TARGET))

@@ -554,7 +554,7 @@ class RoleKeeper:
         if enc.kind == HEAD_ON:
             return STAND_ON not in kinds
         seen = {kind for kind, _course, _origin in self.entry.values()}  # within stage 1
-        return STAND_ON not in kinds | seen and OVERTAKING not in kinds
+        return STAND_ON not in (kinds | seen) and OVERTAKING not in kinds
 
     def _side_guard(self, enc: Encounter, x: float, y: float, ahead: float) -> PortGuard:
         """The strip to port of the line :data:`SIDE_GUARD_ALLOW_DEG` to port of the
