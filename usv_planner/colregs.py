@@ -37,13 +37,12 @@ ROS-free. :class:`RoleKeeper` is fed the USV's state and the tracks at every rep
   (:data:`GUARD_NODE_CLEARANCE_M`, the planner's grid known; else 55-75 m off the USV,
   :data:`GUARD_SLACK_CELLS`), following it to starboard at once and to port only as far as
   the USV moved: a gentle port turn cannot slip past its end, and a port turn does not end
-  it (a strip laid once, ended by a turn to either side, let 12 of
-  Imazu's give-way crossings turn to port first). A head-on or crossing give-way encounter
-  that began outside the close stage plans with the strip's line :data:`GUARD_TURN_DEG` to
-  starboard of that course while no vessel crosses from port (for a crossing, none within
-  ``stage1_m``, with a role or not) and, for a crossing, while the USV overtakes none
-  (:meth:`RoleKeeper._turned`): the plan makes a readily apparent
-  alteration to starboard when the encounter begins, before the close stage (Rules 8 and 16:
+  it (a strip laid once, ended by a turn to either side, let 12 of Imazu's give-way
+  crossings turn to port first). A head-on or crossing give-way encounter that began outside
+  the close stage plans with the strip's line :data:`GUARD_TURN_DEG` to starboard of that
+  course while no vessel crosses from port (for a crossing, none within ``stage1_m``, with a
+  role or not) and, for a crossing, while the USV overtakes none (:meth:`RoleKeeper._turned`):
+  the plan makes a readily apparent alteration to starboard when the encounter begins, before the close stage (Rules 8 and 16:
   early and substantial; Rule 14(a): each alters to starboard, also when the other vessel
   already has: with compliant traffic the USV held its course and scored 0). Without it the
   give-way crossings of Imazu's cases turned at the last the domain allowed, 0.6-1.2 km off
