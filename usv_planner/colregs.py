@@ -42,12 +42,13 @@ ROS-free. :class:`RoleKeeper` is fed the USV's state and the tracks at every rep
   the close stage plans with the strip's line :data:`GUARD_TURN_DEG` to starboard of that
   course while no vessel crosses from port (for a crossing, none within ``stage1_m``, with a
   role or not) and, for a crossing, while the USV overtakes none (:meth:`RoleKeeper._turned`):
-  the plan makes a readily apparent alteration to starboard when the encounter begins, before the close stage (Rules 8 and 16:
-  early and substantial; Rule 14(a): each alters to starboard, also when the other vessel
-  already has: with compliant traffic the USV held its course and scored 0). Without it the
-  give-way crossings of Imazu's cases turned at the last the domain allowed, 0.6-1.2 km off
-  (rule score 0.1-0.5 where the turn came inside the close stage); where the turn leaves no
-  plan, the strip along the course comes first (:meth:`Roles.looser`: the 800 m strait);
+  the plan makes a readily apparent alteration to starboard when the encounter begins,
+  before the close stage (Rules 8 and 16: early and substantial; Rule 14(a): each alters to
+  starboard, also when the other vessel already has: with compliant traffic the USV held its
+  course and scored 0). Without it the give-way crossings of Imazu's cases turned at the
+  last the domain allowed, 0.6-1.2 km off (rule score 0.1-0.5 where the turn came inside the
+  close stage); where the turn leaves no plan, the strip along the course comes first
+  (:meth:`Roles.looser`: the 800 m strait);
 * while it gives way to a vessel crossing from starboard and also stands on for one crossing
   from port (no vessel head-on, none overtaken by it), the give-way port guard has a twin to
   starboard of the same line (a *lane*, :meth:`RoleKeeper._lane`): the plan keeps its course
