@@ -106,10 +106,7 @@ def closed_loop(path: str, seed: int, opts: dict) -> dict:
                     n['refused'] += 1
         else:
             n['no_plan'] += 1
-        for _ in range(steps):
-            sim.step()
-            if sim.encounters.reached_goal:
-                break
+        sim.advance(steps)  # the period's steps in one call; stops at the goal
     s = sim.summary()
     s.update(n, outcomes=outcomes, scenario=Path(path).stem, seed=seed,
              traffic=opts.get('traffic', 'passive'),

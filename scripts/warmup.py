@@ -41,6 +41,7 @@ def main() -> int:
     sim = Simulation(sc, params)
     for _ in range(5):
         sim.step()
+    sim.advance(5)  # the compiled block loop (usv_sim._advance)
     times['dynamics'] = time.perf_counter() - t
     print('usv_planner JIT warm-up: ' + ', '.join(f'{k} {v:.1f} s' for k, v in times.items())
           + f'; {time.perf_counter() - t0:.1f} s in all', file=sys.stderr)

@@ -181,3 +181,20 @@ def test_a_port_turn_ends_within_the_judges_15_deg_of_its_new_course(turn_deg):
     assert _overshoot(turn_deg, 2.5, GuidanceGains()) < 15.0
     old = GuidanceGains(rate_feedforward=0.0, max_intercept_deg=math.inf)
     assert _overshoot(turn_deg, 2.5, old) > 20.0
+
+
+def test_a_plan_that_holds_a_stop_now_starts_with_the_stop():
+    """A new plan whose stop holds at the time it is set starts there (the USV brakes and
+    waits wherever the braking ends), also when the USV is nearer the leg after it; without
+    the time, or after the stop, the nearest segment."""
+    rows = np.array([[0.0, 100.0, 0.0, 0.0, 0.0], [120.0, 100.0, 0.0, 0.0, 0.0],
+                     [200.0, 100.0, -200.0, -math.pi / 2, 2.5]])
+    usv = (60.0, -40.0)  # 57 m from the stop, 40 m from the leg after it
+    g = LOSGuidance(P)
+    g.set_path(rows, usv, t=10.0)
+    assert g.segment == 0
+    _, u_ref = g._reference(10.0, usv[0], usv[1], 0.0)
+    assert u_ref == 0.0
+    for t in (None, 130.0):
+        g.set_path(rows, usv, t=t)
+        assert g.segment == 1

@@ -123,11 +123,21 @@ class LOSGuidance:
         self._ff_exact: dict[float, float] = {}
 
     # ------------------------------------------------------------------------------------
-    def set_path(self, rows: np.ndarray, position: tuple[float, float] | None = None) -> None:
-        """Follow ``rows`` (k, 5), already validated; start at the segment nearest
-        ``position`` (x, y) [m] if given, else the first."""
+    def set_path(self, rows: np.ndarray, position: tuple[float, float] | None = None,
+                 t: float | None = None) -> None:
+        """Follow ``rows`` (k, 5), already validated; start at the stop that holds at time
+        ``t`` [s] if given and there is one (the plan says: wait now, wherever the braking
+        ends), else at the segment nearest ``position`` (x, y) [m] if given, else the
+        first."""
         self.rows = np.array(rows, dtype=float).reshape(-1, 5)
         self.segment = 0
+        if t is not None and self.rows.shape[0] > 1:
+            r = self.rows
+            held = np.flatnonzero((r[:-1, 0] <= t) & (t < r[1:, 0])
+                                  & (np.hypot(r[1:, 1] - r[:-1, 1], r[1:, 2] - r[:-1, 2]) < 1e-6))
+            if held.size:
+                self.segment = int(held[0])
+                return
         if position is not None and self.rows.shape[0] > 1:
             p = np.asarray(position, dtype=float)
             best = math.inf

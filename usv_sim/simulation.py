@@ -12,11 +12,12 @@ import math
 
 import numpy as np
 
+from . import _advance as _adv
 from .cybership2 import _T as _TIME, ActuatorCommand, CyberShip2, _run_const
 from .colregs_judge import ColregJudge, count_violations
 from .encounter import EncounterLog
 from .energy import steady_propeller_speed, top_speed
-from .guidance import GuidanceGains, LOSGuidance
+from .guidance import BRAKE_SPEED, GuidanceGains, LOSGuidance
 from usv_interfaces_py.tracks import tracks_from_states
 from usv_interfaces_py.vessel import VesselParams
 from .traffic import Traffic
@@ -51,6 +52,80 @@ def _ship_step(ship: CyberShip2, dt: float, command: ActuatorCommand, buf: np.nd
         return
     buf[0], buf[1], buf[2], buf[3], buf[4] = vals
     _run_const(ship.coeffs, ship.state, buf, dt, 1)
+
+
+class _Block:
+    """The arrays of :func:`usv_sim._advance.advance_block` for one :class:`Traffic`: its
+    vessels' routes (``_Route``'s lists, padded), the row and sample buffers, and the
+    guidance's constants and feedforward table (rebuilt when the guidance or its plan is
+    another object)."""
+
+    SAMPLES = 64  # COLREG samples per kernel call (at 1 Hz, 64 s of steps)
+
+    def __init__(self, traffic: Traffic):
+        self.traffic = traffic
+        routes = traffic._routes
+        nv = len(routes)
+        m = max([len(r._pts) for r in routes], default=1)
+        self.R = np.zeros((nv, _adv.N_R))
+        self.pts = np.zeros((nv, m, 2))
+        self.cum = np.zeros((nv, m))
+        self.seg_len = np.ones((nv, max(m - 1, 1)))
+        self.headings = np.zeros((nv, max(m - 1, 1)))
+        self.n_pts = np.zeros(nv, dtype=np.int64)
+        for i, (v, r) in enumerate(zip(traffic.vessels, routes)):
+            self.R[i] = (v.id, v.speed, v.length, v.beam, r.heading0, *r._last_dir)
+            k = len(r._pts)
+            self.n_pts[i] = k
+            self.pts[i, :k] = r._pts
+            self.cum[i, :k] = r._cum
+            self.seg_len[i, :k - 1] = r._seg_len
+            self.headings[i, :k - 1] = r._headings
+        self.rows = np.zeros((nv, 9))
+        self.samples = np.zeros((self.SAMPLES, 6))
+        self.sample_rows = np.zeros((self.SAMPLES, nv, 9))
+        self.colreg = np.zeros(2)
+        self.out = np.zeros(_adv.N_O)
+        self.GS = np.zeros(_adv.N_GS)
+        self._g: LOSGuidance | None = None
+        self._G = np.zeros(_adv.N_G)
+        self._ff_rows: np.ndarray | None = None
+        self._ff = np.zeros(0)
+        self._plan = np.zeros((0, 5))
+
+    def guidance_constants(self, g: LOSGuidance) -> np.ndarray:
+        """``G``: the products LOSGuidance forms from its gains on every call (the same)."""
+        if g is not self._g:
+            gains = g.gains
+            G = self._G
+            G[_adv.G_ACCEPT] = gains.accept_m * g._len
+            G[_adv.G_LOOKAHEAD] = gains.lookahead_m * g._len
+            G[_adv.G_CAP] = g._max_intercept
+            G[_adv.G_RATE_FF] = gains.rate_feedforward
+            G[_adv.G_KP] = gains.kp
+            G[_adv.G_TI] = gains.ti * g._tim
+            G[_adv.G_TD] = gains.td * g._tim
+            G[_adv.G_TU] = gains.tu * g._tim
+            G[_adv.G_KU] = gains.ku / g._len
+            G[_adv.G_RUDDER_SPEED] = g._rudder_speed
+            G[_adv.G_DELTA_MAX] = g._delta_max
+            G[_adv.G_N_MAX] = g._n_max
+            G[_adv.G_N_MIN] = g._n_min
+            G[_adv.G_BRAKE] = BRAKE_SPEED * g._tim
+            self._g = g
+            self._ff_rows = None
+        return self._G
+
+    def plan(self, g: LOSGuidance) -> tuple[np.ndarray, np.ndarray]:
+        """The guidance's rows as the kernel takes them, and per row (segment) the propeller
+        feedforward of its u_ref (NaN: not asked for yet; ``LOSGuidance._feedforward`` gives
+        the same number for a u_ref once it has been asked, so the table is kept while the
+        rows are the same object)."""
+        if self._ff_rows is not g.rows:
+            self._ff_rows = g.rows
+            self._ff = np.full(len(g.rows), np.nan)
+            self._plan = np.ascontiguousarray(g.rows, dtype=np.float64).reshape(-1, 5)
+        return self._plan, self._ff
 
 
 class PlanError(ValueError):
@@ -140,6 +215,7 @@ class Simulation:
         self.plan: np.ndarray | None = None
         self.command = ActuatorCommand()
         self._cmd = np.zeros(5)  # the command as the dynamics kernel takes it
+        self._block: _Block | None = None  # advance()'s compiled loop's arrays
 
     # -- plan -------------------------------------------------------------------------------
     def set_plan(self, rows) -> None:
@@ -151,7 +227,7 @@ class Simulation:
         plan = validate_plan(rows)
         self.check_flyable(plan)
         self.plan = plan
-        self.guidance.set_path(plan, position=tuple(self.pose[:2]))
+        self.guidance.set_path(plan, position=tuple(self.pose[:2]), t=self.time)
 
     def check_flyable(self, plan: np.ndarray, *, stamp_s: float | None = None,
                       max_age_s: float = math.inf) -> None:
@@ -260,21 +336,112 @@ class Simulation:
     def advance(self, n_steps: int, *, hold: bool = False, stop_at_goal: bool = True) -> int:
         """Up to ``n_steps`` :meth:`step` s (:meth:`hold` s with ``hold``) in one call, e.g.
         the steps between two publish times; stops after the step that reaches the goal
-        when ``stop_at_goal``. Returns the number of steps done."""
+        when ``stop_at_goal``. Returns the number of steps done.
+
+        With passive traffic (no ``colregs`` vessel), the shipped guidance and no dynamics
+        log, the steps run in one compiled loop (:func:`usv_sim._advance.advance_block`)
+        with the same arithmetic as :meth:`step`, so every state and figure is bit-identical
+        to calling :meth:`step` (:meth:`hold`) ``n_steps`` times; otherwise they are those
+        calls."""
+        n = int(n_steps)
+        if n > 0 and self._compiled_ok():
+            return self._advance_compiled(n, hold, stop_at_goal)
         one = self.hold if hold else self.step
         enc = self.encounters
-        for k in range(int(n_steps)):
+        for k in range(n):
             one()
             if stop_at_goal and enc.reached_goal:
                 return k + 1
-        return max(0, int(n_steps))
+        return max(0, n)
+
+    def _compiled_ok(self) -> bool:
+        """Whether :meth:`advance` may run compiled: the pieces are the shipped classes (not
+        subclasses, not replaced) and nothing the kernel does not do is asked for."""
+        cls = type(self)
+        return (type(self.traffic) is Traffic and not self.traffic.reactive
+                and type(self.guidance) is LOSGuidance and type(self.ship) is CyberShip2
+                and not self.ship._log_on and type(self.encounters) is EncounterLog
+                and type(self.colregs) is ColregJudge
+                and (cls is Simulation or (cls.step is Simulation.step
+                                           and cls.hold is Simulation.hold
+                                           and cls._account is Simulation._account)))
+
+    def _advance_compiled(self, n: int, hold: bool, stop_at_goal: bool) -> int:
+        """:meth:`advance` in compiled blocks, back in Python only for what the kernel
+        leaves to it (``usv_sim._advance``'s module docstring)."""
+        ship, g, enc, judge = self.ship, self.guidance, self.encounters, self.colregs
+        blk = self._block
+        if blk is None or blk.traffic is not self.traffic:
+            blk = self._block = _Block(self.traffic)
+        G = blk.guidance_constants(g)
+        plan, ff = blk.plan(g)
+        GS = blk.GS
+        GS[_adv.GS_SEGMENT] = g.segment
+        GS[_adv.GS_XTE] = g.cross_track_error
+        GS[_adv.GS_U_REF] = g.u_ref
+        GS[_adv.GS_R_REF] = g.r_ref
+        GS[_adv.GS_HAS_PSI_REF] = g.psi_ref is not None
+        GS[_adv.GS_PSI_REF] = 0.0 if g.psi_ref is None else g.psi_ref
+        GS[_adv.GS_I_PSI] = g._i_psi
+        GS[_adv.GS_I_U] = g._i_u
+        colreg = blk.colreg
+        rows, out = blk.rows, blk.out
+        total = 0
+        try:
+            while total < n:
+                colreg[0], colreg[1] = judge.next_s, judge.sample_s
+                done, status, n_samples = _adv.advance_block(
+                    n - total, hold, stop_at_goal, self.dt, ship.coeffs, ship.state, plan, G,
+                    GS, ff, blk.R, blk.pts, blk.cum, blk.seg_len, blk.headings, blk.n_pts,
+                    rows, enc._ids, enc._S, enc._V, enc.static, enc._I, enc._P, enc._vflags,
+                    enc._iflags, colreg, blk.samples, blk.sample_rows, out)
+                total += done
+                if done:
+                    self.command = _NO_COMMAND if hold else ActuatorCommand(
+                        *out[_adv.O_CMD:_adv.O_CMD + 5].tolist())
+                for k in range(n_samples):
+                    t, x, y, yaw, vx, vy = blk.samples[k].tolist()
+                    judge.update(t, x, y, yaw, vx, vy, blk.sample_rows[k])
+                if status == _adv.ST_DONE:
+                    break
+                if status == _adv.ST_EVENTS:
+                    t, x, y = out[_adv.O_T:_adv.O_Y + 1].tolist()
+                    enc._record_events(t, x, y, rows)
+                    if stop_at_goal and enc.reached_goal:
+                        break
+                elif status == _adv.ST_NEED_FF:
+                    ff[int(GS[_adv.GS_SEGMENT])] = g._feedforward(float(out[_adv.O_U_REF]))
+                elif status == _adv.ST_BAD_COMMAND:
+                    self._sync_guidance(GS)
+                    self.command = ActuatorCommand(*out[_adv.O_CMD:_adv.O_CMD + 5].tolist())
+                    _ship_step(ship, self.dt, self.command, self._cmd)  # raises, naming it
+                    self._account()
+                    total += 1
+                    if stop_at_goal and enc.reached_goal:
+                        break
+                elif status == _adv.ST_BAD_ID:
+                    known = set(enc.ids)
+                    raise KeyError(next(int(i) for i in rows[:, 0] if int(i) not in known))
+        finally:
+            if not hold:
+                self._sync_guidance(GS)
+        return total
+
+    def _sync_guidance(self, GS: np.ndarray) -> None:
+        """The kernel's guidance state back into :attr:`guidance`."""
+        g = self.guidance
+        st = GS.tolist()
+        g.segment = int(st[_adv.GS_SEGMENT])
+        g.cross_track_error = st[_adv.GS_XTE]
+        g.u_ref = st[_adv.GS_U_REF]
+        g.r_ref = st[_adv.GS_R_REF]
+        g.psi_ref = st[_adv.GS_PSI_REF] if st[_adv.GS_HAS_PSI_REF] else None
+        g._i_psi = st[_adv.GS_I_PSI]
+        g._i_u = st[_adv.GS_I_U]
 
     def run(self, duration_s: float, *, stop_at_goal: bool = True) -> None:
-        """Step for ``duration_s`` [s], or until the goal is reached."""
-        for _ in range(int(round(duration_s / self.dt))):
-            self.step()
-            if stop_at_goal and self.encounters.reached_goal:
-                break
+        """Step for ``duration_s`` [s], or until the goal is reached (:meth:`advance`)."""
+        self.advance(int(round(duration_s / self.dt)), stop_at_goal=stop_at_goal)
 
     def summary(self) -> dict:
         """Run figures: reached_goal, travel_time_s, distance_m, energy_J, sum_PiCi,
