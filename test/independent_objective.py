@@ -90,7 +90,8 @@ def role_ellipses(vessel, extents, domain):
     its centre to 5 x t_sample x its speed (at most 3.5 m/s) beyond its fore extent; stand-on
     acting: 5 x t_sample x its speed (not capped) astern; head-on: the symmetric ellipse
     widened by half its side extent, its centre moved half a side extent to starboard (its
-    port edge stays, its starboard edge moves out by one side extent)."""
+    port edge stays, its starboard edge moves out by one side extent); head-on wide: the same
+    port edge, the starboard edge at twice the side extent or 1,100 m, whichever is wider."""
     fore, stern, side = extents
     role = getattr(vessel, 'role', '')
     if role == 'stand_on_hold':
@@ -104,6 +105,9 @@ def role_ellipses(vessel, extents, domain):
         out.append((0.0, stern + vessel.speed * 5.0 * domain.t_sample, side, 0.0))
     elif role == 'head_on':
         out.append((fore, stern, 1.5 * side, 0.5 * side))
+    elif role == 'head_on_wide':  # port edge at -side, starboard edge at max(2 side, 1.1 km)
+        edge = max(2.0 * side, 1100.0)
+        out.append((fore, stern, (edge + side) / 2.0, (edge - side) / 2.0))
     return out
 
 

@@ -68,6 +68,15 @@ def test_head_on_domain_grows_to_starboard_only():
     # abeam to starboard, beyond the symmetric side extent: red only with the role
     assert not _red(sym, side + 50.0, 0.0) and _red(ho, side + 50.0, 0.0)
     assert _red(ho, side + C.HEAD_ON_STARBOARD_FACTOR * side - 20.0, 0.0)
+    edge = side + C.HEAD_ON_STARBOARD_FACTOR * side
+    assert not _red(ho, edge + 20.0, 0.0)
+    # wide: at least HEAD_ON_STARBOARD_REACH_M off its track, no starboard-to-starboard pass
+    # inside the judge's risk range; to port the same edge
+    wide = _vessel(C.ROLE_HEAD_ON_WIDE)
+    reach = max(edge, C.HEAD_ON_STARBOARD_REACH_M)
+    assert C.HEAD_ON_STARBOARD_REACH_M > C.ColregParams().risk_cpa_m and reach > edge
+    assert _red(wide, reach - 20.0, 0.0) and not _red(wide, reach + 20.0, 0.0)
+    assert _red(wide, -(side - 5.0), 0.0) and not _red(wide, -(side + 5.0), 0.0)
     # abeam to port: the edge stays where it was
     assert _red(ho, -(side - 5.0), 0.0) and not _red(ho, -(side + 5.0), 0.0)
 
@@ -198,12 +207,13 @@ def _track(x, y, heading, speed, vid=1):
 def test_roles_are_stable_and_released_after_cpa():
     keeper = RoleKeeper(DOMAIN, margin_m=119.0)
     state = [0.0, 0.0, 0.0, 2.5, 0.0, 0.0]
-    assert keeper.update(0.0, state, _track(4500.0, 0.0, math.pi, 5.0)) == {1: C.HEAD_ON}
+    assert keeper.update(0.0, state, _track(4500.0, 0.0, math.pi, 5.0)) == {1: C.ROLE_HEAD_ON_WIDE}
     # the USV has turned 40 deg to starboard: the geometry alone no longer says head-on
     turned = [500.0, -300.0, math.radians(-40.0), 2.5, 0.0, 0.0]
     assert C.classify(500.0, -300.0, math.radians(-40.0), 2.5, 2500.0, 0.0, math.pi, 5.0) \
         != C.HEAD_ON
-    assert keeper.update(200.0, turned, _track(2500.0, 0.0, math.pi, 5.0)) == {1: C.HEAD_ON}
+    assert keeper.update(200.0, turned, _track(2500.0, 0.0, math.pi, 5.0)) \
+        == {1: C.ROLE_HEAD_ON_WIDE}
     # past CPA and 1 km apart: released
     assert keeper.update(800.0, [1500.0, -300.0, 0.0, 2.5, 0.0, 0.0],
                          _track(500.0, 0.0, math.pi, 5.0)) == {}
@@ -238,7 +248,7 @@ def test_one_meeting_one_role():
     stage 1 (a USV manoeuvring past it can see the CPA pass and come back)."""
     keeper = RoleKeeper(DOMAIN, margin_m=119.0)
     assert keeper.update(0.0, [0, 0, 0, 2.5, 0, 0], _track(4500.0, 0.0, math.pi, 5.0)) \
-        == {1: C.HEAD_ON}
+        == {1: C.ROLE_HEAD_ON_WIDE}
     # opening, 1 km apart: over
     assert keeper.update(600.0, [1000.0, -400.0, 0.0, 2.5, 0, 0],
                          _track(0.0, 0.0, math.pi, 5.0)) == {}
@@ -248,7 +258,7 @@ def test_one_meeting_one_role():
     # beyond stage 1, then a new approach: a new encounter
     keeper.update(2000.0, [0, 0, 0, 2.5, 0, 0], _track(-6000.0, 0.0, math.pi, 5.0))
     assert keeper.update(2100.0, [0, 0, 0, 2.5, 0, 0], _track(4500.0, 0.0, math.pi, 5.0)) \
-        == {1: C.HEAD_ON}
+        == {1: C.ROLE_HEAD_ON_WIDE}
 
 
 def test_stand_on_returning_to_course_is_no_port_turn():

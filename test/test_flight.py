@@ -364,10 +364,10 @@ def test_a_plan_made_under_other_roles_has_no_hysteresis(headon_v5, defaults):
     sc = headon_v5
     fp = planner(sc, defaults, replace_margin=1e9)
     fl = fp.replan(0.0, start_state(sc), tracks_of(sc), None, sc.goal, index=0)
-    assert fl.roles.by_id == {1: 'head_on'} and len(fl.roles.extra) == 1
+    assert fl.roles.by_id == {1: 'head_on_wide'} and len(fl.roles.extra) == 1
     fl2 = fp.replan(20.0, on_plan_state(fl.path, 20.0), tracks_of(sc, 20.0), None, sc.goal,
                     index=1)
-    assert fl2.roles.by_id == {1: 'head_on'} and fl2.roles.extra == ()
+    assert fl2.roles.by_id == {1: 'head_on_wide'} and fl2.roles.extra == ()
     assert fl2.outcome == 'committed' and not fl2.kept
 
 
@@ -617,6 +617,7 @@ def test_the_roles_are_searched_harder_before_they_are_relaxed(defaults, seed, m
     from usv_planner import flight
     from usv_planner.colregs import RoleKeeper
     monkeypatch.setattr(RoleKeeper, '_turned', lambda self, enc: False)
+    monkeypatch.setattr(flight, 'WAITS_S', ())  # no stop either (it keeps the roles too)
     sc = load_scenario(ROOT / 'config' / 'encounters' / 'fast_crosser_v2p5.yaml')
     margin, radius = defaults
     shipped = flight.RETRY_EFFORT
@@ -633,3 +634,61 @@ def test_the_roles_are_searched_harder_before_they_are_relaxed(defaults, seed, m
     harder = first(shipped)
     assert harder.ok and harder.outcome == 'nominal'
     assert harder.roles.by_id == {1: GIVE_WAY}, harder.roles.describe()
+
+
+def _wrap(a: float) -> float:
+    return math.atan2(math.sin(a), math.cos(a))
+
+
+def test_a_give_way_without_a_plan_clear_of_the_domain_stops_before_the_rules_are_dropped(
+        defaults, monkeypatch):
+    """Random world 5's start: a 284 m ship crossing from starboard at 6.8 m/s, 1.2 km off,
+    on the course the goal lies on. No plan turning to starboard keeps out of its domain; the
+    relaxed roles turned to port ahead of it (the judge's ``port_first``). The replan gives way
+    by stopping (Rule 8(e)): the USV brakes, waits where the braking ends with the port guard
+    still in force, then goes on."""
+    from usv_planner import flight
+    sc = load_scenario(ROOT / 'test' / 'data' / 'give_way_stop.yaml')
+    x, y, h, u = sc.start
+    fl = planner(sc, defaults).replan(0.0, start_state(sc), tracks_of(sc), None, sc.goal,
+                                      index=0)
+    assert fl.ok and fl.outcome == 'nominal'
+    assert fl.roles.strict and len(fl.roles.extra) == 1, fl.roles.describe()  # the guard
+    assert any(w.startswith('gives way by stopping') for w in fl.result.warnings)
+    p = fl.path
+    d = flight.brake_distance(u)
+    assert d == pytest.approx(75.0)
+    assert p[0, 1:3] == pytest.approx([x + d * math.cos(h), y + d * math.sin(h)])
+    assert p[0, 0] == 0.0 and p[1, 0] in flight.WAITS_S
+    assert p[1, 1:3] == pytest.approx(p[0, 1:3]) and p[1, 4] == 0.0
+    assert _wrap(math.atan2(p[2, 2] - p[1, 2], p[2, 1] - p[1, 1]) - h) < 0.0  # to starboard
+    # the stop stays through the replans from the commit point while it holds
+    fp = planner(sc, defaults)
+    first = fp.replan(0.0, start_state(sc), tracks_of(sc), None, sc.goal, index=0)
+    again = fp.replan(20.0, [*first.path[0, 1:4], 0.5, 0.0, 0.0], tracks_of(sc, 20.0), None,
+                      sc.goal, index=1)
+    assert again.ok and again.outcome in ('kept', 'committed'), again.outcome
+    stop = again.path[(again.path[:, 0] >= 20.0) & (again.path[:, 0] <= first.path[1, 0])]
+    assert len(stop) and np.allclose(stop[:, 1:3], first.path[0, 1:3])
+    # without the stop the roles were relaxed and the plan turned to port
+    monkeypatch.setattr(flight, 'WAITS_S', ())
+    free = planner(sc, defaults).replan(0.0, start_state(sc), tracks_of(sc), None, sc.goal,
+                                        index=0)
+    assert free.ok and free.roles == fl.roles.relaxed()
+    assert _wrap(free.path[2, 3] - h) > math.radians(10.0)
+
+
+def test_the_simulated_usv_stops_where_the_stop_plan_says_and_waits_there(defaults):
+    """The stop of :meth:`FlightPlanner._wait` flown by the simulator: CyberShip II at 5 m/s
+    brakes to rest within a few metres of the stop (``brake_distance`` measured so) and is
+    still there when the wait ends."""
+    from usv_sim.simulation import Simulation
+    sc = load_scenario(ROOT / 'test' / 'data' / 'give_way_stop.yaml')
+    fl = planner(sc, defaults).replan(0.0, start_state(sc), tracks_of(sc), None, sc.goal,
+                                      index=0)
+    p = fl.path
+    sim = Simulation(sc, load_vessel_params(vessel_params_path(sc)))
+    sim.set_plan(p)
+    sim.advance(int(round((p[1, 0] - 1.0) / sim.dt)))
+    assert math.hypot(*(sim.pose[:2] - p[0, 1:3])) < 10.0
+    assert abs(sim.body_velocity[0]) < 0.05

@@ -221,8 +221,9 @@ def test_the_comparison_has_teeth(hand):
 ROLES = ('head_on', 'crossing_give_way', 'stand_on_act', 'stand_on_hold')
 
 
+@pytest.mark.parametrize('head_on', ['head_on', 'head_on_wide'])
 @pytest.mark.parametrize('algorithm', ['aco', 'acols_oc'])
-def test_best_path_with_colreg_roles_agrees(algorithm):
+def test_best_path_with_colreg_roles_agrees(algorithm, head_on):
     """Workspace 1 with a COLREG role on each of its four vessels (their planning domains:
     extension ellipses and a held vessel's hull-only domain) scores the same by the
     equations as by the kernels."""
@@ -230,7 +231,7 @@ def test_best_path_with_colreg_roles_agrees(algorithm):
 
     scenario = load_scenario(CONFIG / 'workspace1.yaml')
     scenario = replace(scenario, vessels=tuple(
-        replace(v, role=role) for v, role in zip(scenario.vessels, ROLES)))
+        replace(v, role=role) for v, role in zip(scenario.vessels, (head_on, *ROLES[1:]))))
     problem = build_problem(scenario)
     assert len(problem.vessels) == len(scenario.vessels) + 3  # three extension rows
     power_W, accel_J = vessel_energy(scenario)

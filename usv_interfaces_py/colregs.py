@@ -30,9 +30,13 @@ its run further ahead of its bow (crossing ahead of it costs a long detour, pass
 not);
 a head-on vessel's domain grows on its starboard side by :data:`HEAD_ON_STARBOARD_FACTOR`
 times its side extent (starboard-to-starboard is the expensive side, port-to-port the cheap
-one); a vessel the USV stands on for, while it is expected to keep out of the way, is planned
-with its hull and the safety distance only (:data:`ROLE_HOLD`), so the plan keeps course and
-speed; once the USV acts on a vessel crossing from port (:data:`ROLE_STAND_ON_ACT`), that
+one), and as :data:`ROLE_HEAD_ON_WIDE` to at least :data:`HEAD_ON_STARBOARD_REACH_M` from its
+track (with the side extent alone, 300-480 m, the USV passed vessels fine on its starboard bow
+starboard to starboard 0.6-1 km off, the judge's ``sts``, in 10 of the random worlds' 29
+head-on encounters); a vessel the USV stands on for, while it is expected to keep out of the
+way, is planned with its hull and the safety distance only (:data:`ROLE_HOLD`), so the plan
+keeps course and speed; once the USV acts on a vessel crossing from port
+(:data:`ROLE_STAND_ON_ACT`), that
 vessel's domain reaches as far astern as a give-way vessel's reaches ahead, so the plan does
 not turn to port to pass astern of it (Rule 17(c)); a vessel the USV overtakes has its domain
 reach :data:`OVERTAKE_REACH` x ``t_sample`` further astern, so the plan draws out to pass it
@@ -53,8 +57,10 @@ from dataclasses import dataclass
 
 __all__ = ['HEAD_ON', 'GIVE_WAY', 'STAND_ON', 'OVERTAKING', 'OVERTAKEN', 'KINDS',
            'GIVE_WAY_KINDS', 'STAND_ON_KINDS', 'ROLE_HOLD', 'ROLE_STAND_ON_ACT', 'ROLE_PORT_GUARD',
+           'ROLE_HEAD_ON_WIDE',
            'HEAD_ON_DEG', 'OVERTAKE_SECTOR_DEG', 'RANGE_SCALE', 'BOW_EXTENSION',
-           'BOW_EXTENSION_SPEED', 'HEAD_ON_STARBOARD_FACTOR', 'OVERTAKE_REACH',
+           'BOW_EXTENSION_SPEED', 'HEAD_ON_STARBOARD_FACTOR', 'HEAD_ON_STARBOARD_REACH_M',
+           'OVERTAKE_REACH',
            'ColregParams', 'relative_bearing', 'classify', 'cpa', 'role_axes', 'wrap_pi']
 
 HEAD_ON = 'head_on'
@@ -75,6 +81,10 @@ ROLE_STAND_ON_ACT = 'stand_on_act'
 #: way and has not altered yet, so that its first alteration is not to port (its domain is
 #: its hull: ``length`` along, ``beam`` across)
 ROLE_PORT_GUARD = 'port_guard'
+#: planning role of a head-on vessel whose domain reaches
+#: :data:`HEAD_ON_STARBOARD_REACH_M` to starboard (the planner's, while no vessel crosses from
+#: port: ``usv_planner.colregs.RoleKeeper.roles``)
+ROLE_HEAD_ON_WIDE = 'head_on_wide'
 
 #: [deg] half-width of the head-on window on each side of the bow (13-30 deg in the field)
 HEAD_ON_DEG = 22.5
@@ -91,6 +101,9 @@ BOW_EXTENSION = 5.0
 BOW_EXTENSION_SPEED = 3.5
 #: a head-on vessel's planning domain grows on its starboard side by this x its side extent
 HEAD_ON_STARBOARD_FACTOR = 1.0
+#: [m] ... and at least this far from its track (beyond the judge's ``risk_cpa_m``: a pass
+#: starboard to starboard inside it is a hard violation)
+HEAD_ON_STARBOARD_REACH_M = 1100.0
 #: [m per s of the domain's ``t_sample``] a vessel the USV overtakes has its planning domain
 #: reach this x ``t_sample`` beyond its stern extent (1,680 m for the ship-scale domains,
 #: 60 s): its blue zone (``blue_scale`` 1.5) then reaches about the close stage
@@ -211,8 +224,10 @@ def role_axes(fore: float, stern: float, side: float, role: str, *, speed: float
         return axes, (0.0, stern + run, side, 0.0)
     if role == OVERTAKING:  # from its centre to OVERTAKE_REACH x t_sample beyond its stern
         return axes, (0.0, stern + OVERTAKE_REACH * t_sample, side, 0.0)
-    if role == HEAD_ON:  # its domain widened to starboard, centred off to that side
+    if role in (HEAD_ON, ROLE_HEAD_ON_WIDE):  # widened to starboard, centred off that side
         extra = HEAD_ON_STARBOARD_FACTOR * side
+        if role == ROLE_HEAD_ON_WIDE:
+            extra = max(extra, HEAD_ON_STARBOARD_REACH_M - side)
         return axes, (fore, stern, side + 0.5 * extra, 0.5 * extra)
     if role == ROLE_PORT_GUARD:
         return (0.5 * length, 0.5 * length, 0.5 * beam), None

@@ -88,8 +88,11 @@ ROS-free. :class:`RoleKeeper` is fed the USV's state and the tracks at every rep
   than that to port runs into it (the judge's ``stand_on_port``, Rule 17(c));
 * a replan that finds no plan with the roles, or only an escape or least-risk one, plans with
   them once more at four times the iterations (``usv_planner.flight.RETRY_EFFORT``), then
-  with the guards alone (:meth:`Roles.guards_only`: the symmetric domains), then, if that
-  finds no plan either, without any role (:meth:`Roles.relaxed`, ``FlightPlanner``).
+  gives way by stopping (Rule 8(e): the USV brakes, waits 60, 120 or 240 s where it comes to
+  rest and goes on with the roles, ``FlightPlanner._wait``; on random world 5 the relaxed
+  roles turned to port ahead of a crosser 1.2 km off), then with the guards alone
+  (:meth:`Roles.guards_only`: the symmetric domains), then, if that finds no plan either,
+  without any role (:meth:`Roles.relaxed`, ``FlightPlanner``).
 """
 
 from __future__ import annotations
@@ -99,7 +102,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from usv_interfaces_py.colregs import (GIVE_WAY, HEAD_ON, OVERTAKEN, OVERTAKING, ROLE_HOLD,
+from usv_interfaces_py.colregs import (GIVE_WAY, HEAD_ON, OVERTAKEN, OVERTAKING,
+                                       ROLE_HEAD_ON_WIDE, ROLE_HOLD,
                                        ROLE_PORT_GUARD, ROLE_STAND_ON_ACT, STAND_ON,
                                        STAND_ON_KINDS, ColregParams, classify, cpa,
                                        relative_bearing, wrap_pi)
@@ -553,8 +557,13 @@ class RoleKeeper:
         kinds = {e.kind for e in self.encounters.values()}
         if enc.kind == HEAD_ON:
             return STAND_ON not in kinds
-        seen = {kind for kind, _course, _origin in self.entry.values()}  # within stage 1
-        return STAND_ON not in (kinds | seen) and OVERTAKING not in kinds
+        return not self._from_port_near() and OVERTAKING not in kinds
+
+    def _from_port_near(self) -> bool:
+        """Whether a vessel within ``stage1_m`` crosses from port, with a role or not yet
+        (classified when it came within range)."""
+        return STAND_ON in ({e.kind for e in self.encounters.values()}
+                            | {kind for kind, _course, _origin in self.entry.values()})
 
     def _side_guard(self, enc: Encounter, x: float, y: float, ahead: float) -> PortGuard:
         """The strip to port of the line :data:`SIDE_GUARD_ALLOW_DEG` to port of the
@@ -665,6 +674,7 @@ class RoleKeeper:
         busy = self._busy()
         lane = self._lane()
         standing = self._stands_on()
+        from_port = self._from_port_near()
         for vid, enc in self.encounters.items():
             if enc.close:  # no room for the rules' geometry: avoid it as the paper does
                 continue
@@ -678,6 +688,13 @@ class RoleKeeper:
                     continue
                 else:
                     out[vid] = ROLE_STAND_ON_ACT if enc.kind == STAND_ON else OVERTAKEN
+            elif enc.kind == HEAD_ON:
+                # its domain reaches 1.1 km to starboard while no vessel within stage 1
+                # crosses from port: passing starboard to starboard inside the judge's risk
+                # range is a hard violation; with a crosser from port the wider push to
+                # starboard brought the USV back to port past it (three_ships_v2p5: 3 -> 6
+                # stand_on_port over seeds 0-15)
+                out[vid] = HEAD_ON if from_port else ROLE_HEAD_ON_WIDE
             elif enc.kind == OVERTAKING and standing:
                 # no early turn to pass it that would bring the USV back past the vessel it
                 # stands on for (imazu_17: 3 stand_on_port flags in 4 seeds with the reach)

@@ -210,7 +210,8 @@ class FlightPlanner:
         3. otherwise, or when 1 gave nothing: a plan from the USV's state
            (:meth:`_from_state`): ``nominal``, ``escape``, ``least_risk`` or ``no_plan``;
            when the COLREG roles leave no plan or only an escape or least-risk one, once
-           more with the guards alone, then without any role (:meth:`_looser`).
+           more at more effort, then a stop and a wait with the roles (:meth:`_wait`), then
+           with the guards alone, then without any role (:meth:`_looser`).
 
         Then, before the plan is flown: when it would run into a vessel within stage 1 that
         has no COLREG role (no risk on the USV's present course), that vessel gets its role
@@ -264,7 +265,8 @@ class FlightPlanner:
         """Safety before seamanship: when the roles (their domains, guards, speed hold or
         speed cap) leave no plan, or only an escape or least-risk one, plan once more with
         them at :data:`RETRY_EFFORT` times the iterations, then with looser roles
-        (:meth:`Roles.looser`: the guards alone, then none) and fly the first nominal plan;
+        (:meth:`Roles.looser`: the guards alone, then none; a stop with the roles' domains,
+        :meth:`_wait`, before the first tier that drops them) and fly the first nominal plan;
         else the first plan of all, if the roles left none. ``self._roles`` ends as the
         roles of the result returned."""
         if self._roles.strict and RETRY_EFFORT > 1:
@@ -276,7 +278,14 @@ class FlightPlanner:
             if again.ok and not res.ok:
                 res = again
         best, best_roles = res, self._roles
+        strict, waited = self._roles, False
         for roles in self._roles.looser():
+            if not waited and not _same_domains(roles, strict):
+                # give way by stopping (Rule 8(e)) before the rules' domains are dropped
+                waited = True
+                stopped = self._wait(ask, now_s, state)
+                if stopped is not None:
+                    return stopped
             self._roles = roles
             free = ask(now_s, state)
             if free.ok and not free.fallback:
@@ -285,6 +294,42 @@ class FlightPlanner:
                 best, best_roles = free, roles
         self._roles = best_roles
         return best
+
+    def _wait(self, ask, now_s: float, state) -> ReplanResult | None:
+        """A plan that stops where the USV can (:func:`brake_distance` ahead) and waits
+        there :data:`WAITS_S` before it goes on, planned with ``self._roles`` from the
+        stopped USV at the end of the wait: the first whose plan is nominal and whose stop
+        keeps clear, else None."""
+        st = np.asarray(state, dtype=np.float64).reshape(-1)
+        if st.size < 4 or not np.all(np.isfinite(st[:4])):
+            return None
+        x, y, yaw, u = (float(v) for v in st[:4])
+        d = brake_distance(u)
+        sx, sy = x + d * math.cos(yaw), y + d * math.sin(yaw)
+        for wait in WAITS_S:
+            t1 = now_s + wait
+            res = ask(t1, [sx, sy, yaw, 0.0, 0.0, 0.0])
+            if not res.ok or res.fallback:
+                continue
+            rows = self._joined(res, (sx, sy))  # from the stop itself on to the plan
+            if rows is None:
+                continue
+            rows = np.vstack([[now_s, sx, sy, yaw, 0.0], rows])
+            if not _Clearance.of(res).clear(rows[:3]):
+                continue
+            note = f'gives way by stopping: waits {wait:g} s at ({sx:.0f}, {sy:.0f}) m'
+            return replace(res, path=rows, now_s=now_s, warnings=(*res.warnings, note))
+        return None
+
+    def _joined(self, res: ReplanResult, point) -> np.ndarray | None:
+        """``res``'s plan starting at ``point`` (x, y) [m]: as it is when it starts there
+        (within 1 cm), else from the point on a straight leg to it (:func:`_lead_out`; the
+        optimizer starts at the grid node nearest the point); None when no leg joins."""
+        x, y = point
+        rows = res.path
+        if math.hypot(rows[0, 1] - x, rows[0, 2] - y) > 0.01:
+            rows = _lead_out(rows, point, _Clearance.of(res), self.grid.resolution)
+        return rows if math.hypot(rows[0, 1] - x, rows[0, 2] - y) <= 0.01 else None
 
     # --- the outcomes -----------------------------------------------------------------
     def _where_on(self, cur: Flight | None, now_s: float, state, goal_t
@@ -331,6 +376,12 @@ class FlightPlanner:
         res = ask(float(row[0]), [row[1], row[2], row[3], row[4], 0.0, 0.0])
         if not self._committed_clear(cur, res, now_s, float(row[0])):
             return None
+        if res.ok:
+            # a commit row off the grid (a stop where the braking ends, :meth:`_wait`)
+            rows = self._joined(res, (float(row[1]), float(row[2])))
+            res = (replace(res, path=np.zeros((0, 5)), feasible=False,
+                           error='no plan joins the commit point') if rows is None
+                   else replace(res, path=rows))
         old_obj, old_ok = (self.replanner.evaluate(res.scenario, cur.grid[commit:])
                            if res.scenario is not None else (math.nan, False))
         # a plan made under other COLREG roles (an encounter began or ended since) has no
@@ -441,6 +492,29 @@ class _Clearance(NamedTuple):
 
     def clear(self, rows: np.ndarray) -> bool:
         return bool(self.ok(rows).all())
+
+
+#: [s] how long a plan that gives way by stopping waits (:meth:`FlightPlanner._wait`), tried
+#: in order
+WAITS_S = (60.0, 120.0, 240.0)
+#: (surge speed [m/s], distance [m]) CyberShip II runs on after its plan asks it to stop
+#: (full astern, usv_sim.guidance.BRAKE_SPEED), measured in the simulator at full scale
+_BRAKE = ((0.0, 0.0), (2.5, 30.0), (5.0, 75.0), (7.5, 131.0))
+
+
+def brake_distance(u: float) -> float:
+    """[m] how far the USV runs on at surge speed ``u`` [m/s] once asked to stop."""
+    us, ds = zip(*_BRAKE)
+    return float(np.interp(max(u, 0.0), us, ds, right=ds[-1] * (u / us[-1]) ** 2))
+
+
+def _same_domains(a: Roles, b: Roles) -> bool:
+    """Whether ``a`` plans every vessel as ``b`` does: the same roles, speed settings and
+    number of side guards (the port guards may differ: the guards along the course instead
+    of turned ones, :meth:`Roles.looser`'s first tier; so roles of port guards alone, a
+    head-on met inside the close stage, get no stop before they are relaxed)."""
+    return (a.by_id == b.by_id and a.speed_mode == b.speed_mode and a.max_mode == b.max_mode
+            and len(a.side) == len(b.side))
 
 
 def _same_roles(a: Roles | None, b: Roles | None) -> bool:

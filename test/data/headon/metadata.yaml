@@ -41,11 +41,11 @@ rosbag2_bagfile_information:
   files:
   - duration:
       nanoseconds: 120000000000
-    message_count: 1854
+    message_count: 1863
     path: headon.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 1854
+  message_count: 1863
   relative_file_paths:
   - headon.mcap
   ros_distro: rosbags
@@ -53,7 +53,7 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 596
+  - message_count: 605
     topic_metadata:
       name: /clock
       offered_qos_profiles:
