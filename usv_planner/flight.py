@@ -45,6 +45,7 @@ from usv_interfaces_py.scenario import SPEED_MODES
 from usv_sim.manoeuvring import steady_turn_radius
 
 from .colregs import RoleKeeper, Roles
+from .emergency import HORIZON_S, STEP_S, emergency_path, keeps_clear
 from .errors import ReplannerError
 from .parameters import TIME_MARGIN_S, TRACKING_ALLOWANCE_M, TURN_RADIUS_FACTOR, default
 from .replanner import ESCAPE as FALLBACK_ESCAPE
@@ -53,7 +54,8 @@ from .replanner import NO_FALLBACK, Memory, Replanner, ReplanResult
 from .smoothing import clearance_ok, flyable_path
 
 __all__ = ['FlightParams', 'Flight', 'FlightPlanner', 'plan_position', 'vessel_defaults',
-           'OUTCOMES', 'NOMINAL', 'COMMITTED', 'KEPT', 'ESCAPE', 'LEAST_RISK', 'NO_PLAN',
+           'OUTCOMES', 'NOMINAL', 'COMMITTED', 'KEPT', 'ESCAPE', 'LEAST_RISK', 'EMERGENCY',
+           'NO_PLAN',
            'TRACKING_ALLOWANCE_M', 'TURN_RADIUS_FACTOR',
            'TIME_MARGIN_S']
 
@@ -101,9 +103,9 @@ class FlightParams:
 #: committed part stays; the plan in force kept; an escape plan (the USV inside an island's
 #: margin or a red zone, or outside the bounds); a least-risk plan (no path keeps out of the
 #: full ship domains); no plan (nothing published; the plan in force, if any, stays)
-NOMINAL, COMMITTED, KEPT, ESCAPE, LEAST_RISK, NO_PLAN = (
-    'nominal', 'committed', 'kept', 'escape', 'least_risk', 'no_plan')
-OUTCOMES = (NOMINAL, COMMITTED, KEPT, ESCAPE, LEAST_RISK, NO_PLAN)
+NOMINAL, COMMITTED, KEPT, ESCAPE, LEAST_RISK, EMERGENCY, NO_PLAN = (
+    'nominal', 'committed', 'kept', 'escape', 'least_risk', 'emergency', 'no_plan')
+OUTCOMES = (NOMINAL, COMMITTED, KEPT, ESCAPE, LEAST_RISK, EMERGENCY, NO_PLAN)
 _OUTCOME_OF_FALLBACK = {NO_FALLBACK: NOMINAL, FALLBACK_ESCAPE: ESCAPE,
                         FALLBACK_LEAST_RISK: LEAST_RISK}
 _REST = -1  # _where_on: less than the commit horizon is left of the plan in force
@@ -141,6 +143,10 @@ class Flight:
     @property
     def error(self) -> str | None:
         return None if self.ok else (self.result.error or 'no feasible path')
+
+
+#: [m] the emergency manoeuvre's turn radius when the flight has none (``turn_radius_m`` 0)
+DEFAULT_EMERGENCY_RADIUS_M = 300.0
 
 
 #: before a replan relaxes the COLREG roles (:meth:`FlightPlanner._looser`) it plans once
@@ -208,8 +214,9 @@ class FlightPlanner:
         2. less than the horizon is left of it: ``kept`` while the rest stays clear
            (:meth:`_rest_of_plan`), else a plan from the USV's state;
         3. otherwise, or when 1 gave nothing: a plan from the USV's state
-           (:meth:`_from_state`): ``nominal``, ``escape``, ``least_risk`` or ``no_plan``;
-           when the COLREG roles leave no plan or only an escape or least-risk one, once
+           (:meth:`_from_state`): ``nominal``, ``escape``, ``least_risk``, ``emergency``
+           (nothing planned and the plan in force runs into a red zone: a manoeuvre of
+           :mod:`usv_planner.emergency`) or ``no_plan``; when the COLREG roles leave no plan or only an escape or least-risk one, once
            more at more effort, then a stop and a wait with the roles (:meth:`_wait`), then
            with the guards alone, then without any role (:meth:`_looser`).
 
@@ -398,12 +405,43 @@ class FlightPlanner:
 
     def _from_state(self, res: ReplanResult, goal_t, dev: float, state) -> Flight:
         """The plan from the USV's own state: flown when there is one (``nominal``,
-        ``escape`` or ``least_risk`` by how it was planned); else ``no_plan`` and the plan in
-        force, if any, stays in force."""
+        ``escape`` or ``least_risk`` by how it was planned); else, when the plan in force
+        (if any) no longer keeps clear of the vessels' red zones, the ``emergency``
+        manoeuvre (:func:`usv_planner.emergency.emergency_path`), and otherwise
+        ``no_plan``: the plan in force, if any, stays in force."""
         if not res.ok:
+            flight = self._emergency(res, res.now_s, state, dev)
+            if flight is not None:
+                return flight
             return Flight(result=res, deviation_m=dev, roles=self._roles, outcome=NO_PLAN)
         self._goal = goal_t
         return self._fly(res, res.path, committed=False, dev=dev, origin=_origin(res, state))
+
+    def _emergency(self, res: ReplanResult, now_s: float, state, dev: float
+                   ) -> Flight | None:
+        """The emergency manoeuvre of a replan that found no plan, when the plan in force
+        would run into a vessel's red zone (or there is none) within the manoeuvre's
+        horizon; None when it keeps clear or there is nothing to judge it on. It is
+        published like a plan, and no plan is in force after it: the next replan plans
+        from the USV's state."""
+        sc = res.inputs_scenario
+        if sc is None or not sc.vessels:
+            return None
+        t0 = res.start_s if math.isfinite(res.start_s) else res.now_s
+        cur = self._current
+        if cur is not None and len(cur.path) >= 2:
+            ts = np.arange(now_s, min(now_s + HORIZON_S, float(cur.path[-1, 0])), STEP_S)
+            rows = np.column_stack([ts, np.interp(ts, cur.path[:, 0], cur.path[:, 1]),
+                                    np.interp(ts, cur.path[:, 0], cur.path[:, 2])])
+            if keeps_clear(sc, rows, t0):
+                return None
+        m = emergency_path(sc, state, now_s, t0, turn_radius_m=self.params.turn_radius_m
+                           or DEFAULT_EMERGENCY_RADIUS_M)
+        if m is None:
+            return None
+        self._current = None
+        return Flight(result=replace(res, warnings=(*res.warnings, m.describe())),
+                      path=m.rows, deviation_m=dev, roles=self._roles, outcome=EMERGENCY)
 
     @staticmethod
     def _still_clear(cur: Flight, res: ReplanResult, now_s: float) -> bool:
