@@ -284,3 +284,51 @@ def test_a_grid_leg_that_fails_reverts_nothing():
     out, kept = flyable_path(g, 300.0, island, 20.0, NO_VESSELS, ZONE_P, 2.25, 4.0)
     assert kept == 0
     assert np.array_equal(out, smooth_path(g, 300.0))
+
+
+# --- straighten: the grid's zigzags as one leg ---------------------------------------------
+
+def _grid_rows(points, speed: float = 2.5) -> np.ndarray:
+    """Grid rows (t, x, y, heading, speed) through ``points`` at ``speed`` (a repeated point
+    is a 60 s stop)."""
+    pts = np.asarray(points, dtype=float)
+    rows = [[0.0, pts[0, 0], pts[0, 1], 0.0, speed]]
+    for (x0, y0), (x1, y1) in zip(pts[:-1], pts[1:]):
+        d = math.hypot(x1 - x0, y1 - y0)
+        t = rows[-1][0] + (d / speed if d > 0 else 60.0)
+        rows.append([t, x1, y1, math.atan2(y1 - y0, x1 - x0) if d > 0 else rows[-1][3],
+                     speed if d > 0 else 0.0])
+    return np.array(rows)
+
+
+def test_straighten_flies_a_zigzag_as_one_leg_in_the_grids_time():
+    """Legs alternating between two grid directions, (1, 1) and (2, 1) cells, become one leg
+    (each dropped vertex 28 m off it); the kept rows keep their stamps, and the leg's speed
+    flies its length in the grid's time."""
+    from usv_planner.smoothing import straighten
+    zig = _grid_rows([(0, 0), (100, 100), (300, 200), (400, 300), (600, 400)])
+    out = straighten(zig, 60.0, lambda chord: True)
+    assert out.shape == (2, 5)
+    np.testing.assert_array_equal(out[[0, -1], :3], zig[[0, -1], :3])
+    length = math.hypot(600.0, 400.0)
+    assert out[1, 4] == pytest.approx(length / zig[-1, 0])
+    assert out[1, 4] < 2.5
+    assert out[1, 3] == pytest.approx(math.atan2(400.0, 600.0))
+    # a tolerance below the vertices' 28 m keeps the grid path
+    np.testing.assert_array_equal(straighten(zig, 20.0, lambda chord: True), zig)
+
+
+def test_straighten_keeps_a_vertex_the_clearance_needs_and_stops_and_early_rows():
+    from usv_planner.smoothing import straighten
+    zig = _grid_rows([(0, 0), (100, 100), (300, 200), (400, 300), (600, 400)])
+    # a chord the caller's check refuses (an island across it) is not taken
+    out = straighten(zig, 60.0, lambda chord: chord[1, 1] - chord[0, 1] <= 300.0)
+    assert len(out) > 2 and np.diff(out[:, 1]).max() <= 300.0
+    # a stop is never merged across
+    stop = _grid_rows([(0, 0), (100, 100), (100, 100), (300, 200), (400, 300)])
+    out = straighten(stop, 60.0, lambda chord: True)
+    assert any(np.all(out[k, 1:3] == out[k + 1, 1:3]) for k in range(len(out) - 1))
+    # rows before ``start`` stay as they are
+    out = straighten(zig, 60.0, lambda chord: True, start=2)
+    np.testing.assert_array_equal(out[:3], zig[:3])
+    assert len(out) == 4
