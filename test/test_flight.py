@@ -173,12 +173,11 @@ def test_final_approach_is_straight_for_more_than_a_fillet_radius(headon_v5, def
     final_leg_factor 0 (only the last grid point joins the goal) the straight is shorter."""
     sc = headon_v5
     _, radius = defaults
-    fl = planner(sc, defaults, straighten_m=0.0).replan(0.0, start_state(sc), tracks_of(sc),
-                                                         None, goal, index=0)
+    fl = planner(sc, defaults).replan(0.0, start_state(sc), tracks_of(sc), None, goal, index=0)
     assert fl.ok, fl.error
     assert math.hypot(fl.path[-1, 1] - goal[0], fl.path[-1, 2] - goal[1]) <= 1e-6
     assert _last_straight_m(fl.path) >= radius, _last_straight_m(fl.path)
-    old = planner(sc, defaults, final_leg_factor=0.0, straighten_m=0.0).replan(
+    old = planner(sc, defaults, final_leg_factor=0.0).replan(
         0.0, start_state(sc), tracks_of(sc), None, goal, index=0)
     assert _last_straight_m(old.path) < _last_straight_m(fl.path)
 

@@ -51,7 +51,7 @@ from .parameters import TIME_MARGIN_S, TRACKING_ALLOWANCE_M, TURN_RADIUS_FACTOR,
 from .replanner import ESCAPE as FALLBACK_ESCAPE
 from .replanner import LEAST_RISK as FALLBACK_LEAST_RISK
 from .replanner import NO_FALLBACK, Memory, Replanner, ReplanResult
-from .smoothing import clearance_ok, flyable_path, straighten
+from .smoothing import clearance_ok, flyable_path
 
 __all__ = ['FlightParams', 'Flight', 'FlightPlanner', 'plan_position', 'vessel_defaults',
            'OUTCOMES', 'NOMINAL', 'COMMITTED', 'KEPT', 'ESCAPE', 'LEAST_RISK', 'EMERGENCY',
@@ -78,9 +78,6 @@ class FlightParams:
     approach to the goal replaces the grid rows within this many ``turn_radius_m`` of it
     (0 = only the last grid point joins the goal). ``colregs``: plan each vessel's domain
     by its COLREG role (:mod:`usv_planner.colregs`; False = the paper's symmetric domains).
-    ``straighten_m``: the grid path's zigzags become one leg where every vertex dropped lies
-    within this of it and the leg keeps clear (:func:`usv_planner.smoothing.straighten`;
-    0 = fly the grid's legs).
     """
 
     commit_horizon_s: float = default('commit_horizon')
@@ -90,11 +87,10 @@ class FlightParams:
     spacing_m: float = 10.0
     final_leg_factor: float = 2.0
     colregs: bool = default('colregs')
-    straighten_m: float = 60.0
 
     def __post_init__(self) -> None:
         for name in ('commit_horizon_s', 'replace_margin', 'deviation_m', 'turn_radius_m',
-                     'final_leg_factor', 'straighten_m'):
+                     'final_leg_factor'):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
                 raise ReplannerError(f'{name} = {v!r}: must be a finite number >= 0')
@@ -106,9 +102,7 @@ class FlightParams:
 #: planned from the USV's own state; from the commit point of the plan in force, whose
 #: committed part stays; the plan in force kept; an escape plan (the USV inside an island's
 #: margin or a red zone, or outside the bounds); a least-risk plan (no path keeps out of the
-#: full ship domains); an emergency manoeuvre (no plan, and the plan in force runs into a red
-#: zone: a course and speed change, usv_planner.emergency); no plan (nothing published; the
-#: plan in force, if any, stays)
+#: full ship domains); no plan (nothing published; the plan in force, if any, stays)
 NOMINAL, COMMITTED, KEPT, ESCAPE, LEAST_RISK, EMERGENCY, NO_PLAN = (
     'nominal', 'committed', 'kept', 'escape', 'least_risk', 'emergency', 'no_plan')
 OUTCOMES = (NOMINAL, COMMITTED, KEPT, ESCAPE, LEAST_RISK, EMERGENCY, NO_PLAN)
@@ -465,7 +459,7 @@ class FlightPlanner:
         planning domains, not the escape or least-risk ones)."""
         if res.inputs_scenario is None:
             return True
-        rows = _until(cur.path[_row_at(cur.path, now_s):], commit_s)
+        rows = cur.path[_row_at(cur.path, now_s):_row_at(cur.path, commit_s) + 2]
         if len(rows) < 2:
             return True
         sc = self.replanner.planning_view(res.inputs_scenario, self._roles)
@@ -495,8 +489,6 @@ class FlightPlanner:
         # where it starts gets its fillet like any other
         legs = _to_goal(grid, res.scenario.goal, c,
                         final_leg_m=P.final_leg_factor * P.turn_radius_m, keep=keep)
-        if P.turn_radius_m > 0 and P.straighten_m > 0:  # a course between grid directions
-            legs = straighten(legs, P.straighten_m, c.clear, start=keep)
         if P.turn_radius_m > 0 and len(legs) > 2:
             path, corners = flyable_path(legs, P.turn_radius_m, *c.args,
                                          spacing_m=P.spacing_m, t0=c.t0)
@@ -591,17 +583,6 @@ def _drop_repeats(path: np.ndarray) -> np.ndarray:
             keep[prev] = False  # the later row stays: its heading, and the goal at the end
         prev = i
     return path[keep]
-
-
-def _until(rows: np.ndarray, t: float) -> np.ndarray:
-    """The rows up to time ``t`` [s], the last one where the plan is at ``t`` (a leg that
-    runs on past it, however long, ends there)."""
-    i = _row_at(rows, t)
-    out = rows[:i + 1]
-    if i + 1 < len(rows) and rows[i, 0] < t:
-        x, y = plan_position(rows, t)
-        out = np.vstack([out, [t, x, y, rows[i + 1, 3], rows[i + 1, 4]]])
-    return out
 
 
 def _row_at(rows: np.ndarray, t: float) -> int:

@@ -40,7 +40,7 @@ import numpy as np
 from usv_interfaces_py.domain import zone_at
 
 __all__ = ['smooth_path', 'fillet_radii', 'turn_radii', 'min_turn_radius', 'clearance_ok',
-           'flyable_path', 'straighten']
+           'flyable_path']
 
 _EPS_LEN = 1e-6  # [m] shorter steps are stops
 _EPS_ANG = 1e-6  # [rad] smaller heading changes are straight on
@@ -279,55 +279,6 @@ def clearance_ok(rows, static_obstacles, margin_m: float, vessels_packed, zone_p
                 ok[i] = False
                 break
     return ok
-
-
-def straighten(rows, tolerance_m: float, clear, *, start: int = 0) -> np.ndarray:
-    """The grid path ``rows`` with the vertices of its zigzags dropped: from row ``start``
-    on (the rows before it stay as they are), each leg runs to the furthest later row such
-    that every row between lies within ``tolerance_m`` [m] of the straight chord, the steps
-    it replaces have one speed and no stop, and ``clear(chord)`` holds for the chord's two
-    rows (the caller's clearance check: islands, red zones). The rows kept keep their
-    stamps, so the timing at them (and every later clearance) is the grid's; a chord's row
-    gets its heading and the speed that flies it in the same time (a little slower than the
-    steps it replaces).
-
-    The optimizer's 16 directions are 18-27 deg apart, so a course between two of them is
-    flown as alternating legs: each a course change the COLREG judge detects (10 deg), a
-    turn to port for a stand-on vessel on the port side as often as not (a run of 117 and 135
-    deg legs on workspace 1 for a course of 126 deg)."""
-    r = _check_rows(rows).copy()
-    n = r.shape[0]
-    start = min(max(int(start), 0), max(n - 1, 0))
-    keep = list(range(start + 1))
-    i = start
-    while i < n - 1:
-        j = i + 1
-        speed = r[i + 1, 4]
-        k = i + 2
-        while k < n:
-            seg = r[i + 1:k + 1]
-            steps = np.hypot(np.diff(r[i:k + 1, 1]), np.diff(r[i:k + 1, 2]))
-            if np.any(steps < 1e-6) or np.any(seg[:, 4] != speed):
-                break
-            dx, dy = r[k, 1] - r[i, 1], r[k, 2] - r[i, 2]
-            length = math.hypot(dx, dy)
-            mid = r[i + 1:k]
-            off = np.abs((mid[:, 1] - r[i, 1]) * dy - (mid[:, 2] - r[i, 2]) * dx) / length
-            if np.any(off > tolerance_m):
-                break
-            chord = r[[i, k]].copy()
-            if not clear(chord):
-                break
-            j = k
-            k += 1
-        if j > i + 1:
-            dx, dy = r[j, 1] - r[i, 1], r[j, 2] - r[i, 2]
-            dt = r[j, 0] - r[i, 0]
-            r[j, 3] = math.atan2(dy, dx)
-            r[j, 4] = math.hypot(dx, dy) / dt if dt > 0 else r[j, 4]
-        keep.append(j)
-        i = j
-    return r[keep]
 
 
 def flyable_path(grid_rows, radius_m: float, static_obstacles, margin_m: float, vessels_packed,
