@@ -28,8 +28,8 @@ import numpy as np
 from usv_interfaces_py.domain import (V_A, V_B, V_C, V_COS, V_SIN, V_VX, V_VY, V_X, V_Y,
                                       pack_vessels)
 
-__all__ = ['Manoeuvre', 'emergency_path', 'keeps_clear', 'COURSES_DEG', 'SPEEDS', 'HORIZON_S', 'STEP_S',
-           'ENOUGH', 'PORT_COST', 'ACCEL']
+__all__ = ['Manoeuvre', 'emergency_path', 'keeps_clear', 'COURSES_DEG', 'SPEEDS', 'HORIZON_S',
+           'STEP_S', 'ENOUGH', 'PORT_COST', 'ACCEL']
 
 #: [deg] course changes tried, starboard positive (clockwise)
 COURSES_DEG = (0.0, 15.0, -15.0, 30.0, -30.0, 45.0, -45.0, 60.0, -60.0, 90.0, -90.0,
