@@ -588,6 +588,7 @@ def test_roles_that_leave_only_a_fallback_plan_are_relaxed(headon_v5, defaults):
                             roles=strict)
     assert res.ok and res.fallback, res.fallback  # the strict roles alone: a fallback
     fp.role_keeper.planning_roles = lambda: strict  # the roles this replan is handed
+    fp.compliance = None  # the check of the rules after it: test_compliance.py
     fl = fp.replan(0.0, start_state(sc), tracks_of(sc), None, sc.goal, index=0)
     assert fl.ok and fl.outcome == 'nominal', fl.outcome
     assert fl.roles == strict.relaxed() and fl.roles.extra == () and fl.roles.max_mode is None

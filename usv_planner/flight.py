@@ -45,6 +45,7 @@ from usv_interfaces_py.scenario import SPEED_MODES
 from usv_sim.manoeuvring import steady_turn_radius
 
 from .colregs import RoleKeeper, Roles
+from .compliance import CHORD_S, Compliance, predicted_flags, rule_keeping_manoeuvre
 from .emergency import HORIZON_S, STEP_S, emergency_path, keeps_clear
 from .errors import ReplannerError
 from .parameters import TIME_MARGIN_S, TRACKING_ALLOWANCE_M, TURN_RADIUS_FACTOR, default
@@ -54,8 +55,8 @@ from .replanner import NO_FALLBACK, Memory, Replanner, ReplanResult
 from .smoothing import clearance_ok, flyable_path
 
 __all__ = ['FlightParams', 'Flight', 'FlightPlanner', 'plan_position', 'vessel_defaults',
-           'OUTCOMES', 'NOMINAL', 'COMMITTED', 'KEPT', 'ESCAPE', 'LEAST_RISK', 'EMERGENCY',
-           'NO_PLAN',
+           'OUTCOMES', 'NOMINAL', 'COMMITTED', 'KEPT', 'ESCAPE', 'LEAST_RISK', 'RULE_KEEPING',
+           'EMERGENCY', 'NO_PLAN',
            'TRACKING_ALLOWANCE_M', 'TURN_RADIUS_FACTOR',
            'TIME_MARGIN_S']
 
@@ -103,9 +104,10 @@ class FlightParams:
 #: committed part stays; the plan in force kept; an escape plan (the USV inside an island's
 #: margin or a red zone, or outside the bounds); a least-risk plan (no path keeps out of the
 #: full ship domains); no plan (nothing published; the plan in force, if any, stays)
-NOMINAL, COMMITTED, KEPT, ESCAPE, LEAST_RISK, EMERGENCY, NO_PLAN = (
-    'nominal', 'committed', 'kept', 'escape', 'least_risk', 'emergency', 'no_plan')
-OUTCOMES = (NOMINAL, COMMITTED, KEPT, ESCAPE, LEAST_RISK, EMERGENCY, NO_PLAN)
+NOMINAL, COMMITTED, KEPT, ESCAPE, LEAST_RISK, RULE_KEEPING, EMERGENCY, NO_PLAN = (
+    'nominal', 'committed', 'kept', 'escape', 'least_risk', 'rule_keeping', 'emergency',
+    'no_plan')
+OUTCOMES = (NOMINAL, COMMITTED, KEPT, ESCAPE, LEAST_RISK, RULE_KEEPING, EMERGENCY, NO_PLAN)
 _OUTCOME_OF_FALLBACK = {NO_FALLBACK: NOMINAL, FALLBACK_ESCAPE: ESCAPE,
                         FALLBACK_LEAST_RISK: LEAST_RISK}
 _REST = -1  # _where_on: less than the commit horizon is left of the plan in force
@@ -192,6 +194,8 @@ class FlightPlanner:
         self.role_keeper = (RoleKeeper(replanner.base.ship_domain, margin_m=replanner.margin_m,
                                        grid=self.grid)
                             if params.colregs else None)
+        #: the plans checked against the rules before they are flown (colregs on)
+        self.compliance = Compliance() if params.colregs else None
         self._roles: Roles | None = None
 
     @property
@@ -216,14 +220,17 @@ class FlightPlanner:
         3. otherwise, or when 1 gave nothing: a plan from the USV's state
            (:meth:`_from_state`): ``nominal``, ``escape``, ``least_risk``, ``emergency``
            (nothing planned and the plan in force runs into a red zone: a manoeuvre of
-           :mod:`usv_planner.emergency`) or ``no_plan``; when the COLREG roles leave no plan or only an escape or least-risk one, once
-           more at more effort, then a stop and a wait with the roles (:meth:`_wait`), then
-           with the guards alone, then without any role (:meth:`_looser`).
+           :mod:`usv_planner.emergency`) or ``no_plan``; when the COLREG roles leave no
+           plan or only an escape or least-risk one, once more at more effort, then a stop
+           and a wait with the roles (:meth:`_wait`), then with the guards alone, then
+           without any role (:meth:`_looser`).
 
         Then, before the plan is flown: when it would run into a vessel within stage 1 that
         has no COLREG role (no risk on the USV's present course), that vessel gets its role
         (:meth:`RoleKeeper.admit_intended`) and steps 1-3 are decided again from the same
-        plan in force.
+        plan in force. Last, a ``nominal``, ``committed`` or ``kept`` plan is checked
+        against the rules (:meth:`_keep_rules`): one that would raise a hard COLREG flag
+        gives way to the ``rule_keeping`` manoeuvre of :mod:`usv_planner.compliance`.
         """
         k = self._count if index is None else int(index)
         self._count = k + 1
@@ -250,7 +257,53 @@ class FlightPlanner:
             self._current, self._goal, self._memory = before
             self._roles = self.role_keeper.planning_roles()
             flight = self._decide(now_s, state, ask, goal_t)
+        if self.compliance is not None and flight.outcome in (NOMINAL, COMMITTED, KEPT):
+            flight = self._keep_rules(flight, now_s, state, tracks, stamp)
         return flight
+
+    def _keep_rules(self, flight: Flight, now_s: float, state, tracks, stamp: float
+                    ) -> Flight:
+        """The plan to fly, checked against the rules (:mod:`usv_planner.compliance`): as
+        it is when it raises no hard COLREG flag the USV has not already raised, else the
+        fan's ``rule_keeping`` manoeuvre (no plan in force after it: the next replan plans
+        from the USV's state and is checked again), else as it is."""
+        rk = self.role_keeper
+        # the vessels within stage 1 without an encounter in force too (one just ended may
+        # not be past the CPA the USV will fly: three_ships_v2p5)
+        watches = self.compliance.watches(rk.encounters, state, tracks, stamp, rk.entry)
+        if not watches:
+            return flight
+        bad = predicted_flags(flight.path, now_s, watches)
+        if not bad:
+            return flight
+        res = flight.result
+        sc = res.inputs_scenario
+        if sc is None:
+            return flight
+        rows = flight.path
+        ts = np.clip(np.array([now_s, now_s + CHORD_S]), rows[0, 0], rows[-1, 0])
+        px = np.interp(ts, rows[:, 0], rows[:, 1])
+        py = np.interp(ts, rows[:, 0], rows[:, 2])
+        st = np.asarray(state, dtype=np.float64).reshape(-1)
+        course = (math.atan2(py[1] - py[0], px[1] - px[0])
+                  if math.hypot(px[1] - px[0], py[1] - py[0]) > 1.0 else float(st[2]))
+        speed = max(float(np.hypot(px[1] - px[0], py[1] - py[0])) / CHORD_S, 1.0)
+        t0 = res.start_s if math.isfinite(res.start_s) else res.now_s
+        m = rule_keeping_manoeuvre(sc, state, now_s, t0, watches, plan_course=course,
+                                   plan_speed=speed,
+                                   turn_radius_m=self.params.turn_radius_m
+                                   or DEFAULT_EMERGENCY_RADIUS_M,
+                                   margin_m=self.replanner.margin_m)
+        if m is None:
+            return flight
+        mrows, mcourse, mspeed = m
+        what = '; '.join(f'V{v} {", ".join(c)}' for v, c in sorted(bad.items()))
+        note = (f'rule keeping: the plan would raise {what}; the USV steers '
+                f'{(90.0 - math.degrees(mcourse)) % 360.0:.0f} deg (compass) at '
+                f'{mspeed:.1f} m/s')
+        self._current = None
+        return Flight(result=replace(res, warnings=(*res.warnings, note)), path=mrows,
+                      deviation_m=flight.deviation_m, roles=self._roles, outcome=RULE_KEEPING)
 
     def _decide(self, now_s: float, state, ask, goal_t) -> Flight:
         """The outcome of one replan (:meth:`replan`'s steps 1-3) with ``self._roles``."""
