@@ -18,10 +18,9 @@ definitions from the USV's side), up to the predicted CPA:
   ``stage1_m``, the judge's) is to port, while no such change has been seen yet
   (:class:`Compliance` keeps the side of the first);
 * ``ahead``: give-way, the track crosses the vessel's track line ahead of its bow;
-* ``stand_on_port``: crossing stand-on, the course is ``stand_on_port_deg`` or more to
-  port of the reference, less the hull's swing past it (:func:`hull_swing`: a turn back to
-  port swings the hull past its end), while the range is within ``stage2_m``, the vessel
-  on the USV's port side.
+* ``stand_on_port``: crossing stand-on, the course is ``stand_on_port_deg`` less
+  :data:`HULL_SWING_DEG` or more to port of the reference while the range is within
+  ``stage2_m``, the vessel on the USV's port side.
 
 The course of a track is the chord over :data:`CHORD_S` (a grid plan's legs zigzag 18-27
 deg about the course it makes good; the hull, on its autopilot, flies the chord). When the
@@ -51,7 +50,7 @@ from .emergency import HORIZON_S, STEP_S, _grounds, _packed, _room, _trajectory
 
 __all__ = ['Compliance', 'Watch', 'predicted_flags', 'rule_keeping_manoeuvre', 'CHORD_S',
            'COURSE_STEP_DEG', 'SLOWER', 'SPEED_COST', 'JUDGED_S', 'CHECKED_KINDS', 'ROOM',
-           'HULL_SWING_DEG', 'SWING_FRACTION', 'SWING_CAP_DEG', 'hull_swing']
+           'HULL_SWING_DEG']
 
 #: [s] the chord a track's course is measured over
 CHORD_S = 60.0
@@ -66,15 +65,10 @@ SPEED_COST = 0.25
 #: the least room the fan's manoeuvre keeps from every vessel's red zone over the horizon
 #: (squared normalised distance, :func:`usv_planner.emergency._room`: 1.5 x the ellipse)
 ROOM = 2.25
-#: [deg] how far the hull's heading swings past the planned course on a straight course,
-#: and the fraction of a turn to port it swings past its end (up to :data:`SWING_CAP_DEG`):
-#: the autopilot took three_ships_v2p5's plan back from 110 to 90 deg (compass, the
-#: stand-on's reference) to 71 deg while slowing from 5 to 2.5 m/s, and crossing_port_v5's
-#: from 116 to 90 deg to 67 deg at 5 m/s; the stand-on's port turn is flagged that much
-#: sooner (:func:`hull_swing`)
-HULL_SWING_DEG = 5.0
-SWING_FRACTION = 0.8
-SWING_CAP_DEG = 20.0
+#: [deg] how far the hull's heading swings past the planned course (the autopilot slowing
+#: from 5 to 2.5 m/s: three_ships_v2p5, a plan 10 deg to port of the stand-on reference
+#: flown 19 deg to port); the stand-on's port turn is flagged this much sooner
+HULL_SWING_DEG = 7.5
 #: the encounter kinds whose flags are checked
 CHECKED_KINDS = (HEAD_ON, GIVE_WAY, STAND_ON)
 
@@ -97,14 +91,6 @@ class Watch:
     #: a vessel within stage 1 the USV has no role for: flagged only when the track comes
     #: within ``risk_cpa_m`` of it (the judge's risk of collision)
     unless_clear: bool = False
-
-
-def hull_swing(stbd: np.ndarray) -> np.ndarray:
-    """[deg] how far to port of a track's courses ``stbd`` (starboard-positive, from the
-    reference) the hull may head: :data:`HULL_SWING_DEG` plus :data:`SWING_FRACTION` of the
-    turn to port made since the track's starboard-most course (capped)."""
-    turned = np.maximum.accumulate(stbd) - stbd
-    return HULL_SWING_DEG + SWING_FRACTION * np.minimum(turned, SWING_CAP_DEG)
 
 
 def _samples(rows: np.ndarray, now_s: float) -> np.ndarray:
@@ -166,8 +152,7 @@ def predicted_flags(rows, now_s: float, watches, params: ColregParams = ColregPa
                     flags.append('ahead')
         if w.kind == STAND_ON:
             close = (rng[:k + 1] <= p.stage2_m) & (side[:k + 1] > 0.0) & moving[:k + 1]
-            if np.any(close & (-stbd[:k + 1] + hull_swing(stbd[:k + 1])
-                               >= p.stand_on_port_deg)):
+            if np.any(close & (-stbd[:k + 1] >= p.stand_on_port_deg - HULL_SWING_DEG)):
                 flags.append('stand_on_port')
         if flags:
             out[w.vessel] = flags

@@ -151,9 +151,6 @@ class Flight:
 DEFAULT_EMERGENCY_RADIUS_M = 300.0
 
 
-#: [s] how long a rule-keeping manoeuvre is held (:meth:`FlightPlanner._keep_rules`)
-RULE_HOLD_S = 60.0
-
 #: before a replan relaxes the COLREG roles (:meth:`FlightPlanner._looser`) it plans once
 #: more with them at this many times the optimizer's iterations
 RETRY_EFFORT = 4
@@ -199,8 +196,6 @@ class FlightPlanner:
                             if params.colregs else None)
         #: the plans checked against the rules before they are flown (colregs on)
         self.compliance = Compliance() if params.colregs else None
-        #: the rule-keeping manoeuvre in force: (rows, held until [s])
-        self._held: tuple[np.ndarray, float] | None = None
         self._roles: Roles | None = None
 
     @property
@@ -271,33 +266,19 @@ class FlightPlanner:
         """The plan to fly, checked against the rules (:mod:`usv_planner.compliance`): as
         it is when it raises no hard COLREG flag the USV has not already raised, else the
         fan's ``rule_keeping`` manoeuvre (no plan in force after it: the next replan plans
-        from the USV's state and is checked again), else as it is. A manoeuvre is held
-        :data:`RULE_HOLD_S` while it still raises no flag and keeps clear on the latest
-        tracks: flown at 5 m/s, a plan that changed every replan between the optimizer's and
-        the fan's swung the hull 45 deg and past the stand-on's 15 deg to port
-        (three_ships_v2p5)."""
+        from the USV's state and is checked again), else as it is."""
         rk = self.role_keeper
         # the vessels within stage 1 without an encounter in force too (one just ended may
         # not be past the CPA the USV will fly: three_ships_v2p5)
         watches = self.compliance.watches(rk.encounters, state, tracks, stamp, rk.entry)
-        held, self._held = self._held, None
         if not watches:
+            return flight
+        bad = predicted_flags(flight.path, now_s, watches)
+        if not bad:
             return flight
         res = flight.result
         sc = res.inputs_scenario
         if sc is None:
-            return flight
-        t0 = res.start_s if math.isfinite(res.start_s) else res.now_s
-        if held is not None and now_s < held[1]:
-            rows = held[0][max(int(np.searchsorted(held[0][:, 0], now_s)) - 1, 0):]
-            if len(rows) >= 2 and not predicted_flags(rows, now_s, watches) \
-                    and keeps_clear(sc, rows, t0):
-                self._held = held
-                self._current = None
-                return Flight(result=res, path=rows, deviation_m=flight.deviation_m,
-                              roles=self._roles, outcome=RULE_KEEPING)
-        bad = predicted_flags(flight.path, now_s, watches)
-        if not bad:
             return flight
         rows = flight.path
         ts = np.clip(np.array([now_s, now_s + CHORD_S]), rows[0, 0], rows[-1, 0])
@@ -307,6 +288,7 @@ class FlightPlanner:
         course = (math.atan2(py[1] - py[0], px[1] - px[0])
                   if math.hypot(px[1] - px[0], py[1] - py[0]) > 1.0 else float(st[2]))
         speed = max(float(np.hypot(px[1] - px[0], py[1] - py[0])) / CHORD_S, 1.0)
+        t0 = res.start_s if math.isfinite(res.start_s) else res.now_s
         m = rule_keeping_manoeuvre(sc, state, now_s, t0, watches, plan_course=course,
                                    plan_speed=speed,
                                    turn_radius_m=self.params.turn_radius_m
@@ -320,7 +302,6 @@ class FlightPlanner:
                 f'{(90.0 - math.degrees(mcourse)) % 360.0:.0f} deg (compass) at '
                 f'{mspeed:.1f} m/s')
         self._current = None
-        self._held = (mrows, now_s + RULE_HOLD_S)
         return Flight(result=replace(res, warnings=(*res.warnings, note)), path=mrows,
                       deviation_m=flight.deviation_m, roles=self._roles, outcome=RULE_KEEPING)
 
