@@ -8,8 +8,8 @@ vessels starboard to starboard where their encounter began inside the close stag
 symmetric domain: either side costs the same), and turned to port first. So, before a
 plan is flown, :func:`predicted_flags` judges its track against every vessel the USV has a
 head-on, crossing give-way or crossing stand-on role for, and every other vessel within
-``stage1_m`` it would come within ``risk_cpa_m`` of, the vessels at constant velocity (the
-planner's prediction), with the judge's hard flags (``usv_sim.colregs_judge``, the same
+``stage1_m`` it would come within ``risk_cpa_m`` of within :data:`UNROLED_CPA_S`, the
+vessels at constant velocity (the planner's prediction), with the judge's hard flags (``usv_sim.colregs_judge``, the same
 definitions from the USV's side), up to the predicted CPA:
 
 * ``sts``: a head-on vessel on the USV's starboard side at the predicted CPA;
@@ -50,7 +50,7 @@ from .emergency import HORIZON_S, STEP_S, _grounds, _packed, _room, _trajectory
 
 __all__ = ['Compliance', 'Watch', 'predicted_flags', 'rule_keeping_manoeuvre', 'CHORD_S',
            'COURSE_STEP_DEG', 'SLOWER', 'SPEED_COST', 'JUDGED_S', 'CHECKED_KINDS', 'ROOM',
-           'HULL_SWING_DEG']
+           'HULL_SWING_DEG', 'UNROLED_CPA_S']
 
 #: [s] the chord a track's course is measured over
 CHORD_S = 60.0
@@ -69,6 +69,12 @@ ROOM = 2.25
 #: from 5 to 2.5 m/s: three_ships_v2p5, a plan 10 deg to port of the stand-on reference
 #: flown 19 deg to port); the stand-on's port turn is flagged this much sooner
 HULL_SWING_DEG = 7.5
+#: [s] a vessel without a role is judged only when the plan's CPA with it is this near:
+#: a stand-on encounter just over may not be past the CPA the USV will fly
+#: (three_ships_v2p5: 120 s later), but a vessel on a course near the USV's keeps its CPA
+#: ahead for long (imazu_17: held north 1,700 s for a stand-on encounter over, the goal
+#: not reached in 6 of 8 seeds)
+UNROLED_CPA_S = 300.0
 #: the encounter kinds whose flags are checked
 CHECKED_KINDS = (HEAD_ON, GIVE_WAY, STAND_ON)
 
@@ -125,7 +131,7 @@ def predicted_flags(rows, now_s: float, watches, params: ColregParams = ColregPa
         k = int(np.argmin(rng))
         if k == 0:  # the CPA is now or past
             continue
-        if w.unless_clear and rng[k] >= p.risk_cpa_m:
+        if w.unless_clear and (rng[k] >= p.risk_cpa_m or t[k] - t[0] > UNROLED_CPA_S):
             continue
         # starboard-positive course change from the reference (ENU yaw is counter-clockwise)
         stbd = -np.degrees(np.angle(np.exp(1j * (course - w.course))))
