@@ -9,8 +9,9 @@ symmetric domain: either side costs the same), and turned to port first. So, bef
 plan is flown, :func:`predicted_flags` judges its track against every vessel the USV has a
 head-on, crossing give-way or crossing stand-on role for, and every other vessel within
 ``stage1_m`` it would come within ``risk_cpa_m`` of within :data:`UNROLED_CPA_S`, the
-vessels at constant velocity (the planner's prediction), with the judge's hard flags (``usv_sim.colregs_judge``, the same
-definitions from the USV's side), up to the predicted CPA:
+vessels at constant velocity (the planner's prediction), with the judge's hard flags
+(``usv_sim.colregs_judge``, the same definitions from the USV's side), up to the predicted
+CPA:
 
 * ``sts``: a head-on vessel on the USV's starboard side at the predicted CPA;
 * ``port_first``: head-on or give-way, the USV's first course change of ``detectable_deg``
