@@ -204,20 +204,10 @@ def rule_keeping_manoeuvre(scenario, state, now_s: float, vessels_s: float, watc
             short = rows[:n_clear + 1]
             if packed.shape[0] and float(np.min(_room(short, packed, dt0 - now_s))) <= ROOM:
                 continue
-            if _near_island(short, scenario, margin_m) or _grounds(short, scenario):
+            if _grounds(short, scenario, margin_m):
                 continue
             best, best_cost = (short, course, speed), cost
     return best
-
-
-def _near_island(rows: np.ndarray, scenario, margin_m: float) -> bool:
-    """Whether the rows come within an island's safety margin plus ``margin_m`` [m] (the
-    planner's own inflation)."""
-    sd = scenario.ship_domain.usv_safety_distance + float(margin_m)
-    for ox, oy, r in scenario.static_obstacles:
-        if np.any(np.hypot(rows[:, 1] - ox, rows[:, 2] - oy) <= r + sd):
-            return True
-    return False
 
 
 class Compliance:

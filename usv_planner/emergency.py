@@ -125,9 +125,10 @@ def keeps_clear(scenario, rows: np.ndarray, vessels_s: float) -> bool:
     return bool(np.all(q > 1.0)) and not _grounds(rows, scenario)
 
 
-def _grounds(rows: np.ndarray, scenario) -> bool:
-    """Whether the rows come onto an island's safety margin or leave the bounds."""
-    sd = scenario.ship_domain.usv_safety_distance
+def _grounds(rows: np.ndarray, scenario, margin_m: float = 0.0) -> bool:
+    """Whether the rows come onto an island's safety margin (plus ``margin_m`` [m]) or leave
+    the bounds."""
+    sd = scenario.ship_domain.usv_safety_distance + float(margin_m)
     for ox, oy, r in scenario.static_obstacles:
         if np.any(np.hypot(rows[:, 1] - ox, rows[:, 2] - oy) <= r + sd):
             return True

@@ -172,6 +172,11 @@ def plan_position(rows: np.ndarray, t: float) -> tuple[float, float]:
             float(rows[i - 1, 2] + f * (rows[i, 2] - rows[i - 1, 2])))
 
 
+def _vessels_s(res: ReplanResult) -> float:
+    """[s] the time of the vessels' positions in ``res``'s inputs scenario."""
+    return res.start_s if math.isfinite(res.start_s) else res.now_s
+
+
 class FlightPlanner:
     """The closed loop's planner: owns the plan in force, and picks one named outcome per
     replan (:data:`OUTCOMES`) -- the policy reads top to bottom in :meth:`replan`.
@@ -288,11 +293,9 @@ class FlightPlanner:
         course = (math.atan2(py[1] - py[0], px[1] - px[0])
                   if math.hypot(px[1] - px[0], py[1] - py[0]) > 1.0 else float(st[2]))
         speed = max(float(np.hypot(px[1] - px[0], py[1] - py[0])) / CHORD_S, 1.0)
-        t0 = res.start_s if math.isfinite(res.start_s) else res.now_s
-        m = rule_keeping_manoeuvre(sc, state, now_s, t0, watches, plan_course=course,
-                                   plan_speed=speed,
-                                   turn_radius_m=self.params.turn_radius_m
-                                   or DEFAULT_EMERGENCY_RADIUS_M,
+        m = rule_keeping_manoeuvre(sc, state, now_s, _vessels_s(res), watches,
+                                   plan_course=course, plan_speed=speed,
+                                   turn_radius_m=self._manoeuvre_radius(),
                                    margin_m=self.replanner.margin_m)
         if m is None:
             return flight
@@ -470,6 +473,10 @@ class FlightPlanner:
         self._goal = goal_t
         return self._fly(res, res.path, committed=False, dev=dev, origin=_origin(res, state))
 
+    def _manoeuvre_radius(self) -> float:
+        """[m] the turn radius of the emergency and rule-keeping manoeuvres."""
+        return self.params.turn_radius_m or DEFAULT_EMERGENCY_RADIUS_M
+
     def _emergency(self, res: ReplanResult, now_s: float, state, dev: float
                    ) -> Flight | None:
         """The emergency manoeuvre of a replan that found no plan, when the plan in force
@@ -480,7 +487,7 @@ class FlightPlanner:
         sc = res.inputs_scenario
         if sc is None or not sc.vessels:
             return None
-        t0 = res.start_s if math.isfinite(res.start_s) else res.now_s
+        t0 = _vessels_s(res)
         cur = self._current
         if cur is not None and len(cur.path) >= 2:
             ts = np.arange(now_s, min(now_s + HORIZON_S, float(cur.path[-1, 0])), STEP_S)
@@ -488,8 +495,7 @@ class FlightPlanner:
                                     np.interp(ts, cur.path[:, 0], cur.path[:, 2])])
             if keeps_clear(sc, rows, t0):
                 return None
-        m = emergency_path(sc, state, now_s, t0, turn_radius_m=self.params.turn_radius_m
-                           or DEFAULT_EMERGENCY_RADIUS_M)
+        m = emergency_path(sc, state, now_s, t0, turn_radius_m=self._manoeuvre_radius())
         if m is None:
             return None
         self._current = None
@@ -516,8 +522,7 @@ class FlightPlanner:
         if len(rows) < 2:
             return True
         sc = self.replanner.planning_view(res.inputs_scenario, self._roles)
-        t0 = res.start_s if math.isfinite(res.start_s) else res.now_s
-        return _Clearance.of_scenario(sc, t0).clear(rows)
+        return _Clearance.of_scenario(sc, _vessels_s(res)).clear(rows)
 
     def _keep(self, cur: Flight, res: ReplanResult, dev: float) -> Flight:
         flight = Flight(result=res, path=cur.path, grid=cur.grid, committed=cur.committed,
@@ -567,8 +572,7 @@ class _Clearance(NamedTuple):
 
     @classmethod
     def of(cls, res: ReplanResult) -> _Clearance:
-        return cls.of_scenario(res.scenario,
-                               res.start_s if math.isfinite(res.start_s) else res.now_s)
+        return cls.of_scenario(res.scenario, _vessels_s(res))
 
     @classmethod
     def of_scenario(cls, sc, t0: float) -> _Clearance:
