@@ -83,6 +83,20 @@ def test_stand_on_port_turn_in_the_close_stage():
     assert flags(track([(0.0, 2.5, 200.0), (30.0, 2.5, 1000.0)]), w) == []
 
 
+
+def test_a_stand_on_turned_to_starboard_does_not_turn_back_to_its_course_in_the_close_stage():
+    """Heading 40 deg (compass), 40 deg to starboard of its reference north, a vessel from
+    port in the close stage: turning back onto north is flagged (the hull swings past it),
+    back to 20 deg is not; measured from the heading given, a track already on north is not
+    turning at all."""
+    w = watch(STAND_ON, -1500.0, 800.0, 90.0, 2.5)
+    back = track([(40.0, 2.5, 60.0), (0.0, 2.5, 1000.0)])
+    part = track([(40.0, 2.5, 60.0), (20.0, 2.5, 1000.0)])
+    ne = math.radians(90.0 - 40.0)
+    assert predicted_flags(back, 0.0, [w], heading=ne) == {1: ['stand_on_port']}
+    assert predicted_flags(part, 0.0, [w], heading=ne) == {}
+    assert predicted_flags(track([(0.0, 2.5, 1000.0)]), 0.0, [w], heading=NORTH) == {}
+
 @pytest.fixture(scope='module')
 def open_water():
     sc = load_scenario(ROOT / 'config' / 'encounters' / 'headon_v5.yaml')
@@ -159,3 +173,24 @@ def test_flight_planner_replaces_a_plan_that_breaks_a_rule():
                for m in out.result.warnings)
     assert out.path[0, 0] == 0.0 and np.allclose(out.path[0, 1:3], state[:2])
     assert fp.current is None
+
+
+def test_the_fans_allowance_for_the_hull_swing_flags_a_small_port_turn():
+    """A give-way track 6 deg to port of the reference: below the judge's 10 deg, so not
+    flagged as planned, but flagged with the hull's swing allowed for (the fan's check)."""
+    w = watch(GIVE_WAY, 3000.0, 1500.0, 270.0, 5.0)
+    small = track([(354.0, 2.5, 1000.0)])
+    assert 'port_first' not in flags(small, w)
+    got = predicted_flags(small, 0.0, [w], swing_deg=7.5).get(1, [])
+    assert 'port_first' in got
+    assert 'port_first' not in predicted_flags(track([(6.0, 2.5, 1000.0)]), 0.0, [w],
+                                               swing_deg=7.5).get(1, [])
+
+
+def test_a_stopped_usv_still_has_a_starboard_side():
+    """Stopped heading north, a head-on vessel passing 300 m to its east passes starboard to
+    starboard (the side is the heading's where the track stands still); 300 m to its west,
+    port to port."""
+    stopped = track([(0.0, 0.0, 1200.0)])
+    assert flags(stopped, watch(HEAD_ON, 300.0, 3000.0, 180.0, 5.0)) == ['sts']
+    assert flags(stopped, watch(HEAD_ON, -300.0, 3000.0, 180.0, 5.0)) == []

@@ -28,7 +28,9 @@ deg about the course it makes good; the hull, on its autopilot, flies the chord)
 plan would raise a flag, :func:`rule_keeping_manoeuvre` picks, from a fan of constant
 courses (every :data:`COURSE_STEP_DEG` of the compass, the encounters' reference courses
 and the present heading) at the plan's speed and half of it, the one closest to the plan's
-own course (halving the speed counts :data:`SPEED_COST`) that raises none and keeps out of
+own course (halving the speed counts :data:`SPEED_COST`) that raises none (a first
+alteration to port counted from :data:`HULL_SWING_DEG` less than the judge's: a fan course
+9 deg to port of the reference, random world 3, was flown 18 deg to port) and keeps out of
 the vessels' red zones (:data:`ROOM`) and off the islands' margins over
 :data:`usv_planner.emergency.HORIZON_S`; with none such, the plan stays (safety before
 seamanship; taking the manoeuvre with the fewest flags instead turned a USV that gave way
@@ -51,7 +53,7 @@ from .emergency import HORIZON_S, STEP_S, _grounds, _packed, _room, _trajectory
 
 __all__ = ['Compliance', 'Watch', 'predicted_flags', 'rule_keeping_manoeuvre', 'CHORD_S',
            'COURSE_STEP_DEG', 'SLOWER', 'SPEED_COST', 'JUDGED_S', 'CHECKED_KINDS', 'ROOM',
-           'HULL_SWING_DEG', 'UNROLED_CPA_S']
+           'HULL_SWING_DEG', 'UNROLED_CPA_S', 'STAND_ON_RETURN_DEG', 'STAND_ON_STEP_DEG']
 
 #: [s] the chord a track's course is measured over
 CHORD_S = 60.0
@@ -68,8 +70,17 @@ SPEED_COST = 0.25
 ROOM = 2.25
 #: [deg] how far the hull's heading swings past the planned course (the autopilot slowing
 #: from 5 to 2.5 m/s: three_ships_v2p5, a plan 10 deg to port of the stand-on reference
-#: flown 19 deg to port); the stand-on's port turn is flagged this much sooner
+#: flown 19 deg to port); the stand-on's port turn is flagged this much sooner, and so is
+#: a first alteration to port on the fan's courses
 HULL_SWING_DEG = 7.5
+#: [deg] in the close stage, with the vessel on its port side, a stand-on steering to
+#: starboard of its reference course comes back towards it no nearer than this, and by
+#: at most :data:`STAND_ON_STEP_DEG` from where it heads now: the hull swings 11-14 deg
+#: past a turn's new course (bench_tracking.py section 8), 19-33 deg in the suite's
+#: returns to the reference (three_ships_v2p5, crossing_port_v5), past the judge's 15 deg
+STAND_ON_RETURN_DEG = 20.0
+#: [deg] see :data:`STAND_ON_RETURN_DEG`
+STAND_ON_STEP_DEG = 5.0
 #: [s] a vessel without a role is judged only when the plan's CPA with it is this near:
 #: a stand-on encounter just over may not be past the CPA the USV will fly
 #: (three_ships_v2p5: 120 s later), but a vessel on a course near the USV's keeps its CPA
@@ -108,21 +119,37 @@ def _samples(rows: np.ndarray, now_s: float) -> np.ndarray:
                             np.interp(ts, rows[:, 0], rows[:, 2])])
 
 
-def predicted_flags(rows, now_s: float, watches, params: ColregParams = ColregParams()
-                    ) -> dict[int, list[str]]:
-    """The hard flags the track ``rows`` ``(t [s], x, y [m], ...)`` from ``now_s`` would
-    raise (module docstring), ``{vessel: [codes]}`` for the watches that raise any."""
+def predicted_flags(rows, now_s: float, watches, params: ColregParams = ColregParams(), *,
+                    swing_deg: float = 0.0, heading: float | None = None,
+                    position: tuple[float, float] | None = None) -> dict[int, list[str]]:
+    """The hard flags the track ``rows`` ``(t [s], x, y [m], heading [rad], ...)`` from
+    ``now_s`` would raise (module docstring), ``{vessel: [codes]}`` for the watches that
+    raise any; a first alteration to port is flagged from ``detectable_deg`` less
+    ``swing_deg``. Where the track stands still its course is its heading (a stopped USV
+    still has a side the vessel passes on). ``heading`` [rad]: the USV's now (default: the
+    track's first course), from which a stand-on's turn is measured
+    (:data:`STAND_ON_RETURN_DEG`). ``position`` (x, y) [m]: the USV's now, when off the
+    track: the offset closes linearly over :data:`CHORD_S` (the autopilot steers back onto
+    the line, up to 10 deg across it), so the first chords are the course the hull flies."""
     rows = np.asarray(rows, dtype=np.float64)
     if rows.ndim != 2 or len(rows) < 2:
         return {}
     p = params
     s = _samples(rows, float(now_s))
     lag = int(round(CHORD_S / STEP_S))
+    if position is not None:
+        fade = np.clip(1.0 - (s[:, 0] - s[0, 0]) / CHORD_S, 0.0, 1.0)
+        s[:, 1] += (float(position[0]) - s[0, 1]) * fade
+        s[:, 2] += (float(position[1]) - s[0, 2]) * fade
     n = len(s) - lag
     t, x, y = s[:n, 0], s[:n, 1], s[:n, 2]
     dx, dy = s[lag:, 1] - x, s[lag:, 2] - y
     moving = np.hypot(dx, dy) > 1.0
     course = np.arctan2(dy, dx)
+    if rows.shape[1] > 3 and not moving.all():
+        course = np.where(moving, course, np.interp(t, rows[:, 0], np.unwrap(rows[:, 3])))
+    port_deg = p.detectable_deg - swing_deg
+    now = float(course[0]) if heading is None else float(heading)
     out: dict[int, list[str]] = {}
     for w in watches:
         vx_t = w.x + w.vx * (t - w.stamp_s)
@@ -140,10 +167,11 @@ def predicted_flags(rows, now_s: float, watches, params: ColregParams = ColregPa
         # the vessel's bearing from the course: on the starboard side when negative
         side = np.angle(np.exp(1j * (np.arctan2(ry, rx) - course)))
         flags = []
-        if w.kind == HEAD_ON and side[k] < 0.0 and moving[k]:
+        if w.kind == HEAD_ON and side[k] < 0.0:
             flags.append('sts')
         if w.kind in (HEAD_ON, GIVE_WAY) and w.first is None:
-            alt = np.flatnonzero(np.abs(stbd[:k + 1]) >= p.detectable_deg)
+            alt = np.flatnonzero((stbd[:k + 1] >= p.detectable_deg)
+                                 | (stbd[:k + 1] <= -port_deg))
             if alt.size and stbd[alt[0]] < 0.0:
                 flags.append('port_first')
         if w.kind == GIVE_WAY:
@@ -159,7 +187,12 @@ def predicted_flags(rows, now_s: float, watches, params: ColregParams = ColregPa
                     flags.append('ahead')
         if w.kind == STAND_ON:
             close = (rng[:k + 1] <= p.stage2_m) & (side[:k + 1] > 0.0) & moving[:k + 1]
-            if np.any(close & (-stbd[:k + 1] >= p.stand_on_port_deg - HULL_SWING_DEG)):
+            # back towards the reference no further than STAND_ON_RETURN_DEG off it, nor
+            # more than STAND_ON_STEP_DEG beyond where the USV heads now
+            floor = min(-math.degrees(wrap_pi(now - w.course)), STAND_ON_RETURN_DEG)
+            port = ((-stbd[:k + 1] >= p.stand_on_port_deg - HULL_SWING_DEG)
+                    | (stbd[:k + 1] < floor - STAND_ON_STEP_DEG))
+            if np.any(close & port):
                 flags.append('stand_on_port')
         if flags:
             out[w.vessel] = flags
@@ -199,7 +232,9 @@ def rule_keeping_manoeuvre(scenario, state, now_s: float, vessels_s: float, watc
             speed = speed0 * frac
             rows = _trajectory(x, y, yaw, u, course, speed, rate, n_judged)
             rows[:, 0] += float(now_s)
-            if predicted_flags(rows, now_s, watches, params):
+            # the hull swings past a course it turns to: none of the fan's is near port
+            if predicted_flags(rows, now_s, watches, params, swing_deg=HULL_SWING_DEG,
+                               heading=yaw):
                 continue
             short = rows[:n_clear + 1]
             if packed.shape[0] and float(np.min(_room(short, packed, dt0 - now_s))) <= ROOM:

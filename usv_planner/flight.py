@@ -278,7 +278,9 @@ class FlightPlanner:
         watches = self.compliance.watches(rk.encounters, state, tracks, stamp, rk.entry)
         if not watches:
             return flight
-        bad = predicted_flags(flight.path, now_s, watches)
+        st = np.asarray(state, dtype=np.float64).reshape(-1)
+        bad = predicted_flags(flight.path, now_s, watches, heading=float(st[2]),
+                              position=(float(st[0]), float(st[1])))
         if not bad:
             return flight
         res = flight.result
@@ -289,7 +291,6 @@ class FlightPlanner:
         ts = np.clip(np.array([now_s, now_s + CHORD_S]), rows[0, 0], rows[-1, 0])
         px = np.interp(ts, rows[:, 0], rows[:, 1])
         py = np.interp(ts, rows[:, 0], rows[:, 2])
-        st = np.asarray(state, dtype=np.float64).reshape(-1)
         course = (math.atan2(py[1] - py[0], px[1] - px[0])
                   if math.hypot(px[1] - px[0], py[1] - py[0]) > 1.0 else float(st[2]))
         speed = max(float(np.hypot(px[1] - px[0], py[1] - py[0])) / CHORD_S, 1.0)
