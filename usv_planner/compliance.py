@@ -21,7 +21,9 @@ CPA:
 * ``ahead``: give-way, the track crosses the vessel's track line ahead of its bow;
 * ``stand_on_port``: crossing stand-on, the course is ``stand_on_port_deg`` less
   :data:`HULL_SWING_DEG` or more to port of the reference while the range is within
-  ``stage2_m``, the vessel on the USV's port side.
+  ``stage2_m``, the vessel on the USV's port side, or there comes back from starboard of
+  the reference nearer than :data:`STAND_ON_RETURN_DEG` to it (by more than
+  :data:`STAND_ON_STEP_DEG` from the USV's heading now: the hull swings past a return).
 
 The course of a track is the chord over :data:`CHORD_S` (a grid plan's legs zigzag 18-27
 deg about the course it makes good; the hull, on its autopilot, flies the chord). When the
