@@ -276,9 +276,9 @@ class Compliance:
             key = (vid, enc.start_s)
             live.add(key)
             ref = float(entry[vid][1]) if entry and vid in entry else float(enc.course)
-            change = -math.degrees(wrap_pi(yaw - ref))
-            if key not in self._first and abs(change) >= self.params.detectable_deg:
-                self._first[key] = 'starboard' if change > 0 else 'port'
+            side = self._altered(yaw, ref)
+            if key not in self._first and side is not None:
+                self._first[key] = side
             tx, ty, tvx, tvy = (float(v) for v in by_id[vid][:4])
             out.append(Watch(vid, enc.kind, ref, tx, ty, tvx, tvy,
                              float(stamp_s), self._first.get(key)))
@@ -286,12 +286,17 @@ class Compliance:
             if vid in encounters or kind not in CHECKED_KINDS or vid not in by_id:
                 continue
             tx, ty, tvx, tvy = (float(v) for v in by_id[vid][:4])
-            change = -math.degrees(wrap_pi(yaw - float(course)))
-            first = (None if abs(change) < self.params.detectable_deg
-                     else 'starboard' if change > 0 else 'port')
             out.append(Watch(vid, kind, float(course), tx, ty, tvx, tvy, float(stamp_s),
-                             first, unless_clear=True))
+                             self._altered(yaw, float(course)), unless_clear=True))
         for key in list(self._first):
             if key not in live:
                 del self._first[key]
         return out
+
+    def _altered(self, yaw: float, ref: float) -> str | None:
+        """The side the heading ``yaw`` is altered to from the course ``ref`` [rad]
+        ('starboard' / 'port'), None below ``detectable_deg``."""
+        change = -math.degrees(wrap_pi(yaw - ref))  # starboard positive
+        if abs(change) < self.params.detectable_deg:
+            return None
+        return 'starboard' if change > 0 else 'port'

@@ -287,13 +287,10 @@ class FlightPlanner:
         sc = res.inputs_scenario
         if sc is None:
             return flight
-        rows = flight.path
-        ts = np.clip(np.array([now_s, now_s + CHORD_S]), rows[0, 0], rows[-1, 0])
-        px = np.interp(ts, rows[:, 0], rows[:, 1])
-        py = np.interp(ts, rows[:, 0], rows[:, 2])
-        course = (math.atan2(py[1] - py[0], px[1] - px[0])
-                  if math.hypot(px[1] - px[0], py[1] - py[0]) > 1.0 else float(st[2]))
-        speed = max(float(np.hypot(px[1] - px[0], py[1] - py[0])) / CHORD_S, 1.0)
+        (x0, y0), (x1, y1) = (plan_position(flight.path, t) for t in (now_s, now_s + CHORD_S))
+        chord = math.hypot(x1 - x0, y1 - y0)
+        course = math.atan2(y1 - y0, x1 - x0) if chord > 1.0 else float(st[2])
+        speed = max(chord / CHORD_S, 1.0)
         m = rule_keeping_manoeuvre(sc, state, now_s, _vessels_s(res), watches,
                                    plan_course=course, plan_speed=speed,
                                    turn_radius_m=self._manoeuvre_radius(),
