@@ -280,9 +280,14 @@ def build_problem(scenario: Scenario, *, energy: tuple[np.ndarray, np.ndarray] |
 
     if energy is None:
         energy = energy_table(scenario)
-    power_W, accel_J = (np.ascontiguousarray(a, dtype=np.float64) for a in energy)
+    power_W, accel_J = (np.array(a, dtype=np.float64, order='C') for a in energy)
     if power_W.shape != (4,) or accel_J.shape != (4, 4):
         raise ValueError('energy must be (power_W[4], accel_J[4, 4])')
+    # read-only, as the vessel model's cached table is: numba compiles a kernel once per
+    # signature, and a writable table (tests' own) cost a second compile of run_colony
+    # (28 s in the test suite)
+    power_W.flags.writeable = False
+    accel_J.flags.writeable = False
     straight = math.hypot(gx - sx, gy - sy)
     t_ref = straight / SPEED_MODES[2]
     e_ref = power_W[2] * t_ref
