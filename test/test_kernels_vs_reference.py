@@ -282,6 +282,21 @@ def test_workspace1_numba_equals_python(algorithm):
                        plan(problem, algorithm, iterations=2, seed=3, backend='python'))
 
 
+def test_an_energy_table_of_its_own_types_as_the_vessel_models():
+    """numba compiles a kernel once per argument types: a problem built with a table of its
+    own (writable arrays) has the same types as one built with the vessel model's (read-only,
+    cached), so the kernel compiled for one serves the other; the caller's table is left as
+    it was."""
+    import numba
+
+    own = tuple(np.array(a) for a in ENERGY)
+    mine = build_problem(small_scenario(), energy=own)
+    model = build_problem(small_scenario())
+    for a, b in ((mine.power_W, model.power_W), (mine.accel_J, model.accel_J)):
+        assert numba.typeof(a) == numba.typeof(b)
+    assert all(a.flags.writeable for a in own)
+
+
 @pytest.mark.parametrize('algorithm', ['aco', 'acols_oc'])
 def test_warm_start_numba_equals_python(problem, algorithm):
     first = plan(problem, algorithm, iterations=3, seed=11)
