@@ -83,7 +83,6 @@ def test_stand_on_port_turn_in_the_close_stage():
     assert flags(track([(0.0, 2.5, 200.0), (30.0, 2.5, 1000.0)]), w) == []
 
 
-
 def test_a_stand_on_turned_to_starboard_does_not_turn_back_to_its_course_in_the_close_stage():
     """Heading 40 deg (compass), 40 deg to starboard of its reference north, a vessel from
     port in the close stage: turning back onto north is flagged (the hull swings past it),
@@ -96,6 +95,7 @@ def test_a_stand_on_turned_to_starboard_does_not_turn_back_to_its_course_in_the_
     assert predicted_flags(back, 0.0, [w], heading=ne) == {1: ['stand_on_port']}
     assert predicted_flags(part, 0.0, [w], heading=ne) == {}
     assert predicted_flags(track([(0.0, 2.5, 1000.0)]), 0.0, [w], heading=NORTH) == {}
+
 
 @pytest.fixture(scope='module')
 def open_water():
